@@ -1,0 +1,74 @@
+//! The command line: one file per subcommand (parse → read → call one library function →
+//! write). Only this module knows argv, stderr and exit codes; library code never prints.
+//!
+//! Exit codes (pipeline.md): 0 success; 1 a negative verdict that is not an error; 2 bad
+//! input (usage, unreadable or invalid file, data too short); 3 numerical breakdown.
+
+use crate::error::Error;
+use clap::{Parser, Subcommand};
+
+const EXIT_CODES: &str = "Exit codes: 0 success; 1 negative verdict (e.g. an unstable case, no γ below the bound); \
+2 bad input (usage, unreadable or invalid file, data too short); 3 numerical breakdown (with its reason).";
+
+/// xytable: identification for robust control of a flexible XY-table.
+#[derive(Debug, Parser)]
+#[command(name = "xytable", version, about, after_help = EXIT_CODES)]
+pub struct Cli {
+    /// The stage to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands, one per stage of the loop plus utilities.
+#[derive(Debug, Subcommand)]
+pub enum Command {}
+
+/// What a subcommand needs besides its own arguments: the command line for provenance and
+/// whether stderr is a terminal (for progress bars).
+#[derive(Debug, Clone)]
+pub struct Context {
+    /// The whole command line, program name first (recorded in provenance).
+    pub argv: Vec<String>,
+    /// True when stderr is a terminal: long stages then show progress.
+    pub progress: bool,
+}
+
+impl Context {
+    /// Provenance for an artifact this command writes.
+    pub fn provenance(&self) -> crate::io::Provenance {
+        crate::io::Provenance::from_args(&self.argv)
+    }
+
+    /// Prints a warning to stderr (warnings are also recorded in the artifact).
+    pub fn warn(&self, message: &str) {
+        eprintln!("xytable: warning: {message}");
+    }
+}
+
+/// Runs the command line and returns the process exit code.
+pub fn main() -> i32 {
+    let argv: Vec<String> = std::env::args().collect();
+    let cli = match Cli::try_parse_from(&argv) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    use std::io::IsTerminal;
+    let ctx = Context { argv, progress: std::io::stderr().is_terminal() };
+    match run(cli.command, &ctx) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("xytable: error: {e}");
+            e.exit_code()
+        }
+    }
+}
+
+/// Dispatches to the subcommand.
+pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
+    let _ = ctx;
+    match command {}
+}

@@ -1,0 +1,11 @@
+//! Files: artifacts (JSON with an envelope), time series (CSV), provenance and atomic writes.
+//!
+//! This is the only module that knows serde, file formats and paths. Wire types (what is in
+//! the file) are separate from domain types (what the algorithms use) and convert with
+//! validation, so that a bad file is reported with its file name, field path and value.
+
+pub mod artifact;
+pub mod statespace;
+pub mod timeseries;
+
+pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenance};

@@ -1,0 +1,234 @@
+//! Time series as CSV: a header row, one row per sample, numeric columns.
+//!
+//! `simulate` writes them and `identify` reads them (pipeline.md); a rig's own CSV works the
+//! same. Reading accepts a UTF-8 byte-order mark and Windows line endings, and refuses
+//! duplicate column names, empty files, ragged rows and entries that are not finite numbers,
+//! naming the file, the row (1-based, counting the header as row 1) and the column.
+
+use crate::error::{Error, InputError, Result};
+use crate::io::artifact::{read_bytes, write_text_atomic};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Named numeric columns of equal length.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeSeries {
+    /// Column names, in file order.
+    pub names: Vec<String>,
+    /// Column data, `columns[j][i]` is sample `i` of column `j`.
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl TimeSeries {
+    /// An empty series with these column names.
+    pub fn with_names(names: Vec<String>) -> Self {
+        let columns = vec![Vec::new(); names.len()];
+        TimeSeries { names, columns }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+
+    /// True when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The column called `name`, or a bad-input error listing the columns that exist.
+    pub fn column(&self, name: &str) -> Result<&[f64], InputError> {
+        self.names.iter().position(|n| n == name).map(|j| self.columns[j].as_slice()).ok_or_else(
+            || {
+                InputError::new(format!(
+                    "no column `{name}`; the columns are: {}",
+                    self.names.join(", ")
+                ))
+                .field(format!("column {name}"))
+            },
+        )
+    }
+
+    /// Appends one row (one value per column).
+    pub fn push_row(&mut self, row: &[f64]) {
+        debug_assert_eq!(row.len(), self.columns.len());
+        for (col, &v) in self.columns.iter_mut().zip(row) {
+            col.push(v);
+        }
+    }
+
+    /// The CSV text: header, then rows with the shortest representation that reads back
+    /// to the same f64 (deterministic, byte-identical for identical data).
+    pub fn to_csv(&self) -> String {
+        let mut out = String::with_capacity(self.len() * self.names.len() * 12 + 64);
+        out.push_str(&self.names.join(","));
+        out.push('\n');
+        for i in 0..self.len() {
+            for (j, col) in self.columns.iter().enumerate() {
+                if j > 0 {
+                    out.push(',');
+                }
+                let _ = write!(out, "{}", col[i]);
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    /// Writes the series atomically.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        write_text_atomic(path, &self.to_csv())
+    }
+
+    /// Parses CSV text (errors carry no file name; [`TimeSeries::read`] adds it).
+    pub fn parse(text: &str) -> Result<Self, InputError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        if text.trim().is_empty() {
+            return Err(InputError::new("empty file, expected a CSV header row and samples"));
+        }
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        let headers = reader
+            .headers()
+            .map_err(|e| InputError::new(format!("cannot read the CSV header: {e}")))?
+            .clone();
+        let names: Vec<String> = headers.iter().map(str::to_string).collect();
+        for (j, name) in names.iter().enumerate() {
+            if name.is_empty() {
+                return Err(
+                    InputError::new(format!("column {} has an empty name", j + 1)).field("header")
+                );
+            }
+            if names[..j].contains(name) {
+                return Err(
+                    InputError::new(format!("column name `{name}` appears twice")).field("header")
+                );
+            }
+        }
+        let mut ts = TimeSeries::with_names(names);
+        for (i, record) in reader.records().enumerate() {
+            let row = i + 2;
+            let record = record.map_err(|e| InputError::new(format!("row {row}: {e}")))?;
+            if record.len() != ts.names.len() {
+                return Err(InputError::new(format!(
+                    "row {row} has {} fields, the header has {}",
+                    record.len(),
+                    ts.names.len()
+                )));
+            }
+            for (j, field) in record.iter().enumerate() {
+                let v: f64 = field.parse().map_err(|_| {
+                    InputError::new(format!("row {row}: expected a number, found `{field}`"))
+                        .field(format!("column {}", ts.names[j]))
+                })?;
+                if !v.is_finite() {
+                    return Err(InputError::new(format!(
+                        "row {row}: expected a finite number, found `{field}`"
+                    ))
+                    .field(format!("column {}", ts.names[j])));
+                }
+                ts.columns[j].push(v);
+            }
+        }
+        if ts.is_empty() {
+            return Err(InputError::new("no samples after the header row"));
+        }
+        Ok(ts)
+    }
+
+    /// Reads a CSV file; returns the series and the file's bytes (for provenance hashes).
+    pub fn read(path: &Path) -> Result<(Self, Vec<u8>)> {
+        let bytes = read_bytes(path)?;
+        let text = std::str::from_utf8(&bytes).map_err(|e| {
+            Error::from(InputError::new(format!("not UTF-8 text: {e}")).in_file(path))
+        })?;
+        let ts = TimeSeries::parse(text).map_err(|e| Error::from(e.in_file(path)))?;
+        Ok((ts, bytes))
+    }
+
+    /// The uniform sample time of column `t`: checks it is strictly increasing with equal
+    /// steps (relative spread ≤ 1e-6 of the step, which covers decimal rounding of printed
+    /// times), returning the mean step.
+    pub fn uniform_dt(&self) -> Result<f64, InputError> {
+        let t = self.column("t")?;
+        if t.len() < 2 {
+            return Err(InputError::new("at least two samples are needed to know the sample time")
+                .field("column t"));
+        }
+        let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
+        if dt.is_nan() || dt <= 0.0 {
+            return Err(InputError::new(format!(
+                "time must increase; first {} last {}",
+                t[0],
+                t[t.len() - 1]
+            ))
+            .field("column t"));
+        }
+        for i in 1..t.len() {
+            let step = t[i] - t[i - 1];
+            if step <= 0.0 {
+                return Err(InputError::new(format!(
+                    "row {}: time does not increase ({} after {})",
+                    i + 2,
+                    t[i],
+                    t[i - 1]
+                ))
+                .field("column t"));
+            }
+        }
+        for i in 1..t.len() {
+            let step = t[i] - t[i - 1];
+            if (step - dt).abs() > 1e-6 * dt {
+                return Err(InputError::new(format!(
+                    "row {}: step {step} s differs from the mean step {dt} s: samples must be uniform",
+                    i + 2
+                ))
+                .field("column t"));
+            }
+        }
+        Ok(dt)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_bom_and_crlf() {
+        let ts = TimeSeries::parse("\u{feff}t,u,y\r\n0,1,2\r\n0.01,3,4\r\n").unwrap();
+        assert_eq!(ts.names, ["t", "u", "y"]);
+        assert_eq!(ts.column("y").unwrap(), &[2.0, 4.0]);
+        assert!((ts.uniform_dt().unwrap() - 0.01).abs() < 1e-15);
+    }
+
+    #[test]
+    fn refuses_bad_input_naming_row_and_column() {
+        let e = TimeSeries::parse("t,u\n0,1\n0.01,abc\n").unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("column u"));
+        assert!(e.message.contains("row 3") && e.message.contains("abc"), "{e}");
+        let e = TimeSeries::parse("t,u,u\n0,1,2\n").unwrap_err();
+        assert!(e.message.contains("twice"), "{e}");
+        let e = TimeSeries::parse("t,u\n0,NaN\n").unwrap_err();
+        assert!(e.message.contains("finite"), "{e}");
+        let e = TimeSeries::parse("").unwrap_err();
+        assert!(e.message.contains("empty"), "{e}");
+        let e = TimeSeries::parse("t,u\n0,1\n0.01\n").unwrap_err();
+        assert!(e.message.contains("row 3"), "{e}");
+        let e = TimeSeries::parse("t,u\n0,1\n").unwrap().column("y").unwrap_err();
+        assert!(e.message.contains("t, u"), "{e}");
+        let e = TimeSeries::parse("t,u\n0,1\n0.02,1\n0.01,1\n").unwrap().uniform_dt().unwrap_err();
+        assert!(e.message.contains("does not increase"), "{e}");
+    }
+
+    #[test]
+    fn csv_round_trips_exactly() {
+        let mut ts = TimeSeries::with_names(vec!["t".into(), "x".into()]);
+        ts.push_row(&[0.0, 0.1 + 0.2]);
+        ts.push_row(&[0.01, -1e-300]);
+        let back = TimeSeries::parse(&ts.to_csv()).unwrap();
+        assert_eq!(back, ts);
+    }
+}

@@ -1,0 +1,14 @@
+//! xytable: identification for robust control of a flexible XY-table.
+//!
+//! The crate follows the thesis' loop (simulate → identify → bound → weights → synthesize →
+//! reduce → evaluate); each stage is a module and a subcommand. Dependencies point one way:
+//! `cli → io → {sim, ident, synth, reduce, eval} → lti → linalg → faer / nalgebra`.
+#![warn(missing_docs)]
+
+pub mod cli;
+pub mod error;
+pub mod io;
+pub mod linalg;
+pub mod lti;
+
+pub use error::{Error, InputError};
