@@ -7,8 +7,12 @@
 
 pub mod cli;
 pub mod error;
+pub mod ident;
 pub mod io;
 pub mod linalg;
 pub mod lti;
+pub mod reduce;
+pub mod sim;
+pub mod synth;
 
 pub use error::{Error, InputError};

@@ -4,6 +4,15 @@
 //! Exit codes (pipeline.md): 0 success; 1 a negative verdict that is not an error; 2 bad
 //! input (usage, unreadable or invalid file, data too short); 3 numerical breakdown.
 
+pub mod analyze;
+pub mod bound;
+pub mod c2d;
+pub mod identify;
+pub mod reduce;
+pub mod simulate;
+pub mod synthesize;
+pub mod weights;
+
 use crate::error::Error;
 use clap::{Parser, Subcommand};
 

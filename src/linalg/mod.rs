@@ -13,3 +13,9 @@ pub type Vector = DVector<f64>;
 
 /// Unit roundoff of f64 (2⁻⁵³ ≈ 1.1e-16); tolerances are multiples of it.
 pub const EPS: f64 = f64::EPSILON;
+
+pub mod lstsq;
+pub mod lyapunov;
+pub mod riccati;
+pub mod schur;
+pub mod sylvester;

@@ -2,6 +2,14 @@
 //! part of the type), transfer functions, frequency response, discretisation,
 //! interconnections, norms and Hankel singular values. No design decisions live here.
 
+pub mod connect;
+pub mod discretize;
+pub mod freq;
+pub mod gram;
+pub mod minreal;
+pub mod norms;
+pub mod poles;
 pub mod statespace;
+pub mod tf;
 
 pub use statespace::{LtiError, StateSpace, TimeBase};

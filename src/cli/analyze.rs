@@ -1,0 +1,1 @@
+//! `xytable analyze` (in progress).

@@ -1,0 +1,1 @@
+//! `xytable bound` (in progress).

@@ -1,0 +1,1 @@
+//! `xytable c2d` (in progress).

@@ -1,0 +1,1 @@
+//! `xytable identify` (in progress).

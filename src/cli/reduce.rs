@@ -1,0 +1,1 @@
+//! `xytable reduce` (in progress).

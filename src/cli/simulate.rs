@@ -1,0 +1,1 @@
+//! `xytable simulate` (in progress).

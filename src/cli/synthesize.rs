@@ -1,0 +1,1 @@
+//! `xytable synthesize` (in progress).

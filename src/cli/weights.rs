@@ -1,0 +1,1 @@
+//! `xytable weights` (in progress).

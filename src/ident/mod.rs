@@ -1,0 +1,1 @@
+//! Identification: ARX, output-error reduction, spectra and error bounds (in progress).

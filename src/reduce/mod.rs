@@ -1,0 +1,1 @@
+//! Controller reduction: Schur balanced truncation (in progress).

@@ -1,0 +1,1 @@
+//! The nonlinear XY-table simulator (in progress).

@@ -1,0 +1,1 @@
+//! H∞ synthesis: weights, generalized plant, γ-iteration (in progress).
