@@ -1,0 +1,52 @@
+//! Helpers for driving the `xytable` binary in tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The built binary under test.
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_xytable"))
+}
+
+/// Runs `xytable args…` in `dir` and returns its output.
+pub fn run_in(dir: &Path, args: &[&str]) -> Output {
+    bin().current_dir(dir).args(args).output().expect("the xytable binary runs")
+}
+
+/// The exit code (panics if killed by a signal, which is a bug).
+pub fn code(out: &Output) -> i32 {
+    out.status.code().expect("exited normally, not by a signal")
+}
+
+/// Stderr as text.
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// The shared reference folder (`../shared/reference` beside the repository).
+pub fn reference(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference").join(rel)
+}
+
+/// The repository's examples folder.
+pub fn examples(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples").join(rel)
+}
+
+/// Reads a JSON file written by the binary.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Asserts a bad-input failure: exit code `expected`, stderr mentions every `needles`, and
+/// `output` was not created.
+pub fn assert_fails(out: &Output, expected: i32, needles: &[&str], output: &Path) {
+    let err = stderr(out);
+    assert_eq!(code(out), expected, "stderr: {err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr should mention {n:?}: {err}");
+    }
+    assert!(!output.exists(), "{} must not exist after a failure", output.display());
+}
