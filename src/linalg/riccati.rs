@@ -25,7 +25,13 @@
 //! 3. ordered real Schur form `H = U T Uᵀ` with the n eigenvalues in the open left half plane
 //!    (or inside the unit disk) first ([`crate::linalg::schur::ordered_schur`]);
 //! 4. with `[U1; U2]` the first n columns, `X = U2 U1⁻¹` (solved by LU with partial pivoting)
-//!    and symmetrised `X ← (X + Xᵀ)/2`.
+//!    and symmetrised `X ← (X + Xᵀ)/2`;
+//! 5. if the relative residual exceeds `100·ε`, at most two Newton steps `X ← X + Δ` with
+//!    `A_cᵀΔ + ΔA_c + Res(X) = 0` (Kleinman; continuous) or `A_cᵀΔA_c − Δ + Res(X) = 0`
+//!    (Hewer; discrete), `A_c = A − BK`, solved by Bartels–Stewart
+//!    ([`crate::linalg::lyapunov`]); a step is kept only if it lowers the residual (cf. SLICOT
+//!    SG02CD's Newton refinement). This recovers full accuracy on ill-conditioned problems
+//!    (small `rcond`) at the cost of one or two n × n Lyapunov solves.
 //!
 //! # References
 //! A. J. Laub, "A Schur method for solving algebraic Riccati equations", *IEEE Trans. Autom.
@@ -405,6 +411,18 @@ pub fn care_schur(
     r: &Mat,
     s: Option<&Mat>,
 ) -> Result<RiccatiSolution, RiccatiError> {
+    care_schur_steps(a, b, q, r, s, NEWTON_STEPS)
+}
+
+/// [`care_schur`] with at most `newton_steps` refinement steps (0: the plain Schur method).
+fn care_schur_steps(
+    a: &Mat,
+    b: &Mat,
+    q: &Mat,
+    r: &Mat,
+    s: Option<&Mat>,
+    newton_steps: usize,
+) -> Result<RiccatiSolution, RiccatiError> {
     let (red, q, r, s) = reduce(a, b, q, r, s)?;
     let n = a.nrows();
     let sigma = scaling(&red.q_hat, &red.g);
@@ -414,24 +432,81 @@ pub fn care_schur(
     h.view_mut((n, 0), (n, n)).copy_from(&(&red.q_hat * (-1.0 / sigma)));
     h.view_mut((n, n), (n, n)).copy_from(&(-red.a_hat.transpose()));
     let sub = stable_graph(&h, Region::OpenLeftHalfPlane)?;
-    let x = &sub.y * sigma;
-    // K = R⁻¹ (BᵀX + Sᵀ).
-    let mut btx_st = b.transpose() * &x;
-    if let Some(s) = &s {
-        btx_st += s.transpose();
+    let lu_r = r.clone().lu();
+    let eval = |x: Mat| -> Option<Evaluated> {
+        // K = R⁻¹ (BᵀX + Sᵀ); residual AᵀX + XA − (XB + S)K + Q.
+        let mut btx_st = b.transpose() * &x;
+        if let Some(s) = &s {
+            btx_st += s.transpose();
+        }
+        let gain = lu_r.solve(&btx_st)?;
+        let atx = a.transpose() * &x;
+        let xa = &x * a;
+        let quad = btx_st.transpose() * &gain;
+        let res = symmetrise(&(&atx + &xa - &quad + &q));
+        let denom = q.norm() + atx.norm() + xa.norm() + quad.norm();
+        let residual_rel = res.norm() / denom.max(f64::MIN_POSITIVE);
+        let acl = a - b * &gain;
+        Some(Evaluated { x, gain, acl, res, residual_rel })
+    };
+    let first = eval(&sub.y * sigma).ok_or(RiccatiError::SingularR { rcond: 0.0 })?;
+    // Newton (Kleinman) step: A_cᵀ Δ + Δ A_c + Res(X) = 0.
+    let best = newton_refine(first, &eval, newton_steps, |acl, res| {
+        crate::linalg::lyapunov::lyap_continuous(&acl.transpose(), res).ok()
+    });
+    finish(best, sub.rcond_u1, Region::OpenLeftHalfPlane)
+}
+
+/// `X` with its gain, closed-loop matrix and residual.
+struct Evaluated {
+    x: Mat,
+    gain: Mat,
+    acl: Mat,
+    res: Mat,
+    residual_rel: f64,
+}
+
+/// Maximum number of Newton refinement steps.
+const NEWTON_STEPS: usize = 2;
+
+/// Residuals at or below this need no refinement (100·ε).
+const REFINE_BELOW: f64 = 100.0 * EPS;
+
+/// At most `max_steps` Newton steps `X ← X + Δ` (cf. SLICOT SG02CD; Kleinman 1968, Hewer 1971),
+/// `Δ` from the Lyapunov/Stein equation `step(A_c, Res)`; a step is kept only if it lowers
+/// the relative residual.
+fn newton_refine(
+    mut best: Evaluated,
+    eval: &dyn Fn(Mat) -> Option<Evaluated>,
+    max_steps: usize,
+    step: impl Fn(&Mat, &Mat) -> Option<Mat>,
+) -> Evaluated {
+    for _ in 0..max_steps {
+        if best.residual_rel <= REFINE_BELOW {
+            break;
+        }
+        let Some(delta) = step(&best.acl, &best.res) else { break };
+        let Some(next) = eval(symmetrise(&(&best.x + delta))) else { break };
+        if next.residual_rel.is_finite() && next.residual_rel < best.residual_rel {
+            best = next;
+        } else {
+            break;
+        }
     }
-    let gain = r.clone().lu().solve(&btx_st).ok_or(RiccatiError::SingularR { rcond: 0.0 })?;
-    let acl = a - b * &gain;
-    let closed_loop_poles = crate::linalg::schur::eigenvalues(&acl)?;
-    check_stabilizing(&closed_loop_poles, Region::OpenLeftHalfPlane)?;
-    // Residual AᵀX + XA − (XB + S)K + Q.
-    let atx = a.transpose() * &x;
-    let xa = &x * a;
-    let quad = btx_st.transpose() * &gain;
-    let res = &atx + &xa - &quad + &q;
-    let denom = q.norm() + atx.norm() + xa.norm() + quad.norm();
-    let residual_rel = res.norm() / denom.max(f64::MIN_POSITIVE);
-    Ok(RiccatiSolution { x, gain, closed_loop_poles, residual_rel, rcond: sub.rcond_u1 })
+    best
+}
+
+/// Closed-loop poles, stabilizing check and the result.
+fn finish(e: Evaluated, rcond: f64, region: Region) -> Result<RiccatiSolution, RiccatiError> {
+    let closed_loop_poles = crate::linalg::schur::eigenvalues(&e.acl)?;
+    check_stabilizing(&closed_loop_poles, region)?;
+    Ok(RiccatiSolution {
+        x: e.x,
+        gain: e.gain,
+        closed_loop_poles,
+        residual_rel: e.residual_rel,
+        rcond,
+    })
 }
 
 /// Solves the discrete-time algebraic Riccati equation by the Schur method on the symplectic
@@ -459,6 +534,18 @@ pub fn dare_schur(
     r: &Mat,
     s: Option<&Mat>,
 ) -> Result<RiccatiSolution, RiccatiError> {
+    dare_schur_steps(a, b, q, r, s, NEWTON_STEPS)
+}
+
+/// [`dare_schur`] with at most `newton_steps` refinement steps (0: the plain Schur method).
+fn dare_schur_steps(
+    a: &Mat,
+    b: &Mat,
+    q: &Mat,
+    r: &Mat,
+    s: Option<&Mat>,
+    newton_steps: usize,
+) -> Result<RiccatiSolution, RiccatiError> {
     let (red, q, r, s) = reduce(a, b, q, r, s)?;
     let n = a.nrows();
     let sigma = scaling(&red.q_hat, &red.g);
@@ -477,29 +564,33 @@ pub fn dare_schur(
     z.view_mut((n, 0), (n, n)).copy_from(&(-&a_it_q));
     z.view_mut((n, n), (n, n)).copy_from(&a_it);
     let sub = stable_graph(&z, Region::InsideUnitDisk)?;
-    let x = &sub.y * sigma;
-    // K = (R + BᵀXB)⁻¹ (BᵀXA + Sᵀ).
-    let btx = b.transpose() * &x;
-    let mut btxa_st = &btx * a;
-    if let Some(s) = &s {
-        btxa_st += s.transpose();
-    }
-    let r_btxb = symmetrise(&(&r + &btx * b));
-    let (lu_rb, rcond_rb) = lu_rcond(&r_btxb);
-    if rcond_rb < EPS {
-        return Err(RiccatiError::SingularR { rcond: rcond_rb });
-    }
-    let gain = lu_rb.solve(&btxa_st).ok_or(RiccatiError::SingularR { rcond: rcond_rb })?;
-    let acl = a - b * &gain;
-    let closed_loop_poles = crate::linalg::schur::eigenvalues(&acl)?;
-    check_stabilizing(&closed_loop_poles, Region::InsideUnitDisk)?;
-    // Residual AᵀXA − X − (AᵀXB + S)K + Q.
-    let atxa = a.transpose() * &x * a;
-    let quad = btxa_st.transpose() * &gain;
-    let res = &atxa - &x - &quad + &q;
-    let denom = q.norm() + atxa.norm() + x.norm() + quad.norm();
-    let residual_rel = res.norm() / denom.max(f64::MIN_POSITIVE);
-    Ok(RiccatiSolution { x, gain, closed_loop_poles, residual_rel, rcond: sub.rcond_u1 })
+    let eval = |x: Mat| -> Option<Evaluated> {
+        // K = (R + BᵀXB)⁻¹ (BᵀXA + Sᵀ); residual AᵀXA − X − (AᵀXB + S)K + Q.
+        let btx = b.transpose() * &x;
+        let mut btxa_st = &btx * a;
+        if let Some(s) = &s {
+            btxa_st += s.transpose();
+        }
+        let r_btxb = symmetrise(&(&r + &btx * b));
+        let (lu_rb, rcond_rb) = lu_rcond(&r_btxb);
+        if rcond_rb < EPS {
+            return None;
+        }
+        let gain = lu_rb.solve(&btxa_st)?;
+        let atxa = a.transpose() * &x * a;
+        let quad = btxa_st.transpose() * &gain;
+        let res = symmetrise(&(&atxa - &x - &quad + &q));
+        let denom = q.norm() + atxa.norm() + x.norm() + quad.norm();
+        let residual_rel = res.norm() / denom.max(f64::MIN_POSITIVE);
+        let acl = a - b * &gain;
+        Some(Evaluated { x, gain, acl, res, residual_rel })
+    };
+    let first = eval(&sub.y * sigma).ok_or(RiccatiError::SingularR { rcond: 0.0 })?;
+    // Newton (Hewer) step: A_cᵀ Δ A_c − Δ + Res(X) = 0.
+    let best = newton_refine(first, &eval, newton_steps, |acl, res| {
+        crate::linalg::lyapunov::lyap_discrete(&acl.transpose(), res).ok()
+    });
+    finish(best, sub.rcond_u1, Region::InsideUnitDisk)
 }
 
 /// The stabilizing solution `X = Ric(H)` of a general Hamiltonian matrix (cf. SB02MD's
@@ -510,7 +601,8 @@ pub fn dare_schur(
 /// `A − GX` Hurwitz, i.e. `H ∈ dom(Ric)`.
 ///
 /// **Method**: SB02MD's scaling `σ = sqrt(‖Q‖_F/‖G‖_F)`, ordered real Schur form with the
-/// open-left-half-plane eigenvalues first, `X = σ·U2 U1⁻¹` symmetrised.
+/// open-left-half-plane eigenvalues first, `X = σ·U2 U1⁻¹` symmetrised, then the Newton
+/// refinement of the module documentation with `A_c = A − GX`.
 ///
 /// **Numerical aspects**: ~25·(2n)³ flops. The boundary test is relative:
 /// `min |Re λ| ≤ BOUNDARY_TOL·max(1, ‖H_σ‖_F)` (`BOUNDARY_TOL = 1e-10`, `H_σ` the scaled
@@ -555,18 +647,27 @@ pub fn hamiltonian_stabilizing_solution(h: &Mat) -> Result<HamiltonianSolution, 
     hs.view_mut((n, 0), (n, n)).copy_from(&(&q * (-1.0 / sigma)));
     hs.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
     let sub = stable_graph(&hs, Region::OpenLeftHalfPlane)?;
-    let x = &sub.y * sigma;
-    let atx = a.transpose() * &x;
-    let xa = &x * &a;
-    let xgx = &x * &g * &x;
-    let res = &atx + &xa - &xgx + &q;
-    let denom = q.norm() + atx.norm() + xa.norm() + xgx.norm();
-    let residual_rel = res.norm() / denom.max(f64::MIN_POSITIVE);
+    let eval = |x: Mat| -> Option<Evaluated> {
+        // Residual AᵀX + XA − XGX + Q; closed loop A − GX.
+        let atx = a.transpose() * &x;
+        let xa = &x * &a;
+        let gx = &g * &x;
+        let xgx = &x * &gx;
+        let res = symmetrise(&(&atx + &xa - &xgx + &q));
+        let denom = q.norm() + atx.norm() + xa.norm() + xgx.norm();
+        let residual_rel = res.norm() / denom.max(f64::MIN_POSITIVE);
+        let acl = &a - gx;
+        Some(Evaluated { x, gain: Mat::zeros(0, 0), acl, res, residual_rel })
+    };
+    let first = eval(&sub.y * sigma).ok_or(RiccatiError::SingularU1 { rcond: sub.rcond_u1 })?;
+    let best = newton_refine(first, &eval, NEWTON_STEPS, |acl, res| {
+        crate::linalg::lyapunov::lyap_continuous(&acl.transpose(), res).ok()
+    });
     Ok(HamiltonianSolution {
-        x,
+        x: best.x,
         min_abs_real_eig: sub.distance,
         rcond_u1: sub.rcond_u1,
-        residual_rel,
+        residual_rel: best.residual_rel,
     })
 }
 
@@ -669,14 +770,17 @@ mod tests {
         [a, b, q, r, s]
     }
 
-    /// Sizes (n, m, cross term) of the random cases: m ≈ n/4 inputs.
-    const RANDOM_CASES: [(usize, usize, bool); 6] = [
+    /// Sizes (n, m, cross term) of the random cases: m ≈ n/4 inputs, and two with few inputs
+    /// (ill-conditioned: small rcond(U1), large ‖X‖), where the Newton step matters.
+    const RANDOM_CASES: [(usize, usize, bool); 8] = [
         (1, 1, false),
         (3, 1, true),
         (10, 3, true),
         (30, 8, false),
         (60, 15, true),
         (100, 25, true),
+        (60, 3, false),
+        (100, 5, true),
     ];
 
     #[test]
@@ -817,6 +921,58 @@ mod tests {
         let h = hinf_hamiltonian(&mut SplitMix64(31), 6, 1e-3);
         let e = hamiltonian_stabilizing_solution(&h).unwrap_err();
         assert!(is_no_stabilizing_solution(&e), "{e}");
+    }
+
+    /// Run by hand (numbers for the report):
+    /// `cargo test --lib linalg::riccati::tests::measure -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn measure() {
+        for (input, output, discrete) in [
+            ("care.json", "out_care.json", false),
+            ("care_cross.json", "out_care_cross.json", false),
+            ("dare.json", "out_dare.json", true),
+        ] {
+            let inp = reference(input);
+            let out = reference(output);
+            let (a, b, q, r) = (mat(&inp["A"]), mat(&inp["B"]), mat(&inp["Q"]), mat(&inp["R"]));
+            let s = inp.get("S").map(mat);
+            let re: Vec<f64> =
+                serde_json::from_value(out["closed_loop_eigs"]["re"].clone()).unwrap();
+            let im: Vec<f64> =
+                serde_json::from_value(out["closed_loop_eigs"]["im"].clone()).unwrap();
+            for steps in [0, NEWTON_STEPS] {
+                let sol = if discrete {
+                    dare_schur_steps(&a, &b, &q, &r, s.as_ref(), steps)
+                } else {
+                    care_schur_steps(&a, &b, &q, &r, s.as_ref(), steps)
+                }
+                .unwrap();
+                println!(
+                    "{input} steps<={steps}: X rel {:.2e}, K rel {:.2e}, poles rel {:.2e}, residual {:.2e}, rcond {:.2e}",
+                    rel(&sol.x, &mat(&out["X"])),
+                    rel(&sol.gain, &mat(&out["K"])),
+                    pole_distance(&sol.closed_loop_poles, &re, &im),
+                    sol.residual_rel,
+                    sol.rcond
+                );
+            }
+        }
+        let mut rng_c = SplitMix64(21);
+        let mut rng_d = SplitMix64(22);
+        for &(n, m, cross) in &RANDOM_CASES {
+            let [a, b, q, r, s] = random_problem(&mut rng_c, n, m, 0.3, cross);
+            let c0 = care_schur_steps(&a, &b, &q, &r, Some(&s), 0).unwrap();
+            let c2 = care_schur(&a, &b, &q, &r, Some(&s)).unwrap();
+            let [a, b, q, r, s] = random_problem(&mut rng_d, n, m, 0.0, cross);
+            let a = a * 1.2;
+            let d0 = dare_schur_steps(&a, &b, &q, &r, Some(&s), 0).unwrap();
+            let d2 = dare_schur(&a, &b, &q, &r, Some(&s)).unwrap();
+            println!(
+                "n={n} m={m}: CARE residual {:.2e} -> {:.2e} (rcond {:.1e}, |X| {:.1e}); DARE {:.2e} -> {:.2e} (rcond {:.1e})",
+                c0.residual_rel, c2.residual_rel, c2.rcond, c2.x.norm(), d0.residual_rel, d2.residual_rel, d2.rcond
+            );
+        }
     }
 
     /// Run by hand: `cargo test --lib linalg::riccati::tests::timing -- --ignored --nocapture`.
