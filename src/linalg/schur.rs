@@ -18,9 +18,10 @@
 //!    Givens rotation; otherwise solve the small Sylvester equation `T11 X − X T22 = T12`
 //!    (cf. DLASY2, Gaussian elimination with complete pivoting on the Kronecker form), take the
 //!    orthogonal `W` from the Householder QR of `[−X; I]`, form `Wᵀ D W`, and accept the swap
-//!    only if both the block that must vanish (weak test) and the back-transformation error
-//!    `‖W D' Wᵀ − D‖` (strong test) are below `max(10·ε·‖D‖_max, safmin/ε)`; the new 2 × 2
-//!    blocks are re-standardised.
+//!    only if the block that must vanish is below `max(10·ε·‖D‖_max, safmin/ε)` (DLAEXC's
+//!    weak test) and the back-transformation error `‖W D' Wᵀ − D‖_F` below
+//!    `max(20·ε·‖D‖_F, safmin/ε)` (a strong test as in DTGEX2); the new 2 × 2 blocks are
+//!    re-standardised.
 //!
 //! # References
 //! G. H. Golub, C. F. Van Loan, *Matrix Computations*, 4th ed., 2013, §7.5 and §7.6.2;
@@ -108,9 +109,10 @@ pub enum SchurError {
         n1: usize,
         /// Size of the lower block.
         n2: usize,
-        /// The larger of the weak and strong test values.
+        /// The value of the failed test (weak: largest entry of the block that must vanish;
+        /// strong: `‖W D' Wᵀ − D‖_F`).
         error: f64,
-        /// The threshold `max(10·ε·‖D‖_max, safmin/ε)`.
+        /// Its threshold (`max(10·ε·‖D‖_max, safmin/ε)` or `max(20·ε·‖D‖_F, safmin/ε)`).
         threshold: f64,
     },
     /// The argument is not in real Schur form (a subdiagonal entry outside the 2 × 2 blocks, or
@@ -375,11 +377,21 @@ fn swap_blocks(
             dnew[(ii, jj)] = 0.0;
         }
     }
-    // Strong stability test: the back-transformed matrix must reproduce D.
-    let strong = (&w * &dnew * w.transpose() - &d).amax();
-    let error = weak.max(strong);
-    if error > thresh || !error.is_finite() {
-        return Err(SchurError::SwapRejected { row: j1, n1, n2, error, threshold: thresh });
+    if weak > thresh || !weak.is_finite() {
+        return Err(SchurError::SwapRejected { row: j1, n1, n2, error: weak, threshold: thresh });
+    }
+    // Strong stability test (as DTGEX2's): the back-transformed matrix must reproduce D,
+    // ‖W D' Wᵀ − D‖_F ≤ 20·ε·‖D‖_F.
+    let strong = (&w * &dnew * w.transpose() - &d).norm();
+    let thresh_strong = (20.0 * EPS * d.norm()).max(francis::SAFMIN / EPS);
+    if strong > thresh_strong || !strong.is_finite() {
+        return Err(SchurError::SwapRejected {
+            row: j1,
+            n1,
+            n2,
+            error: strong,
+            threshold: thresh_strong,
+        });
     }
     // Accept: apply W to the whole T and to Q.
     let rows_right = t.view((j1, j1), (nd, n - j1)).clone_owned();
@@ -548,12 +560,75 @@ pub(crate) mod tests {
         }
     }
 
+    thread_local! {
+        /// (case, n, reconstruction, orthogonality) of every checked decomposition, for the
+        /// `measure` report.
+        static LOG: std::cell::RefCell<Vec<(String, usize, f64, f64)>> =
+            const { std::cell::RefCell::new(Vec::new()) };
+    }
+
+    /// Run by hand: `cargo test --lib linalg::schur::tests::measure -- --ignored --nocapture`
+    /// prints the worst backward errors (in units of n·ε) of every test case.
+    #[test]
+    #[ignore]
+    fn measure() {
+        random_matrices_reconstruct_and_reorder();
+        large_random_n100_n200();
+        clustered_repeated_and_defective();
+        eigenvalues_near_the_boundaries();
+        graded_and_badly_scaled();
+        special_structures();
+        let log = LOG.with(|l| l.borrow().clone());
+        let mut worst: Vec<(String, usize, f64, f64)> = Vec::new();
+        for (what, n, rec, orth) in log {
+            let key = what.split(" (").next().unwrap().to_string();
+            match worst.iter_mut().find(|w| w.0 == key) {
+                Some(w) => {
+                    w.1 = w.1.max(n);
+                    w.2 = w.2.max(rec);
+                    w.3 = w.3.max(orth);
+                }
+                None => worst.push((key, n, rec, orth)),
+            }
+        }
+        for (what, n, rec, orth) in worst {
+            println!("{what:<28} n≤{n:<4} ‖QTQᵀ−A‖/‖A‖ ≤ {rec:5.2} n·ε   ‖QᵀQ−I‖ ≤ {orth:5.2} n·ε");
+        }
+        for n in [40, 200] {
+            let a = SplitMix64(77).matrix(n, n);
+            let t0 = std::time::Instant::now();
+            let mut h = a.clone();
+            let mut z = francis::hessenberg(&mut h);
+            let t1 = t0.elapsed().as_secs_f64() * 1e3;
+            francis::hessenberg_qr(&mut h, &mut z).unwrap();
+            let t2 = t0.elapsed().as_secs_f64() * 1e3;
+            let mut s = RealSchur { t: h, q: z };
+            let m = reorder_schur(&mut s, |l| l.re < 0.0).unwrap();
+            let t3 = t0.elapsed().as_secs_f64() * 1e3;
+            println!(
+                "n={n}: Hessenberg {t1:.2} ms, QR {:.2} ms, reorder {:.2} ms ({m} selected)",
+                t2 - t1,
+                t3 - t2
+            );
+        }
+    }
+
     /// (‖Q T Qᵀ − A‖_F / ‖A‖_F, ‖QᵀQ − I‖_F), in units of n·ε.
     fn errors(a: &Mat, s: &RealSchur) -> (f64, f64) {
         let n = a.nrows();
         let ne = n as f64 * EPS;
-        let rec = (&s.q * &s.t * s.q.transpose() - a).norm() / a.norm().max(f64::MIN_POSITIVE);
-        let orth = (s.q.transpose() * &s.q - Mat::identity(n, n)).norm();
+        // Frobenius norms computed after scaling by the largest entry (no underflow of the
+        // squares for tiny matrices).
+        let fro = |m: &Mat| {
+            let s = m.amax();
+            if s == 0.0 {
+                0.0
+            } else {
+                s * (m / s).norm()
+            }
+        };
+        let rec = fro(&(&s.q * &s.t * s.q.transpose() - a)) / fro(a).max(f64::MIN_POSITIVE);
+        let orth = fro(&(s.q.transpose() * &s.q - Mat::identity(n, n)));
         (rec / ne, orth / ne)
     }
 
@@ -582,6 +657,7 @@ pub(crate) mod tests {
     /// Asserts the backward-error bounds of the acceptance criteria (10·n·ε).
     fn assert_schur(a: &Mat, s: &RealSchur, what: &str) {
         let (rec, orth) = errors(a, s);
+        LOG.with(|l| l.borrow_mut().push((what.to_string(), a.nrows(), rec, orth)));
         assert!(rec <= 10.0, "{what}: reconstruction {rec:.2} n·ε‖A‖ > 10");
         assert!(orth <= 10.0, "{what}: orthogonality {orth:.2} n·ε > 10");
         assert_standard(&s.t);

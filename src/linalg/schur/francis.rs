@@ -255,24 +255,50 @@ pub(crate) fn hessenberg(a: &mut Mat) -> Mat {
         let v = &v[..len];
         // Left: A[k+1.., k+1..] ← H A[k+1.., k+1..].
         for j in k + 1..n {
-            let s: f64 = (0..len).map(|r| v[r] * a[(k + 1 + r, j)]).sum();
-            let s = tau * s;
-            for r in 0..len {
-                a[(k + 1 + r, j)] -= s * v[r];
+            let mut col = a.column_mut(j);
+            let tail = &mut col.as_mut_slice()[k + 1..];
+            let s: f64 = tail.iter().zip(v).map(|(x, y)| x * y).sum::<f64>() * tau;
+            for (x, &y) in tail.iter_mut().zip(v) {
+                *x -= s * y;
             }
         }
-        // Right: A[.., k+1..] ← A[.., k+1..] H and Z ← Z H.
+        // Right: A[.., k+1..] ← A[.., k+1..] H and Z ← Z H, column-oriented: w = M v,
+        // M ← M − τ w vᵀ.
         for m in [&mut *a, &mut z] {
-            for i in 0..n {
-                let s: f64 = (0..len).map(|r| m[(i, k + 1 + r)] * v[r]).sum();
-                let s = tau * s;
-                for r in 0..len {
-                    m[(i, k + 1 + r)] -= s * v[r];
+            let mut w = vec![0.0; n];
+            for (r, &vr) in v.iter().enumerate() {
+                let col = m.column(k + 1 + r);
+                for (wi, &ci) in w.iter_mut().zip(col.iter()) {
+                    *wi += ci * vr;
+                }
+            }
+            for (r, &vr) in v.iter().enumerate() {
+                let f = tau * vr;
+                let mut col = m.column_mut(k + 1 + r);
+                for (ci, &wi) in col.iter_mut().zip(w.iter()) {
+                    *ci -= f * wi;
                 }
             }
         }
     }
     z
+}
+
+/// Applies the 3-element reflector from the right to rows `0..rows` of columns `k..k+3` of the
+/// column-major `m` with leading dimension `ld`: `M[:, k..k+3] ← M[:, k..k+3](I − τ v vᵀ)`,
+/// `v = [1, v2, v3]`, `t = τ·v`.
+fn reflect_columns3(m: &mut [f64], ld: usize, k: usize, rows: usize, v: [f64; 2], t: [f64; 3]) {
+    let (head, rest) = m[k * ld..].split_at_mut(ld);
+    let (mid, tail) = rest.split_at_mut(ld);
+    let c0 = &mut head[..rows];
+    let c1 = &mut mid[..rows];
+    let c2 = &mut tail[..rows];
+    for ((x0, x1), x2) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
+        let sum = *x0 + v[0] * *x1 + v[1] * *x2;
+        *x0 -= sum * t[0];
+        *x1 -= sum * t[1];
+        *x2 -= sum * t[2];
+    }
 }
 
 /// Francis double-shift QR iteration on an upper Hessenberg `h`, accumulating into `z`
@@ -440,24 +466,17 @@ pub(crate) fn hessenberg_qr(h: &mut Mat, z: &mut Mat) -> Result<(), usize> {
                 if nr == 3 {
                     let v3 = v[2];
                     let t3 = t1 * v3;
+                    // Column-major storage: rows k..k+3 of column j are contiguous.
+                    let hs = h.as_mut_slice();
                     for j in k..n {
-                        let sum = h[(k, j)] + v2 * h[(k + 1, j)] + v3 * h[(k + 2, j)];
-                        h[(k, j)] -= sum * t1;
-                        h[(k + 1, j)] -= sum * t2;
-                        h[(k + 2, j)] -= sum * t3;
+                        let c = &mut hs[j * n + k..j * n + k + 3];
+                        let sum = c[0] + v2 * c[1] + v3 * c[2];
+                        c[0] -= sum * t1;
+                        c[1] -= sum * t2;
+                        c[2] -= sum * t3;
                     }
-                    for j in 0..=(k + 3).min(i) {
-                        let sum = h[(j, k)] + v2 * h[(j, k + 1)] + v3 * h[(j, k + 2)];
-                        h[(j, k)] -= sum * t1;
-                        h[(j, k + 1)] -= sum * t2;
-                        h[(j, k + 2)] -= sum * t3;
-                    }
-                    for j in 0..nz {
-                        let sum = z[(j, k)] + v2 * z[(j, k + 1)] + v3 * z[(j, k + 2)];
-                        z[(j, k)] -= sum * t1;
-                        z[(j, k + 1)] -= sum * t2;
-                        z[(j, k + 2)] -= sum * t3;
-                    }
+                    reflect_columns3(hs, n, k, (k + 3).min(i) + 1, [v2, v3], [t1, t2, t3]);
+                    reflect_columns3(z.as_mut_slice(), nz, k, nz, [v2, v3], [t1, t2, t3]);
                 } else if nr == 2 {
                     for j in k..n {
                         let sum = h[(k, j)] + v2 * h[(k + 1, j)];
