@@ -16,10 +16,15 @@
 //! # Method
 //! The cross term is removed first: `Â = A − B R⁻¹ Sᵀ`, `Q̂ = Q − S R⁻¹ Sᵀ`,
 //! `G = B R⁻¹ Bᵀ` give the same `X` (Laub 1979, §5). Then, as in SB02MD:
-//! 1. form the Hamiltonian `H = [Â −G; −Q̂ −Âᵀ]` (CARE), or the symplectic matrix
-//!    `Z = [Â + G Â⁻ᵀ Q̂  −G Â⁻ᵀ; −Â⁻ᵀ Q̂  Â⁻ᵀ]` (DARE; requires `Â` nonsingular: this is
-//!    SB02MD's DICO = 'D' route, exactly equivalent to the symplectic pencil
-//!    `([Â 0; −Q̂ I], [I G; 0 Âᵀ])` when `Â` is invertible);
+//! 1. form the Hamiltonian `H = [Â −G; −Q̂ −Âᵀ]` (CARE); for the DARE, whose stable
+//!    deflating subspace `[I; X]` belongs to the symplectic pencil
+//!    `(M, L) = ([Â 0; −Q̂ I], [I G; 0 Âᵀ])`, one of two matrices with exactly that invariant
+//!    subspace, whichever needs the better conditioned inverse (larger rcond):
+//!    SB02MD's symplectic matrix `Z = L⁻¹M = [Â + G Â⁻ᵀ Q̂  −G Â⁻ᵀ; −Â⁻ᵀ Q̂  Â⁻ᵀ]` (needs `Â`
+//!    nonsingular; stable set: inside the unit disk), or the Cayley transform
+//!    `C = (M + L)⁻¹(M − L)` (needs `M + L` nonsingular, i.e. no pencil eigenvalue at −1;
+//!    it maps `λ` to `(λ − 1)/(λ + 1)`, the unit disk onto the open left half plane, and
+//!    handles singular `Â`, e.g. input delays, whose eigenvalue 0 maps to −1);
 //! 2. scale `G ← σG`, `Q̂ ← Q̂/σ` with `σ = sqrt(‖Q̂‖_F / ‖G‖_F)` (SB02MD's SCAL = 'G'; a
 //!    similarity `diag(I, I/σ)·H·diag(I, σI)`, so the spectrum is unchanged and `X = σ·Y`);
 //! 3. ordered real Schur form `H = U T Uᵀ` with the n eigenvalues in the open left half plane
@@ -48,8 +53,9 @@
 //! `‖Res‖_F / (‖Q‖_F + ‖AᵀX‖_F + ‖XA‖_F + ‖(XB + S)K‖_F)` for the CARE and
 //! `‖Res‖_F / (‖Q‖_F + ‖AᵀXA‖_F + ‖X‖_F + ‖(AᵀXB + S)K‖_F)` for the DARE: the residual
 //! relative to the sizes of the terms that make it up, so it is ~ε for a backward-stable
-//! solution whatever the scaling of the data. The DARE route through `Â⁻¹` loses accuracy
-//! when `Â` is ill-conditioned (its rcond is checked against `ε`).
+//! solution whatever the scaling of the data. The DARE routes lose accuracy with the
+//! condition of the matrix they invert (`Â` or `M + L`), which the choice by rcond and the
+//! Newton refinement mitigate.
 
 use crate::linalg::schur::{ordered_schur, schur_eigenvalues, Region, SchurError};
 use crate::linalg::{Mat, EPS};
@@ -144,13 +150,14 @@ pub enum RiccatiError {
         /// Reciprocal 1-norm condition number of `R`.
         rcond: f64,
     },
-    /// DARE: `Â = A − B R⁻¹ Sᵀ` is singular, so the symplectic matrix cannot be formed.
+    /// DARE: both `Â = A − B R⁻¹ Sᵀ` and `M + L` (the symplectic pencil at −1) are singular,
+    /// so neither the symplectic matrix nor the Cayley transform can be formed.
     #[error(
-        "discrete Riccati equation: A − B R⁻¹ Sᵀ is singular to working precision \
-         (rcond = {rcond:.3e}); the symplectic-matrix method needs it invertible"
+        "discrete Riccati equation: A − B R⁻¹ Sᵀ is singular and the symplectic pencil has an \
+         eigenvalue at −1 (best rcond = {rcond:.3e}); the Schur method cannot be applied"
     )]
     SingularA {
-        /// Reciprocal 1-norm condition number of `Â`.
+        /// The larger of the reciprocal condition numbers of `Â` and `M + L`.
         rcond: f64,
     },
     /// An eigenvalue lies on (or numerically on) the imaginary axis / unit circle: no
@@ -513,20 +520,22 @@ fn finish(e: Evaluated, rcond: f64, region: Region) -> Result<RiccatiSolution, R
 /// matrix (cf. SB02MD with DICO = 'D', SCAL = 'G', SORT = 'S'; the cross term as in SB02OD).
 ///
 /// **Purpose**: `AᵀXA − X − (AᵀXB + S)(R + BᵀXB)⁻¹(BᵀXA + Sᵀ) + Q = 0` with dimensions as in
-/// [`care_schur`] (`R` nonsingular, `Â = A − B R⁻¹ Sᵀ` nonsingular); returns the stabilizing
+/// [`care_schur`] (`R` nonsingular, `R + BᵀXB` nonsingular); returns the stabilizing
 /// `X = Xᵀ`, `K = (R + BᵀXB)⁻¹(BᵀXA + Sᵀ)`, the poles of `A − BK`, the relative residual and
 /// `rcond(U1)`.
 ///
 /// **Method**: the symplectic matrix `Z = [Â + G Â⁻ᵀ Q̂  −G Â⁻ᵀ; −Â⁻ᵀ Q̂  Â⁻ᵀ]` (SB02MD's
-/// form, equivalent to the symplectic pencil when `Â` is invertible), scaled, ordered real
-/// Schur form with the n eigenvalues inside the unit disk first, `X = U2 U1⁻¹`.
+/// form, needs `Â` invertible) or the Cayley transform `(M + L)⁻¹(M − L)` of the symplectic
+/// pencil (needs no pencil eigenvalue at −1), whichever inverse is better conditioned;
+/// scaled; ordered real Schur form with the n stable eigenvalues first, `X = U2 U1⁻¹`;
+/// Newton (Hewer) refinement.
 ///
-/// **Numerical aspects**: as [`care_schur`]; in addition the accuracy degrades with
-/// `cond(Â)`.
+/// **Numerical aspects**: as [`care_schur`]; in addition the accuracy degrades with the
+/// condition of the inverted matrix (`Â` or `M + L`).
 ///
 /// # Errors
 /// As [`care_schur`] (with the unit circle as the boundary), plus
-/// [`RiccatiError::SingularA`] when `Â` is singular to working precision.
+/// [`RiccatiError::SingularA`] when both `Â` and `M + L` are singular to working precision.
 pub fn dare_schur(
     a: &Mat,
     b: &Mat,
@@ -534,10 +543,24 @@ pub fn dare_schur(
     r: &Mat,
     s: Option<&Mat>,
 ) -> Result<RiccatiSolution, RiccatiError> {
-    dare_schur_steps(a, b, q, r, s, NEWTON_STEPS)
+    dare_schur_steps(a, b, q, r, s, NEWTON_STEPS, DareRoute::Auto)
 }
 
-/// [`dare_schur`] with at most `newton_steps` refinement steps (0: the plain Schur method).
+/// Which matrix carries the stable subspace in the DARE (see [`dare_schur`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum DareRoute {
+    /// The better conditioned of the two.
+    Auto,
+    /// SB02MD's symplectic matrix (needs `Â` invertible).
+    #[cfg(test)]
+    Symplectic,
+    /// The Cayley transform of the symplectic pencil (needs `M + L` invertible).
+    #[cfg(test)]
+    Cayley,
+}
+
+/// [`dare_schur`] with at most `newton_steps` refinement steps (0: the plain Schur method)
+/// and a choice of route.
 fn dare_schur_steps(
     a: &Mat,
     b: &Mat,
@@ -545,6 +568,7 @@ fn dare_schur_steps(
     r: &Mat,
     s: Option<&Mat>,
     newton_steps: usize,
+    route: DareRoute,
 ) -> Result<RiccatiSolution, RiccatiError> {
     let (red, q, r, s) = reduce(a, b, q, r, s)?;
     let n = a.nrows();
@@ -552,18 +576,58 @@ fn dare_schur_steps(
     let g = &red.g * sigma;
     let q_hat = &red.q_hat * (1.0 / sigma);
     let (lu_at, rcond_a) = lu_rcond(&red.a_hat.transpose());
-    if n > 0 && rcond_a < EPS {
-        return Err(RiccatiError::SingularA { rcond: rcond_a });
-    }
-    // Â⁻ᵀ and Â⁻ᵀ Q̂.
-    let a_it = lu_at.try_inverse().ok_or(RiccatiError::SingularA { rcond: rcond_a })?;
-    let a_it_q = &a_it * &q_hat;
-    let mut z = Mat::zeros(2 * n, 2 * n);
-    z.view_mut((0, 0), (n, n)).copy_from(&(&red.a_hat + &g * &a_it_q));
-    z.view_mut((0, n), (n, n)).copy_from(&(-(&g * &a_it)));
-    z.view_mut((n, 0), (n, n)).copy_from(&(-&a_it_q));
-    z.view_mut((n, n), (n, n)).copy_from(&a_it);
-    let sub = stable_graph(&z, Region::InsideUnitDisk)?;
+    // The symplectic pencil (M, L) = ([Â 0; −Q̂ I], [I G; 0 Âᵀ]) and its Cayley transform
+    // C = (M + L)⁻¹(M − L), usable when M + L is invertible (no pencil eigenvalue at −1).
+    let mut m_pl = Mat::zeros(2 * n, 2 * n);
+    let mut m_mi = Mat::zeros(2 * n, 2 * n);
+    let id = Mat::identity(n, n);
+    m_pl.view_mut((0, 0), (n, n)).copy_from(&(&red.a_hat + &id));
+    m_pl.view_mut((0, n), (n, n)).copy_from(&g);
+    m_pl.view_mut((n, 0), (n, n)).copy_from(&(-&q_hat));
+    m_pl.view_mut((n, n), (n, n)).copy_from(&(&id + red.a_hat.transpose()));
+    m_mi.view_mut((0, 0), (n, n)).copy_from(&(&red.a_hat - &id));
+    m_mi.view_mut((0, n), (n, n)).copy_from(&(-&g));
+    m_mi.view_mut((n, 0), (n, n)).copy_from(&(-&q_hat));
+    m_mi.view_mut((n, n), (n, n)).copy_from(&(&id - red.a_hat.transpose()));
+    let (lu_pl, rcond_pl) = lu_rcond(&m_pl);
+    let symplectic = match route {
+        DareRoute::Auto => rcond_a >= rcond_pl,
+        #[cfg(test)]
+        DareRoute::Symplectic => true,
+        #[cfg(test)]
+        DareRoute::Cayley => false,
+    };
+    let sub = if n == 0 || symplectic {
+        if n > 0 && rcond_a < EPS {
+            return Err(RiccatiError::SingularA { rcond: rcond_a.max(rcond_pl) });
+        }
+        // SB02MD's symplectic matrix Z = [Â + G Â⁻ᵀ Q̂  −G Â⁻ᵀ; −Â⁻ᵀ Q̂  Â⁻ᵀ].
+        let a_it = lu_at.try_inverse().ok_or(RiccatiError::SingularA { rcond: rcond_a })?;
+        let a_it_q = &a_it * &q_hat;
+        let mut z = Mat::zeros(2 * n, 2 * n);
+        z.view_mut((0, 0), (n, n)).copy_from(&(&red.a_hat + &g * &a_it_q));
+        z.view_mut((0, n), (n, n)).copy_from(&(-(&g * &a_it)));
+        z.view_mut((n, 0), (n, n)).copy_from(&(-&a_it_q));
+        z.view_mut((n, n), (n, n)).copy_from(&a_it);
+        stable_graph(&z, Region::InsideUnitDisk)?
+    } else {
+        if rcond_pl < EPS {
+            return Err(RiccatiError::SingularA { rcond: rcond_a.max(rcond_pl) });
+        }
+        // |λ| < 1 ⇔ Re((λ − 1)/(λ + 1)) < 0: the same invariant subspace [I; X].
+        let c = lu_pl.solve(&m_mi).ok_or(RiccatiError::SingularA { rcond: rcond_pl })?;
+        stable_graph(&c, Region::OpenLeftHalfPlane).map_err(|e| match e {
+            RiccatiError::EigenvaluesOnBoundary { distance, threshold, .. } => {
+                RiccatiError::EigenvaluesOnBoundary {
+                    distance,
+                    threshold,
+                    matrix: "Cayley-transformed symplectic pencil",
+                    boundary: "imaginary axis (the unit circle before the transform)",
+                }
+            }
+            other => other,
+        })?
+    };
     let eval = |x: Mat| -> Option<Evaluated> {
         // K = (R + BᵀXB)⁻¹ (BᵀXA + Sᵀ); residual AᵀXA − X − (AᵀXB + S)K + Q.
         let btx = b.transpose() * &x;
@@ -810,6 +874,42 @@ mod tests {
         }
     }
 
+    /// Both DARE routes (symplectic matrix and Cayley-transformed pencil) reproduce the
+    /// scipy reference of `dare.json` to 1e-10, with and without Newton refinement.
+    #[test]
+    fn dare_routes_agree_on_reference() {
+        let inp = reference("dare.json");
+        let xref = mat(&reference("out_dare.json")["X"]);
+        let (a, b, q, r) = (mat(&inp["A"]), mat(&inp["B"]), mat(&inp["Q"]), mat(&inp["R"]));
+        for route in [DareRoute::Symplectic, DareRoute::Cayley] {
+            for steps in [0, NEWTON_STEPS] {
+                let sol = dare_schur_steps(&a, &b, &q, &r, None, steps, route).unwrap();
+                let e = rel(&sol.x, &xref);
+                assert!(e <= 1e-10, "{route:?}, {steps} steps: X error {e:.3e}");
+                assert!(sol.residual_rel <= 1e-12, "{route:?}: residual {:.3e}", sol.residual_rel);
+            }
+        }
+    }
+
+    /// A discrete plant with input delays (A singular: SB02MD's symplectic matrix cannot be
+    /// formed) is solved through the Cayley-transformed pencil.
+    #[test]
+    fn dare_with_singular_a() {
+        let mut rng = SplitMix64(23);
+        for &(n, m) in &[(4usize, 1usize), (20, 3), (50, 10)] {
+            let [mut a, b, q, r, s] = random_problem(&mut rng, n, m, 0.0, false);
+            // Two zero columns: a double eigenvalue at 0 (delay states).
+            a.column_mut(0).fill(0.0);
+            a.column_mut(n / 2).fill(0.0);
+            let a = a * 1.2;
+            let sol = dare_schur(&a, &b, &q, &r, Some(&s)).unwrap();
+            assert!(sol.residual_rel <= 1e-11, "n={n}: residual {:.3e}", sol.residual_rel);
+            assert!(sol.closed_loop_poles.iter().all(|l| l.norm() < 1.0));
+            let e = dare_schur_steps(&a, &b, &q, &r, Some(&s), 2, DareRoute::Symplectic);
+            assert!(matches!(e, Err(RiccatiError::SingularA { .. })), "{e:?}");
+        }
+    }
+
     fn is_no_stabilizing_solution(e: &RiccatiError) -> bool {
         matches!(
             e,
@@ -879,7 +979,9 @@ mod tests {
         let e = dare_schur(&a, &b, &qa, &r, None).unwrap_err();
         assert!(matches!(e, RiccatiError::NotSymmetric { name: "Q", .. }), "{e}");
         assert_eq!(crate::Error::from(e).exit_code(), 2);
-        let e = dare_schur(&Mat::zeros(2, 2), &b, &q, &r, None).unwrap_err();
+        // Â = diag(0, −1) singular and, with G = 0 and Q = 0, M + L = diag(1, 0, 1, 0) too.
+        let a_sing = Mat::from_row_slice(2, 2, &[0.0, 0.0, 0.0, -1.0]);
+        let e = dare_schur(&a_sing, &Mat::zeros(2, 1), &Mat::zeros(2, 2), &r, None).unwrap_err();
         assert!(matches!(e, RiccatiError::SingularA { .. }), "{e}");
         let e = hamiltonian_stabilizing_solution(&Mat::identity(3, 3)).unwrap_err();
         assert!(matches!(e, RiccatiError::DimensionMismatch { name: "H", .. }), "{e}");
@@ -943,7 +1045,7 @@ mod tests {
                 serde_json::from_value(out["closed_loop_eigs"]["im"].clone()).unwrap();
             for steps in [0, NEWTON_STEPS] {
                 let sol = if discrete {
-                    dare_schur_steps(&a, &b, &q, &r, s.as_ref(), steps)
+                    dare_schur_steps(&a, &b, &q, &r, s.as_ref(), steps, DareRoute::Auto)
                 } else {
                     care_schur_steps(&a, &b, &q, &r, s.as_ref(), steps)
                 }
@@ -966,7 +1068,7 @@ mod tests {
             let c2 = care_schur(&a, &b, &q, &r, Some(&s)).unwrap();
             let [a, b, q, r, s] = random_problem(&mut rng_d, n, m, 0.0, cross);
             let a = a * 1.2;
-            let d0 = dare_schur_steps(&a, &b, &q, &r, Some(&s), 0).unwrap();
+            let d0 = dare_schur_steps(&a, &b, &q, &r, Some(&s), 0, DareRoute::Auto).unwrap();
             let d2 = dare_schur(&a, &b, &q, &r, Some(&s)).unwrap();
             println!(
                 "n={n} m={m}: CARE residual {:.2e} -> {:.2e} (rcond {:.1e}, |X| {:.1e}); DARE {:.2e} -> {:.2e} (rcond {:.1e})",
