@@ -54,7 +54,7 @@ impl RealSchur {
     /// The eigenvalues read off the diagonal blocks of `t`, in their order on the diagonal
     /// (a complex pair as `re + i·im`, `re − i·im`, `im > 0`).
     pub fn eigenvalues(&self) -> Vec<Complex<f64>> {
-        schur_eigenvalues(&self.t)
+        quasi_triangular_eigenvalues(&self.t)
     }
 }
 
@@ -188,14 +188,29 @@ fn block_eigen_2x2(t: &Mat, k: usize) -> (Complex<f64>, Complex<f64>) {
     }
 }
 
-/// The eigenvalues of a quasi-upper-triangular matrix `T` (e.g. [`RealSchur::t`]) read off
-/// its 1 × 1 and 2 × 2 diagonal blocks, in diagonal order; a complex pair appears as
-/// `re + i·im`, `re − i·im` with `im > 0`.
+/// The eigenvalues of a square matrix, in the order of the diagonal of its real Schur form; a
+/// complex pair appears as `re + i·im`, `re − i·im` with `im > 0`.
 ///
-/// Entries below the first subdiagonal are ignored; for a non-square argument the leading
-/// square part is used. For a general matrix use [`eigenvalues`].
+/// A matrix that is already quasi-upper-triangular (e.g. [`RealSchur::t`]: zeros below the
+/// subdiagonal, no two consecutive nonzero subdiagonal entries) has its eigenvalues read off
+/// the 1 × 1 and 2 × 2 diagonal blocks (2 × 2 blocks via DLANV2) in O(n); any other matrix
+/// goes through [`real_schur`] first. This convenience form cannot fail: for a non-square
+/// matrix, non-finite entries or a QR iteration that does not converge it returns NaN
+/// values (as many as the smaller dimension) — use [`eigenvalues`] for a typed error.
 pub fn schur_eigenvalues(t: &Mat) -> Vec<Complex<f64>> {
     let n = t.nrows().min(t.ncols());
+    if t.nrows() == t.ncols() && check_quasi_triangular(t).is_ok() {
+        return quasi_triangular_eigenvalues(t);
+    }
+    match real_schur(t) {
+        Ok(s) => quasi_triangular_eigenvalues(&s.t),
+        Err(_) => vec![Complex::new(f64::NAN, f64::NAN); n],
+    }
+}
+
+/// Eigenvalues read off the diagonal blocks of a quasi-upper-triangular `t`.
+fn quasi_triangular_eigenvalues(t: &Mat) -> Vec<Complex<f64>> {
+    let n = t.nrows();
     let mut out = Vec::with_capacity(n);
     let mut k = 0;
     while k < n {
@@ -862,6 +877,22 @@ pub(crate) mod tests {
         let ev = s.eigenvalues();
         assert!(ev.iter().all(|l| l.re.abs() < 1e-15));
         assert_eq!(assert_reorder(&rot, |l| l.im > 2.0, "rotations"), 2);
+    }
+
+    #[test]
+    fn schur_eigenvalues_of_general_and_triangular_matrices() {
+        let a = Mat::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -6.0, -11.0, -6.0]);
+        // Companion of (s + 1)(s + 2)(s + 3).
+        let mut ev: Vec<f64> = schur_eigenvalues(&a).iter().map(|l| l.re).collect();
+        ev.sort_by(f64::total_cmp);
+        for (l, e) in ev.iter().zip([-3.0, -2.0, -1.0]) {
+            assert!((l - e).abs() < 1e-13, "{l} vs {e}");
+        }
+        let s = real_schur(&a).unwrap();
+        assert_eq!(schur_eigenvalues(&s.t), s.eigenvalues());
+        assert!(schur_eigenvalues(&Mat::from_element(2, 2, f64::NAN))
+            .iter()
+            .all(|l| l.re.is_nan()));
     }
 
     #[test]
