@@ -418,7 +418,7 @@ struct Subspace {
 }
 
 /// Ordered Schur form of the 2n × 2n matrix `m`, boundary test, and `Y = U2 U1⁻¹`.
-fn stable_graph(m: &Mat, region: Region) -> Result<Subspace, RiccatiError> {
+fn stable_graph(m: &Mat, region: Region, tol: f64) -> Result<Subspace, RiccatiError> {
     let n2 = m.nrows();
     let n = n2 / 2;
     let (matrix, boundary) = match region {
@@ -434,7 +434,7 @@ fn stable_graph(m: &Mat, region: Region) -> Result<Subspace, RiccatiError> {
             Region::InsideUnitDisk => (l.norm() - 1.0).abs(),
         })
         .fold(f64::INFINITY, f64::min);
-    let threshold = BOUNDARY_TOL * m.norm().max(1.0);
+    let threshold = tol * m.norm().max(1.0);
     if n > 0 && distance <= threshold {
         return Err(RiccatiError::EigenvaluesOnBoundary { distance, threshold, matrix, boundary });
     }
@@ -521,7 +521,7 @@ fn care_schur_steps(
     h.view_mut((0, n), (n, n)).copy_from(&(&red.g * -sigma));
     h.view_mut((n, 0), (n, n)).copy_from(&(&red.q_hat * (-1.0 / sigma)));
     h.view_mut((n, n), (n, n)).copy_from(&(-red.a_hat.transpose()));
-    let sub = stable_graph(&h, Region::OpenLeftHalfPlane)?;
+    let sub = stable_graph(&h, Region::OpenLeftHalfPlane, BOUNDARY_TOL)?;
     let lu_r = r.clone().lu();
     let eval = |x: Mat| -> Option<Evaluated> {
         // K = R⁻¹ (BᵀX + Sᵀ); residual AᵀX + XA − (XB + S)K + Q.
@@ -695,14 +695,14 @@ fn dare_schur_steps(
         z.view_mut((0, n), (n, n)).copy_from(&(-(&g * &a_it)));
         z.view_mut((n, 0), (n, n)).copy_from(&(-&a_it_q));
         z.view_mut((n, n), (n, n)).copy_from(&a_it);
-        stable_graph(&z, Region::InsideUnitDisk)?
+        stable_graph(&z, Region::InsideUnitDisk, BOUNDARY_TOL)?
     } else {
         if rcond_pl < EPS {
             return Err(RiccatiError::SingularA { rcond: rcond_a.max(rcond_pl) });
         }
         // |λ| < 1 ⇔ Re((λ − 1)/(λ + 1)) < 0: the same invariant subspace [I; X].
         let c = lu_pl.solve(&m_mi).ok_or(RiccatiError::SingularA { rcond: rcond_pl })?;
-        stable_graph(&c, Region::OpenLeftHalfPlane).map_err(|e| match e {
+        stable_graph(&c, Region::OpenLeftHalfPlane, BOUNDARY_TOL).map_err(|e| match e {
             RiccatiError::EigenvaluesOnBoundary { distance, threshold, .. } => {
                 RiccatiError::EigenvaluesOnBoundary {
                     distance,
@@ -767,6 +767,20 @@ fn dare_schur_steps(
 /// [`RiccatiError::EigenvaluesOnBoundary`], [`RiccatiError::StableSubspaceDimension`],
 /// [`RiccatiError::SingularU1`] when `H ∉ dom(Ric)`.
 pub fn hamiltonian_stabilizing_solution(h: &Mat) -> Result<HamiltonianSolution, RiccatiError> {
+    hamiltonian_stabilizing_solution_tol(h, BOUNDARY_TOL)
+}
+
+/// [`hamiltonian_stabilizing_solution`] with the relative boundary tolerance `tol` in place of
+/// [`BOUNDARY_TOL`]: an eigenvalue with `|Re λ| ≤ tol·max(1, ‖H_σ‖_F)` is reported as on the
+/// axis. A γ-iteration near γ_opt may want `tol ≈ sqrt(ε) ≈ 1e-8`, since eigenvalues that
+/// coalesce on the axis (a Jordan block) are computed off it by about `sqrt(ε)‖H‖`.
+///
+/// # Errors
+/// As [`hamiltonian_stabilizing_solution`].
+pub fn hamiltonian_stabilizing_solution_tol(
+    h: &Mat,
+    tol: f64,
+) -> Result<HamiltonianSolution, RiccatiError> {
     let n2 = h.nrows();
     let n = n2 / 2;
     if n2 % 2 != 0 || h.ncols() != n2 {
@@ -800,7 +814,7 @@ pub fn hamiltonian_stabilizing_solution(h: &Mat) -> Result<HamiltonianSolution, 
     hs.view_mut((0, n), (n, n)).copy_from(&(&bal.g * -sigma));
     hs.view_mut((n, 0), (n, n)).copy_from(&(&bal.q_hat * (-1.0 / sigma)));
     hs.view_mut((n, n), (n, n)).copy_from(&(-bal.a_hat.transpose()));
-    let sub = stable_graph(&hs, Region::OpenLeftHalfPlane)?;
+    let sub = stable_graph(&hs, Region::OpenLeftHalfPlane, tol)?;
     let eval = |x: Mat| -> Option<Evaluated> {
         // Residual AᵀX + XA − XGX + Q; closed loop A − GX.
         let atx = a.transpose() * &x;
@@ -1145,6 +1159,29 @@ mod tests {
         let h = hinf_hamiltonian(&mut SplitMix64(31), 6, 1e-3);
         let e = hamiltonian_stabilizing_solution(&h).unwrap_err();
         assert!(is_no_stabilizing_solution(&e), "{e}");
+    }
+
+    /// `H = [−1, 1 − δ²; −1, 1]` (A = −1, G = −(1 − δ²) indefinite, Q = 1) has eigenvalues
+    /// ±δ and `X = 1/(1 + δ)` (the root of `−2X + (1 − δ²)X² + 1 = 0` with `A − GX = −δ`).
+    #[test]
+    fn hamiltonian_near_and_on_the_axis() {
+        let h = |delta: f64| Mat::from_row_slice(2, 2, &[-1.0, 1.0 - delta * delta, -1.0, 1.0]);
+        let delta = 1e-4;
+        let sol = hamiltonian_stabilizing_solution(&h(delta)).unwrap();
+        // Eigenvalues ±δ of a nearly defective matrix: computed to ~ε/δ relative.
+        assert!((sol.min_abs_real_eig - delta).abs() <= 1e-10, "{}", sol.min_abs_real_eig);
+        let e = (sol.x[(0, 0)] - 1.0 / (1.0 + delta)).abs();
+        assert!(e <= 1e-10, "X error {e:.3e}");
+        // δ = 0: a Jordan block on the axis.
+        let e = hamiltonian_stabilizing_solution(&h(0.0)).unwrap_err();
+        assert!(matches!(e, RiccatiError::EigenvaluesOnBoundary { .. }), "{e}");
+        // δ = 1e-6 with a tolerance of 1e-5: reported as on the boundary, with the distance.
+        match hamiltonian_stabilizing_solution_tol(&h(1e-6), 1e-5).unwrap_err() {
+            RiccatiError::EigenvaluesOnBoundary { distance, threshold, .. } => {
+                assert!((distance - 1e-6).abs() <= 1e-8 && threshold >= 1e-5, "{distance}");
+            }
+            other => panic!("{other}"),
+        }
     }
 
     /// Run by hand (numbers for the report):
