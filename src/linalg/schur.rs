@@ -313,6 +313,38 @@ fn small_sylvester(t11: &Mat, t22: &Mat, c: &Mat) -> Mat {
     x
 }
 
+/// `M[j1..j1+k, cols] ← Wᵀ M[j1..j1+k, cols]` for the small orthogonal `W` (k × k), in place
+/// (the k entries of a column are contiguous in column-major storage).
+fn apply_left_transposed(m: &mut Mat, w: &Mat, j1: usize, cols: std::ops::Range<usize>) {
+    let k = w.nrows();
+    let mut buf = [0.0_f64; 4];
+    for j in cols {
+        let mut col = m.column_mut(j);
+        let c = &mut col.as_mut_slice()[j1..j1 + k];
+        for (i, b) in buf.iter_mut().enumerate().take(k) {
+            *b = (0..k).map(|r| w[(r, i)] * c[r]).sum();
+        }
+        c.copy_from_slice(&buf[..k]);
+    }
+}
+
+/// `M[0..rows, j1..j1+k] ← M[0..rows, j1..j1+k] W` for the small orthogonal `W`, in place.
+fn apply_right(m: &mut Mat, w: &Mat, j1: usize, rows: usize) {
+    let k = w.nrows();
+    let old = m.view((0, j1), (rows, k)).clone_owned();
+    for c in 0..k {
+        let mut dst = m.column_mut(j1 + c);
+        let dst = &mut dst.as_mut_slice()[..rows];
+        dst.fill(0.0);
+        for r in 0..k {
+            let f = w[(r, c)];
+            for (d, &o) in dst.iter_mut().zip(old.column(r).iter()) {
+                *d += o * f;
+            }
+        }
+    }
+}
+
 /// Swaps the adjacent diagonal blocks `T11` (n1 × n1, at row `j1`) and `T22` (n2 × n2) of `t`
 /// by an orthogonal similarity, updating `q` (cf. DLAEXC).
 fn swap_blocks(
@@ -409,12 +441,8 @@ fn swap_blocks(
         });
     }
     // Accept: apply W to the whole T and to Q.
-    let rows_right = t.view((j1, j1), (nd, n - j1)).clone_owned();
-    let left = w.transpose() * rows_right;
-    t.view_mut((j1, j1), (nd, n - j1)).copy_from(&left);
-    let cols_top = t.view((0, j1), (j1 + nd, nd)).clone_owned();
-    let right = cols_top * &w;
-    t.view_mut((0, j1), (j1 + nd, nd)).copy_from(&right);
+    apply_left_transposed(t, &w, j1, j1..n);
+    apply_right(t, &w, j1, j1 + nd);
     for jj in 0..n2 {
         for ii in n2..nd {
             t[(j1 + ii, j1 + jj)] = 0.0;
@@ -430,9 +458,7 @@ fn swap_blocks(
         t[(j1 + nd - 1, j1 + nd - 2)] = 0.0;
     }
     let nq = q.nrows();
-    let qcols = q.view((0, j1), (nq, nd)).clone_owned();
-    let qnew = qcols * &w;
-    q.view_mut((0, j1), (nq, nd)).copy_from(&qnew);
+    apply_right(q, &w, j1, nq);
     // Re-standardise the new 2 × 2 blocks.
     if n2 == 2 {
         francis::standardize_block(t, q, j1);
