@@ -746,6 +746,18 @@ pub(crate) mod tests {
             let a = rng.matrix(n, n);
             assert_reorder(&a, |l| l.re < 0.0, &format!("random n={n}"));
         }
+        // A 200 × 200 Hamiltonian [A −G; −Q −Aᵀ]: eigenvalues in ±λ pairs, the stable half
+        // interleaved with the unstable one (the Riccati use case, maximal number of swaps).
+        let h = 100;
+        let a = rng.matrix(h, h);
+        let b = rng.matrix(h, 10);
+        let c = rng.matrix(10, h);
+        let mut m = Mat::zeros(2 * h, 2 * h);
+        m.view_mut((0, 0), (h, h)).copy_from(&a);
+        m.view_mut((0, h), (h, h)).copy_from(&(-(&b * b.transpose())));
+        m.view_mut((h, 0), (h, h)).copy_from(&(-(c.transpose() * &c)));
+        m.view_mut((h, h), (h, h)).copy_from(&(-a.transpose()));
+        assert_eq!(assert_reorder(&m, |l| l.re < 0.0, "Hamiltonian n=200"), h);
     }
 
     #[test]
