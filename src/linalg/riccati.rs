@@ -1240,22 +1240,38 @@ mod tests {
     #[test]
     #[ignore]
     fn timing() {
+        // On-CPU time of this thread (Linux schedstat, ns): meaningful on a loaded machine,
+        // where wall-clock time includes waiting for a core.
+        fn cpu_ns() -> Option<f64> {
+            let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+            s.split_whitespace().next()?.parse().ok()
+        }
         for &n in &[20usize, 100] {
             let [a, b, q, r, _] = random_problem(&mut SplitMix64(99), n, n / 4, 0.3, false);
             let reps = if n <= 20 { 200 } else { 10 };
-            let t0 = std::time::Instant::now();
-            let mut res = 0.0;
-            for _ in 0..reps {
-                res = care_schur(&a, &b, &q, &r, None).unwrap().residual_rel;
+            for discrete in [false, true] {
+                let t0 = std::time::Instant::now();
+                let c0 = cpu_ns();
+                let mut res = 0.0;
+                for _ in 0..reps {
+                    res = if discrete {
+                        dare_schur(&a, &b, &q, &r, None)
+                    } else {
+                        care_schur(&a, &b, &q, &r, None)
+                    }
+                    .unwrap()
+                    .residual_rel;
+                }
+                let wall = t0.elapsed().as_secs_f64() / reps as f64 * 1e3;
+                let cpu = match (c0, cpu_ns()) {
+                    (Some(a), Some(b)) => (b - a) / reps as f64 * 1e-6,
+                    _ => f64::NAN,
+                };
+                let name = if discrete { "DARE" } else { "CARE" };
+                println!(
+                    "{name} n = {n}: {cpu:.3} ms CPU, {wall:.3} ms wall per call (residual {res:.2e})"
+                );
             }
-            let dt = t0.elapsed().as_secs_f64() / reps as f64;
-            println!("CARE n = {n}: {:.3} ms per call (residual {res:.2e})", dt * 1e3);
-            let t0 = std::time::Instant::now();
-            for _ in 0..reps {
-                res = dare_schur(&a, &b, &q, &r, None).unwrap().residual_rel;
-            }
-            let dt = t0.elapsed().as_secs_f64() / reps as f64;
-            println!("DARE n = {n}: {:.3} ms per call (residual {res:.2e})", dt * 1e3);
         }
     }
 }
