@@ -1,0 +1,422 @@
+//! Schur balanced truncation (Safonov–Chiang) by the balancing-free square-root method,
+//! with the unstable part kept exactly (cf. SLICOT AB09AD with JOB = 'N', and AB09MD for
+//! unstable systems).
+//!
+//! # Purpose
+//! Given G = (A, B, C, D) with n states, n₊ of them unstable, and an order r with
+//! n₊ ≤ r ≤ n, computes G_r with r states: the n₊ unstable states of G unchanged and the
+//! stable part G₋ (n₋ = n − n₊ states) reduced to r₋ = r − n₊ states, so that
+//! `‖G − G_r‖∞ = ‖G₋ − G₋,r‖∞ ≤ 2 Σ_{i>r₋} σᵢ(G₋)`, σ the Hankel singular values of G₋.
+//! Continuous and discrete time.
+//!
+//! # Method
+//! 1. Additive decomposition `G = G₋ + G₊` ([`stable_unstable`]: ordered Schur form and a
+//!    block-diagonalising Sylvester equation).
+//! 2. Gramian factors of G₋, `P = Sᵀ S`, `Q = Rᵀ R` (Hammarling), and the SVD
+//!    `R Sᵀ = U Σ Vᵀ` ([`hankel_svd`]).
+//! 3. Balancing-free projection: orthonormal bases `Qx` of `Sᵀ V₁` and `Qy` of `Rᵀ U₁`
+//!    (V₁, U₁ the first r₋ singular vectors), `T_l = (Qyᵀ Qx)⁻¹ Qyᵀ`, `T_r = Qx`, and
+//!    `G₋,r = (T_l A₋ T_r, T_l B₋, C₋ T_r, D)`: the same transfer function as the
+//!    truncated balanced realisation, computed without the ill-conditioned balancing
+//!    transformation (Safonov–Chiang's Schur method in Varga's square-root form).
+//! 4. `G_r = G₋,r + G₊` (block-diagonal state matrix).
+//!
+//! If σ_{r₋} ≤ n₋ ε σ₁ (G₋ is not minimal to working precision) the order is lowered to the
+//! number of σ above that level and a warning says so, as AB09AD does.
+//!
+//! # References
+//! - M. G. Safonov, R. Y. Chiang, "A Schur method for balanced-truncation model reduction",
+//!   IEEE Trans. Autom. Control 34(7), 1989, pp. 729–733.
+//! - A. Varga, "Balancing-free square-root algorithm for computing singular perturbation
+//!   approximations", Proc. 30th IEEE CDC, Brighton, 1991, pp. 1062–1065.
+//! - K. Glover, "All optimal Hankel-norm approximations of linear multivariable systems and
+//!   their L∞-error bounds", Int. J. Control 39(6), 1984, pp. 1115–1193 (the bound, Thm 9.7).
+//!
+//! # Numerical aspects
+//! About 100 n³ flops. The conditioning figures are the ratio σ₁ / σ_{r₋} (of the
+//! projection) and ‖X‖_F of the decomposition.
+//!
+//! # Errors
+//! [`ReduceError::OrderZero`], [`ReduceError::OrderTooLarge`],
+//! [`ReduceError::OrderBelowUnstable`] for an order that does not fit (bad input);
+//! numerical breakdowns of the decomposition, the Gramians or the projection otherwise.
+
+use crate::error::{Error, InputError};
+use crate::linalg::{Mat, EPS};
+use crate::lti::gram::{hankel_svd, GramError};
+use crate::lti::StateSpace;
+use crate::reduce::separate::{stable_unstable, SeparateError};
+
+/// The result of a reduction.
+#[derive(Debug, Clone)]
+pub struct Reduction {
+    /// The reduced system (same inputs, outputs, time base and D).
+    pub sys: StateSpace,
+    /// Hankel singular values of the stable part, descending.
+    pub hankel_singular_values: Vec<f64>,
+    /// `2 Σ` of the discarded Hankel singular values: a bound on `‖G − G_r‖∞`.
+    pub error_bound: f64,
+    /// States of the original system.
+    pub order_from: usize,
+    /// States of the reduced system (unstable ones included).
+    pub order: usize,
+    /// Unstable states, kept exactly.
+    pub unstable_states: usize,
+    /// ‖X‖_F of the stable/unstable decomposition (0 without unstable states).
+    pub separation_x_norm: f64,
+    /// Warnings (e.g. an order lowered because the system is not minimal).
+    pub warnings: Vec<String>,
+}
+
+/// Errors of the reduction.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReduceError {
+    /// Order 0 requested.
+    #[error("expected an order ≥ 1, found 0")]
+    OrderZero,
+    /// More states requested than the system has.
+    #[error("expected an order ≤ {states} (the system's states), found {order}")]
+    OrderTooLarge {
+        /// The requested order.
+        order: usize,
+        /// States of the system.
+        states: usize,
+    },
+    /// Fewer states requested than there are unstable poles (they are all kept).
+    #[error(
+        "expected an order ≥ {unstable} (the system's unstable poles, which are kept), found \
+         {order}"
+    )]
+    OrderBelowUnstable {
+        /// The requested order.
+        order: usize,
+        /// Unstable poles of the system.
+        unstable: usize,
+    },
+    /// The stable/unstable separation failed.
+    #[error("{0}")]
+    Separate(#[from] SeparateError),
+    /// The Gramians of the stable part failed.
+    #[error("{0}")]
+    Gram(#[from] GramError),
+    /// The projection `Qyᵀ Qx` is singular.
+    #[error("balanced truncation: the projection is singular (reciprocal condition {rcond:.3e})")]
+    SingularProjection {
+        /// Estimate of its reciprocal condition number.
+        rcond: f64,
+    },
+}
+
+impl From<ReduceError> for Error {
+    fn from(e: ReduceError) -> Self {
+        match e {
+            ReduceError::OrderZero
+            | ReduceError::OrderTooLarge { .. }
+            | ReduceError::OrderBelowUnstable { .. } => {
+                Error::Input(InputError::new(e.to_string()).field("--order"))
+            }
+            other => Error::Numerical(other.to_string()),
+        }
+    }
+}
+
+/// Reduces `sys` to `order` states by Schur balanced truncation, keeping its unstable part;
+/// cf. AB09AD (JOB = 'N') / AB09MD. See the module documentation.
+pub fn balred_schur(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceError> {
+    let n = sys.nstates();
+    if order == 0 {
+        return Err(ReduceError::OrderZero);
+    }
+    if order > n {
+        return Err(ReduceError::OrderTooLarge { order, states: n });
+    }
+    let dec = stable_unstable(sys)?;
+    let nu = dec.unstable.nstates();
+    if order < nu {
+        return Err(ReduceError::OrderBelowUnstable { order, unstable: nu });
+    }
+    let ns = dec.stable.nstates();
+    let mut warnings = Vec::new();
+    let (stable_r, hsv, error_bound) = if ns == 0 {
+        (dec.stable.clone(), vec![], 0.0)
+    } else {
+        let h = hankel_svd(&dec.stable)?;
+        let tol = ns as f64 * EPS * h.sigma[0];
+        let minimal = h.sigma.iter().filter(|s| **s > tol).count();
+        let mut r = order - nu;
+        if r > minimal {
+            warnings.push(format!(
+                "order lowered from {order} to {}: the stable part has only {minimal} Hankel \
+                 singular values above n·ε·σ₁ = {tol:.3e} (it is not minimal)",
+                minimal + nu
+            ));
+            r = minimal;
+        }
+        let bound = 2.0 * h.sigma[r..].iter().sum::<f64>();
+        let reduced = if r == ns { dec.stable.clone() } else { project(&dec.stable, &h, r)? };
+        (reduced, h.sigma, bound)
+    };
+    let reduced = if nu == 0 { stable_r } else { block_sum(&stable_r, &dec.unstable) };
+    Ok(Reduction {
+        order: reduced.nstates(),
+        sys: reduced,
+        hankel_singular_values: hsv,
+        error_bound,
+        order_from: n,
+        unstable_states: nu,
+        separation_x_norm: dec.x_norm,
+        warnings,
+    })
+}
+
+/// Step 3: the balancing-free square-root projection onto r states.
+fn project(
+    g: &StateSpace,
+    h: &crate::lti::gram::HankelSvd,
+    r: usize,
+) -> Result<StateSpace, ReduceError> {
+    if r == 0 {
+        let (p, m) = g.d.shape();
+        return Ok(StateSpace::new(
+            Mat::zeros(0, 0),
+            Mat::zeros(0, m),
+            Mat::zeros(p, 0),
+            g.d.clone(),
+            g.time,
+        )
+        .expect("a static gain is valid"));
+    }
+    let qx = (h.s.transpose() * h.v.columns(0, r)).qr().q();
+    let qy = (h.r.transpose() * h.u.columns(0, r)).qr().q();
+    let m = qy.transpose() * &qx;
+    let svals = m.singular_values();
+    let (smax, smin) =
+        svals.iter().fold((0.0f64, f64::INFINITY), |(a, b), s| (a.max(*s), b.min(*s)));
+    let rcond = if smax > 0.0 { smin / smax } else { 0.0 };
+    if rcond.is_nan() || rcond <= EPS {
+        return Err(ReduceError::SingularProjection { rcond });
+    }
+    let lu = m.lu();
+    let tl = lu.solve(&qy.transpose()).ok_or(ReduceError::SingularProjection { rcond })?;
+    let ar = &tl * &g.a * &qx;
+    let br = &tl * &g.b;
+    let cr = &g.c * &qx;
+    StateSpace::new(ar, br, cr, g.d.clone(), g.time)
+        .map_err(|_| ReduceError::SingularProjection { rcond })
+}
+
+/// `g1 + g2` with block-diagonal state matrix; g2's feed-through is taken as zero.
+fn block_sum(g1: &StateSpace, g2: &StateSpace) -> StateSpace {
+    let (n1, n2) = (g1.nstates(), g2.nstates());
+    let n = n1 + n2;
+    let mut a = Mat::zeros(n, n);
+    a.view_mut((0, 0), (n1, n1)).copy_from(&g1.a);
+    a.view_mut((n1, n1), (n2, n2)).copy_from(&g2.a);
+    let mut b = Mat::zeros(n, g1.ninputs());
+    b.rows_mut(0, n1).copy_from(&g1.b);
+    b.rows_mut(n1, n2).copy_from(&g2.b);
+    let mut c = Mat::zeros(g1.noutputs(), n);
+    c.columns_mut(0, n1).copy_from(&g1.c);
+    c.columns_mut(n1, n2).copy_from(&g2.c);
+    StateSpace::new(a, b, c, g1.d.clone(), g1.time).expect("blocks of valid systems")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::lyapunov::complex_schur;
+    use crate::linalg::sylvester::tests::Rng;
+    use crate::lti::TimeBase;
+    use nalgebra::{Complex, DMatrix};
+
+    type C64 = Complex<f64>;
+
+    fn c_rand20() -> (StateSpace, serde_json::Value) {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference/c_rand20/");
+        let read = |f: &str| -> serde_json::Value {
+            serde_json::from_str(&std::fs::read_to_string(format!("{dir}{f}")).unwrap()).unwrap()
+        };
+        let v = read("sys.json");
+        let m = |k: &str| {
+            let rows = v[k].as_array().unwrap();
+            let cols = rows[0].as_array().unwrap().len();
+            Mat::from_fn(rows.len(), cols, |i, j| rows[i][j].as_f64().unwrap())
+        };
+        let sys = StateSpace::new(m("A"), m("B"), m("C"), m("D"), TimeBase::Continuous).unwrap();
+        (sys, read("out_balred8.json"))
+    }
+
+    /// σ_max of G(s) − G_r(s) at s = jω (continuous) or z = e^{jωT} (discrete), by a complex
+    /// LU solve per point.
+    fn error_gain(g: &StateSpace, gr: &StateSpace, omega: f64) -> f64 {
+        let resp = |s: &StateSpace| -> DMatrix<C64> {
+            let n = s.nstates();
+            let x = match s.time {
+                TimeBase::Continuous => C64::new(0.0, omega),
+                TimeBase::Discrete { dt } => C64::from_polar(1.0, omega * dt),
+            };
+            let m = DMatrix::<C64>::identity(n, n) * x - s.a.map(C64::from);
+            let sol = m.lu().solve(&s.b.map(C64::from)).unwrap();
+            s.c.map(C64::from) * sol + s.d.map(C64::from)
+        };
+        let e = resp(g) - resp(gr);
+        e.singular_values()[0]
+    }
+
+    /// ‖G − G_r‖∞ by a dense logarithmic grid (4000 points over 12 decades, or up to the
+    /// Nyquist frequency) and golden-section refinement around the five largest local maxima
+    /// to 1e-12 relative in ω. A check for the tests, independent of the norms module.
+    fn hinf_error_on_grid(g: &StateSpace, gr: &StateSpace) -> (f64, f64) {
+        let (lo, hi) = match g.time {
+            TimeBase::Continuous => (-6.0, 6.0),
+            TimeBase::Discrete { dt } => (-6.0, (std::f64::consts::PI / dt).log10()),
+        };
+        let npts = 4000;
+        let w: Vec<f64> =
+            (0..npts).map(|i| 10f64.powf(lo + (hi - lo) * i as f64 / (npts - 1) as f64)).collect();
+        let f: Vec<f64> = w.iter().map(|&x| error_gain(g, gr, x)).collect();
+        let mut peaks: Vec<usize> =
+            (1..npts - 1).filter(|&i| f[i] >= f[i - 1] && f[i] >= f[i + 1]).collect();
+        peaks.sort_by(|&i, &j| f[j].total_cmp(&f[i]));
+        let mut best = (f[0].max(f[npts - 1]), if f[0] > f[npts - 1] { w[0] } else { w[npts - 1] });
+        for &i in peaks.iter().take(5) {
+            let (mut a, mut b) = (w[i - 1].ln(), w[i + 1].ln());
+            let gr_ = 0.5 * (5f64.sqrt() - 1.0);
+            while b - a > 1e-12 {
+                let (c, d) = (b - gr_ * (b - a), a + gr_ * (b - a));
+                if error_gain(g, gr, c.exp()) > error_gain(g, gr, d.exp()) {
+                    b = d;
+                } else {
+                    a = c;
+                }
+            }
+            let x = (0.5 * (a + b)).exp();
+            let v = error_gain(g, gr, x);
+            if v > best.0 {
+                best = (v, x);
+            }
+        }
+        best
+    }
+
+    fn eigenvalues(a: &Mat) -> Vec<C64> {
+        let (t, _) = complex_schur(a).unwrap();
+        (0..a.nrows()).map(|i| t[(i, i)]).collect()
+    }
+
+    #[test]
+    fn c_rand20_to_order_8_matches_slicot_ab09ad() {
+        let (sys, reference) = c_rand20();
+        let red = balred_schur(&sys, 8).unwrap();
+        assert_eq!((red.order_from, red.order, red.unstable_states), (20, 8, 0));
+        assert!(red.warnings.is_empty(), "{:?}", red.warnings);
+        // Bound: 2 Σ discarded σ from AB09AD's hsv, `error_bound_2sum` = 0.1822401973093883.
+        let bound_ref = reference["error_bound_2sum"].as_f64().unwrap();
+        assert!((red.error_bound - bound_ref).abs() <= 1e-7 * bound_ref, "{}", red.error_bound);
+        // Actual error: AB13DD on G − G8, `hinf_error` = 0.05181209561080809 at 0.165774 rad/s.
+        let err_ref = reference["hinf_error"].as_f64().unwrap();
+        let (err, peak) = hinf_error_on_grid(&sys, &red.sys);
+        assert!((err - err_ref).abs() <= 1e-5 * err_ref, "‖G − G8‖∞ = {err} at {peak} rad/s");
+        assert!(err <= red.error_bound);
+        for (h, e) in red.hankel_singular_values.iter().zip(reference["hsv"].as_array().unwrap()) {
+            let e = e.as_f64().unwrap();
+            if e >= 1e-4 {
+                assert!((h - e).abs() <= 1e-9 * e, "{h} vs {e}");
+            }
+        }
+    }
+
+    /// 3 unstable poles (0.5, 0.2 ± 1.1i) and 10 stable ones, mixed by a random similarity.
+    fn unstable_3_plus_10(time: TimeBase) -> StateSpace {
+        let mut rng = Rng(99);
+        let n = 13;
+        let mut d = Mat::zeros(n, n);
+        let (pr, pc) = match time {
+            TimeBase::Continuous => ((0.5, 0.0), (0.2, 1.1)),
+            TimeBase::Discrete { .. } => ((1.3, 0.0), (0.9, 0.7)),
+        };
+        d[(0, 0)] = pr.0;
+        d[(1, 1)] = pc.0;
+        d[(2, 2)] = pc.0;
+        d[(1, 2)] = pc.1;
+        d[(2, 1)] = -pc.1;
+        for i in 3..n {
+            d[(i, i)] = match time {
+                TimeBase::Continuous => -0.3 * (i as f64 - 1.0).powf(1.5),
+                TimeBase::Discrete { .. } => 0.9 - 0.08 * (i - 3) as f64,
+            };
+        }
+        let v = rng.mat(n, n) + Mat::identity(n, n) * 3.0;
+        let a = &v * d * v.try_inverse().unwrap();
+        StateSpace::new(a, rng.mat(n, 2), rng.mat(2, n), rng.mat(2, 2), time).unwrap()
+    }
+
+    #[test]
+    fn unstable_poles_are_kept_exactly() {
+        for time in [TimeBase::Continuous, TimeBase::Discrete { dt: 0.1 }] {
+            let sys = unstable_3_plus_10(time);
+            let red = balred_schur(&sys, 6).unwrap();
+            assert_eq!((red.order, red.unstable_states), (6, 3));
+            let unstable = |l: &C64| match time {
+                TimeBase::Continuous => l.re > 0.0,
+                TimeBase::Discrete { .. } => l.norm() > 1.0,
+            };
+            let mut full: Vec<C64> = eigenvalues(&sys.a).into_iter().filter(unstable).collect();
+            let mut kept: Vec<C64> = eigenvalues(&red.sys.a).into_iter().filter(unstable).collect();
+            assert_eq!(kept.len(), 3, "{time:?}");
+            let key = |l: &C64| (l.re, l.im);
+            full.sort_by(|a, b| key(a).partial_cmp(&key(b)).unwrap());
+            kept.sort_by(|a, b| key(a).partial_cmp(&key(b)).unwrap());
+            for (f, k) in full.iter().zip(&kept) {
+                // Orthogonal similarity of a Schur block: equal to a few ε relative.
+                assert!((f - k).norm() <= 1e-12 * f.norm(), "{time:?}: {f} vs {k}");
+            }
+            // The stable part obeys its bound: ‖G − G_r‖∞ ≤ 2 Σ discarded σ.
+            let (err, _) = hinf_error_on_grid(&sys, &red.sys);
+            assert!(err <= red.error_bound * (1.0 + 1e-9), "{time:?}: {err} > {}", red.error_bound);
+            assert!(err >= red.hankel_singular_values[3] * (1.0 - 1e-6), "lower bound σ_{{r+1}}");
+        }
+    }
+
+    #[test]
+    fn discrete_stable_reduction_obeys_the_bound() {
+        let mut rng = Rng(5);
+        let n = 16;
+        let a0 = rng.mat(n, n);
+        let (t, _) = complex_schur(&a0).unwrap();
+        let rho = (0..n).map(|i| t[(i, i)].norm()).fold(0.0, f64::max);
+        let sys = StateSpace::new(
+            a0 * (0.97 / rho),
+            rng.mat(n, 1),
+            rng.mat(1, n),
+            Mat::zeros(1, 1),
+            TimeBase::Discrete { dt: 0.01 },
+        )
+        .unwrap();
+        let red = balred_schur(&sys, 5).unwrap();
+        let (err, _) = hinf_error_on_grid(&sys, &red.sys);
+        assert!(err <= red.error_bound * (1.0 + 1e-9), "{err} > {}", red.error_bound);
+        assert!(err >= red.hankel_singular_values[5] * (1.0 - 1e-6));
+        // Keeping every state is exact.
+        let same = balred_schur(&sys, n).unwrap();
+        assert_eq!(same.error_bound, 0.0);
+        assert!(hinf_error_on_grid(&sys, &same.sys).0 <= 1e-10);
+    }
+
+    #[test]
+    fn orders_that_do_not_fit_are_typed_errors() {
+        let sys = unstable_3_plus_10(TimeBase::Continuous);
+        assert_eq!(balred_schur(&sys, 0).unwrap_err(), ReduceError::OrderZero);
+        assert_eq!(
+            balred_schur(&sys, 14).unwrap_err(),
+            ReduceError::OrderTooLarge { order: 14, states: 13 }
+        );
+        assert_eq!(
+            balred_schur(&sys, 2).unwrap_err(),
+            ReduceError::OrderBelowUnstable { order: 2, unstable: 3 }
+        );
+        let e = Error::from(balred_schur(&sys, 2).unwrap_err());
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("--order"), "{e}");
+    }
+}
