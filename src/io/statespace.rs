@@ -50,12 +50,29 @@ pub struct StateSpaceWire {
     /// Optional output names.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub outputs: Option<Vec<String>>,
+    /// Present when the system was written by `xytable reduce`: what the reduction did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reduction: Option<ReductionWire>,
     /// Where it came from (optional on read: hand-written files have none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub provenance: Option<Provenance>,
     /// Warnings recorded by the stage that wrote it.
     #[serde(default)]
     pub warnings: Vec<String>,
+}
+
+/// The optional `reduction` object of a reduced system (`xytable reduce`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReductionWire {
+    /// Hankel singular values of the stable part of the original system, descending.
+    pub hankel_singular_values: Vec<f64>,
+    /// `2 Σ` of the discarded Hankel singular values, a bound on `‖G − G_r‖∞`.
+    pub error_bound: f64,
+    /// States of the original system.
+    pub order_from: usize,
+    /// States of the reduced system (unstable ones included).
+    pub order: usize,
 }
 
 /// The `generalized_plant` artifact: a `statespace` plus the partition.
@@ -204,6 +221,7 @@ impl StateSpaceWire {
             d: matrix_to_rows(&sys.d),
             inputs: None,
             outputs: None,
+            reduction: None,
             provenance,
             warnings,
         }
