@@ -30,7 +30,11 @@ pub struct Cli {
 
 /// The subcommands, one per stage of the loop plus utilities.
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Poles, stability, H∞ norm and peak frequency, H2 norm and Hankel singular values of
+    /// a `statespace` artifact.
+    Analyze(analyze::AnalyzeArgs),
+}
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
 /// whether stderr is a terminal (for progress bars).
@@ -78,6 +82,7 @@ pub fn main() -> i32 {
 
 /// Dispatches to the subcommand.
 pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
-    let _ = ctx;
-    match command {}
+    match command {
+        Command::Analyze(args) => analyze::run(&args, ctx),
+    }
 }

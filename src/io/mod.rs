@@ -4,8 +4,10 @@
 //! the file) are separate from domain types (what the algorithms use) and convert with
 //! validation, so that a bad file is reported with its file name, field path and value.
 
+pub mod analysis;
 pub mod artifact;
 pub mod statespace;
+pub mod svg;
 pub mod timeseries;
 
 pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenance};
