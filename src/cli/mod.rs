@@ -33,6 +33,9 @@ pub struct Cli {
 pub enum Command {
     /// Reduce a system by Schur balanced truncation (unstable part kept exactly).
     Reduce(reduce::ReduceArgs),
+    /// Poles, stability, H∞ norm and peak frequency, H2 norm and Hankel singular values of
+    /// a `statespace` artifact.
+    Analyze(analyze::AnalyzeArgs),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -83,5 +86,6 @@ pub fn main() -> i32 {
 pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
     match command {
         Command::Reduce(args) => reduce::run(&args, ctx),
+        Command::Analyze(args) => analyze::run(&args, ctx),
     }
 }

@@ -2,4 +2,6 @@
 //! temporary directory and reads back what it writes (one module per subcommand).
 
 mod reduce;
+mod analyze;
+mod schemas;
 mod support;
