@@ -9,3 +9,4 @@ pub mod statespace;
 pub mod timeseries;
 
 pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenance};
+pub mod plant;

@@ -1,0 +1,474 @@
+//! The `plant` artifact: every number of the simulated XY-table (plant-model.md), strictly
+//! read and validated into [`crate::sim::plant::Plant`].
+//!
+//! Every value is checked (masses, stiffnesses and limits positive, ratios in range), and an
+//! error names the file and the field path, e.g. `xytable.json: .x.m_motor_kg: expected a
+//! positive mass in kg, found 0`.
+
+use crate::error::{Error, InputError, Result};
+use crate::io::artifact::{read_artifact, Provenance};
+use crate::sim::plant::{
+    FirstLoop, IdentSignal, IntegratorSettings, PdAxis, Plant, Sensor, SignalSettings, TestSignals,
+    XAxis, YAxis, YVar,
+};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Schema versions of `plant` this build reads.
+pub const PLANT_VERSIONS: &[u32] = &[1];
+
+/// x axis on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct XAxisWire {
+    pub m_motor_kg: f64,
+    pub m_shaft_left_kg: f64,
+    pub m_slide1_kg: f64,
+    pub m_slide2_kg: f64,
+    pub m_beam_kg: f64,
+    pub m_end_effector_kg: f64,
+    pub beam_length_m: f64,
+    pub damping_ratio: f64,
+    pub damping_mass_torsion_kg: f64,
+    pub damping_mass_belt_left_kg: f64,
+    pub damping_mass_belt_right_kg: f64,
+    /// `null` = stiff belts (three-body model).
+    pub k_belt_n_per_m: Option<f64>,
+    pub friction_mean_n: [f64; 2],
+    pub friction_ripple: f64,
+    pub friction_ripple_period_m: f64,
+    pub force_limit_n: f64,
+}
+
+/// y axis on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct YAxisWire {
+    pub m_pulley_kg: f64,
+    pub m_end_effector_kg: f64,
+    pub k_belt_n_per_m: f64,
+    pub damping_ratio: f64,
+    pub friction_mean_n: f64,
+    pub friction_ripple: f64,
+    pub friction_ripple_period_m: f64,
+    pub force_limit_n: f64,
+    pub range_m: f64,
+}
+
+/// Sensor on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct SensorWire {
+    pub quantisation_m: f64,
+    pub quantise: bool,
+    pub latency_samples: usize,
+    pub noise_std_m: f64,
+    pub noise: bool,
+}
+
+/// One first-loop axis on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct PdAxisWire {
+    pub mass_kg: f64,
+    pub omega0_rad_s: f64,
+    pub beta: f64,
+    pub friction_compensation_n: f64,
+}
+
+/// First loop on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct FirstLoopWire {
+    pub x: PdAxisWire,
+    pub y: PdAxisWire,
+}
+
+/// Integrator settings on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct IntegratorWire {
+    pub max_omega_h: f64,
+    pub min_substeps: usize,
+}
+
+/// Identification signal on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct IdentSignalWire {
+    pub duration_s: f64,
+    pub block_part_s: f64,
+    pub block_amplitude_m_per_s: f64,
+    pub block_clock_s: f64,
+    pub omega_c_rad_s: f64,
+    pub sweep_from_rad_s: f64,
+    pub sweep_to_rad_s: f64,
+    pub sweep_amplitude_m: f64,
+    pub sweep_accel_max_m_s2: f64,
+    pub fade_s: f64,
+}
+
+/// Test signals on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct TestSignalsWire {
+    pub duration_s: f64,
+    pub ramp_s: f64,
+    pub sine_amplitude_m: f64,
+    pub sine_omega_rad_s: f64,
+    pub sweep_from_rad_s: f64,
+    pub sweep_to_rad_s: f64,
+    pub sweep_amplitude_m: f64,
+    pub sweep_accel_max_m_s2: f64,
+    pub y_delay_s: f64,
+}
+
+/// The y "var" motion on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct YVarWire {
+    pub amplitude_m: f64,
+    pub omega_rad_s: f64,
+}
+
+/// Signals on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct SignalsWire {
+    pub ident_x: IdentSignalWire,
+    pub ident_y: IdentSignalWire,
+    pub test: TestSignalsWire,
+    pub y_var: YVarWire,
+}
+
+/// The `plant` artifact as it is in the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantWire {
+    /// Always `"plant"`.
+    pub kind: String,
+    /// Schema version, 1.
+    pub schema_version: u32,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Sample period T (s).
+    pub sample_time_s: f64,
+    /// The springs of Table 5.1 in kN/m, numbered 1, 2, … in this order.
+    pub springs_kn_per_m: Vec<f64>,
+    /// Coulomb friction on or off.
+    pub friction: bool,
+    /// x axis.
+    pub x: XAxisWire,
+    /// y axis.
+    pub y: YAxisWire,
+    /// Camera.
+    pub sensor: SensorWire,
+    /// First-loop controller.
+    pub first_loop: FirstLoopWire,
+    /// Integration step choice.
+    pub integrator: IntegratorWire,
+    /// Reference signals.
+    pub signals: SignalsWire,
+    /// Where it came from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
+    /// Warnings.
+    #[serde(default)]
+    pub warnings: Vec<String>,
+}
+
+/// Checks `v` against a predicate, naming the field and the expectation.
+fn check(field: &str, v: f64, ok: bool, expected: &str) -> Result<f64, InputError> {
+    if v.is_finite() && ok {
+        Ok(v)
+    } else {
+        Err(InputError::new(format!("expected {expected}, found {v}")).field(field.to_string()))
+    }
+}
+
+fn positive(field: &str, v: f64, what: &str) -> Result<f64, InputError> {
+    check(field, v, v > 0.0, &format!("a positive {what}"))
+}
+
+fn nonneg(field: &str, v: f64, what: &str) -> Result<f64, InputError> {
+    check(field, v, v >= 0.0, &format!("a non-negative {what}"))
+}
+
+fn fraction(field: &str, v: f64) -> Result<f64, InputError> {
+    check(field, v, (0.0..1.0).contains(&v), "a fraction in [0, 1)")
+}
+
+impl XAxisWire {
+    fn to_domain(&self) -> Result<XAxis, InputError> {
+        let f = |name: &str| format!(".x.{name}");
+        let mass = |name: &str, v: f64| positive(&f(name), v, "mass in kg");
+        Ok(XAxis {
+            m_motor_kg: mass("m_motor_kg", self.m_motor_kg)?,
+            m_shaft_left_kg: mass("m_shaft_left_kg", self.m_shaft_left_kg)?,
+            m_slide1_kg: mass("m_slide1_kg", self.m_slide1_kg)?,
+            m_slide2_kg: mass("m_slide2_kg", self.m_slide2_kg)?,
+            m_beam_kg: mass("m_beam_kg", self.m_beam_kg)?,
+            m_end_effector_kg: mass("m_end_effector_kg", self.m_end_effector_kg)?,
+            beam_length_m: positive(&f("beam_length_m"), self.beam_length_m, "length in m")?,
+            damping_ratio: nonneg(&f("damping_ratio"), self.damping_ratio, "damping ratio")?,
+            damping_mass_torsion_kg: mass("damping_mass_torsion_kg", self.damping_mass_torsion_kg)?,
+            damping_mass_belt_left_kg: mass(
+                "damping_mass_belt_left_kg",
+                self.damping_mass_belt_left_kg,
+            )?,
+            damping_mass_belt_right_kg: mass(
+                "damping_mass_belt_right_kg",
+                self.damping_mass_belt_right_kg,
+            )?,
+            k_belt_n_per_m: match self.k_belt_n_per_m {
+                Some(k) => Some(positive(&f("k_belt_n_per_m"), k, "stiffness in N/m or null")?),
+                None => None,
+            },
+            friction_mean_n: [
+                nonneg(".x.friction_mean_n[0]", self.friction_mean_n[0], "force in N")?,
+                nonneg(".x.friction_mean_n[1]", self.friction_mean_n[1], "force in N")?,
+            ],
+            friction_ripple: fraction(&f("friction_ripple"), self.friction_ripple)?,
+            friction_ripple_period_m: positive(
+                &f("friction_ripple_period_m"),
+                self.friction_ripple_period_m,
+                "length in m",
+            )?,
+            force_limit_n: positive(&f("force_limit_n"), self.force_limit_n, "force in N")?,
+        })
+    }
+}
+
+impl YAxisWire {
+    fn to_domain(&self) -> Result<YAxis, InputError> {
+        let f = |name: &str| format!(".y.{name}");
+        let mass = |name: &str, v: f64| positive(&f(name), v, "mass in kg");
+        Ok(YAxis {
+            m_pulley_kg: mass("m_pulley_kg", self.m_pulley_kg)?,
+            m_end_effector_kg: mass("m_end_effector_kg", self.m_end_effector_kg)?,
+            k_belt_n_per_m: positive(&f("k_belt_n_per_m"), self.k_belt_n_per_m, "stiffness")?,
+            damping_ratio: nonneg(&f("damping_ratio"), self.damping_ratio, "damping ratio")?,
+            friction_mean_n: nonneg(&f("friction_mean_n"), self.friction_mean_n, "force in N")?,
+            friction_ripple: fraction(&f("friction_ripple"), self.friction_ripple)?,
+            friction_ripple_period_m: positive(
+                &f("friction_ripple_period_m"),
+                self.friction_ripple_period_m,
+                "length in m",
+            )?,
+            force_limit_n: positive(&f("force_limit_n"), self.force_limit_n, "force in N")?,
+            range_m: positive(&f("range_m"), self.range_m, "length in m")?,
+        })
+    }
+}
+
+impl PdAxisWire {
+    fn to_domain(&self, axis: &str) -> Result<PdAxis, InputError> {
+        let f = |name: &str| format!(".first_loop.{axis}.{name}");
+        Ok(PdAxis {
+            mass_kg: positive(&f("mass_kg"), self.mass_kg, "mass in kg")?,
+            omega0_rad_s: positive(&f("omega0_rad_s"), self.omega0_rad_s, "frequency in rad/s")?,
+            beta: positive(&f("beta"), self.beta, "damping factor")?,
+            friction_compensation_n: nonneg(
+                &f("friction_compensation_n"),
+                self.friction_compensation_n,
+                "force in N",
+            )?,
+        })
+    }
+}
+
+impl IdentSignalWire {
+    fn to_domain(&self, name: &str) -> Result<IdentSignal, InputError> {
+        let f = |field: &str| format!(".signals.{name}.{field}");
+        let pos = |field: &str, v: f64, what: &str| positive(&f(field), v, what);
+        let s = IdentSignal {
+            duration_s: pos("duration_s", self.duration_s, "duration in s")?,
+            block_part_s: nonneg(&f("block_part_s"), self.block_part_s, "duration in s")?,
+            block_amplitude_m_per_s: nonneg(
+                &f("block_amplitude_m_per_s"),
+                self.block_amplitude_m_per_s,
+                "velocity in m/s",
+            )?,
+            block_clock_s: pos("block_clock_s", self.block_clock_s, "duration in s")?,
+            omega_c_rad_s: pos("omega_c_rad_s", self.omega_c_rad_s, "frequency in rad/s")?,
+            sweep_from_rad_s: pos("sweep_from_rad_s", self.sweep_from_rad_s, "frequency")?,
+            sweep_to_rad_s: pos("sweep_to_rad_s", self.sweep_to_rad_s, "frequency")?,
+            sweep_amplitude_m: nonneg(&f("sweep_amplitude_m"), self.sweep_amplitude_m, "length")?,
+            sweep_accel_max_m_s2: pos(
+                "sweep_accel_max_m_s2",
+                self.sweep_accel_max_m_s2,
+                "acceleration",
+            )?,
+            fade_s: nonneg(&f("fade_s"), self.fade_s, "duration in s")?,
+        };
+        check(
+            &f("block_part_s"),
+            s.block_part_s,
+            s.block_part_s <= s.duration_s,
+            &format!("at most duration_s = {}", s.duration_s),
+        )?;
+        Ok(s)
+    }
+}
+
+impl TestSignalsWire {
+    fn to_domain(&self) -> Result<TestSignals, InputError> {
+        let f = |field: &str| format!(".signals.test.{field}");
+        Ok(TestSignals {
+            duration_s: positive(&f("duration_s"), self.duration_s, "duration in s")?,
+            ramp_s: nonneg(&f("ramp_s"), self.ramp_s, "duration in s")?,
+            sine_amplitude_m: nonneg(&f("sine_amplitude_m"), self.sine_amplitude_m, "length")?,
+            sine_omega_rad_s: positive(&f("sine_omega_rad_s"), self.sine_omega_rad_s, "frequency")?,
+            sweep_from_rad_s: positive(&f("sweep_from_rad_s"), self.sweep_from_rad_s, "frequency")?,
+            sweep_to_rad_s: positive(&f("sweep_to_rad_s"), self.sweep_to_rad_s, "frequency")?,
+            sweep_amplitude_m: nonneg(&f("sweep_amplitude_m"), self.sweep_amplitude_m, "length")?,
+            sweep_accel_max_m_s2: positive(
+                &f("sweep_accel_max_m_s2"),
+                self.sweep_accel_max_m_s2,
+                "acceleration",
+            )?,
+            y_delay_s: nonneg(&f("y_delay_s"), self.y_delay_s, "duration in s")?,
+        })
+    }
+}
+
+impl PlantWire {
+    /// The validated domain plant.
+    pub fn to_plant(&self) -> Result<Plant, InputError> {
+        let sample_time_s = positive(".sample_time_s", self.sample_time_s, "sample time in s")?;
+        if self.springs_kn_per_m.is_empty() {
+            return Err(InputError::new("expected at least one spring").field(".springs_kn_per_m"));
+        }
+        let mut springs = Vec::with_capacity(self.springs_kn_per_m.len());
+        for (i, &k) in self.springs_kn_per_m.iter().enumerate() {
+            springs
+                .push(positive(&format!(".springs_kn_per_m[{i}]"), k, "stiffness in kN/m")? * 1e3);
+        }
+        let s = &self.sensor;
+        let sensor = Sensor {
+            quantisation_m: positive(".sensor.quantisation_m", s.quantisation_m, "step in m")?,
+            quantise: s.quantise,
+            latency_samples: s.latency_samples,
+            noise_std_m: nonneg(".sensor.noise_std_m", s.noise_std_m, "standard deviation in m")?,
+            noise: s.noise,
+        };
+        let integrator = IntegratorSettings {
+            max_omega_h: check(
+                ".integrator.max_omega_h",
+                self.integrator.max_omega_h,
+                self.integrator.max_omega_h > 0.0 && self.integrator.max_omega_h <= 2.0,
+                "ω·h in (0, 2]",
+            )?,
+            min_substeps: self.integrator.min_substeps.max(1),
+        };
+        let v = &self.signals.y_var;
+        let plant = Plant {
+            sample_time_s,
+            springs_n_per_m: springs,
+            friction: self.friction,
+            x: self.x.to_domain()?,
+            y: self.y.to_domain()?,
+            sensor,
+            first_loop: FirstLoop {
+                x: self.first_loop.x.to_domain("x")?,
+                y: self.first_loop.y.to_domain("y")?,
+            },
+            integrator,
+            signals: SignalSettings {
+                ident_x: self.signals.ident_x.to_domain("ident_x")?,
+                ident_y: self.signals.ident_y.to_domain("ident_y")?,
+                test: self.signals.test.to_domain()?,
+                y_var: YVar {
+                    amplitude_m: nonneg(".signals.y_var.amplitude_m", v.amplitude_m, "length")?,
+                    omega_rad_s: positive(
+                        ".signals.y_var.omega_rad_s",
+                        v.omega_rad_s,
+                        "frequency",
+                    )?,
+                },
+            },
+        };
+        if plant.signals.y_var.amplitude_m > plant.y.range_m {
+            return Err(InputError::new(format!(
+                "expected at most the y range {} m, found {}",
+                plant.y.range_m, plant.signals.y_var.amplitude_m
+            ))
+            .field(".signals.y_var.amplitude_m"));
+        }
+        if plant.y.range_m >= plant.x.beam_length_m / 2.0 {
+            return Err(InputError::new(format!(
+                "expected less than half the beam length ({} m), found {}",
+                plant.x.beam_length_m / 2.0,
+                plant.y.range_m
+            ))
+            .field(".y.range_m"));
+        }
+        Ok(plant)
+    }
+}
+
+/// Reads and validates a `plant` file; returns the plant and the file's bytes (for hashes).
+pub fn read_plant(path: &Path) -> Result<(Plant, Vec<u8>)> {
+    let (wire, bytes): (PlantWire, _) = read_artifact(path, "plant", PLANT_VERSIONS)?;
+    let plant = wire.to_plant().map_err(|e| Error::from(e.in_file(path)))?;
+    Ok((plant, bytes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::artifact::{from_value_with_path, parse_artifact_value};
+
+    const EXAMPLE: &str =
+        include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/xytable.json"));
+
+    fn parse(text: &str) -> Result<Plant, InputError> {
+        let v = parse_artifact_value(text.as_bytes(), "plant", PLANT_VERSIONS)?;
+        let w: PlantWire = from_value_with_path(v)?;
+        w.to_plant()
+    }
+
+    fn edit(f: impl FnOnce(&mut serde_json::Value)) -> String {
+        let mut v: serde_json::Value = serde_json::from_str(EXAMPLE).unwrap();
+        f(&mut v);
+        v.to_string()
+    }
+
+    #[test]
+    fn the_example_holds_the_numbers_of_plant_model_md() {
+        let p = parse(EXAMPLE).unwrap();
+        assert_eq!(p.springs_n_per_m.len(), 7);
+        assert_eq!(p.spring(1), Some(2_135_500.0));
+        assert_eq!(p.spring(7), Some(4_600.0));
+        assert_eq!(p.spring(8), None);
+        assert_eq!(p.x.force_limit_n, 246.0);
+        assert_eq!(p.y.force_limit_n, 41.0);
+        assert_eq!(p.x.friction_mean_n[0] + p.x.friction_mean_n[1], 35.0);
+        assert_eq!(p.sensor.quantisation_m, 0.14e-3);
+        assert_eq!(p.first_loop.x.p(), 40.0 * 9.0);
+        assert!((p.first_loop.y.d() - 2.0 * 0.7 * 4.0 * 20.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_values_name_the_field() {
+        let e = parse(&edit(|v| v["x"]["m_motor_kg"] = 0.0.into())).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(".x.m_motor_kg"), "{e}");
+        let e = parse(&edit(|v| v["y"]["m_end_effector_kg"] = (-2.3).into())).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(".y.m_end_effector_kg"), "{e}");
+        let e = parse(&edit(|v| v["springs_kn_per_m"][3] = (-1.0).into())).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(".springs_kn_per_m[3]"), "{e}");
+        let e = parse(&edit(|v| v["sensor"]["colour"] = 1.into())).unwrap_err();
+        assert!(e.message.contains("colour"), "{e}");
+    }
+}

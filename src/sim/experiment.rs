@@ -1,0 +1,701 @@
+//! One experiment on the nonlinear XY-table: the references, the plant (both axes), the
+//! camera, the first loop, optionally a second loop per axis, at 100 Hz.
+//!
+//! Purpose: simulate `n` samples of period T. At sample k (time kT): the camera delivers
+//! `a_m[k]` (the frame of sample k−1, quantised); the second loop (if any) computes the
+//! first loop's reference `u`; the first loop computes the force (eq. 4.5), clips and holds
+//! it; the plant is integrated over [kT, (k+1)T) in N sub-steps (`sim::integrator`). The
+//! row recorded for sample k holds `t, r, u, a_m, F, F_PD, a_e` per axis, `a_e` the true
+//! end-effector position at kT.
+//!
+//! Every run starts at rest with every coordinate of an axis at its reference's initial
+//! position. The x axis' mass matrix follows the end-effector's y (λ(y) refreshed each
+//! sample).
+//!
+//! References: plant-model.md; thesis chapters 4–5.
+
+use crate::sim::dynamics::{slide_masses, x_dof, x_mechanism, y_mechanism, Mechanism};
+use crate::sim::first_loop::FirstLoopAxis;
+use crate::sim::integrator::{substeps, AxisState, IntegratorError, Stepper};
+use crate::sim::plant::Plant;
+use crate::sim::prng::derive_seed;
+use crate::sim::second_loop::SecondLoop;
+use crate::sim::sensor::Camera;
+use crate::sim::signals;
+use crate::sim::Axis;
+use nalgebra::{SMatrix, SVector};
+use std::f64::consts::PI;
+
+/// Where the end-effector's y goes while x is driven.
+#[derive(Debug, Clone, PartialEq)]
+pub enum YSetting {
+    /// The x reference delayed (test signals: a circle / ellipse).
+    Follow,
+    /// The "var" motion of Table 5.1.
+    Var,
+    /// Held at this position (m).
+    Fixed(f64),
+}
+
+impl YSetting {
+    /// The label used in run names and sidecars: `follow`, `var` or the number.
+    pub fn label(&self) -> String {
+        match self {
+            YSetting::Follow => "follow".into(),
+            YSetting::Var => "var".into(),
+            YSetting::Fixed(v) => format!("{}", v),
+        }
+    }
+}
+
+/// The reference signal of the driven axis.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Signal {
+    /// Identification (estimation data).
+    Ident,
+    /// Identification, time- and sign-reversed (validation data).
+    IdentReversed,
+    /// Test 1: sine.
+    Sine,
+    /// Test 2: sweep.
+    Sweep,
+    /// A reference given sample by sample (from a CSV file): `name` labels it; a missing
+    /// `r_y` follows the experiment's y setting.
+    Series {
+        /// Label (the file stem).
+        name: String,
+        /// x reference (m), or `None` for x held at 0 / driven by the y setting's rules.
+        r_x: Option<Vec<f64>>,
+        /// y reference (m).
+        r_y: Option<Vec<f64>>,
+    },
+}
+
+impl Signal {
+    /// The label used in run names: `ident`, `ident-reversed`, `sine`, `sweep`, or the name.
+    pub fn label(&self) -> String {
+        match self {
+            Signal::Ident => "ident".into(),
+            Signal::IdentReversed => "ident-reversed".into(),
+            Signal::Sine => "sine".into(),
+            Signal::Sweep => "sweep".into(),
+            Signal::Series { name, .. } => name.clone(),
+        }
+    }
+
+    /// The signal named `ident`, `ident-reversed`, `sine` or `sweep`.
+    pub fn from_name(name: &str) -> Option<Signal> {
+        Some(match name {
+            "ident" => Signal::Ident,
+            "ident-reversed" => Signal::IdentReversed,
+            "sine" => Signal::Sine,
+            "sweep" => Signal::Sweep,
+            _ => return None,
+        })
+    }
+
+    /// The default y setting for this signal: `var` for identification, `follow` otherwise.
+    pub fn default_y(&self) -> YSetting {
+        match self {
+            Signal::Ident | Signal::IdentReversed => YSetting::Var,
+            _ => YSetting::Follow,
+        }
+    }
+}
+
+/// One experiment: which axis is driven by which signal, the spring, the y setting, seed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Experiment {
+    /// The driven axis.
+    pub axis: Axis,
+    /// Torsion stiffness (N/m).
+    pub k_n_per_m: f64,
+    /// The spring's number in Table 5.1, if it was given by number.
+    pub spring: Option<usize>,
+    /// The y setting (used when x is driven).
+    pub y: YSetting,
+    /// The signal.
+    pub signal: Signal,
+    /// Seed of the reference's random block signal and of the noise.
+    pub seed: u64,
+    /// Duration (s); `None` = the signal's default.
+    pub duration_s: Option<f64>,
+}
+
+/// Why an experiment cannot be run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ExperimentError {
+    /// A spring number not in the plant's list.
+    #[error("unknown spring number {number}: the plant has springs 1 … {count}")]
+    UnknownSpring {
+        /// The number asked for.
+        number: usize,
+        /// How many springs there are.
+        count: usize,
+    },
+    /// A torsion stiffness that is not positive.
+    #[error("expected a positive torsion stiffness in N/m, found {0}")]
+    BadStiffness(f64),
+    /// A y position outside the travel.
+    #[error("y = {y} m is outside the travel ±{range} m")]
+    YOutOfRange {
+        /// The value.
+        y: f64,
+        /// The plant's range.
+        range: f64,
+    },
+    /// A duration that is not positive or too short.
+    #[error("expected a duration of at least two samples, found {0} s")]
+    BadDuration(f64),
+    /// A given reference series is empty or the wrong length.
+    #[error("reference {which}: {message}")]
+    BadReference {
+        /// Which column.
+        which: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl ExperimentError {
+    /// The command-line option or campaign field it concerns.
+    pub fn field(&self) -> &'static str {
+        match self {
+            ExperimentError::UnknownSpring { .. } => "spring",
+            ExperimentError::BadStiffness(_) => "k",
+            ExperimentError::YOutOfRange { .. } => "y",
+            ExperimentError::BadDuration(_) => "duration",
+            ExperimentError::BadReference { which, .. } => which,
+        }
+    }
+}
+
+impl From<ExperimentError> for crate::Error {
+    fn from(e: ExperimentError) -> Self {
+        crate::Error::Input(crate::InputError::new(e.to_string()).field(e.field()))
+    }
+}
+
+/// Failures of a simulation.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The experiment is invalid.
+    #[error(transparent)]
+    Experiment(#[from] ExperimentError),
+    /// The integrator could not be set up.
+    #[error(transparent)]
+    Integrator(#[from] IntegratorError),
+    /// The simulation left the finite numbers (an unstable loop).
+    #[error("the simulation diverged at t = {t} s ({axis} axis): the closed loop is unstable")]
+    Diverged {
+        /// Time (s).
+        t: f64,
+        /// Axis.
+        axis: &'static str,
+    },
+}
+
+impl From<SimError> for crate::Error {
+    fn from(e: SimError) -> Self {
+        match e {
+            SimError::Experiment(e) => e.into(),
+            SimError::Integrator(e) => e.into(),
+            SimError::Diverged { .. } => crate::Error::Numerical(e.to_string()),
+        }
+    }
+}
+
+impl Experiment {
+    /// An experiment on spring `number` of the plant.
+    pub fn with_spring(
+        plant: &Plant,
+        number: usize,
+        axis: Axis,
+        y: YSetting,
+        signal: Signal,
+        seed: u64,
+    ) -> Result<Self, ExperimentError> {
+        let k = plant
+            .spring(number)
+            .ok_or(ExperimentError::UnknownSpring { number, count: plant.springs_n_per_m.len() })?;
+        let e = Experiment {
+            axis,
+            k_n_per_m: k,
+            spring: Some(number),
+            y,
+            signal,
+            seed,
+            duration_s: None,
+        };
+        e.validate(plant)?;
+        Ok(e)
+    }
+
+    /// Checks the experiment against the plant.
+    pub fn validate(&self, plant: &Plant) -> Result<(), ExperimentError> {
+        if !(self.k_n_per_m.is_finite() && self.k_n_per_m > 0.0) {
+            return Err(ExperimentError::BadStiffness(self.k_n_per_m));
+        }
+        if let YSetting::Fixed(y) = self.y {
+            if !(y.is_finite() && y.abs() <= plant.y.range_m) {
+                return Err(ExperimentError::YOutOfRange { y, range: plant.y.range_m });
+            }
+        }
+        if let Some(d) = self.duration_s {
+            if !(d.is_finite() && d >= 2.0 * plant.sample_time_s) {
+                return Err(ExperimentError::BadDuration(d));
+            }
+        }
+        if let Signal::Series { r_x, r_y, .. } = &self.signal {
+            let len = r_x.as_ref().or(r_y.as_ref()).map(Vec::len);
+            match len {
+                None | Some(0 | 1) => {
+                    return Err(ExperimentError::BadReference {
+                        which: "r_x",
+                        message: "expected a column r_x or r_y with at least two samples".into(),
+                    })
+                }
+                Some(n) => {
+                    if let (Some(x), Some(y)) = (r_x, r_y) {
+                        if x.len() != y.len() {
+                            return Err(ExperimentError::BadReference {
+                                which: "r_y",
+                                message: format!("{} samples, r_x has {n}", y.len()),
+                            });
+                        }
+                    }
+                }
+            }
+            if let Some(y) = r_y {
+                if let Some((i, v)) = y.iter().enumerate().find(|(_, v)| v.abs() > plant.y.range_m)
+                {
+                    return Err(ExperimentError::BadReference {
+                        which: "r_y",
+                        message: format!(
+                            "sample {i}: {v} m is outside the travel ±{} m",
+                            plant.y.range_m
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The torsion stiffness in kN/m as written in names (`4.6`, `2135.5`).
+    pub fn k_label(&self) -> String {
+        format!("{}", (self.k_n_per_m * 1e3).round() / 1e6)
+    }
+
+    /// The deterministic run name, e.g. `x-k4.6-yvar-ident` or `y-k4.6-ident`.
+    pub fn name(&self) -> String {
+        match self.axis {
+            Axis::X => format!("x-k{}-y{}-{}", self.k_label(), self.y.label(), self.signal.label()),
+            Axis::Y => format!("y-k{}-{}", self.k_label(), self.signal.label()),
+        }
+    }
+
+    /// The references `(r_x, r_y)` of the experiment, one value per sample.
+    pub fn references(&self, plant: &Plant) -> (Vec<f64>, Vec<f64>) {
+        let dt = plant.sample_time_s;
+        let sig = &plant.signals;
+        let ident_params = match self.axis {
+            Axis::X => &sig.ident_x,
+            Axis::Y => &sig.ident_y,
+        };
+        let default_duration = match &self.signal {
+            Signal::Ident | Signal::IdentReversed => ident_params.duration_s,
+            Signal::Sine | Signal::Sweep => sig.test.duration_s,
+            Signal::Series { r_x, r_y, .. } => {
+                r_x.as_ref().or(r_y.as_ref()).map_or(0, Vec::len) as f64 * dt
+            }
+        };
+        let n = signals::sample_count(self.duration_s.unwrap_or(default_duration), dt);
+        let ident_seed = derive_seed(self.seed, "ident");
+        let driven = match &self.signal {
+            Signal::Ident => signals::ident(ident_params, dt, n, ident_seed),
+            Signal::IdentReversed => {
+                signals::reversed(&signals::ident(ident_params, dt, n, ident_seed))
+            }
+            Signal::Sine => signals::test_sine(&sig.test, dt, n),
+            Signal::Sweep => signals::test_sweep(&sig.test, dt, n),
+            Signal::Series { r_x, r_y, .. } => {
+                let pick = |v: &Option<Vec<f64>>| {
+                    v.as_ref().map(|v| (0..n).map(|k| v[k.min(v.len() - 1)]).collect::<Vec<_>>())
+                };
+                let (rx, ry) = (pick(r_x), pick(r_y));
+                return match self.axis {
+                    Axis::Y => {
+                        (rx.unwrap_or_else(|| vec![0.0; n]), ry.unwrap_or_else(|| vec![0.0; n]))
+                    }
+                    Axis::X => {
+                        let rx = rx.unwrap_or_else(|| vec![0.0; n]);
+                        let ry = ry.unwrap_or_else(|| self.y_reference(plant, &rx));
+                        (rx, ry)
+                    }
+                };
+            }
+        };
+        match self.axis {
+            Axis::X => {
+                let ry = self.y_reference(plant, &driven);
+                (driven, ry)
+            }
+            Axis::Y => (vec![0.0; n], driven),
+        }
+    }
+
+    fn y_reference(&self, plant: &Plant, r_x: &[f64]) -> Vec<f64> {
+        let dt = plant.sample_time_s;
+        match self.y {
+            YSetting::Follow => signals::delayed(r_x, plant.signals.test.y_delay_s, dt),
+            YSetting::Var => signals::y_var(&plant.signals.y_var, dt, r_x.len()),
+            YSetting::Fixed(v) => vec![v; r_x.len()],
+        }
+    }
+}
+
+/// The recorded signals of one axis, one value per sample.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct AxisTrace {
+    /// Two-loop reference r (m).
+    pub r: Vec<f64>,
+    /// First-loop reference u (m) (= r without a second loop).
+    pub u: Vec<f64>,
+    /// Measured position a_m (m): quantised, delayed.
+    pub m: Vec<f64>,
+    /// Applied force F after clipping (N).
+    pub f: Vec<f64>,
+    /// The PD part of the first-loop force (N).
+    pub f_pd: Vec<f64>,
+    /// True end-effector position a_e (m).
+    pub e: Vec<f64>,
+}
+
+impl AxisTrace {
+    fn with_capacity(n: usize) -> Self {
+        let v = || Vec::with_capacity(n);
+        AxisTrace { r: v(), u: v(), m: v(), f: v(), f_pd: v(), e: v() }
+    }
+
+    /// RMS of the tracking error `r − a_m` over all samples (m), the thesis' Fig. 4.3 figure.
+    pub fn rms_tracking_error(&self) -> f64 {
+        rms(self.r.iter().zip(&self.m).map(|(r, m)| r - m))
+    }
+
+    /// RMS of `r − a_e` (true position, no camera latency) (m).
+    pub fn rms_true_error(&self) -> f64 {
+        rms(self.r.iter().zip(&self.e).map(|(r, e)| r - e))
+    }
+}
+
+fn rms(it: impl Iterator<Item = f64>) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for v in it {
+        s += v * v;
+        n += 1;
+    }
+    if n == 0 {
+        0.0
+    } else {
+        (s / n as f64).sqrt()
+    }
+}
+
+/// What a simulation returns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    /// Sample times (s).
+    pub t: Vec<f64>,
+    /// x axis.
+    pub x: AxisTrace,
+    /// y axis.
+    pub y: AxisTrace,
+    /// Samples at which the force was clipped, `[x, y]`.
+    pub clips: [usize; 2],
+    /// Sub-steps per sample `[x, y]`.
+    pub substeps: [usize; 2],
+    /// The integration steps h `[x, y]` (s).
+    pub h_s: [f64; 2],
+    /// Warnings (clipping, conditioning, range).
+    pub warnings: Vec<String>,
+}
+
+/// Options of a simulation that are not part of the plant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimOptions {
+    /// Multiplies the number of sub-steps (2 halves the step; for convergence checks).
+    pub substep_factor: usize,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions { substep_factor: 1 }
+    }
+}
+
+/// The fixed parts of one axis for `N` coordinates (the x mass matrix's slide block varies).
+struct AxisSim<const N: usize> {
+    m0: SMatrix<f64, N, N>,
+    c: SMatrix<f64, N, N>,
+    k: SMatrix<f64, N, N>,
+    b: SVector<f64, N>,
+    contacts: Vec<usize>,
+    /// Friction of each contact: mean W̄, ripple, period.
+    friction: Vec<(f64, f64, f64)>,
+    /// Indices of the slides (x axis): the slide block of M depends on λ.
+    slides: Option<[usize; 2]>,
+    output: SVector<f64, N>,
+    stepper: Stepper<N>,
+    state: AxisState<N>,
+    lambda: f64,
+    h: f64,
+}
+
+impl<const N: usize> AxisSim<N> {
+    fn new(
+        mech: &Mechanism,
+        slides: Option<[usize; 2]>,
+        friction: Vec<(f64, f64, f64)>,
+        h: f64,
+        initial: f64,
+        lambda: f64,
+    ) -> Result<Self, IntegratorError> {
+        let m = SMatrix::<f64, N, N>::from_fn(|i, j| mech.m[(i, j)]);
+        let mut m0 = m;
+        if let Some([i, j]) = slides {
+            for (a, b) in [(i, i), (i, j), (j, i), (j, j)] {
+                m0[(a, b)] = 0.0;
+            }
+        }
+        let c = SMatrix::<f64, N, N>::from_fn(|i, j| mech.c[(i, j)]);
+        let k = SMatrix::<f64, N, N>::from_fn(|i, j| mech.k[(i, j)]);
+        let b = SVector::<f64, N>::from_fn(|i, _| mech.b[i]);
+        let contacts = if friction.is_empty() { Vec::new() } else { mech.contacts.clone() };
+        let stepper = Stepper::from_matrices(&m, &c, &k, &b, &contacts, h)?;
+        let output = SVector::<f64, N>::from_fn(|i, _| mech.output[i]);
+        Ok(AxisSim {
+            m0,
+            c,
+            k,
+            b,
+            contacts,
+            friction,
+            slides,
+            output,
+            stepper,
+            state: AxisState::at_rest(initial),
+            lambda,
+            h,
+        })
+    }
+
+    /// Refreshes the λ-dependent mass matrix and output (x axis).
+    fn set_lambda(&mut self, plant: &Plant, lambda: f64) -> Result<(), IntegratorError> {
+        let Some([i, j]) = self.slides else { return Ok(()) };
+        if lambda == self.lambda {
+            return Ok(());
+        }
+        let s = slide_masses(plant, lambda);
+        let mut m = self.m0;
+        m[(i, i)] += s[0][0];
+        m[(i, j)] += s[0][1];
+        m[(j, i)] += s[1][0];
+        m[(j, j)] += s[1][1];
+        self.stepper =
+            Stepper::from_matrices(&m, &self.c, &self.k, &self.b, &self.contacts, self.h)?;
+        self.output[i] = 1.0 - lambda;
+        self.output[j] = lambda;
+        self.lambda = lambda;
+        Ok(())
+    }
+
+    fn position(&self) -> f64 {
+        self.output.dot(&self.state.q)
+    }
+
+    fn advance(&mut self, force: f64, substeps: usize) {
+        for _ in 0..substeps {
+            let mut w = [0.0; 2];
+            for (slot, (&ci, &(mean, ripple, period))) in
+                self.contacts.iter().zip(&self.friction).enumerate()
+            {
+                w[slot] = mean * (1.0 + ripple * (2.0 * PI * self.state.q[ci] / period).sin());
+            }
+            self.stepper.step(&mut self.state, force, w);
+        }
+    }
+}
+
+enum XSim {
+    Four(AxisSim<4>),
+    Two(AxisSim<2>),
+}
+
+impl XSim {
+    fn position(&self) -> f64 {
+        match self {
+            XSim::Four(a) => a.position(),
+            XSim::Two(a) => a.position(),
+        }
+    }
+    fn set_lambda(&mut self, plant: &Plant, lambda: f64) -> Result<(), IntegratorError> {
+        match self {
+            XSim::Four(a) => a.set_lambda(plant, lambda),
+            XSim::Two(a) => a.set_lambda(plant, lambda),
+        }
+    }
+    fn advance(&mut self, force: f64, substeps: usize) {
+        match self {
+            XSim::Four(a) => a.advance(force, substeps),
+            XSim::Two(a) => a.advance(force, substeps),
+        }
+    }
+}
+
+/// The numbers of sub-steps per sample `[x, y]` for torsion stiffness `k` (see
+/// `sim::integrator`): from each axis' highest undamped mode (x: over the y range).
+pub fn substeps_for(plant: &Plant, k_n_per_m: f64) -> [usize; 2] {
+    let range = plant.y.range_m;
+    let w_y = y_mechanism(plant).max_natural_frequency().unwrap_or(0.0);
+    let mut w_x: f64 = 0.0;
+    for i in 0..=4 {
+        let y = -range + 2.0 * range * i as f64 / 4.0;
+        let mech = x_mechanism(plant, k_n_per_m, plant.lambda(y));
+        w_x = w_x.max(mech.max_natural_frequency().unwrap_or(0.0));
+    }
+    let s = &plant.integrator;
+    [w_x, w_y].map(|w| substeps(plant.sample_time_s, w, s.max_omega_h, s.min_substeps))
+}
+
+/// Runs an experiment with optional second loops `(axis, controller)` (at most one per axis).
+pub fn simulate(
+    plant: &Plant,
+    exp: &Experiment,
+    second_loops: &[(Axis, SecondLoop)],
+    options: &SimOptions,
+) -> Result<RunResult, SimError> {
+    exp.validate(plant)?;
+    let dt = plant.sample_time_s;
+    let (r_x, r_y) = exp.references(plant);
+    let n = r_x.len();
+    let nsub = substeps_for(plant, exp.k_n_per_m).map(|n| n * options.substep_factor.max(1));
+    let [hx, hy] = nsub.map(|n| dt / n as f64);
+    let mut warnings = Vec::new();
+
+    let (x0, y0) = (r_x[0], r_y[0]);
+    let lambda0 = plant.lambda(y0);
+    let fx = &plant.x;
+    let x_friction = if plant.friction {
+        vec![
+            (fx.friction_mean_n[0], fx.friction_ripple, fx.friction_ripple_period_m),
+            (fx.friction_mean_n[1], fx.friction_ripple, fx.friction_ripple_period_m),
+        ]
+    } else {
+        Vec::new()
+    };
+    let y_friction = if plant.friction {
+        vec![(plant.y.friction_mean_n, plant.y.friction_ripple, plant.y.friction_ripple_period_m)]
+    } else {
+        Vec::new()
+    };
+    let xm = x_mechanism(plant, exp.k_n_per_m, lambda0);
+    let mut xsim = if x_dof(plant) == 4 {
+        XSim::Four(AxisSim::new(&xm, Some([2, 3]), x_friction, hx, x0, lambda0)?)
+    } else {
+        XSim::Two(AxisSim::new(&xm, Some([0, 1]), x_friction, hx, x0, lambda0)?)
+    };
+    let mut ysim = AxisSim::<2>::new(&y_mechanism(plant), None, y_friction, hy, y0, 0.0)?;
+
+    let noise_x = derive_seed(exp.seed, &format!("{}/noise-x", exp.name()));
+    let noise_y = derive_seed(exp.seed, &format!("{}/noise-y", exp.name()));
+    let mut cams =
+        [Camera::new(&plant.sensor, x0, noise_x), Camera::new(&plant.sensor, y0, noise_y)];
+    let fl = &plant.first_loop;
+    let mut loops = [
+        FirstLoopAxis::new(&fl.x, plant.x.force_limit_n, dt, x0, plant.friction),
+        FirstLoopAxis::new(&fl.y, plant.y.force_limit_n, dt, y0, plant.friction),
+    ];
+    let mut outer: [Option<SecondLoop>; 2] = [None, None];
+    for (axis, k) in second_loops {
+        let i = axis.index();
+        let mut k = k.clone();
+        let (r0, a0) = if i == 0 { (x0, cams[0].quantise(x0)) } else { (y0, cams[1].quantise(y0)) };
+        k.start_at_rest(r0, a0);
+        if !k.is_conditioned() {
+            warnings.push(format!(
+                "{} controller has no feed-through from r to u: run without anti-windup conditioning",
+                axis.label()
+            ));
+        }
+        outer[i] = Some(k);
+    }
+
+    let refs = [&r_x, &r_y];
+    let mut traces = [AxisTrace::with_capacity(n), AxisTrace::with_capacity(n)];
+    let mut t = Vec::with_capacity(n);
+    let mut clips = [0usize; 2];
+    let mut max_abs_y: f64 = 0.0;
+    for k in 0..n {
+        let tk = k as f64 * dt;
+        t.push(tk);
+        let pos = [xsim.position(), ysim.position()];
+        let mut forces = [0.0; 2];
+        for i in 0..2 {
+            let a_e = pos[i];
+            if !a_e.is_finite() || a_e.abs() > 1e6 {
+                return Err(SimError::Diverged { t: tk, axis: if i == 0 { "x" } else { "y" } });
+            }
+            let a_m = cams[i].measure(a_e);
+            let r = refs[i][k];
+            let (u, controller_sample) = match &outer[i] {
+                Some(c) if k % c.ratio() == 0 => (c.output(r, a_m), true),
+                Some(c) => (c.held(), false),
+                None => (r, false),
+            };
+            let out = loops[i].update(u, a_m);
+            if out.clipped {
+                clips[i] += 1;
+            }
+            if let Some(c) = outer[i].as_mut() {
+                if controller_sample {
+                    let realised = if out.clipped && c.is_conditioned() {
+                        Some(loops[i].realisable_reference(&out))
+                    } else {
+                        None
+                    };
+                    c.update(r, a_m, u, realised);
+                }
+            }
+            let tr = &mut traces[i];
+            tr.r.push(r);
+            tr.u.push(u);
+            tr.m.push(a_m);
+            tr.f.push(out.force);
+            tr.f_pd.push(out.f_pd);
+            tr.e.push(a_e);
+            forces[i] = out.force;
+        }
+        max_abs_y = max_abs_y.max(pos[1].abs());
+        xsim.set_lambda(plant, plant.lambda(pos[1]))?;
+        xsim.advance(forces[0], nsub[0]);
+        ysim.advance(forces[1], nsub[1]);
+    }
+    for (i, &c) in clips.iter().enumerate() {
+        if c > 0 {
+            let limit = if i == 0 { plant.x.force_limit_n } else { plant.y.force_limit_n };
+            warnings.push(format!(
+                "{} force clipped at ±{limit} N in {c} of {n} samples",
+                if i == 0 { "x" } else { "y" }
+            ));
+        }
+    }
+    if max_abs_y > plant.y.range_m + 0.01 {
+        warnings.push(format!(
+            "the end-effector reached y = ±{max_abs_y:.4} m, beyond the travel ±{} m",
+            plant.y.range_m
+        ));
+    }
+    let [x, y] = traces;
+    Ok(RunResult { t, x, y, clips, substeps: nsub, h_s: [hx, hy], warnings })
+}

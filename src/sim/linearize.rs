@@ -1,0 +1,259 @@
+//! The linearisation of the first-loop system (friction and its compensation left out,
+//! the quantiser taken as identity) as a discrete state space at the first loop's sample
+//! time, from the first loop's reference u to the measured position a_m.
+//!
+//! Purpose: for the x axis at a fixed end-effector position y and torsion stiffness k (and
+//! for the y axis), build
+//! ```text
+//!     ξ[k+1] = A ξ[k] + B u[k],   [a_m; F_PD; a_e][k] = C ξ[k] + D u[k]
+//! ```
+//! with `ξ = [q; q̇ (2n); a_e[k−1] … a_e[k−L−1] (L+1); u[k−1]]` (n coordinates of the
+//! axis, L the camera latency in samples): the plant `M q̈ + C q̇ + K q = b F` discretised
+//! exactly with a zero-order hold on F, the camera `a_m[k] = a_e[k−L]`, and the PD of
+//! eq. 4.5 `F = P (u − a_m) + (D/T)(u − u[k−1] − a_m + a_m[k−1])`. The continuous plant
+//! (F → a_e) is available too ([`plant_x`], [`plant_y`]).
+//!
+//! Method: ZOH by the matrix exponential of the augmented matrix,
+//! `exp([[A_c, B_c], [0, 0]] T) = [[A_d, B_d], [0, I]]` (nalgebra's Padé scaling and
+//! squaring); the delay line and the PD are exact difference equations.
+//!
+//! References: plant-model.md ("Friction, integration": "the simulator can also return its
+//! linearisation (friction left out) at a fixed y"); K. J. Åström, B. Wittenmark,
+//! Computer-Controlled Systems, 3rd ed., 1997, §2.3 (sampling with a ZOH). Cf. MATLAB
+//! `c2d(sys, T, 'zoh')` followed by `feedback`.
+//!
+//! Numerical aspects: one exponential of a (2n+1) × (2n+1) matrix (‖A_c T‖ ≈ 13 for the
+//! stiffest spring: a few squarings); O(n³).
+//!
+//! Errors: [`LinearizeError`] for y outside the travel, a stiffness that is not positive, or
+//! a mass matrix that is not positive definite.
+
+use crate::linalg::Mat;
+use crate::lti::{StateSpace, TimeBase};
+use crate::sim::dynamics::{x_mechanism, y_mechanism, Mechanism};
+use crate::sim::plant::{PdAxis, Plant};
+
+/// Why a linearisation cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinearizeError {
+    /// y outside the travel.
+    #[error("y = {y} m is outside the travel ±{range} m")]
+    YOutOfRange {
+        /// The value.
+        y: f64,
+        /// The travel.
+        range: f64,
+    },
+    /// Stiffness not positive.
+    #[error("expected a positive torsion stiffness in N/m, found {0}")]
+    BadStiffness(f64),
+    /// The mass matrix is not positive definite.
+    #[error("the mass matrix is not positive definite")]
+    MassNotPositiveDefinite,
+}
+
+impl From<LinearizeError> for crate::Error {
+    fn from(e: LinearizeError) -> Self {
+        crate::Error::Input(crate::InputError::new(e.to_string()))
+    }
+}
+
+fn x_mech(plant: &Plant, k_n_per_m: f64, y_m: f64) -> Result<Mechanism, LinearizeError> {
+    if !(k_n_per_m.is_finite() && k_n_per_m > 0.0) {
+        return Err(LinearizeError::BadStiffness(k_n_per_m));
+    }
+    if !(y_m.is_finite() && y_m.abs() <= plant.y.range_m) {
+        return Err(LinearizeError::YOutOfRange { y: y_m, range: plant.y.range_m });
+    }
+    Ok(x_mechanism(plant, k_n_per_m, plant.lambda(y_m)))
+}
+
+/// The continuous x plant from F_x (N) to the end-effector's x_e (m) at fixed y, friction
+/// left out (2n states).
+pub fn plant_x(plant: &Plant, k_n_per_m: f64, y_m: f64) -> Result<StateSpace, LinearizeError> {
+    x_mech(plant, k_n_per_m, y_m)?.to_statespace().ok_or(LinearizeError::MassNotPositiveDefinite)
+}
+
+/// The continuous y plant from F_y (N) to the end-effector's y_e (m), friction left out.
+pub fn plant_y(plant: &Plant) -> Result<StateSpace, LinearizeError> {
+    y_mechanism(plant).to_statespace().ok_or(LinearizeError::MassNotPositiveDefinite)
+}
+
+/// ZOH discretisation of a continuous single-input system: `(A_d, B_d)`.
+pub fn zoh(sys: &StateSpace, dt: f64) -> (Mat, Mat) {
+    let (n, m) = (sys.nstates(), sys.ninputs());
+    let mut aug = Mat::zeros(n + m, n + m);
+    aug.view_mut((0, 0), (n, n)).copy_from(&(&sys.a * dt));
+    aug.view_mut((0, n), (n, m)).copy_from(&(&sys.b * dt));
+    let e = aug.exp();
+    (e.view((0, 0), (n, n)).into_owned(), e.view((0, n), (n, m)).into_owned())
+}
+
+/// The first loop closed around a continuous plant (F → a_e), outputs `[a_m, F_PD, a_e]`.
+pub fn close_first_loop(plant_c: &StateSpace, pd: &PdAxis, dt: f64, latency: usize) -> StateSpace {
+    let (ad, bd) = zoh(plant_c, dt);
+    let np = plant_c.nstates();
+    let nd = latency + 1;
+    let ns = np + nd + 1;
+    let iu = np + nd; // u[k−1]
+    let ce = plant_c.c.row(0).into_owned();
+    // a_m[k] and a_m[k−1] as rows over the state.
+    let mut am = Mat::zeros(1, ns);
+    if latency == 0 {
+        am.view_mut((0, 0), (1, np)).copy_from(&ce);
+    } else {
+        am[(0, np + latency - 1)] = 1.0;
+    }
+    let mut am_prev = Mat::zeros(1, ns);
+    am_prev[(0, np + latency)] = 1.0;
+    let (p, d) = (pd.p(), pd.d() / dt);
+    // F = (P + D/T) u − (P + D/T) a_m + (D/T) a_m[k−1] − (D/T) u[k−1]
+    let mut f_row = &am * (-(p + d)) + &am_prev * d;
+    f_row[(0, iu)] -= d;
+    let f_u = p + d;
+    let mut a = Mat::zeros(ns, ns);
+    let mut b = Mat::zeros(ns, 1);
+    // Plant.
+    a.view_mut((0, 0), (np, np)).copy_from(&ad);
+    let bf = &bd * &f_row;
+    let mut top = a.view_mut((0, 0), (np, ns));
+    top += &bf;
+    b.view_mut((0, 0), (np, 1)).copy_from(&(&bd * f_u));
+    // Delay line: d1⁺ = a_e, d_j⁺ = d_{j−1}.
+    a.view_mut((np, 0), (1, np)).copy_from(&ce);
+    for j in 1..nd {
+        a[(np + j, np + j - 1)] = 1.0;
+    }
+    // u[k−1]⁺ = u.
+    b[(iu, 0)] = 1.0;
+    let mut c = Mat::zeros(3, ns);
+    c.view_mut((0, 0), (1, ns)).copy_from(&am);
+    c.view_mut((1, 0), (1, ns)).copy_from(&f_row);
+    c.view_mut((2, 0), (1, np)).copy_from(&ce);
+    let mut dm = Mat::zeros(3, 1);
+    dm[(1, 0)] = f_u;
+    if latency == 0 {
+        // a_m = a_e has no feed-through (the plant is strictly proper).
+    }
+    StateSpace::new(a, b, c, dm, TimeBase::Discrete { dt }).expect("dimensions are consistent")
+}
+
+/// The x first loop at torsion stiffness `k_n_per_m` and fixed `y_m`, outputs
+/// `[x_m, F_PD_x, x_e]`, input `u_x`.
+pub fn first_loop_x_outputs(
+    plant: &Plant,
+    k_n_per_m: f64,
+    y_m: f64,
+) -> Result<StateSpace, LinearizeError> {
+    let pc = plant_x(plant, k_n_per_m, y_m)?;
+    Ok(close_first_loop(
+        &pc,
+        &plant.first_loop.x,
+        plant.sample_time_s,
+        plant.sensor.latency_samples,
+    ))
+}
+
+/// The y first loop, outputs `[y_m, F_PD_y, y_e]`, input `u_y`.
+pub fn first_loop_y_outputs(plant: &Plant) -> Result<StateSpace, LinearizeError> {
+    let pc = plant_y(plant)?;
+    Ok(close_first_loop(
+        &pc,
+        &plant.first_loop.y,
+        plant.sample_time_s,
+        plant.sensor.latency_samples,
+    ))
+}
+
+fn first_output(sys: StateSpace) -> StateSpace {
+    let c = sys.c.rows(0, 1).into_owned();
+    let d = sys.d.rows(0, 1).into_owned();
+    StateSpace::new(sys.a, sys.b, c, d, sys.time).expect("a row of a valid system")
+}
+
+/// The x first loop from u_x to x_m (SISO, discrete at the plant's sample time), at fixed
+/// y and torsion stiffness, friction off, quantiser as identity, camera delay included.
+pub fn first_loop_x(plant: &Plant, k_n_per_m: f64, y_m: f64) -> Result<StateSpace, LinearizeError> {
+    first_loop_x_outputs(plant, k_n_per_m, y_m).map(first_output)
+}
+
+/// The y first loop from u_y to y_m (SISO).
+pub fn first_loop_y(plant: &Plant) -> Result<StateSpace, LinearizeError> {
+    first_loop_y_outputs(plant).map(first_output)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::dynamics::tests::default_plant;
+    use nalgebra::Complex;
+
+    /// The pole of largest modulus: (|z|, angle / T in rad/s).
+    pub(crate) fn dominant_pole(sys: &StateSpace) -> (f64, f64) {
+        let dt = sys.time.dt().unwrap();
+        let ev = sys.a.complex_eigenvalues();
+        let z: &Complex<f64> =
+            ev.iter().max_by(|a, b| a.norm().partial_cmp(&b.norm()).unwrap()).unwrap();
+        (z.norm(), z.im.atan2(z.re).abs() / dt)
+    }
+
+    fn max_pole(sys: &StateSpace) -> f64 {
+        sys.a.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn static_gain_is_one() {
+        // PD with P > 0 and no friction: a constant u is tracked exactly, a_m = u.
+        let p = default_plant();
+        for (sys, name) in
+            [(first_loop_x(&p, 4600.0, 0.25).unwrap(), "x"), (first_loop_y(&p).unwrap(), "y")]
+        {
+            let n = sys.nstates();
+            let x = (Mat::identity(n, n) - &sys.a).lu().solve(&sys.b).unwrap();
+            let g = (&sys.c * x + &sys.d)[(0, 0)];
+            assert!((g - 1.0).abs() < 1e-9, "{name}: {g}");
+        }
+    }
+
+    #[test]
+    fn worst_case_x_resonance_of_plant_model_md() {
+        // plant-model.md table: k = 4.6 kN/m, y = +0.25: stable, pole at ≈ 24.2 rad/s with
+        // |z| ≈ 0.995; the band is "stable, resonance 18–30 rad/s".
+        let p = default_plant();
+        let sys = first_loop_x(&p, 4600.0, 0.25).unwrap();
+        let (r, w) = dominant_pole(&sys);
+        assert!(r < 1.0, "|z| = {r}");
+        assert!((18.0..30.0).contains(&w), "{w} rad/s, |z| = {r}");
+        // Stable for every spring and fixed y (the thesis' ω0x = 3 choice).
+        for &k in &p.springs_n_per_m {
+            for y in [-0.25, -0.125, 0.0, 0.125, 0.25] {
+                let m = max_pole(&first_loop_x(&p, k, y).unwrap());
+                assert!(m < 1.0, "k = {k}, y = {y}: {m}");
+            }
+        }
+    }
+
+    #[test]
+    fn raising_omega0x_destabilises_the_worst_case() {
+        // plant-model.md: "unstable for some ω0x ≤ 5" (reference simulation: at 4).
+        let mut p = default_plant();
+        let unstable = (30..=50).map(|i| i as f64 / 10.0).find(|&w0| {
+            p.first_loop.x.omega0_rad_s = w0;
+            max_pole(&first_loop_x(&p, 4600.0, 0.25).unwrap()) >= 1.0
+        });
+        assert!(matches!(unstable, Some(w) if w > 3.0 && w <= 5.0), "{unstable:?}");
+    }
+
+    #[test]
+    fn y_loop_stable_at_20_unstable_below_35() {
+        // plant-model.md: "stable at 20 (|z| ≈ 0.90), unstable ≤ 35".
+        let mut p = default_plant();
+        let m20 = max_pole(&first_loop_y(&p).unwrap());
+        assert!(m20 < 1.0, "{m20}");
+        let unstable = (200..=350).map(|i| i as f64 / 10.0).find(|&w0| {
+            p.first_loop.y.omega0_rad_s = w0;
+            max_pole(&first_loop_y(&p).unwrap()) >= 1.0
+        });
+        assert!(unstable.is_some(), "stable up to 35 rad/s");
+    }
+}
