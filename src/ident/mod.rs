@@ -1,1 +1,525 @@
-//! Identification: ARX, output-error reduction, spectra and error bounds (in progress).
+//! Identification for robust control (thesis chapter 3 and section 5.1.1, after Zhu 1990):
+//! a high-order ARX model, its minimum-variance output-error reduction, the disturbance and
+//! input spectra, Zhu's 3σ bound and the bias, the actuator model, validation figures, and
+//! (in [`bound`]) the nominal model and the cover over many experiments.
+//!
+//! [`identify`] runs the whole `identify` stage on one experiment:
+//! 1. detrend (none / mean / linear) u, y and the actuator output;
+//! 2. anti-alias filter (8th-order Butterworth at 0.8 × the new Nyquist frequency, zero phase)
+//!    and decimate ([`decimate`]);
+//! 3. ARX(na, nb, nk) by QR least squares with λ̂, covariance, FPE, AIC ([`arx`]);
+//! 4. the low-order model by output-error fit of `B̂n u` to `Ân u` ([`oe`]);
+//! 5. on a log grid from `omega_min` to the Nyquist frequency: Ĝn, Ĝl, Φv = λ̂/|Ân|², Φu
+//!    (Welch), Δn = 3√(n/N Φv/Φu), the bias |Ĝn − Ĝl| ([`spectra`]);
+//! 6. the actuator model TF_u (ARX from u to the PD force, nk = 0 by default: the PD acts on
+//!    the current reference sample);
+//! 7. validation ([`validation`]) on the estimation data and, if given, the validation data
+//!    (prepared by the same steps 1–2).
+
+pub mod arx;
+pub mod bound;
+pub mod decimate;
+pub mod oe;
+pub mod spectra;
+pub mod validation;
+
+use crate::error::{Error, InputError};
+use crate::linalg::lstsq::LstsqError;
+use crate::lti::StateSpace;
+use arx::{arx_fit, filter_qinv, ArxModel, ArxOrders};
+use decimate::Detrend;
+use nalgebra::Complex;
+use oe::OeModel;
+use validation::{CorrelationTest, SimError};
+
+/// Why identification cannot proceed on these data or options.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IdentError {
+    /// Fewer samples than the model needs.
+    #[error("{samples} samples (after decimation) are too few for {what}: at least {needed} are needed (twice the parameter count after the first regression row); record longer or lower the orders")]
+    TooFewSamples {
+        /// Samples available.
+        samples: usize,
+        /// Samples needed.
+        needed: usize,
+        /// Which model.
+        what: String,
+    },
+    /// An order or option out of range.
+    #[error("{what} = {value}: expected {expected}")]
+    BadOrder {
+        /// Which option.
+        what: &'static str,
+        /// The value given.
+        value: usize,
+        /// What is accepted.
+        expected: String,
+    },
+    /// A signal is constant and excites nothing.
+    #[error("the signal is constant ({value}): it does not excite the system, so no model can be identified from it")]
+    ConstantSignal {
+        /// The column.
+        column: String,
+        /// Its value.
+        value: f64,
+    },
+    /// The regressor is (nearly) singular: the input is not persistently exciting.
+    #[error("the data are not informative enough for the model: the input is not persistently exciting of order {order} (regressor condition number {cond:.3e}); use a richer input (more frequencies) or lower --na/--nb")]
+    NotExciting {
+        /// The input column.
+        column: String,
+        /// The order the input must excite (nb).
+        order: usize,
+        /// Condition number of the regressor.
+        cond: f64,
+    },
+    /// Validation data at another sample time.
+    #[error("sample time {found} s differs from the estimation data's {expected} s")]
+    SampleTime {
+        /// The estimation data's sample time.
+        expected: f64,
+        /// This data's sample time.
+        found: f64,
+    },
+    /// The frequency grid is empty.
+    #[error("the lowest grid frequency {omega_min} rad/s must be positive and below the Nyquist frequency {nyquist} rad/s")]
+    BadGrid {
+        /// Lowest frequency asked for.
+        omega_min: f64,
+        /// π/T after decimation.
+        nyquist: f64,
+    },
+    /// A least-squares failure that is not a data problem.
+    #[error(transparent)]
+    Lstsq(#[from] LstsqError),
+}
+
+impl IdentError {
+    /// Names the column a signal error is about.
+    pub fn with_column(self, name: &str) -> Self {
+        match self {
+            IdentError::ConstantSignal { value, .. } => {
+                IdentError::ConstantSignal { column: name.to_string(), value }
+            }
+            IdentError::NotExciting { order, cond, .. } => {
+                IdentError::NotExciting { column: name.to_string(), order, cond }
+            }
+            other => other,
+        }
+    }
+}
+
+impl From<IdentError> for Error {
+    fn from(e: IdentError) -> Self {
+        match &e {
+            IdentError::Lstsq(_) => Error::Numerical(e.to_string()),
+            IdentError::ConstantSignal { column, .. } | IdentError::NotExciting { column, .. } => {
+                let mut ie = InputError::new(e.to_string());
+                if !column.is_empty() {
+                    ie = ie.field(format!("column {column}"));
+                }
+                Error::Input(ie)
+            }
+            IdentError::BadOrder { what, .. } => {
+                Error::Input(InputError::new(e.to_string()).field(format!("--{what}")))
+            }
+            IdentError::SampleTime { .. } => {
+                Error::Input(InputError::new(e.to_string()).field("column t"))
+            }
+            _ => Error::Input(InputError::new(e.to_string())),
+        }
+    }
+}
+
+/// One experiment's signals at the original sample rate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IoData {
+    /// Sample time in seconds.
+    pub dt: f64,
+    /// Input samples (the first loop's reference).
+    pub u: Vec<f64>,
+    /// Output samples (the measured position).
+    pub y: Vec<f64>,
+    /// The PD force, for the actuator model TF_u, if recorded.
+    pub actuator: Option<Vec<f64>>,
+    /// Input column name (for messages).
+    pub input_name: String,
+    /// Output column name (for messages).
+    pub output_name: String,
+}
+
+/// The choices of the identify stage (defaults: the thesis').
+#[derive(Debug, Clone, PartialEq)]
+pub struct IdentOptions {
+    /// ARX orders of the high-order model (25, 25, 1).
+    pub orders: ArxOrders,
+    /// Order of the low-order model (4).
+    pub order: usize,
+    /// Decimation factor (2); 1 = no filter, no decimation.
+    pub decimate: usize,
+    /// Detrending (mean).
+    pub detrend: Detrend,
+    /// Input delay of the actuator model u → F_pd (0).
+    pub actuator_nk: usize,
+    /// Lowest grid frequency in rad/s (0.1).
+    pub omega_min: f64,
+    /// Grid points per decade (50).
+    pub points_per_decade: usize,
+}
+
+impl Default for IdentOptions {
+    fn default() -> Self {
+        IdentOptions {
+            orders: ArxOrders { na: 25, nb: 25, nk: 1 },
+            order: 4,
+            decimate: 2,
+            detrend: Detrend::Mean,
+            actuator_nk: 0,
+            omega_min: 0.1,
+            points_per_decade: 50,
+        }
+    }
+}
+
+/// Responses, spectra and bounds on the frequency grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrequencyData {
+    /// Grid in rad/s (log spaced, last point the Nyquist frequency).
+    pub omega_rad_s: Vec<f64>,
+    /// High-order model Ĝn.
+    pub g_high: Vec<Complex<f64>>,
+    /// Low-order model Ĝl.
+    pub g_low: Vec<Complex<f64>>,
+    /// Actuator model TF_u, if identified.
+    pub tf_u: Option<Vec<Complex<f64>>>,
+    /// Disturbance spectrum Φv = λ̂/|Ân|².
+    pub phi_v: Vec<f64>,
+    /// Input spectrum Φu (Welch, floored at ε max Φu).
+    pub phi_u: Vec<f64>,
+    /// Zhu's 3σ bound Δn of the high-order model.
+    pub delta_n: Vec<f64>,
+    /// The bias |Ĝn − Ĝl|.
+    pub bias: Vec<f64>,
+}
+
+/// The validation figures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Validation {
+    /// Low-order model, simulation on the estimation data.
+    pub estimation: SimError,
+    /// High-order model, simulation on the estimation data.
+    pub estimation_high: SimError,
+    /// Low-order model, simulation on the validation data.
+    pub validation: Option<SimError>,
+    /// High-order model, simulation on the validation data.
+    pub validation_high: Option<SimError>,
+    /// Whiteness of the ARX residuals (estimation data).
+    pub whiteness: CorrelationTest,
+    /// Input vs ARX residuals (estimation data).
+    pub independence: CorrelationTest,
+    /// Input vs the low-order model's simulation error (estimation data).
+    pub independence_low: CorrelationTest,
+    /// Whiteness of the ARX prediction errors on the validation data.
+    pub validation_whiteness: Option<CorrelationTest>,
+    /// Input vs ARX prediction errors on the validation data.
+    pub validation_independence: Option<CorrelationTest>,
+}
+
+/// Everything `identify` computes for one experiment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Identified {
+    /// Sample time after decimation, s.
+    pub dt: f64,
+    /// Samples after decimation.
+    pub n_samples: usize,
+    /// The high-order ARX model.
+    pub arx: ArxModel,
+    /// The low-order output-error model.
+    pub low: OeModel,
+    /// Its state-space realization (observable canonical form, discrete).
+    pub low_sys: StateSpace,
+    /// The actuator model TF_u (u → F_pd), if the force was recorded.
+    pub actuator: Option<ArxModel>,
+    /// Responses, spectra, bounds.
+    pub freq: FrequencyData,
+    /// Validation figures.
+    pub validation: Validation,
+    /// Warnings for the artifact.
+    pub warnings: Vec<String>,
+}
+
+/// Checks one data set against the options: enough samples for the orders after decimation,
+/// a non-constant input and output.
+pub fn check_data(data: &IoData, opts: &IdentOptions) -> Result<(), IdentError> {
+    check_options(opts)?;
+    let n_dec = data.u.len().div_ceil(opts.decimate);
+    if n_dec < opts.orders.min_samples() {
+        return Err(IdentError::TooFewSamples {
+            samples: n_dec,
+            needed: opts.orders.min_samples(),
+            what: format!(
+                "an ARX model with na = {}, nb = {}, nk = {} (decimation by {})",
+                opts.orders.na, opts.orders.nb, opts.orders.nk, opts.decimate
+            ),
+        });
+    }
+    for (name, x) in [(&data.input_name, &data.u), (&data.output_name, &data.y)] {
+        let max = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let min = x.iter().copied().fold(f64::INFINITY, f64::min);
+        let maxv = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if maxv - min <= 1e-12 * max || maxv == min {
+            return Err(IdentError::ConstantSignal { column: name.clone(), value: x[0] });
+        }
+    }
+    Ok(())
+}
+
+fn check_options(opts: &IdentOptions) -> Result<(), IdentError> {
+    let o = opts.orders;
+    if o.na == 0 {
+        return Err(IdentError::BadOrder { what: "na", value: 0, expected: "≥ 1".into() });
+    }
+    if o.nb == 0 {
+        return Err(IdentError::BadOrder { what: "nb", value: 0, expected: "≥ 1".into() });
+    }
+    if opts.decimate == 0 {
+        return Err(IdentError::BadOrder { what: "decimate", value: 0, expected: "≥ 1".into() });
+    }
+    if opts.order == 0 || opts.order > o.na {
+        return Err(IdentError::BadOrder {
+            what: "order",
+            value: opts.order,
+            expected: format!("1 … na = {} (the low order must not exceed the ARX order)", o.na),
+        });
+    }
+    if opts.points_per_decade == 0 {
+        return Err(IdentError::BadOrder {
+            what: "points-per-decade",
+            value: 0,
+            expected: "≥ 1".into(),
+        });
+    }
+    Ok(())
+}
+
+struct Prepared {
+    u: Vec<f64>,
+    y: Vec<f64>,
+    f: Option<Vec<f64>>,
+}
+
+fn prepare(data: &IoData, opts: &IdentOptions) -> Prepared {
+    let run = |x: &[f64]| {
+        let mut x = x.to_vec();
+        decimate::detrend(&mut x, opts.detrend);
+        decimate::decimate(&x, opts.decimate, data.dt)
+    };
+    Prepared { u: run(&data.u), y: run(&data.y), f: data.actuator.as_deref().map(run) }
+}
+
+/// The log grid from `omega_min` to the Nyquist frequency π/dt (included).
+pub fn log_grid(omega_min: f64, dt: f64, per_decade: usize) -> Result<Vec<f64>, IdentError> {
+    let nyquist = std::f64::consts::PI / dt;
+    if !(omega_min > 0.0 && omega_min < nyquist) {
+        return Err(IdentError::BadGrid { omega_min, nyquist });
+    }
+    let decades = (nyquist / omega_min).log10();
+    let n = ((decades * per_decade as f64).ceil() as usize).max(1);
+    Ok((0..=n)
+        .map(
+            |i| {
+                if i == n {
+                    nyquist
+                } else {
+                    omega_min * 10f64.powf(decades * i as f64 / n as f64)
+                }
+            },
+        )
+        .collect())
+}
+
+/// Runs the identify stage on `est` (and validates on `val`). See the module documentation.
+pub fn identify(
+    est: &IoData,
+    val: Option<&IoData>,
+    opts: &IdentOptions,
+) -> Result<Identified, IdentError> {
+    check_data(est, opts)?;
+    if let Some(v) = val {
+        check_data(v, opts)?;
+        if (v.dt - est.dt).abs() > 1e-9 * est.dt {
+            return Err(IdentError::SampleTime { expected: est.dt, found: v.dt });
+        }
+    }
+    let mut warnings = Vec::new();
+    let dt = est.dt * opts.decimate as f64;
+    let p = prepare(est, opts);
+    let n = p.u.len();
+    let arx = arx_fit(&p.u, &p.y, opts.orders).map_err(|e| e.with_column(&est.input_name))?;
+    let low = oe::reduce_min_variance(&arx, &p.u, opts.order)?;
+    if !low.report.converged {
+        warnings.push(format!(
+            "the output-error reduction stopped without convergence: {}",
+            low.report.stop_reason
+        ));
+    }
+    if low.report.stabilized_initial {
+        warnings.push(
+            "the initial low-order estimate was unstable; its poles were reflected into the unit disk"
+                .to_string(),
+        );
+    }
+    let low_sys = oe::qinv_tf_to_statespace(&low.b, &low.f, dt);
+    let actuator = match &p.f {
+        Some(f) => {
+            let o = ArxOrders { na: opts.orders.na, nb: opts.orders.nb, nk: opts.actuator_nk };
+            Some(arx_fit(&p.u, f, o).map_err(|e| e.with_column(&est.input_name))?)
+        }
+        None => None,
+    };
+
+    let omega = log_grid(opts.omega_min, dt, opts.points_per_decade)?;
+    let omega_t: Vec<f64> = omega.iter().map(|w| w * dt).collect();
+    let g_high = arx.freqresp(&omega, dt);
+    let g_low: Vec<Complex<f64>> =
+        omega_t.iter().map(|&w| arx::poly_qinv(&low.b, w) / arx::poly_qinv(&low.f, w)).collect();
+    let phi_v = spectra::disturbance_spectrum(&arx, &omega, dt);
+    let (phi_u, floored) = spectra::floor_spectrum(&spectra::welch(&p.u, &omega_t));
+    if floored > 0 {
+        warnings.push(format!(
+            "the input spectrum is below ε·max at {floored} grid points: the bound is uninformative there"
+        ));
+    }
+    let n_order = opts.orders.na.max(opts.orders.nb);
+    let delta_n = spectra::variance_bound(n_order, arx.n_eff, &phi_v, &phi_u);
+    let bias: Vec<f64> = g_high.iter().zip(&g_low).map(|(h, l)| (h - l).norm()).collect();
+    let tf_u = actuator.as_ref().map(|m| m.freqresp(&omega, dt));
+
+    // Validation.
+    let t0 = opts.orders.first_row();
+    let ysim = filter_qinv(&low.b, &low.f, &p.u);
+    let ysim_high = arx.simulate(&p.u);
+    let e_low: Vec<f64> = p.y.iter().zip(&ysim).map(|(a, b)| a - b).collect();
+    let mut v = Validation {
+        estimation: validation::simulation_error(&p.y, &ysim),
+        estimation_high: validation::simulation_error(&p.y, &ysim_high),
+        validation: None,
+        validation_high: None,
+        whiteness: validation::whiteness(&arx.residual),
+        independence: validation::independence(&p.u[t0..], &arx.residual),
+        independence_low: validation::independence(&p.u, &e_low),
+        validation_whiteness: None,
+        validation_independence: None,
+    };
+    if let Some(vd) = val {
+        let q = prepare(vd, opts);
+        let ys = filter_qinv(&low.b, &low.f, &q.u);
+        v.validation = Some(validation::simulation_error(&q.y, &ys));
+        v.validation_high = Some(validation::simulation_error(&q.y, &arx.simulate(&q.u)));
+        let e = arx.prediction_errors(&q.u, &q.y);
+        v.validation_whiteness = Some(validation::whiteness(&e));
+        v.validation_independence = Some(validation::independence(&q.u[t0..], &e));
+    }
+    Ok(Identified {
+        dt,
+        n_samples: n,
+        arx,
+        low,
+        low_sys,
+        actuator,
+        freq: FrequencyData {
+            omega_rad_s: omega,
+            g_high,
+            g_low,
+            tf_u,
+            phi_v,
+            phi_u,
+            delta_n,
+            bias,
+        },
+        validation: v,
+        warnings,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(seed: u64, n: usize) -> Vec<f64> {
+        let mut s = seed;
+        (0..n)
+            .map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
+            })
+            .collect()
+    }
+
+    /// Synthetic OE data: G0 = (0.05q⁻¹ + 0.04q⁻²)/(1 − 1.6q⁻¹ + 0.7q⁻²) at 100 Hz with white
+    /// output noise.
+    fn synthetic(seed: u64, n: usize, noise: f64) -> IoData {
+        let u = lcg(seed, n);
+        let y0 = filter_qinv(&[0.0, 0.05, 0.04], &[1.0, -1.6, 0.7], &u);
+        let e = lcg(seed + 1000, n);
+        let y = y0.iter().zip(&e).map(|(a, b)| a + noise * b).collect();
+        IoData { dt: 0.01, u, y, actuator: None, input_name: "u".into(), output_name: "y".into() }
+    }
+
+    #[test]
+    fn identifies_a_known_system_within_its_bound() {
+        let opts = IdentOptions {
+            orders: ArxOrders { na: 10, nb: 10, nk: 1 },
+            order: 2,
+            decimate: 1,
+            ..IdentOptions::default()
+        };
+        let est = synthetic(1, 5000, 0.01);
+        let val = synthetic(2, 5000, 0.01);
+        let r = identify(&est, Some(&val), &opts).unwrap();
+        assert!(r.low.report.converged, "{:?}", r.low.report);
+        // Truth on the grid; the 3σ bound of the high-order model plus the bias must cover
+        // the low-order error at ≥ 95 % of the points (issue 4, honesty).
+        let truth: Vec<Complex<f64>> = r
+            .freq
+            .omega_rad_s
+            .iter()
+            .map(|w| {
+                arx::poly_qinv(&[0.0, 0.05, 0.04], w * r.dt)
+                    / arx::poly_qinv(&[1.0, -1.6, 0.7], w * r.dt)
+            })
+            .collect();
+        let covered = (0..truth.len())
+            .filter(|&i| (r.freq.g_low[i] - truth[i]).norm() <= r.freq.delta_n[i] + r.freq.bias[i])
+            .count();
+        assert!(covered as f64 >= 0.95 * truth.len() as f64, "{covered}/{}", truth.len());
+        let ve = r.validation.validation.unwrap();
+        assert!(ve.rms <= 1.5 * r.validation.estimation.rms, "{ve:?}");
+        assert!(r.validation.estimation.fit_percent > 90.0);
+    }
+
+    #[test]
+    fn refuses_constant_input_and_too_short_data() {
+        let mut d = synthetic(3, 200, 0.01);
+        let e = identify(&d, None, &IdentOptions::default()).unwrap_err();
+        assert!(matches!(e, IdentError::TooFewSamples { .. }), "{e}");
+        d.u = vec![0.5; 200];
+        let opts = IdentOptions {
+            orders: ArxOrders { na: 2, nb: 2, nk: 1 },
+            order: 2,
+            decimate: 1,
+            ..IdentOptions::default()
+        };
+        let e = identify(&d, None, &opts).unwrap_err();
+        assert!(matches!(e, IdentError::ConstantSignal { .. }), "{e}");
+    }
+
+    #[test]
+    fn grid_ends_at_nyquist() {
+        let g = log_grid(0.1, 0.02, 50).unwrap();
+        assert_eq!(*g.last().unwrap(), std::f64::consts::PI / 0.02);
+        assert_eq!(g[0], 0.1);
+        assert!(g.windows(2).all(|w| w[1] > w[0]));
+        assert!(log_grid(200.0, 0.02, 50).is_err());
+    }
+}

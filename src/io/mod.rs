@@ -5,6 +5,8 @@
 //! validation, so that a bad file is reported with its file name, field path and value.
 
 pub mod artifact;
+pub mod bound;
+pub mod model;
 pub mod statespace;
 pub mod timeseries;
 

@@ -1,1 +1,202 @@
-//! (in progress)
+//! Linear least squares by Householder QR, with the parameter covariance (cf. LAPACK DGELS,
+//! and the covariance `(RᵀR)⁻¹ λ` of Ljung's linear regression).
+//!
+//! # Purpose
+//! For a regressor matrix `Φ` (N × d, N > d) and data `y` (N), computes
+//!
+//! ```text
+//! θ̂ = argmin_θ ‖y − Φ θ‖₂,   ε = y − Φ θ̂,   RSS = εᵀε,
+//! λ̂ = RSS / (N − d),          P = λ̂ (ΦᵀΦ)⁻¹ = λ̂ (RᵀR)⁻¹,
+//! ```
+//! where `Φ = Q R` (Q N × d with orthonormal columns, R d × d upper triangular). `P` is the
+//! covariance of `θ̂` when `y = Φ θ₀ + e` with white `e` of variance λ (Ljung 1999, eq. 7.34 and
+//! section 9.1); `λ̂` is its unbiased estimate.
+//!
+//! # Method
+//! 1. Householder QR of `Φ` (nalgebra's `QR`, column by column reflectors, no pivoting), and
+//!    `Qᵀ y` applied by the same reflectors.
+//! 2. `R θ = (Qᵀ y)[0..d]` by back substitution.
+//! 3. The residual is formed explicitly, `ε = y − Φ θ̂`, so RSS is exact to rounding even when
+//!    the fit is nearly perfect.
+//! 4. `R⁻¹` by back substitution on the identity, and `(RᵀR)⁻¹ = R⁻¹ R⁻ᵀ` (symmetric by
+//!    construction).
+//! 5. The 2-norm condition number of `Φ` (= that of `R`) from the singular values of `R`.
+//!
+//! # References
+//! - E. Anderson et al., *LAPACK Users' Guide*, 3rd ed., SIAM 1999: DGELS, DGEQRF.
+//! - G. H. Golub, C. F. Van Loan, *Matrix Computations*, 4th ed., 2013, section 5.3.
+//! - L. Ljung, *System Identification: Theory for the User*, 2nd ed., 1999, sections 7.3, 9.1.
+//!
+//! # Numerical aspects
+//! Cost ≈ 2Nd² − 2d³/3 flops for the QR, O(d³) for R⁻¹ and the SVD of R. The solution is
+//! backward stable; its relative error is about `ε κ₂(Φ) + ε κ₂(Φ)² ‖ε‖/(‖Φ‖‖θ̂‖)`. `κ₂(Φ)` is
+//! returned as [`Lstsq::cond`]. A regressor with `σ_min ≤ d · ε · σ_max` is numerically rank
+//! deficient and is refused ([`LstsqError::RankDeficient`]), since then θ̂ is not determined by
+//! the data.
+//!
+//! # Errors
+//! [`LstsqError::Shape`] when `Φ` and `y` disagree or `N ≤ d`; [`LstsqError::NotFinite`] for NaN
+//! or infinite data; [`LstsqError::RankDeficient`] with the condition number.
+
+use crate::error::Error;
+use crate::linalg::{Mat, Vector, EPS};
+
+/// The least-squares solution with its statistics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lstsq {
+    /// The estimate θ̂ (d).
+    pub theta: Vec<f64>,
+    /// The residual ε = y − Φθ̂ (N).
+    pub residual: Vec<f64>,
+    /// The residual sum of squares εᵀε.
+    pub rss: f64,
+    /// The unbiased residual variance λ̂ = RSS / (N − d).
+    pub variance: f64,
+    /// The parameter covariance λ̂ (RᵀR)⁻¹ (d × d).
+    pub covariance: Mat,
+    /// The 2-norm condition number of Φ.
+    pub cond: f64,
+}
+
+/// Why a least-squares problem has no (unique) solution.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LstsqError {
+    /// The dimensions do not fit, or there are no more equations than unknowns.
+    #[error("least squares: {rows} equations for {unknowns} unknowns and {rhs} data values: need as many data values as equations and more equations than unknowns")]
+    Shape {
+        /// Rows of Φ.
+        rows: usize,
+        /// Columns of Φ.
+        unknowns: usize,
+        /// Length of y.
+        rhs: usize,
+    },
+    /// A regressor or data value is NaN or infinite.
+    #[error("least squares: a regressor or data value is not finite ({value})")]
+    NotFinite {
+        /// The value found.
+        value: f64,
+    },
+    /// The regressor matrix is numerically rank deficient.
+    #[error("least squares: the regressor matrix is rank deficient (condition number {cond:.3e}, smallest singular value {sigma_min:.3e})")]
+    RankDeficient {
+        /// σ_max/σ_min (may be infinite).
+        cond: f64,
+        /// The smallest singular value of Φ.
+        sigma_min: f64,
+    },
+}
+
+impl From<LstsqError> for Error {
+    fn from(e: LstsqError) -> Self {
+        Error::Numerical(e.to_string())
+    }
+}
+
+/// Solves `min ‖y − Φθ‖₂` by Householder QR and returns θ̂, the residual, λ̂ and the covariance
+/// `λ̂ (ΦᵀΦ)⁻¹` (cf. DGELS). See the module documentation.
+pub fn lstsq_qr(phi: &Mat, y: &[f64]) -> Result<Lstsq, LstsqError> {
+    let (n_rows, d) = phi.shape();
+    if y.len() != n_rows || n_rows <= d || d == 0 {
+        return Err(LstsqError::Shape { rows: n_rows, unknowns: d, rhs: y.len() });
+    }
+    if let Some(&value) = phi.iter().chain(y.iter()).find(|v| !v.is_finite()) {
+        return Err(LstsqError::NotFinite { value });
+    }
+    let qr = phi.clone().qr();
+    let r = qr.r();
+    let sv = r.singular_values();
+    let sigma_max = sv.max();
+    let sigma_min = sv.min();
+    let cond = if sigma_min > 0.0 { sigma_max / sigma_min } else { f64::INFINITY };
+    if sigma_min <= d as f64 * EPS * sigma_max {
+        return Err(LstsqError::RankDeficient { cond, sigma_min });
+    }
+    let mut qty = Vector::from_column_slice(y);
+    qr.q_tr_mul(&mut qty);
+    let mut theta = vec![0.0; d];
+    for i in (0..d).rev() {
+        let mut s = qty[i];
+        for (j, th) in theta.iter().enumerate().skip(i + 1) {
+            s -= r[(i, j)] * th;
+        }
+        theta[i] = s / r[(i, i)];
+    }
+    let fitted = phi * Vector::from_column_slice(&theta);
+    let residual: Vec<f64> = y.iter().zip(fitted.iter()).map(|(a, b)| a - b).collect();
+    let rss: f64 = residual.iter().map(|e| e * e).sum();
+    let variance = rss / (n_rows - d) as f64;
+    let r_inv = upper_triangular_inverse(&r);
+    let mut covariance = &r_inv * r_inv.transpose();
+    covariance *= variance;
+    // Symmetrise exactly (the product is symmetric up to rounding only).
+    for i in 0..d {
+        for j in 0..i {
+            let m = 0.5 * (covariance[(i, j)] + covariance[(j, i)]);
+            covariance[(i, j)] = m;
+            covariance[(j, i)] = m;
+        }
+    }
+    Ok(Lstsq { theta, residual, rss, variance, covariance, cond })
+}
+
+/// The inverse of a nonsingular upper-triangular matrix by back substitution (cf. DTRTRI).
+fn upper_triangular_inverse(r: &Mat) -> Mat {
+    let d = r.nrows();
+    let mut x = Mat::zeros(d, d);
+    for col in 0..d {
+        x[(col, col)] = 1.0 / r[(col, col)];
+        for i in (0..col).rev() {
+            let mut s = 0.0;
+            for k in i + 1..=col {
+                s += r[(i, k)] * x[(k, col)];
+            }
+            x[(i, col)] = -s / r[(i, i)];
+        }
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_equations_and_covariance_hold() {
+        // A small overdetermined problem with a nonzero residual.
+        let phi = Mat::from_row_slice(
+            6,
+            3,
+            &[
+                1.0, 0.5, -1.0, 2.0, 1.0, 0.0, 0.3, -0.7, 1.0, 1.0, 1.0, 1.0, -2.0, 0.1, 0.4, 0.0,
+                3.0, 1.0,
+            ],
+        );
+        let y = [1.0, -1.0, 0.5, 2.0, 0.25, -3.0];
+        let s = lstsq_qr(&phi, &y).unwrap();
+        // Normal equations Φᵀε = 0, relative to ‖Φ‖‖y‖ (backward stable: O(ε) with a small
+        // factor for N = 6, d = 3).
+        let e = Vector::from_column_slice(&s.residual);
+        let g = phi.transpose() * &e;
+        let scale = phi.norm() * Vector::from_column_slice(&y).norm();
+        assert!(g.amax() <= 50.0 * EPS * scale, "Φᵀε = {g}");
+        // P (ΦᵀΦ) = λ I.
+        let pg = &s.covariance * (phi.transpose() * &phi);
+        let expect = Mat::identity(3, 3) * s.variance;
+        assert!((pg - expect).amax() <= 1e3 * EPS * s.variance * s.cond * s.cond);
+        assert!((s.variance - s.rss / 3.0).abs() <= 4.0 * EPS * s.variance);
+    }
+
+    #[test]
+    fn refuses_rank_deficient_and_bad_shapes() {
+        let phi = Mat::from_row_slice(4, 2, &[1.0, 2.0, 2.0, 4.0, 3.0, 6.0, 4.0, 8.0]);
+        let e = lstsq_qr(&phi, &[1.0, 2.0, 3.0, 4.0]).unwrap_err();
+        assert!(matches!(e, LstsqError::RankDeficient { .. }), "{e}");
+        let e = lstsq_qr(&phi, &[1.0, 2.0]).unwrap_err();
+        assert!(matches!(e, LstsqError::Shape { .. }), "{e}");
+        let phi = Mat::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 1.0]);
+        assert!(matches!(lstsq_qr(&phi, &[1.0, 2.0]), Err(LstsqError::Shape { .. })));
+        let phi = Mat::from_row_slice(3, 1, &[1.0, f64::NAN, 0.0]);
+        assert!(matches!(lstsq_qr(&phi, &[1.0, 2.0, 3.0]), Err(LstsqError::NotFinite { .. })));
+    }
+}

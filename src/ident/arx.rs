@@ -1,0 +1,318 @@
+//! The ARX model `A(q) y(t) = B(q) u(t) + e(t)` estimated by linear least squares (cf. MATLAB
+//! `arx`, SITB).
+//!
+//! # Purpose
+//! With `A(q) = 1 + a₁q⁻¹ + … + a_na q⁻ⁿᵃ` and `B(q) = b₀q⁻ⁿᵏ + … + b_{nb−1} q⁻⁽ⁿᵏ⁺ⁿᵇ⁻¹⁾`,
+//! the one-step predictor is linear in `θ = [a₁ … a_na, b₀ … b_{nb−1}]`:
+//!
+//! ```text
+//! ŷ(t|θ) = φ(t)ᵀθ,  φ(t) = [−y(t−1) … −y(t−na), u(t−nk) … u(t−nk−nb+1)]
+//! ```
+//! and `θ̂ = argmin Σ (y(t) − φ(t)ᵀθ)²` over `t = t₀ … N−1`, `t₀ = max(na, nk+nb−1)` (no
+//! pre-sample padding), thesis eq. (3.12). Coefficients are stored in MATLAB's convention
+//! (pipeline.md): `a = [1, a₁ … a_na]`, `b = [0 × nk, b₀ … b_{nb−1}]`, powers of q⁻¹.
+//!
+//! # Method
+//! The regression matrix (N − t₀) × (na + nb) is built and solved by
+//! [`crate::linalg::lstsq::lstsq_qr`] (Householder QR). The noise variance is the unbiased
+//! `λ̂ = RSS/(N_eff − d)`, the covariance `λ̂ (ΦᵀΦ)⁻¹`; Akaike's criteria use the loss
+//! `V = RSS/N_eff`: `FPE = V (1 + d/N_eff)/(1 − d/N_eff)` and `AIC = N_eff ln V + 2d`
+//! (Ljung 1999, eqs. 16.33 and 16.36, without the constant N(ln 2π + 1)).
+//!
+//! # References
+//! - L. Ljung, *System Identification: Theory for the User*, 2nd ed., Prentice Hall 1999,
+//!   sections 4.2 (ARX), 7.3 (linear regression), 16.4 (FPE, AIC).
+//!
+//! # Numerical aspects
+//! Cost ≈ 2 N d² flops (d = na + nb). The condition number of the regressor is kept
+//! ([`ArxModel::cond`]); a regressor whose condition exceeds [`MAX_REGRESSOR_COND`] means the
+//! input does not excite the model's order and is refused ([`IdentError::NotExciting`]).
+//!
+//! # Errors
+//! [`IdentError::BadOrder`], [`IdentError::TooFewSamples`], [`IdentError::NotExciting`].
+
+use crate::ident::IdentError;
+use crate::linalg::lstsq::{lstsq_qr, LstsqError};
+use crate::linalg::Mat;
+use nalgebra::Complex;
+
+/// Condition number of the regressor above which the data are taken to be not informative
+/// enough for the order: beyond 1e8 the least-squares θ̂ keeps fewer than ~8 significant
+/// digits and its covariance is dominated by directions the input does not excite.
+pub const MAX_REGRESSOR_COND: f64 = 1e8;
+
+/// The structure of an ARX model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ArxOrders {
+    /// Number of A coefficients after the leading 1.
+    pub na: usize,
+    /// Number of B coefficients.
+    pub nb: usize,
+    /// Input delay in samples.
+    pub nk: usize,
+}
+
+impl ArxOrders {
+    /// The first regression row, `t₀ = max(na, nk + nb − 1)`.
+    pub fn first_row(&self) -> usize {
+        self.na.max(self.nk + self.nb - 1)
+    }
+    /// The number of parameters `d = na + nb`.
+    pub fn nparams(&self) -> usize {
+        self.na + self.nb
+    }
+    /// The fewest samples accepted: `t₀ + 2d` (twice as many equations as unknowns).
+    pub fn min_samples(&self) -> usize {
+        self.first_row() + 2 * self.nparams()
+    }
+}
+
+/// An estimated ARX model with its statistics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArxModel {
+    /// The orders.
+    pub orders: ArxOrders,
+    /// `[1, a₁ … a_na]`.
+    pub a: Vec<f64>,
+    /// `[0 × nk, b₀ … b_{nb−1}]`.
+    pub b: Vec<f64>,
+    /// `θ̂ = [a₁ … a_na, b₀ … b_{nb−1}]`.
+    pub theta: Vec<f64>,
+    /// Covariance of θ̂ (d × d).
+    pub covariance: Mat,
+    /// Unbiased noise variance λ̂ = RSS/(N_eff − d).
+    pub noise_variance: f64,
+    /// Loss V = RSS/N_eff.
+    pub loss: f64,
+    /// Akaike's final prediction error.
+    pub fpe: f64,
+    /// Akaike's information criterion `N_eff ln V + 2d`.
+    pub aic: f64,
+    /// Number of regression rows N_eff = N − t₀.
+    pub n_eff: usize,
+    /// 2-norm condition number of the regressor.
+    pub cond: f64,
+    /// Equation-error residuals ε(t), t = t₀ … N−1.
+    pub residual: Vec<f64>,
+}
+
+/// Estimates an ARX model from input `u` and output `y` (same length) by QR least squares.
+/// See the module documentation.
+pub fn arx_fit(u: &[f64], y: &[f64], orders: ArxOrders) -> Result<ArxModel, IdentError> {
+    let ArxOrders { na, nb, nk } = orders;
+    if nb == 0 {
+        return Err(IdentError::BadOrder { what: "nb", value: nb, expected: "≥ 1".to_string() });
+    }
+    let n = u.len().min(y.len());
+    let t0 = orders.first_row();
+    let d = orders.nparams();
+    if n < orders.min_samples() {
+        return Err(IdentError::TooFewSamples {
+            samples: n,
+            needed: orders.min_samples(),
+            what: format!("an ARX model with na = {na}, nb = {nb}, nk = {nk}"),
+        });
+    }
+    let n_eff = n - t0;
+    let phi = Mat::from_fn(n_eff, d, |r, c| {
+        let t = t0 + r;
+        if c < na {
+            -y[t - 1 - c]
+        } else {
+            u[t - nk - (c - na)]
+        }
+    });
+    let sol = lstsq_qr(&phi, &y[t0..n]).map_err(|e| match e {
+        LstsqError::RankDeficient { cond, .. } => {
+            IdentError::NotExciting { column: String::new(), cond, order: nb }
+        }
+        other => IdentError::Lstsq(other),
+    })?;
+    if sol.cond > MAX_REGRESSOR_COND {
+        return Err(IdentError::NotExciting { column: String::new(), cond: sol.cond, order: nb });
+    }
+    let mut a = vec![1.0];
+    a.extend_from_slice(&sol.theta[..na]);
+    let mut b = vec![0.0; nk];
+    b.extend_from_slice(&sol.theta[na..]);
+    let loss = sol.rss / n_eff as f64;
+    let ratio = d as f64 / n_eff as f64;
+    Ok(ArxModel {
+        orders,
+        a,
+        b,
+        theta: sol.theta,
+        covariance: sol.covariance,
+        noise_variance: sol.variance,
+        loss,
+        fpe: loss * (1.0 + ratio) / (1.0 - ratio),
+        aic: n_eff as f64 * loss.ln() + 2.0 * d as f64,
+        n_eff,
+        cond: sol.cond,
+        residual: sol.residual,
+    })
+}
+
+/// `p(e^{−jω})` for a polynomial in q⁻¹ with coefficients `p[k]` of q⁻ᵏ, ω in rad/sample.
+pub fn poly_qinv(p: &[f64], omega: f64) -> Complex<f64> {
+    let zinv = Complex::from_polar(1.0, -omega);
+    p.iter().rev().fold(Complex::new(0.0, 0.0), |acc, &c| acc * zinv + c)
+}
+
+/// Filters `x` through `num(q)/den(q)` (polynomials in q⁻¹, `den[0] ≠ 0`) from zero initial
+/// conditions (cf. MATLAB `filter`).
+pub fn filter_qinv(num: &[f64], den: &[f64], x: &[f64]) -> Vec<f64> {
+    let mut y = vec![0.0; x.len()];
+    let d0 = den[0];
+    for t in 0..x.len() {
+        let mut s = 0.0;
+        for (k, &bk) in num.iter().enumerate() {
+            if k > t {
+                break;
+            }
+            s += bk * x[t - k];
+        }
+        for (k, &ak) in den.iter().enumerate().skip(1) {
+            if k > t {
+                break;
+            }
+            s -= ak * y[t - k];
+        }
+        y[t] = s / d0;
+    }
+    y
+}
+
+impl ArxModel {
+    /// `Ĝ(e^{jωT}) = B/A` at the frequencies `omega_rad_s` for sample time `dt`.
+    pub fn freqresp(&self, omega_rad_s: &[f64], dt: f64) -> Vec<Complex<f64>> {
+        omega_rad_s
+            .iter()
+            .map(|&w| poly_qinv(&self.b, w * dt) / poly_qinv(&self.a, w * dt))
+            .collect()
+    }
+
+    /// `Â(e^{jωT})` at the frequencies `omega_rad_s`.
+    pub fn a_response(&self, omega_rad_s: &[f64], dt: f64) -> Vec<Complex<f64>> {
+        omega_rad_s.iter().map(|&w| poly_qinv(&self.a, w * dt)).collect()
+    }
+
+    /// The simulated output `B/A u` from zero initial conditions.
+    pub fn simulate(&self, u: &[f64]) -> Vec<f64> {
+        filter_qinv(&self.b, &self.a, u)
+    }
+
+    /// The one-step prediction errors `A y − B u` at t = t₀ … N−1 on other data.
+    pub fn prediction_errors(&self, u: &[f64], y: &[f64]) -> Vec<f64> {
+        let t0 = self.orders.first_row();
+        (t0..u.len().min(y.len()))
+            .map(|t| {
+                let ay: f64 = self.a.iter().enumerate().map(|(k, &ak)| ak * y[t - k]).sum();
+                let bu: f64 = self.b.iter().enumerate().map(|(k, &bk)| bk * u[t - k]).sum();
+                ay - bu
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::timeseries::TimeSeries;
+
+    fn reference(rel: &str) -> String {
+        format!("{}/../shared/reference/d_arx/{rel}", env!("CARGO_MANIFEST_DIR"))
+    }
+
+    fn arx221() -> (Vec<f64>, Vec<f64>) {
+        let text = std::fs::read_to_string(reference("arx221.csv")).unwrap();
+        let ts = TimeSeries::parse(&text).unwrap();
+        (ts.column("u").unwrap().to_vec(), ts.column("y").unwrap().to_vec())
+    }
+
+    fn rel_diff(a: f64, b: f64, scale: f64) -> f64 {
+        (a - b).abs() / scale
+    }
+
+    /// Reference: numpy 2.4.6 / scipy 1.17.1 least squares (`out_arx221_*.json`, README of
+    /// `shared/reference`). θ within 1e-9, covariance within 1e-6 (relative to the largest
+    /// entry), residual variance within 1e-9 (issue 4's acceptance).
+    fn check_reference(na: usize, nb: usize) {
+        let (u, y) = arx221();
+        let m = arx_fit(&u, &y, ArxOrders { na, nb, nk: 1 }).unwrap();
+        let text =
+            std::fs::read_to_string(reference(&format!("out_arx221_na{na}_nb{nb}_nk1.json")))
+                .unwrap();
+        let r: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let theta: Vec<f64> = serde_json::from_value(r["theta"].clone()).unwrap();
+        let tscale = theta.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (k, (a, b)) in m.theta.iter().zip(&theta).enumerate() {
+            assert!(rel_diff(*a, *b, tscale) < 1e-9, "θ[{k}]: {a} vs {b}");
+        }
+        let cov: Vec<Vec<f64>> = serde_json::from_value(r["covariance"].clone()).unwrap();
+        let cscale = cov.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (i, row) in cov.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                assert!(
+                    rel_diff(m.covariance[(i, j)], *v, cscale) < 1e-6,
+                    "P[{i}][{j}]: {} vs {v}",
+                    m.covariance[(i, j)]
+                );
+            }
+        }
+        let lambda = r["residual_variance"].as_f64().unwrap();
+        assert!(rel_diff(m.noise_variance, lambda, lambda) < 1e-9);
+        let fpe = r["fpe"].as_f64().unwrap();
+        assert!(rel_diff(m.fpe, fpe, fpe) < 1e-9);
+        assert_eq!(m.n_eff, r["n_eff"].as_u64().unwrap() as usize);
+        let cond = r["regressor_cond"].as_f64().unwrap();
+        assert!(rel_diff(m.cond, cond, cond) < 1e-6, "cond {} vs {cond}", m.cond);
+        assert_eq!(m.a.len(), na + 1);
+        assert_eq!(m.b.len(), nb + 1);
+        assert_eq!(m.b[0], 0.0);
+    }
+
+    #[test]
+    fn matches_reference_arx_2_2_1() {
+        check_reference(2, 2);
+    }
+
+    #[test]
+    fn matches_reference_arx_25_25_1() {
+        check_reference(25, 25);
+    }
+
+    #[test]
+    fn exact_data_are_recovered_and_simulation_agrees() {
+        // Noise-free ARX(2,2,1): the residual is rounding only.
+        let a = [1.0, -1.5, 0.7];
+        let b = [0.0, 1.0, 0.5];
+        let u: Vec<f64> = (0..200).map(|t| ((t * 7919) % 13) as f64 - 6.0).collect();
+        let y = filter_qinv(&b, &a, &u);
+        let m = arx_fit(&u, &y, ArxOrders { na: 2, nb: 2, nk: 1 }).unwrap();
+        for (x, e) in m.theta.iter().zip([-1.5, 0.7, 1.0, 0.5]) {
+            assert!((x - e).abs() < 1e-12, "{x} vs {e}");
+        }
+        let ys = m.simulate(&u);
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(y.iter().zip(&ys).all(|(p, q)| (p - q).abs() < 1e-10 * scale));
+        // Frequency response at ω = 0 is B(1)/A(1) = 1.5/0.2.
+        let g = m.freqresp(&[0.0], 1.0)[0];
+        assert!((g.re - 7.5).abs() < 1e-9 && g.im.abs() < 1e-12);
+    }
+
+    #[test]
+    fn refuses_short_and_unexciting_data() {
+        let u = vec![1.0; 30];
+        let y: Vec<f64> = (0..30).map(|t| t as f64).collect();
+        let e = arx_fit(&u, &y, ArxOrders { na: 10, nb: 10, nk: 1 }).unwrap_err();
+        assert!(matches!(e, IdentError::TooFewSamples { .. }), "{e}");
+        // A single sine excites order 2 only: ARX(4,4) sees a rank-deficient regressor.
+        let u: Vec<f64> = (0..400).map(|t| (0.3 * t as f64).sin()).collect();
+        let y = filter_qinv(&[0.0, 1.0, 0.5], &[1.0, -1.5, 0.7], &u);
+        let y: Vec<f64> =
+            y.iter().enumerate().map(|(t, v)| v + 1e-3 * ((t * 37) % 11) as f64).collect();
+        let e = arx_fit(&u, &y, ArxOrders { na: 4, nb: 4, nk: 1 }).unwrap_err();
+        assert!(matches!(e, IdentError::NotExciting { .. }), "{e}");
+    }
+}

@@ -1,0 +1,396 @@
+//! Output-error estimation and the minimum-variance reduction of a high-order ARX model
+//! (Zhu & Backx 1993; thesis section 3.3).
+//!
+//! # Purpose
+//! The low-order model `Ĝl(q) = B(q)/F(q)`, `F = 1 + f₁q⁻¹ + … + f_n q⁻ⁿ`,
+//! `B = b₁q⁻ⁿᵏ + … + b_n q⁻⁽ⁿᵏ⁺ⁿ⁻¹⁾`, minimises the output-error loss
+//!
+//! ```text
+//! V(θ) = (1/N) Σ_t ( y_f(t) − B/F u_f(t) )²,   u_f = Ân(q) u,   y_f = Ĝn Ân u = B̂n(q) u,
+//! ```
+//! i.e. the high-order model's response to the `Ân`-filtered input. By Parseval, as N → ∞,
+//! `V = (1/2π) ∫ |Ĝn − Ĝl|² |Ân|² Φu dω`, and since `var Ĝn ≈ (n/N) λ/(|Ân|² Φu)` (eq. 3.23)
+//! the fit weights the distance to Ĝn by the inverse of its variance: the minimum-variance
+//! low-order estimate (after eq. 3.27).
+//!
+//! # Method
+//! 1. Initial estimate by the Steiglitz–McBride iteration (at most 10 ARX fits of the
+//!    `1/F`-prefiltered data, F from the previous fit); unstable roots of F are reflected into
+//!    the unit disk (`z → 1/z̄`, radius capped at 0.999); the iterate of least OE loss is kept.
+//! 2. Levenberg–Marquardt on V: the Jacobian columns are `∂ŷ/∂b_k = q^{−(nk+k−1)}/F u_f` and
+//!    `∂ŷ/∂f_k = −q⁻ᵏ/F ŷ`; the step solves `(JᵀJ + μ diag JᵀJ) δ = Jᵀε` (Cholesky); a step is
+//!    taken only if it lowers V and keeps F stable (Schur–Cohn test), otherwise μ ← 10μ.
+//!    Stops when the relative decrease of V is below 1e-12, the relative gradient
+//!    `‖Jᵀε‖/(‖J‖_F ‖ε‖)` below 1e-10, or μ exceeds 1e12 (no descent direction left: a
+//!    minimum to working precision); at most 100 iterations.
+//!
+//! # References
+//! - Y. C. Zhu, T. Backx, *Identification of Multivariable Industrial Processes*, Springer
+//!   1993, chapter 6.
+//! - L. Ljung, *System Identification*, 2nd ed., 1999, sections 4.2 (OE), 10.2 (Gauss–Newton /
+//!   Levenberg–Marquardt), 10.4 (Steiglitz–McBride).
+//! - K. Steiglitz, L. E. McBride, IEEE Trans. Automatic Control 10(4), 1965.
+//!
+//! # Numerical aspects
+//! Each iteration costs O(N n) for the filtering and O(N n²) for JᵀJ (n ≤ 10 in practice).
+//! The result is a local minimum; the report says how the iteration ended.
+
+use crate::ident::arx::{arx_fit, filter_qinv, ArxModel, ArxOrders};
+use crate::ident::IdentError;
+use crate::linalg::Mat;
+use crate::lti::{StateSpace, TimeBase};
+use nalgebra::Complex;
+
+/// How the output-error iteration went.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OeReport {
+    /// Levenberg–Marquardt iterations taken.
+    pub iterations: usize,
+    /// Loss V of the initial (Steiglitz–McBride) estimate.
+    pub initial_loss: f64,
+    /// Loss V at the end.
+    pub final_loss: f64,
+    /// V divided by the mean square of the fitted output (0 = perfect fit).
+    pub relative_loss: f64,
+    /// The relative gradient ‖Jᵀε‖/(‖J‖_F ‖ε‖) at the end.
+    pub relative_gradient: f64,
+    /// True when a stopping test was met (not the iteration limit).
+    pub converged: bool,
+    /// Why the iteration stopped.
+    pub stop_reason: String,
+    /// True when the initial estimate had roots of F reflected into the unit disk.
+    pub stabilized_initial: bool,
+}
+
+/// An output-error model `B/F` with its fit report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OeModel {
+    /// `[0 × nk, b₁ … b_n]` in powers of q⁻¹.
+    pub b: Vec<f64>,
+    /// `[1, f₁ … f_n]` in powers of q⁻¹.
+    pub f: Vec<f64>,
+    /// How the fit went.
+    pub report: OeReport,
+}
+
+const MAX_ITER: usize = 100;
+const SM_ITER: usize = 10;
+
+/// Minimum-variance reduction of a high-order ARX model to order `order` (see the module
+/// documentation): output-error fit of `B̂n u` to `Ân u`.
+pub fn reduce_min_variance(arx: &ArxModel, u: &[f64], order: usize) -> Result<OeModel, IdentError> {
+    let uf = filter_qinv(&arx.a, &[1.0], u);
+    let yf = filter_qinv(&arx.b, &[1.0], u);
+    oe_fit(&uf, &yf, order, arx.orders.nk)
+}
+
+/// Output-error fit of `y ≈ B/F u` with `n = order` poles and `order` B coefficients from
+/// delay `nk`, from zero initial conditions. See the module documentation.
+pub fn oe_fit(u: &[f64], y: &[f64], order: usize, nk: usize) -> Result<OeModel, IdentError> {
+    if order == 0 {
+        return Err(IdentError::BadOrder { what: "order", value: 0, expected: "≥ 1".into() });
+    }
+    let n = u.len().min(y.len());
+    let (u, y) = (&u[..n], &y[..n]);
+    let orders = ArxOrders { na: order, nb: order, nk };
+    if n < orders.min_samples() {
+        return Err(IdentError::TooFewSamples {
+            samples: n,
+            needed: orders.min_samples(),
+            what: format!("an output-error model of order {order}"),
+        });
+    }
+    let ms_y = y.iter().map(|v| v * v).sum::<f64>() / n as f64;
+    // 1. Steiglitz–McBride.
+    let mut f = vec![1.0];
+    let mut best: Option<(Vec<f64>, Vec<f64>, f64, bool)> = None;
+    for _ in 0..SM_ITER {
+        let uk = filter_qinv(&[1.0], &f, u);
+        let yk = filter_qinv(&[1.0], &f, y);
+        let m = arx_fit(&uk, &yk, orders)?;
+        let (f_new, reflected) = stabilize(&m.a);
+        let b_new = m.b.clone();
+        let v = oe_loss(&b_new, &f_new, u, y);
+        let better = best.as_ref().map_or(true, |(_, _, vb, _)| v < *vb);
+        let change = f_new.iter().zip(&f).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        if better {
+            best = Some((b_new, f_new.clone(), v, reflected));
+        }
+        f = f_new;
+        if change < 1e-10 {
+            break;
+        }
+    }
+    let (mut b, mut f, initial_loss, stabilized_initial) =
+        best.expect("at least one Steiglitz–McBride step ran");
+    // 2. Levenberg–Marquardt.
+    let d = 2 * order;
+    let mut v = initial_loss;
+    let mut mu = 1e-3;
+    let mut iterations = 0;
+    let mut rel_grad = f64::INFINITY;
+    let mut converged = false;
+    let mut stop_reason = format!("iteration limit {MAX_ITER} reached");
+    while iterations < MAX_ITER {
+        let yhat = filter_qinv(&b, &f, u);
+        let w = filter_qinv(&[1.0], &f, u);
+        let z = filter_qinv(&[1.0], &f, &yhat);
+        let eps: Vec<f64> = y.iter().zip(&yhat).map(|(a, p)| a - p).collect();
+        let jac = Mat::from_fn(n, d, |t, c| {
+            if c < order {
+                let k = c + 1;
+                if t >= k {
+                    -z[t - k]
+                } else {
+                    0.0
+                }
+            } else {
+                let lag = nk + (c - order);
+                if t >= lag {
+                    w[t - lag]
+                } else {
+                    0.0
+                }
+            }
+        });
+        let jtj = jac.transpose() * &jac;
+        let jte = jac.transpose() * nalgebra::DVector::from_column_slice(&eps);
+        let e_norm = eps.iter().map(|e| e * e).sum::<f64>().sqrt();
+        rel_grad = jte.norm() / (jac.norm() * e_norm).max(f64::MIN_POSITIVE);
+        if rel_grad < 1e-10 {
+            converged = true;
+            stop_reason = format!("relative gradient {rel_grad:.2e} below 1e-10");
+            break;
+        }
+        iterations += 1;
+        let mut stepped = false;
+        while mu <= 1e12 {
+            let mut lhs = jtj.clone();
+            for i in 0..d {
+                lhs[(i, i)] += mu * jtj[(i, i)].max(f64::MIN_POSITIVE);
+            }
+            let Some(chol) = lhs.cholesky() else {
+                mu *= 10.0;
+                continue;
+            };
+            let delta = chol.solve(&jte);
+            let mut f_try = f.clone();
+            let mut b_try = b.clone();
+            for i in 0..order {
+                f_try[i + 1] += delta[i];
+                b_try[nk + i] += delta[order + i];
+            }
+            if !is_schur_stable(&f_try) {
+                mu *= 10.0;
+                continue;
+            }
+            let v_try = oe_loss(&b_try, &f_try, u, y);
+            if v_try < v {
+                let decrease = (v - v_try) / v.max(f64::MIN_POSITIVE);
+                b = b_try;
+                f = f_try;
+                v = v_try;
+                mu = (mu / 10.0).max(1e-12);
+                stepped = true;
+                if decrease < 1e-12 {
+                    converged = true;
+                    stop_reason =
+                        format!("relative decrease of the loss {decrease:.2e} below 1e-12");
+                }
+                break;
+            }
+            mu *= 10.0;
+        }
+        if converged {
+            break;
+        }
+        if !stepped {
+            converged = true;
+            stop_reason =
+                "no step lowers the loss (damping beyond 1e12): a minimum to working precision"
+                    .into();
+            break;
+        }
+    }
+    let report = OeReport {
+        iterations,
+        initial_loss,
+        final_loss: v,
+        relative_loss: v / ms_y.max(f64::MIN_POSITIVE),
+        relative_gradient: rel_grad,
+        converged,
+        stop_reason,
+        stabilized_initial,
+    };
+    Ok(OeModel { b, f, report })
+}
+
+/// Mean square output error of `B/F` on the data.
+fn oe_loss(b: &[f64], f: &[f64], u: &[f64], y: &[f64]) -> f64 {
+    let yhat = filter_qinv(b, f, u);
+    y.iter().zip(&yhat).map(|(a, p)| (a - p) * (a - p)).sum::<f64>() / y.len() as f64
+}
+
+/// True when all roots of `z^n + p₁ z^{n−1} + … + p_n` (`p = [1, p₁ … p_n]`) lie strictly
+/// inside the unit circle (Schur–Cohn step-down recursion on the reflection coefficients).
+pub fn is_schur_stable(p: &[f64]) -> bool {
+    let mut a: Vec<f64> = p.iter().map(|v| v / p[0]).collect();
+    while a.len() > 1 {
+        let m = a.len() - 1;
+        let k = a[m];
+        if k.is_nan() || k.abs() >= 1.0 {
+            return false;
+        }
+        let s = 1.0 - k * k;
+        a = (0..m).map(|i| (a[i] - k * a[m - i]) / s).collect();
+    }
+    true
+}
+
+/// Roots of `z^n + p₁ z^{n−1} + … + p_n` as eigenvalues of the companion matrix.
+pub fn poly_roots(p: &[f64]) -> Vec<Complex<f64>> {
+    let n = p.len() - 1;
+    if n == 0 {
+        return Vec::new();
+    }
+    let c = Mat::from_fn(n, n, |i, j| {
+        if i == 0 {
+            -p[j + 1] / p[0]
+        } else if i == j + 1 {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    c.complex_eigenvalues().iter().copied().collect()
+}
+
+/// Reflects roots of F outside the unit disk to `1/z̄` (radius capped at 0.999); returns the
+/// polynomial and whether anything changed.
+fn stabilize(f: &[f64]) -> (Vec<f64>, bool) {
+    if is_schur_stable(f) {
+        return (f.to_vec(), false);
+    }
+    let roots: Vec<Complex<f64>> = poly_roots(f)
+        .into_iter()
+        .map(|z| {
+            let r = z.norm();
+            let z = if r >= 1.0 { 1.0 / z.conj() } else { z };
+            if z.norm() > 0.999 {
+                z * (0.999 / z.norm())
+            } else {
+                z
+            }
+        })
+        .collect();
+    let mut c = vec![Complex::new(1.0, 0.0)];
+    for z in roots {
+        let mut next = vec![Complex::new(0.0, 0.0); c.len() + 1];
+        for (i, ci) in c.iter().enumerate() {
+            next[i] += ci;
+            next[i + 1] -= ci * z;
+        }
+        c = next;
+    }
+    (c.iter().map(|v| v.re).collect(), true)
+}
+
+/// A discrete state-space realization (observable canonical form) of `num(q⁻¹)/den(q⁻¹)`,
+/// `den[0] ≠ 0`, sample time `dt`; order = max(len) − 1 (cf. MATLAB `tf2ss`).
+pub fn qinv_tf_to_statespace(num: &[f64], den: &[f64], dt: f64) -> StateSpace {
+    let len = num.len().max(den.len());
+    let n = len - 1;
+    let d0 = den[0];
+    let beta = |i: usize| num.get(i).copied().unwrap_or(0.0) / d0;
+    let alpha = |i: usize| den.get(i).copied().unwrap_or(0.0) / d0;
+    let dd = beta(0);
+    let a = Mat::from_fn(n, n, |i, j| {
+        if j == 0 {
+            -alpha(i + 1)
+        } else if j == i + 1 {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let b = Mat::from_fn(n, 1, |i, _| beta(i + 1) - dd * alpha(i + 1));
+    let c = Mat::from_fn(1, n, |_, j| if j == 0 { 1.0 } else { 0.0 });
+    let d = Mat::from_element(1, 1, dd);
+    StateSpace::new(a, b, c, d, TimeBase::Discrete { dt })
+        .expect("canonical form of finite coefficients has consistent dimensions")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn test_input(n: usize) -> Vec<f64> {
+        // A deterministic, broadband input (a linear congruential sequence, centred).
+        let mut s: u64 = 12345;
+        (0..n)
+            .map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
+            })
+            .collect()
+    }
+
+    #[test]
+    fn recovers_an_exact_oe_system() {
+        // y = (q⁻¹ + 0.5q⁻²)/(1 − 1.5q⁻¹ + 0.7q⁻²) u exactly: the minimum has V = 0.
+        let u = test_input(1000);
+        let y = filter_qinv(&[0.0, 1.0, 0.5], &[1.0, -1.5, 0.7], &u);
+        let m = oe_fit(&u, &y, 2, 1).unwrap();
+        for (x, e) in m.f.iter().zip([1.0, -1.5, 0.7]) {
+            assert!((x - e).abs() < 1e-8, "f {x} vs {e}");
+        }
+        for (x, e) in m.b.iter().zip([0.0, 1.0, 0.5]) {
+            assert!((x - e).abs() < 1e-8, "b {x} vs {e}");
+        }
+        assert!(m.report.converged, "{:?}", m.report);
+    }
+
+    #[test]
+    fn oe_beats_equation_error_under_coloured_output_noise() {
+        // Output error with white measurement noise: ARX is biased, OE is not (Ljung §8.3).
+        let u = test_input(3000);
+        let y0 = filter_qinv(&[0.0, 0.5, 0.3], &[1.0, -1.6, 0.8], &u);
+        let noise = test_input(3100);
+        let y: Vec<f64> = y0.iter().zip(&noise[100..]).map(|(a, e)| a + 0.5 * e).collect();
+        let m = oe_fit(&u, &y, 2, 1).unwrap();
+        assert!((m.f[1] + 1.6).abs() < 0.02 && (m.f[2] - 0.8).abs() < 0.02, "{:?}", m.f);
+        assert!(m.report.final_loss <= m.report.initial_loss);
+        assert!(is_schur_stable(&m.f));
+    }
+
+    #[test]
+    fn schur_cohn_and_reflection() {
+        assert!(is_schur_stable(&[1.0, -1.5, 0.7]));
+        assert!(!is_schur_stable(&[1.0, -2.5, 1.0])); // roots 2 and 0.5
+        assert!(!is_schur_stable(&[1.0, 0.0, 1.0])); // on the circle
+        let (f, changed) = stabilize(&[1.0, -2.5, 1.0]);
+        assert!(changed && is_schur_stable(&f));
+        // Roots 2, 0.5 → 0.5, 0.5: (z − 0.5)².
+        assert!((f[1] + 1.0).abs() < 1e-12 && (f[2] - 0.25).abs() < 1e-12, "{f:?}");
+    }
+
+    #[test]
+    fn canonical_realization_has_the_transfer_function() {
+        let num = [0.2, 1.0, 0.5];
+        let den = [1.0, -1.5, 0.7];
+        let sys = qinv_tf_to_statespace(&num, &den, 0.02);
+        for w in [0.1, 1.0, 2.5] {
+            let z = Complex::from_polar(1.0, w);
+            let zi = Mat::identity(2, 2).map(|v| Complex::new(v, 0.0)) * z
+                - sys.a.map(|v| Complex::new(v, 0.0));
+            let inv = zi.try_inverse().unwrap();
+            let g = (sys.c.map(|v| Complex::new(v, 0.0))
+                * inv
+                * sys.b.map(|v| Complex::new(v, 0.0)))[(0, 0)]
+                + sys.d[(0, 0)];
+            let expect =
+                crate::ident::arx::poly_qinv(&num, w) / crate::ident::arx::poly_qinv(&den, w);
+            assert!((g - expect).norm() < 1e-12 * expect.norm(), "{g} vs {expect}");
+        }
+    }
+}

@@ -1,0 +1,131 @@
+//! Spectra on a frequency grid: the input spectrum Φu (Welch), the disturbance spectrum
+//! `Φv = λ/|Ân|²` and the 3σ bound `Δn = 3 √(n/N · Φv/Φu)` (thesis eqs. 3.25–3.26).
+//!
+//! # Purpose
+//! All spectra use the discrete-time normalisation `Φ(ω) = Σ_τ R(τ) e^{−jωTτ}` (a white
+//! sequence of variance σ² has Φ ≡ σ²), so that the ratio Φv/Φu in Ljung's asymptotic variance
+//! `var Ĝn(e^{jωT}) ≈ (n/N) Φv(ω)/Φu(ω)` (eq. 3.23; Ljung 1999, eq. 9.62) is dimensionally
+//! right: Δn is in the units of G.
+//!
+//! # Method
+//! - Φu: Welch's averaged periodogram, evaluated by direct DFT sums at the grid frequencies:
+//!   segments of L = max(64, N/4) samples (resolution ≈ 4π/(L T) rad/s with the window),
+//!   a Hann window, 50 % overlap, `Φ̂(ω) = (1/K) Σ_k |Σ_t w_t x_k(t) e^{−jωTt}|² / Σ_t w_t²`.
+//!   A non-parametric estimate is used on purpose: the bound should reflect the input that was
+//!   actually applied, including its gaps, not a model of it.
+//! - Φv = λ̂ / |Ân(e^{jωT})|² from the high-order ARX model (eq. 3.25).
+//! - Δn(ω) = 3 √(n/N · Φv/Φu) with n = max(na, nb) and N the number of regression rows.
+//!   Where Φu < ε · max Φu (the input carries nothing there, e.g. beyond the anti-alias
+//!   cut-off) Φu is floored at that value: Δn stays finite but huge, i.e. uninformative.
+//!
+//! # References
+//! - P. D. Welch, IEEE Trans. Audio Electroacoustics 15(2), 1967.
+//! - L. Ljung, *System Identification*, 2nd ed., 1999, sections 6.4 (spectral estimation) and
+//!   9.4 (asymptotic variance of black-box transfer functions).
+//! - Y. C. Zhu, "Black-box identification of MIMO transfer functions: asymptotic properties of
+//!   prediction error models", Int. J. Adaptive Control Signal Processing 3, 1989.
+//!
+//! # Numerical aspects
+//! Cost O(N · grid) for Φu (about 1.75 N multiply-adds per frequency).
+
+use crate::ident::arx::ArxModel;
+use crate::linalg::EPS;
+
+/// Welch's estimate of the spectrum of `x` at `omega_t` (rad/sample), Hann window, segments
+/// of `max(64, N/4)` samples (the whole record if shorter), 50 % overlap.
+pub fn welch(x: &[f64], omega_t: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    let l = (n / 4).max(64).min(n);
+    let step = (l / 2).max(1);
+    let win: Vec<f64> = (0..l)
+        .map(|t| {
+            if l == 1 {
+                1.0
+            } else {
+                0.5 - 0.5 * (2.0 * std::f64::consts::PI * t as f64 / (l - 1) as f64).cos()
+            }
+        })
+        .collect();
+    let w2: f64 = win.iter().map(|w| w * w).sum();
+    let starts: Vec<usize> = (0..).map(|k| k * step).take_while(|s| s + l <= n).collect();
+    let k = starts.len() as f64;
+    omega_t
+        .iter()
+        .map(|&w| {
+            // Rotating phasor by recurrence, renormalised per segment.
+            let (sw, cw) = w.sin_cos();
+            let mut total = 0.0;
+            for &s0 in &starts {
+                let (mut re, mut im) = (0.0, 0.0);
+                let (mut c, mut s) = (1.0, 0.0);
+                for t in 0..l {
+                    let v = win[t] * x[s0 + t];
+                    re += v * c;
+                    im -= v * s;
+                    let c2 = c * cw - s * sw;
+                    s = s * cw + c * sw;
+                    c = c2;
+                }
+                total += re * re + im * im;
+            }
+            total / (k * w2)
+        })
+        .collect()
+}
+
+/// `Φv(ω) = λ̂/|Ân(e^{jωT})|²` on the grid (rad/s) for sample time `dt`.
+pub fn disturbance_spectrum(arx: &ArxModel, omega_rad_s: &[f64], dt: f64) -> Vec<f64> {
+    arx.a_response(omega_rad_s, dt).iter().map(|a| arx.noise_variance / a.norm_sqr()).collect()
+}
+
+/// The input spectrum floored at ε · max Φu, and how many grid points needed the floor.
+pub fn floor_spectrum(phi_u: &[f64]) -> (Vec<f64>, usize) {
+    let max = phi_u.iter().copied().fold(0.0, f64::max);
+    let floor = EPS * max;
+    let count = phi_u.iter().filter(|&&p| p < floor).count();
+    (phi_u.iter().map(|&p| p.max(floor).max(f64::MIN_POSITIVE)).collect(), count)
+}
+
+/// Zhu's 3σ bound `Δn(ω) = 3 √(n/N · Φv/Φu)`.
+pub fn variance_bound(n: usize, n_samples: usize, phi_v: &[f64], phi_u: &[f64]) -> Vec<f64> {
+    let ratio = n as f64 / n_samples as f64;
+    phi_v.iter().zip(phi_u).map(|(v, u)| 3.0 * (ratio * v / u).sqrt()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn welch_of_a_sine_and_of_white_noise() {
+        // White noise of variance σ²: E Φ̂ = σ² at every frequency (normalisation check);
+        // a deterministic ±1 sequence of period 2 is a pure line at ω = π.
+        let mut s: u64 = 99;
+        let x: Vec<f64> = (0..8000)
+            .map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
+            })
+            .collect();
+        let var = 1.0 / 12.0;
+        let p = welch(&x, &[0.3, 1.0, 2.0]);
+        // 15 segments of 2000 with 50 % overlap: relative standard error ≈ 1/√(15·0.95) ≈ 0.26
+        // of a χ² average; 3 standard errors.
+        for v in p {
+            assert!((v / var - 1.0).abs() < 0.8, "{v} vs {var}");
+        }
+        let alt: Vec<f64> = (0..400).map(|t| if t % 2 == 0 { 1.0 } else { -1.0 }).collect();
+        let p = welch(&alt, &[std::f64::consts::PI, 1.0]);
+        assert!(p[0] > 1e6 * p[1], "{p:?}");
+    }
+
+    #[test]
+    fn bound_formula() {
+        let d = variance_bound(25, 2500, &[4.0], &[1.0]);
+        // 3 √(25/2500 · 4) = 0.6.
+        assert!((d[0] - 0.6).abs() < 1e-15);
+        let (f, c) = floor_spectrum(&[1.0, 0.0, 1e-20]);
+        assert_eq!(c, 2);
+        assert!(f.iter().all(|v| *v > 0.0));
+    }
+}

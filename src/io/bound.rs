@@ -1,0 +1,1 @@
+//! The `bound` artifact (in progress).

@@ -1,0 +1,490 @@
+//! The `model` artifact (what `identify` writes, pipeline.md): the high-order ARX model with
+//! its covariance, the low-order model as a `statespace`, the frequency grid with responses,
+//! spectra and bounds, and the validation figures.
+//!
+//! ```json
+//! {"kind": "model", "schema_version": 1, "axis": "x", "input": "u_x", "output": "x_m",
+//!  "dt": 0.02, "arx": {"na": 25, "nb": 25, "nk": 1, "a": [...], "b": [...],
+//!  "noise_variance": ..., "covariance": [[...]], ...}, "low_order": {"kind": "statespace", ...},
+//!  "grid": {"omega_rad_s": [...], "g_high": {"re": [...], "im": [...]}, ...},
+//!  "validation": {...}, "provenance": {...}, "warnings": []}
+//! ```
+
+use crate::error::{Error, InputError, Result};
+use crate::ident::bound::BoundModel;
+use crate::ident::validation::{CorrelationTest, SimError};
+use crate::ident::{arx::ArxModel, IdentOptions, Identified};
+use crate::io::artifact::{read_artifact, Provenance};
+use crate::io::statespace::{matrix_to_rows, StateSpaceWire, WireMatrix};
+use nalgebra::Complex;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Schema versions of `model` this build reads.
+pub const MODEL_VERSIONS: &[u32] = &[1];
+
+/// How Φu is estimated (recorded in the artifact).
+pub const PHI_U_ESTIMATOR: &str = "Welch: Hann window, segments of max(64, N/4) samples, 50 % overlap, DFT at the grid frequencies; floored at ε·max";
+
+/// Complex values on a grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComplexWire {
+    /// Real parts.
+    pub re: Vec<f64>,
+    /// Imaginary parts.
+    pub im: Vec<f64>,
+}
+
+impl ComplexWire {
+    /// From complex values.
+    pub fn from_values(v: &[Complex<f64>]) -> Self {
+        ComplexWire { re: v.iter().map(|c| c.re).collect(), im: v.iter().map(|c| c.im).collect() }
+    }
+    /// To complex values, checking equal lengths.
+    pub fn to_values(&self, field: &str) -> Result<Vec<Complex<f64>>, InputError> {
+        if self.re.len() != self.im.len() {
+            return Err(InputError::new(format!(
+                "{} real parts and {} imaginary parts",
+                self.re.len(),
+                self.im.len()
+            ))
+            .field(field.to_string()));
+        }
+        Ok(self.re.iter().zip(&self.im).map(|(r, i)| Complex::new(*r, *i)).collect())
+    }
+}
+
+/// An ARX model on the wire (MATLAB's coefficient convention).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ArxWire {
+    /// A coefficients after the leading 1.
+    pub na: usize,
+    /// B coefficients.
+    pub nb: usize,
+    /// Input delay.
+    pub nk: usize,
+    /// `[1, a₁ … a_na]`.
+    pub a: Vec<f64>,
+    /// `[0 × nk, b₀ … b_{nb−1}]`.
+    pub b: Vec<f64>,
+    /// λ̂ = RSS/(N_eff − na − nb).
+    pub noise_variance: f64,
+    /// Covariance of θ = [a₁ … a_na, b₀ …], rows.
+    pub covariance: WireMatrix,
+    /// RSS/N_eff.
+    pub loss: f64,
+    /// Akaike's FPE.
+    pub fpe: f64,
+    /// AIC = N_eff ln V + 2d.
+    pub aic: f64,
+    /// Regression rows.
+    pub n_eff: usize,
+    /// 2-norm condition number of the regressor.
+    pub regressor_cond: f64,
+}
+
+impl ArxWire {
+    /// The wire form of a model.
+    pub fn from_model(m: &ArxModel) -> Self {
+        ArxWire {
+            na: m.orders.na,
+            nb: m.orders.nb,
+            nk: m.orders.nk,
+            a: m.a.clone(),
+            b: m.b.clone(),
+            noise_variance: m.noise_variance,
+            covariance: matrix_to_rows(&m.covariance),
+            loss: m.loss,
+            fpe: m.fpe,
+            aic: m.aic,
+            n_eff: m.n_eff,
+            regressor_cond: m.cond,
+        }
+    }
+}
+
+/// The actuator model TF_u on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorWire {
+    /// The force column it was identified from.
+    pub output: String,
+    /// The ARX model u → F_pd.
+    pub arx: ArxWire,
+}
+
+/// The low-order model's transfer function, powers of q⁻¹.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TfWire {
+    /// `[0 × nk, b₁ … b_n]`.
+    pub num: Vec<f64>,
+    /// `[1, f₁ … f_n]`.
+    pub den: Vec<f64>,
+}
+
+/// How the output-error reduction went.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReductionWire {
+    /// The method.
+    pub method: String,
+    /// Levenberg–Marquardt iterations.
+    pub iterations: usize,
+    /// Loss of the initial estimate.
+    pub initial_loss: f64,
+    /// Final loss.
+    pub final_loss: f64,
+    /// Final loss over the mean square of the fitted output.
+    pub relative_loss: f64,
+    /// Final relative gradient.
+    pub relative_gradient: f64,
+    /// Whether a stopping test was met.
+    pub converged: bool,
+    /// Why it stopped.
+    pub stop_reason: String,
+    /// Whether the initial estimate was stabilised.
+    pub stabilized_initial: bool,
+}
+
+/// The anti-alias filter used.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FilterWire {
+    /// Filter family and mapping.
+    pub design: String,
+    /// Order.
+    pub order: usize,
+    /// Cut-off, rad/s.
+    pub cutoff_rad_s: f64,
+    /// Forward-backward (zero phase) or forward.
+    pub zero_phase: bool,
+}
+
+/// Responses, spectra and bounds on the grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GridWire {
+    /// Grid, rad/s.
+    pub omega_rad_s: Vec<f64>,
+    /// High-order model Ĝn.
+    pub g_high: ComplexWire,
+    /// Low-order model Ĝl.
+    pub g_low: ComplexWire,
+    /// Actuator model TF_u, if any.
+    pub tf_u: Option<ComplexWire>,
+    /// Φv = λ̂/|Ân|² (discrete normalisation: white noise of variance σ² has Φ = σ²).
+    pub phi_v: Vec<f64>,
+    /// Φu, same normalisation.
+    pub phi_u: Vec<f64>,
+    /// How Φu was estimated.
+    pub phi_u_estimator: String,
+    /// Δn = 3 √(n/N Φv/Φu).
+    pub delta_n: Vec<f64>,
+    /// |Ĝn − Ĝl|.
+    pub bias: Vec<f64>,
+    /// Δl = Δn + bias (eq. 3.27).
+    pub delta_low: Vec<f64>,
+}
+
+/// A simulation error on the wire.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimErrorWire {
+    /// RMS error.
+    pub rms: f64,
+    /// NRMSE fit, %.
+    pub fit_percent: f64,
+}
+
+impl From<SimError> for SimErrorWire {
+    fn from(s: SimError) -> Self {
+        SimErrorWire { rms: s.rms, fit_percent: s.fit_percent }
+    }
+}
+
+/// A correlation test on the wire.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CorrelationWire {
+    /// Largest |normalised correlation|.
+    pub max_abs: f64,
+    /// Its lag.
+    pub max_lag: i64,
+    /// The 99 % band.
+    pub band_99: f64,
+    /// Lags outside the band.
+    pub lags_outside: usize,
+    /// Lags tested.
+    pub lags_tested: usize,
+    /// No lag outside.
+    pub passes: bool,
+}
+
+impl From<CorrelationTest> for CorrelationWire {
+    fn from(c: CorrelationTest) -> Self {
+        CorrelationWire {
+            max_abs: c.max_abs,
+            max_lag: c.max_lag,
+            band_99: c.band_99,
+            lags_outside: c.lags_outside,
+            lags_tested: c.lags_tested,
+            passes: c.passes(),
+        }
+    }
+}
+
+/// Validation figures on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ValidationWire {
+    /// Low-order model on the estimation data.
+    pub estimation: SimErrorWire,
+    /// High-order model on the estimation data.
+    pub estimation_high: SimErrorWire,
+    /// The validation file, if any.
+    pub validation_file: Option<String>,
+    /// Low-order model on the validation data.
+    pub validation: Option<SimErrorWire>,
+    /// High-order model on the validation data.
+    pub validation_high: Option<SimErrorWire>,
+    /// Whiteness of the ARX residuals.
+    pub whiteness: CorrelationWire,
+    /// Input vs ARX residuals.
+    pub independence: CorrelationWire,
+    /// Input vs low-order simulation error.
+    pub independence_low: CorrelationWire,
+    /// Whiteness of the ARX prediction errors on the validation data.
+    pub validation_whiteness: Option<CorrelationWire>,
+    /// Input vs ARX prediction errors on the validation data.
+    pub validation_independence: Option<CorrelationWire>,
+}
+
+/// The `model` artifact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelWire {
+    /// Always `"model"`.
+    pub kind: String,
+    /// Schema version, 1.
+    pub schema_version: u32,
+    /// `"x"`, `"y"`, or null when not known.
+    pub axis: Option<String>,
+    /// Input column.
+    pub input: String,
+    /// Output column.
+    pub output: String,
+    /// Sample time after decimation, s.
+    pub dt: f64,
+    /// Sample time of the data, s.
+    pub dt_data: f64,
+    /// Decimation factor.
+    pub decimate: usize,
+    /// Detrending.
+    pub detrend: String,
+    /// The anti-alias filter (null without decimation).
+    pub anti_alias: Option<FilterWire>,
+    /// Samples after decimation.
+    pub n_samples: usize,
+    /// High-order ARX model.
+    pub arx: ArxWire,
+    /// The low-order model (discrete).
+    pub low_order: StateSpaceWire,
+    /// Its transfer function.
+    pub low_order_tf: TfWire,
+    /// How it was obtained.
+    pub reduction: ReductionWire,
+    /// The actuator model TF_u.
+    pub actuator: Option<ActuatorWire>,
+    /// Responses, spectra and bounds.
+    pub grid: GridWire,
+    /// Validation figures.
+    pub validation: ValidationWire,
+    /// Where it came from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
+    /// Warnings.
+    #[serde(default)]
+    pub warnings: Vec<String>,
+}
+
+/// What the command line knows about an identify run besides the result.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelMeta {
+    /// Axis, if known.
+    pub axis: Option<String>,
+    /// Input column.
+    pub input: String,
+    /// Output column.
+    pub output: String,
+    /// Actuator force column, if used.
+    pub actuator_output: Option<String>,
+    /// Sample time of the data.
+    pub dt_data: f64,
+    /// Validation file, if any.
+    pub validation_file: Option<String>,
+}
+
+impl ModelWire {
+    /// The artifact for an identify result.
+    pub fn from_identified(
+        r: &Identified,
+        opts: &IdentOptions,
+        meta: &ModelMeta,
+        provenance: Option<Provenance>,
+        warnings: Vec<String>,
+    ) -> Self {
+        let f = &r.freq;
+        let mut low_order = StateSpaceWire::from_statespace(&r.low_sys, None, vec![]);
+        low_order.inputs = Some(vec![meta.input.clone()]);
+        low_order.outputs = Some(vec![meta.output.clone()]);
+        let anti_alias = (opts.decimate > 1).then(|| FilterWire {
+            design: "Butterworth in s, prewarped Tustin, second-order sections".into(),
+            order: crate::ident::decimate::ANTI_ALIAS_ORDER,
+            cutoff_rad_s: crate::ident::decimate::ANTI_ALIAS_CUTOFF * std::f64::consts::PI
+                / (opts.decimate as f64 * meta.dt_data),
+            zero_phase: true,
+        });
+        let rep = &r.low.report;
+        let v = &r.validation;
+        ModelWire {
+            kind: "model".into(),
+            schema_version: 1,
+            axis: meta.axis.clone(),
+            input: meta.input.clone(),
+            output: meta.output.clone(),
+            dt: r.dt,
+            dt_data: meta.dt_data,
+            decimate: opts.decimate,
+            detrend: opts.detrend.name().into(),
+            anti_alias,
+            n_samples: r.n_samples,
+            arx: ArxWire::from_model(&r.arx),
+            low_order,
+            low_order_tf: TfWire { num: r.low.b.clone(), den: r.low.f.clone() },
+            reduction: ReductionWire {
+                method: "output error on the Ân-filtered input (minimum variance), Steiglitz–McBride start, Levenberg–Marquardt".into(),
+                iterations: rep.iterations,
+                initial_loss: rep.initial_loss,
+                final_loss: rep.final_loss,
+                relative_loss: rep.relative_loss,
+                relative_gradient: rep.relative_gradient,
+                converged: rep.converged,
+                stop_reason: rep.stop_reason.clone(),
+                stabilized_initial: rep.stabilized_initial,
+            },
+            actuator: match (&r.actuator, &meta.actuator_output) {
+                (Some(m), Some(name)) => {
+                    Some(ActuatorWire { output: name.clone(), arx: ArxWire::from_model(m) })
+                }
+                _ => None,
+            },
+            grid: GridWire {
+                omega_rad_s: f.omega_rad_s.clone(),
+                g_high: ComplexWire::from_values(&f.g_high),
+                g_low: ComplexWire::from_values(&f.g_low),
+                tf_u: f.tf_u.as_deref().map(ComplexWire::from_values),
+                phi_v: f.phi_v.clone(),
+                phi_u: f.phi_u.clone(),
+                phi_u_estimator: PHI_U_ESTIMATOR.into(),
+                delta_n: f.delta_n.clone(),
+                bias: f.bias.clone(),
+                delta_low: f.delta_n.iter().zip(&f.bias).map(|(a, b)| a + b).collect(),
+            },
+            validation: ValidationWire {
+                estimation: v.estimation.into(),
+                estimation_high: v.estimation_high.into(),
+                validation_file: meta.validation_file.clone(),
+                validation: v.validation.map(Into::into),
+                validation_high: v.validation_high.map(Into::into),
+                whiteness: v.whiteness.into(),
+                independence: v.independence.into(),
+                independence_low: v.independence_low.into(),
+                validation_whiteness: v.validation_whiteness.map(Into::into),
+                validation_independence: v.validation_independence.map(Into::into),
+            },
+            provenance,
+            warnings,
+        }
+    }
+
+    /// What `bound` needs from this model, checked (grid lengths, finite values, the
+    /// low-order model discrete at `dt`). `name` is the file as given.
+    pub fn to_bound_model(&self, name: &str) -> Result<BoundModel, InputError> {
+        let g = &self.grid;
+        let npts = g.omega_rad_s.len();
+        if npts == 0 {
+            return Err(InputError::new("empty frequency grid").field(".grid.omega_rad_s"));
+        }
+        let check = |field: &str, len: usize| {
+            if len != npts {
+                Err(InputError::new(format!("{len} values for {npts} grid frequencies"))
+                    .field(format!(".grid.{field}")))
+            } else {
+                Ok(())
+            }
+        };
+        let gl = g.g_low.to_values(".grid.g_low")?;
+        check("g_low", gl.len())?;
+        check("delta_n", g.delta_n.len())?;
+        check("bias", g.bias.len())?;
+        check("phi_v", g.phi_v.len())?;
+        let actuator_gain = match &g.tf_u {
+            Some(t) => {
+                let v = t.to_values(".grid.tf_u")?;
+                check("tf_u", v.len())?;
+                Some(v.iter().map(|c| c.norm()).collect())
+            }
+            None => None,
+        };
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(InputError::new(format!(
+                "expected a positive sample time, found {}",
+                self.dt
+            ))
+            .field(".dt"));
+        }
+        let sys = self.low_order.to_statespace().map_err(|mut e| {
+            e.field = Some(format!(".low_order{}", e.field.unwrap_or_default()));
+            e
+        })?;
+        match sys.time.dt() {
+            Some(d) if (d - self.dt).abs() <= 1e-9 * self.dt => {}
+            other => {
+                return Err(InputError::new(format!(
+                    "the low-order model's sample time {other:?} differs from .dt = {}",
+                    self.dt
+                ))
+                .field(".low_order.dt"))
+            }
+        }
+        Ok(BoundModel {
+            name: name.to_string(),
+            axis: self.axis.clone(),
+            dt: self.dt,
+            omega_rad_s: g.omega_rad_s.clone(),
+            g: gl,
+            delta_n: g.delta_n.clone(),
+            bias: g.bias.clone(),
+            phi_v: g.phi_v.clone(),
+            actuator_gain,
+            low_order: sys,
+        })
+    }
+}
+
+/// Reads a `model` artifact; returns the wire value and the file's bytes.
+pub fn read_model(path: &Path) -> Result<(ModelWire, Vec<u8>)> {
+    let (wire, bytes): (ModelWire, _) = read_artifact(path, "model", MODEL_VERSIONS)?;
+    Ok((wire, bytes))
+}
+
+/// Reads a `model` artifact as `bound` needs it.
+pub fn read_bound_model(path: &Path) -> Result<(BoundModel, Vec<u8>)> {
+    let (wire, bytes) = read_model(path)?;
+    let name = path.display().to_string();
+    let m = wire.to_bound_model(&name).map_err(|e| Error::from(e.in_file(path)))?;
+    Ok((m, bytes))
+}
