@@ -6,6 +6,8 @@
 
 pub mod analysis;
 pub mod artifact;
+pub mod bound;
+pub mod model;
 pub mod statespace;
 pub mod svg;
 pub mod timeseries;
