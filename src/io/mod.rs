@@ -5,6 +5,7 @@
 //! validation, so that a bad file is reported with its file name, field path and value.
 
 pub mod artifact;
+pub mod design;
 pub mod statespace;
 pub mod timeseries;
 

@@ -1,0 +1,928 @@
+//! H∞ (sub)optimal output-feedback synthesis by γ-iteration (cf. SLICOT SB10AD, SB10FD,
+//! SB10QD, SB10RD; discrete plants through the bilinear map instead of SB10DD).
+//!
+//! # Purpose
+//! For a generalized plant `P = [A | B1 B2; C1 | D11 D12; C2 | D21 D22]` (n states, m1
+//! disturbances w, m2 = ncon controls u, p1 errors z, p2 = nmeas measurements y), find the
+//! smallest γ (to a relative tolerance) for which a controller `u = K y` exists that
+//! stabilizes the loop with ‖T_zw‖∞ = ‖Fl(P, K)‖∞ < γ, and deliver the central controller
+//! (n states) at `(1 + margin) γ_opt`.
+//!
+//! # Method
+//! 1. Loop shifting removes D22 and scaling normalises D12 = [0; I], D21 = [0 I]
+//!    ([`crate::synth::hinf_scaling`]); the assumptions are checked
+//!    ([`crate::synth::hinf_assumptions`]).
+//! 2. For a given γ (ZDG Theorem 17.13, general D11): with D1• = [D11 D12],
+//!    D•1 = [D11; D21], `R = D1•ᵀD1• − diag(γ²I, 0)`, `R̃ = D•1D•1ᵀ − diag(γ²I, 0)`,
+//!    ```text
+//!    H∞ = [A 0; −C1ᵀC1 −Aᵀ] − [B; −C1ᵀD1•] R⁻¹ [D1•ᵀC1  Bᵀ]
+//!    J∞ = [Aᵀ 0; −B1B1ᵀ −A] − [Cᵀ; −B1D•1ᵀ] R̃⁻¹ [D•1B1ᵀ  C]
+//!    ```
+//!    a controller exists iff γ > max(σ̄[D1111 D1112], σ̄[D1111ᵀ D1121ᵀ]), X∞ = Ric(H∞) ≥ 0,
+//!    Y∞ = Ric(J∞) ≥ 0 (both stabilizing) and ρ(X∞Y∞) < γ².
+//! 3. The central controller, with F = −R⁻¹(D1•ᵀC1 + BᵀX∞) = [F11; F12; F2],
+//!    L = −(B1D•1ᵀ + Y∞Cᵀ)R̃⁻¹ = [L11 L12 L2], Z = (I − γ⁻²Y∞X∞)⁻¹ and
+//!    D̂11 = −D1121 D1111ᵀ (γ²I − D1111D1111ᵀ)⁻¹ D1112 − D1122:
+//!    ```text
+//!    Dk = D̂11,  Bk = Z (−L2 + (B2 + L12) D̂11),  Ck = F2 − D̂11 (C2 + F12),
+//!    Ak = A + B F − Bk (C2 + F12).
+//!    ```
+//! 4. γ-iteration: the D11 bound is infeasible by (2); an upper bound is found by doubling
+//!    (or a lower one by halving) from max(1, 2·bound), then bisection (geometric mean) until
+//!    (γ_hi − γ_lo) ≤ tol·γ_hi. γ_opt is the feasible end.
+//! 5. Discrete plants are mapped to continuous time by the inverse Tustin map (‖·‖∞ is
+//!    invariant under it), designed for, and the controller is mapped back.
+//! 6. Verification, independent of the Riccati algebra: Fl(P, K) of the original plant is
+//!    stable and ‖Fl(P, K)‖∞ ≤ γ (1 + tol) by a level-set norm computation.
+//!
+//! # References
+//! - K. Glover, J. C. Doyle, Systems & Control Letters 11, 1988, pp. 167–172.
+//! - K. Zhou, J. C. Doyle, K. Glover, *Robust and Optimal Control*, Prentice Hall, 1996,
+//!   chapter 16 (Theorem 16.4) and chapter 17 (Theorem 17.13, general case).
+//! - M. G. Safonov, D. J. N. Limebeer, R. Y. Chiang, Int. J. Control 50(6), 1989 (loop
+//!   shifting).
+//! - P. Gahinet, A. J. Laub, "Numerically reliable computation of optimal performance in
+//!   singular H∞ control", SIAM J. Control Optim. 35(5), 1997 (why γ_opt's controller is
+//!   nearly singular; the margin).
+//!
+//! # Numerical aspects
+//! Each γ costs two 2n × 2n Hamiltonian solves, O(n³); the iteration needs about
+//! log2(1/tol) + a few steps. The log records ρ(X∞Y∞)/γ² (how close to the coupling
+//! limit), and the design records the reciprocal conditions of D12 and D21.
+//!
+//! # Errors
+//! [`SynthError`]: a violated assumption (bad input), no γ up to the given maximum (a
+//! verdict, with the condition that failed at the largest γ tried), or a numerical
+//! breakdown (a solver failure, a failed verification).
+
+use crate::error::{Error, InputError};
+use crate::io::statespace::GeneralizedPlant;
+use crate::linalg::{Mat, EPS};
+use crate::lti::{StateSpace, TimeBase};
+use crate::synth::hinf_assumptions::{
+    detectable, p12_no_zeros_on_axis, p21_no_zeros_on_axis, stabilizable,
+};
+use crate::synth::hinf_scaling::{loop_shift_controller, normalise, NormalisedPlant};
+use crate::synth::hinf_verify::{verify_closed_loop, ClosedLoopCheck};
+use crate::synth::interim::{
+    c2d_tustin, d2c_tustin, hamiltonian_stabilizing_solution, RiccatiError,
+};
+use std::fmt;
+
+/// Options of [`hinfsyn`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct HinfOptions {
+    /// Relative width of the final bracket, (γ_hi − γ_lo)/γ_hi. Default 1e-4.
+    pub gamma_tol_rel: f64,
+    /// The largest γ to try; `None`: no limit below 2⁶⁰.
+    pub gamma_max: Option<f64>,
+    /// The delivered controller is computed at (1 + margin)·γ_opt. Default 0.05.
+    pub suboptimal_margin: f64,
+    /// The closed loop must satisfy ‖T_zw‖∞ ≤ γ (1 + tol). Default 1e-3.
+    pub verify_tol_rel: f64,
+    /// Rank tolerance on σmin/σmax of D12 and D21 (SB10PD's TOL). Default √ε.
+    pub rank_tol: f64,
+}
+
+impl Default for HinfOptions {
+    fn default() -> Self {
+        HinfOptions {
+            gamma_tol_rel: 1e-4,
+            gamma_max: None,
+            suboptimal_margin: 0.05,
+            verify_tol_rel: 1e-3,
+            rank_tol: EPS.sqrt(),
+        }
+    }
+}
+
+/// Which of the two Riccati equations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Riccati {
+    /// The control (state-feedback) Riccati equation, Hamiltonian H∞, solution X∞.
+    X,
+    /// The filter (output-injection) Riccati equation, Hamiltonian J∞, solution Y∞.
+    Y,
+}
+
+impl fmt::Display for Riccati {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Riccati::X => write!(f, "X∞ (control Riccati equation, Hamiltonian H∞)"),
+            Riccati::Y => write!(f, "Y∞ (filter Riccati equation, Hamiltonian J∞)"),
+        }
+    }
+}
+
+/// Why no controller exists for a given γ.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GammaFailure {
+    /// γ does not exceed the bound that D11 alone sets.
+    #[error("γ = {gamma:.6} ≤ {bound:.6} = max(σ̄[D1111 D1112], σ̄[D1111; D1121]): the direct feed-through from disturbances to errors alone exceeds γ")]
+    BelowD11Bound {
+        /// The γ tried.
+        gamma: f64,
+        /// The D11 bound.
+        bound: f64,
+    },
+    /// The Hamiltonian has eigenvalues on the imaginary axis.
+    #[error("γ = {gamma:.6}: the Hamiltonian of {which} has eigenvalues on the imaginary axis (min |Re λ| = {distance:.3e}), so no stabilizing solution exists")]
+    HamiltonianOnAxis {
+        /// Which equation.
+        which: Riccati,
+        /// The γ tried.
+        gamma: f64,
+        /// min |Re λ|.
+        distance: f64,
+    },
+    /// The stable invariant subspace is not a graph: no stabilizing solution.
+    #[error("γ = {gamma:.6}: {which} is not stabilizing: the stable invariant subspace has a singular upper block U1 (rcond {rcond:.3e})")]
+    NotStabilizing {
+        /// Which equation.
+        which: Riccati,
+        /// The γ tried.
+        gamma: f64,
+        /// Reciprocal condition of U1.
+        rcond: f64,
+    },
+    /// The stabilizing solution is not positive semidefinite.
+    #[error("γ = {gamma:.6}: {which} is not positive semidefinite (smallest eigenvalue {min_eig:.3e}, largest {max_eig:.3e})")]
+    NotPositiveSemidefinite {
+        /// Which equation.
+        which: Riccati,
+        /// The γ tried.
+        gamma: f64,
+        /// Smallest eigenvalue.
+        min_eig: f64,
+        /// Largest eigenvalue.
+        max_eig: f64,
+    },
+    /// The coupling condition fails.
+    #[error("γ = {gamma:.6}: coupling condition fails: ρ(X∞Y∞) = {rho:.6e} ≥ γ² = {gamma_sq:.6e}")]
+    SpectralRadius {
+        /// The γ tried.
+        gamma: f64,
+        /// ρ(X∞Y∞).
+        rho: f64,
+        /// γ².
+        gamma_sq: f64,
+    },
+}
+
+/// The result of testing one γ.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GammaOutcome {
+    /// A controller exists; ρ(X∞Y∞)/γ² < 1 says how close to the coupling limit.
+    Feasible {
+        /// ρ(X∞Y∞)/γ².
+        rho_over_gamma_sq: f64,
+    },
+    /// No controller exists, and why.
+    Infeasible(GammaFailure),
+}
+
+/// One step of the γ-iteration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GammaStep {
+    /// The γ tried.
+    pub gamma: f64,
+    /// What the test found.
+    pub outcome: GammaOutcome,
+}
+
+/// The result of [`hinfsyn`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct HinfDesign {
+    /// The delivered central controller (`u = K y`), in the plant's time base.
+    pub controller: StateSpace,
+    /// γ_opt: the feasible (upper) end of the final bracket.
+    pub gamma: f64,
+    /// The infeasible (lower) end of the final bracket; `None` if no infeasible γ was found.
+    pub gamma_lower: Option<f64>,
+    /// The γ at which the delivered controller was computed, (1 + margin)·γ_opt.
+    pub gamma_delivered: f64,
+    /// The lower bound on γ from D11 alone.
+    pub d11_bound: f64,
+    /// ‖Fl(P, K)‖∞ of the delivered controller with the original plant.
+    pub closed_loop_norm: f64,
+    /// Frequency of that peak, rad/s.
+    pub closed_loop_peak_rad_s: f64,
+    /// The closed loop's stability figure: max Re λ (continuous) or max |λ| (discrete).
+    pub closed_loop_max_pole: f64,
+    /// σmin/σmax of D12 and of D21 (after loop shifting).
+    pub rcond_d12_d21: (f64, f64),
+    /// Whether the design went through the bilinear (Tustin) map.
+    pub bilinear: bool,
+    /// The γ-iteration, in order.
+    pub iterations: Vec<GammaStep>,
+    /// Things the user should know.
+    pub warnings: Vec<String>,
+}
+
+/// Why [`hinfsyn`] gives no controller.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SynthError {
+    /// An option is out of range.
+    #[error("H∞ options: {what}")]
+    InvalidOptions {
+        /// What is wrong.
+        what: String,
+    },
+    /// The partition does not fit the plant.
+    #[error("the partition does not fit the plant: nmeas = {nmeas}, ncon = {ncon} for {outputs} outputs and {inputs} inputs (need 1 ≤ nmeas < outputs, 1 ≤ ncon < inputs)")]
+    PartitionDoesNotFit {
+        /// Measurements.
+        nmeas: usize,
+        /// Controls.
+        ncon: usize,
+        /// Outputs of the plant.
+        outputs: usize,
+        /// Inputs of the plant.
+        inputs: usize,
+    },
+    /// D12 loses column rank.
+    #[error("D12 (controls → errors) does not have full column rank: rank {rank} < {ncon} controls (σmin = {sigma_min:.3e}, σmax = {sigma_max:.3e}); some control is not penalised directly, so the problem is singular")]
+    D12NotFullColumnRank {
+        /// Numerical rank.
+        rank: usize,
+        /// Number of controls.
+        ncon: usize,
+        /// Smallest singular value.
+        sigma_min: f64,
+        /// Largest singular value.
+        sigma_max: f64,
+    },
+    /// D21 loses row rank.
+    #[error("D21 (disturbances → measurements) does not have full row rank: rank {rank} < {nmeas} measurements (σmin = {sigma_min:.3e}, σmax = {sigma_max:.3e}); some measurement is noise-free, so the problem is singular")]
+    D21NotFullRowRank {
+        /// Numerical rank.
+        rank: usize,
+        /// Number of measurements.
+        nmeas: usize,
+        /// Smallest singular value.
+        sigma_min: f64,
+        /// Largest singular value.
+        sigma_max: f64,
+    },
+    /// (A, B2) is not stabilizable.
+    #[error("(A, B2) is not stabilizable: the mode λ = {re:.6} {im:+.6}j is unstable or marginal and the controls cannot move it (σmin[A − λI, B2]/‖[A B2]‖ = {sigma_rel:.2e})")]
+    NotStabilizable {
+        /// Real part of the mode.
+        re: f64,
+        /// Imaginary part.
+        im: f64,
+        /// The PBH figure.
+        sigma_rel: f64,
+    },
+    /// (C2, A) is not detectable.
+    #[error("(C2, A) is not detectable: the mode λ = {re:.6} {im:+.6}j is unstable or marginal and the measurements do not see it (σmin[A − λI; C2]/‖[A; C2]‖ = {sigma_rel:.2e})")]
+    NotDetectable {
+        /// Real part of the mode.
+        re: f64,
+        /// Imaginary part.
+        im: f64,
+        /// The PBH figure.
+        sigma_rel: f64,
+    },
+    /// P12 has a zero on the imaginary axis.
+    #[error("P12 (controls → errors) has a transmission zero on the imaginary axis at ω = {omega_rad_s:.6} rad/s: [A − jωI, B2; C1, D12] loses column rank, so the Hamiltonian H∞ has eigenvalues on the axis for every γ")]
+    P12ZeroOnAxis {
+        /// Frequency of the zero, rad/s.
+        omega_rad_s: f64,
+    },
+    /// P21 has a zero on the imaginary axis.
+    #[error("P21 (disturbances → measurements) has a transmission zero on the imaginary axis at ω = {omega_rad_s:.6} rad/s: [A − jωI, B1; C2, D21] loses row rank, so the Hamiltonian J∞ has eigenvalues on the axis for every γ")]
+    P21ZeroOnAxis {
+        /// Frequency of the zero, rad/s.
+        omega_rad_s: f64,
+    },
+    /// No controller up to the largest γ tried.
+    #[error("no H∞ controller with γ ≤ {gamma_max:.6}: at the largest γ tried, {failure}")]
+    Infeasible {
+        /// The largest γ tried.
+        gamma_max: f64,
+        /// What failed there.
+        failure: GammaFailure,
+    },
+    /// I + Dk D22 is singular.
+    #[error("loop shifting: I + Dk·D22 is singular (rcond {rcond:.3e}): the controller would make the loop ill-posed")]
+    IllPosedLoopShift {
+        /// Reciprocal condition.
+        rcond: f64,
+    },
+    /// A step broke down numerically.
+    #[error("{step}: {reason}")]
+    Breakdown {
+        /// The step.
+        step: String,
+        /// What happened.
+        reason: String,
+    },
+    /// The independent check of the delivered controller failed.
+    #[error("verification failed at γ = {gamma:.6}: {reason}")]
+    VerificationFailed {
+        /// The delivered γ.
+        gamma: f64,
+        /// What failed (stability or the norm bound, with the numbers).
+        reason: String,
+    },
+}
+
+impl From<SynthError> for Error {
+    fn from(e: SynthError) -> Self {
+        let msg = e.to_string();
+        match &e {
+            SynthError::InvalidOptions { .. } | SynthError::PartitionDoesNotFit { .. } => {
+                Error::Input(InputError::new(msg))
+            }
+            SynthError::D12NotFullColumnRank { .. } => Error::Input(InputError::new(msg).hint(
+                "penalise every control in the errors (a weight Wu with a nonzero feed-through)",
+            )),
+            SynthError::D21NotFullRowRank { .. } => Error::Input(InputError::new(msg).hint(
+                "add a small measurement-noise weight on every measurement (a regularisation)",
+            )),
+            SynthError::NotStabilizable { .. } | SynthError::NotDetectable { .. } => {
+                Error::Input(InputError::new(msg).hint(
+                    "weights with poles on the imaginary axis or in the right half plane must be \
+                     moved slightly into the left half plane (e.g. an integrator 1/s → 1/(s + ε))",
+                ))
+            }
+            SynthError::P12ZeroOnAxis { .. } | SynthError::P21ZeroOnAxis { .. } => {
+                Error::Input(InputError::new(msg).hint(
+                    "move weight zeros or plant zeros on the imaginary axis slightly into the left half plane",
+                ))
+            }
+            SynthError::Infeasible { .. } => Error::Verdict(msg),
+            SynthError::IllPosedLoopShift { .. }
+            | SynthError::Breakdown { .. }
+            | SynthError::VerificationFailed { .. } => Error::Numerical(msg),
+        }
+    }
+}
+
+/// The stabilizing solutions and gains at one feasible γ.
+struct GammaSolution {
+    x: Mat,
+    y: Mat,
+    f: Mat,
+    l: Mat,
+    rho: f64,
+}
+
+/// The D11 blocks of the normalised plant: rows (p1 − m2, m2), columns (m1 − p2, p2).
+struct D11Blocks {
+    d1111: Mat,
+    d1112: Mat,
+    d1121: Mat,
+    d1122: Mat,
+}
+
+fn d11_blocks(np: &NormalisedPlant) -> D11Blocks {
+    let (m1, m2, p1, p2) = np.dims();
+    let (r, c) = (p1 - m2, m1 - p2);
+    let d = &np.d11;
+    D11Blocks {
+        d1111: d.view((0, 0), (r, c)).into_owned(),
+        d1112: d.view((0, c), (r, p2)).into_owned(),
+        d1121: d.view((r, 0), (m2, c)).into_owned(),
+        d1122: d.view((r, c), (m2, p2)).into_owned(),
+    }
+}
+
+fn sigma_max(m: &Mat) -> f64 {
+    if m.is_empty() {
+        0.0
+    } else {
+        m.singular_values().max()
+    }
+}
+
+/// The lower bound on γ that D11 sets: max(σ̄[D1111 D1112], σ̄[D1111; D1121]) (ZDG 17.13).
+fn d11_bound(b: &D11Blocks) -> f64 {
+    let top = {
+        let mut m = Mat::zeros(b.d1111.nrows(), b.d1111.ncols() + b.d1112.ncols());
+        m.columns_mut(0, b.d1111.ncols()).copy_from(&b.d1111);
+        m.columns_mut(b.d1111.ncols(), b.d1112.ncols()).copy_from(&b.d1112);
+        m
+    };
+    let left = {
+        let mut m = Mat::zeros(b.d1111.nrows() + b.d1121.nrows(), b.d1111.ncols());
+        m.rows_mut(0, b.d1111.nrows()).copy_from(&b.d1111);
+        m.rows_mut(b.d1111.nrows(), b.d1121.nrows()).copy_from(&b.d1121);
+        m
+    };
+    sigma_max(&top).max(sigma_max(&left))
+}
+
+fn hamiltonian(a: &Mat, g: &Mat, q: &Mat) -> Mat {
+    let n = a.nrows();
+    let mut h = Mat::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(a);
+    h.view_mut((0, n), (n, n)).copy_from(&(-g));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
+    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    h
+}
+
+fn breakdown(step: &str, reason: impl fmt::Display) -> SynthError {
+    SynthError::Breakdown { step: step.to_string(), reason: reason.to_string() }
+}
+
+/// Solves one Riccati equation of the γ-test; a missing solution is an infeasible γ.
+fn riccati_solution(
+    which: Riccati,
+    gamma: f64,
+    a: &Mat,
+    g: &Mat,
+    q: &Mat,
+) -> Result<Result<Mat, GammaFailure>, SynthError> {
+    let h = hamiltonian(a, g, q);
+    if h.iter().any(|v| !v.is_finite()) {
+        return Err(breakdown(
+            &format!("Hamiltonian of {which} at γ = {gamma:.6}"),
+            "an entry overflowed (not finite): the plant data is too badly scaled",
+        ));
+    }
+    let sol = match hamiltonian_stabilizing_solution(&h) {
+        Ok(s) => s,
+        Err(RiccatiError::EigenvaluesOnBoundary { distance, .. }) => {
+            return Ok(Err(GammaFailure::HamiltonianOnAxis { which, gamma, distance }))
+        }
+        Err(RiccatiError::SingularU1 { rcond, .. }) => {
+            return Ok(Err(GammaFailure::NotStabilizing { which, gamma, rcond }))
+        }
+        Err(e) => return Err(breakdown(&format!("{which} at γ = {gamma:.6}"), e)),
+    };
+    let x = sol.x.clone();
+    if x.iter().any(|v| !v.is_finite()) {
+        return Err(breakdown(&format!("{which} at γ = {gamma:.6}"), "solution not finite"));
+    }
+    if x.nrows() > 0 {
+        let ev = x.clone().symmetric_eigenvalues();
+        let (min_eig, max_eig) = (ev.min(), ev.max());
+        // Positive semidefinite up to the solver's accuracy: a computed X with residual
+        // ~1e-13 and moderate conditioning has eigenvalue errors far below 1e-8 of its
+        // scale, max(‖X‖, ‖Q‖/‖A‖) (the second term is the size of the linear solution),
+        // plus the first-order error of the stable invariant subspace, ε‖H‖/min|Re λ|
+        // (Stewart & Sun 1990, ch. V), which is what remains when X ≈ 0.
+        let tiny = f64::MIN_POSITIVE;
+        let scale = max_eig.abs().max(min_eig.abs()).max(q.norm() / a.norm().max(tiny));
+        let subspace = 1e2 * h.nrows() as f64 * EPS * h.norm() / sol.min_abs_real_eig;
+        if min_eig < -(PSD_TOL * scale + subspace) {
+            return Ok(Err(GammaFailure::NotPositiveSemidefinite {
+                which,
+                gamma,
+                min_eig,
+                max_eig,
+            }));
+        }
+    }
+    Ok(Ok(x))
+}
+
+/// Relative tolerance of the semidefiniteness test (see [`riccati_solution`]).
+const PSD_TOL: f64 = 1e-8;
+
+/// ρ(XY) for symmetric positive semidefinite X, Y: λmax(X^½ Y X^½).
+fn spectral_radius_xy(x: &Mat, y: &Mat) -> f64 {
+    if x.nrows() == 0 {
+        return 0.0;
+    }
+    let e = x.clone().symmetric_eigen();
+    let sq = e.eigenvalues.map(|v| v.max(0.0).sqrt());
+    let xh = &e.eigenvectors * Mat::from_diagonal(&sq) * e.eigenvectors.transpose();
+    let m = &xh * y * &xh;
+    let m = (&m + m.transpose()) * 0.5;
+    m.symmetric_eigenvalues().max().max(0.0)
+}
+
+/// The γ-test of step 2 (module docs) with the gains F, L of step 3.
+fn gamma_test(
+    np: &NormalisedPlant,
+    blocks: &D11Blocks,
+    bound: f64,
+    gamma: f64,
+) -> Result<Result<GammaSolution, GammaFailure>, SynthError> {
+    if gamma <= bound {
+        return Ok(Err(GammaFailure::BelowD11Bound { gamma, bound }));
+    }
+    let _ = blocks;
+    let (m1, m2, p1, p2) = np.dims();
+    let n = np.a.nrows();
+    let g2 = gamma * gamma;
+    // D1• = [D11 D12], D12 = [0; I]; D•1 = [D11; D21], D21 = [0 I].
+    let mut d1_dot = Mat::zeros(p1, m1 + m2);
+    d1_dot.columns_mut(0, m1).copy_from(&np.d11);
+    d1_dot.view_mut((p1 - m2, m1), (m2, m2)).fill_with_identity();
+    let mut d_dot1 = Mat::zeros(p1 + p2, m1);
+    d_dot1.rows_mut(0, p1).copy_from(&np.d11);
+    d_dot1.view_mut((p1, m1 - p2), (p2, p2)).fill_with_identity();
+    let mut b = Mat::zeros(n, m1 + m2);
+    b.columns_mut(0, m1).copy_from(&np.b1);
+    b.columns_mut(m1, m2).copy_from(&np.b2);
+    let mut c = Mat::zeros(p1 + p2, n);
+    c.rows_mut(0, p1).copy_from(&np.c1);
+    c.rows_mut(p1, p2).copy_from(&np.c2);
+
+    let mut r = d1_dot.transpose() * &d1_dot;
+    for i in 0..m1 {
+        r[(i, i)] -= g2;
+    }
+    let mut rt = &d_dot1 * d_dot1.transpose();
+    for i in 0..p1 {
+        rt[(i, i)] -= g2;
+    }
+    let rinv =
+        r.try_inverse().ok_or_else(|| breakdown("R = D1•ᵀD1• − diag(γ²I, 0)", "singular"))?;
+    let rtinv =
+        rt.try_inverse().ok_or_else(|| breakdown("R̃ = D•1D•1ᵀ − diag(γ²I, 0)", "singular"))?;
+
+    // H∞ = [Ã, −G; −Q, −Ãᵀ] with Ã = A − B R⁻¹ D1•ᵀ C1, G = B R⁻¹ Bᵀ,
+    // Q = C1ᵀ (I − D1• R⁻¹ D1•ᵀ) C1.
+    let s1 = d1_dot.transpose() * &np.c1; // D1•ᵀ C1, m × n
+    let ax = &np.a - &b * &rinv * &s1;
+    let gx = &b * &rinv * b.transpose();
+    let qx = np.c1.transpose() * &np.c1 - s1.transpose() * &rinv * &s1;
+    let x = match riccati_solution(Riccati::X, gamma, &ax, &gx, &((&qx + qx.transpose()) * 0.5))? {
+        Ok(x) => x,
+        Err(f) => return Ok(Err(f)),
+    };
+    // J∞ likewise with Aᵀ, C, B1, D•1.
+    let s2 = &np.b1 * d_dot1.transpose(); // B1 D•1ᵀ, n × (p1 + p2)
+    let ay = np.a.transpose() - c.transpose() * &rtinv * s2.transpose();
+    let gy = c.transpose() * &rtinv * &c;
+    let qy = &np.b1 * np.b1.transpose() - &s2 * &rtinv * s2.transpose();
+    let y = match riccati_solution(Riccati::Y, gamma, &ay, &gy, &((&qy + qy.transpose()) * 0.5))? {
+        Ok(y) => y,
+        Err(f) => return Ok(Err(f)),
+    };
+    let rho = spectral_radius_xy(&x, &y);
+    if rho >= g2 {
+        return Ok(Err(GammaFailure::SpectralRadius { gamma, rho, gamma_sq: g2 }));
+    }
+    let f = -&rinv * (&s1 + b.transpose() * &x);
+    let l = -(&s2 + &y * c.transpose()) * &rtinv;
+    Ok(Ok(GammaSolution { x, y, f, l, rho }))
+}
+
+/// The central controller of step 3 (module docs) for the normalised plant.
+fn central_controller(
+    np: &NormalisedPlant,
+    blocks: &D11Blocks,
+    gamma: f64,
+    sol: &GammaSolution,
+) -> Result<StateSpace, SynthError> {
+    let (m1, m2, p1, p2) = np.dims();
+    let n = np.a.nrows();
+    let g2 = gamma * gamma;
+    let f12 = sol.f.rows(m1 - p2, p2).into_owned();
+    let f2 = sol.f.rows(m1, m2).into_owned();
+    let l12 = sol.l.columns(p1 - m2, m2).into_owned();
+    let l2 = sol.l.columns(p1, p2).into_owned();
+    let d11_hat = if blocks.d1111.is_empty() {
+        -&blocks.d1122
+    } else {
+        let r = blocks.d1111.nrows();
+        let m = Mat::identity(r, r) * g2 - &blocks.d1111 * blocks.d1111.transpose();
+        let mi = m.try_inverse().ok_or_else(|| breakdown("γ²I − D1111 D1111ᵀ", "singular"))?;
+        -(&blocks.d1121 * blocks.d1111.transpose() * mi * &blocks.d1112) - &blocks.d1122
+    };
+    let zi = Mat::identity(n, n) - &sol.y * &sol.x / g2;
+    let z = zi.try_inverse().ok_or_else(|| breakdown("Z = (I − γ⁻²Y∞X∞)⁻¹", "singular"))?;
+    let mut b = Mat::zeros(n, m1 + m2);
+    b.columns_mut(0, m1).copy_from(&np.b1);
+    b.columns_mut(m1, m2).copy_from(&np.b2);
+    let c2f = &np.c2 + &f12;
+    let bk = &z * (-&l2 + (&np.b2 + &l12) * &d11_hat);
+    let ck = &f2 - &d11_hat * &c2f;
+    let ak = &np.a + &b * &sol.f - &bk * &c2f;
+    StateSpace::new(ak, bk, ck, d11_hat, TimeBase::Continuous)
+        .map_err(|e| breakdown(&format!("central controller at γ = {gamma:.6}"), e))
+}
+
+/// The largest γ tried when none is given: 2⁶⁰ (a plant that meets the assumptions is
+/// feasible for large enough γ, so this only stops a runaway on broken data).
+const GAMMA_CEILING: f64 = 1.152921504606847e18;
+
+/// The γ-iteration (step 4) on a normalised continuous plant: (γ_opt, γ_lower, log).
+fn gamma_iteration(
+    np: &NormalisedPlant,
+    blocks: &D11Blocks,
+    bound: f64,
+    opts: &HinfOptions,
+) -> Result<(f64, Option<f64>, Vec<GammaStep>), SynthError> {
+    let gmax = opts.gamma_max.unwrap_or(GAMMA_CEILING);
+    let mut log = Vec::new();
+    let test = |gamma: f64, log: &mut Vec<GammaStep>| -> Result<Option<GammaFailure>, SynthError> {
+        let r = gamma_test(np, blocks, bound, gamma)?;
+        let (outcome, failure) = match r {
+            Ok(s) => (GammaOutcome::Feasible { rho_over_gamma_sq: s.rho / (gamma * gamma) }, None),
+            Err(f) => (GammaOutcome::Infeasible(f.clone()), Some(f)),
+        };
+        log.push(GammaStep { gamma, outcome });
+        Ok(failure)
+    };
+    let start = (2.0 * bound).max(1.0).min(gmax);
+    let (mut lo, mut hi): (Option<f64>, Option<f64>) = (None, None);
+    if bound > 0.0 {
+        lo = Some(bound);
+    }
+    match test(start, &mut log)? {
+        None => {
+            hi = Some(start);
+            // Halve until infeasible (or until the D11 bound, which is infeasible).
+            let floor = start * 2f64.powi(-60);
+            let mut g = start;
+            while lo.is_none_or_below(g / 2.0) && g / 2.0 > floor {
+                g /= 2.0;
+                match test(g, &mut log)? {
+                    None => hi = Some(g),
+                    Some(_) => {
+                        lo = Some(g);
+                        break;
+                    }
+                }
+            }
+        }
+        Some(mut failure) => {
+            lo = Some(start);
+            let mut g = start;
+            while hi.is_none() {
+                if g >= gmax {
+                    return Err(SynthError::Infeasible { gamma_max: g, failure });
+                }
+                g = (2.0 * g).min(gmax);
+                match test(g, &mut log)? {
+                    None => hi = Some(g),
+                    Some(f) => {
+                        lo = Some(g);
+                        failure = f;
+                    }
+                }
+            }
+        }
+    }
+    let mut hi = hi.expect("an upper bound was found");
+    while let Some(l) = lo {
+        if hi - l <= opts.gamma_tol_rel * hi {
+            break;
+        }
+        let g = if l > 0.0 { (l * hi).sqrt() } else { 0.5 * hi };
+        match test(g, &mut log)? {
+            None => hi = g,
+            Some(_) => lo = Some(g),
+        }
+    }
+    Ok((hi, lo, log))
+}
+
+/// `lo` is unknown or lies below `g`: halving may continue.
+trait BelowOrNone {
+    fn is_none_or_below(&self, g: f64) -> bool;
+}
+impl BelowOrNone for Option<f64> {
+    fn is_none_or_below(&self, g: f64) -> bool {
+        match self {
+            None => true,
+            Some(l) => *l < g,
+        }
+    }
+}
+
+/// A plant made ready for γ-tests: continuous, D22 removed, normalised, assumptions checked.
+struct Prepared {
+    np: NormalisedPlant,
+    blocks: D11Blocks,
+    bound: f64,
+    d22: Mat,
+    bilinear: bool,
+}
+
+fn prepare(plant: &GeneralizedPlant, opts: &HinfOptions) -> Result<Prepared, SynthError> {
+    check_options(opts)?;
+    let sys = &plant.sys;
+    let (nmeas, ncon) = (plant.nmeas, plant.ncon);
+    if nmeas == 0 || ncon == 0 || nmeas >= sys.noutputs() || ncon >= sys.ninputs() {
+        return Err(SynthError::PartitionDoesNotFit {
+            nmeas,
+            ncon,
+            outputs: sys.noutputs(),
+            inputs: sys.ninputs(),
+        });
+    }
+    let (cont, bilinear) = match sys.time {
+        TimeBase::Continuous => (sys.clone(), false),
+        TimeBase::Discrete { dt } => {
+            let c = d2c_tustin(sys).ok_or_else(|| {
+                breakdown(
+                    "inverse Tustin map of the plant",
+                    format!("A + I is singular: the plant has a pole at z = −1 (dt = {dt} s)"),
+                )
+            })?;
+            (c, true)
+        }
+    };
+    let (p1, m1) = (cont.noutputs() - nmeas, cont.ninputs() - ncon);
+    let d22 = cont.d.view((p1, m1), (nmeas, ncon)).into_owned();
+    let np = normalise(&cont, nmeas, ncon, opts.rank_tol)?;
+    stabilizable(&cont.a, &cont.b.columns(m1, ncon).into_owned())?;
+    detectable(&cont.c.rows(p1, nmeas).into_owned(), &cont.a)?;
+    p12_no_zeros_on_axis(&np)?;
+    p21_no_zeros_on_axis(&np)?;
+    let blocks = d11_blocks(&np);
+    let bound = d11_bound(&blocks);
+    Ok(Prepared { np, blocks, bound, d22, bilinear })
+}
+
+/// The central controller at `gamma` in the plant's time base, verified.
+fn deliver(
+    plant: &GeneralizedPlant,
+    prep: &Prepared,
+    gamma: f64,
+    opts: &HinfOptions,
+) -> Result<(StateSpace, f64, ClosedLoopCheck), SynthError> {
+    let sol = match gamma_test(&prep.np, &prep.blocks, prep.bound, gamma)? {
+        Ok(s) => s,
+        Err(failure) => return Err(SynthError::Infeasible { gamma_max: gamma, failure }),
+    };
+    let k_norm = central_controller(&prep.np, &prep.blocks, gamma, &sol)?;
+    let k0 = prep.np.denormalise_controller(&k_norm)?;
+    let k_cont = loop_shift_controller(&k0, &prep.d22)?;
+    let controller = match plant.sys.time {
+        TimeBase::Continuous => k_cont,
+        TimeBase::Discrete { dt } => c2d_tustin(&k_cont, dt).ok_or_else(|| {
+            breakdown(
+                "Tustin map of the controller",
+                format!("(2/dt)I − Ak is singular: a controller pole at s = 2/dt = {}", 2.0 / dt),
+            )
+        })?,
+    };
+    let check = verify_closed_loop(plant, &controller, gamma, opts.verify_tol_rel)?;
+    Ok((controller, sol.rho / (gamma * gamma), check))
+}
+
+/// Designs the H∞ (sub)optimal central controller of a generalized plant by γ-iteration
+/// (module docs). Continuous plants directly; discrete plants through the inverse Tustin
+/// map, with the controller mapped back to the plant's sample time.
+pub fn hinfsyn(plant: &GeneralizedPlant, opts: &HinfOptions) -> Result<HinfDesign, SynthError> {
+    let prep = prepare(plant, opts)?;
+    let (gamma, gamma_lower, mut iterations) =
+        gamma_iteration(&prep.np, &prep.blocks, prep.bound, opts)?;
+    let gamma_delivered = (1.0 + opts.suboptimal_margin) * gamma;
+    let (controller, rho_over_gamma_sq, check) = deliver(plant, &prep, gamma_delivered, opts)
+        .map_err(|e| match e {
+            SynthError::Infeasible { failure, .. } => breakdown(
+                &format!("delivered controller at γ = {gamma_delivered:.6} (γ_opt = {gamma:.6})"),
+                format!("the γ-test is not monotone here: {failure}"),
+            ),
+            other => other,
+        })?;
+    iterations.push(GammaStep {
+        gamma: gamma_delivered,
+        outcome: GammaOutcome::Feasible { rho_over_gamma_sq },
+    });
+    let mut warnings = Vec::new();
+    let (r12, r21) = (prep.np.rcond_d12, prep.np.rcond_d21);
+    if r12 < 1e-6 || r21 < 1e-6 {
+        warnings.push(format!(
+            "D12 or D21 is badly conditioned (σmin/σmax = {r12:.2e}, {r21:.2e}): the scaled plant has large entries"
+        ));
+    }
+    Ok(HinfDesign {
+        controller,
+        gamma,
+        gamma_lower,
+        gamma_delivered,
+        d11_bound: prep.bound,
+        closed_loop_norm: check.norm,
+        closed_loop_peak_rad_s: check.peak_rad_s,
+        closed_loop_max_pole: check.max_pole,
+        rcond_d12_d21: (r12, r21),
+        bilinear: prep.bilinear,
+        iterations,
+        warnings,
+    })
+}
+
+/// The central controller for a given γ, without iteration (cf. SB10FD): fails with
+/// [`SynthError::Infeasible`] naming the condition if no controller achieves γ. Returns the
+/// controller (plant's time base) and the verified closed-loop figures.
+pub fn hinf_controller_at(
+    plant: &GeneralizedPlant,
+    gamma: f64,
+    opts: &HinfOptions,
+) -> Result<(StateSpace, ClosedLoopCheck), SynthError> {
+    if !(gamma.is_finite() && gamma > 0.0) {
+        return Err(SynthError::InvalidOptions { what: format!("γ must be > 0, found {gamma}") });
+    }
+    let prep = prepare(plant, opts)?;
+    let (k, _, check) = deliver(plant, &prep, gamma, opts)?;
+    Ok((k, check))
+}
+
+fn check_options(o: &HinfOptions) -> Result<(), SynthError> {
+    let bad = |what: String| Err(SynthError::InvalidOptions { what });
+    if !(o.gamma_tol_rel > 0.0 && o.gamma_tol_rel < 1.0) {
+        return bad(format!("gamma_tol_rel must be in (0, 1), found {}", o.gamma_tol_rel));
+    }
+    if let Some(g) = o.gamma_max {
+        if !(g.is_finite() && g > 0.0) {
+            return bad(format!("gamma_max must be a positive number, found {g}"));
+        }
+    }
+    if !(o.suboptimal_margin > 0.0 && o.suboptimal_margin.is_finite()) {
+        return bad(format!("suboptimal_margin must be > 0, found {}", o.suboptimal_margin));
+    }
+    if !(o.verify_tol_rel >= 0.0 && o.verify_tol_rel.is_finite()) {
+        return bad(format!("verify_tol_rel must be ≥ 0, found {}", o.verify_tol_rel));
+    }
+    if !(o.rank_tol > 0.0 && o.rank_tol < 1.0) {
+        return bad(format!("rank_tol must be in (0, 1), found {}", o.rank_tol));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A plant from `../shared/reference/<name>/plant.json` (the reference layout: A, B, C,
+    /// D, dt, nmeas, ncon).
+    pub(crate) fn reference_plant(name: &str) -> GeneralizedPlant {
+        let path = format!("{}/../shared/reference/{name}/plant.json", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let m = |k: &str| {
+            let rows = v[k].as_array().unwrap();
+            let cols = rows[0].as_array().unwrap().len();
+            Mat::from_fn(rows.len(), cols, |i, j| rows[i][j].as_f64().unwrap())
+        };
+        let sys = StateSpace::new(m("A"), m("B"), m("C"), m("D"), TimeBase::Continuous).unwrap();
+        GeneralizedPlant {
+            sys,
+            nmeas: v["nmeas"].as_u64().unwrap() as usize,
+            ncon: v["ncon"].as_u64().unwrap() as usize,
+        }
+    }
+
+    /// A figure from `../shared/reference/<name>/<file>` at the JSON pointer `ptr`.
+    pub(crate) fn reference_number(name: &str, file: &str, ptr: &str) -> f64 {
+        let path = format!("{}/../shared/reference/{name}/{file}", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v.pointer(ptr).and_then(|x| x.as_f64()).unwrap_or_else(|| panic!("{path}: {ptr}"))
+    }
+
+    /// γ_opt within 2e-4 relative of SB10AD's (slycot 0.7.1, bisection to 1e-9:
+    /// `out_hinf_tight.json: gamma_opt`), and the delivered controller verified.
+    fn check_reference(name: &str) -> HinfDesign {
+        let p = reference_plant(name);
+        let d = hinfsyn(&p, &HinfOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let want = reference_number(name, "out_hinf_tight.json", "/gamma_opt");
+        let rel = (d.gamma - want).abs() / want;
+        assert!(rel <= 2e-4, "{name}: γ_opt {} vs SB10AD {want} (rel {rel:.2e})", d.gamma);
+        let lo = d.gamma_lower.expect("a bracket");
+        assert!(
+            lo <= want * (1.0 + 1e-9) && d.gamma >= want * (1.0 - 1e-9),
+            "{name}: [{lo}, {}] ∌ {want}",
+            d.gamma
+        );
+        assert!(d.closed_loop_max_pole < 0.0);
+        assert!(d.closed_loop_norm <= d.gamma_delivered * (1.0 + 1e-3));
+        d
+    }
+
+    /// The central controller at the reference's 1.1·γ_opt (`out_hinf.json: suboptimal`,
+    /// SB10AD at that γ, closed-loop norm by AB13DD): the same transfer function, so the
+    /// closed-loop norms agree to the norm computation's accuracy (1e-9 relative, taken 1e-7).
+    fn check_suboptimal(name: &str) {
+        let p = reference_plant(name);
+        let g = reference_number(name, "out_hinf.json", "/suboptimal/gamma");
+        let want = reference_number(name, "out_hinf.json", "/suboptimal/closed_loop_hinf_norm");
+        let (_, check) = hinf_controller_at(&p, g, &HinfOptions::default()).unwrap();
+        let rel = (check.norm - want).abs() / want;
+        assert!(rel < 1e-7, "{name}: ‖Fl(P, K)‖∞ {} vs {want} (rel {rel:.2e})", check.norm);
+    }
+
+    #[test]
+    fn suboptimal_controllers_match_sb10ad_closed_loop_norms() {
+        for name in ["a_mixsens", "a_mixsens_wu1", "b_2dof_wuconst"] {
+            check_suboptimal(name);
+        }
+    }
+
+    #[test]
+    fn a_mixsens_gamma_opt_matches_sb10ad() {
+        check_reference("a_mixsens");
+    }
+
+    #[test]
+    fn a_mixsens_wu1_gamma_opt_matches_sb10ad() {
+        check_reference("a_mixsens_wu1");
+    }
+
+    #[test]
+    fn b_2dof_wuconst_gamma_opt_matches_sb10ad() {
+        check_reference("b_2dof_wuconst");
+    }
+}

@@ -1,0 +1,226 @@
+//! Normalisation of a generalized plant to D12 = [0; I], D21 = [0 I] and removal of D22 by
+//! loop shifting, and the way back for the controller (cf. SLICOT SB10PD, SB10AD).
+//!
+//! # Purpose
+//! For `P = [A | B1 B2; C1 | D11 D12; C2 | D21 D22]` with n states, m1 = m − ncon
+//! disturbances, m2 = ncon controls, p1 = p − nmeas errors and p2 = nmeas measurements,
+//! find orthogonal U12 (p1 × p1), V21 (m1 × m1) and invertible Tu (m2 × m2), Ty (p2 × p2)
+//! such that, with z̃ = U12ᵀ z, w = V21 w̃, u = Tu ũ, ỹ = Ty y,
+//! ```text
+//! D̃12 = U12ᵀ D12 Tu = [0; I],   D̃21 = Ty D21 V21 = [0 I],
+//! B̃1 = B1 V21, B̃2 = B2 Tu, C̃1 = U12ᵀ C1, C̃2 = Ty C2, D̃11 = U12ᵀ D11 V21.
+//! ```
+//! The orthogonal factors keep ‖T_zw‖∞; a controller K̃ of the normalised plant is the
+//! controller `K = Tu K̃ Ty` of the plant with D22 = 0.
+//!
+//! D22 ≠ 0 is removed first (loop shifting, Safonov–Limebeer–Chiang 1989): the plant with
+//! D22 = 0 is designed for, and its controller K0 becomes `K = K0 (I + D22 K0)⁻¹`, which
+//! gives the same closed loop `Fl(P, K) = Fl(P0, K0)`.
+//!
+//! # Method
+//! Thin SVDs `D12 = U Σ Vᵀ`, `D21 = U Σ Vᵀ`; the orthogonal complements come from a full QR
+//! of the range basis. Tu = V12 Σ12⁻¹, Ty = Σ21⁻¹ U21ᵀ.
+//!
+//! # References
+//! - M. G. Safonov, D. J. N. Limebeer, R. Y. Chiang, "Simplifying the H∞ theory via loop
+//!   shifting, matrix pencil and descriptor concepts", Int. J. Control 50(6), 1989.
+//! - K. Zhou, J. C. Doyle, K. Glover, *Robust and Optimal Control*, Prentice Hall, 1996,
+//!   section 17.2 (loop shifting), 17.3 (the normalised general case).
+//!
+//! # Numerical aspects
+//! O((p1 + m1)³ + n (m + p)²) flops. The reciprocal condition numbers σmin/σmax of D12 and
+//! D21 are returned (SB10PD's RCOND(1..2)); small values mean large Tu, Ty and badly scaled
+//! B̃2, C̃2.
+
+use crate::linalg::Mat;
+use crate::lti::StateSpace;
+use crate::synth::hinf::SynthError;
+use crate::synth::hinf_assumptions::{d12_full_column_rank, d21_full_row_rank};
+
+/// A generalized plant with D12 = [0; I], D21 = [0 I], D22 = 0 (implicit), continuous time.
+#[derive(Debug, Clone)]
+pub struct NormalisedPlant {
+    /// State matrix, n × n.
+    pub a: Mat,
+    /// Disturbance input matrix B̃1, n × m1.
+    pub b1: Mat,
+    /// Control input matrix B̃2, n × m2.
+    pub b2: Mat,
+    /// Error output matrix C̃1, p1 × n.
+    pub c1: Mat,
+    /// Measurement matrix C̃2, p2 × n.
+    pub c2: Mat,
+    /// D̃11, p1 × m1.
+    pub d11: Mat,
+    /// Control scaling Tu (m2 × m2): u = Tu ũ.
+    pub tu: Mat,
+    /// Measurement scaling Ty (p2 × p2): ỹ = Ty y.
+    pub ty: Mat,
+    /// σmin/σmax of D12.
+    pub rcond_d12: f64,
+    /// σmin/σmax of D21.
+    pub rcond_d21: f64,
+}
+
+impl NormalisedPlant {
+    /// Numbers of disturbances m1, controls m2, errors p1, measurements p2.
+    pub fn dims(&self) -> (usize, usize, usize, usize) {
+        (self.b1.ncols(), self.b2.ncols(), self.c1.nrows(), self.c2.nrows())
+    }
+
+    /// The controller of the plant (with D22 = 0) from the controller K̃ of the normalised
+    /// plant: K = Tu K̃ Ty.
+    pub fn denormalise_controller(&self, k: &StateSpace) -> Result<StateSpace, SynthError> {
+        StateSpace::new(
+            k.a.clone(),
+            &k.b * &self.ty,
+            &self.tu * &k.c,
+            &self.tu * &k.d * &self.ty,
+            k.time,
+        )
+        .map_err(|e| SynthError::Breakdown {
+            step: "controller scaling".into(),
+            reason: e.to_string(),
+        })
+    }
+}
+
+/// An orthonormal basis of the orthogonal complement of the range of `q` (p × r, orthonormal
+/// columns), as a p × (p − r) matrix.
+fn orthogonal_complement(q: &Mat) -> Mat {
+    let (p, r) = q.shape();
+    if r == 0 {
+        return Mat::identity(p, p);
+    }
+    let qr = q.clone().qr();
+    let mut full = Mat::identity(p, p);
+    // Qᵀ applied to I gives the full orthogonal factor's transpose; its last p − r rows span
+    // the complement.
+    qr.q_tr_mul(&mut full);
+    full.rows(r, p - r).transpose()
+}
+
+/// Normalises `sys` (its D22 is ignored: remove it by [`loop_shift_controller`]) for the
+/// partition (`nmeas`, `ncon`). Fails when D12 or D21 lose rank (relative tolerance
+/// `rank_tol` on σmin/σmax).
+pub fn normalise(
+    sys: &StateSpace,
+    nmeas: usize,
+    ncon: usize,
+    rank_tol: f64,
+) -> Result<NormalisedPlant, SynthError> {
+    let (p, m) = (sys.noutputs(), sys.ninputs());
+    let (p1, m1, m2, p2) = (p - nmeas, m - ncon, ncon, nmeas);
+    let b1 = sys.b.columns(0, m1).into_owned();
+    let b2 = sys.b.columns(m1, m2).into_owned();
+    let c1 = sys.c.rows(0, p1).into_owned();
+    let c2 = sys.c.rows(p1, p2).into_owned();
+    let d11 = sys.d.view((0, 0), (p1, m1)).into_owned();
+    let d12 = sys.d.view((0, m1), (p1, m2)).into_owned();
+    let d21 = sys.d.view((p1, 0), (p2, m1)).into_owned();
+
+    let s12 = d12_full_column_rank(&d12, rank_tol)?;
+    let s21 = d21_full_row_rank(&d21, rank_tol)?;
+
+    // D12 = U Σ Vᵀ: U12 = [U⊥ U], Tu = V Σ⁻¹.
+    let u = s12.u.as_ref().expect("SVD computed with U");
+    let vt = s12.v_t.as_ref().expect("SVD computed with Vᵀ");
+    let sinv = Mat::from_diagonal(&s12.singular_values.map(|s| 1.0 / s));
+    let tu = vt.transpose() * &sinv;
+    let mut u12 = Mat::zeros(p1, p1);
+    u12.columns_mut(0, p1 - m2).copy_from(&orthogonal_complement(u));
+    u12.columns_mut(p1 - m2, m2).copy_from(u);
+
+    // D21 = U Σ Vᵀ: V21 = [V⊥ V], Ty = Σ⁻¹ Uᵀ.
+    let u = s21.u.as_ref().expect("SVD computed with U");
+    let vt = s21.v_t.as_ref().expect("SVD computed with Vᵀ");
+    let sinv = Mat::from_diagonal(&s21.singular_values.map(|s| 1.0 / s));
+    let ty = &sinv * u.transpose();
+    let v = vt.transpose();
+    let mut v21 = Mat::zeros(m1, m1);
+    v21.columns_mut(0, m1 - p2).copy_from(&orthogonal_complement(&v));
+    v21.columns_mut(m1 - p2, p2).copy_from(&v);
+
+    let ratio = |s: &nalgebra::DVector<f64>| s.min() / s.max();
+    Ok(NormalisedPlant {
+        a: sys.a.clone(),
+        b1: &b1 * &v21,
+        b2: &b2 * &tu,
+        c1: u12.transpose() * &c1,
+        c2: &ty * &c2,
+        d11: u12.transpose() * &d11 * &v21,
+        tu,
+        ty,
+        rcond_d12: ratio(&s12.singular_values),
+        rcond_d21: ratio(&s21.singular_values),
+    })
+}
+
+/// Re-introduces D22: the controller `K = K0 (I + D22 K0)⁻¹` of the plant with feed-through
+/// D22 from the controller K0 designed for D22 = 0. With M = (I + Dk D22)⁻¹:
+/// `Ak − Bk D22 M Ck`, `Bk (I − D22 M Dk)`, `M Ck`, `M Dk`. Fails when I + Dk D22 is
+/// singular (the loop would be ill-posed).
+pub fn loop_shift_controller(k0: &StateSpace, d22: &Mat) -> Result<StateSpace, SynthError> {
+    if d22.iter().all(|v| *v == 0.0) {
+        return Ok(k0.clone());
+    }
+    let m2 = k0.noutputs();
+    let e = Mat::identity(m2, m2) + &k0.d * d22;
+    let sv = e.singular_values();
+    let rcond = if sv.max() > 0.0 { sv.min() / sv.max() } else { 0.0 };
+    let mi = match e.try_inverse() {
+        Some(mi) if rcond > 1e2 * crate::linalg::EPS * m2 as f64 => mi,
+        _ => return Err(SynthError::IllPosedLoopShift { rcond }),
+    };
+    let p2 = k0.ninputs();
+    let a = &k0.a - &k0.b * d22 * &mi * &k0.c;
+    let b = &k0.b * (Mat::identity(p2, p2) - d22 * &mi * &k0.d);
+    StateSpace::new(a, b, &mi * &k0.c, &mi * &k0.d, k0.time)
+        .map_err(|e| SynthError::Breakdown { step: "loop shifting".into(), reason: e.to_string() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lti::TimeBase;
+
+    #[test]
+    fn normalised_feedthrough_is_identity_blocks() {
+        // D12 = [1 2; 0 0; 3 1] (full column rank), D21 = [0 2 1] → after scaling the
+        // invariants D̃12 = [0; I], D̃21 = [0 I] must hold, checked through the transforms.
+        let d = Mat::from_row_slice(
+            4,
+            4,
+            &[
+                0.5, 0.1, 1.0, 2.0, //
+                0.0, 0.3, 0.0, 0.0, //
+                0.2, 0.0, 3.0, 1.0, //
+                0.0, 2.0, 0.0, 0.0,
+            ],
+        );
+        let d = {
+            let mut d = d;
+            d[(3, 0)] = 1.0;
+            d
+        };
+        let sys = StateSpace::new(
+            Mat::from_row_slice(1, 1, &[-1.0]),
+            Mat::from_row_slice(1, 4, &[1.0, 0.0, 1.0, 0.0]),
+            Mat::from_row_slice(4, 1, &[1.0, 0.0, 1.0, 1.0]),
+            d.clone(),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        let np = normalise(&sys, 1, 2, 1e-8).unwrap();
+        // U12ᵀ D12 Tu = [0; I]: recover U12ᵀ from C̃1 = U12ᵀ C1 is not unique, so check
+        // D12 Tu has orthonormal columns spanning range(D12) (then U12ᵀ D12 Tu = [0; I]).
+        let d12 = d.view((0, 2), (3, 2)).into_owned();
+        let g = (&d12 * &np.tu).transpose() * (&d12 * &np.tu);
+        assert!((g - Mat::identity(2, 2)).norm() < 1e-14);
+        let d21 = d.view((3, 0), (1, 2)).into_owned();
+        let h = (&np.ty * &d21) * (&np.ty * &d21).transpose();
+        assert!((h - Mat::identity(1, 1)).norm() < 1e-14);
+        // The orthogonal factors keep the Frobenius norm of C1.
+        assert!((np.c1.norm() - sys.c.rows(0, 3).norm()).abs() < 1e-14);
+    }
+}
