@@ -36,6 +36,8 @@ pub enum Command {
     /// Poles, stability, H∞ norm and peak frequency, H2 norm and Hankel singular values of
     /// a `statespace` artifact.
     Analyze(analyze::AnalyzeArgs),
+    /// H∞ design by γ-iteration: `--generalized-plant P.json` (any generalized plant) → design.json.
+    Synthesize(synthesize::Args),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -87,5 +89,6 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
     match command {
         Command::Reduce(args) => reduce::run(&args, ctx),
         Command::Analyze(args) => analyze::run(&args, ctx),
+        Command::Synthesize(args) => synthesize::run(args, ctx),
     }
 }
