@@ -1,1 +1,5 @@
 //! H∞ synthesis: weights, generalized plant, γ-iteration (in progress).
+
+pub mod fit;
+pub mod tfparse;
+pub mod weights;

@@ -1,0 +1,635 @@
+//! The weight filters of the thesis' Fig. 5.4 (section 5.1.2): `Vr`, `Vd`, `Vn`, `We`, `Wu`,
+//! their admissibility checks, their state-space realisation, and the weights stage
+//! (`Vd` and `Wu` given or fitted to the bounds of `bound.json`).
+//!
+//! Purpose
+//! -------
+//! Given per axis the text of `Vr`, `Vn`, `We` (and the scale `c` of `We`), and for `Vd` and
+//! `Wu` either text or a fit directive, produce continuous-time, stable, minimum-phase,
+//! proper rational weights that satisfy on the bound's frequency grid ω (rad/s) and between
+//! its points (a 4× denser grid, bounds interpolated linearly in log–log):
+//! ```text
+//!   |Vd(jω)|        ≥ sqrt(Φd(ω))                (disturbance spectrum)
+//!   |Wu(jω)|        ≥ |TF_u(jω)| / F_rms          (actuator: RMS force F_rms, e.g. 100 N)
+//!   |Wu(jω) Vd(jω)| ≥ ΔG,max(ω)                   (additive model-error cover)
+//! ```
+//! Method
+//! ------
+//! Sequential, as in the thesis: `Wu` first, against `L_u = |TF_u|/F_rms` held constant below
+//! `floor_below_rad_s` (the thesis does not let `Wu` decrease below ≈ 1 rad/s, so that
+//! `|Wu Vd| ≥ ΔG,max` does not force a huge low-frequency `Vd`); then `Vd` against
+//! `L_d = max(sqrt Φd, ΔG,max / |Wu|)` with the chosen `Wu`. Each fit is
+//! [`crate::synth::fit::fit_upper_envelope`] (lowest order meeting a tightness tolerance).
+//! Finally all three bounds are checked on the dense grid; the minimum ratios are the
+//! margins, and a margin below 1 is a violation (a warning, recorded in the artifact).
+//!
+//! References
+//! ----------
+//! Thesis section 5.1.2 (Fig. 5.4, 5.5); Skogestad & Postlethwaite, *Multivariable Feedback
+//! Control*, 2nd ed. (2005), section 3.4 (weights) and 8.5 (additive uncertainty).
+//!
+//! Errors
+//! ------
+//! [`WeightError`]: a text that does not parse (with its column), an improper, unstable,
+//! non-minimum-phase or zero weight, a bad frequency grid or bound.
+
+use crate::error::{Error, InputError};
+use crate::linalg::Mat;
+use crate::lti::{StateSpace, TimeBase};
+use crate::synth::fit::{self, FitError, FitOptions};
+use crate::synth::tfparse::{parse_tf, Rational, TfParseError};
+use nalgebra::Complex;
+
+/// The five weights of Fig. 5.4.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WeightName {
+    /// Reference shaping: `r = Vr r̃`.
+    Vr,
+    /// Output disturbance and model error: `d = Vd d̃`.
+    Vd,
+    /// Measurement noise: `n = Vn ñ`.
+    Vn,
+    /// Tracking-error weight: `ẽ = We e` (`We = c · shape`).
+    We,
+    /// Control (first-loop reference) weight: `ũ = Wu u`.
+    Wu,
+}
+
+impl WeightName {
+    /// The name as in the thesis and the spec file.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            WeightName::Vr => "Vr",
+            WeightName::Vd => "Vd",
+            WeightName::Vn => "Vn",
+            WeightName::We => "We",
+            WeightName::Wu => "Wu",
+        }
+    }
+}
+
+impl std::fmt::Display for WeightName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Why a weight or the weights stage is not acceptable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WeightError {
+    /// The text does not parse.
+    #[error("{name}: {source}")]
+    Parse {
+        /// Which weight.
+        name: WeightName,
+        /// The parser's error (with the column).
+        source: TfParseError,
+    },
+    /// More zeros than poles: the generalized plant would not be proper.
+    #[error("{name}: improper (numerator degree {num_degree} > denominator degree {den_degree}); a weight must be proper")]
+    Improper {
+        /// Which weight.
+        name: WeightName,
+        /// Numerator degree.
+        num_degree: usize,
+        /// Denominator degree.
+        den_degree: usize,
+    },
+    /// A pole with Re ≥ 0: the generalized plant would not be stabilizable.
+    #[error(
+        "{name}: unstable, pole {re} {im:+}j has a non-negative real part; a weight must be stable"
+    )]
+    Unstable {
+        /// Which weight.
+        name: WeightName,
+        /// Real part of the pole.
+        re: f64,
+        /// Imaginary part of the pole.
+        im: f64,
+    },
+    /// A zero with Re ≥ 0: magnitude-only weights are taken minimum phase (a zero on the
+    /// imaginary axis would also put a zero of P12 or P21 on the boundary).
+    #[error("{name}: non-minimum-phase, zero {re} {im:+}j has a non-negative real part; a weight must be minimum phase")]
+    NonMinimumPhase {
+        /// Which weight.
+        name: WeightName,
+        /// Real part of the zero.
+        re: f64,
+        /// Imaginary part of the zero.
+        im: f64,
+    },
+    /// The weight is identically zero.
+    #[error("{name}: identically zero; a weight must be nonzero")]
+    Zero {
+        /// Which weight.
+        name: WeightName,
+    },
+    /// A scale (`We`'s c, the reference noise, F_rms, …) that is not a positive finite number.
+    #[error("{what}: expected a positive finite number, found {value}")]
+    BadScale {
+        /// Which quantity.
+        what: &'static str,
+        /// The value found.
+        value: f64,
+    },
+    /// The roots of a polynomial could not be computed (QR iteration did not converge).
+    #[error("{name}: the roots of the {which} could not be computed")]
+    Roots {
+        /// Which weight.
+        name: WeightName,
+        /// "numerator" or "denominator".
+        which: &'static str,
+    },
+    /// A fit failed or the bound data are unusable.
+    #[error("{0}")]
+    Fit(#[from] FitError),
+}
+
+impl From<WeightError> for Error {
+    fn from(e: WeightError) -> Self {
+        let field = match &e {
+            WeightError::Parse { name, .. }
+            | WeightError::Improper { name, .. }
+            | WeightError::Unstable { name, .. }
+            | WeightError::NonMinimumPhase { name, .. }
+            | WeightError::Zero { name }
+            | WeightError::Roots { name, .. } => Some(format!(".{name}")),
+            _ => None,
+        };
+        let mut ie = InputError::new(e.to_string());
+        ie.field = field;
+        Error::Input(ie)
+    }
+}
+
+/// One weight: its text (as given, or written by the fit) and its rational function.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Weight {
+    /// Which weight.
+    pub name: WeightName,
+    /// The transfer function as text (`"2.1/(s+4.6)^2"`).
+    pub text: String,
+    /// The rational function in `s`.
+    pub tf: Rational,
+}
+
+impl Weight {
+    /// Parses and checks a weight given as text.
+    pub fn parse(name: WeightName, text: &str) -> Result<Self, WeightError> {
+        let tf = parse_tf(text).map_err(|source| WeightError::Parse { name, source })?;
+        let w = Weight { name, text: text.to_string(), tf };
+        w.check()?;
+        Ok(w)
+    }
+
+    /// A weight from coefficients (descending powers of s), checked.
+    pub fn from_coefficients(
+        name: WeightName,
+        text: String,
+        num: Vec<f64>,
+        den: Vec<f64>,
+    ) -> Result<Self, WeightError> {
+        if den.is_empty() || den[0] == 0.0 || num.is_empty() {
+            return Err(WeightError::Zero { name });
+        }
+        let lead = den[0];
+        let tf = Rational {
+            num: num.iter().map(|x| x / lead).collect(),
+            den: den.iter().map(|x| x / lead).collect(),
+        };
+        let w = Weight { name, text, tf };
+        w.check()?;
+        Ok(w)
+    }
+
+    /// Checks the weight is nonzero, proper, stable and minimum phase.
+    pub fn check(&self) -> Result<(), WeightError> {
+        let name = self.name;
+        let tf = &self.tf;
+        if tf.num.iter().all(|&x| x == 0.0) {
+            return Err(WeightError::Zero { name });
+        }
+        if !tf.is_proper() {
+            return Err(WeightError::Improper {
+                name,
+                num_degree: tf.num_degree(),
+                den_degree: tf.den_degree(),
+            });
+        }
+        let poles = poly_roots(&tf.den).ok_or(WeightError::Roots { name, which: "denominator" })?;
+        if let Some(p) = poles.iter().find(|p| p.re >= 0.0) {
+            return Err(WeightError::Unstable { name, re: p.re, im: p.im });
+        }
+        let zeros = poly_roots(&tf.num).ok_or(WeightError::Roots { name, which: "numerator" })?;
+        if let Some(z) = zeros.iter().find(|z| z.re >= 0.0) {
+            return Err(WeightError::NonMinimumPhase { name, re: z.re, im: z.im });
+        }
+        Ok(())
+    }
+
+    /// |W(jω)| on a grid of ω in rad/s.
+    pub fn magnitude(&self, omega: &[f64]) -> Vec<f64> {
+        omega.iter().map(|&w| self.tf.mag(w)).collect()
+    }
+
+    /// The order (denominator degree).
+    pub fn order(&self) -> usize {
+        self.tf.den_degree()
+    }
+
+    /// A continuous-time state-space realisation (controllable canonical form, cf. SLICOT
+    /// TD04AD for the SISO case): `A` the companion matrix of the monic denominator,
+    /// `B = e_n`, `C` the strictly proper numerator's coefficients, `D` the direct
+    /// feed-through (the numerator's `s^n` coefficient).
+    pub fn statespace(&self) -> StateSpace {
+        rational_statespace(&self.tf)
+    }
+}
+
+/// A SISO continuous-time realisation of a proper rational function with monic
+/// denominator (controllable canonical form).
+pub fn rational_statespace(tf: &Rational) -> StateSpace {
+    let n = tf.den_degree();
+    let a_coef = &tf.den[1..];
+    let mut b_full = vec![0.0; n + 1 - tf.num.len().min(n + 1)];
+    b_full.extend_from_slice(&tf.num[tf.num.len().saturating_sub(n + 1)..]);
+    let d = b_full[0];
+    let mut a = Mat::zeros(n, n);
+    let mut b = Mat::zeros(n, 1);
+    let mut c = Mat::zeros(1, n);
+    if n > 0 {
+        for i in 0..n - 1 {
+            a[(i, i + 1)] = 1.0;
+        }
+        for j in 0..n {
+            a[(n - 1, j)] = -a_coef[n - 1 - j];
+            // State j is the (j)-th derivative: C_j multiplies s^j of the residual numerator.
+            c[(0, j)] = b_full[n - j] - d * a_coef[n - 1 - j];
+        }
+        b[(n - 1, 0)] = 1.0;
+    }
+    let dm = Mat::from_element(1, 1, d);
+    StateSpace { a, b, c, d: dm, time: TimeBase::Continuous }
+}
+
+/// Roots of a polynomial in descending powers (eigenvalues of its companion matrix by
+/// nalgebra's capped real Schur iteration, cf. MATLAB `roots`). `None` if the iteration
+/// does not converge. A polynomial of degree 0 has no roots.
+pub fn poly_roots(p: &[f64]) -> Option<Vec<Complex<f64>>> {
+    let first = p.iter().position(|&x| x != 0.0)?;
+    let p = &p[first..];
+    let n = p.len() - 1;
+    if n == 0 {
+        return Some(Vec::new());
+    }
+    let mut m = Mat::zeros(n, n);
+    for j in 0..n {
+        m[(0, j)] = -p[j + 1] / p[0];
+    }
+    for i in 1..n {
+        m[(i, i - 1)] = 1.0;
+    }
+    let schur = m.try_schur(crate::linalg::EPS, 1000 * n)?;
+    Some(schur.complex_eigenvalues().iter().copied().collect())
+}
+
+/// How `Vd` or `Wu` is obtained.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WeightSource {
+    /// Given as text.
+    Given(String),
+    /// Fitted to the bounds.
+    Fit(FitDirective),
+}
+
+/// A fit directive of the spec.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitDirective {
+    /// Highest order tried (0, 1, 2, … up to this).
+    pub max_order: usize,
+    /// Accept the lowest order whose mean overbound (log-frequency average of
+    /// 20 log10(|W|/L)) is at most this many dB.
+    pub tolerance_db: f64,
+    /// Minimum ratio |W|/L enforced on the dense grid (≥ 1), e.g. 1.01.
+    pub margin: f64,
+    /// For `Wu`: the actuator RMS force F_rms in N (|Wu| ≥ |TF_u| / F_rms).
+    pub f_rms_n: Option<f64>,
+    /// For `Wu`: below this frequency (rad/s) the lower bound is held at its value there.
+    pub floor_below_rad_s: Option<f64>,
+}
+
+/// The weights spec of one axis (domain form of the `weights_spec` kind).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WeightsSpec {
+    /// Reference weight text.
+    pub vr: String,
+    /// Noise weight text.
+    pub vn: String,
+    /// Shape of the tracking-error weight (text); `We = c · shape`.
+    pub we: String,
+    /// The scale c of `We` (the starting value when `--tune-we` tunes it).
+    pub we_scale: f64,
+    /// `Vd`: text or fit.
+    pub vd: WeightSource,
+    /// `Wu`: text or fit.
+    pub wu: WeightSource,
+    /// The actuator RMS force F_rms in N used for the `Wu` bound when `Wu` is given as text
+    /// (a fit directive carries its own).
+    pub f_rms_n: f64,
+    /// Weight of the fictitious noise on the reference measurement (regularisation of the
+    /// singular D21, README of `shared/reference`: 1e-4 by default).
+    pub reference_noise: f64,
+}
+
+/// The bound data the weights are fitted to (from `bound.json`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundData {
+    /// Frequency grid, rad/s, strictly increasing.
+    pub omega_rad_s: Vec<f64>,
+    /// ΔG,max on the grid.
+    pub cover: Vec<f64>,
+    /// Φd (max over experiments) on the grid.
+    pub disturbance_spectrum_max: Vec<f64>,
+    /// max |TF_u| on the grid (N per m of first-loop reference).
+    pub actuator_gain_max: Vec<f64>,
+}
+
+/// The weights of one axis, ready for the generalized plant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxisWeights {
+    /// Reference weight.
+    pub vr: Weight,
+    /// Disturbance / model-error weight.
+    pub vd: Weight,
+    /// Noise weight.
+    pub vn: Weight,
+    /// The shape of the tracking-error weight (`We = we_scale · we_shape`).
+    pub we_shape: Weight,
+    /// The scale c of `We`.
+    pub we_scale: f64,
+    /// Control weight.
+    pub wu: Weight,
+    /// Weight of the fictitious reference-measurement noise.
+    pub reference_noise: f64,
+}
+
+impl AxisWeights {
+    /// `We = c · shape` as a rational function.
+    pub fn we(&self) -> Rational {
+        self.we_shape.tf.scaled(self.we_scale)
+    }
+}
+
+/// What a fit of one weight reported.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitInfo {
+    /// The order chosen.
+    pub order: usize,
+    /// Mean overbound in dB at each order tried (order, dB).
+    pub tried: Vec<(usize, f64)>,
+    /// True when no order up to the maximum met the tolerance.
+    pub tolerance_met: bool,
+}
+
+/// Minimum ratios weight / bound on the dense grid, and where they occur.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Margin {
+    /// min over the dense grid of |W|/L.
+    pub min_ratio: f64,
+    /// The frequency (rad/s) of the minimum.
+    pub at_rad_s: f64,
+}
+
+/// The result of the weights stage for one axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WeightsDesign {
+    /// The weights.
+    pub weights: AxisWeights,
+    /// Fit report of `Vd` (None when given).
+    pub vd_fit: Option<FitInfo>,
+    /// Fit report of `Wu` (None when given).
+    pub wu_fit: Option<FitInfo>,
+    /// |Vd| / sqrt(Φd).
+    pub margin_vd: Margin,
+    /// |Wu| / (|TF_u| / F_rms).
+    pub margin_wu: Margin,
+    /// |Wu Vd| / ΔG,max.
+    pub margin_cover: Margin,
+    /// Violated bounds (margin < 1), in words.
+    pub violations: Vec<String>,
+    /// Warnings (violations included).
+    pub warnings: Vec<String>,
+}
+
+fn positive(what: &'static str, value: f64) -> Result<f64, WeightError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(WeightError::BadScale { what, value })
+    }
+}
+
+/// The weights stage (see the module documentation): parses the given weights, fits `Wu`
+/// then `Vd` where asked, and checks the three bounds on the 4× denser grid.
+pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDesign, WeightError> {
+    let vr = Weight::parse(WeightName::Vr, &spec.vr)?;
+    let vn = Weight::parse(WeightName::Vn, &spec.vn)?;
+    let we_shape = Weight::parse(WeightName::We, &spec.we)?;
+    let we_scale = positive("We_scale", spec.we_scale)?;
+    let reference_noise = positive("reference_noise", spec.reference_noise)?;
+    fit::check_grid(&bound.omega_rad_s)?;
+    let n = bound.omega_rad_s.len();
+    for (what, v) in [
+        ("cover", &bound.cover),
+        ("disturbance_spectrum_max", &bound.disturbance_spectrum_max),
+        ("actuator_gain_max", &bound.actuator_gain_max),
+    ] {
+        fit::check_values(what, v, n)?;
+    }
+    let omega = &bound.omega_rad_s;
+    let dense = fit::dense_grid(omega);
+    let mut warnings = Vec::new();
+
+    // Wu against |TF_u| / F_rms.
+    let f_rms = match &spec.wu {
+        WeightSource::Fit(d) => positive("Wu.fit.f_rms_n", d.f_rms_n.unwrap_or(spec.f_rms_n))?,
+        WeightSource::Given(_) => positive("f_rms_n", spec.f_rms_n)?,
+    };
+    let l_u: Vec<f64> = bound.actuator_gain_max.iter().map(|g| g / f_rms).collect();
+    let (wu, wu_fit) = match &spec.wu {
+        WeightSource::Given(text) => (Weight::parse(WeightName::Wu, text)?, None),
+        WeightSource::Fit(d) => {
+            let held = match d.floor_below_rad_s {
+                Some(wf) => hold_below(omega, &l_u, positive("Wu.fit.floor_below_rad_s", wf)?),
+                None => l_u.clone(),
+            };
+            let held_dense = fit::interp_loglog(omega, &held, &dense);
+            let f = fit::fit_upper_envelope(omega, &held, &dense, &held_dense, &options(d)?)?;
+            let w = Weight::from_coefficients(WeightName::Wu, f.text.clone(), f.tf.num, f.tf.den)?;
+            if !f.tolerance_met {
+                warnings.push(tolerance_warning("Wu", d, &f.tried, f.order));
+            }
+            (w, Some(FitInfo { order: f.order, tried: f.tried, tolerance_met: f.tolerance_met }))
+        }
+    };
+
+    // Vd against max(sqrt Φd, ΔG,max / |Wu|).
+    let sqrt_phi: Vec<f64> = bound.disturbance_spectrum_max.iter().map(|p| p.sqrt()).collect();
+    let wu_mag = wu.magnitude(omega);
+    let wu_mag_dense = wu.magnitude(&dense);
+    let sqrt_phi_dense = fit::interp_loglog(omega, &sqrt_phi, &dense);
+    let cover_dense = fit::interp_loglog(omega, &bound.cover, &dense);
+    let (vd, vd_fit) = match &spec.vd {
+        WeightSource::Given(text) => (Weight::parse(WeightName::Vd, text)?, None),
+        WeightSource::Fit(d) => {
+            let l_d: Vec<f64> =
+                (0..n).map(|i| sqrt_phi[i].max(bound.cover[i] / wu_mag[i])).collect();
+            let l_d_dense: Vec<f64> = (0..dense.len())
+                .map(|i| sqrt_phi_dense[i].max(cover_dense[i] / wu_mag_dense[i]))
+                .collect();
+            let f = fit::fit_upper_envelope(omega, &l_d, &dense, &l_d_dense, &options(d)?)?;
+            let w = Weight::from_coefficients(WeightName::Vd, f.text.clone(), f.tf.num, f.tf.den)?;
+            if !f.tolerance_met {
+                warnings.push(tolerance_warning("Vd", d, &f.tried, f.order));
+            }
+            (w, Some(FitInfo { order: f.order, tried: f.tried, tolerance_met: f.tolerance_met }))
+        }
+    };
+
+    // The three bounds on the dense grid.
+    let vd_mag_dense = vd.magnitude(&dense);
+    let l_u_dense = fit::interp_loglog(omega, &l_u, &dense);
+    let margin_vd = min_ratio(&dense, &vd_mag_dense, &sqrt_phi_dense);
+    let margin_wu = min_ratio(&dense, &wu_mag_dense, &l_u_dense);
+    let product: Vec<f64> = (0..dense.len()).map(|i| wu_mag_dense[i] * vd_mag_dense[i]).collect();
+    let margin_cover = min_ratio(&dense, &product, &cover_dense);
+    let mut violations = Vec::new();
+    for (what, m) in [
+        ("|Vd| ≥ sqrt(Φd)", &margin_vd),
+        ("|Wu| ≥ |TF_u|/F_rms", &margin_wu),
+        ("|Wu·Vd| ≥ ΔG,max", &margin_cover),
+    ] {
+        if m.min_ratio < 1.0 {
+            violations.push(format!(
+                "{what} violated: minimum ratio {:.4} at {:.3} rad/s",
+                m.min_ratio, m.at_rad_s
+            ));
+        }
+    }
+    warnings.extend(violations.iter().cloned());
+    Ok(WeightsDesign {
+        weights: AxisWeights { vr, vd, vn, we_shape, we_scale, wu, reference_noise },
+        vd_fit,
+        wu_fit,
+        margin_vd,
+        margin_wu,
+        margin_cover,
+        violations,
+        warnings,
+    })
+}
+
+fn options(d: &FitDirective) -> Result<FitOptions, WeightError> {
+    let tolerance_db = positive("fit.tolerance_db", d.tolerance_db)?;
+    if !(d.margin.is_finite() && d.margin >= 1.0) {
+        return Err(WeightError::BadScale { what: "fit.margin (≥ 1)", value: d.margin });
+    }
+    Ok(FitOptions { max_order: d.max_order, tolerance_db, margin: d.margin })
+}
+
+fn tolerance_warning(name: &str, d: &FitDirective, tried: &[(usize, f64)], order: usize) -> String {
+    let list = tried.iter().map(|(o, db)| format!("{o}: {db:.1} dB")).collect::<Vec<_>>();
+    format!(
+        "{name}: no order up to {} overbounds within {} dB (mean overbound {}); order {order} kept",
+        d.max_order,
+        d.tolerance_db,
+        list.join(", ")
+    )
+}
+
+/// `L(ω)` held at its value at `omega_floor` below it (linear interpolation in log–log).
+fn hold_below(omega: &[f64], l: &[f64], omega_floor: f64) -> Vec<f64> {
+    let at = fit::interp_loglog(omega, l, &[omega_floor])[0];
+    omega.iter().zip(l).map(|(&w, &v)| if w < omega_floor { v.max(at) } else { v }).collect()
+}
+
+fn min_ratio(omega: &[f64], w: &[f64], l: &[f64]) -> Margin {
+    let mut best = Margin { min_ratio: f64::INFINITY, at_rad_s: omega[0] };
+    for i in 0..omega.len() {
+        if l[i] > 0.0 {
+            let r = w[i] / l[i];
+            if r < best.min_ratio {
+                best = Margin { min_ratio: r, at_rad_s: omega[i] };
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checks_properness_stability_and_phase() {
+        assert!(Weight::parse(WeightName::Vr, "2.1/(s+4.6)^2").is_ok());
+        let e = Weight::parse(WeightName::We, "30*(s+10)").unwrap_err();
+        assert!(matches!(e, WeightError::Improper { num_degree: 1, den_degree: 0, .. }), "{e}");
+        let e = Weight::parse(WeightName::Wu, "1/(s-2)").unwrap_err();
+        assert!(matches!(e, WeightError::Unstable { .. }), "{e}");
+        let e = Weight::parse(WeightName::Vd, "(s-3)/(s+1)").unwrap_err();
+        assert!(matches!(e, WeightError::NonMinimumPhase { .. }), "{e}");
+        let e = Weight::parse(WeightName::We, "s/(s+1)").unwrap_err();
+        assert!(matches!(e, WeightError::NonMinimumPhase { .. }), "{e}");
+        let e = Weight::parse(WeightName::Vn, "0*s/(s+1)").unwrap_err();
+        assert!(matches!(e, WeightError::Zero { .. }), "{e}");
+        let e = Weight::parse(WeightName::Vn, "1/(s+").unwrap_err();
+        assert!(e.to_string().contains("column 6"), "{e}");
+    }
+
+    #[test]
+    fn realisation_matches_the_rational_function() {
+        // The realisation's C (jωI − A)⁻¹ B + D against Horner evaluation: both are a few
+        // dozen flops on numbers of size ≤ 1e3, so 1e-12 relative is ample.
+        let w = Weight::parse(WeightName::Vd, "0.005*(s+3)/(s+1)*(s^2+30*s+625)/(s^2+10*s+625)")
+            .unwrap();
+        let ss = w.statespace();
+        for &om in &[0.1, 1.0, 25.0, 300.0] {
+            let h = siso_freq(&ss, om);
+            let r = w.tf.eval(Complex::new(0.0, om));
+            assert!((h - r).norm() <= 1e-12 * r.norm(), "{om}: {h} vs {r}");
+        }
+        let wu = Weight::parse(WeightName::Wu, "2*(s+2.5)/(s/400+1)").unwrap();
+        assert!((wu.statespace().d[(0, 0)] - 800.0).abs() < 1e-12);
+        let vn = Weight::parse(WeightName::Vn, "5e-5").unwrap().statespace();
+        assert_eq!((vn.nstates(), vn.d[(0, 0)]), (0, 5e-5));
+    }
+
+    fn siso_freq(ss: &StateSpace, om: f64) -> Complex<f64> {
+        let n = ss.nstates();
+        let m = nalgebra::DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
+            let d = if i == j { Complex::new(0.0, om) } else { Complex::new(0.0, 0.0) };
+            d - Complex::new(ss.a[(i, j)], 0.0)
+        });
+        let b =
+            nalgebra::DVector::<Complex<f64>>::from_fn(n, |i, _| Complex::new(ss.b[(i, 0)], 0.0));
+        let x = m.lu().solve(&b).unwrap();
+        let mut y = Complex::new(ss.d[(0, 0)], 0.0);
+        for i in 0..n {
+            y += x[i] * ss.c[(0, i)];
+        }
+        y
+    }
+
+    #[test]
+    fn roots_of_known_polynomials() {
+        let r = poly_roots(&[1.0, 9.2, 21.16]).unwrap();
+        // Double root −4.6: perturbation of a double root is O(sqrt(ε)) ≈ 1e-8.
+        assert!(r.iter().all(|z| (z.re + 4.6).abs() < 1e-6 && z.im.abs() < 1e-6), "{r:?}");
+        let r = poly_roots(&[1.0, 10.0, 625.0]).unwrap();
+        assert!(r
+            .iter()
+            .all(|z| (z.re + 5.0).abs() < 1e-12 && (z.im.abs() - 600f64.sqrt()).abs() < 1e-12));
+        assert!(poly_roots(&[5e-5]).unwrap().is_empty());
+    }
+}
