@@ -30,7 +30,10 @@ pub struct Cli {
 
 /// The subcommands, one per stage of the loop plus utilities.
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Weight filters Vr, Vd, Vn, We, Wu for one axis, Vd and Wu fitted to bound.json.
+    Weights(weights::WeightsArgs),
+}
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
 /// whether stderr is a terminal (for progress bars).
@@ -78,6 +81,7 @@ pub fn main() -> i32 {
 
 /// Dispatches to the subcommand.
 pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
-    let _ = ctx;
-    match command {}
+    match command {
+        Command::Weights(args) => weights::run(args, ctx),
+    }
 }

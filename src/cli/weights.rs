@@ -1,1 +1,67 @@
-//! `xytable weights` (in progress).
+//! `xytable weights bound.json --spec weights-spec.json -o weights.json`: the weight filters
+//! of thesis section 5.1.2 — `Vr`, `Vn`, `We` as given, `Vd` and `Wu` given or fitted to the
+//! bounds of `bound.json` — with their margins against the bounds.
+
+use crate::cli::Context;
+use crate::error::{Error, InputError, Result};
+use crate::io::artifact::write_json_atomic;
+use crate::io::weights::{read_bound_view, read_weights_spec, WeightsWire};
+use crate::synth::fit::{dense_grid, FitError};
+use crate::synth::weights::{design_weights, WeightError};
+use std::path::PathBuf;
+
+/// Arguments of `xytable weights`.
+#[derive(Debug, clap::Args)]
+pub struct WeightsArgs {
+    /// The bound artifact (kind `bound`, from `xytable bound`): grid, ΔG,max, Φd, |TF_u|.
+    pub bound: PathBuf,
+    /// The weights spec (kind `weights_spec`): `Vr`, `Vn`, `We` as text; `Vd`, `Wu` as text
+    /// or fit directives.
+    #[arg(long)]
+    pub spec: PathBuf,
+    /// Output file (kind `weights`).
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+}
+
+/// Runs `xytable weights`.
+pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
+    let (bound, bound_bytes) = read_bound_view(&args.bound)?;
+    let (spec, spec_wire, spec_bytes) = read_weights_spec(&args.spec)?;
+    if let (Some(a), Some(b)) = (&spec_wire.axis, &bound.axis) {
+        if a != b {
+            return Err(InputError::new(format!(
+                "axis {a:?} differs from the bound's axis {b:?} ({})",
+                args.bound.display()
+            ))
+            .field(".axis")
+            .in_file(&args.spec)
+            .into());
+        }
+    }
+    let design = design_weights(&spec, &bound.data).map_err(|e| match e {
+        // Grid and bound values come from bound.json; everything else from the spec.
+        WeightError::Fit(
+            f @ (FitError::BadGrid { .. }
+            | FitError::ShortGrid(_)
+            | FitError::BadValue { .. }
+            | FitError::Length { .. }
+            | FitError::ZeroBound),
+        ) => Error::from(WeightError::Fit(f)).in_file(&args.bound),
+        other => Error::from(other).in_file(&args.spec),
+    })?;
+    for w in &design.warnings {
+        ctx.warn(w);
+    }
+    let mut prov = ctx.provenance();
+    prov.add_input(&args.bound, &bound_bytes);
+    prov.add_input(&args.spec, &spec_bytes);
+    let f_rms = match &spec.wu {
+        crate::synth::weights::WeightSource::Fit(d) => d.f_rms_n.unwrap_or(spec.f_rms_n),
+        crate::synth::weights::WeightSource::Given(_) => spec.f_rms_n,
+    };
+    let axis = spec_wire.axis.clone().or(bound.axis.clone());
+    let dense = dense_grid(&bound.data.omega_rad_s).len();
+    let wire = WeightsWire::from_design(&design, axis, f_rms, dense, Some(prov));
+    write_json_atomic(&args.output, &wire)
+}

@@ -7,5 +7,6 @@
 pub mod artifact;
 pub mod statespace;
 pub mod timeseries;
+pub mod weights;
 
 pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenance};

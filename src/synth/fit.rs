@@ -259,7 +259,11 @@ impl Shape {
 
 /// A number as text that parses back to the same f64 (shortest round-trip form).
 fn fmt_num(v: f64) -> String {
-    format!("{v:e}")
+    if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e6) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// Trapezoid weights in ln ω over the points where the bound is positive (normalised).

@@ -632,4 +632,71 @@ mod tests {
             .all(|z| (z.re + 5.0).abs() < 1e-12 && (z.im.abs() - 600f64.sqrt()).abs() < 1e-12));
         assert!(poly_roots(&[5e-5]).unwrap().is_empty());
     }
+
+    /// A bound shaped like reference-design.md's x axis: ΔG,max ≈ 0.04 below 3 rad/s, a
+    /// torsion peak 0.73 at 25 rad/s, a belt bump ≈ 0.2 at 65 rad/s; sqrt(Φd) 10–100× below;
+    /// |TF_u| of a PD first loop, 160 s (s+6)/(s+3) N/m. Grid 0.1 … 157 rad/s (50 Hz Nyquist).
+    pub(crate) fn synthetic_bound() -> BoundData {
+        let n = 200;
+        let omega: Vec<f64> =
+            (0..n).map(|i| 10f64.powf(-1.0 + 3.196 * i as f64 / (n - 1) as f64)).collect();
+        let bump = |w: f64, c: f64, width: f64| (-((w / c).ln() / width).powi(2)).exp();
+        let cover: Vec<f64> = omega
+            .iter()
+            .map(|&w| {
+                0.04 + 0.69 * bump(w, 25.0, 0.15)
+                    + 0.16 * bump(w, 65.0, 0.2)
+                    + 0.05 * (w / 100.0).powi(2)
+            })
+            .collect();
+        let phi: Vec<f64> = omega.iter().map(|&w| (0.002 / (1.0 + w / 30.0)).powi(2)).collect();
+        let tfu = Rational { num: vec![160.0, 960.0, 0.0], den: vec![1.0, 3.0] };
+        let gain: Vec<f64> = omega.iter().map(|&w| tfu.mag(w)).collect();
+        BoundData {
+            omega_rad_s: omega,
+            cover,
+            disturbance_spectrum_max: phi,
+            actuator_gain_max: gain,
+        }
+    }
+
+    #[test]
+    fn fits_the_synthetic_bound_without_violations() {
+        let spec = WeightsSpec {
+            vr: "2.1/(s+4.6)^2".into(),
+            vn: "5e-5".into(),
+            we: "(s+20)/(s+1)".into(),
+            we_scale: 29.5,
+            vd: WeightSource::Fit(FitDirective {
+                max_order: 4,
+                tolerance_db: 3.0,
+                margin: 1.01,
+                f_rms_n: None,
+                floor_below_rad_s: None,
+            }),
+            wu: WeightSource::Fit(FitDirective {
+                max_order: 2,
+                tolerance_db: 3.0,
+                margin: 1.01,
+                f_rms_n: Some(100.0),
+                floor_below_rad_s: Some(1.0),
+            }),
+            f_rms_n: 100.0,
+            reference_noise: 1e-4,
+        };
+        let b = synthetic_bound();
+        let d = design_weights(&spec, &b).unwrap();
+        assert!(d.violations.is_empty(), "{:?}", d.violations);
+        // The final scaling puts the fitted bound's dense minimum at the margin 1.01; the
+        // margins of the three physical bounds are at least that (1e-9: rounding of exp/ln).
+        for m in [&d.margin_wu, &d.margin_cover] {
+            assert!(m.min_ratio >= 1.01 - 1e-9, "{m:?}");
+        }
+        assert!(d.margin_vd.min_ratio >= 1.0, "{:?}", d.margin_vd);
+        let (vd, wu) = (d.vd_fit.unwrap(), d.wu_fit.unwrap());
+        assert!(vd.order <= 4 && wu.order <= 2);
+        eprintln!("Vd order {} {:?}: {}", vd.order, vd.tried, d.weights.vd.text);
+        eprintln!("Wu order {} {:?}: {}", wu.order, wu.tried, d.weights.wu.text);
+        eprintln!("margins {:?} {:?} {:?}", d.margin_vd, d.margin_wu, d.margin_cover);
+    }
 }

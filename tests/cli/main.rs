@@ -2,3 +2,4 @@
 //! temporary directory and reads back what it writes (one module per subcommand).
 
 mod support;
+mod weights;

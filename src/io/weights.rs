@@ -1,0 +1,504 @@
+//! Wire types of the `weights_spec` (input of `xytable weights`) and `weights` (its output,
+//! input of `xytable synthesize`) kinds, and the part of `bound.json` the weights stage reads.
+//!
+//! `weights_spec` (one axis):
+//! ```json
+//! {"kind": "weights_spec", "schema_version": 1, "axis": "x",
+//!  "Vr": "2.1/(s+4.6)^2", "Vn": "5e-5", "We": "(s+20)/(s+1)", "We_scale": 29.5,
+//!  "Vd": {"fit": {"max_order": 4, "tolerance_db": 3, "margin": 1.01}},
+//!  "Wu": {"fit": {"max_order": 2, "f_rms_n": 100, "floor_below_rad_s": 1}},
+//!  "reference_noise": 1e-4}
+//! ```
+//! `Vd` and `Wu` are each either a transfer function in `s` as text or `{"fit": {...}}`.
+//! `f_rms_n` (top level, default 100 N) is the actuator RMS force used for the `Wu` bound
+//! when `Wu` is given as text; `reference_noise` defaults to 1e-4.
+//!
+//! `weights`: every weight as `{"text", "num", "den", "source", ...}` (coefficients in
+//! descending powers of s, denominator monic), `We_scale`, the margins (minimum ratio of
+//! weight to bound on the 4× denser grid and where it occurs) and the violated bounds.
+
+use crate::error::{Error, InputError, Result};
+use crate::io::artifact::{from_value_with_path, read_artifact, Provenance};
+use crate::io::statespace::StateSpaceWire;
+use crate::lti::StateSpace;
+use crate::synth::weights::{
+    AxisWeights, BoundData, FitDirective, FitInfo, Margin, Weight, WeightName, WeightSource,
+    WeightsDesign, WeightsSpec,
+};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Schema versions of `weights_spec` and `weights` this build reads.
+pub const WEIGHTS_VERSIONS: &[u32] = &[1];
+
+/// The `weights_spec` artifact as it is in the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WeightsSpecWire {
+    /// Always `"weights_spec"`.
+    pub kind: String,
+    /// Schema version, 1.
+    pub schema_version: u32,
+    /// `"x"` or `"y"` (checked against the bound's axis when both are given).
+    #[serde(default)]
+    pub axis: Option<String>,
+    /// Reference weight (text).
+    #[serde(rename = "Vr")]
+    pub vr: String,
+    /// Noise weight (text).
+    #[serde(rename = "Vn")]
+    pub vn: String,
+    /// Shape of the tracking-error weight (text).
+    #[serde(rename = "We")]
+    pub we: String,
+    /// Scale c of `We` (default 1; `--tune-we` tunes it).
+    #[serde(rename = "We_scale", default = "one")]
+    pub we_scale: f64,
+    /// `Vd`: text or `{"fit": {...}}`.
+    #[serde(rename = "Vd")]
+    pub vd: serde_json::Value,
+    /// `Wu`: text or `{"fit": {...}}`.
+    #[serde(rename = "Wu")]
+    pub wu: serde_json::Value,
+    /// Actuator RMS force in N for the `Wu` bound (default 100 N, thesis 5.1.2).
+    #[serde(default = "hundred")]
+    pub f_rms_n: f64,
+    /// Weight of the fictitious reference-measurement noise (default 1e-4).
+    #[serde(default = "reference_noise_default")]
+    pub reference_noise: f64,
+    /// Where it came from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
+    /// Warnings.
+    #[serde(default)]
+    pub warnings: Vec<String>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn hundred() -> f64 {
+    100.0
+}
+fn reference_noise_default() -> f64 {
+    1e-4
+}
+fn tolerance_default() -> f64 {
+    3.0
+}
+fn margin_default() -> f64 {
+    1.01
+}
+
+/// A fit directive as it is in the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitDirectiveWire {
+    /// Highest order tried.
+    pub max_order: usize,
+    /// Tightness tolerance in dB (default 3).
+    #[serde(default = "tolerance_default")]
+    pub tolerance_db: f64,
+    /// Minimum weight/bound ratio on the dense grid (default 1.01).
+    #[serde(default = "margin_default")]
+    pub margin: f64,
+    /// Actuator RMS force (N), `Wu` only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub f_rms_n: Option<f64>,
+    /// Hold the `Wu` bound constant below this frequency (rad/s), `Wu` only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub floor_below_rad_s: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FitObject {
+    fit: FitDirectiveWire,
+}
+
+fn source_from_value(name: WeightName, v: &serde_json::Value) -> Result<WeightSource, InputError> {
+    match v {
+        serde_json::Value::String(s) => Ok(WeightSource::Given(s.clone())),
+        serde_json::Value::Object(_) => {
+            let f: FitObject = from_value_with_path(v.clone()).map_err(|mut e| {
+                let inner = e.field.take().unwrap_or_default();
+                let inner = if inner == "." { String::new() } else { inner };
+                e.field = Some(format!(".{name}{inner}"));
+                e
+            })?;
+            if name == WeightName::Vd
+                && (f.fit.f_rms_n.is_some() || f.fit.floor_below_rad_s.is_some())
+            {
+                return Err(InputError::new(
+                    "f_rms_n and floor_below_rad_s belong to the Wu fit, not to Vd",
+                )
+                .field(format!(".{name}.fit")));
+            }
+            Ok(WeightSource::Fit(FitDirective {
+                max_order: f.fit.max_order,
+                tolerance_db: f.fit.tolerance_db,
+                margin: f.fit.margin,
+                f_rms_n: f.fit.f_rms_n,
+                floor_below_rad_s: f.fit.floor_below_rad_s,
+            }))
+        }
+        other => Err(InputError::new(format!(
+            "expected a transfer function in s as text or {{\"fit\": {{...}}}}, found {other}"
+        ))
+        .field(format!(".{name}"))),
+    }
+}
+
+impl WeightsSpecWire {
+    /// The domain spec.
+    pub fn to_spec(&self) -> Result<WeightsSpec, InputError> {
+        if let Some(a) = &self.axis {
+            check_axis(a)?;
+        }
+        Ok(WeightsSpec {
+            vr: self.vr.clone(),
+            vn: self.vn.clone(),
+            we: self.we.clone(),
+            we_scale: self.we_scale,
+            vd: source_from_value(WeightName::Vd, &self.vd)?,
+            wu: source_from_value(WeightName::Wu, &self.wu)?,
+            f_rms_n: self.f_rms_n,
+            reference_noise: self.reference_noise,
+        })
+    }
+}
+
+fn check_axis(a: &str) -> Result<(), InputError> {
+    if a == "x" || a == "y" {
+        Ok(())
+    } else {
+        Err(InputError::new(format!("expected \"x\" or \"y\", found {a:?}")).field(".axis"))
+    }
+}
+
+/// Reads a `weights_spec` file.
+pub fn read_weights_spec(path: &Path) -> Result<(WeightsSpec, WeightsSpecWire, Vec<u8>)> {
+    let (wire, bytes): (WeightsSpecWire, _) =
+        read_artifact(path, "weights_spec", WEIGHTS_VERSIONS)?;
+    let spec = wire.to_spec().map_err(|e| Error::from(e.in_file(path)))?;
+    Ok((spec, wire, bytes))
+}
+
+/// The fields of a `bound` artifact (kind `bound`, written by `xytable bound`) that the
+/// weights and synthesize stages read. Other fields are allowed here: the bound stage owns
+/// the full, strict schema.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct BoundView {
+    /// Always `"bound"`.
+    pub kind: String,
+    /// Schema version.
+    pub schema_version: u32,
+    /// `"x"` or `"y"`.
+    #[serde(default)]
+    pub axis: Option<String>,
+    /// The model sample time (s).
+    pub dt: f64,
+    /// Frequency grid (rad/s).
+    pub omega_rad_s: Vec<f64>,
+    /// ΔG,max on the grid.
+    pub cover: Vec<f64>,
+    /// Φd max on the grid.
+    pub disturbance_spectrum_max: Vec<f64>,
+    /// max |TF_u| on the grid.
+    pub actuator_gain_max: Vec<f64>,
+    /// The nominal model (discrete).
+    pub nominal: StateSpaceWire,
+}
+
+/// A `bound.json`'s data for the weights stage, its nominal model and its axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundInput {
+    /// Grid and bounds.
+    pub data: BoundData,
+    /// The nominal model, discrete with sample time `dt`.
+    pub nominal: StateSpace,
+    /// The axis, when given.
+    pub axis: Option<String>,
+}
+
+/// Reads the parts of a `bound` artifact the weights/synthesize stages need, checking
+/// that the nominal model is a discrete SISO system whose sample time equals `dt`.
+pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
+    let bytes = crate::io::artifact::read_bytes(path)?;
+    let value = crate::io::artifact::parse_artifact_value(&bytes, "bound", &[1])
+        .map_err(|e| e.in_file(path))?;
+    let v: BoundView = from_value_with_path(value).map_err(|e| e.in_file(path))?;
+    let fail = |field: &str, msg: String| -> Error {
+        InputError::new(msg).field(field.to_string()).in_file(path).into()
+    };
+    if let Some(a) = &v.axis {
+        check_axis(a).map_err(|e| Error::from(e.in_file(path)))?;
+    }
+    if !(v.dt.is_finite() && v.dt > 0.0) {
+        return Err(fail(".dt", format!("expected a positive sample time in s, found {}", v.dt)));
+    }
+    let nominal = v.nominal.to_statespace().map_err(|mut e| {
+        e.field = Some(format!(".nominal{}", e.field.clone().unwrap_or_default()));
+        Error::from(e.in_file(path))
+    })?;
+    match nominal.time.dt() {
+        Some(t) if (t - v.dt).abs() <= 1e-9 * v.dt => {}
+        other => {
+            return Err(fail(
+                ".nominal.dt",
+                format!(
+                    "the nominal model's sample time {} differs from the bound's dt = {} s",
+                    other.map_or("null (continuous)".to_string(), |t| format!("{t} s")),
+                    v.dt
+                ),
+            ))
+        }
+    }
+    if nominal.ninputs() != 1 || nominal.noutputs() != 1 {
+        return Err(fail(
+            ".nominal",
+            format!(
+                "expected a SISO model (1 input, 1 output), found {} inputs and {} outputs",
+                nominal.ninputs(),
+                nominal.noutputs()
+            ),
+        ));
+    }
+    let data = BoundData {
+        omega_rad_s: v.omega_rad_s,
+        cover: v.cover,
+        disturbance_spectrum_max: v.disturbance_spectrum_max,
+        actuator_gain_max: v.actuator_gain_max,
+    };
+    Ok((BoundInput { data, nominal, axis: v.axis }, bytes))
+}
+
+/// One weight on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WeightWire {
+    /// The transfer function as text.
+    pub text: String,
+    /// Numerator coefficients, descending powers of s.
+    pub num: Vec<f64>,
+    /// Denominator coefficients, descending powers of s (monic).
+    pub den: Vec<f64>,
+    /// `"given"` or `"fit"`.
+    pub source: String,
+    /// Order of the filter.
+    pub order: usize,
+    /// For fitted weights: mean overbound (dB) at each order tried.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub tried: Vec<TriedWire>,
+    /// For fitted weights: whether the chosen order met the tolerance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance_met: Option<bool>,
+}
+
+/// One order tried by a fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TriedWire {
+    /// The order.
+    pub order: usize,
+    /// Mean overbound in dB.
+    pub mean_overbound_db: f64,
+}
+
+/// A margin on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarginWire {
+    /// Minimum ratio weight / bound on the dense grid.
+    pub min_ratio: f64,
+    /// Where it occurs (rad/s).
+    pub at_rad_s: f64,
+}
+
+/// The three margins.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MarginsWire {
+    /// |Vd| / sqrt(Φd).
+    pub vd_over_sqrt_disturbance: MarginWire,
+    /// |Wu| / (|TF_u| / F_rms).
+    pub wu_over_actuator: MarginWire,
+    /// |Wu Vd| / ΔG,max.
+    pub wu_vd_over_cover: MarginWire,
+    /// Points of the dense grid the margins were checked on.
+    pub dense_points: usize,
+}
+
+/// The `weights` artifact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WeightsWire {
+    /// Always `"weights"`.
+    pub kind: String,
+    /// Schema version, 1.
+    pub schema_version: u32,
+    /// `"x"` or `"y"`, when known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis: Option<String>,
+    /// Reference weight.
+    #[serde(rename = "Vr")]
+    pub vr: WeightWire,
+    /// Disturbance / model-error weight.
+    #[serde(rename = "Vd")]
+    pub vd: WeightWire,
+    /// Noise weight.
+    #[serde(rename = "Vn")]
+    pub vn: WeightWire,
+    /// Shape of the tracking-error weight (`We = We_scale · shape`).
+    #[serde(rename = "We")]
+    pub we: WeightWire,
+    /// Scale c of `We`.
+    #[serde(rename = "We_scale")]
+    pub we_scale: f64,
+    /// Control weight.
+    #[serde(rename = "Wu")]
+    pub wu: WeightWire,
+    /// Actuator RMS force used for the `Wu` bound (N).
+    pub f_rms_n: f64,
+    /// Weight of the fictitious reference-measurement noise (the D21 regularisation).
+    pub reference_noise: f64,
+    /// Margins against the bounds (absent when written without a bound).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub margins: Option<MarginsWire>,
+    /// Violated bounds, in words (empty when all hold).
+    #[serde(default)]
+    pub violations: Vec<String>,
+    /// Where it came from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
+    /// Warnings (violations included).
+    #[serde(default)]
+    pub warnings: Vec<String>,
+}
+
+fn weight_wire(w: &Weight, fit: Option<&FitInfo>) -> WeightWire {
+    WeightWire {
+        text: w.text.clone(),
+        num: w.tf.num.clone(),
+        den: w.tf.den.clone(),
+        source: if fit.is_some() { "fit" } else { "given" }.to_string(),
+        order: w.order(),
+        tried: fit
+            .map(|f| {
+                f.tried
+                    .iter()
+                    .map(|&(order, db)| TriedWire { order, mean_overbound_db: db })
+                    .collect()
+            })
+            .unwrap_or_default(),
+        tolerance_met: fit.map(|f| f.tolerance_met),
+    }
+}
+
+fn margin_wire(m: &Margin) -> MarginWire {
+    MarginWire { min_ratio: m.min_ratio, at_rad_s: m.at_rad_s }
+}
+
+impl WeightsWire {
+    /// The wire form of a weights design.
+    pub fn from_design(
+        d: &WeightsDesign,
+        axis: Option<String>,
+        f_rms_n: f64,
+        dense_points: usize,
+        provenance: Option<Provenance>,
+    ) -> Self {
+        let w = &d.weights;
+        WeightsWire {
+            kind: "weights".to_string(),
+            schema_version: 1,
+            axis,
+            vr: weight_wire(&w.vr, None),
+            vd: weight_wire(&w.vd, d.vd_fit.as_ref()),
+            vn: weight_wire(&w.vn, None),
+            we: weight_wire(&w.we_shape, None),
+            we_scale: w.we_scale,
+            wu: weight_wire(&w.wu, d.wu_fit.as_ref()),
+            f_rms_n,
+            reference_noise: w.reference_noise,
+            margins: Some(MarginsWire {
+                vd_over_sqrt_disturbance: margin_wire(&d.margin_vd),
+                wu_over_actuator: margin_wire(&d.margin_wu),
+                wu_vd_over_cover: margin_wire(&d.margin_cover),
+                dense_points,
+            }),
+            violations: d.violations.clone(),
+            provenance,
+            warnings: d.warnings.clone(),
+        }
+    }
+
+    /// The domain weights, re-checked (nonzero, proper, stable, minimum phase).
+    pub fn to_weights(&self) -> Result<AxisWeights, InputError> {
+        let conv = |name: WeightName, w: &WeightWire| -> Result<Weight, InputError> {
+            Weight::from_coefficients(name, w.text.clone(), w.num.clone(), w.den.clone())
+                .map_err(|e| InputError::new(e.to_string()).field(format!(".{name}")))
+        };
+        let positive = |field: &str, v: f64| -> Result<f64, InputError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(InputError::new(format!("expected a positive finite number, found {v}"))
+                    .field(field.to_string()))
+            }
+        };
+        if let Some(a) = &self.axis {
+            check_axis(a)?;
+        }
+        Ok(AxisWeights {
+            vr: conv(WeightName::Vr, &self.vr)?,
+            vd: conv(WeightName::Vd, &self.vd)?,
+            vn: conv(WeightName::Vn, &self.vn)?,
+            we_shape: conv(WeightName::We, &self.we)?,
+            we_scale: positive(".We_scale", self.we_scale)?,
+            wu: conv(WeightName::Wu, &self.wu)?,
+            reference_noise: positive(".reference_noise", self.reference_noise)?,
+        })
+    }
+}
+
+/// Reads a `weights` artifact.
+pub fn read_weights(path: &Path) -> Result<(AxisWeights, WeightsWire, Vec<u8>)> {
+    let (wire, bytes): (WeightsWire, _) = read_artifact(path, "weights", WEIGHTS_VERSIONS)?;
+    let w = wire.to_weights().map_err(|e| Error::from(e.in_file(path)))?;
+    Ok((w, wire, bytes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::artifact::parse_artifact_value;
+
+    fn spec(text: &str) -> Result<WeightsSpec, InputError> {
+        let v = parse_artifact_value(text.as_bytes(), "weights_spec", WEIGHTS_VERSIONS)?;
+        let w: WeightsSpecWire = from_value_with_path(v)?;
+        w.to_spec()
+    }
+
+    #[test]
+    fn reads_text_and_fit_directives() {
+        let s = spec(r#"{"kind":"weights_spec","schema_version":1,"Vr":"2.1/(s+4.6)^2","Vn":"5e-5","We":"(s+10)/(s+1)","Vd":{"fit":{"max_order":3}},"Wu":"2*(s+2.5)/(s/400+1)"}"#).unwrap();
+        assert_eq!(s.we_scale, 1.0);
+        assert_eq!(s.reference_noise, 1e-4);
+        assert!(matches!(&s.vd, WeightSource::Fit(d) if d.max_order == 3 && d.margin == 1.01));
+        assert!(matches!(&s.wu, WeightSource::Given(t) if t.starts_with("2*")));
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let e = spec(r#"{"kind":"weights_spec","schema_version":1,"Vr":"1","Vn":"1","We":"1","Vd":"1","Wu":"1","Vx":"1"}"#).unwrap_err();
+        assert!(e.message.contains("Vx"), "{e}");
+        let e = spec(r#"{"kind":"weights_spec","schema_version":1,"Vr":"1","Vn":"1","We":"1","Vd":{"fit":{"max_order":2,"order":1}},"Wu":"1"}"#).unwrap_err();
+        assert!(e.field.as_deref().unwrap().starts_with(".Vd"), "{e:?}");
+        assert!(e.message.contains("order"), "{e}");
+        let e = spec(r#"{"kind":"weights_spec","schema_version":1,"Vr":"1","Vn":"1","We":"1","Vd":3,"Wu":"1"}"#).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(".Vd"), "{e:?}");
+        let e = spec(r#"{"kind":"weights_spec","schema_version":1,"axis":"z","Vr":"1","Vn":"1","We":"1","Vd":"1","Wu":"1"}"#).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(".axis"), "{e:?}");
+    }
+}
