@@ -38,6 +38,8 @@ pub enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// H∞ design by γ-iteration: `--generalized-plant P.json` (any generalized plant) → design.json.
     Synthesize(synthesize::Args),
+    /// Weight filters Vr, Vd, Vn, We, Wu for one axis, Vd and Wu fitted to bound.json.
+    Weights(weights::WeightsArgs),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -90,5 +92,6 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
         Command::Reduce(args) => reduce::run(&args, ctx),
         Command::Analyze(args) => analyze::run(&args, ctx),
         Command::Synthesize(args) => synthesize::run(args, ctx),
+        Command::Weights(args) => weights::run(args, ctx),
     }
 }

@@ -12,6 +12,7 @@ pub mod design;
 pub mod statespace;
 pub mod svg;
 pub mod timeseries;
+pub mod weights;
 
 pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenance};
 pub mod plant;

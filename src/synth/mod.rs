@@ -13,3 +13,8 @@ pub mod hinf_assumptions;
 pub mod hinf_scaling;
 pub mod hinf_verify;
 pub mod interim;
+//! H∞ synthesis: weights, generalized plant, γ-iteration (in progress).
+
+pub mod fit;
+pub mod tfparse;
+pub mod weights;

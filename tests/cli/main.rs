@@ -5,3 +5,4 @@ mod reduce;
 mod analyze;
 mod schemas;
 mod support;
+mod weights;
