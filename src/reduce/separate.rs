@@ -9,9 +9,9 @@
 //! `G = (A₋, B₋, C₋, D) + (A₊, B₊, C₊, 0)`.
 //!
 //! # Method
-//! 1. Real Schur form `A = Z T Zᵀ`, reordered so the stable blocks come first (adjacent
-//!    1 × 1 / 2 × 2 blocks swapped by the direct method of Bai and Demmel: a small Sylvester
-//!    equation, then an orthogonal QR transformation, cf. LAPACK DLAEXC / DTRSEN).
+//! 1. Real Schur form `A = Z T Zᵀ`, reordered so the stable blocks come first
+//!    ([`reorder_schur`]: adjacent blocks swapped by the direct method of Bai and Demmel,
+//!    cf. LAPACK DLAEXC / DTRSEN).
 //! 2. `T = [T₁₁ T₁₂; 0 T₂₂]`; the Sylvester equation `T₁₁ X − X T₂₂ + T₁₂ = 0`
 //!    ([`sylvester_quasi_triangular`]) gives `W = [I X; 0 I]` with
 //!    `W⁻¹ T W = diag(T₁₁, T₂₂)`; V = Z W.
@@ -29,8 +29,8 @@
 //! figure is ‖X‖_F (large when stable and unstable eigenvalues are close), returned as
 //! [`Decomposition::x_norm`].
 
-use crate::linalg::schur::{real_schur, SchurError};
-use crate::linalg::sylvester::{schur_blocks, sylvester_quasi_triangular, SylvesterError};
+use crate::linalg::schur::{real_schur, reorder_schur, SchurError};
+use crate::linalg::sylvester::{sylvester_quasi_triangular, SylvesterError};
 use crate::linalg::{Mat, EPS};
 use crate::lti::{StateSpace, TimeBase};
 use nalgebra::Complex;
@@ -55,17 +55,6 @@ pub enum SeparateError {
     /// Stable and unstable eigenvalues too close to separate.
     #[error("stable/unstable separation: {0}")]
     Sylvester(#[from] SylvesterError),
-    /// A block swap of the reordering was rejected (its perturbation was too large).
-    #[error(
-        "stable/unstable separation: reordering the Schur form failed at position {position} \
-         (swap residual {residual:.3e}): eigenvalues too close"
-    )]
-    SwapRejected {
-        /// Row of the swapped pair.
-        position: usize,
-        /// Size of the part that had to be zeroed, relative to ‖T‖.
-        residual: f64,
-    },
 }
 
 /// True when `lam` is strictly inside the stability region by the margin `delta`.
@@ -85,9 +74,9 @@ pub fn stability_margin(a: &Mat) -> f64 {
 pub fn stable_unstable(sys: &StateSpace) -> Result<Decomposition, SeparateError> {
     let n = sys.nstates();
     let delta = stability_margin(&sys.a);
-    let s = real_schur(&sys.a)?;
-    let (mut t, mut z) = (s.t, s.q);
-    let ns = reorder(&mut t, &mut z, |lam| is_stable_eigenvalue(lam, sys.time, delta))?;
+    let mut s = real_schur(&sys.a)?;
+    let ns = reorder_schur(&mut s, |lam| is_stable_eigenvalue(lam, sys.time, delta))?;
+    let (t, z) = (s.t, s.q);
     let nu = n - ns;
     let t11 = t.view((0, 0), (ns, ns)).clone_owned();
     let t22 = t.view((ns, ns), (nu, nu)).clone_owned();
@@ -110,101 +99,6 @@ pub fn stable_unstable(sys: &StateSpace) -> Result<Decomposition, SeparateError>
     })
 }
 
-/// Eigenvalue of a 1 × 1 or 2 × 2 diagonal block with im ≥ 0 (a pair is judged by it).
-fn block_eigenvalue(t: &Mat, j: usize, size: usize) -> Complex<f64> {
-    if size == 1 {
-        return Complex::new(t[(j, j)], 0.0);
-    }
-    let (a, b, c, d) = (t[(j, j)], t[(j, j + 1)], t[(j + 1, j)], t[(j + 1, j + 1)]);
-    let half_tr = 0.5 * (a + d);
-    let disc = 0.25 * (a - d) * (a - d) + b * c;
-    if disc >= 0.0 {
-        // Real pair in a 2 × 2 block: judge by the one of larger real part (conservative).
-        Complex::new(half_tr + disc.sqrt(), 0.0)
-    } else {
-        Complex::new(half_tr, (-disc).sqrt())
-    }
-}
-
-/// Reorders the real Schur form `T` (with Schur vectors `Z`, updated) so that the blocks
-/// whose eigenvalue satisfies `select` come first; returns how many rows they fill.
-fn reorder(
-    t: &mut Mat,
-    z: &mut Mat,
-    select: impl Fn(Complex<f64>) -> bool,
-) -> Result<usize, SeparateError> {
-    // Blocks as (size, selected), in order.
-    let mut blocks: Vec<(usize, bool)> = schur_blocks(t)
-        .into_iter()
-        .map(|(j, size)| {
-            let lam = block_eigenvalue(t, j, size);
-            (size, select(lam))
-        })
-        .collect();
-    let mut dest = 0; // index of the first unselected block
-    for idx in 0..blocks.len() {
-        if !blocks[idx].1 {
-            continue;
-        }
-        // Bubble block idx forward to position dest.
-        let mut k = idx;
-        while k > dest {
-            let start: usize = blocks[..k - 1].iter().map(|b| b.0).sum();
-            swap_blocks(t, z, start, blocks[k - 1].0, blocks[k].0)?;
-            blocks.swap(k - 1, k);
-            k -= 1;
-        }
-        dest += 1;
-    }
-    Ok(blocks.iter().take_while(|b| b.1).map(|b| b.0).sum())
-}
-
-/// Swaps the adjacent diagonal blocks T11 (p × p at row j) and T22 (q × q at row j + p)
-/// by the direct method (cf. DLAEXC): solve `T11 X − X T22 = T12`, QR of `[−X; I]`.
-fn swap_blocks(
-    t: &mut Mat,
-    z: &mut Mat,
-    j: usize,
-    p: usize,
-    q: usize,
-) -> Result<(), SeparateError> {
-    let n = t.nrows();
-    let w = p + q;
-    let t11 = t.view((j, j), (p, p)).clone_owned();
-    let t22 = t.view((j + p, j + p), (q, q)).clone_owned();
-    let t12 = t.view((j, j + p), (p, q)).clone_owned();
-    let x = sylvester_quasi_triangular(&t11, &(-t22), &t12)?;
-    let mut basis = Mat::zeros(w, q);
-    basis.view_mut((0, 0), (p, q)).copy_from(&(-x));
-    basis.view_mut((p, 0), (q, q)).copy_from(&Mat::identity(q, q));
-    let qr = basis.qr();
-    // The full w × w orthogonal factor: its first q columns span the invariant subspace.
-    let qfull = {
-        let mut e = Mat::identity(w, w);
-        qr.q_tr_mul(&mut e);
-        e.transpose()
-    };
-    let rows = t.rows(j, w).clone_owned();
-    t.rows_mut(j, w).copy_from(&(qfull.transpose() * rows));
-    let cols = t.columns(j, w).clone_owned();
-    t.columns_mut(j, w).copy_from(&(cols * &qfull));
-    let zc = z.columns(j, w).clone_owned();
-    z.columns_mut(j, w).copy_from(&(zc * &qfull));
-    // The block below the new leading q × q block must vanish to working precision.
-    let mut lower = 0.0f64;
-    for c in j..j + q {
-        for r in j + q..j + w {
-            lower = lower.max(t[(r, c)].abs());
-            t[(r, c)] = 0.0;
-        }
-    }
-    let tnorm = t.norm().max(f64::MIN_POSITIVE);
-    if lower > 100.0 * n as f64 * EPS * tnorm {
-        return Err(SeparateError::SwapRejected { position: j, residual: lower / tnorm });
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -222,13 +116,7 @@ mod tests {
         let ns = dec.stable.nstates();
         assert!(ns > 0 && ns < n, "a random 13 × 13 matrix has eigenvalues on both sides");
         let delta = stability_margin(&sys.a);
-        let spec = |m: &Mat| {
-            let s = real_schur(m).unwrap();
-            schur_blocks(&s.t)
-                .into_iter()
-                .map(|(j, size)| block_eigenvalue(&s.t, j, size))
-                .collect::<Vec<_>>()
-        };
+        let spec = |m: &Mat| real_schur(m).unwrap().eigenvalues();
         assert!(spec(&dec.stable.a).iter().all(|l| is_stable_eigenvalue(*l, sys.time, delta)));
         assert!(spec(&dec.unstable.a).iter().all(|l| !is_stable_eigenvalue(*l, sys.time, delta)));
         // Markov parameters C Aᵏ B of the sum equal those of the system.
