@@ -1,1 +1,159 @@
-//! `xytable c2d` (in progress).
+//! `xytable c2d` (Tustin with optional prewarp, or zero-order hold) and `xytable d2c`
+//! (inverse Tustin): read a `statespace`, map it, write a `statespace`.
+
+use crate::cli::Context;
+use crate::error::{InputError, Result};
+use crate::io::artifact::write_json_atomic;
+use crate::io::statespace::{read_statespace, StateSpaceWire};
+use crate::lti::discretize::{bilinear_step, c2d_tustin, c2d_zoh, d2c_tustin, DiscretizeError};
+use crate::lti::TimeBase;
+use std::path::{Path, PathBuf};
+
+/// Discretisation method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Method {
+    /// Bilinear (Tustin) map s = (2/h)(z − 1)/(z + 1); h = T, or prewarped.
+    Tustin,
+    /// Zero-order hold (exact for piecewise-constant inputs).
+    Zoh,
+}
+
+/// Arguments of `xytable c2d`.
+#[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
+pub struct C2dArgs {
+    /// The continuous-time `statespace` artifact (dt: null).
+    #[arg(value_name = "SYS.json")]
+    pub sys: PathBuf,
+    /// Sample time T of the discrete system, in seconds (> 0).
+    #[arg(long = "dt", value_name = "T")]
+    pub dt_s: f64,
+    /// Discretisation method.
+    #[arg(long, value_enum, default_value = "tustin")]
+    pub method: Method,
+    /// Tustin only: prewarp frequency in rad/s (0 < W < π/T), where the discrete response
+    /// equals the continuous one exactly. Default: no prewarping.
+    #[arg(long = "prewarp", value_name = "W")]
+    pub prewarp_rad_s: Option<f64>,
+    /// Output `statespace` artifact (discrete, dt = T).
+    #[arg(short = 'o', long = "output", value_name = "out.json")]
+    pub output: PathBuf,
+}
+
+/// Arguments of `xytable d2c`.
+#[derive(Debug, clap::Args)]
+#[command(allow_negative_numbers = true)]
+pub struct D2cArgs {
+    /// The discrete-time `statespace` artifact (dt > 0).
+    #[arg(value_name = "SYS.json")]
+    pub sys: PathBuf,
+    /// Prewarp frequency in rad/s (0 < W < π/T) used when the system was discretised.
+    /// Default: none.
+    #[arg(long = "prewarp", value_name = "W")]
+    pub prewarp_rad_s: Option<f64>,
+    /// Output `statespace` artifact (continuous, dt: null).
+    #[arg(short = 'o', long = "output", value_name = "out.json")]
+    pub output: PathBuf,
+}
+
+/// Attaches the input file to an error of the map (bad input or numerical breakdown).
+fn in_file(e: DiscretizeError, path: &Path) -> crate::Error {
+    match crate::Error::from(e) {
+        crate::Error::Numerical(msg) => {
+            crate::Error::Numerical(format!("{}: {msg}", path.display()))
+        }
+        other => other.in_file(path),
+    }
+}
+
+/// Turns a step/prewarp validation error into a bad-input error naming the option.
+fn option_error(e: DiscretizeError) -> crate::Error {
+    let field = match e {
+        DiscretizeError::BadPrewarp { .. } => "--prewarp",
+        _ => "--dt",
+    };
+    InputError::new(e.to_string()).field(field).into()
+}
+
+fn write(
+    path: &Path,
+    sys: &crate::lti::StateSpace,
+    input: &StateSpaceWire,
+    input_path: &Path,
+    bytes: &[u8],
+    ctx: &Context,
+) -> Result<()> {
+    let mut prov = ctx.provenance();
+    prov.add_input(input_path, bytes);
+    let mut wire = StateSpaceWire::from_statespace(sys, Some(prov), Vec::new());
+    wire.inputs = input.inputs.clone();
+    wire.outputs = input.outputs.clone();
+    write_json_atomic(path, &wire)
+}
+
+/// Runs `xytable c2d`: validates `--dt`/`--prewarp`, reads the continuous system, maps it
+/// by [`c2d_tustin`] or [`c2d_zoh`], and writes the discrete system.
+pub fn run(args: C2dArgs, ctx: &Context) -> Result<()> {
+    bilinear_step(args.dt_s, None).map_err(option_error)?;
+    if let Some(w) = args.prewarp_rad_s {
+        if args.method == Method::Zoh {
+            return Err(InputError::new(format!(
+                "prewarping applies to the Tustin method only, found --method zoh with --prewarp {w}"
+            ))
+            .field("--prewarp")
+            .hint("drop --prewarp or use --method tustin")
+            .into());
+        }
+        bilinear_step(args.dt_s, Some(w)).map_err(option_error)?;
+    }
+    let (sys, wire, bytes) = read_statespace(&args.sys)?;
+    if let TimeBase::Discrete { dt } = sys.time {
+        return Err(InputError::new(format!(
+            "expected a continuous-time system (null), found a discrete one with dt = {dt} s"
+        ))
+        .field(".dt")
+        .in_file(&args.sys)
+        .hint("use `xytable d2c` to map a discrete system to continuous time")
+        .into());
+    }
+    let d = match args.method {
+        Method::Tustin => c2d_tustin(&sys, args.dt_s, args.prewarp_rad_s),
+        Method::Zoh => c2d_zoh(&sys, args.dt_s),
+    }
+    .map_err(|e| in_file(e, &args.sys))?;
+    write(&args.output, &d, &wire, &args.sys, &bytes, ctx)
+}
+
+/// Runs `xytable d2c`: reads the discrete system, applies the inverse Tustin map
+/// [`d2c_tustin`] (with the optional prewarp) and writes the continuous system.
+pub fn run_d2c(args: D2cArgs, ctx: &Context) -> Result<()> {
+    if let Some(w) = args.prewarp_rad_s {
+        if !(w.is_finite() && w > 0.0) {
+            return Err(InputError::new(format!(
+                "expected a positive frequency in rad/s, found {w}"
+            ))
+            .field("--prewarp")
+            .into());
+        }
+    }
+    let (sys, wire, bytes) = read_statespace(&args.sys)?;
+    let TimeBase::Discrete { dt } = sys.time else {
+        return Err(InputError::new(
+            "expected a discrete-time system (a sample time in seconds), found null (continuous)",
+        )
+        .field(".dt")
+        .in_file(&args.sys)
+        .hint("use `xytable c2d` to discretise a continuous system")
+        .into());
+    };
+    if let Some(w) = args.prewarp_rad_s {
+        bilinear_step(dt, Some(w)).map_err(|e| {
+            crate::Error::from(
+                InputError::new(format!("{e} (T = {dt} s from {})", args.sys.display()))
+                    .field("--prewarp"),
+            )
+        })?;
+    }
+    let c = d2c_tustin(&sys, args.prewarp_rad_s).map_err(|e| in_file(e, &args.sys))?;
+    write(&args.output, &c, &wire, &args.sys, &bytes, ctx)
+}

@@ -30,7 +30,12 @@ pub struct Cli {
 
 /// The subcommands, one per stage of the loop plus utilities.
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Discretise a continuous `statespace`: Tustin (optionally prewarped) or zero-order hold.
+    C2d(c2d::C2dArgs),
+    /// Map a discrete `statespace` to continuous time by the inverse Tustin transformation.
+    D2c(c2d::D2cArgs),
+}
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
 /// whether stderr is a terminal (for progress bars).
@@ -78,6 +83,8 @@ pub fn main() -> i32 {
 
 /// Dispatches to the subcommand.
 pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
-    let _ = ctx;
-    match command {}
+    match command {
+        Command::C2d(args) => c2d::run(args, ctx),
+        Command::D2c(args) => c2d::run_d2c(args, ctx),
+    }
 }
