@@ -477,9 +477,14 @@ mod tests {
             }
             let big = tf_matrix_to_statespace(&rows).unwrap();
             assert_eq!(big.nstates(), 24);
-            let gb = freqresp(&big, &w);
+            // The four entries share the 6 poles: the staircase (default threshold 24²·ε
+            // relative) finds the order-6 realisation of the original system.
+            let small = crate::lti::minreal::minreal(&big, None).unwrap();
+            assert_eq!(small.nstates(), 6);
+            let (gb, gs) = (freqresp(&big, &w), freqresp(&small, &w));
             for k in 0..w.len() {
                 assert!((&gb[k] - &g[k]).norm() < 1e-10 * g[k].norm());
+                assert!((&gs[k] - &g[k]).norm() < 1e-10 * g[k].norm());
             }
         }
         assert!(matches!(
