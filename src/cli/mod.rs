@@ -40,6 +40,10 @@ pub enum Command {
     Synthesize(synthesize::Args),
     /// Weight filters Vr, Vd, Vn, We, Wu for one axis, Vd and Wu fitted to bound.json.
     Weights(weights::WeightsArgs),
+    /// Discretise a continuous `statespace`: Tustin (optionally prewarped) or zero-order hold.
+    C2d(c2d::C2dArgs),
+    /// Map a discrete `statespace` to continuous time by the inverse Tustin transformation.
+    D2c(c2d::D2cArgs),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -93,5 +97,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
         Command::Analyze(args) => analyze::run(&args, ctx),
         Command::Synthesize(args) => synthesize::run(args, ctx),
         Command::Weights(args) => weights::run(args, ctx),
+        Command::C2d(args) => c2d::run(args, ctx),
+        Command::D2c(args) => c2d::run_d2c(args, ctx),
     }
 }

@@ -4,5 +4,6 @@
 mod reduce;
 mod analyze;
 mod schemas;
+mod c2d;
 mod support;
 mod weights;
