@@ -8,7 +8,9 @@ use crate::error::{InputError, Result};
 use crate::io::analysis::{to_json_text, AnalysisWire, ComplexList};
 use crate::io::artifact::write_text_atomic;
 use crate::io::statespace::read_statespace;
-use crate::lti::norms::{eigenvalues, hinf_norm, NormError};
+use crate::lti::gram::hankel_singular_values;
+use crate::lti::norms::{h2_norm, hinf_norm};
+use crate::lti::poles::poles;
 use crate::lti::StateSpace;
 use clap::Args;
 use std::path::PathBuf;
@@ -35,7 +37,7 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
     provenance.add_input(&args.sys, &bytes);
     let mut warnings = Vec::new();
 
-    let mut poles = eigenvalues(&sys.a).map_err(NormError::from)?;
+    let mut poles = poles(&sys);
     let discrete = sys.time.is_discrete();
     let key = |l: &nalgebra::Complex<f64>| if discrete { l.norm() } else { l.re };
     poles.sort_by(|x, y| key(y).total_cmp(&key(x)).then(y.im.total_cmp(&x.im)));
@@ -59,8 +61,19 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
         }
         Err(e) => return Err(e.into()),
     };
-    let h2_norm = None;
-    let hankel_singular_values = None;
+    let h2_norm = match h2_norm(&sys) {
+        Ok(Some(v)) => Some(v),
+        Ok(None) => {
+            warnings.push(
+                "h2_norm is null: a continuous system with D ≠ 0 has an infinite H2 norm"
+                    .to_string(),
+            );
+            None
+        }
+        Err(e) if e.is_unstable() => None,
+        Err(e) => return Err(e.into()),
+    };
+    let hankel_singular_values = if stable { Some(hankel_singular_values(&sys)?) } else { None };
 
     let wire = AnalysisWire {
         kind: "analysis".to_string(),

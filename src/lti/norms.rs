@@ -5,13 +5,14 @@
 //! angle `θ = ωT` of the unit-circle point `e^{jθ}` divided by the sample time `T`.
 
 use crate::error::Error;
-use crate::linalg::schur::{real_schur, SchurError};
+use crate::linalg::schur::{eigenvalues, SchurError};
 use crate::linalg::{Mat, EPS};
+use crate::lti::freq::{CMat, HessenbergForm};
+use crate::lti::gram::{controllability_gramian_chol, GramError};
 use crate::lti::{StateSpace, TimeBase};
-use nalgebra::{Complex, DMatrix};
+use nalgebra::Complex;
 
 type C64 = Complex<f64>;
-type CMat = DMatrix<C64>;
 
 /// Relative tolerance of the level-set iteration: on return the norm lies in
 /// `[value, value·(1 + 2·HINF_TOL)]`.
@@ -66,6 +67,9 @@ pub enum NormError {
         /// The frequency in rad/s.
         omega_rad_s: f64,
     },
+    /// The Gramian of the H2 norm could not be computed.
+    #[error("H2 norm: {0}")]
+    Gramian(#[from] GramError),
     /// The level-set iteration did not settle in the allowed number of steps.
     #[error(
         "H∞ norm: level-set iteration did not converge in {steps} steps \
@@ -152,39 +156,38 @@ pub fn hinf_norm(sys: &StateSpace) -> Result<HinfNorm, NormError> {
     if n == 0 {
         return Ok(HinfNorm { value: d_norm, peak_rad_s: 0.0 });
     }
-    let poles = eigenvalues(&sys.a)?;
-    let margin = n as f64 * EPS * sys.a.norm();
+    let poles = stable_poles(sys)?;
     let to_rad_s: Box<dyn Fn(f64) -> f64>;
     // The continuous-time data the level sets are computed on, and its poles.
     let (cont, cont_poles) = match sys.time {
         TimeBase::Continuous => {
-            let max_real_pole = poles.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
-            if max_real_pole >= -margin {
-                return Err(NormError::Unstable { max_real_pole });
-            }
             to_rad_s = Box::new(|w| w);
             (sys.clone(), poles)
         }
         TimeBase::Discrete { dt } => {
-            let max_abs_pole = poles.iter().map(|l| l.norm()).fold(0.0, f64::max);
-            if max_abs_pole >= 1.0 - margin {
-                return Err(NormError::UnstableDiscrete { max_abs_pole });
-            }
             to_rad_s = Box::new(move |wc: f64| 2.0 * wc.atan() / dt);
             let one = C64::new(1.0, 0.0);
             let cp = poles.iter().map(|&l| (l - one) / (l + one)).collect();
             (bilinear_to_continuous(sys), cp)
         }
     };
-    let response = Response::new(sys);
+    let response = HessenbergForm::new(sys);
+    let sigma_of = |lambda: C64, omega_rad_s: f64| -> Result<f64, NormError> {
+        let s = sigma_max(&response.eval(lambda));
+        if s.is_finite() {
+            Ok(s)
+        } else {
+            Err(NormError::SingularResponse { omega_rad_s })
+        }
+    };
     // σ_max(G) at a continuous-equivalent frequency ω_c (∞ allowed).
     let sigma_at = |wc: f64| -> Result<f64, NormError> {
         match sys.time {
             TimeBase::Continuous if wc.is_infinite() => Ok(d_norm),
-            TimeBase::Continuous => response.sigma_max(C64::new(0.0, wc), wc),
+            TimeBase::Continuous => sigma_of(C64::new(0.0, wc), wc),
             TimeBase::Discrete { dt } => {
                 let theta = 2.0 * wc.atan();
-                response.sigma_max(C64::new(theta.cos(), theta.sin()), theta / dt)
+                sigma_of(C64::new(theta.cos(), theta.sin()), theta / dt)
             }
         }
     };
@@ -253,6 +256,75 @@ pub fn hinf_norm(sys: &StateSpace) -> Result<HinfNorm, NormError> {
     })
 }
 
+/// The poles of `sys`, or the instability error: a pole within `n ε ‖A‖_F` of the stability
+/// boundary (imaginary axis, unit circle) counts as on it.
+fn stable_poles(sys: &StateSpace) -> Result<Vec<C64>, NormError> {
+    let n = sys.nstates();
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let poles = eigenvalues(&sys.a)?;
+    let margin = n as f64 * EPS * sys.a.norm();
+    match sys.time {
+        TimeBase::Continuous => {
+            let max_real_pole = poles.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
+            if max_real_pole >= -margin {
+                return Err(NormError::Unstable { max_real_pole });
+            }
+        }
+        TimeBase::Discrete { .. } => {
+            let max_abs_pole = poles.iter().map(|l| l.norm()).fold(0.0, f64::max);
+            if max_abs_pole >= 1.0 - margin {
+                return Err(NormError::UnstableDiscrete { max_abs_pole });
+            }
+        }
+    }
+    Ok(poles)
+}
+
+/// Computes the H2 norm of a stable system from its controllability Gramian (cf. SLICOT
+/// AB13BD).
+///
+/// # Purpose
+/// For G with n states, m inputs, p outputs: continuous time
+/// `‖G‖₂² = (1/2π) ∫ trace(G(jω)ᴴ G(jω)) dω = trace(C P Cᵀ)` with `A P + P Aᵀ + B Bᵀ = 0`
+/// (finite only when D = 0); discrete time `‖G‖₂² = Σₖ ‖h[k]‖_F² = trace(C P Cᵀ + D Dᵀ)`
+/// with `A P Aᵀ − P + B Bᵀ = 0`.
+///
+/// # Method
+/// The Gramian is obtained as `P = Sᵀ S` (S upper triangular, Hammarling's method via
+/// [`controllability_gramian_chol`]), and `trace(C P Cᵀ) = ‖S Cᵀ‖_F²`, a sum of squares
+/// that cannot come out negative.
+///
+/// # References
+/// K. Zhou, J. C. Doyle, K. Glover, *Robust and Optimal Control*, Prentice Hall 1996,
+/// Lemma 4.6 (continuous) ; S. J. Hammarling, "Numerical solution of the stable,
+/// non-negative definite Lyapunov equation", IMA J. Numer. Anal. 2 (1982) 303–323.
+///
+/// # Numerical aspects
+/// About 25 n³ flops (one real Schur form and the Hammarling sweep). The result is as
+/// accurate as the Gramian factor, whose relative error grows with the Lyapunov
+/// operator's conditioning (poles close to the stability boundary).
+///
+/// # Errors
+/// `Ok(None)` for a continuous system with D ≠ 0 (the norm is infinite);
+/// [`NormError::Unstable`] / [`NormError::UnstableDiscrete`] for an unstable system;
+/// [`NormError::Gramian`] when the Lyapunov solver fails.
+pub fn h2_norm(sys: &StateSpace) -> Result<Option<f64>, NormError> {
+    stable_poles(sys)?;
+    let d_fro2 = sys.d.norm_squared();
+    if sys.time == TimeBase::Continuous && d_fro2 > 0.0 {
+        return Ok(None);
+    }
+    let cp = if sys.nstates() == 0 {
+        0.0
+    } else {
+        let s = controllability_gramian_chol(sys)?;
+        (s * sys.c.transpose()).norm_squared()
+    };
+    Ok(Some((cp + d_fro2).sqrt()))
+}
+
 /// The frequencies `ω ≥ 0` of the (numerically) imaginary eigenvalues `jω` of the
 /// Hamiltonian `H(γ)` of [`hinf_norm`], for γ > σ_max(D).
 fn imaginary_eigenvalue_frequencies(sys: &StateSpace, gamma: f64) -> Result<Vec<f64>, NormError> {
@@ -309,81 +381,6 @@ fn bilinear_to_continuous(sys: &StateSpace) -> StateSpace {
     StateSpace { a: ac, b: x_b * sq2, c: c_x * sq2, d: dc, time: TimeBase::Continuous }
 }
 
-/// `G(s) = C (sI − A)⁻¹ B + D` evaluated through one Hessenberg reduction
-/// `A = Q H Qᵀ`: `G(s) = (CQ)(sI − H)⁻¹(QᵀB) + D`, O(n² m) per point.
-struct Response {
-    h: Mat,
-    b: Mat,
-    c: Mat,
-    d: Mat,
-}
-
-impl Response {
-    fn new(sys: &StateSpace) -> Self {
-        let (q, h) = sys.a.clone().hessenberg().unpack();
-        Response { b: q.transpose() * &sys.b, c: &sys.c * &q, d: sys.d.clone(), h }
-    }
-
-    /// σ_max(G(s)); `omega_rad_s` only names the point in an error.
-    fn sigma_max(&self, s: C64, omega_rad_s: f64) -> Result<f64, NormError> {
-        let n = self.h.nrows();
-        let m = self.b.ncols();
-        // M = sI − H, upper Hessenberg; Gaussian elimination with adjacent-row pivoting.
-        let mut mm = CMat::from_fn(n, n, |i, j| {
-            let hij = C64::new(if i <= j + 1 { -self.h[(i, j)] } else { 0.0 }, 0.0);
-            if i == j {
-                hij + s
-            } else {
-                hij
-            }
-        });
-        let mut x = self.b.map(|v| C64::new(v, 0.0));
-        let scale = self.h.norm() + s.norm();
-        let tiny = EPS * scale * EPS;
-        for k in 0..n.saturating_sub(1) {
-            if mm[(k + 1, k)].norm() > mm[(k, k)].norm() {
-                mm.swap_rows(k, k + 1);
-                x.swap_rows(k, k + 1);
-            }
-            let piv = mm[(k, k)];
-            if piv.norm() <= tiny {
-                return Err(NormError::SingularResponse { omega_rad_s });
-            }
-            let l = mm[(k + 1, k)] / piv;
-            if l != C64::new(0.0, 0.0) {
-                for j in k..n {
-                    let v = mm[(k, j)];
-                    mm[(k + 1, j)] -= l * v;
-                }
-                for j in 0..m {
-                    let v = x[(k, j)];
-                    x[(k + 1, j)] -= l * v;
-                }
-            }
-        }
-        for k in (0..n).rev() {
-            let piv = mm[(k, k)];
-            if piv.norm() <= tiny {
-                return Err(NormError::SingularResponse { omega_rad_s });
-            }
-            for j in 0..m {
-                let mut acc = x[(k, j)];
-                for i in k + 1..n {
-                    acc -= mm[(k, i)] * x[(i, j)];
-                }
-                x[(k, j)] = acc / piv;
-            }
-        }
-        let g = self.c.map(|v| C64::new(v, 0.0)) * x + self.d.map(|v| C64::new(v, 0.0));
-        let s = sigma_max(&g);
-        if s.is_finite() {
-            Ok(s)
-        } else {
-            Err(NormError::SingularResponse { omega_rad_s })
-        }
-    }
-}
-
 /// Largest singular value of a complex matrix (vector 2-norm for a row or column).
 fn sigma_max(g: &CMat) -> f64 {
     if g.is_empty() {
@@ -393,37 +390,6 @@ fn sigma_max(g: &CMat) -> f64 {
     } else {
         g.clone().singular_values().max()
     }
-}
-
-/// Eigenvalues of a real square matrix from the diagonal blocks of its real Schur form
-/// (complex pairs with the positive imaginary part first).
-pub(crate) fn eigenvalues(a: &Mat) -> Result<Vec<C64>, SchurError> {
-    let t = real_schur(a)?.t;
-    let n = t.nrows();
-    let mut out = Vec::with_capacity(n);
-    let mut i = 0;
-    while i < n {
-        if i + 1 < n && t[(i + 1, i)] != 0.0 {
-            let (p, q, r, s) = (t[(i, i)], t[(i, i + 1)], t[(i + 1, i)], t[(i + 1, i + 1)]);
-            let half_tr = 0.5 * (p + s);
-            let half_diff = 0.5 * (p - s);
-            let disc = half_diff * half_diff + q * r;
-            if disc < 0.0 {
-                let w = (-disc).sqrt();
-                out.push(C64::new(half_tr, w));
-                out.push(C64::new(half_tr, -w));
-            } else {
-                let w = disc.sqrt();
-                out.push(C64::new(half_tr + w, 0.0));
-                out.push(C64::new(half_tr - w, 0.0));
-            }
-            i += 2;
-        } else {
-            out.push(C64::new(t[(i, i)], 0.0));
-            i += 1;
-        }
-    }
-    Ok(out)
 }
 
 #[cfg(test)]
@@ -462,13 +428,8 @@ mod tests {
     /// Checks the defining invariant: `value` is attained at the peak and no grid point
     /// exceeds it by more than the level-set tolerance.
     fn check_against_grid(sys: &StateSpace, h: &HinfNorm, w_lo: f64, w_hi: f64) {
-        let r = Response::new(sys);
-        let at = |w: f64| match sys.time {
-            TimeBase::Continuous => r.sigma_max(C64::new(0.0, w), w).unwrap(),
-            TimeBase::Discrete { dt } => {
-                r.sigma_max(C64::new((w * dt).cos(), (w * dt).sin()), w).unwrap()
-            }
-        };
+        let r = HessenbergForm::new(sys);
+        let at = |w: f64| sigma_max(&r.eval(crate::lti::freq::frequency_point(sys.time, w)));
         if h.peak_rad_s.is_finite() {
             let s = at(h.peak_rad_s);
             assert!((s - h.value).abs() <= 1e-12 * h.value, "σ(peak) = {s}, value {}", h.value);
@@ -619,5 +580,80 @@ mod tests {
             // AB13DD's own peak is only accurate to ~sqrt(tol) relative (flat maximum).
             assert!((h.peak_rad_s - peak).abs() <= 1e-4 * peak, "{sys_file}: {h:?} vs {peak}");
         }
+    }
+
+    #[test]
+    fn h2_norm_of_first_and_second_order_systems_matches_the_formulas() {
+        // 1/(s + a): ‖G‖₂² = 1/(2a).
+        let sys = ss(
+            Mat::from_element(1, 1, -2.0),
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_element(1, 1, 1.0),
+            Mat::zeros(1, 1),
+            TimeBase::Continuous,
+        );
+        let h2 = h2_norm(&sys).unwrap().unwrap();
+        assert!((h2 - 0.5).abs() <= 1e-15, "{h2}");
+        // ωn²/(s² + 2ζωn s + ωn²): ‖G‖₂² = ωn/(4ζ).
+        let (wn, zeta) = (25.0_f64, 0.05_f64);
+        let sys = ss(
+            Mat::from_row_slice(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * zeta * wn]),
+            Mat::from_row_slice(2, 1, &[0.0, wn * wn]),
+            Mat::from_row_slice(1, 2, &[1.0, 0.0]),
+            Mat::zeros(1, 1),
+            TimeBase::Continuous,
+        );
+        let h2 = h2_norm(&sys).unwrap().unwrap();
+        let exact = (wn / (4.0 * zeta)).sqrt();
+        assert!((h2 - exact).abs() <= 1e-13 * exact, "{h2} vs {exact}");
+        // D ≠ 0 in continuous time: infinite, None.
+        let mut with_d = sys.clone();
+        with_d.d[(0, 0)] = 0.1;
+        assert_eq!(h2_norm(&with_d).unwrap(), None);
+        // b/(z − a) + d: impulse response d, b, ba, ba², … : ‖G‖₂² = d² + b²/(1 − a²).
+        let (a, b, d) = (0.8_f64, 2.0_f64, 0.5_f64);
+        let sys = ss(
+            Mat::from_element(1, 1, a),
+            Mat::from_element(1, 1, b),
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_element(1, 1, d),
+            TimeBase::Discrete { dt: 0.01 },
+        );
+        let h2 = h2_norm(&sys).unwrap().unwrap();
+        let exact = (d * d + b * b / (1.0 - a * a)).sqrt();
+        assert!((h2 - exact).abs() <= 1e-14 * exact, "{h2} vs {exact}");
+        let unstable = ss(
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_element(1, 1, 1.0),
+            Mat::zeros(1, 1),
+            TimeBase::Continuous,
+        );
+        assert!(h2_norm(&unstable).unwrap_err().is_unstable());
+    }
+
+    #[test]
+    fn h2_norm_of_e_c2d_matches_the_frequency_integral() {
+        // ‖G‖₂² = (1/π) ∫₀^∞ |G(jω)|² dω, with ω = tan t and composite Simpson on [0, π/2]
+        // (40 000 panels resolve the ζ = 0.05 resonance at 25 rad/s: its width maps to
+        // Δt ≈ 4e-3); quadrature error far below the 1e-9 asserted.
+        let sys = reference_system("e_c2d/sys.json");
+        let r = HessenbergForm::new(&sys);
+        let f = |t: f64| {
+            if t >= std::f64::consts::FRAC_PI_2 {
+                return 0.0;
+            }
+            let w = t.tan();
+            r.eval(C64::new(0.0, w))[(0, 0)].norm_sqr() * (1.0 + w * w)
+        };
+        let k = 40_000;
+        let h = std::f64::consts::FRAC_PI_2 / k as f64;
+        let mut sum = f(0.0) + f(std::f64::consts::FRAC_PI_2);
+        for i in 1..k {
+            sum += if i % 2 == 1 { 4.0 } else { 2.0 } * f(i as f64 * h);
+        }
+        let integral = (sum * h / 3.0 / std::f64::consts::PI).sqrt();
+        let h2 = h2_norm(&sys).unwrap().unwrap();
+        assert!((h2 - integral).abs() <= 1e-9 * integral, "{h2} vs {integral}");
     }
 }

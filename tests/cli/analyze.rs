@@ -43,6 +43,21 @@ fn analyze_c_rand20_matches_ab13dd_and_ab09ad() {
     // The maximum is flat: AB13DD's own peak is accurate to about sqrt(tol) relative.
     assert!(rel_err(w, r["peak_frequency"].as_f64().unwrap()) <= 1e-4, "{w}");
     assert!((w - 0.13253).abs() <= 1e-5, "{w}");
+    // shared/reference/c_rand20/out_balred8.json: `hsv` from SLICOT AB09AD (slycot 0.7.1).
+    let hsv_ref = read_json(&reference("c_rand20/out_balred8.json"))["hsv"].clone();
+    let hsv = a["hankel_singular_values"].as_array().unwrap();
+    assert_eq!(hsv.len(), 20);
+    let mut checked = 0;
+    for (x, r) in hsv.iter().zip(hsv_ref.as_array().unwrap()) {
+        let (x, r) = (x.as_f64().unwrap(), r.as_f64().unwrap());
+        if r >= 1e-4 {
+            assert!(rel_err(x, r) <= 1e-9, "σ = {x}, AB09AD {r}");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 16);
+    // D = 0 and stable: the H2 norm is finite.
+    assert!(a["h2_norm"].as_f64().unwrap() > 0.0);
 }
 
 #[test]
