@@ -30,7 +30,10 @@ pub struct Cli {
 
 /// The subcommands, one per stage of the loop plus utilities.
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Simulate experiments on the nonlinear XY-table (one run or a campaign).
+    Simulate(simulate::Args),
+}
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
 /// whether stderr is a terminal (for progress bars).
@@ -78,6 +81,7 @@ pub fn main() -> i32 {
 
 /// Dispatches to the subcommand.
 pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
-    let _ = ctx;
-    match command {}
+    match command {
+        Command::Simulate(args) => simulate::run(args, ctx),
+    }
 }

@@ -1,1 +1,256 @@
-//! `xytable simulate` (in progress).
+//! `xytable simulate`: one experiment (`-o run.csv`) or a campaign (`--campaign C.json
+//! --out-dir DIR`, in parallel) on the nonlinear XY-table, optionally with second-loop
+//! controllers; writes CSV time series with `run` sidecars.
+
+use crate::cli::Context;
+use crate::error::{Error, InputError, Result};
+use crate::io::artifact::{sha256_hex, InputFile};
+use crate::io::campaign::{read_campaign, read_reference};
+use crate::io::controller::read_controller;
+use crate::io::plant::read_plant;
+use crate::io::run::{write_run, ControllerUse, RunContext};
+use crate::sim::campaign::{default_threads, run_parallel};
+use crate::sim::experiment::{simulate, Experiment, Signal, SimOptions, YSetting};
+use crate::sim::second_loop::SecondLoop;
+use crate::sim::{Axis, Plant};
+use clap::Parser;
+use std::path::PathBuf;
+
+/// Simulate experiments on the nonlinear XY-table (first loop of eq. 4.5, optional second loop).
+#[derive(Debug, Parser)]
+#[command(
+    after_help = "Single run: --spring N (or --k) --signal S -o run.csv. Campaign: --campaign C.json \
+--out-dir DIR (one CSV + .json sidecar per run, named like x-k4.6-yvar-ident.csv). \
+Exit codes: 0 success; 2 bad input (no output written); 3 numerical breakdown."
+)]
+pub struct Args {
+    /// The plant file (kind `plant`, e.g. examples/xytable.json).
+    #[arg(long, value_name = "P.json")]
+    pub plant: PathBuf,
+    /// A campaign file (kind `campaign`) to run instead of a single experiment.
+    #[arg(long, value_name = "C.json", requires = "out_dir", conflicts_with_all = ["output", "spring", "k", "signal", "reference", "axis", "y", "duration"])]
+    pub campaign: Option<PathBuf>,
+    /// Output folder of a campaign (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Torsion spring number of Table 5.1 (1 … 7) [default: 7].
+    #[arg(long, value_name = "N", conflicts_with = "k")]
+    pub spring: Option<usize>,
+    /// Torsion stiffness in N/m instead of a spring number.
+    #[arg(long, value_name = "N/m")]
+    pub k: Option<f64>,
+    /// Reference signal of the driven axis: ident, ident-reversed, sine, sweep.
+    #[arg(long, value_name = "SIGNAL")]
+    pub signal: Option<String>,
+    /// A reference CSV (columns t, r_x and/or r_y at the plant's sample time) instead of --signal.
+    #[arg(long, value_name = "REF.csv", conflicts_with = "signal")]
+    pub reference: Option<PathBuf>,
+    /// The driven axis: x (y follows --y) or y (x held at 0).
+    #[arg(long, default_value = "x", value_name = "x|y")]
+    pub axis: String,
+    /// y while x is driven: follow (x reference delayed 1 s; default for sine/sweep), var
+    /// (Table 5.1; default for ident), or a fixed position in m within ±0.25.
+    #[arg(long, value_name = "follow|var|VALUE", allow_hyphen_values = true)]
+    pub y: Option<String>,
+    /// Duration in s [default: 50 for ident, 12 for the tests].
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Output CSV of a single run (its sidecar is OUT.json).
+    #[arg(short = 'o', long = "output", value_name = "run.csv")]
+    pub output: Option<PathBuf>,
+    /// Second-loop controller (kind `controller`), repeatable, at most one per axis.
+    #[arg(long, value_name = "K.json")]
+    pub controller: Vec<PathBuf>,
+    /// Seed of the random block signal and of the measurement noise.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub seed: u64,
+}
+
+fn usage(message: impl Into<String>, field: &str) -> Error {
+    Error::Input(InputError::new(message).field(field.to_string()))
+}
+
+fn parse_y(s: &str, plant: &Plant) -> Result<YSetting> {
+    match s {
+        "follow" => Ok(YSetting::Follow),
+        "var" => Ok(YSetting::Var),
+        v => {
+            let y: f64 = v.parse().map_err(|_| {
+                usage(format!("expected follow, var or a position in m, found \"{v}\""), "--y")
+            })?;
+            if !(y.is_finite() && y.abs() <= plant.y.range_m) {
+                return Err(usage(
+                    format!("y = {y} m is outside the travel ±{} m", plant.y.range_m),
+                    "--y",
+                ));
+            }
+            Ok(YSetting::Fixed(y))
+        }
+    }
+}
+
+/// The second loops to run and how they are recorded in the sidecars.
+type LoadedControllers = (Vec<(Axis, SecondLoop)>, Vec<ControllerUse>);
+
+/// Reads the controllers and checks them against the plant (one per axis, sample time).
+fn load_controllers(paths: &[PathBuf], plant: &Plant) -> Result<LoadedControllers> {
+    let mut loops: Vec<(Axis, SecondLoop)> = Vec::new();
+    let mut uses = Vec::new();
+    for path in paths {
+        let (k, _, bytes) = read_controller(path)?;
+        let sl = SecondLoop::new(&k.sys, plant.sample_time_s).map_err(|e| {
+            Error::from(InputError::new(e.to_string()).field(e.field()).in_file(path))
+        })?;
+        if loops.iter().any(|(a, _)| *a == k.axis) {
+            return Err(InputError::new(format!(
+                "a second controller for the {} axis (one per axis)",
+                k.axis.label()
+            ))
+            .field(".axis")
+            .in_file(path)
+            .into());
+        }
+        uses.push(ControllerUse {
+            axis: k.axis.label().into(),
+            file: InputFile { path: path.display().to_string(), sha256: sha256_hex(&bytes) },
+            conditioned: sl.is_conditioned(),
+        });
+        loops.push((k.axis, sl));
+    }
+    Ok((loops, uses))
+}
+
+/// Runs `xytable simulate`.
+pub fn run(args: Args, ctx: &Context) -> Result<()> {
+    let (plant, plant_bytes) = read_plant(&args.plant)?;
+    let plant_file =
+        InputFile { path: args.plant.display().to_string(), sha256: sha256_hex(&plant_bytes) };
+    let mut provenance = ctx.provenance();
+    provenance.inputs.push(plant_file.clone());
+    provenance.seed = Some(args.seed);
+    let flags = [plant.friction, plant.sensor.quantise, plant.sensor.noise];
+
+    if let Some(campaign_path) = &args.campaign {
+        let out_dir = args.out_dir.clone().expect("clap requires --out-dir with --campaign");
+        let campaign = read_campaign(campaign_path, &plant)?;
+        let mut controller_paths = campaign.controllers.clone();
+        controller_paths.extend(args.controller.iter().cloned());
+        let (loops, uses) = load_controllers(&controller_paths, &plant)?;
+        provenance.inputs.extend(campaign.inputs.iter().cloned());
+        provenance.inputs.extend(uses.iter().map(|u| u.file.clone()));
+        provenance.seed = campaign.experiments.first().map(|e| e.seed);
+        std::fs::create_dir_all(&out_dir)
+            .map_err(|source| Error::Io { path: out_dir.clone(), source })?;
+        let rc = RunContext {
+            plant: plant_file,
+            flags,
+            dt: plant.sample_time_s,
+            controllers: uses,
+            provenance: &provenance,
+        };
+        let exps = &campaign.experiments;
+        let bar = ctx.progress.then(|| {
+            let bar = indicatif::ProgressBar::new(exps.len() as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "simulate {bar:40} {pos}/{len} runs {elapsed}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            bar
+        });
+        let results = run_parallel(
+            exps.len(),
+            default_threads(exps.len()),
+            |i| -> Result<Vec<String>> {
+                let e = &exps[i];
+                let run = simulate(&plant, e, &loops, &SimOptions::default())?;
+                let csv = out_dir.join(format!("{}.csv", e.name()));
+                write_run(&csv, e, &run, &rc)?;
+                Ok(run.warnings.iter().map(|w| format!("{}: {w}", e.name())).collect())
+            },
+            || {
+                if let Some(b) = &bar {
+                    b.inc(1);
+                }
+            },
+        );
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
+        for r in results {
+            for w in r? {
+                ctx.warn(&w);
+            }
+        }
+        return Ok(());
+    }
+
+    let output = args
+        .output
+        .clone()
+        .ok_or_else(|| usage("expected -o run.csv (or --campaign C.json --out-dir DIR)", "-o"))?;
+    let axis = Axis::from_label(&args.axis)
+        .ok_or_else(|| usage(format!("expected x or y, found \"{}\"", args.axis), "--axis"))?;
+    let signal = match (&args.signal, &args.reference) {
+        (Some(s), _) => Signal::from_name(s).ok_or_else(|| {
+            usage(
+                format!("unknown signal \"{s}\": expected ident, ident-reversed, sine or sweep"),
+                "--signal",
+            )
+        })?,
+        (None, Some(path)) => {
+            let (sig, bytes) = read_reference(path, &plant)?;
+            provenance
+                .inputs
+                .push(InputFile { path: path.display().to_string(), sha256: sha256_hex(&bytes) });
+            sig
+        }
+        (None, None) => return Err(usage("expected --signal or --reference", "--signal")),
+    };
+    let y = match &args.y {
+        Some(s) => parse_y(s, &plant)?,
+        None => signal.default_y(),
+    };
+    let (k, spring) = match (args.spring, args.k) {
+        (_, Some(k)) => (k, None),
+        (n, None) => {
+            let n = n.unwrap_or(7);
+            let k = plant.spring(n).ok_or_else(|| {
+                usage(
+                    format!(
+                        "unknown spring number {n}: the plant has springs 1 … {}",
+                        plant.springs_n_per_m.len()
+                    ),
+                    "--spring",
+                )
+            })?;
+            (k, Some(n))
+        }
+    };
+    let exp = Experiment {
+        axis,
+        k_n_per_m: k,
+        spring,
+        y,
+        signal,
+        seed: args.seed,
+        duration_s: args.duration,
+    };
+    exp.validate(&plant).map_err(|e| usage(e.to_string(), &format!("--{}", e.field())))?;
+    let (loops, uses) = load_controllers(&args.controller, &plant)?;
+    provenance.inputs.extend(uses.iter().map(|u| u.file.clone()));
+    let run = simulate(&plant, &exp, &loops, &SimOptions::default())?;
+    let rc = RunContext {
+        plant: plant_file,
+        flags,
+        dt: plant.sample_time_s,
+        controllers: uses,
+        provenance: &provenance,
+    };
+    for w in &run.warnings {
+        ctx.warn(w);
+    }
+    write_run(&output, &exp, &run, &rc)?;
+    Ok(())
+}

@@ -9,4 +9,7 @@ pub mod statespace;
 pub mod timeseries;
 
 pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenance};
+pub mod campaign;
+pub mod controller;
 pub mod plant;
+pub mod run;

@@ -160,8 +160,8 @@ impl<const N: usize> Stepper<N> {
                 vf[i] = v_new[self.contacts[i]];
             }
             let f = solve_contacts(self.nc, vf, self.g, w, &mut state.pattern);
-            for i in 0..self.nc {
-                v_new += self.h_cols[i] * f[i];
+            for (col, fi) in self.h_cols.iter().zip(f).take(self.nc) {
+                v_new += col * fi;
             }
             // Sticking contacts are exactly at rest (the solve leaves rounding of order
             // ε·|v_free|; zeroing it keeps a stuck body's position bit-exact).

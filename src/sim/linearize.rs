@@ -257,3 +257,48 @@ mod tests {
         assert!(unstable.is_some(), "stable up to 35 rad/s");
     }
 }
+
+#[cfg(test)]
+mod frequency_tests {
+    use super::*;
+    use crate::sim::dynamics::tests::default_plant;
+    use nalgebra::{Complex, DMatrix};
+
+    /// |G(jω)| of a SISO continuous system.
+    fn gain(s: &StateSpace, omega: f64) -> f64 {
+        let n = s.nstates();
+        let m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
+            let d = if i == j { Complex::new(0.0, omega) } else { Complex::new(0.0, 0.0) };
+            d - Complex::new(s.a[(i, j)], 0.0)
+        });
+        let x = m.lu().solve(&s.b.map(|v| Complex::new(v, 0.0))).unwrap();
+        (0..n).map(|j| x[(j, 0)] * s.c[(0, j)]).sum::<Complex<f64>>().norm()
+    }
+
+    /// The largest ratio (dB) of end-effector to rigid body `1/(m ω²)` on a log grid in
+    /// [lo, hi] rad/s, and where.
+    fn peak(p: &Plant, y: f64, lo: f64, hi: f64) -> (f64, f64) {
+        let s = plant_x(p, 4600.0, y).unwrap();
+        let m: f64 = 39.4;
+        (0..2000)
+            .map(|i| {
+                let w = lo * (hi / lo).powf(i as f64 / 1999.0);
+                (20.0 * (gain(&s, w) * m * w * w).log10(), w)
+            })
+            .fold((f64::NEG_INFINITY, 0.0), |a, b| if b.0 > a.0 { b } else { a })
+    }
+
+    #[test]
+    fn torsion_and_belt_peaks_of_plant_model_md() {
+        // plant-model.md table: k = 4.6 kN/m, +13.5 dB at 24.9 rad/s at y = +0.25 (band: peak
+        // 20–30 rad/s, ≥ 6 dB smaller at −0.25); belt peak +13.6 dB at 69 rad/s at y = −0.25
+        // (band 50–100 rad/s).
+        let p = default_plant();
+        let (db_plus, w_plus) = peak(&p, 0.25, 5.0, 40.0);
+        assert!((20.0..30.0).contains(&w_plus) && db_plus > 6.0, "{db_plus} dB at {w_plus}");
+        let (db_minus, _) = peak(&p, -0.25, 20.0, 30.0);
+        assert!(db_plus - db_minus >= 6.0, "{db_plus} vs {db_minus}");
+        let (db_belt, w_belt) = peak(&p, -0.25, 40.0, 200.0);
+        assert!((50.0..100.0).contains(&w_belt) && db_belt > 6.0, "{db_belt} dB at {w_belt}");
+    }
+}

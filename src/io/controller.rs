@@ -1,0 +1,215 @@
+//! The `controller` artifact (pipeline.md): a discrete `statespace` with inputs `[r, a_m]`
+//! and output `u` (`u = Cpf r − Cfb a_m`, the state space of `[Cpf, −Cfb]`), plus the axis,
+//! the augmented norm γ achieved, the iteration and an optional reduction record.
+//!
+//! `reduce` writes it, `simulate --controller` and `evaluate` run it. Reading checks the
+//! envelope, the matrices (field paths in errors), that the system is discrete, and that it
+//! has 2 inputs and 1 output; whether its sample time fits the first loop is checked where
+//! the plant is known (`sim::second_loop`).
+
+use crate::error::{Error, InputError, Result};
+use crate::io::artifact::{read_artifact, write_json_atomic, Provenance};
+use crate::io::statespace::{
+    matrix_to_rows, statespace_from_parts, WireMatrix, STATESPACE_VERSIONS,
+};
+use crate::lti::StateSpace;
+use crate::sim::Axis;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Schema versions of `controller` this build reads.
+pub const CONTROLLER_VERSIONS: &[u32] = STATESPACE_VERSIONS;
+
+/// What `reduce` records about the reduction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReductionWire {
+    /// Hankel singular values of the stable part, descending.
+    pub hankel_singular_values: Vec<f64>,
+    /// The a-priori error bound (twice the sum of the discarded values, plus the unstable
+    /// part kept exactly).
+    pub error_bound: f64,
+    /// Order before reduction.
+    pub order_from: usize,
+    /// Order after reduction.
+    pub order: usize,
+}
+
+/// The `controller` artifact as it is in the file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerWire {
+    /// Always `"controller"`.
+    pub kind: String,
+    /// Schema version, 1.
+    pub schema_version: u32,
+    /// Sample time (s); a controller is discrete, so `null` is refused on reading.
+    pub dt: Option<f64>,
+    /// State matrix rows.
+    #[serde(rename = "A")]
+    pub a: WireMatrix,
+    /// Input matrix rows (columns: r, a_m).
+    #[serde(rename = "B")]
+    pub b: WireMatrix,
+    /// Output matrix rows (one row: u).
+    #[serde(rename = "C")]
+    pub c: WireMatrix,
+    /// Feed-through rows (`[[Cpf(∞), −Cfb(∞)]]`).
+    #[serde(rename = "D")]
+    pub d: WireMatrix,
+    /// Input names, `["r", "a_m"]` when written by xytable.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<Vec<String>>,
+    /// Output names, `["u"]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub outputs: Option<Vec<String>>,
+    /// `"x"` or `"y"`.
+    pub axis: String,
+    /// The augmented closed-loop norm achieved with this controller.
+    pub gamma: f64,
+    /// The iteration of the identification/design loop that produced it (1, 2, …).
+    pub iteration: u32,
+    /// The reduction, when the controller was reduced.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reduction: Option<ReductionWire>,
+    /// Where it came from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<Provenance>,
+    /// Warnings recorded by the stage that wrote it.
+    #[serde(default)]
+    pub warnings: Vec<String>,
+}
+
+/// A controller for the second loop of one axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Controller {
+    /// The discrete system, inputs `[r, a_m]`, output `u`.
+    pub sys: StateSpace,
+    /// The axis it controls.
+    pub axis: Axis,
+    /// The augmented norm γ achieved.
+    pub gamma: f64,
+    /// The iteration.
+    pub iteration: u32,
+}
+
+impl ControllerWire {
+    /// The wire form of a controller.
+    pub fn from_controller(
+        k: &Controller,
+        reduction: Option<ReductionWire>,
+        provenance: Option<Provenance>,
+        warnings: Vec<String>,
+    ) -> Self {
+        ControllerWire {
+            kind: "controller".to_string(),
+            schema_version: 1,
+            dt: k.sys.time.dt(),
+            a: matrix_to_rows(&k.sys.a),
+            b: matrix_to_rows(&k.sys.b),
+            c: matrix_to_rows(&k.sys.c),
+            d: matrix_to_rows(&k.sys.d),
+            inputs: Some(vec!["r".into(), "a_m".into()]),
+            outputs: Some(vec!["u".into()]),
+            axis: k.axis.label().to_string(),
+            gamma: k.gamma,
+            iteration: k.iteration,
+            reduction,
+            provenance,
+            warnings,
+        }
+    }
+
+    /// The domain controller, checking discreteness, shape, axis and γ.
+    pub fn to_controller(&self) -> Result<Controller, InputError> {
+        if self.dt.is_none() {
+            return Err(InputError::new(
+                "expected the controller's sample time in seconds, found null (continuous time)",
+            )
+            .field(".dt")
+            .hint("discretise it first, e.g. `xytable c2d K.json --dt 0.01`"));
+        }
+        let sys = statespace_from_parts(self.dt, &self.a, &self.b, &self.c, &self.d)?;
+        if sys.ninputs() != 2 || sys.noutputs() != 1 {
+            return Err(InputError::new(format!(
+                "expected 1 × 2 (output u; inputs r, a_m), found {} × {}",
+                sys.noutputs(),
+                sys.ninputs()
+            ))
+            .field(".D"));
+        }
+        for (field, names, count) in
+            [("inputs", &self.inputs, 2usize), ("outputs", &self.outputs, 1usize)]
+        {
+            if let Some(n) = names {
+                if n.len() != count {
+                    return Err(InputError::new(format!(
+                        "expected {count} names, found {}",
+                        n.len()
+                    ))
+                    .field(format!(".{field}")));
+                }
+            }
+        }
+        let axis = Axis::from_label(&self.axis).ok_or_else(|| {
+            InputError::new(format!("expected \"x\" or \"y\", found \"{}\"", self.axis))
+                .field(".axis")
+        })?;
+        if !(self.gamma.is_finite() && self.gamma > 0.0) {
+            return Err(InputError::new(format!("expected a positive γ, found {}", self.gamma))
+                .field(".gamma"));
+        }
+        Ok(Controller { sys, axis, gamma: self.gamma, iteration: self.iteration })
+    }
+}
+
+/// Reads a `controller` artifact; returns the controller, the wire value and the bytes.
+pub fn read_controller(path: &Path) -> Result<(Controller, ControllerWire, Vec<u8>)> {
+    let (wire, bytes): (ControllerWire, _) =
+        read_artifact(path, "controller", CONTROLLER_VERSIONS)?;
+    let k = wire.to_controller().map_err(|e| Error::from(e.in_file(path)))?;
+    Ok((k, wire, bytes))
+}
+
+/// Writes a `controller` artifact atomically.
+pub fn write_controller(path: &Path, wire: &ControllerWire) -> Result<()> {
+    write_json_atomic(path, wire)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::artifact::{from_value_with_path, parse_artifact_value};
+
+    fn parse(text: &str) -> Result<Controller, InputError> {
+        let v = parse_artifact_value(text.as_bytes(), "controller", CONTROLLER_VERSIONS)?;
+        let w: ControllerWire = from_value_with_path(v)?;
+        w.to_controller()
+    }
+
+    const OK: &str = r#"{"kind":"controller","schema_version":1,"dt":0.01,"A":[[0.5]],"B":[[1,-1]],"C":[[1]],"D":[[2,-0.1]],"axis":"x","gamma":1.05,"iteration":1}"#;
+
+    #[test]
+    fn reads_and_round_trips() {
+        let k = parse(OK).unwrap();
+        assert_eq!((k.axis, k.iteration, k.sys.nstates()), (Axis::X, 1, 1));
+        let w = ControllerWire::from_controller(&k, None, None, vec![]);
+        let back: ControllerWire =
+            serde_json::from_value(serde_json::to_value(&w).unwrap()).unwrap();
+        assert_eq!(back.to_controller().unwrap(), k);
+    }
+
+    #[test]
+    fn refuses_wrong_shape_time_and_axis() {
+        let e = parse(
+            &OK.replace(r#""B":[[1,-1]]"#, r#""B":[[1]]"#)
+                .replace(r#""D":[[2,-0.1]]"#, r#""D":[[2]]"#),
+        )
+        .unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(".D"), "{e}");
+        let e = parse(&OK.replace(r#""dt":0.01"#, r#""dt":null"#)).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(".dt"), "{e}");
+        let e = parse(&OK.replace(r#""axis":"x""#, r#""axis":"z""#)).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(".axis"), "{e}");
+    }
+}
