@@ -86,3 +86,46 @@ mod tests {
         assert_eq!(count.load(Ordering::Relaxed), 6);
     }
 }
+
+#[cfg(test)]
+mod speed {
+    use super::*;
+    use crate::sim::dynamics::tests::default_plant;
+    use crate::sim::experiment::{simulate, SimOptions};
+    use std::time::Instant;
+
+    /// Issue 3, "Speed": one 50 s experiment ≤ 50 ms on one core (the stiffest spring, the
+    /// most sub-steps), the whole x identification campaign (44 runs) ≤ 3 s on 2 cores
+    /// (simulation only; file writing is measured with the release binary). Run with
+    /// `cargo test --release --lib sim::campaign::speed -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn speed_budget() {
+        let p = default_plant();
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/campaigns/ident-x.json");
+        let c = crate::io::campaign::read_campaign(std::path::Path::new(path), &p).unwrap();
+        let stiff = c.experiments.iter().find(|e| e.spring == Some(1)).unwrap();
+        let t0 = Instant::now();
+        let reps = 5;
+        for _ in 0..reps {
+            simulate(&p, stiff, &[], &SimOptions::default()).unwrap();
+        }
+        let single = t0.elapsed().as_secs_f64() / reps as f64;
+        let t0 = Instant::now();
+        let runs = run_parallel(
+            c.experiments.len(),
+            2,
+            |i| simulate(&p, &c.experiments[i], &[], &SimOptions::default()).unwrap(),
+            || {},
+        );
+        let campaign = t0.elapsed().as_secs_f64();
+        println!(
+            "single 50 s run (spring 1): {:.1} ms; 44 runs on 2 threads: {:.2} s",
+            single * 1e3,
+            campaign
+        );
+        assert_eq!(runs.len(), 44);
+        assert!(single <= 0.050, "{single} s");
+        assert!(campaign <= 3.0, "{campaign} s");
+    }
+}
