@@ -44,6 +44,8 @@ pub enum Command {
     C2d(c2d::C2dArgs),
     /// Map a discrete `statespace` to continuous time by the inverse Tustin transformation.
     D2c(c2d::D2cArgs),
+    /// Simulate experiments on the nonlinear XY-table (one run or a campaign).
+    Simulate(simulate::Args),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -99,5 +101,6 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
         Command::Weights(args) => weights::run(args, ctx),
         Command::C2d(args) => c2d::run(args, ctx),
         Command::D2c(args) => c2d::run_d2c(args, ctx),
+        Command::Simulate(args) => simulate::run(args, ctx),
     }
 }

@@ -5,5 +5,6 @@ mod reduce;
 mod analyze;
 mod schemas;
 mod c2d;
+mod simulate;
 mod support;
 mod weights;
