@@ -1,1 +1,69 @@
-//! `xytable bound` (in progress).
+//! `xytable bound`: many `model.json` → `bound.json` (the nominal model, the cover ΔG,max with
+//! and without the bias parts, the maxima of Φv and |TF_u|).
+
+use crate::cli::Context;
+use crate::error::{InputError, Result};
+use crate::ident::bound::{compute_bound, NominalChoice};
+use crate::io::bound::BoundWire;
+use crate::io::model::read_bound_model;
+use crate::io::write_json_atomic;
+use clap::Args;
+use std::path::PathBuf;
+
+/// Arguments of `xytable bound`.
+#[derive(Debug, Args)]
+pub struct BoundArgs {
+    /// Model artifacts written by `identify` (same axis, sample time and grid).
+    #[arg(required = true, value_name = "MODEL_JSON")]
+    pub models: Vec<PathBuf>,
+    /// The nominal model: `auto` (the model whose cover has the least mean ln ΔG,max over the
+    /// log grid) or one of the model files.
+    #[arg(long, default_value = "auto", value_name = "auto|FILE")]
+    pub nominal: String,
+    /// The bound artifact to write.
+    #[arg(short = 'o', long = "out", value_name = "JSON")]
+    pub out: PathBuf,
+}
+
+/// Runs `xytable bound`.
+pub fn run(args: BoundArgs, ctx: &Context) -> Result<()> {
+    let mut prov = ctx.provenance();
+    let mut models = Vec::with_capacity(args.models.len());
+    for p in &args.models {
+        let (m, bytes) = read_bound_model(p)?;
+        prov.add_input(p, &bytes);
+        models.push(m);
+    }
+    let choice = if args.nominal == "auto" {
+        NominalChoice::Auto
+    } else {
+        let given = PathBuf::from(&args.nominal);
+        let same = |p: &PathBuf| {
+            p == &given
+                || matches!((p.canonicalize(), given.canonicalize()), (Ok(a), Ok(b)) if a == b)
+        };
+        match args.models.iter().position(same) {
+            Some(i) => NominalChoice::Index(i),
+            None => {
+                return Err(InputError::new(format!(
+                    "`{}` is not one of the model files given: {}",
+                    args.nominal,
+                    args.models
+                        .iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+                .field("--nominal")
+                .into())
+            }
+        }
+    };
+    let b = compute_bound(&models, choice)?;
+    for w in &b.warnings {
+        ctx.warn(w);
+    }
+    let wire =
+        BoundWire::from_bound(&b, choice == NominalChoice::Auto, Some(prov), b.warnings.clone());
+    write_json_atomic(&args.out, &wire)
+}

@@ -1,1 +1,200 @@
-//! `xytable identify` (in progress).
+//! `xytable identify`: one experiment's CSV → `model.json` (high-order ARX, low-order model,
+//! spectra, Zhu's bound, actuator model, validation figures).
+
+use crate::cli::Context;
+use crate::error::{Error, InputError, Result};
+use crate::ident::arx::ArxOrders;
+use crate::ident::decimate::Detrend;
+use crate::ident::{identify, IdentOptions, IoData};
+use crate::io::model::{ModelMeta, ModelWire};
+use crate::io::timeseries::TimeSeries;
+use crate::io::write_json_atomic;
+use clap::{Args, ValueEnum};
+use std::path::{Path, PathBuf};
+
+/// Detrending choices on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum DetrendArg {
+    /// Keep the data.
+    None,
+    /// Subtract the means.
+    Mean,
+    /// Subtract least-squares lines.
+    Linear,
+}
+
+/// Arguments of `xytable identify`.
+#[derive(Debug, Args)]
+pub struct IdentifyArgs {
+    /// The estimation run: CSV with a uniform `t` column (s) and the input/output columns.
+    pub run: PathBuf,
+    /// A validation run (same columns and sample time), e.g. the reversed-signal experiment.
+    #[arg(long, value_name = "CSV")]
+    pub validate: Option<PathBuf>,
+    /// Input column (the first loop's reference).
+    #[arg(long, default_value = "u_x")]
+    pub input: String,
+    /// Output column (the measured position).
+    #[arg(long, default_value = "x_m")]
+    pub output: String,
+    /// Force column for the actuator model TF_u [default: F_pd_<axis> when the input is
+    /// u_<axis>; skipped with a warning when that default column is absent].
+    #[arg(long, value_name = "COLUMN")]
+    pub actuator_output: Option<String>,
+    /// Input delay (samples) of the actuator model: the PD acts on the current sample.
+    #[arg(long, default_value_t = 0)]
+    pub actuator_nk: usize,
+    /// The axis recorded in the model [default: from the column names, x_m/u_x → x].
+    #[arg(long, value_parser = ["x", "y"])]
+    pub axis: Option<String>,
+    /// ARX: number of A coefficients.
+    #[arg(long, default_value_t = 25)]
+    pub na: usize,
+    /// ARX: number of B coefficients.
+    #[arg(long, default_value_t = 25)]
+    pub nb: usize,
+    /// ARX: input delay in samples.
+    #[arg(long, default_value_t = 1)]
+    pub nk: usize,
+    /// Decimation factor (8th-order anti-alias filter at 0.8 × the new Nyquist frequency,
+    /// zero phase); 1 = neither filter nor decimation.
+    #[arg(long, default_value_t = 2)]
+    pub decimate: usize,
+    /// Detrending of the columns before filtering.
+    #[arg(long, value_enum, default_value_t = DetrendArg::Mean)]
+    pub detrend: DetrendArg,
+    /// State-space order of the low-order model.
+    #[arg(long, default_value_t = 4)]
+    pub order: usize,
+    /// Lowest frequency of the log grid, rad/s (the grid ends at the Nyquist frequency).
+    #[arg(long, default_value_t = 0.1)]
+    pub omega_min: f64,
+    /// Grid points per decade.
+    #[arg(long, default_value_t = 50)]
+    pub points_per_decade: usize,
+    /// The model artifact to write.
+    #[arg(short = 'o', long = "out", value_name = "JSON")]
+    pub out: PathBuf,
+}
+
+fn infer_axis(input: &str, output: &str) -> Option<String> {
+    match (input, output) {
+        (_, "x_m") | ("u_x", _) => Some("x".into()),
+        (_, "y_m") | ("u_y", _) => Some("y".into()),
+        _ => None,
+    }
+}
+
+struct Loaded {
+    data: IoData,
+    bytes: Vec<u8>,
+}
+
+fn load(
+    path: &Path,
+    args: &IdentifyArgs,
+    actuator: Option<&str>,
+    warnings: &mut Vec<String>,
+) -> Result<Loaded> {
+    let (ts, bytes) = TimeSeries::read(path)?;
+    let in_file = |e: InputError| Error::from(e.in_file(path));
+    let dt = ts.uniform_dt().map_err(in_file)?;
+    let u = ts.column(&args.input).map_err(in_file)?.to_vec();
+    let y = ts.column(&args.output).map_err(in_file)?.to_vec();
+    let act = match actuator {
+        Some(name) => match ts.column(name) {
+            Ok(c) => Some(c.to_vec()),
+            Err(e) if args.actuator_output.is_some() => return Err(in_file(e)),
+            Err(_) => {
+                warnings.push(format!(
+                    "{}: no column `{name}`: the actuator model TF_u is not identified (name a force column with --actuator-output)",
+                    path.display()
+                ));
+                None
+            }
+        },
+        None => None,
+    };
+    let data = IoData {
+        dt,
+        u,
+        y,
+        actuator: act,
+        input_name: args.input.clone(),
+        output_name: args.output.clone(),
+    };
+    Ok(Loaded { data, bytes })
+}
+
+/// Runs `xytable identify`.
+pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
+    if !(args.omega_min.is_finite() && args.omega_min > 0.0) {
+        return Err(InputError::new(format!(
+            "expected a positive frequency, found {}",
+            args.omega_min
+        ))
+        .field("--omega-min")
+        .into());
+    }
+    let opts = IdentOptions {
+        orders: ArxOrders { na: args.na, nb: args.nb, nk: args.nk },
+        order: args.order,
+        decimate: args.decimate,
+        detrend: match args.detrend {
+            DetrendArg::None => Detrend::None,
+            DetrendArg::Mean => Detrend::Mean,
+            DetrendArg::Linear => Detrend::Linear,
+        },
+        actuator_nk: args.actuator_nk,
+        omega_min: args.omega_min,
+        points_per_decade: args.points_per_decade,
+    };
+    let axis = args.axis.clone().or_else(|| infer_axis(&args.input, &args.output));
+    let actuator = args
+        .actuator_output
+        .clone()
+        .or_else(|| args.input.strip_prefix("u_").map(|a| format!("F_pd_{a}")));
+    let mut warnings = Vec::new();
+    let est = load(&args.run, &args, actuator.as_deref(), &mut warnings)?;
+    crate::ident::check_data(&est.data, &opts).map_err(|e| Error::from(e).in_file(&args.run))?;
+    let val = match &args.validate {
+        Some(p) => {
+            let v = load(p, &args, None, &mut warnings)?;
+            crate::ident::check_data(&v.data, &opts).map_err(|e| Error::from(e).in_file(p))?;
+            if (v.data.dt - est.data.dt).abs() > 1e-9 * est.data.dt {
+                return Err(InputError::new(format!(
+                    "sample time {} s differs from {} s of {}",
+                    v.data.dt,
+                    est.data.dt,
+                    args.run.display()
+                ))
+                .in_file(p)
+                .field("column t")
+                .into());
+            }
+            Some(v)
+        }
+        None => None,
+    };
+    let r = identify(&est.data, val.as_ref().map(|v| &v.data), &opts)
+        .map_err(|e| Error::from(e).in_file(&args.run))?;
+    warnings.extend(r.warnings.iter().cloned());
+    for w in &warnings {
+        ctx.warn(w);
+    }
+    let mut prov = ctx.provenance();
+    prov.add_input(&args.run, &est.bytes);
+    if let (Some(p), Some(v)) = (&args.validate, &val) {
+        prov.add_input(p, &v.bytes);
+    }
+    let meta = ModelMeta {
+        axis,
+        input: args.input.clone(),
+        output: args.output.clone(),
+        actuator_output: if r.actuator.is_some() { actuator } else { None },
+        dt_data: est.data.dt,
+        validation_file: args.validate.as_ref().map(|p| p.display().to_string()),
+    };
+    let wire = ModelWire::from_identified(&r, &opts, &meta, Some(prov), warnings);
+    write_json_atomic(&args.out, &wire)
+}

@@ -30,7 +30,13 @@ pub struct Cli {
 
 /// The subcommands, one per stage of the loop plus utilities.
 #[derive(Debug, Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Identify one experiment: high-order ARX, low-order model, spectra, Zhu's error bound,
+    /// actuator model, validation figures → model.json.
+    Identify(identify::IdentifyArgs),
+    /// Combine many models: the nominal model and the cover ΔG,max → bound.json.
+    Bound(bound::BoundArgs),
+}
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
 /// whether stderr is a terminal (for progress bars).
@@ -78,6 +84,8 @@ pub fn main() -> i32 {
 
 /// Dispatches to the subcommand.
 pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
-    let _ = ctx;
-    match command {}
+    match command {
+        Command::Identify(args) => identify::run(args, ctx),
+        Command::Bound(args) => bound::run(args, ctx),
+    }
 }

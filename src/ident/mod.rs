@@ -64,7 +64,7 @@ pub enum IdentError {
         value: f64,
     },
     /// The regressor is (nearly) singular: the input is not persistently exciting.
-    #[error("the data are not informative enough for the model: the input is not persistently exciting of order {order} (regressor condition number {cond:.3e}); use a richer input (more frequencies) or lower --na/--nb")]
+    #[error("the data are not informative enough for the model: the input is not persistently exciting of order {order} (condition number {cond:.3e} of its covariance or of the regressor); use a richer input (more frequencies) or lower --na/--nb")]
     NotExciting {
         /// The input column.
         column: String,
@@ -302,6 +302,31 @@ fn check_options(opts: &IdentOptions) -> Result<(), IdentError> {
     Ok(())
 }
 
+/// Smallest ratio λ_min/λ_max of the input's nb × nb covariance (Toeplitz) matrix accepted as
+/// persistently exciting of order nb. Below 1e-12 the input's spectrum is zero to working
+/// precision in some direction of the nb-dimensional lag space (a sum of fewer than nb/2
+/// sines, a step, a constant), and the B coefficients are determined by rounding, not data.
+pub const MIN_EXCITATION_RATIO: f64 = 1e-12;
+
+/// Checks that `u` is persistently exciting of order `nb` (Ljung 1999, definition 13.1): its
+/// nb × nb covariance matrix `R̄u = [r_u(i − j)]` is positive definite, to the relative
+/// tolerance [`MIN_EXCITATION_RATIO`] on its eigenvalues. Returns the ratio λ_min/λ_max.
+pub fn check_excitation(u: &[f64], nb: usize) -> Result<f64, IdentError> {
+    let n = u.len();
+    let r: Vec<f64> = (0..nb)
+        .map(|k| (k..n).map(|t| u[t] * u[t - k]).sum::<f64>() / n as f64)
+        .collect();
+    let toeplitz = crate::linalg::Mat::from_fn(nb, nb, |i, j| r[i.abs_diff(j)]);
+    let ev = toeplitz.symmetric_eigenvalues();
+    let max = ev.max();
+    let ratio = if max > 0.0 { ev.min().max(0.0) / max } else { 0.0 };
+    if ratio < MIN_EXCITATION_RATIO {
+        let cond = if ratio > 0.0 { 1.0 / ratio } else { f64::INFINITY };
+        return Err(IdentError::NotExciting { column: String::new(), order: nb, cond });
+    }
+    Ok(ratio)
+}
+
 struct Prepared {
     u: Vec<f64>,
     y: Vec<f64>,
@@ -355,6 +380,7 @@ pub fn identify(
     let dt = est.dt * opts.decimate as f64;
     let p = prepare(est, opts);
     let n = p.u.len();
+    check_excitation(&p.u, opts.orders.nb).map_err(|e| e.with_column(&est.input_name))?;
     let arx = arx_fit(&p.u, &p.y, opts.orders).map_err(|e| e.with_column(&est.input_name))?;
     let low = oe::reduce_min_variance(&arx, &p.u, opts.order)?;
     if !low.report.converged {

@@ -1,4 +1,5 @@
 //! The integration-test binary: drives the real `xytable` binary on small inputs in a
 //! temporary directory and reads back what it writes (one module per subcommand).
 
+mod identify;
 mod support;

@@ -1,0 +1,293 @@
+//! `xytable identify` and `xytable bound`: reference ARX numbers through the binary, the
+//! artifacts' contents, and every bad input the issue lists (exit 2, message naming file and
+//! field, no output).
+
+use crate::support::{assert_fails, code, read_json, reference, run_in, stderr};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A deterministic broadband sequence in [−0.5, 0.5) (64-bit LCG, Knuth's constants).
+fn lcg(seed: u64, n: usize) -> Vec<f64> {
+    let mut s = seed;
+    (0..n)
+        .map(|_| {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
+        })
+        .collect()
+}
+
+/// A synthetic first-loop run at 100 Hz: x_m = G u + noise with
+/// G = g (0.02q⁻¹ + 0.018q⁻²)/(1 − 1.9q⁻¹ + 0.938q⁻²) (a damped 2nd-order lag of static gain
+/// g), and the PD force F_pd = 400 (u − x_m).
+fn write_run(dir: &Path, name: &str, n: usize, seed: u64, g: f64) -> PathBuf {
+    let u = lcg(seed, n);
+    let e = lcg(seed + 77, n);
+    let mut x = vec![0.0; n];
+    for t in 2..n {
+        x[t] = 1.9 * x[t - 1] - 0.938 * x[t - 2] + g * (0.02 * u[t - 1] + 0.018 * u[t - 2]);
+    }
+    let mut text = String::from("t,u_x,x_m,F_pd_x\n");
+    for t in 0..n {
+        let xm = x[t] + 1e-3 * e[t];
+        let _ = writeln!(text, "{},{},{},{}", t as f64 * 0.01, u[t], xm, 400.0 * (u[t] - xm));
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn d_arx_reference_through_the_binary() {
+    // Reference: numpy/scipy least squares, shared/reference/d_arx (README there). θ within
+    // 1e-9 relative to max|θ|, covariance within 1e-6 relative to its largest entry, λ 1e-9.
+    let dir = tempfile::tempdir().unwrap();
+    for (na, file) in [(2, "out_arx221_na2_nb2_nk1.json"), (25, "out_arx221_na25_nb25_nk1.json")] {
+        let out = dir.path().join(format!("m{na}.json"));
+        let csv = reference("d_arx/arx221.csv");
+        let o = run_in(
+            dir.path(),
+            &[
+                "identify",
+                s(&csv),
+                "--input",
+                "u",
+                "--output",
+                "y",
+                "--na",
+                &na.to_string(),
+                "--nb",
+                &na.to_string(),
+                "--order",
+                "2",
+                "--decimate",
+                "1",
+                "--detrend",
+                "none",
+                "-o",
+                s(&out),
+            ],
+        );
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let m = read_json(&out);
+        let r = read_json(&reference(&format!("d_arx/{file}")));
+        let a: Vec<f64> = serde_json::from_value(m["arx"]["a"].clone()).unwrap();
+        let b: Vec<f64> = serde_json::from_value(m["arx"]["b"].clone()).unwrap();
+        let theta: Vec<f64> = a[1..].iter().chain(&b[1..]).copied().collect();
+        let rt: Vec<f64> = serde_json::from_value(r["theta"].clone()).unwrap();
+        let scale = rt.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (x, y) in theta.iter().zip(&rt) {
+            assert!((x - y).abs() <= 1e-9 * scale, "{x} vs {y}");
+        }
+        let cov: Vec<Vec<f64>> = serde_json::from_value(m["arx"]["covariance"].clone()).unwrap();
+        let rc: Vec<Vec<f64>> = serde_json::from_value(r["covariance"].clone()).unwrap();
+        let cs = rc.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (x, y) in cov.iter().flatten().zip(rc.iter().flatten()) {
+            assert!((x - y).abs() <= 1e-6 * cs, "{x} vs {y}");
+        }
+        let lam = m["arx"]["noise_variance"].as_f64().unwrap();
+        let rl = r["residual_variance"].as_f64().unwrap();
+        assert!((lam - rl).abs() <= 1e-9 * rl);
+        assert_eq!(m["kind"], "model");
+        assert_eq!(m["low_order"]["kind"], "statespace");
+        // The true system is ARX(2,2,1) (README): the order-2 reduction recovers its poles
+        // 1 − 1.5q⁻¹ + 0.7q⁻² within a few standard deviations of the ARX(2,2) estimate
+        // (σ ≈ 1.3e-3, out_arx221_na2_nb2_nk1.json: theta_std).
+        let den: Vec<f64> = serde_json::from_value(m["low_order_tf"]["den"].clone()).unwrap();
+        assert!((den[1] + 1.5).abs() < 6e-3 && (den[2] - 0.7).abs() < 6e-3, "{den:?}");
+        assert_eq!(m["reduction"]["converged"], true);
+    }
+}
+
+#[test]
+fn identify_writes_a_complete_model_and_bound_combines_models() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut models = Vec::new();
+    for (i, g) in [1.0, 1.1, 0.9].iter().enumerate() {
+        let run = write_run(dir.path(), &format!("run{i}.csv"), 3000, 10 + i as u64, *g);
+        let val = write_run(dir.path(), &format!("val{i}.csv"), 3000, 50 + i as u64, *g);
+        let out = dir.path().join(format!("model{i}.json"));
+        let o = run_in(
+            dir.path(),
+            &[
+                "identify",
+                s(&run),
+                "--validate",
+                s(&val),
+                "--na",
+                "10",
+                "--nb",
+                "10",
+                "--order",
+                "2",
+                "-o",
+                s(&out),
+            ],
+        );
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let m = read_json(&out);
+        assert_eq!(m["axis"], "x");
+        assert_eq!(m["dt"].as_f64().unwrap(), 0.02);
+        let ve = m["validation"]["validation"]["rms"].as_f64().unwrap();
+        let ee = m["validation"]["estimation"]["rms"].as_f64().unwrap();
+        assert!(ve <= 1.5 * ee, "validation {ve} vs estimation {ee}");
+        assert!(m["actuator"]["arx"]["nk"] == 0);
+        let npts = m["grid"]["omega_rad_s"].as_array().unwrap().len();
+        assert_eq!(m["grid"]["delta_n"].as_array().unwrap().len(), npts);
+        models.push(out);
+    }
+    let out = dir.path().join("bound.json");
+    let mut args = vec!["bound"];
+    args.extend(models.iter().map(|p| s(p)));
+    args.extend(["-o", s(&out)]);
+    let o = run_in(dir.path(), &args);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let b = read_json(&out);
+    assert_eq!(b["kind"], "bound");
+    // The middle gain (1.0) is the natural nominal: it is closest to both others.
+    assert_eq!(b["nominal_file"], s(&models[0]));
+    let cover: Vec<f64> = serde_json::from_value(b["cover"].clone()).unwrap();
+    let cv: Vec<f64> = serde_json::from_value(b["cover_variance_only"].clone()).unwrap();
+    let nre: Vec<f64> = serde_json::from_value(b["nominal_response"]["re"].clone()).unwrap();
+    let nim: Vec<f64> = serde_json::from_value(b["nominal_response"]["im"].clone()).unwrap();
+    // The cover contains every model plus its Δ at every grid point (issue 4).
+    for p in &models {
+        let m = read_json(p);
+        let re: Vec<f64> = serde_json::from_value(m["grid"]["g_low"]["re"].clone()).unwrap();
+        let im: Vec<f64> = serde_json::from_value(m["grid"]["g_low"]["im"].clone()).unwrap();
+        let dl: Vec<f64> = serde_json::from_value(m["grid"]["delta_low"].clone()).unwrap();
+        for k in 0..cover.len() {
+            let d = ((re[k] - nre[k]).powi(2) + (im[k] - nim[k]).powi(2)).sqrt();
+            assert!(d + dl[k] <= cover[k] * (1.0 + 1e-12), "{k}");
+            assert!(cv[k] <= cover[k]);
+        }
+    }
+    assert_eq!(b["actuator_gain_max"].as_array().unwrap().len(), cover.len());
+    // Mixed sample times → exit 2 naming the file and field, no output.
+    let run = write_run(dir.path(), "fast.csv", 3000, 99, 1.0);
+    let fast = dir.path().join("fast.json");
+    let o = run_in(
+        dir.path(),
+        &[
+            "identify",
+            s(&run),
+            "--na",
+            "10",
+            "--nb",
+            "10",
+            "--order",
+            "2",
+            "--decimate",
+            "1",
+            "-o",
+            s(&fast),
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let out2 = dir.path().join("bound2.json");
+    let o = run_in(dir.path(), &["bound", s(&models[0]), s(&fast), "-o", s(&out2)]);
+    assert_fails(&o, 2, &["fast.json", ".dt", "0.01"], &out2);
+    // Mixed axes.
+    let mut m: serde_json::Value = read_json(&models[1]);
+    m["axis"] = "y".into();
+    let yfile = dir.path().join("y.json");
+    std::fs::write(&yfile, serde_json::to_string(&m).unwrap()).unwrap();
+    let o = run_in(dir.path(), &["bound", s(&models[0]), s(&yfile), "-o", s(&out2)]);
+    assert_fails(&o, 2, &["y.json", ".axis"], &out2);
+    // A named nominal that is not among the models.
+    let o = run_in(dir.path(), &["bound", s(&models[0]), "--nominal", "nope.json", "-o", s(&out2)]);
+    assert_fails(&o, 2, &["--nominal", "nope.json"], &out2);
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn good_rows(n: usize, f: impl Fn(usize) -> (f64, f64, f64)) -> String {
+    let mut t = String::from("t,u_x,x_m\n");
+    for i in 0..n {
+        let (ti, u, y) = f(i);
+        let _ = writeln!(t, "{ti},{u},{y}");
+    }
+    t
+}
+
+#[test]
+fn bad_input_exits_2_with_a_clear_message_and_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = d.join("model.json");
+    let fast = ["--na", "4", "--nb", "4", "--order", "2", "-o"];
+    let run = |csv: &Path| {
+        let mut a = vec!["identify", s(csv)];
+        a.extend(fast);
+        a.push(s(&out));
+        run_in(d, &a)
+    };
+    let u = lcg(5, 400);
+    // Non-uniform t.
+    let csv = write(
+        d,
+        "nonuniform.csv",
+        &good_rows(400, |i| {
+            let t = if i > 200 { i as f64 * 0.01 + 0.003 } else { i as f64 * 0.01 };
+            (t, u[i], u[i] * 0.5)
+        }),
+    );
+    assert_fails(&run(&csv), 2, &["nonuniform.csv", "column t", "uniform"], &out);
+    // Decreasing t.
+    let csv = write(d, "decreasing.csv", &good_rows(400, |i| (4.0 - i as f64 * 0.01, u[i], u[i])));
+    assert_fails(&run(&csv), 2, &["decreasing.csv", "column t", "increase"], &out);
+    // NaN in a numeric column.
+    let text = good_rows(400, |i| (i as f64 * 0.01, if i == 5 { f64::NAN } else { u[i] }, u[i]));
+    let csv = write(d, "nan.csv", &text);
+    assert_fails(&run(&csv), 2, &["nan.csv", "column u_x", "finite"], &out);
+    // Text in a numeric column.
+    let text = good_rows(400, |i| (i as f64 * 0.01, u[i], u[i])).replacen(
+        &format!(",{}\n", u[7]),
+        ",abc\n",
+        1,
+    );
+    let csv = write(d, "text.csv", &text);
+    assert_fails(&run(&csv), 2, &["text.csv", "column x_m", "abc"], &out);
+    // A missing column: the message lists those that exist.
+    let csv = write(
+        d,
+        "cols.csv",
+        &good_rows(400, |i| (i as f64 * 0.01, u[i], u[i])).replacen("x_m", "pos", 1),
+    );
+    assert_fails(&run(&csv), 2, &["cols.csv", "x_m", "t, u_x, pos"], &out);
+    // Too few samples for the order (default 25/25 after decimation by 2).
+    let csv = write(d, "short.csv", &good_rows(150, |i| (i as f64 * 0.01, u[i], u[i])));
+    let o = run_in(d, &["identify", s(&csv), "-o", s(&out)]);
+    assert_fails(&o, 2, &["short.csv", "too few", "na = 25"], &out);
+    // A constant input.
+    let csv = write(d, "const.csv", &good_rows(400, |i| (i as f64 * 0.01, 0.3, u[i])));
+    assert_fails(&run(&csv), 2, &["const.csv", "column u_x", "constant", "does not excite"], &out);
+    // A non-exciting input: one sine excites order 2, not order 4.
+    let x: Vec<f64> = (0..400).map(|i| (0.2 * i as f64).sin()).collect();
+    let csv = write(
+        d,
+        "sine.csv",
+        &good_rows(400, |i| {
+            (i as f64 * 0.01, x[i], if i > 0 { 0.5 * x[i - 1] } else { 0.0 } + 1e-3 * u[i])
+        }),
+    );
+    assert_fails(&run(&csv), 2, &["sine.csv", "column u_x", "not persistently exciting"], &out);
+    // A bad order.
+    let csv = write(d, "ok.csv", &good_rows(400, |i| (i as f64 * 0.01, u[i], u[i])));
+    let o =
+        run_in(d, &["identify", s(&csv), "--na", "4", "--nb", "4", "--order", "9", "-o", s(&out)]);
+    assert_fails(&o, 2, &["--order", "9"], &out);
+    // A model file that is not a model.
+    let bad = write(d, "notmodel.json", r#"{"kind":"statespace","schema_version":1}"#);
+    let bout = d.join("bound.json");
+    let o = run_in(d, &["bound", s(&bad), "-o", s(&bout)]);
+    assert_fails(&o, 2, &["notmodel.json", ".kind"], &bout);
+}
