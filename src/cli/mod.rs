@@ -46,6 +46,11 @@ pub enum Command {
     D2c(c2d::D2cArgs),
     /// Simulate experiments on the nonlinear XY-table (one run or a campaign).
     Simulate(simulate::Args),
+    /// Identify one experiment: high-order ARX, low-order model, spectra, Zhu's error bound,
+    /// actuator model, validation figures → model.json.
+    Identify(identify::IdentifyArgs),
+    /// Combine many models: the nominal model and the cover ΔG,max → bound.json.
+    Bound(bound::BoundArgs),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -102,5 +107,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
         Command::C2d(args) => c2d::run(args, ctx),
         Command::D2c(args) => c2d::run_d2c(args, ctx),
         Command::Simulate(args) => simulate::run(args, ctx),
+        Command::Identify(args) => identify::run(args, ctx),
+        Command::Bound(args) => bound::run(args, ctx),
     }
 }

@@ -6,5 +6,6 @@ mod analyze;
 mod schemas;
 mod c2d;
 mod simulate;
+mod identify;
 mod support;
 mod weights;
