@@ -31,6 +31,8 @@ pub struct Cli {
 /// The subcommands, one per stage of the loop plus utilities.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// H∞ design by γ-iteration: `--generalized-plant P.json` (any generalized plant) → design.json.
+    Synthesize(synthesize::Args),
     /// Weight filters Vr, Vd, Vn, We, Wu for one axis, Vd and Wu fitted to bound.json.
     Weights(weights::WeightsArgs),
 }
@@ -82,6 +84,7 @@ pub fn main() -> i32 {
 /// Dispatches to the subcommand.
 pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
     match command {
+        Command::Synthesize(args) => synthesize::run(args, ctx),
         Command::Weights(args) => weights::run(args, ctx),
     }
 }
