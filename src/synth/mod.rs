@@ -17,3 +17,4 @@ pub mod interim;
 pub mod fit;
 pub mod tfparse;
 pub mod weights;
+pub mod xy;

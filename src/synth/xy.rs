@@ -1,0 +1,722 @@
+//! The XY design flow (thesis section 5.1.2): the generalized plant of Fig. 5.4 from the
+//! nominal model and the weights, the tuning of `We`, the delivered two-degree-of-freedom
+//! controller `K = [Cpf, −Cfb]` at 0.01 s, the closed-loop transfers of `M` against their
+//! bounds, and the combination with the previous iteration's controller.
+//!
+//! Purpose
+//! -------
+//! Fig. 5.4 (and `shared/reference/b_2dof_wuconst`): with normalised inputs
+//! `w = [w_r, w_d, w_n, w_nr]` and the control `u`,
+//! ```text
+//!   r = Vr w_r,   y = G u + Vd w_d,   e = r − y,
+//!   z = [z_u; z_e] = [Wu u; We e],
+//!   measurements [r_m; x_m] = [r + ε w_nr; y + Vn w_n],     u = K [r_m; x_m],
+//! ```
+//! where ε (default 1e-4) is the fictitious reference-measurement noise that gives D21 full
+//! row rank (the reference is measured exactly and `Vr` is strictly proper, so without it
+//! the problem is singular). `Vd w_d` enters at the output: it stands both for output
+//! disturbances (|Vd| ≥ sqrt Φd) and for the additive model error ΔG, connected as
+//! `w_d = Δ z_u` (|Wu Vd| ≥ ΔG,max). With `K = [K_r, K_y]` the controller in the first
+//! loop's terms is `Cpf = K_r`, `Cfb = −K_y` (`u = Cpf r − Cfb x_m`).
+//!
+//! The design domain is continuous time: the 50 Hz nominal model is mapped to s by the
+//! inverse Tustin map (the weights are given in s, as in the thesis), and the central
+//! controller at (1 + margin)·γ_opt is mapped to the first loop's 0.01 s by Tustin
+//! (pipeline.md: a 50 Hz controller feeding the 100 Hz PD makes the force chatter). The
+//! bilinear map preserves ‖·‖∞, so γ is that of the discrete 50 Hz design as well.
+//!
+//! Method
+//! ------
+//! The plant is assembled signal by signal: every signal is a row over [states | inputs],
+//! each state equation and output a sum of such rows (the SISO blocks are realised in
+//! controllable canonical form, G as given). `--tune-we` bisects ln c on the feasibility of
+//! γ = 1 ([`crate::synth::hinf::hinf_controller_at`]); γ_opt(c) increases with c, since
+//! ‖Fl‖∞ is monotone in a scaling of one error channel.
+//!
+//! References
+//! ----------
+//! Thesis section 5.1.2, Fig. 5.4 – 5.6, section 5.2 (iterations); Zhou, Doyle & Glover,
+//! *Robust and Optimal Control* (1996), chapter 17; Skogestad & Postlethwaite,
+//! *Multivariable Feedback Control*, 2nd ed. (2005), section 9.3 (two degrees of freedom).
+//!
+//! Errors
+//! ------
+//! [`XyError`]: a nominal model that is not SISO or not discrete, a breakdown of the
+//! bilinear maps, a synthesis failure (with its condition), no scale of `We` reaching γ ≤ 1
+//! in the search range, a previous controller with another sample time or shape.
+
+use crate::error::{Error, InputError};
+use crate::io::statespace::GeneralizedPlant;
+use crate::linalg::Mat;
+use crate::lti::connect::series;
+use crate::lti::discretize::{c2d_tustin, d2c_tustin, DiscretizeError};
+use crate::lti::freq::freqresp;
+use crate::lti::{StateSpace, TimeBase};
+use crate::synth::hinf::{hinf_controller_at, hinfsyn, HinfDesign, HinfOptions, SynthError};
+use crate::synth::tfparse::Rational;
+use crate::synth::weights::{rational_statespace, AxisWeights};
+use nalgebra::Complex;
+
+/// The first loop's sample time, at which the controller is delivered (s).
+pub const CONTROLLER_DT: f64 = 0.01;
+
+/// Names of the generalized plant's inputs (w then u).
+pub const PLANT_INPUTS: [&str; 5] = ["w_r", "w_d", "w_n", "w_nr", "u"];
+/// Names of the generalized plant's outputs (z then measurements).
+pub const PLANT_OUTPUTS: [&str; 4] = ["z_u", "z_e", "r_m", "x_m"];
+
+/// Why the XY design failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum XyError {
+    /// The nominal model is not single-input single-output.
+    #[error("the nominal model must be SISO, found {inputs} inputs and {outputs} outputs")]
+    NotSiso {
+        /// Inputs.
+        inputs: usize,
+        /// Outputs.
+        outputs: usize,
+    },
+    /// The nominal model is continuous where a discrete one is expected.
+    #[error("the nominal model must be discrete (the identified 50 Hz model), found dt: null")]
+    NominalNotDiscrete,
+    /// A bilinear map failed.
+    #[error("{what}: {source}")]
+    Bilinear {
+        /// Which map.
+        what: &'static str,
+        /// The reason.
+        source: DiscretizeError,
+    },
+    /// H∞ synthesis failed.
+    #[error("{0}")]
+    Synth(#[from] SynthError),
+    /// No scale of `We` in the search range reaches γ ≤ 1.
+    #[error("--tune-we: no scale c of We in [{c_min:e}, {c_max:e}] gives γ ≤ 1 ({reason})")]
+    TuneNoFeasible {
+        /// Smallest c tried.
+        c_min: f64,
+        /// Largest c tried.
+        c_max: f64,
+        /// What failed at c_min.
+        reason: String,
+    },
+    /// The previous controller has another sample time.
+    #[error("the previous controller's sample time {found} differs from the delivered controller's {expected} s")]
+    PreviousSampleTime {
+        /// Its dt (None: continuous).
+        found: String,
+        /// The expected dt.
+        expected: f64,
+    },
+    /// The previous controller does not have inputs [r, a_m] and output u.
+    #[error("the previous controller must have 2 inputs [r, a_m] and 1 output u, found {inputs} and {outputs}")]
+    PreviousShape {
+        /// Inputs.
+        inputs: usize,
+        /// Outputs.
+        outputs: usize,
+    },
+    /// An interconnection failed (dimensions: a bug if reached).
+    #[error("interconnection: {0}")]
+    Connect(String),
+}
+
+impl From<XyError> for Error {
+    fn from(e: XyError) -> Self {
+        match e {
+            XyError::Synth(s) => Error::from(s),
+            XyError::Bilinear { .. } | XyError::Connect(_) => Error::Numerical(e.to_string()),
+            XyError::TuneNoFeasible { .. } => Error::Verdict(e.to_string()),
+            XyError::PreviousSampleTime { .. } => {
+                Error::Input(InputError::new(e.to_string()).field(".dt"))
+            }
+            XyError::NotSiso { .. } | XyError::NominalNotDiscrete => {
+                Error::Input(InputError::new(e.to_string()).field(".nominal"))
+            }
+            XyError::PreviousShape { .. } => Error::Input(InputError::new(e.to_string())),
+        }
+    }
+}
+
+/// One SISO block as (A, B, C, D) with D a scalar.
+struct Block<'a> {
+    sys: &'a StateSpace,
+    offset: usize,
+}
+
+/// A signal: a row over [states | inputs].
+type Row = Vec<f64>;
+
+fn zero_row(len: usize) -> Row {
+    vec![0.0; len]
+}
+
+fn axpy(acc: &mut Row, k: f64, x: &Row) {
+    for (a, b) in acc.iter_mut().zip(x) {
+        *a += k * b;
+    }
+}
+
+impl Block<'_> {
+    /// The block's output row for an input signal `input`: C x + D input.
+    fn output(&self, input: &Row) -> Row {
+        let mut r = zero_row(input.len());
+        for j in 0..self.sys.nstates() {
+            r[self.offset + j] = self.sys.c[(0, j)];
+        }
+        axpy(&mut r, self.sys.d[(0, 0)], input);
+        r
+    }
+    /// The block's state-derivative rows: A x + B input.
+    fn derivatives(&self, input: &Row) -> Vec<Row> {
+        (0..self.sys.nstates())
+            .map(|i| {
+                let mut r = zero_row(input.len());
+                for j in 0..self.sys.nstates() {
+                    r[self.offset + j] = self.sys.a[(i, j)];
+                }
+                axpy(&mut r, self.sys.b[(i, 0)], input);
+                r
+            })
+            .collect()
+    }
+}
+
+/// The generalized plant of Fig. 5.4 (module documentation) for a continuous SISO nominal
+/// model `g` and the weights `w` (`We = We_scale · shape`). States: [G, Vr, Vd, Vn, We, Wu];
+/// inputs [w_r, w_d, w_n, w_nr, u]; outputs [z_u, z_e, r_m, x_m]; nmeas = 2, ncon = 1.
+pub fn fig54_plant(g: &StateSpace, w: &AxisWeights) -> Result<GeneralizedPlant, XyError> {
+    if g.ninputs() != 1 || g.noutputs() != 1 {
+        return Err(XyError::NotSiso { inputs: g.ninputs(), outputs: g.noutputs() });
+    }
+    let we = w.we();
+    fig54_from_blocks(g, &w.vr.tf, &w.vd.tf, &w.vn.tf, &we, &w.wu.tf, w.reference_noise)
+}
+
+/// [`fig54_plant`] from the individual rational weights.
+pub fn fig54_from_blocks(
+    g: &StateSpace,
+    vr: &Rational,
+    vd: &Rational,
+    vn: &Rational,
+    we: &Rational,
+    wu: &Rational,
+    reference_noise: f64,
+) -> Result<GeneralizedPlant, XyError> {
+    let systems = [
+        g.clone(),
+        rational_statespace(vr),
+        rational_statespace(vd),
+        rational_statespace(vn),
+        rational_statespace(we),
+        rational_statespace(wu),
+    ];
+    let mut offset = 0;
+    let mut blocks = Vec::new();
+    for s in &systems {
+        blocks.push(Block { sys: s, offset });
+        offset += s.nstates();
+    }
+    let n = offset;
+    let len = n + 5;
+    let input = |k: usize| {
+        let mut r = zero_row(len);
+        r[n + k] = 1.0;
+        r
+    };
+    let (wr, wd, wn, wnr, u) = (input(0), input(1), input(2), input(3), input(4));
+    let [bg, br, bd, bn, be, bu] = [0, 1, 2, 3, 4, 5].map(|i| &blocks[i]);
+    let r = br.output(&wr);
+    let mut y = bg.output(&u);
+    axpy(&mut y, 1.0, &bd.output(&wd));
+    let mut e = r.clone();
+    axpy(&mut e, -1.0, &y);
+    let mut ym = y.clone();
+    axpy(&mut ym, 1.0, &bn.output(&wn));
+    let mut rm = r.clone();
+    axpy(&mut rm, reference_noise, &wnr);
+    let ze = be.output(&e);
+    let zu = bu.output(&u);
+    let mut state_rows = Vec::with_capacity(n);
+    state_rows.extend(bg.derivatives(&u));
+    state_rows.extend(br.derivatives(&wr));
+    state_rows.extend(bd.derivatives(&wd));
+    state_rows.extend(bn.derivatives(&wn));
+    state_rows.extend(be.derivatives(&e));
+    state_rows.extend(bu.derivatives(&u));
+    let out_rows = [zu, ze, rm, ym];
+    let a = Mat::from_fn(n, n, |i, j| state_rows[i][j]);
+    let b = Mat::from_fn(n, 5, |i, j| state_rows[i][n + j]);
+    let c = Mat::from_fn(4, n, |i, j| out_rows[i][j]);
+    let d = Mat::from_fn(4, 5, |i, j| out_rows[i][n + j]);
+    let sys = StateSpace::new(a, b, c, d, TimeBase::Continuous)
+        .map_err(|e| XyError::Connect(e.to_string()))?;
+    Ok(GeneralizedPlant { sys: balance_states(&sys), nmeas: 2, ncon: 1 })
+}
+
+/// Diagonal state scaling `(T⁻¹AT, T⁻¹B, CT, D)` with T a diagonal of powers of 2 that
+/// balances the row and column norms of the system matrix `[A B; C 0]` (cf. SLICOT TB01ID,
+/// the Parlett–Reinsch iteration of LAPACK DGEBAL extended to B and C). Exact in floating
+/// point (powers of 2), it keeps the canonical-form blocks' large coefficients from
+/// inflating the Hamiltonians of the γ-test.
+pub fn balance_states(sys: &StateSpace) -> StateSpace {
+    let n = sys.nstates();
+    let (mut a, mut b, mut c) = (sys.a.clone(), sys.b.clone(), sys.c.clone());
+    for _sweep in 0..100 {
+        let mut changed = false;
+        for i in 0..n {
+            // Column i of [A; C] and row i of [A B], off-diagonal, 1-norms.
+            let col: f64 = (0..n).filter(|&k| k != i).map(|k| a[(k, i)].abs()).sum::<f64>()
+                + (0..c.nrows()).map(|k| c[(k, i)].abs()).sum::<f64>();
+            let row: f64 = (0..n).filter(|&k| k != i).map(|k| a[(i, k)].abs()).sum::<f64>()
+                + (0..b.ncols()).map(|k| b[(i, k)].abs()).sum::<f64>();
+            if col == 0.0 || row == 0.0 {
+                continue;
+            }
+            let mut f = 1.0;
+            let (mut cc, mut rr) = (col, row);
+            while cc < rr / 2.0 {
+                cc *= 2.0;
+                rr /= 2.0;
+                f *= 2.0;
+            }
+            while cc >= rr * 2.0 {
+                cc /= 2.0;
+                rr *= 2.0;
+                f /= 2.0;
+            }
+            if cc + rr < 0.95 * (col + row) {
+                changed = true;
+                // x_i = f x̃_i: column i (A, C) times f, row i (A, B) divided by f.
+                for k in 0..n {
+                    a[(k, i)] *= f;
+                }
+                for k in 0..c.nrows() {
+                    c[(k, i)] *= f;
+                }
+                for k in 0..n {
+                    a[(i, k)] /= f;
+                }
+                for k in 0..b.ncols() {
+                    b[(i, k)] /= f;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    StateSpace { a, b, c, d: sys.d.clone(), time: sys.time }
+}
+
+/// The continuous nominal model: the inverse Tustin map of the discrete one.
+pub fn nominal_continuous(nominal: &StateSpace) -> Result<StateSpace, XyError> {
+    if nominal.ninputs() != 1 || nominal.noutputs() != 1 {
+        return Err(XyError::NotSiso { inputs: nominal.ninputs(), outputs: nominal.noutputs() });
+    }
+    if !nominal.time.is_discrete() {
+        return Err(XyError::NominalNotDiscrete);
+    }
+    d2c_tustin(nominal, None).map_err(|source| XyError::Bilinear {
+        what: "inverse Tustin map of the nominal model",
+        source,
+    })
+}
+
+/// One step of the `We` tuning.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TuneStep {
+    /// The scale c tried.
+    pub we_scale: f64,
+    /// Whether γ = 1 is achievable with it.
+    pub feasible: bool,
+}
+
+/// The result of the `We` tuning.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WeTuning {
+    /// The largest feasible scale found (the feasible end of the final bracket).
+    pub we_scale: f64,
+    /// The infeasible end of the final bracket.
+    pub we_scale_upper: f64,
+    /// The steps, in order.
+    pub steps: Vec<TuneStep>,
+}
+
+/// Options of the XY flow.
+#[derive(Debug, Clone, PartialEq)]
+pub struct XyOptions {
+    /// Options of the γ-iteration.
+    pub hinf: HinfOptions,
+    /// Tune `We`'s scale to the largest c with γ ≤ 1.
+    pub tune_we: bool,
+    /// Relative width of the final bracket on c (default 1e-3).
+    pub we_tol_rel: f64,
+}
+
+impl Default for XyOptions {
+    fn default() -> Self {
+        XyOptions { hinf: HinfOptions::default(), tune_we: false, we_tol_rel: 1e-3 }
+    }
+}
+
+fn feasible_at_one(
+    g: &StateSpace,
+    w: &AxisWeights,
+    c: f64,
+    opts: &HinfOptions,
+) -> Result<bool, XyError> {
+    let mut wc = w.clone();
+    wc.we_scale = c;
+    let p = fig54_plant(g, &wc)?;
+    match hinf_controller_at(&p, 1.0, opts) {
+        Ok(_) => Ok(true),
+        Err(SynthError::Infeasible { .. }) => Ok(false),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// The largest scale c of `We` for which a controller with γ ≤ 1 exists (thesis 5.1.2:
+/// "we can increase We until ‖M_aug‖∞ = 1"), by bracketing (×4 / ÷4 from the spec's c)
+/// and bisection of ln c to `tol_rel`.
+pub fn tune_we(
+    g: &StateSpace,
+    w: &AxisWeights,
+    opts: &HinfOptions,
+    tol_rel: f64,
+) -> Result<WeTuning, XyError> {
+    let mut steps = Vec::new();
+    let test = |c: f64, steps: &mut Vec<TuneStep>| -> Result<bool, XyError> {
+        let f = feasible_at_one(g, w, c, opts)?;
+        steps.push(TuneStep { we_scale: c, feasible: f });
+        Ok(f)
+    };
+    let (c_min, c_max) = (w.we_scale * 1e-6, w.we_scale * 1e6);
+    let c0 = w.we_scale;
+    let (mut lo, mut hi);
+    if test(c0, &mut steps)? {
+        lo = c0;
+        hi = c0 * 4.0;
+        while test(hi, &mut steps)? {
+            lo = hi;
+            hi *= 4.0;
+            if hi > c_max {
+                // γ ≤ 1 for any scale: the error weight does not limit the design.
+                return Ok(WeTuning { we_scale: lo, we_scale_upper: f64::INFINITY, steps });
+            }
+        }
+    } else {
+        hi = c0;
+        lo = c0 / 4.0;
+        while !test(lo, &mut steps)? {
+            hi = lo;
+            lo /= 4.0;
+            if lo < c_min {
+                let reason = match fig54_plant(g, &AxisWeights { we_scale: lo, ..w.clone() })
+                    .map(|p| hinf_controller_at(&p, 1.0, opts))
+                {
+                    Ok(Err(e)) => e.to_string(),
+                    _ => "infeasible".to_string(),
+                };
+                return Err(XyError::TuneNoFeasible { c_min: lo, c_max: c0, reason });
+            }
+        }
+    }
+    while hi - lo > tol_rel * hi {
+        let mid = (lo * hi).sqrt();
+        if test(mid, &mut steps)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(WeTuning { we_scale: lo, we_scale_upper: hi, steps })
+}
+
+/// One closed-loop transfer of `M` on the grid with its bound `1/(|W_out| |V_in|)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Transfer {
+    /// `"u/r"`, `"u/d"`, `"u/n"`, `"e/r"`, `"e/d"`, `"e/n"`.
+    pub name: &'static str,
+    /// |M_ij(jω)|.
+    pub magnitude: Vec<f64>,
+    /// 1/(|W_i(jω)| |V_j(jω)|).
+    pub bound: Vec<f64>,
+    /// max over the grid of |M_ij|/bound (≤ γ for an H∞ design).
+    pub max_ratio: f64,
+}
+
+/// The six transfers of `M` (thesis Fig. 5.6) for the continuous nominal model `g` and the
+/// continuous controller `k = [K_r, K_y]` (`u = K_r r + K_y x_m`): with
+/// `S = 1/(1 − K_y G)`, `u/r = S K_r`, `u/d = u/n = S K_y`, `e/r = 1 − G S K_r`,
+/// `e/d = −S`, `e/n = −G S K_y`.
+pub fn closed_loop_transfers(
+    g: &StateSpace,
+    k: &StateSpace,
+    w: &AxisWeights,
+    omega: &[f64],
+) -> Vec<Transfer> {
+    let gj = freqresp(g, omega);
+    let kj = freqresp(k, omega);
+    let mag = |wt: &Rational| -> Vec<f64> { omega.iter().map(|&x| wt.mag(x)).collect() };
+    let (vr, vd, vn, we, wu) =
+        (mag(&w.vr.tf), mag(&w.vd.tf), mag(&w.vn.tf), mag(&w.we()), mag(&w.wu.tf));
+    let one = Complex::new(1.0, 0.0);
+    let mut m: Vec<[Complex<f64>; 6]> = Vec::with_capacity(omega.len());
+    for i in 0..omega.len() {
+        let (gi, kr, ky) = (gj[i][(0, 0)], kj[i][(0, 0)], kj[i][(0, 1)]);
+        let s = one / (one - ky * gi);
+        m.push([s * kr, s * ky, s * ky, one - gi * s * kr, -s, -gi * s * ky]);
+    }
+    let names = ["u/r", "u/d", "u/n", "e/r", "e/d", "e/n"];
+    let outs = [&wu, &wu, &wu, &we, &we, &we];
+    let ins = [&vr, &vd, &vn, &vr, &vd, &vn];
+    (0..6)
+        .map(|t| {
+            let magnitude: Vec<f64> = m.iter().map(|row| row[t].norm()).collect();
+            let bound: Vec<f64> =
+                (0..omega.len()).map(|i| 1.0 / (outs[t][i] * ins[t][i])).collect();
+            let max_ratio =
+                magnitude.iter().zip(&bound).map(|(a, b)| a / b).fold(0.0_f64, f64::max);
+            Transfer { name: names[t], magnitude, bound, max_ratio }
+        })
+        .collect()
+}
+
+/// Combines the previous iteration's controller `K_k = [Cpf_k, −Cfb_k]` with the new one
+/// `K_new = [Cpf_new, −Cfb_new]` designed for the two-loop system (pipeline.md, thesis 5.2):
+/// `Cpf = Cpf_k · Cpf_new`, `Cfb = Cfb_k + Cpf_k · Cfb_new`, i.e. `u = K_k [u_new; x_m]`
+/// with `u_new = K_new [r; x_m]` — the series of `[K_new; [0 1]]` and `K_k`.
+pub fn combine_with_previous(
+    previous: &StateSpace,
+    new: &StateSpace,
+) -> Result<StateSpace, XyError> {
+    if previous.ninputs() != 2 || previous.noutputs() != 1 {
+        return Err(XyError::PreviousShape {
+            inputs: previous.ninputs(),
+            outputs: previous.noutputs(),
+        });
+    }
+    match previous.time {
+        TimeBase::Discrete { dt } if (dt - CONTROLLER_DT).abs() <= 1e-9 * CONTROLLER_DT => {}
+        other => {
+            return Err(XyError::PreviousSampleTime {
+                found: other.dt().map_or("null (continuous)".to_string(), |t| format!("{t} s")),
+                expected: CONTROLLER_DT,
+            })
+        }
+    }
+    let n = new.nstates();
+    let mut c1 = Mat::zeros(2, n);
+    c1.row_mut(0).copy_from(&new.c.row(0));
+    let mut d1 = Mat::zeros(2, 2);
+    d1.row_mut(0).copy_from(&new.d.row(0));
+    d1[(1, 1)] = 1.0;
+    let g1 = StateSpace::new(new.a.clone(), new.b.clone(), c1, d1, new.time)
+        .map_err(|e| XyError::Connect(e.to_string()))?;
+    series(&g1, previous).map_err(|e| XyError::Connect(e.to_string()))
+}
+
+/// The result of the XY design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct XyDesign {
+    /// The continuous-time H∞ design (controller at (1 + margin)·γ_opt, continuous).
+    pub hinf: HinfDesign,
+    /// The delivered controller `[Cpf, −Cfb]`, discrete at 0.01 s, inputs [r, a_m] (combined
+    /// with the previous controller when one was given).
+    pub controller: StateSpace,
+    /// The weights used (with the tuned `We` scale).
+    pub weights: AxisWeights,
+    /// The tuning of `We`, when asked.
+    pub tuning: Option<WeTuning>,
+    /// The six closed-loop transfers on the grid (new controller with the nominal model).
+    pub transfers: Vec<Transfer>,
+    /// Order of the generalized plant (= of the central controller).
+    pub plant_order: usize,
+    /// Whether the controller was combined with a previous one.
+    pub combined: bool,
+}
+
+/// The XY design flow: nominal model (discrete) → continuous → Fig. 5.4 plant → (tune We) →
+/// γ-iteration → controller at (1 + margin)·γ_opt → Tustin at 0.01 s → (combine with the
+/// previous controller) → closed-loop transfers on `omega`.
+pub fn design_xy(
+    nominal: &StateSpace,
+    weights: &AxisWeights,
+    omega: &[f64],
+    previous: Option<&StateSpace>,
+    opts: &XyOptions,
+) -> Result<XyDesign, XyError> {
+    let g = nominal_continuous(nominal)?;
+    let mut w = weights.clone();
+    let tuning = if opts.tune_we {
+        let t = tune_we(&g, &w, &opts.hinf, opts.we_tol_rel)?;
+        w.we_scale = t.we_scale;
+        Some(t)
+    } else {
+        None
+    };
+    let plant = fig54_plant(&g, &w)?;
+    let hinf = hinfsyn(&plant, &opts.hinf)?;
+    let transfers = closed_loop_transfers(&g, &hinf.controller, &w, omega);
+    let k_new = c2d_tustin(&hinf.controller, CONTROLLER_DT, None)
+        .map_err(|source| XyError::Bilinear { what: "Tustin map of the controller", source })?;
+    let (controller, combined) = match previous {
+        Some(p) => (combine_with_previous(p, &k_new)?, true),
+        None => (k_new, false),
+    };
+    Ok(XyDesign {
+        hinf,
+        controller,
+        weights: w,
+        tuning,
+        transfers,
+        plant_order: plant.sys.nstates(),
+        combined,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::weights::{Weight, WeightName};
+
+    fn reference_blocks() -> serde_json::Value {
+        let path =
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference/b_2dof_wuconst/blocks.json");
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    }
+
+    fn rational(v: &serde_json::Value) -> Rational {
+        if let Some(k) = v.as_f64() {
+            return Rational::constant(k);
+        }
+        let p = |k: &str| -> Vec<f64> {
+            v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+        };
+        let (num, den) = (p("num"), p("den"));
+        let lead = den[0];
+        Rational {
+            num: num.iter().map(|x| x / lead).collect(),
+            den: den.iter().map(|x| x / lead).collect(),
+        }
+    }
+
+    /// b_2dof_wuconst's blocks as weights, G continuous.
+    fn reference_design() -> (StateSpace, AxisWeights) {
+        let b = reference_blocks();
+        let g = rational_statespace(&rational(&b["G"]));
+        let weight = |name, key: &str| {
+            let r = rational(&b[key]);
+            Weight::from_coefficients(name, key.to_string(), r.num, r.den).unwrap()
+        };
+        let w = AxisWeights {
+            vr: weight(WeightName::Vr, "Vr"),
+            vd: weight(WeightName::Vd, "Vd"),
+            vn: weight(WeightName::Vn, "Vn"),
+            we_shape: weight(WeightName::We, "We"),
+            we_scale: 1.0,
+            wu: weight(WeightName::Wu, "Wu"),
+            reference_noise: b["eps_r"].as_f64().unwrap(),
+        };
+        (g, w)
+    }
+
+    fn reference_plant() -> StateSpace {
+        let path =
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference/b_2dof_wuconst/plant.json");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let m = |k: &str| {
+            let rows = v[k].as_array().unwrap();
+            let cols = rows[0].as_array().unwrap().len();
+            Mat::from_fn(rows.len(), cols, |i, j| rows[i][j].as_f64().unwrap())
+        };
+        StateSpace::new(m("A"), m("B"), m("C"), m("D"), TimeBase::Continuous).unwrap()
+    }
+
+    #[test]
+    fn fig54_builder_matches_the_reference_plant_frequency_response() {
+        // The prototype's realisation differs by a similarity; the 4 × 5 transfer matrices
+        // must agree. Entries are O(1e-4 … 1e3); both sides are evaluated by backward-stable
+        // solves of 8-state systems with κ(jωI − A) ≲ 1e4, so 1e-9 of the largest entry
+        // at each frequency is a safe bound.
+        let (g, w) = reference_design();
+        let p = fig54_plant(&g, &w).unwrap();
+        assert_eq!((p.sys.nstates(), p.nmeas, p.ncon), (8, 2, 1));
+        let r = reference_plant();
+        let omega = [0.01, 0.3, 1.0, 3.0, 10.0, 25.0, 100.0, 1e4];
+        let (h1, h2) = (freqresp(&p.sys, &omega), freqresp(&r, &omega));
+        for k in 0..omega.len() {
+            let scale = h2[k].iter().map(|z| z.norm()).fold(0.0, f64::max);
+            for i in 0..4 {
+                for j in 0..5 {
+                    let d = (h1[k][(i, j)] - h2[k][(i, j)]).norm();
+                    assert!(
+                        d <= 1e-9 * scale,
+                        "ω = {}: entry ({i},{j}) {} vs {}",
+                        omega[k],
+                        h1[k][(i, j)],
+                        h2[k][(i, j)]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fig54_builder_reproduces_the_reference_gamma() {
+        // shared/reference/README.md: γ_opt = 0.89210834 (SLICOT SB10AD via slycot 0.7.1),
+        // match to 2e-4 relative.
+        let (g, w) = reference_design();
+        let p = fig54_plant(&g, &w).unwrap();
+        let d = hinfsyn(&p, &HinfOptions::default()).unwrap();
+        let rel = (d.gamma - 0.89210834).abs() / 0.89210834;
+        eprintln!("b_2dof_wuconst from blocks.json: γ_opt = {} (rel. error {rel:.2e})", d.gamma);
+        assert!(rel <= 2e-4, "γ = {} (rel {rel:e})", d.gamma);
+    }
+
+    #[test]
+    fn transfers_respect_their_bounds_and_tuning_reaches_gamma_one() {
+        let (g, w) = reference_design();
+        let t = tune_we(&g, &w, &HinfOptions::default(), 1e-3).unwrap();
+        // γ_opt(c = 1) = 0.892 < 1, so the tuned scale is larger than 1.
+        assert!(t.we_scale > 1.0 && t.we_scale_upper <= t.we_scale * (1.0 + 1e-3) + 1e-12, "{t:?}");
+        let mut wt = w.clone();
+        wt.we_scale = t.we_scale;
+        let d = hinfsyn(&fig54_plant(&g, &wt).unwrap(), &HinfOptions::default()).unwrap();
+        assert!(d.gamma <= 1.0 && d.gamma >= 0.99, "γ = {}", d.gamma);
+        let omega: Vec<f64> = (0..60).map(|i| 10f64.powf(-2.0 + 5.0 * i as f64 / 59.0)).collect();
+        let tr = closed_loop_transfers(&g, &d.controller, &wt, &omega);
+        // Each weighted transfer is one entry of Fl(P, K): its peak cannot exceed the
+        // verified closed-loop norm (≤ γ_delivered (1 + 1e-3)).
+        for x in &tr {
+            assert!(
+                x.max_ratio <= d.closed_loop_norm * (1.0 + 1e-9),
+                "{}: {}",
+                x.name,
+                x.max_ratio
+            );
+        }
+    }
+
+    #[test]
+    fn combination_with_a_previous_controller() {
+        // Static controllers: K_k = [2, −3], K_new = [5, −7]: Cpf = 2·5 = 10,
+        // Cfb = 3 + 2·7 = 17, so the combined K = [10, −17] exactly.
+        let t = TimeBase::Discrete { dt: CONTROLLER_DT };
+        let kk = StateSpace::gain(Mat::from_row_slice(1, 2, &[2.0, -3.0]), t).unwrap();
+        let kn = StateSpace::gain(Mat::from_row_slice(1, 2, &[5.0, -7.0]), t).unwrap();
+        let k = combine_with_previous(&kk, &kn).unwrap();
+        assert_eq!((k.d[(0, 0)], k.d[(0, 1)]), (10.0, -17.0));
+        let bad = StateSpace::gain(
+            Mat::from_row_slice(1, 2, &[2.0, -3.0]),
+            TimeBase::Discrete { dt: 0.02 },
+        )
+        .unwrap();
+        assert!(matches!(
+            combine_with_previous(&bad, &kn),
+            Err(XyError::PreviousSampleTime { .. })
+        ));
+    }
+}
