@@ -187,13 +187,21 @@ pub enum RiccatiError {
         /// `"imaginary axis"` or `"unit circle"`.
         boundary: &'static str,
     },
-    /// The stable invariant subspace does not have dimension n.
-    #[error("no stabilizing solution: {found} stable eigenvalues found, {expected} needed")]
+    /// The stable invariant subspace does not have dimension n. The spectrum of a
+    /// Hamiltonian (symplectic) matrix is symmetric about the axis (circle), so this means an
+    /// eigenvalue pair sits numerically on the boundary although `distance` exceeded the
+    /// threshold: treat it like [`RiccatiError::EigenvaluesOnBoundary`].
+    #[error(
+        "no stabilizing solution: {found} stable eigenvalues found, {expected} needed \
+         (closest eigenvalue {distance:.3e} from the boundary)"
+    )]
     StableSubspaceDimension {
         /// Number of stable eigenvalues found.
         found: usize,
         /// n.
         expected: usize,
+        /// `min |Re λ|` or `min ||λ| − 1|`.
+        distance: f64,
     },
     /// `U1` is singular: the stable subspace is not a graph `[I; X]` (no stabilizing
     /// solution, e.g. an unstabilizable or undetectable mode).
@@ -439,7 +447,7 @@ fn stable_graph(m: &Mat, region: Region, tol: f64) -> Result<Subspace, RiccatiEr
         return Err(RiccatiError::EigenvaluesOnBoundary { distance, threshold, matrix, boundary });
     }
     if k != n {
-        return Err(RiccatiError::StableSubspaceDimension { found: k, expected: n });
+        return Err(RiccatiError::StableSubspaceDimension { found: k, expected: n, distance });
     }
     let u1 = schur.q.view((0, 0), (n, n)).clone_owned();
     let u2 = schur.q.view((n, 0), (n, n)).clone_owned();
