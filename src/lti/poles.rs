@@ -1,7 +1,7 @@
 //! Poles (eigenvalues of A), stability, and transmission zeros of a state-space system.
 
 use crate::error::Error;
-use crate::linalg::schur::real_schur;
+use crate::linalg::schur::eigenvalues as schur_eigenvalues_checked;
 use crate::linalg::{Mat, EPS};
 use crate::lti::{StateSpace, TimeBase};
 use nalgebra::Complex;
@@ -46,7 +46,8 @@ impl From<ZerosError> for Error {
 ///
 /// # Method
 /// Real Schur form `A = Q T Qᵀ` ([`crate::linalg::schur::real_schur`], cf. LAPACK DHSEQR);
-/// the eigenvalues are read from T's 1 × 1 and 2 × 2 diagonal blocks (cf. LAPACK DLANV2).
+/// the eigenvalues are read from T's 1 × 1 and 2 × 2 diagonal blocks (cf. LAPACK DLANV2) by
+/// [`crate::linalg::schur::eigenvalues`].
 /// Should the QR iteration not converge (never observed), faer's eigenvalue solver
 /// (a different implementation of the Francis QR iteration) is used instead.
 ///
@@ -67,8 +68,8 @@ pub(crate) fn eigenvalues(a: &Mat) -> Vec<Complex<f64>> {
     if n == 0 {
         return Vec::new();
     }
-    match real_schur(a) {
-        Ok(s) => quasi_triangular_eigenvalues(&s.t),
+    match schur_eigenvalues_checked(a) {
+        Ok(ev) => ev,
         Err(_) => {
             let f = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
             match f.eigenvalues() {
@@ -77,38 +78,6 @@ pub(crate) fn eigenvalues(a: &Mat) -> Vec<Complex<f64>> {
             }
         }
     }
-}
-
-/// Eigenvalues of a quasi-upper-triangular matrix (real Schur factor T): 1 × 1 blocks give
-/// real eigenvalues, 2 × 2 blocks (nonzero subdiagonal) a pair, computed as in LAPACK
-/// DLANV2 (the real case avoids cancellation).
-fn quasi_triangular_eigenvalues(t: &Mat) -> Vec<Complex<f64>> {
-    let n = t.nrows();
-    let mut out = Vec::with_capacity(n);
-    let mut i = 0;
-    while i < n {
-        if i + 1 < n && t[(i + 1, i)] != 0.0 {
-            let (a, b, c, d) = (t[(i, i)], t[(i, i + 1)], t[(i + 1, i)], t[(i + 1, i + 1)]);
-            let p = 0.5 * (a - d);
-            let disc = p * p + b * c;
-            if disc >= 0.0 {
-                let z = p + disc.sqrt().copysign(p);
-                let (l1, l2) = if z == 0.0 { (d, d) } else { (d + z, d - (b / z) * c) };
-                out.push(Complex::new(l1, 0.0));
-                out.push(Complex::new(l2, 0.0));
-            } else {
-                let re = 0.5 * (a + d);
-                let im = (-disc).sqrt();
-                out.push(Complex::new(re, im));
-                out.push(Complex::new(re, -im));
-            }
-            i += 2;
-        } else {
-            out.push(Complex::new(t[(i, i)], 0.0));
-            i += 1;
-        }
-    }
-    out
 }
 
 /// True if every pole is strictly inside the stability region: Re λ < 0 (continuous) or
