@@ -96,7 +96,8 @@ pub fn bilinear_step(dt: f64, prewarp_rad_s: Option<f64>) -> Result<f64, Discret
 ///
 /// # References
 /// SLICOT Library routine AB04MD (release 5.0); K. J. Åström and B. Wittenmark,
-/// *Computer-Controlled Systems*, 3rd ed., Prentice Hall 1997, §8.2 (eq. 8.9, prewarping).
+/// *Computer-Controlled Systems*, 3rd ed., Prentice Hall 1997, ch. 8 (Tustin's approximation
+/// with prewarping).
 ///
 /// # Numerical aspects
 /// About 4n³ + 2n²(m + p) flops. The accuracy is governed by the conditioning of

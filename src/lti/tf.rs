@@ -254,9 +254,9 @@ pub fn poly_from_roots(roots: &[Complex<f64>]) -> Vec<f64> {
 ///
 /// # References
 /// A. Varga and V. Sima, "Numerically stable algorithm for transfer function matrix
-/// evaluation", Int. J. Control 33(6), 1981 (pole-zero methods); the evaluation–interpolation
-/// idea follows the polynomial-determinant methods surveyed in T. Kailath, *Linear Systems*,
-/// Prentice-Hall 1980, §6.3. Cf. SLICOT TB04AD (which uses a Hessenberg form instead).
+/// evaluation", Int. J. Control 33(6), 1981 (the pole–zero alternative). The interpolation
+/// is the inverse DFT of a polynomial sampled at N points of a circle (exact for degree
+/// < N). Cf. SLICOT TB04AD, which reduces to a Hessenberg form instead.
 ///
 /// # Numerical aspects
 /// O(n⁴) flops (n + 1 LU factorisations of order n + 1). The determinants are computed with
