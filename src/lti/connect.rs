@@ -151,6 +151,9 @@ pub fn parallel(g1: &StateSpace, g2: &StateSpace) -> Result<StateSpace, ConnectE
 
 /// Block-diagonal append: inputs `[u1; u2]`, outputs `[y1; y2]`, transfer `diag(G1, G2)`.
 ///
+/// `A = diag(A1, A2)`, `B = diag(B1, B2)`, `C = diag(C1, C2)`, `D = diag(D1, D2)`.
+/// Cf. SLICOT AB05QD.
+///
 /// # Errors
 /// [`LtiError::TimeBase`] if the time bases differ.
 pub fn append(g1: &StateSpace, g2: &StateSpace) -> Result<StateSpace, ConnectError> {

@@ -351,6 +351,25 @@ mod tests {
     }
 
     #[test]
+    fn zoh_of_a_first_order_lag_by_hand() {
+        // 1/(s + a) sampled with a zero-order hold: Ad = e^{−aT}, Bd = (1 − e^{−aT})/a
+        // (Åström–Wittenmark, ch. 2), exact to a few ε.
+        let (a, t) = (3.0, 0.2);
+        let sys = StateSpace::new(
+            Mat::from_element(1, 1, -a),
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_element(1, 1, 1.0),
+            Mat::zeros(1, 1),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        let d = c2d_zoh(&sys, t).unwrap();
+        let e = (-a * t).exp();
+        assert!((d.a[(0, 0)] - e).abs() < 4.0 * f64::EPSILON);
+        assert!((d.b[(0, 0)] - (1.0 - e) / a).abs() < 4.0 * f64::EPSILON);
+    }
+
+    #[test]
     fn round_trips_and_errors() {
         let mut rng = Rng(5);
         let sys = rng.system(7, 2, 3, TimeBase::Continuous);

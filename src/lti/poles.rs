@@ -174,15 +174,25 @@ pub fn zeros(sys: &StateSpace) -> Result<Vec<Complex<f64>>, ZerosError> {
     .map_err(|_| ZerosError::NoConvergence)?;
     let tol = 100.0 * dim as f64 * EPS;
     let mut out = Vec::new();
-    for k in 0..dim {
+    let mut k = 0;
+    while k < dim {
         let alpha = Complex::new(s_re[k], s_im[k]);
         let b = beta[k];
         if alpha.norm() <= tol && b.abs() <= tol {
             return Err(ZerosError::SingularPencil { alpha_beta: alpha.norm().max(b.abs()) });
         }
+        let pair = s_im[k] != 0.0 && k + 1 < dim;
         if b.abs() > tol * alpha.norm() {
-            out.push(alpha * (scale / b));
+            let lambda = alpha * (scale / b);
+            out.push(lambda);
+            if pair {
+                // faer 0.24.4 returns a β for the second member of a complex pair that does
+                // not belong to its α (the quotient is off by ~10 % in modulus, seen in the
+                // test below); the pair is conjugate, so it is taken from the first member.
+                out.push(lambda.conj());
+            }
         }
+        k += if pair { 2 } else { 1 };
     }
     Ok(out)
 }

@@ -128,7 +128,8 @@ impl Tf {
         }
     }
 
-    /// A state-space realisation in controllable canonical form (cf. MATLAB `tf2ss`).
+    /// A state-space realisation in controllable canonical form (cf. MATLAB `tf2ss`;
+    /// SLICOT TD04AD gives a minimal one, of the same order when num and den are coprime).
     ///
     /// # Purpose
     /// With the denominator made monic, `den = λⁿ + a1 λⁿ⁻¹ + … + an` and the numerator padded
@@ -345,7 +346,7 @@ pub fn tf_from_statespace(sys: &StateSpace, out: usize, inp: usize) -> Result<Tf
 /// Each entry is realised in controllable canonical form ([`Tf::to_statespace`]); the
 /// entries of a column share their input (stacked outputs), and the columns are appended
 /// side by side. The result has Σ deg den_ij states and is in general not minimal: apply
-/// [`crate::lti::minreal::minreal`] to it.
+/// [`crate::lti::minreal::minreal`] to it (together: cf. SLICOT TD04AD).
 ///
 /// # Errors
 /// [`TfError::BadMatrix`] for an empty or ragged matrix or mixed time bases; the errors of
@@ -421,6 +422,28 @@ mod tests {
         let (a, b) = (g.freqresp(&w), freqresp(&ss, &w));
         for (x, y) in a.iter().zip(&b) {
             assert!((x - y[(0, 0)]).norm() < 1e-13 * x.norm());
+        }
+    }
+
+    #[test]
+    fn numerator_roots_are_the_transmission_zeros() {
+        // For a minimal SISO system the roots of num are the zeros of the Rosenbrock pencil
+        // (two independent routes: DFT interpolation + companion eigenvalues vs QZ).
+        let mut rng = Rng(31);
+        let times = [TimeBase::Continuous, TimeBase::Discrete { dt: 0.1 }];
+        for time in times.into_iter().cycle().take(12) {
+            let sys = rng.system(5, 1, 1, time);
+            let tf = tf_from_statespace(&sys, 0, 0).unwrap();
+            let a = poly_roots(&tf.num);
+            let b = crate::lti::poles::zeros(&sys).unwrap();
+            assert_eq!(a.len(), 5);
+            assert_eq!(b.len(), 5);
+            for x in &a {
+                // Each root matches a zero (nearest one); simple zeros of a random system are
+                // well conditioned, so 1e-9 relative leaves a wide margin over ε·κ.
+                let d = b.iter().map(|y| (x - y).norm()).fold(f64::INFINITY, f64::min);
+                assert!(d < 1e-9 * x.norm().max(1.0), "{x} vs {b:?}");
+            }
         }
     }
 
