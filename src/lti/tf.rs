@@ -262,7 +262,9 @@ pub fn poly_from_roots(roots: &[Complex<f64>]) -> Vec<f64> {
 /// # Numerical aspects
 /// O(n⁴) flops (n + 1 LU factorisations of order n + 1). The determinants are computed with
 /// a backward-stable factorisation at points that need not avoid poles, so each coefficient
-/// is accurate to a small multiple of ε·max_k |p(λ_k)|/ρ^i.
+/// is accurate to a small multiple of ε·max_k |p(λ_k)|/ρ^i: normwise to ~ε, but small
+/// coefficients lose relative accuracy when the pole moduli are widely spread (poles at
+/// 10⁻³ … 10³: the smallest denominator coefficients to ~1e-9 relative, measured).
 ///
 /// # Errors
 /// [`TfError::IndexOutOfRange`] for an input or output outside the system.
