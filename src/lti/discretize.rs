@@ -96,7 +96,8 @@ pub fn bilinear_step(dt: f64, prewarp_rad_s: Option<f64>) -> Result<f64, Discret
 ///
 /// # References
 /// SLICOT Library routine AB04MD (release 5.0); K. J. Åström and B. Wittenmark,
-/// *Computer-Controlled Systems*, 3rd ed., Prentice Hall 1997, §8.2 (eq. 8.9, prewarping).
+/// *Computer-Controlled Systems*, 3rd ed., Prentice Hall 1997, ch. 8 (Tustin's approximation
+/// with prewarping).
 ///
 /// # Numerical aspects
 /// About 4n³ + 2n²(m + p) flops. The accuracy is governed by the conditioning of
@@ -347,6 +348,25 @@ mod tests {
         let den = coeff_rel(&tf.den, &floats(&plant["tf"]["den"]));
         let num = coeff_rel(&tf.num, &floats(&plant["tf"]["num"]));
         assert!(den < TOL && num < TOL, "den {den:e} num {num:e}");
+    }
+
+    #[test]
+    fn zoh_of_a_first_order_lag_by_hand() {
+        // 1/(s + a) sampled with a zero-order hold: Ad = e^{−aT}, Bd = (1 − e^{−aT})/a
+        // (Åström–Wittenmark, ch. 2), exact to a few ε.
+        let (a, t) = (3.0, 0.2);
+        let sys = StateSpace::new(
+            Mat::from_element(1, 1, -a),
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_element(1, 1, 1.0),
+            Mat::zeros(1, 1),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        let d = c2d_zoh(&sys, t).unwrap();
+        let e = (-a * t).exp();
+        assert!((d.a[(0, 0)] - e).abs() < 4.0 * f64::EPSILON);
+        assert!((d.b[(0, 0)] - (1.0 - e) / a).abs() < 4.0 * f64::EPSILON);
     }
 
     #[test]
