@@ -152,9 +152,9 @@ pub fn from_value_with_path<T: DeserializeOwned>(
 /// refused with a numerical-breakdown error naming the path, so no artifact silently
 /// carries a hole.
 pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<()> {
-    let json = serde_json::to_value(value)
-        .map_err(|e| Error::Numerical(format!("{}: cannot serialize: {e}", path.display())))?;
-    let mut text = serde_json::to_string_pretty(&json)
+    // Serialize directly (not through serde_json::Value, whose map sorts keys): the fields
+    // keep their declaration order, so `kind` and `schema_version` come first.
+    let mut text = serde_json::to_string_pretty(value)
         .map_err(|e| Error::Numerical(format!("{}: cannot serialize: {e}", path.display())))?;
     text.push('\n');
     write_text_atomic(path, &text)

@@ -84,8 +84,7 @@ pub fn hamiltonian_stabilizing_solution(h: &Mat) -> Result<HamiltonianSolution, 
     for _ in 0..100 {
         let lu = s.clone().lu();
         let logdet: f64 = (0..n2).map(|i| lu.u()[(i, i)].abs().ln()).sum();
-        let sinv =
-            lu.try_inverse().ok_or_else(|| RiccatiError::EigenvaluesOnBoundary { distance })?;
+        let sinv = lu.try_inverse().ok_or(RiccatiError::EigenvaluesOnBoundary { distance })?;
         let c = (-logdet / n2 as f64).exp();
         let next = (&s * c + sinv / c) * 0.5;
         let delta = (&next - &s).norm() / next.norm();
