@@ -31,6 +31,9 @@ pub struct Cli {
 /// The subcommands, one per stage of the loop plus utilities.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Poles, stability, H∞ norm and peak frequency, H2 norm and Hankel singular values of
+    /// a `statespace` artifact.
+    Analyze(analyze::AnalyzeArgs),
     /// Reduce a system by Schur balanced truncation (unstable part kept exactly).
     Reduce(reduce::ReduceArgs),
 }
@@ -82,6 +85,7 @@ pub fn main() -> i32 {
 /// Dispatches to the subcommand.
 pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
     match command {
+        Command::Analyze(args) => analyze::run(&args, ctx),
         Command::Reduce(args) => reduce::run(&args, ctx),
     }
 }

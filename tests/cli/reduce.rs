@@ -66,6 +66,12 @@ fn reduces_c_rand20_to_order_8() {
     assert!((err - err_ref).abs() <= 1e-5 * err_ref, "|G − G8|(j{w}) = {err}");
     // Provenance names the input with its hash.
     assert_eq!(red["provenance"]["inputs"][0]["path"], "sys.json");
+    // What is written validates against schemas/statespace.schema.json.
+    let schema =
+        read_json(&Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas/statespace.schema.json"));
+    let validator = jsonschema::draft202012::new(&schema).unwrap();
+    let errors: Vec<String> = validator.iter_errors(&red).map(|e| e.to_string()).collect();
+    assert!(errors.is_empty(), "{errors:#?}");
 }
 
 /// Two unstable poles (1, 2) and two stable ones (−1, −3).
