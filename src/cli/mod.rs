@@ -29,6 +29,8 @@ pub struct Cli {
 }
 
 /// The subcommands, one per stage of the loop plus utilities.
+// Parsed once per process: the size difference between variants costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Poles, stability, H∞ norm and peak frequency, H2 norm and Hankel singular values of
@@ -36,6 +38,8 @@ pub enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Reduce a system by Schur balanced truncation (unstable part kept exactly).
     Reduce(reduce::ReduceArgs),
+    /// Simulate experiments on the nonlinear XY-table (one run or a campaign).
+    Simulate(simulate::Args),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -87,5 +91,6 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
     match command {
         Command::Analyze(args) => analyze::run(&args, ctx),
         Command::Reduce(args) => reduce::run(&args, ctx),
+        Command::Simulate(args) => simulate::run(args, ctx),
     }
 }

@@ -4,4 +4,5 @@
 mod analyze;
 mod reduce;
 mod schemas;
+mod simulate;
 mod support;

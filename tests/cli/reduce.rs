@@ -118,3 +118,31 @@ fn bad_orders_and_kinds_exit_2_naming_file_and_field() {
     let out = run_in(dir.path(), &["reduce", "sys.json", "--order", "x", "-o", "out.json"]);
     assert_fails(&out, 2, &["--order"], &out_path);
 }
+
+#[test]
+fn a_controller_stays_a_controller() {
+    let dir = tempfile::tempdir().unwrap();
+    // A discrete 6-state controller [Cpf, −Cfb] (poles 0.95, 0.9, 0.6, 0.5 ± 0.3i, 0.2).
+    let art = json!({"kind": "controller", "schema_version": 1, "dt": 0.01,
+        "A": [[0.95, 0.1, 0.0, 0.0, 0.0, 0.0], [0.0, 0.9, 0.2, 0.0, 0.0, 0.0],
+              [0.0, 0.0, 0.6, 0.1, 0.0, 0.0], [0.0, 0.0, 0.0, 0.5, 0.3, 0.0],
+              [0.0, 0.0, 0.0, -0.3, 0.5, 0.1], [0.0, 0.0, 0.0, 0.0, 0.0, 0.2]],
+        "B": [[1.0, -1.0], [0.5, -0.2], [0.1, 0.3], [0.2, 0.1], [0.0, 0.4], [0.3, 0.0]],
+        "C": [[1.0, 0.2, -0.3, 0.1, 0.05, 0.4]], "D": [[0.5, -0.5]],
+        "inputs": ["r", "a_m"], "outputs": ["u"], "axis": "y", "gamma": 0.97, "iteration": 2});
+    std::fs::write(dir.path().join("k.json"), serde_json::to_string(&art).unwrap()).unwrap();
+    let out = run_in(dir.path(), &["reduce", "k.json", "--order", "3", "-o", "k3.json"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let k3 = read_json(&dir.path().join("k3.json"));
+    assert_eq!(k3["kind"], "controller");
+    assert_eq!(
+        (k3["axis"].as_str(), k3["gamma"].as_f64(), k3["iteration"].as_u64()),
+        (Some("y"), Some(0.97), Some(2))
+    );
+    assert_eq!(k3["dt"].as_f64(), Some(0.01));
+    assert_eq!(k3["A"].as_array().unwrap().len(), 3);
+    assert_eq!(k3["reduction"]["order_from"].as_u64(), Some(6));
+    assert_eq!(k3["D"], json!([[0.5, -0.5]]));
+    let out = run_in(dir.path(), &["reduce", "k.json", "--order", "7", "-o", "bad.json"]);
+    assert_fails(&out, 2, &["k.json", "--order", "≤ 6"], &dir.path().join("bad.json"));
+}
