@@ -255,8 +255,24 @@ fn solve_block(
             }
         }
     }
-    let sol = solve_small(&mut kron, &mut r, p * q, threshold)
-        .map_err(|separation| LyapunovError::Singular { separation, threshold })?;
+    let singular = |separation| LyapunovError::Singular { separation, threshold };
+    if k0 == l0 && p == 2 {
+        // A 2 × 2 diagonal block is symmetric: solve for (y11, y21 = y12, y22) only. The
+        // operator maps an antisymmetric W to det(T_kk) W (discrete) or tr(T_kk) W
+        // (continuous), which is nearly singular for eigenvalues near the boundary, so
+        // the full 4 × 4 system would amplify rounding into a spurious antisymmetric part.
+        let mut sym = [[0.0; 4]; 4];
+        let mut rs = [0.0; 4];
+        for (row, &eq) in [0usize, 1, 3].iter().enumerate() {
+            sym[row][0] = kron[eq][0];
+            sym[row][1] = kron[eq][1] + kron[eq][2];
+            sym[row][2] = kron[eq][3];
+            rs[row] = if eq == 1 { 0.5 * (r[1] + r[2]) } else { r[eq] };
+        }
+        let y = solve_small(&mut sym, &mut rs, 3, threshold).map_err(singular)?;
+        return Ok(Mat::from_row_slice(2, 2, &[y[0], y[1], y[1], y[2]]));
+    }
+    let sol = solve_small(&mut kron, &mut r, p * q, threshold).map_err(singular)?;
     Ok(Mat::from_fn(p, q, |i, j| sol[i + p * j]))
 }
 
@@ -578,6 +594,39 @@ mod tests {
         let a = stable_d(&mut rng, n, 1.0 - 1e-8);
         let x = lyap_discrete(&a, &q).unwrap();
         assert!(res_d(&a, &q, &x) <= 1e-11, "near circle: {:e}", res_d(&a, &q, &x));
+    }
+
+    #[test]
+    fn symmetric_2x2_blocks_near_the_boundary() {
+        // Regression: solving a diagonal 2 × 2 block by the full 4 × 4 Kronecker system gave
+        // a spurious antisymmetric part (its eigenvalue det(T_kk) − 1 ≈ −2e-8 here) and a
+        // residual of 8e-11 for this seed (n = 40, |λ|max = 1 − 1e-8).
+        let mut rng = Rng(77 + 40);
+        let n = 40;
+        let b = rng.mat(n, 2);
+        let q = &b * b.transpose();
+        let a0 = rng.mat(n, n);
+        let rho = crate::linalg::schur::eigenvalues(&a0)
+            .unwrap()
+            .iter()
+            .fold(0.0, |m: f64, l| m.max(l.norm()));
+        let a = a0 * ((1.0 - 1e-8) / rho);
+        let x = lyap_discrete(&a, &q).unwrap();
+        assert!(res_d(&a, &q, &x) <= 100.0 * n as f64 * EPS, "{:e}", res_d(&a, &q, &x));
+        // The continuous analogue: a complex pair −1e-8 ± i (tr T_kk = −2e-8) in an
+        // orthogonally similar quasi-triangular matrix.
+        let mut t = rng.mat(n, n).upper_triangle();
+        for i in 0..n {
+            t[(i, i)] = -0.1 - 2.0 * (i as f64) / n as f64;
+        }
+        t[(0, 0)] = -1e-8;
+        t[(1, 1)] = -1e-8;
+        t[(0, 1)] = 1.0;
+        t[(1, 0)] = -1.0;
+        let qo = rng.mat(n, n).qr().q();
+        let ac = &qo * t * qo.transpose();
+        let x = lyap_continuous(&ac, &q).unwrap();
+        assert!(res_c(&ac, &q, &x) <= 100.0 * n as f64 * EPS, "{:e}", res_c(&ac, &q, &x));
     }
 
     #[test]
