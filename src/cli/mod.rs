@@ -29,6 +29,8 @@ pub struct Cli {
 }
 
 /// The subcommands, one per stage of the loop plus utilities.
+// Parsed once per process: the size difference between variants costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Reduce a system by Schur balanced truncation (unstable part kept exactly).

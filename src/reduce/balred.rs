@@ -43,6 +43,7 @@
 
 use crate::error::{Error, InputError};
 use crate::linalg::{Mat, EPS};
+use crate::lti::connect::parallel;
 use crate::lti::gram::{hankel_svd, GramError};
 use crate::lti::StateSpace;
 use crate::reduce::separate::{stable_unstable, SeparateError};
@@ -156,7 +157,12 @@ pub fn balred_schur(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceE
         let reduced = if r == ns { dec.stable.clone() } else { project(&dec.stable, &h, r)? };
         (reduced, h.sigma, bound)
     };
-    let reduced = if nu == 0 { stable_r } else { block_sum(&stable_r, &dec.unstable) };
+    let reduced = if nu == 0 {
+        stable_r
+    } else {
+        // Block-diagonal A; the unstable part has no feed-through, so D stays D.
+        parallel(&stable_r, &dec.unstable).expect("parts of one system fit together")
+    };
     Ok(Reduction {
         order: reduced.nstates(),
         sys: reduced,
@@ -203,22 +209,6 @@ fn project(
     let cr = &g.c * &qx;
     StateSpace::new(ar, br, cr, g.d.clone(), g.time)
         .map_err(|_| ReduceError::SingularProjection { rcond })
-}
-
-/// `g1 + g2` with block-diagonal state matrix; g2's feed-through is taken as zero.
-fn block_sum(g1: &StateSpace, g2: &StateSpace) -> StateSpace {
-    let (n1, n2) = (g1.nstates(), g2.nstates());
-    let n = n1 + n2;
-    let mut a = Mat::zeros(n, n);
-    a.view_mut((0, 0), (n1, n1)).copy_from(&g1.a);
-    a.view_mut((n1, n1), (n2, n2)).copy_from(&g2.a);
-    let mut b = Mat::zeros(n, g1.ninputs());
-    b.rows_mut(0, n1).copy_from(&g1.b);
-    b.rows_mut(n1, n2).copy_from(&g2.b);
-    let mut c = Mat::zeros(g1.noutputs(), n);
-    c.columns_mut(0, n1).copy_from(&g1.c);
-    c.columns_mut(n1, n2).copy_from(&g2.c);
-    StateSpace::new(a, b, c, g1.d.clone(), g1.time).expect("blocks of valid systems")
 }
 
 #[cfg(test)]
@@ -315,9 +305,21 @@ mod tests {
         assert!((red.error_bound - bound_ref).abs() <= 1e-7 * bound_ref, "{}", red.error_bound);
         // Actual error: AB13DD on G − G8, `hinf_error` = 0.05181209561080809 at 0.165774 rad/s.
         let err_ref = reference["hinf_error"].as_f64().unwrap();
+        let mut minus_g8 = red.sys.clone();
+        minus_g8.c = -&minus_g8.c;
+        minus_g8.d = -&minus_g8.d;
+        let diff = crate::lti::connect::parallel(&sys, &minus_g8).unwrap();
+        let norm = crate::lti::norms::hinf_norm(&diff).unwrap();
+        assert!(
+            (norm.value - err_ref).abs() <= 1e-5 * err_ref,
+            "‖G − G8‖∞ = {} at {} rad/s",
+            norm.value,
+            norm.peak_rad_s
+        );
+        // Cross-check by the independent grid search.
         let (err, peak) = hinf_error_on_grid(&sys, &red.sys);
-        assert!((err - err_ref).abs() <= 1e-5 * err_ref, "‖G − G8‖∞ = {err} at {peak} rad/s");
-        assert!(err <= red.error_bound);
+        assert!((err - err_ref).abs() <= 1e-5 * err_ref, "grid: {err} at {peak} rad/s");
+        assert!(norm.value <= red.error_bound);
         for (h, e) in red.hankel_singular_values.iter().zip(reference["hsv"].as_array().unwrap()) {
             let e = e.as_f64().unwrap();
             if e >= 1e-4 {
