@@ -354,11 +354,23 @@ fn imaginary_eigenvalue_frequencies(sys: &StateSpace, gamma: f64) -> Result<Vec<
     h.view_mut((n, n), (n, n)).copy_from(&(-f.transpose()));
     let h_norm1 = (0..2 * n).map(|j| h.column(j).abs().sum()).fold(0.0, f64::max);
     let abs_tol = 100.0 * (2 * n) as f64 * EPS * h_norm1;
-    Ok(eigenvalues(&h)?
+    Ok(hamiltonian_eigenvalues(&h)?
         .into_iter()
         .filter(|l| l.im >= 0.0 && l.re.abs() <= AXIS_TOL_REL * l.norm() + abs_tol)
         .map(|l| l.im)
         .collect())
+}
+
+/// Eigenvalues of the 2n × 2n Hamiltonian. faer's eigenvalue-only path (blocked Francis QR
+/// without accumulating Schur vectors) is several times faster than a full real Schur form
+/// at 2n ≥ 100; our own Schur form is the fallback.
+fn hamiltonian_eigenvalues(h: &Mat) -> Result<Vec<C64>, NormError> {
+    let n = h.nrows();
+    let f = faer::Mat::<f64>::from_fn(n, n, |i, j| h[(i, j)]);
+    match f.eigenvalues() {
+        Ok(ev) => Ok(ev.into_iter().map(|z| C64::new(z.re, z.im)).collect()),
+        Err(_) => Ok(eigenvalues(h)?),
+    }
 }
 
 /// The continuous-time system with the same H∞ norm as the discrete `sys`, by the
