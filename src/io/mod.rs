@@ -6,8 +6,16 @@
 
 pub mod analysis;
 pub mod artifact;
+pub mod bound;
+pub mod model;
+pub mod design;
 pub mod statespace;
 pub mod svg;
 pub mod timeseries;
+pub mod weights;
 
 pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenance};
+pub mod campaign;
+pub mod controller;
+pub mod plant;
+pub mod run;
