@@ -52,7 +52,7 @@ fn every_schema_file_is_a_draft_2020_12_schema_for_its_kind() {
         kinds.push(kind.to_string());
     }
     kinds.sort();
-    for k in ["analysis", "generalized_plant", "statespace"] {
+    for k in ["analysis", "controller", "generalized_plant", "run", "statespace"] {
         assert!(kinds.iter().any(|x| x == k), "schemas/{k}.schema.json is missing");
     }
 }
@@ -110,4 +110,66 @@ fn statespace_and_generalized_plant_schemas_accept_what_xytable_reads() {
     let mut bad = gp;
     bad["dt"] = json!(-1.0);
     assert!(!is_valid("generalized_plant", &bad));
+}
+
+#[test]
+fn statespaces_written_by_c2d_d2c_and_reduce_validate() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("g.json"),
+        serde_json::to_string(&statespace_from_reference("e_c2d/sys.json")).unwrap(),
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("r20.json"),
+        serde_json::to_string(&statespace_from_reference("c_rand20/sys.json")).unwrap(),
+    )
+    .unwrap();
+    let runs: [&[&str]; 4] = [
+        &["c2d", "g.json", "--dt", "0.01", "-o", "t.json"],
+        &["c2d", "g.json", "--dt", "0.01", "--method", "zoh", "-o", "z.json"],
+        &["d2c", "t.json", "-o", "back.json"],
+        &["reduce", "r20.json", "--order", "8", "-o", "red.json"],
+    ];
+    for args in runs {
+        let out = run_in(d, args);
+        assert_eq!(code(&out), 0, "{args:?}: {}", stderr(&out));
+        let written = read_json(&d.join(args[args.len() - 1]));
+        assert_valid("statespace", &written);
+    }
+    assert!(read_json(&d.join("red.json"))["reduction"].is_object());
+}
+
+#[test]
+fn run_sidecar_written_by_simulate_validates() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // A pass-through controller u = r (as in tests/cli/simulate.rs); no stage writes a
+    // controller from scratch cheaply, so the hand-written one is checked as input.
+    let k = json!({"kind": "controller", "schema_version": 1, "dt": 0.01, "A": [], "B": [],
+        "C": [[]], "D": [[1.0, 0.0]], "inputs": ["r", "a_m"], "outputs": ["u"],
+        "axis": "x", "gamma": 1.0, "iteration": 1});
+    assert_valid("controller", &k);
+    let mut bad = k.clone();
+    bad["axis"] = json!("z");
+    assert!(!is_valid("controller", &bad));
+    std::fs::write(d.join("k.json"), serde_json::to_string(&k).unwrap()).unwrap();
+    let plant = crate::support::examples("xytable.json").display().to_string();
+    let base = ["simulate", "--plant", &plant, "--spring", "7", "--signal", "sine", "--duration"];
+    for extra in [&["1", "-o", "a.csv"][..], &["1", "--controller", "k.json", "-o", "b.csv"][..]] {
+        let out = run_in(d, &[&base[..], extra].concat());
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        let csv = extra[extra.len() - 1];
+        assert_valid("run", &read_json(&d.join(format!("{csv}.json"))));
+    }
+}
+
+#[test]
+fn shipped_campaigns_validate() {
+    // Campaigns are inputs (no stage writes one): the examples must fit the schema.
+    for name in ["ident-x.json", "ident-y.json", "test-grid.json"] {
+        let c = read_json(&crate::support::examples(&format!("campaigns/{name}")));
+        assert_valid("campaign", &c);
+    }
 }
