@@ -166,10 +166,16 @@ fn run_sidecar_written_by_simulate_validates() {
 }
 
 #[test]
-fn shipped_campaigns_validate() {
-    // Campaigns are inputs (no stage writes one): the examples must fit the schema.
+fn shipped_campaigns_and_weight_specs_validate() {
+    // Campaigns and weight specs are inputs (no stage writes one): the examples must fit.
     for name in ["ident-x.json", "ident-y.json", "test-grid.json"] {
         let c = read_json(&crate::support::examples(&format!("campaigns/{name}")));
         assert_valid("campaign", &c);
     }
+    for name in ["weights-x.json", "weights-y.json"] {
+        assert_valid("weights_spec", &read_json(&crate::support::examples(name)));
+    }
+    let mut bad = read_json(&crate::support::examples("weights-x.json"));
+    bad["Vd"] = json!({"fit": {"tolerance_db": 3}});
+    assert!(!is_valid("weights_spec", &bad), "a fit needs max_order");
 }
