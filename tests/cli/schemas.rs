@@ -52,7 +52,7 @@ fn every_schema_file_is_a_draft_2020_12_schema_for_its_kind() {
         kinds.push(kind.to_string());
     }
     kinds.sort();
-    for k in ["analysis", "controller", "generalized_plant", "run", "statespace"] {
+    for k in ["analysis", "bound", "controller", "generalized_plant", "run", "statespace"] {
         assert!(kinds.iter().any(|x| x == k), "schemas/{k}.schema.json is missing");
     }
 }
@@ -178,4 +178,49 @@ fn shipped_campaigns_and_weight_specs_validate() {
     let mut bad = read_json(&crate::support::examples("weights-x.json"));
     bad["Vd"] = json!({"fit": {"tolerance_db": 3}});
     assert!(!is_valid("weights_spec", &bad), "a fit needs max_order");
+}
+
+/// A synthetic first-loop run at 100 Hz (as in tests/cli/identify.rs): x_m = G u + noise,
+/// G = g (0.02q⁻¹ + 0.018q⁻²)/(1 − 1.9q⁻¹ + 0.938q⁻²), F_pd = 400 (u − x_m).
+fn synthetic_run(dir: &Path, name: &str, n: usize, seed: u64, g: f64) -> String {
+    let lcg = |mut s: u64| {
+        (0..n)
+            .map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
+            })
+            .collect::<Vec<f64>>()
+    };
+    let (u, e) = (lcg(seed), lcg(seed + 77));
+    let mut x = vec![0.0; n];
+    for t in 2..n {
+        x[t] = 1.9 * x[t - 1] - 0.938 * x[t - 2] + g * (0.02 * u[t - 1] + 0.018 * u[t - 2]);
+    }
+    let mut text = String::from("t,u_x,x_m,F_pd_x\n");
+    for t in 0..n {
+        let xm = x[t] + 1e-3 * e[t];
+        text.push_str(&format!("{},{},{},{}\n", t as f64 * 0.01, u[t], xm, 400.0 * (u[t] - xm)));
+    }
+    std::fs::write(dir.join(name), text).unwrap();
+    name.to_string()
+}
+
+#[test]
+fn bound_written_by_the_binary_validates() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut models = Vec::new();
+    for (i, g) in [1.0, 1.1].iter().enumerate() {
+        let run = synthetic_run(d, &format!("run{i}.csv"), 3000, 10 + i as u64, *g);
+        let model = format!("model{i}.json");
+        let args = ["identify", &run, "--na", "10", "--nb", "10", "--order", "2", "-o", &model];
+        let out = run_in(d, &args);
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        models.push(model);
+    }
+    let out = run_in(d, &["bound", &models[0], &models[1], "-o", "bound.json"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let b = read_json(&d.join("bound.json"));
+    assert_valid("bound", &b);
+    assert_valid("statespace", &b["nominal"]);
 }
