@@ -52,7 +52,8 @@ fn every_schema_file_is_a_draft_2020_12_schema_for_its_kind() {
         kinds.push(kind.to_string());
     }
     kinds.sort();
-    for k in ["analysis", "bound", "controller", "generalized_plant", "run", "statespace"] {
+    for k in ["analysis", "bound", "controller", "generalized_plant", "model", "run", "statespace"]
+    {
         assert!(kinds.iter().any(|x| x == k), "schemas/{k}.schema.json is missing");
     }
 }
@@ -206,7 +207,7 @@ fn synthetic_run(dir: &Path, name: &str, n: usize, seed: u64, g: f64) -> String 
 }
 
 #[test]
-fn bound_written_by_the_binary_validates() {
+fn models_and_bound_written_by_the_binary_validate() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let mut models = Vec::new();
@@ -216,6 +217,7 @@ fn bound_written_by_the_binary_validates() {
         let args = ["identify", &run, "--na", "10", "--nb", "10", "--order", "2", "-o", &model];
         let out = run_in(d, &args);
         assert_eq!(code(&out), 0, "{}", stderr(&out));
+        assert_valid("model", &read_json(&d.join(&model)));
         models.push(model);
     }
     let out = run_in(d, &["bound", &models[0], &models[1], "-o", "bound.json"]);
