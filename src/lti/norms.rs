@@ -135,9 +135,10 @@ impl From<NormError> for Error {
 /// a transfer matrix and related problems", Math. Control Signals Systems 2 (1989) 207–219.
 ///
 /// # Numerical aspects
-/// Each level-set step costs one real Schur form of the 2n × 2n Hamiltonian (≈ 25 (2n)³
-/// flops); the frequency response is evaluated after one Hessenberg reduction of A at
-/// O(n² m) per frequency. An eigenvalue `λ` of `H` counts as imaginary when
+/// Each level-set step costs the eigenvalues of the 2n × 2n Hamiltonian (Francis QR without
+/// Schur vectors, ≈ 10 (2n)³ flops; the structure is not exploited, unlike AB13DD's
+/// symplectic URV); typically 2–4 steps. The frequency response is evaluated after one
+/// Hessenberg reduction of A ([`HessenbergForm`], cf. TB05AD) at O(n² m) per frequency. An eigenvalue `λ` of `H` counts as imaginary when
 /// `|Re λ| ≤ 1e-6 |λ| + 100 · 2n · ε · ‖H‖₁`: the unstructured eigensolver moves imaginary
 /// eigenvalues off the axis by roundoff, and a spurious candidate only costs an extra
 /// evaluation (γ_lb is always a value attained by σ_max(G), so it never overestimates).
