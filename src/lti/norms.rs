@@ -135,9 +135,10 @@ impl From<NormError> for Error {
 /// a transfer matrix and related problems", Math. Control Signals Systems 2 (1989) 207–219.
 ///
 /// # Numerical aspects
-/// Each level-set step costs one real Schur form of the 2n × 2n Hamiltonian (≈ 25 (2n)³
-/// flops); the frequency response is evaluated after one Hessenberg reduction of A at
-/// O(n² m) per frequency. An eigenvalue `λ` of `H` counts as imaginary when
+/// Each level-set step costs the eigenvalues of the 2n × 2n Hamiltonian (Francis QR without
+/// Schur vectors, ≈ 10 (2n)³ flops; the structure is not exploited, unlike AB13DD's
+/// symplectic URV); typically 2–4 steps. The frequency response is evaluated after one
+/// Hessenberg reduction of A ([`HessenbergForm`], cf. TB05AD) at O(n² m) per frequency. An eigenvalue `λ` of `H` counts as imaginary when
 /// `|Re λ| ≤ 1e-6 |λ| + 100 · 2n · ε · ‖H‖₁`: the unstructured eigensolver moves imaginary
 /// eigenvalues off the axis by roundoff, and a spurious candidate only costs an extra
 /// evaluation (γ_lb is always a value attained by σ_max(G), so it never overestimates).
@@ -354,11 +355,23 @@ fn imaginary_eigenvalue_frequencies(sys: &StateSpace, gamma: f64) -> Result<Vec<
     h.view_mut((n, n), (n, n)).copy_from(&(-f.transpose()));
     let h_norm1 = (0..2 * n).map(|j| h.column(j).abs().sum()).fold(0.0, f64::max);
     let abs_tol = 100.0 * (2 * n) as f64 * EPS * h_norm1;
-    Ok(eigenvalues(&h)?
+    Ok(hamiltonian_eigenvalues(&h)?
         .into_iter()
         .filter(|l| l.im >= 0.0 && l.re.abs() <= AXIS_TOL_REL * l.norm() + abs_tol)
         .map(|l| l.im)
         .collect())
+}
+
+/// Eigenvalues of the 2n × 2n Hamiltonian. faer's eigenvalue-only path (blocked Francis QR
+/// without accumulating Schur vectors) is several times faster than a full real Schur form
+/// at 2n ≥ 100; our own Schur form is the fallback.
+fn hamiltonian_eigenvalues(h: &Mat) -> Result<Vec<C64>, NormError> {
+    let n = h.nrows();
+    let f = faer::Mat::<f64>::from_fn(n, n, |i, j| h[(i, j)]);
+    match f.eigenvalues() {
+        Ok(ev) => Ok(ev.into_iter().map(|z| C64::new(z.re, z.im)).collect()),
+        Err(_) => Ok(eigenvalues(h)?),
+    }
 }
 
 /// The continuous-time system with the same H∞ norm as the discrete `sys`, by the

@@ -52,7 +52,8 @@ fn every_schema_file_is_a_draft_2020_12_schema_for_its_kind() {
         kinds.push(kind.to_string());
     }
     kinds.sort();
-    for k in ["analysis", "generalized_plant", "statespace"] {
+    for k in ["analysis", "bound", "controller", "generalized_plant", "model", "run", "statespace"]
+    {
         assert!(kinds.iter().any(|x| x == k), "schemas/{k}.schema.json is missing");
     }
 }
@@ -110,4 +111,118 @@ fn statespace_and_generalized_plant_schemas_accept_what_xytable_reads() {
     let mut bad = gp;
     bad["dt"] = json!(-1.0);
     assert!(!is_valid("generalized_plant", &bad));
+}
+
+#[test]
+fn statespaces_written_by_c2d_d2c_and_reduce_validate() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("g.json"),
+        serde_json::to_string(&statespace_from_reference("e_c2d/sys.json")).unwrap(),
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("r20.json"),
+        serde_json::to_string(&statespace_from_reference("c_rand20/sys.json")).unwrap(),
+    )
+    .unwrap();
+    let runs: [&[&str]; 4] = [
+        &["c2d", "g.json", "--dt", "0.01", "-o", "t.json"],
+        &["c2d", "g.json", "--dt", "0.01", "--method", "zoh", "-o", "z.json"],
+        &["d2c", "t.json", "-o", "back.json"],
+        &["reduce", "r20.json", "--order", "8", "-o", "red.json"],
+    ];
+    for args in runs {
+        let out = run_in(d, args);
+        assert_eq!(code(&out), 0, "{args:?}: {}", stderr(&out));
+        let written = read_json(&d.join(args[args.len() - 1]));
+        assert_valid("statespace", &written);
+    }
+    assert!(read_json(&d.join("red.json"))["reduction"].is_object());
+}
+
+#[test]
+fn run_sidecar_written_by_simulate_validates() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // A pass-through controller u = r (as in tests/cli/simulate.rs); no stage writes a
+    // controller from scratch cheaply, so the hand-written one is checked as input.
+    let k = json!({"kind": "controller", "schema_version": 1, "dt": 0.01, "A": [], "B": [],
+        "C": [[]], "D": [[1.0, 0.0]], "inputs": ["r", "a_m"], "outputs": ["u"],
+        "axis": "x", "gamma": 1.0, "iteration": 1});
+    assert_valid("controller", &k);
+    let mut bad = k.clone();
+    bad["axis"] = json!("z");
+    assert!(!is_valid("controller", &bad));
+    std::fs::write(d.join("k.json"), serde_json::to_string(&k).unwrap()).unwrap();
+    let plant = crate::support::examples("xytable.json").display().to_string();
+    let base = ["simulate", "--plant", &plant, "--spring", "7", "--signal", "sine", "--duration"];
+    for extra in [&["1", "-o", "a.csv"][..], &["1", "--controller", "k.json", "-o", "b.csv"][..]] {
+        let out = run_in(d, &[&base[..], extra].concat());
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        let csv = extra[extra.len() - 1];
+        assert_valid("run", &read_json(&d.join(format!("{csv}.json"))));
+    }
+}
+
+#[test]
+fn shipped_campaigns_and_weight_specs_validate() {
+    // Campaigns and weight specs are inputs (no stage writes one): the examples must fit.
+    for name in ["ident-x.json", "ident-y.json", "test-grid.json"] {
+        let c = read_json(&crate::support::examples(&format!("campaigns/{name}")));
+        assert_valid("campaign", &c);
+    }
+    for name in ["weights-x.json", "weights-y.json"] {
+        assert_valid("weights_spec", &read_json(&crate::support::examples(name)));
+    }
+    let mut bad = read_json(&crate::support::examples("weights-x.json"));
+    bad["Vd"] = json!({"fit": {"tolerance_db": 3}});
+    assert!(!is_valid("weights_spec", &bad), "a fit needs max_order");
+}
+
+/// A synthetic first-loop run at 100 Hz (as in tests/cli/identify.rs): x_m = G u + noise,
+/// G = g (0.02q⁻¹ + 0.018q⁻²)/(1 − 1.9q⁻¹ + 0.938q⁻²), F_pd = 400 (u − x_m).
+fn synthetic_run(dir: &Path, name: &str, n: usize, seed: u64, g: f64) -> String {
+    let lcg = |mut s: u64| {
+        (0..n)
+            .map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
+            })
+            .collect::<Vec<f64>>()
+    };
+    let (u, e) = (lcg(seed), lcg(seed + 77));
+    let mut x = vec![0.0; n];
+    for t in 2..n {
+        x[t] = 1.9 * x[t - 1] - 0.938 * x[t - 2] + g * (0.02 * u[t - 1] + 0.018 * u[t - 2]);
+    }
+    let mut text = String::from("t,u_x,x_m,F_pd_x\n");
+    for t in 0..n {
+        let xm = x[t] + 1e-3 * e[t];
+        text.push_str(&format!("{},{},{},{}\n", t as f64 * 0.01, u[t], xm, 400.0 * (u[t] - xm)));
+    }
+    std::fs::write(dir.join(name), text).unwrap();
+    name.to_string()
+}
+
+#[test]
+fn models_and_bound_written_by_the_binary_validate() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut models = Vec::new();
+    for (i, g) in [1.0, 1.1].iter().enumerate() {
+        let run = synthetic_run(d, &format!("run{i}.csv"), 3000, 10 + i as u64, *g);
+        let model = format!("model{i}.json");
+        let args = ["identify", &run, "--na", "10", "--nb", "10", "--order", "2", "-o", &model];
+        let out = run_in(d, &args);
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        assert_valid("model", &read_json(&d.join(&model)));
+        models.push(model);
+    }
+    let out = run_in(d, &["bound", &models[0], &models[1], "-o", "bound.json"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let b = read_json(&d.join("bound.json"));
+    assert_valid("bound", &b);
+    assert_valid("statespace", &b["nominal"]);
 }
