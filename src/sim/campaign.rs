@@ -105,12 +105,14 @@ mod speed {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/campaigns/ident-x.json");
         let c = crate::io::campaign::read_campaign(std::path::Path::new(path), &p).unwrap();
         let stiff = c.experiments.iter().find(|e| e.spring == Some(1)).unwrap();
-        let t0 = Instant::now();
-        let reps = 5;
-        for _ in 0..reps {
-            simulate(&p, stiff, &[], &SimOptions::default()).unwrap();
-        }
-        let single = t0.elapsed().as_secs_f64() / reps as f64;
+        // The fastest of 10 repetitions: on a shared machine the others include waiting.
+        let single = (0..10)
+            .map(|_| {
+                let t0 = Instant::now();
+                simulate(&p, stiff, &[], &SimOptions::default()).unwrap();
+                t0.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min);
         let t0 = Instant::now();
         let runs = run_parallel(
             c.experiments.len(),
