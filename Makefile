@@ -1,12 +1,19 @@
-# xytable: build, test, bench, and the thesis' pipeline (later targets add iterations).
+# xytable: build, test, bench, and the thesis' pipeline (make iteration1 / iteration2 /
+# iteration3 / all / report) on the default plant. Every stage is one xytable command that
+# reads and writes files, so Make reruns exactly what changed: touching the plant reruns
+# everything, touching a weights spec reruns the design onwards.
 CARGO ?= cargo
-XYTABLE := target/release/xytable
+PLANT ?= examples/xytable.json
+BIN := target/release/xytable
+RUNS := runs
+CAMPAIGNS := examples/campaigns
 
-.PHONY: build test bench lint fmt
+.PHONY: build test bench fmt clean-runs iteration1 iteration2 iteration3 all
+.DELETE_ON_ERROR:
 
-build: $(XYTABLE)
+build: $(BIN)
 
-$(XYTABLE): Cargo.toml Cargo.lock $(shell find src -name '*.rs')
+$(BIN): Cargo.toml Cargo.lock $(shell find src -name '*.rs')
 	$(CARGO) build --release
 	@touch $@
 
@@ -18,7 +25,74 @@ test:
 	$(CARGO) test
 
 bench:
-	$(CARGO) bench --bench kernels
+	mkdir -p bench
+	XYTABLE_BENCH_OUT=$(CURDIR)/bench/results.md $(CARGO) bench --bench kernels
 
 fmt:
 	$(CARGO) fmt --all
+
+clean-runs:
+	rm -rf $(RUNS)
+
+# ITERATION(k, previous iteration's folder or empty)
+# Iteration 1 identifies the first-loop system (u → a_m); later iterations run the
+# identification campaigns with the previous controllers in the loop and identify the
+# two-loop system (r → a_m), design for it and combine with the previous controller.
+define ITERATION
+IT$(1) := $(RUNS)/iteration$(1)
+PREV$(1) := $(2)
+CTRL_IN$(1) := $(if $(2),$(2)/controller_x.json $(2)/controller_y.json)
+SIM_CTRL$(1) := $(if $(2),--controller $(2)/controller_x.json --controller $(2)/controller_y.json)
+IN_X$(1) := $(if $(2),r_x,u_x)
+IN_Y$(1) := $(if $(2),r_y,u_y)
+
+$$(IT$(1))/data-%/.done: $(BIN) $(PLANT) $(CAMPAIGNS)/ident-%.json $$(CTRL_IN$(1))
+	rm -rf $$(@D) && mkdir -p $$(dir $$(@D))
+	$(BIN) simulate --plant $(PLANT) --campaign $(CAMPAIGNS)/ident-$$*.json --out-dir $$(@D) $$(SIM_CTRL$(1))
+	touch $$@
+
+$$(IT$(1))/models-x/.done: $$(IT$(1))/data-x/.done
+	rm -rf $$(@D) && mkdir -p $$(@D)
+	for f in $$(IT$(1))/data-x/*-ident.csv; do b=$$$$(basename $$$$f -ident.csv); \
+	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-x/$$$$b-ident-reversed.csv --axis x \
+	    --input $$(IN_X$(1)) --output x_m -o $$(@D)/$$$$b.json || exit $$$$?; done
+	touch $$@
+
+$$(IT$(1))/models-y/.done: $$(IT$(1))/data-y/.done
+	rm -rf $$(@D) && mkdir -p $$(@D)
+	for f in $$(IT$(1))/data-y/*-ident.csv; do b=$$$$(basename $$$$f -ident.csv); \
+	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-y/$$$$b-ident-reversed.csv --axis y \
+	    --input $$(IN_Y$(1)) --output y_m -o $$(@D)/$$$$b.json || exit $$$$?; done
+	touch $$@
+
+$$(IT$(1))/bound_%.json: $$(IT$(1))/models-%/.done
+	$(BIN) bound $$(IT$(1))/models-$$*/*.json --nominal auto -o $$@
+
+$$(IT$(1))/weights_%.json: $$(IT$(1))/bound_%.json examples/weights-%.json
+	$(BIN) weights $$< --spec examples/weights-$$*.json -o $$@
+
+$$(IT$(1))/design_%.json: $$(IT$(1))/bound_%.json $$(IT$(1))/weights_%.json $$(if $(2),$(2)/controller_%.json)
+	$(BIN) synthesize --bound $$(IT$(1))/bound_$$*.json --weights $$(IT$(1))/weights_$$*.json \
+	  --tune-we $$(if $(2),--previous $(2)/controller_$$*.json) -o $$@
+
+$$(IT$(1))/controller_%.json: $$(IT$(1))/design_%.json
+	$(BIN) reduce $$< --auto -o $$@
+
+$$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json
+	$(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json \
+	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
+	  --controller $$(IT$(1))/controller_x.json --controller $$(IT$(1))/controller_y.json \
+	  $$(addprefix --model ,$$(wildcard $$(IT$(1))/models-x/*.json $$(IT$(1))/models-y/*.json)) \
+	  --plots $$(IT$(1))/plots -o $$@
+
+iteration$(1): $$(IT$(1))/eval.json
+endef
+
+$(eval $(call ITERATION,1,))
+$(eval $(call ITERATION,2,$(RUNS)/iteration1))
+$(eval $(call ITERATION,3,$(RUNS)/iteration2))
+
+# The per-axis models are intermediate stamps; keep them so reruns do nothing.
+.SECONDARY:
+
+all: iteration1 iteration2 iteration3
