@@ -57,6 +57,7 @@
 
 use crate::error::{Error, InputError};
 use crate::io::statespace::GeneralizedPlant;
+use crate::linalg::riccati::{hamiltonian_stabilizing_solution, RiccatiError};
 use crate::linalg::{Mat, EPS};
 use crate::lti::{StateSpace, TimeBase};
 use crate::synth::hinf_assumptions::{
@@ -64,9 +65,7 @@ use crate::synth::hinf_assumptions::{
 };
 use crate::synth::hinf_scaling::{loop_shift_controller, normalise, NormalisedPlant};
 use crate::synth::hinf_verify::{verify_closed_loop, ClosedLoopCheck};
-use crate::synth::interim::{
-    c2d_tustin, d2c_tustin, hamiltonian_stabilizing_solution, RiccatiError,
-};
+use crate::synth::interim::{c2d_tustin, d2c_tustin};
 use std::fmt;
 
 /// Options of [`hinfsyn`].
@@ -136,14 +135,15 @@ pub enum GammaFailure {
         distance: f64,
     },
     /// The stable invariant subspace is not a graph: no stabilizing solution.
-    #[error("γ = {gamma:.6}: {which} is not stabilizing: the stable invariant subspace has a singular upper block U1 (rcond {rcond:.3e})")]
+    #[error("γ = {gamma:.6}: {which} has no stabilizing solution ({reason})")]
     NotStabilizing {
         /// Which equation.
         which: Riccati,
         /// The γ tried.
         gamma: f64,
-        /// Reciprocal condition of U1.
-        rcond: f64,
+        /// What the Riccati solver found (U1 singular with its rcond, the stable subspace's
+        /// dimension, or a closed-loop pole).
+        reason: String,
     },
     /// The stabilizing solution is not positive semidefinite.
     #[error("γ = {gamma:.6}: {which} is not positive semidefinite (smallest eigenvalue {min_eig:.3e}, largest {max_eig:.3e})")]
@@ -448,9 +448,11 @@ fn riccati_solution(
         Err(RiccatiError::EigenvaluesOnBoundary { distance, .. }) => {
             return Ok(Err(GammaFailure::HamiltonianOnAxis { which, gamma, distance }))
         }
-        Err(RiccatiError::SingularU1 { rcond, .. }) => {
-            return Ok(Err(GammaFailure::NotStabilizing { which, gamma, rcond }))
-        }
+        Err(
+            e @ (RiccatiError::SingularU1 { .. }
+            | RiccatiError::StableSubspaceDimension { .. }
+            | RiccatiError::NotStabilizing { .. }),
+        ) => return Ok(Err(GammaFailure::NotStabilizing { which, gamma, reason: e.to_string() })),
         Err(e) => return Err(breakdown(&format!("{which} at γ = {gamma:.6}"), e)),
     };
     let x = sol.x.clone();

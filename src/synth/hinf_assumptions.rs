@@ -33,10 +33,10 @@
 //! eigenvalue of a Hamiltonian on the axis is found only to √ε, so the axis test accepts
 //! |Re λ| ≤ 1e-6 (1 + |λ|).
 
+use crate::linalg::schur::eigenvalues;
 use crate::linalg::{Mat, EPS};
 use crate::synth::hinf::SynthError;
 use crate::synth::hinf_scaling::NormalisedPlant;
-use crate::synth::interim::eigenvalues;
 use nalgebra::{Complex, DMatrix, SVD};
 
 /// Relative tolerance of the imaginary-axis test on Hamiltonian eigenvalues (module docs).
@@ -96,9 +96,9 @@ pub fn d21_full_row_rank(
 /// ‖[A B]‖, with that λ; None when A has no such eigenvalue.
 fn worst_pbh(a: &Mat, b: &Mat) -> Result<Option<(Complex<f64>, f64)>, SynthError> {
     let n = a.nrows();
-    let ev = eigenvalues(a).ok_or_else(|| SynthError::Breakdown {
+    let ev = eigenvalues(a).map_err(|e| SynthError::Breakdown {
         step: "eigenvalues of A".into(),
-        reason: "the Schur iteration did not converge".into(),
+        reason: e.to_string(),
     })?;
     let scale = (a.norm_squared() + b.norm_squared()).sqrt().max(f64::MIN_POSITIVE);
     let mut worst: Option<(Complex<f64>, f64)> = None;
@@ -155,9 +155,9 @@ fn axis_frequencies(a: &Mat, g: &Mat, q: &Mat) -> Result<Vec<f64>, SynthError> {
     h.view_mut((0, n), (n, n)).copy_from(&(-g));
     h.view_mut((n, 0), (n, n)).copy_from(&(-q));
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    let ev = eigenvalues(&h).ok_or_else(|| SynthError::Breakdown {
+    let ev = eigenvalues(&h).map_err(|e| SynthError::Breakdown {
         step: "H2 Hamiltonian eigenvalues".into(),
-        reason: "the Schur iteration did not converge".into(),
+        reason: e.to_string(),
     })?;
     let mut w: Vec<f64> = ev
         .iter()

@@ -6,7 +6,7 @@
 //! - [`hinf_scaling`]: normalisation of D12, D21 and loop shifting of D22 (cf. SB10PD).
 //! - [`hinf_assumptions`]: the standard problem's assumptions, one function each.
 //! - [`hinf_verify`]: the independent closed-loop check.
-//! - [`interim`]: stand-ins for other modules' kernels until they land.
+//! - [`interim`]: the Tustin pair until `lti::discretize` lands.
 
 pub mod hinf;
 pub mod hinf_assumptions;
