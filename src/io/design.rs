@@ -34,8 +34,8 @@ pub const DESIGN_VERSIONS: &[u32] = &[1];
 pub struct ClosedLoopWire {
     /// ‖Fl(P, K)‖∞ with the original plant.
     pub norm: f64,
-    /// Frequency of the peak, rad/s.
-    pub peak_rad_s: f64,
+    /// Frequency of the peak, rad/s; null when the supremum is approached as ω → ∞.
+    pub peak_rad_s: Option<f64>,
     /// max Re λ (continuous) or max |λ| (discrete) of the closed-loop poles.
     pub max_pole: f64,
     /// The check was ‖Fl(P, K)‖∞ ≤ gamma_delivered · (1 + tol_rel).
@@ -149,7 +149,7 @@ impl DesignWire {
             d11_bound: d.d11_bound,
             closed_loop: ClosedLoopWire {
                 norm: d.closed_loop_norm,
-                peak_rad_s: d.closed_loop_peak_rad_s,
+                peak_rad_s: Some(d.closed_loop_peak_rad_s).filter(|w| w.is_finite()),
                 max_pole: d.closed_loop_max_pole,
                 tol_rel: opts.verify_tol_rel,
             },

@@ -928,3 +928,61 @@ mod tests {
         check_reference("b_2dof_wuconst");
     }
 }
+#[cfg(test)]
+mod debug_tmp {
+    use super::*;
+    #[test]
+    fn scan() {
+        for name in ["a_mixsens", "a_mixsens_wu1", "b_2dof_wuconst"] {
+            let p = super::tests::reference_plant(name);
+            let prep = prepare(&p, &HinfOptions::default()).unwrap();
+            let mut last = String::new();
+            for i in 0..400 {
+                let g = 0.05 + 1.5 * i as f64 / 400.0;
+                let r = gamma_test(&prep.np, &prep.blocks, prep.bound, g).unwrap();
+                let tag = match &r {
+                    Ok(_) => "ok".to_string(),
+                    Err(f) => format!("{f}").chars().take(60).collect(),
+                };
+                let key: String = tag.chars().take(25).collect();
+                if key != last {
+                    eprintln!("SCAN {name} {g:.4} {tag}");
+                    last = key;
+                }
+            }
+        }
+    }
+}
+#[cfg(test)]
+mod timing {
+    use super::*;
+
+    /// Median wall time of the γ-iteration to 1e-4 (and of the whole `hinfsyn`) on
+    /// `b_2dof_wuconst` (the acceptance's speed figure, ≤ 10 ms). Run on demand:
+    /// `cargo test --release --lib synth::hinf::timing -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn b_2dof_wuconst_gamma_iteration_median() {
+        let p = tests::reference_plant("b_2dof_wuconst");
+        let o = HinfOptions::default();
+        let median = |f: &dyn Fn()| {
+            let mut t: Vec<f64> = (0..51)
+                .map(|_| {
+                    let s = std::time::Instant::now();
+                    f();
+                    s.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2]
+        };
+        let iter_ms = median(&|| {
+            let prep = prepare(&p, &o).unwrap();
+            gamma_iteration(&prep.np, &prep.blocks, prep.bound, &o).unwrap();
+        });
+        let full_ms = median(&|| {
+            hinfsyn(&p, &o).unwrap();
+        });
+        eprintln!("b_2dof_wuconst: γ-iteration median {iter_ms:.3} ms, hinfsyn (with delivery and verification) {full_ms:.3} ms");
+    }
+}

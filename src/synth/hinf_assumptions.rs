@@ -101,6 +101,12 @@ fn worst_pbh(a: &Mat, b: &Mat) -> Result<Option<(Complex<f64>, f64)>, SynthError
         reason: e.to_string(),
     })?;
     let scale = (a.norm_squared() + b.norm_squared()).sqrt().max(f64::MIN_POSITIVE);
+    if !scale.is_finite() {
+        return Err(SynthError::Breakdown {
+            step: "PBH test".into(),
+            reason: "‖[A B]‖ overflows: the plant data is too badly scaled".into(),
+        });
+    }
     let mut worst: Option<(Complex<f64>, f64)> = None;
     for l in ev.iter().filter(|l| l.re >= -1e2 * EPS * scale && l.im >= 0.0) {
         let mut m: DMatrix<Complex<f64>> = DMatrix::zeros(n, n + b.ncols());
@@ -194,5 +200,151 @@ pub fn p21_no_zeros_on_axis(np: &NormalisedPlant) -> Result<(), SynthError> {
     match w.first() {
         Some(&omega) => Err(SynthError::P21ZeroOnAxis { omega_rad_s: omega }),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::io::statespace::GeneralizedPlant;
+    use crate::linalg::Mat;
+    use crate::lti::{StateSpace, TimeBase};
+    use crate::synth::hinf::{hinfsyn, HinfOptions, SynthError};
+
+    /// A generalized plant from row-major blocks: n states, m inputs, p outputs.
+    fn plant(
+        n: usize,
+        m: usize,
+        p: usize,
+        a: &[f64],
+        b: &[f64],
+        c: &[f64],
+        d: &[f64],
+    ) -> GeneralizedPlant {
+        let sys = StateSpace::new(
+            Mat::from_row_slice(n, n, a),
+            Mat::from_row_slice(n, m, b),
+            Mat::from_row_slice(p, n, c),
+            Mat::from_row_slice(p, m, d),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        GeneralizedPlant { sys, nmeas: 1, ncon: 1 }
+    }
+
+    fn fails(p: &GeneralizedPlant) -> SynthError {
+        hinfsyn(p, &HinfOptions::default()).expect_err("an assumption is violated")
+    }
+
+    #[test]
+    fn d12_rank_loss_is_named() {
+        // z = [x; 0·u]: the control is not penalised.
+        let p =
+            plant(1, 2, 3, &[-1.0], &[1.0, 1.0], &[1.0, 0.0, 1.0], &[0.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+        let e = fails(&p);
+        assert!(matches!(e, SynthError::D12NotFullColumnRank { rank: 0, ncon: 1, .. }), "{e}");
+        assert!(e.to_string().contains("D12") && e.to_string().contains("full column rank"), "{e}");
+    }
+
+    #[test]
+    fn d21_rank_loss_is_named() {
+        // y = x exactly: no measurement noise.
+        let p =
+            plant(1, 2, 3, &[-1.0], &[1.0, 1.0], &[1.0, 0.0, 1.0], &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+        let e = fails(&p);
+        assert!(matches!(e, SynthError::D21NotFullRowRank { rank: 0, nmeas: 1, .. }), "{e}");
+        assert!(e.to_string().contains("D21") && e.to_string().contains("full row rank"), "{e}");
+    }
+
+    #[test]
+    fn unstabilizable_mode_is_named() {
+        // A = diag(1, −1), B2 = [0; 1]: the unstable mode at 1 is not reachable from u.
+        let p = plant(
+            2,
+            2,
+            3,
+            &[1.0, 0.0, 0.0, -1.0],
+            &[1.0, 0.0, 1.0, 1.0],
+            &[1.0, 1.0, 0.0, 0.0, 1.0, 1.0],
+            &[0.0, 0.0, 0.0, 1.0, 1.0, 0.0],
+        );
+        let e = fails(&p);
+        match &e {
+            SynthError::NotStabilizable { re, im, .. } => {
+                assert!((re - 1.0).abs() < 1e-12 && im.abs() < 1e-12, "{e}")
+            }
+            other => panic!("expected NotStabilizable, got {other}"),
+        }
+        assert!(e.to_string().contains("not stabilizable"), "{e}");
+    }
+
+    #[test]
+    fn undetectable_mode_is_named() {
+        // A = diag(1, −1), C2 = [0 1]: the unstable mode at 1 is not seen by y.
+        let p = plant(
+            2,
+            2,
+            3,
+            &[1.0, 0.0, 0.0, -1.0],
+            &[1.0, 1.0, 1.0, 1.0],
+            &[1.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            &[0.0, 0.0, 0.0, 1.0, 1.0, 0.0],
+        );
+        let e = fails(&p);
+        assert!(matches!(e, SynthError::NotDetectable { .. }), "{e}");
+        assert!(e.to_string().contains("not detectable"), "{e}");
+    }
+
+    #[test]
+    fn p12_zero_on_the_axis_is_named() {
+        // P12 = [0; 1 − 1/(s + 1)] = [0; s/(s + 1)]: a zero at s = 0.
+        let p = plant(
+            1,
+            2,
+            3,
+            &[-1.0],
+            &[1.0, 1.0],
+            &[0.0, -1.0, 1.0],
+            &[0.0, 0.0, 0.0, 1.0, 1.0, 0.0],
+        );
+        let e = fails(&p);
+        match &e {
+            SynthError::P12ZeroOnAxis { omega_rad_s } => assert!(omega_rad_s.abs() < 1e-6, "{e}"),
+            other => panic!("expected P12ZeroOnAxis, got {other}"),
+        }
+        assert!(e.to_string().contains("P12") && e.to_string().contains("imaginary axis"), "{e}");
+    }
+
+    #[test]
+    fn p21_zero_on_the_axis_is_named() {
+        // P21 = [0, 1 − 1/(s + 1)]: a zero at s = 0 (the dual of the P12 case).
+        let p = plant(
+            1,
+            3,
+            3,
+            &[-1.0],
+            &[0.0, -1.0, 1.0],
+            &[1.0, 0.0, 1.0],
+            &[
+                0.0, 0.0, 0.0, //
+                0.0, 0.0, 1.0, //
+                0.0, 1.0, 0.0,
+            ],
+        );
+        let e = fails(&p);
+        match &e {
+            SynthError::P21ZeroOnAxis { omega_rad_s } => assert!(omega_rad_s.abs() < 1e-6, "{e}"),
+            other => panic!("expected P21ZeroOnAxis, got {other}"),
+        }
+        assert!(e.to_string().contains("P21") && e.to_string().contains("imaginary axis"), "{e}");
+    }
+
+    #[test]
+    fn partition_that_does_not_fit_is_named() {
+        let mut p =
+            plant(1, 2, 3, &[-1.0], &[1.0, 1.0], &[1.0, 0.0, 1.0], &[0.0, 0.0, 0.0, 1.0, 1.0, 0.0]);
+        p.nmeas = 3;
+        let e = fails(&p);
+        assert!(matches!(e, SynthError::PartitionDoesNotFit { nmeas: 3, .. }), "{e}");
+        assert!(e.to_string().contains("partition does not fit"), "{e}");
     }
 }

@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 /// `generalized_plant` artifact in `dir`, optionally changing the partition.
 fn plant_artifact(dir: &Path, name: &str, partition: Option<(u64, u64)>) -> PathBuf {
     let v = read_json(&reference(&format!("{name}/plant.json")));
-    let (nmeas, ncon) = partition.unwrap_or((v["nmeas"].as_u64().unwrap(), v["ncon"].as_u64().unwrap()));
+    let (nmeas, ncon) =
+        partition.unwrap_or((v["nmeas"].as_u64().unwrap(), v["ncon"].as_u64().unwrap()));
     let art = serde_json::json!({
         "kind": "generalized_plant", "schema_version": 1, "dt": v["dt"],
         "A": v["A"], "B": v["B"], "C": v["C"], "D": v["D"],
@@ -57,6 +58,11 @@ fn b_2dof_wuconst_design_matches_sb10ad_and_is_verified() {
     let log = d["iterations"].as_array().unwrap();
     assert!(log.iter().any(|s| s["feasible"] == false), "the log has infeasible steps");
     assert_eq!(d["provenance"]["inputs"][0]["sha256"].as_str().unwrap().len(), 64);
+    let schema =
+        read_json(&Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas/design.schema.json"));
+    let validator = jsonschema::draft202012::new(&schema).expect("design schema compiles");
+    let errors: Vec<String> = validator.iter_errors(&d).map(|e| e.to_string()).collect();
+    assert!(errors.is_empty(), "design.json against schemas/design.schema.json: {errors:?}");
     // Deterministic: the same run writes the same bytes.
     let out2 = dir.path().join("design2.json");
     let r = run_in(
