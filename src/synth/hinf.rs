@@ -913,6 +913,106 @@ mod tests {
         }
     }
 
+    /// The failure that `hinf_controller_at` reports for `gamma`.
+    fn failure_at(p: &GeneralizedPlant, gamma: f64) -> GammaFailure {
+        match hinf_controller_at(p, gamma, &HinfOptions::default()) {
+            Err(SynthError::Infeasible { failure, .. }) => failure,
+            other => panic!("expected an infeasible γ = {gamma}, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn gamma_below_the_d11_bound_is_named() {
+        // a_mixsens: D11 = [W1(∞); 0] = [2/3; 0] (W1 = (s/1.5 + 10)/(s + 1e-3)), so no γ ≤ 2/3.
+        let p = reference_plant("a_mixsens");
+        let f = failure_at(&p, 0.5);
+        match &f {
+            GammaFailure::BelowD11Bound { bound, .. } => assert!((bound - 2.0 / 3.0).abs() < 1e-12),
+            other => panic!("{other}"),
+        }
+        assert!(f.to_string().contains("feed-through from disturbances to errors"), "{f}");
+    }
+
+    #[test]
+    fn hamiltonian_eigenvalues_on_the_axis_are_named() {
+        // b_2dof_wuconst at γ = 0.3 (γ_opt = 0.892): H∞ has imaginary eigenvalues.
+        let f = failure_at(&reference_plant("b_2dof_wuconst"), 0.3);
+        assert!(matches!(f, GammaFailure::HamiltonianOnAxis { which: Riccati::X, .. }), "{f}");
+        assert!(f.to_string().contains("eigenvalues on the imaginary axis"), "{f}");
+    }
+
+    #[test]
+    fn indefinite_riccati_solution_is_named() {
+        // b_2dof_wuconst at γ = 0.5: H∞ has a stabilizing solution, but it is indefinite.
+        let f = failure_at(&reference_plant("b_2dof_wuconst"), 0.5);
+        assert!(
+            matches!(f, GammaFailure::NotPositiveSemidefinite { which: Riccati::X, min_eig, .. } if min_eig < 0.0),
+            "{f}"
+        );
+        assert!(f.to_string().contains("not positive semidefinite"), "{f}");
+    }
+
+    #[test]
+    fn coupling_condition_is_named() {
+        // ẋ = x + w1 + u, z = [x; u], y = x + w2: X∞ = Y∞ = (1 + √(2 − γ⁻²))/(1 − γ⁻²) (the
+        // scalar Riccati equation 2X − (1 − γ⁻²)X² + 1 = 0), both ≥ 0, but at γ = 1.5
+        // ρ(X∞Y∞) = X∞² ≈ 16.3 ≥ γ² = 2.25.
+        let sys = StateSpace::new(
+            Mat::from_row_slice(1, 1, &[1.0]),
+            Mat::from_row_slice(1, 3, &[1.0, 0.0, 1.0]),
+            Mat::from_row_slice(3, 1, &[1.0, 0.0, 1.0]),
+            Mat::from_row_slice(3, 3, &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0]),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        let p = GeneralizedPlant { sys, nmeas: 1, ncon: 1 };
+        let f = failure_at(&p, 1.5);
+        let g2inv: f64 = 1.0 / 2.25;
+        let x = (1.0 + (2.0 - g2inv).sqrt()) / (1.0 - g2inv);
+        match &f {
+            GammaFailure::SpectralRadius { rho, .. } => {
+                assert!((rho - x * x).abs() < 1e-10 * x * x, "ρ = {rho}, expected {}", x * x)
+            }
+            other => panic!("{other}"),
+        }
+        assert!(
+            f.to_string().contains("coupling condition") && f.to_string().contains("ρ(X∞Y∞)"),
+            "{f}"
+        );
+        // And the γ-iteration still finds the optimum of this plant: with X∞ = Y∞ = X(γ),
+        // γ_opt solves X(γ) = γ.
+        let d = hinfsyn(&p, &HinfOptions::default()).unwrap();
+        let xg = |g: f64| {
+            let t = 1.0 - 1.0 / (g * g);
+            (1.0 + (1.0 + t).sqrt()) / t
+        };
+        assert!(xg(d.gamma) < d.gamma * (1.0 + 1e-12), "X(γ_opt) ≤ γ_opt");
+        let lo = d.gamma_lower.unwrap();
+        assert!(xg(lo) >= lo * (1.0 - 1e-12), "X(γ_lower) ≥ γ_lower");
+    }
+
+    #[test]
+    fn infeasible_up_to_gamma_max_is_a_verdict_with_the_condition() {
+        let p = reference_plant("a_mixsens");
+        let o = HinfOptions { gamma_max: Some(0.8), ..HinfOptions::default() };
+        let e = hinfsyn(&p, &o).unwrap_err();
+        assert!(matches!(e, SynthError::Infeasible { gamma_max, .. } if gamma_max == 0.8), "{e}");
+        assert!(matches!(Error::from(e.clone()), Error::Verdict(_)));
+        assert!(e.to_string().contains("no H∞ controller with γ ≤ 0.8"), "{e}");
+    }
+
+    #[test]
+    fn d22_is_removed_by_loop_shifting_and_restored_in_the_controller() {
+        // a_mixsens with D22 = 0.5: Fl(P, K) must still be stable with the same γ_opt, since
+        // K = K0 (I + D22 K0)⁻¹ gives the same closed loop as K0 with D22 = 0.
+        let mut p = reference_plant("a_mixsens");
+        p.sys.d[(2, 1)] = 0.5;
+        let d = hinfsyn(&p, &HinfOptions::default()).unwrap();
+        let want = reference_number("a_mixsens", "out_hinf_tight.json", "/gamma_opt");
+        assert!((d.gamma - want).abs() <= 2e-4 * want, "{}", d.gamma);
+        assert!(d.closed_loop_norm <= d.gamma_delivered * (1.0 + 1e-3));
+    }
+
     #[test]
     fn a_mixsens_gamma_opt_matches_sb10ad() {
         check_reference("a_mixsens");
@@ -926,31 +1026,6 @@ mod tests {
     #[test]
     fn b_2dof_wuconst_gamma_opt_matches_sb10ad() {
         check_reference("b_2dof_wuconst");
-    }
-}
-#[cfg(test)]
-mod debug_tmp {
-    use super::*;
-    #[test]
-    fn scan() {
-        for name in ["a_mixsens", "a_mixsens_wu1", "b_2dof_wuconst"] {
-            let p = super::tests::reference_plant(name);
-            let prep = prepare(&p, &HinfOptions::default()).unwrap();
-            let mut last = String::new();
-            for i in 0..400 {
-                let g = 0.05 + 1.5 * i as f64 / 400.0;
-                let r = gamma_test(&prep.np, &prep.blocks, prep.bound, g).unwrap();
-                let tag = match &r {
-                    Ok(_) => "ok".to_string(),
-                    Err(f) => format!("{f}").chars().take(60).collect(),
-                };
-                let key: String = tag.chars().take(25).collect();
-                if key != last {
-                    eprintln!("SCAN {name} {g:.4} {tag}");
-                    last = key;
-                }
-            }
-        }
     }
 }
 #[cfg(test)]
