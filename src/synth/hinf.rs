@@ -12,7 +12,7 @@
 //! 1. Loop shifting removes D22 and scaling normalises D12 = [0; I], D21 = [0 I]
 //!    ([`crate::synth::hinf_scaling`]); the assumptions are checked
 //!    ([`crate::synth::hinf_assumptions`]).
-//! 2. For a given γ (ZDG Theorem 17.13, general D11): with D1• = [D11 D12],
+//! 2. For a given γ (ZDG §17.1, general D11): with D1• = [D11 D12],
 //!    D•1 = [D11; D21], `R = D1•ᵀD1• − diag(γ²I, 0)`, `R̃ = D•1D•1ᵀ − diag(γ²I, 0)`,
 //!    ```text
 //!    H∞ = [A 0; −C1ᵀC1 −Aᵀ] − [B; −C1ᵀD1•] R⁻¹ [D1•ᵀC1  Bᵀ]
@@ -27,9 +27,12 @@
 //!    Dk = D̂11,  Bk = Z (−L2 + (B2 + L12) D̂11),  Ck = F2 − D̂11 (C2 + F12),
 //!    Ak = A + B F − Bk (C2 + F12).
 //!    ```
-//! 4. γ-iteration: the D11 bound is infeasible by (2); an upper bound is found by doubling
-//!    (or a lower one by halving) from max(1, 2·bound), then bisection (geometric mean) until
-//!    (γ_hi − γ_lo) ≤ tol·γ_hi. γ_opt is the feasible end.
+//! 4. γ-iteration: the D11 bound is infeasible by (2). From γ0 = max(1, 2·bound) (capped
+//!    at `gamma_max`) the bracket is found by doubling while infeasible (up to `gamma_max`,
+//!    else a verdict naming the condition at the largest γ) or by halving while feasible
+//!    (down to the D11 bound); then bisection at the geometric mean until
+//!    (γ_hi − γ_lo) ≤ tol·γ_hi. γ_opt is the feasible end γ_hi, `gamma_lower` the
+//!    infeasible end (`None` when no infeasible γ exists above 2⁻⁶⁰ γ0).
 //! 5. Discrete plants are mapped to continuous time by the inverse Tustin map (‖·‖∞ is
 //!    invariant under it), designed for, and the controller is mapped back.
 //! 6. Verification, independent of the Riccati algebra: Fl(P, K) of the original plant is
@@ -38,7 +41,8 @@
 //! # References
 //! - K. Glover, J. C. Doyle, Systems & Control Letters 11, 1988, pp. 167–172.
 //! - K. Zhou, J. C. Doyle, K. Glover, *Robust and Optimal Control*, Prentice Hall, 1996,
-//!   chapter 16 (Theorem 16.4) and chapter 17 (Theorem 17.13, general case).
+//!   chapter 16 (the simplified problem) and §17.1 (general H∞ solutions: the γ
+//!   conditions with D11 and the central controller used here), §17.2 (loop shifting).
 //! - M. G. Safonov, D. J. N. Limebeer, R. Y. Chiang, Int. J. Control 50(6), 1989 (loop
 //!   shifting).
 //! - P. Gahinet, A. J. Laub, "Numerically reliable computation of optimal performance in
@@ -46,8 +50,11 @@
 //!   nearly singular; the margin).
 //!
 //! # Numerical aspects
-//! Each γ costs two 2n × 2n Hamiltonian solves, O(n³); the iteration needs about
-//! log2(1/tol) + a few steps. The log records ρ(X∞Y∞)/γ² (how close to the coupling
+//! Each γ costs two 2n × 2n Hamiltonian solves (ordered real Schur, ~25 (2n)³ flops each);
+//! the iteration needs about log2(1/tol) + a few steps (16 on `b_2dof_wuconst`, n = 8,
+//! ≈ 2 ms). Semidefiniteness is tested with the relative tolerance 1e-8 plus the
+//! invariant-subspace error ε‖H‖/min|Re λ| (see `riccati_solution`); the checks after
+//! normalisation use the scaled data, whose size grows as 1/σmin(D12), 1/σmin(D21). The log records ρ(X∞Y∞)/γ² (how close to the coupling
 //! limit), and the design records the reciprocal conditions of D12 and D21.
 //!
 //! # Errors
@@ -397,7 +404,7 @@ fn sigma_max(m: &Mat) -> f64 {
     }
 }
 
-/// The lower bound on γ that D11 sets: max(σ̄[D1111 D1112], σ̄[D1111; D1121]) (ZDG 17.13).
+/// The lower bound on γ that D11 sets: max(σ̄[D1111 D1112], σ̄[D1111; D1121]) (ZDG §17.1).
 fn d11_bound(b: &D11Blocks) -> f64 {
     let top = {
         let mut m = Mat::zeros(b.d1111.nrows(), b.d1111.ncols() + b.d1112.ncols());

@@ -26,12 +26,17 @@
 //!   satisfy an H∞-norm bound and relations to risk sensitivity", Systems & Control Letters
 //!   11, 1988.
 //! - K. Zhou, J. C. Doyle, K. Glover, *Robust and Optimal Control*, 1996, sections 14.1,
-//!   16.1, 17.1 (assumptions A1–A4).
+//!   chapter 16 and §17.1 (assumptions A1–A4).
 //!
 //! # Numerical aspects
 //! O(n³) per test (one real Schur form, one complex SVD per unstable eigenvalue). A double
 //! eigenvalue of a Hamiltonian on the axis is found only to √ε, so the axis test accepts
 //! |Re λ| ≤ 1e-6 (1 + |λ|).
+//!
+//! # Errors
+//! One `SynthError` variant per assumption, carrying the numbers (ranks and singular
+//! values, the mode λ and its PBH figure, the zero's frequency); `Breakdown` if an
+//! eigenvalue computation fails or the data overflows.
 
 use crate::linalg::schur::eigenvalues;
 use crate::linalg::{Mat, EPS};

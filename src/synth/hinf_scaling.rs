@@ -25,12 +25,16 @@
 //! - M. G. Safonov, D. J. N. Limebeer, R. Y. Chiang, "Simplifying the H∞ theory via loop
 //!   shifting, matrix pencil and descriptor concepts", Int. J. Control 50(6), 1989.
 //! - K. Zhou, J. C. Doyle, K. Glover, *Robust and Optimal Control*, Prentice Hall, 1996,
-//!   section 17.2 (loop shifting), 17.3 (the normalised general case).
+//!   §17.1 (the normalised general case), §17.2 (loop shifting).
 //!
 //! # Numerical aspects
 //! O((p1 + m1)³ + n (m + p)²) flops. The reciprocal condition numbers σmin/σmax of D12 and
 //! D21 are returned (SB10PD's RCOND(1..2)); small values mean large Tu, Ty and badly scaled
 //! B̃2, C̃2.
+//!
+//! # Errors
+//! `SynthError::D12NotFullColumnRank` / `D21NotFullRowRank` (σmin/σmax ≤ tol);
+//! `SynthError::IllPosedLoopShift` when I + Dk D22 is singular.
 
 use crate::linalg::Mat;
 use crate::lti::StateSpace;

@@ -15,6 +15,10 @@
 //! # Numerical aspects
 //! One (n + nk)-state real Schur form for the poles plus the norm computation, O((n + nk)³)
 //! per level-set step.
+//!
+//! # Errors
+//! `SynthError::VerificationFailed` (unstable loop, norm above the bound, or no norm),
+//! `SynthError::Breakdown` (ill-posed loop, Schur failure).
 
 use crate::io::statespace::GeneralizedPlant;
 use crate::linalg::schur::eigenvalues;
