@@ -36,6 +36,10 @@ pub enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// H∞ design by γ-iteration: `--generalized-plant P.json` (any generalized plant) → design.json.
     Synthesize(synthesize::Args),
+    /// Discretise a continuous `statespace`: Tustin (optionally prewarped) or zero-order hold.
+    C2d(c2d::C2dArgs),
+    /// Map a discrete `statespace` to continuous time by the inverse Tustin transformation.
+    D2c(c2d::D2cArgs),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -87,5 +91,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
     match command {
         Command::Analyze(args) => analyze::run(&args, ctx),
         Command::Synthesize(args) => synthesize::run(args, ctx),
+        Command::C2d(args) => c2d::run(args, ctx),
+        Command::D2c(args) => c2d::run_d2c(args, ctx),
     }
 }

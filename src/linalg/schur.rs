@@ -18,9 +18,10 @@
 //!    Givens rotation; otherwise solve the small Sylvester equation `T11 X − X T22 = T12`
 //!    (cf. DLASY2, Gaussian elimination with complete pivoting on the Kronecker form), take the
 //!    orthogonal `W` from the Householder QR of `[−X; I]`, form `Wᵀ D W`, and accept the swap
-//!    only if both the block that must vanish (weak test) and the back-transformation error
-//!    `‖W D' Wᵀ − D‖` (strong test) are below `max(10·ε·‖D‖_max, safmin/ε)`; the new 2 × 2
-//!    blocks are re-standardised.
+//!    only if the block that must vanish is below `max(10·ε·‖D‖_max, safmin/ε)` (DLAEXC's
+//!    weak test) and the back-transformation error `‖W D' Wᵀ − D‖_F` below
+//!    `max(20·ε·‖D‖_F, safmin/ε)` (a strong test as in DTGEX2); the new 2 × 2 blocks are
+//!    re-standardised.
 //!
 //! # References
 //! G. H. Golub, C. F. Van Loan, *Matrix Computations*, 4th ed., 2013, §7.5 and §7.6.2;
@@ -53,7 +54,7 @@ impl RealSchur {
     /// The eigenvalues read off the diagonal blocks of `t`, in their order on the diagonal
     /// (a complex pair as `re + i·im`, `re − i·im`, `im > 0`).
     pub fn eigenvalues(&self) -> Vec<Complex<f64>> {
-        schur_eigenvalues(&self.t)
+        quasi_triangular_eigenvalues(&self.t)
     }
 }
 
@@ -108,9 +109,10 @@ pub enum SchurError {
         n1: usize,
         /// Size of the lower block.
         n2: usize,
-        /// The larger of the weak and strong test values.
+        /// The value of the failed test (weak: largest entry of the block that must vanish;
+        /// strong: `‖W D' Wᵀ − D‖_F`).
         error: f64,
-        /// The threshold `max(10·ε·‖D‖_max, safmin/ε)`.
+        /// Its threshold (`max(10·ε·‖D‖_max, safmin/ε)` or `max(20·ε·‖D‖_F, safmin/ε)`).
         threshold: f64,
     },
     /// The argument is not in real Schur form (a subdiagonal entry outside the 2 × 2 blocks, or
@@ -186,14 +188,29 @@ fn block_eigen_2x2(t: &Mat, k: usize) -> (Complex<f64>, Complex<f64>) {
     }
 }
 
-/// The eigenvalues of a quasi-upper-triangular matrix `T` (e.g. [`RealSchur::t`]) read off
-/// its 1 × 1 and 2 × 2 diagonal blocks, in diagonal order; a complex pair appears as
-/// `re + i·im`, `re − i·im` with `im > 0`.
+/// The eigenvalues of a square matrix, in the order of the diagonal of its real Schur form; a
+/// complex pair appears as `re + i·im`, `re − i·im` with `im > 0`.
 ///
-/// Entries below the first subdiagonal are ignored; for a non-square argument the leading
-/// square part is used. For a general matrix use [`eigenvalues`].
+/// A matrix that is already quasi-upper-triangular (e.g. [`RealSchur::t`]: zeros below the
+/// subdiagonal, no two consecutive nonzero subdiagonal entries) has its eigenvalues read off
+/// the 1 × 1 and 2 × 2 diagonal blocks (2 × 2 blocks via DLANV2) in O(n); any other matrix
+/// goes through [`real_schur`] first. This convenience form cannot fail: for a non-square
+/// matrix, non-finite entries or a QR iteration that does not converge it returns NaN
+/// values (as many as the smaller dimension) — use [`eigenvalues`] for a typed error.
 pub fn schur_eigenvalues(t: &Mat) -> Vec<Complex<f64>> {
     let n = t.nrows().min(t.ncols());
+    if t.nrows() == t.ncols() && check_quasi_triangular(t).is_ok() {
+        return quasi_triangular_eigenvalues(t);
+    }
+    match real_schur(t) {
+        Ok(s) => quasi_triangular_eigenvalues(&s.t),
+        Err(_) => vec![Complex::new(f64::NAN, f64::NAN); n],
+    }
+}
+
+/// Eigenvalues read off the diagonal blocks of a quasi-upper-triangular `t`.
+fn quasi_triangular_eigenvalues(t: &Mat) -> Vec<Complex<f64>> {
+    let n = t.nrows();
     let mut out = Vec::with_capacity(n);
     let mut k = 0;
     while k < n {
@@ -375,11 +392,21 @@ fn swap_blocks(
             dnew[(ii, jj)] = 0.0;
         }
     }
-    // Strong stability test: the back-transformed matrix must reproduce D.
-    let strong = (&w * &dnew * w.transpose() - &d).amax();
-    let error = weak.max(strong);
-    if error > thresh || !error.is_finite() {
-        return Err(SchurError::SwapRejected { row: j1, n1, n2, error, threshold: thresh });
+    if weak > thresh || !weak.is_finite() {
+        return Err(SchurError::SwapRejected { row: j1, n1, n2, error: weak, threshold: thresh });
+    }
+    // Strong stability test (as DTGEX2's): the back-transformed matrix must reproduce D,
+    // ‖W D' Wᵀ − D‖_F ≤ 20·ε·‖D‖_F.
+    let strong = (&w * &dnew * w.transpose() - &d).norm();
+    let thresh_strong = (20.0 * EPS * d.norm()).max(francis::SAFMIN / EPS);
+    if strong > thresh_strong || !strong.is_finite() {
+        return Err(SchurError::SwapRejected {
+            row: j1,
+            n1,
+            n2,
+            error: strong,
+            threshold: thresh_strong,
+        });
     }
     // Accept: apply W to the whole T and to Q.
     let rows_right = t.view((j1, j1), (nd, n - j1)).clone_owned();
@@ -548,12 +575,75 @@ pub(crate) mod tests {
         }
     }
 
+    thread_local! {
+        /// (case, n, reconstruction, orthogonality) of every checked decomposition, for the
+        /// `measure` report.
+        static LOG: std::cell::RefCell<Vec<(String, usize, f64, f64)>> =
+            const { std::cell::RefCell::new(Vec::new()) };
+    }
+
+    /// Run by hand: `cargo test --lib linalg::schur::tests::measure -- --ignored --nocapture`
+    /// prints the worst backward errors (in units of n·ε) of every test case.
+    #[test]
+    #[ignore]
+    fn measure() {
+        random_matrices_reconstruct_and_reorder();
+        large_random_n100_n200();
+        clustered_repeated_and_defective();
+        eigenvalues_near_the_boundaries();
+        graded_and_badly_scaled();
+        special_structures();
+        let log = LOG.with(|l| l.borrow().clone());
+        let mut worst: Vec<(String, usize, f64, f64)> = Vec::new();
+        for (what, n, rec, orth) in log {
+            let key = what.split(" (").next().unwrap().to_string();
+            match worst.iter_mut().find(|w| w.0 == key) {
+                Some(w) => {
+                    w.1 = w.1.max(n);
+                    w.2 = w.2.max(rec);
+                    w.3 = w.3.max(orth);
+                }
+                None => worst.push((key, n, rec, orth)),
+            }
+        }
+        for (what, n, rec, orth) in worst {
+            println!("{what:<28} n≤{n:<4} ‖QTQᵀ−A‖/‖A‖ ≤ {rec:5.2} n·ε   ‖QᵀQ−I‖ ≤ {orth:5.2} n·ε");
+        }
+        for n in [40, 200] {
+            let a = SplitMix64(77).matrix(n, n);
+            let t0 = std::time::Instant::now();
+            let mut h = a.clone();
+            let mut z = francis::hessenberg(&mut h);
+            let t1 = t0.elapsed().as_secs_f64() * 1e3;
+            francis::hessenberg_qr(&mut h, &mut z).unwrap();
+            let t2 = t0.elapsed().as_secs_f64() * 1e3;
+            let mut s = RealSchur { t: h, q: z };
+            let m = reorder_schur(&mut s, |l| l.re < 0.0).unwrap();
+            let t3 = t0.elapsed().as_secs_f64() * 1e3;
+            println!(
+                "n={n}: Hessenberg {t1:.2} ms, QR {:.2} ms, reorder {:.2} ms ({m} selected)",
+                t2 - t1,
+                t3 - t2
+            );
+        }
+    }
+
     /// (‖Q T Qᵀ − A‖_F / ‖A‖_F, ‖QᵀQ − I‖_F), in units of n·ε.
     fn errors(a: &Mat, s: &RealSchur) -> (f64, f64) {
         let n = a.nrows();
         let ne = n as f64 * EPS;
-        let rec = (&s.q * &s.t * s.q.transpose() - a).norm() / a.norm().max(f64::MIN_POSITIVE);
-        let orth = (s.q.transpose() * &s.q - Mat::identity(n, n)).norm();
+        // Frobenius norms computed after scaling by the largest entry (no underflow of the
+        // squares for tiny matrices).
+        let fro = |m: &Mat| {
+            let s = m.amax();
+            if s == 0.0 {
+                0.0
+            } else {
+                s * (m / s).norm()
+            }
+        };
+        let rec = fro(&(&s.q * &s.t * s.q.transpose() - a)) / fro(a).max(f64::MIN_POSITIVE);
+        let orth = fro(&(s.q.transpose() * &s.q - Mat::identity(n, n)));
         (rec / ne, orth / ne)
     }
 
@@ -582,6 +672,7 @@ pub(crate) mod tests {
     /// Asserts the backward-error bounds of the acceptance criteria (10·n·ε).
     fn assert_schur(a: &Mat, s: &RealSchur, what: &str) {
         let (rec, orth) = errors(a, s);
+        LOG.with(|l| l.borrow_mut().push((what.to_string(), a.nrows(), rec, orth)));
         assert!(rec <= 10.0, "{what}: reconstruction {rec:.2} n·ε‖A‖ > 10");
         assert!(orth <= 10.0, "{what}: orthogonality {orth:.2} n·ε > 10");
         assert_standard(&s.t);
@@ -786,6 +877,22 @@ pub(crate) mod tests {
         let ev = s.eigenvalues();
         assert!(ev.iter().all(|l| l.re.abs() < 1e-15));
         assert_eq!(assert_reorder(&rot, |l| l.im > 2.0, "rotations"), 2);
+    }
+
+    #[test]
+    fn schur_eigenvalues_of_general_and_triangular_matrices() {
+        let a = Mat::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -6.0, -11.0, -6.0]);
+        // Companion of (s + 1)(s + 2)(s + 3).
+        let mut ev: Vec<f64> = schur_eigenvalues(&a).iter().map(|l| l.re).collect();
+        ev.sort_by(f64::total_cmp);
+        for (l, e) in ev.iter().zip([-3.0, -2.0, -1.0]) {
+            assert!((l - e).abs() < 1e-13, "{l} vs {e}");
+        }
+        let s = real_schur(&a).unwrap();
+        assert_eq!(schur_eigenvalues(&s.t), s.eigenvalues());
+        assert!(schur_eigenvalues(&Mat::from_element(2, 2, f64::NAN))
+            .iter()
+            .all(|l| l.re.is_nan()));
     }
 
     #[test]

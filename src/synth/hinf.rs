@@ -66,13 +66,13 @@ use crate::error::{Error, InputError};
 use crate::io::statespace::GeneralizedPlant;
 use crate::linalg::riccati::{hamiltonian_stabilizing_solution, RiccatiError};
 use crate::linalg::{Mat, EPS};
+use crate::lti::discretize::{c2d_tustin, d2c_tustin};
 use crate::lti::{StateSpace, TimeBase};
 use crate::synth::hinf_assumptions::{
     detectable, p12_no_zeros_on_axis, p21_no_zeros_on_axis, stabilizable,
 };
 use crate::synth::hinf_scaling::{loop_shift_controller, normalise, NormalisedPlant};
 use crate::synth::hinf_verify::{verify_closed_loop, ClosedLoopCheck};
-use crate::synth::interim::{c2d_tustin, d2c_tustin};
 use std::fmt;
 
 /// Options of [`hinfsyn`].
@@ -722,11 +722,8 @@ fn prepare(plant: &GeneralizedPlant, opts: &HinfOptions) -> Result<Prepared, Syn
     let (cont, bilinear) = match sys.time {
         TimeBase::Continuous => (sys.clone(), false),
         TimeBase::Discrete { dt } => {
-            let c = d2c_tustin(sys).ok_or_else(|| {
-                breakdown(
-                    "inverse Tustin map of the plant",
-                    format!("A + I is singular: the plant has a pole at z = −1 (dt = {dt} s)"),
-                )
+            let c = d2c_tustin(sys, None).map_err(|e| {
+                breakdown(&format!("inverse Tustin map of the plant (dt = {dt} s)"), e)
             })?;
             (c, true)
         }
@@ -759,12 +756,8 @@ fn deliver(
     let k_cont = loop_shift_controller(&k0, &prep.d22)?;
     let controller = match plant.sys.time {
         TimeBase::Continuous => k_cont,
-        TimeBase::Discrete { dt } => c2d_tustin(&k_cont, dt).ok_or_else(|| {
-            breakdown(
-                "Tustin map of the controller",
-                format!("(2/dt)I − Ak is singular: a controller pole at s = 2/dt = {}", 2.0 / dt),
-            )
-        })?,
+        TimeBase::Discrete { dt } => c2d_tustin(&k_cont, dt, None)
+            .map_err(|e| breakdown(&format!("Tustin map of the controller (dt = {dt} s)"), e))?,
     };
     let check = verify_closed_loop(plant, &controller, gamma, opts.verify_tol_rel)?;
     Ok((controller, sol.rho / (gamma * gamma), check))

@@ -6,10 +6,8 @@
 //! - [`hinf_scaling`]: normalisation of D12, D21 and loop shifting of D22 (cf. SB10PD).
 //! - [`hinf_assumptions`]: the standard problem's assumptions, one function each.
 //! - [`hinf_verify`]: the independent closed-loop check.
-//! - [`interim`]: the Tustin pair until `lti::discretize` lands.
 
 pub mod hinf;
 pub mod hinf_assumptions;
 pub mod hinf_scaling;
 pub mod hinf_verify;
-pub mod interim;

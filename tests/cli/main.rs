@@ -2,6 +2,7 @@
 //! temporary directory and reads back what it writes (one module per subcommand).
 
 mod analyze;
+mod c2d;
 mod schemas;
 mod support;
 mod synthesize;
