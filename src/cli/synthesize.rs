@@ -3,13 +3,13 @@
 //! joins the same argument group. Writes a `design` artifact.
 
 use crate::cli::Context;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::io::artifact::write_json_atomic;
 use crate::io::design::DesignWire;
 use crate::io::statespace::read_generalized_plant;
 use crate::synth::hinf::{hinfsyn, HinfOptions};
 use clap::ArgGroup;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `xytable synthesize`. Exactly one plant source is given (the `source` group).
 #[derive(Debug, clap::Args)]
@@ -36,19 +36,29 @@ pub struct Args {
 
 /// Runs `synthesize`: read → `hinfsyn` → write.
 pub fn run(args: Args, ctx: &Context) -> Result<()> {
-    let opts = HinfOptions {
+    match &args.generalized_plant {
+        Some(path) => run_generalized_plant(path, &args, ctx),
+        // clap's `source` group makes this unreachable from the command line.
+        None => Err(Error::input("one plant source is required: --generalized-plant P.json")),
+    }
+}
+
+fn options(args: &Args) -> HinfOptions {
+    HinfOptions {
         gamma_tol_rel: args.gamma_tol,
         gamma_max: args.gamma_max,
         suboptimal_margin: args.suboptimal_margin,
         ..HinfOptions::default()
-    };
+    }
+}
+
+/// The generic path: any `generalized_plant`, no regularisation added.
+fn run_generalized_plant(path: &Path, args: &Args, ctx: &Context) -> Result<()> {
+    let opts = options(args);
     let mut provenance = ctx.provenance();
-    let Some(path) = args.generalized_plant.as_deref() else {
-        unreachable!("clap requires one member of the `source` group");
-    };
     let (plant, wire, bytes) = read_generalized_plant(path)?;
     provenance.add_input(path, &bytes);
-    let design = hinfsyn(&plant, &opts).map_err(|e| crate::Error::from(e).in_file(path))?;
+    let design = hinfsyn(&plant, &opts).map_err(|e| Error::from(e).in_file(path))?;
     for w in &design.warnings {
         ctx.warn(w);
     }
