@@ -12,7 +12,7 @@
 //! 1. Loop shifting removes D22 and scaling normalises D12 = [0; I], D21 = [0 I]
 //!    ([`crate::synth::hinf_scaling`]); the assumptions are checked
 //!    ([`crate::synth::hinf_assumptions`]).
-//! 2. For a given γ (ZDG Theorem 17.13, general D11): with D1• = [D11 D12],
+//! 2. For a given γ (ZDG §17.1, general D11): with D1• = [D11 D12],
 //!    D•1 = [D11; D21], `R = D1•ᵀD1• − diag(γ²I, 0)`, `R̃ = D•1D•1ᵀ − diag(γ²I, 0)`,
 //!    ```text
 //!    H∞ = [A 0; −C1ᵀC1 −Aᵀ] − [B; −C1ᵀD1•] R⁻¹ [D1•ᵀC1  Bᵀ]
@@ -27,9 +27,12 @@
 //!    Dk = D̂11,  Bk = Z (−L2 + (B2 + L12) D̂11),  Ck = F2 − D̂11 (C2 + F12),
 //!    Ak = A + B F − Bk (C2 + F12).
 //!    ```
-//! 4. γ-iteration: the D11 bound is infeasible by (2); an upper bound is found by doubling
-//!    (or a lower one by halving) from max(1, 2·bound), then bisection (geometric mean) until
-//!    (γ_hi − γ_lo) ≤ tol·γ_hi. γ_opt is the feasible end.
+//! 4. γ-iteration: the D11 bound is infeasible by (2). From γ0 = max(1, 2·bound) (capped
+//!    at `gamma_max`) the bracket is found by doubling while infeasible (up to `gamma_max`,
+//!    else a verdict naming the condition at the largest γ) or by halving while feasible
+//!    (down to the D11 bound); then bisection at the geometric mean until
+//!    (γ_hi − γ_lo) ≤ tol·γ_hi. γ_opt is the feasible end γ_hi, `gamma_lower` the
+//!    infeasible end (`None` when no infeasible γ exists above 2⁻⁶⁰ γ0).
 //! 5. Discrete plants are mapped to continuous time by the inverse Tustin map (‖·‖∞ is
 //!    invariant under it), designed for, and the controller is mapped back.
 //! 6. Verification, independent of the Riccati algebra: Fl(P, K) of the original plant is
@@ -38,7 +41,8 @@
 //! # References
 //! - K. Glover, J. C. Doyle, Systems & Control Letters 11, 1988, pp. 167–172.
 //! - K. Zhou, J. C. Doyle, K. Glover, *Robust and Optimal Control*, Prentice Hall, 1996,
-//!   chapter 16 (Theorem 16.4) and chapter 17 (Theorem 17.13, general case).
+//!   chapter 16 (the simplified problem) and §17.1 (general H∞ solutions: the γ
+//!   conditions with D11 and the central controller used here), §17.2 (loop shifting).
 //! - M. G. Safonov, D. J. N. Limebeer, R. Y. Chiang, Int. J. Control 50(6), 1989 (loop
 //!   shifting).
 //! - P. Gahinet, A. J. Laub, "Numerically reliable computation of optimal performance in
@@ -46,8 +50,11 @@
 //!   nearly singular; the margin).
 //!
 //! # Numerical aspects
-//! Each γ costs two 2n × 2n Hamiltonian solves, O(n³); the iteration needs about
-//! log2(1/tol) + a few steps. The log records ρ(X∞Y∞)/γ² (how close to the coupling
+//! Each γ costs two 2n × 2n Hamiltonian solves (ordered real Schur, ~25 (2n)³ flops each);
+//! the iteration needs about log2(1/tol) + a few steps (16 on `b_2dof_wuconst`, n = 8,
+//! ≈ 2 ms). Semidefiniteness is tested with the relative tolerance 1e-8 plus the
+//! invariant-subspace error ε‖H‖/min|Re λ| (see `riccati_solution`); the checks after
+//! normalisation use the scaled data, whose size grows as 1/σmin(D12), 1/σmin(D21). The log records ρ(X∞Y∞)/γ² (how close to the coupling
 //! limit), and the design records the reciprocal conditions of D12 and D21.
 //!
 //! # Errors
@@ -57,16 +64,15 @@
 
 use crate::error::{Error, InputError};
 use crate::io::statespace::GeneralizedPlant;
+use crate::linalg::riccati::{hamiltonian_stabilizing_solution, RiccatiError};
 use crate::linalg::{Mat, EPS};
+use crate::lti::discretize::{c2d_tustin, d2c_tustin};
 use crate::lti::{StateSpace, TimeBase};
 use crate::synth::hinf_assumptions::{
     detectable, p12_no_zeros_on_axis, p21_no_zeros_on_axis, stabilizable,
 };
 use crate::synth::hinf_scaling::{loop_shift_controller, normalise, NormalisedPlant};
 use crate::synth::hinf_verify::{verify_closed_loop, ClosedLoopCheck};
-use crate::synth::interim::{
-    c2d_tustin, d2c_tustin, hamiltonian_stabilizing_solution, RiccatiError,
-};
 use std::fmt;
 
 /// Options of [`hinfsyn`].
@@ -136,14 +142,15 @@ pub enum GammaFailure {
         distance: f64,
     },
     /// The stable invariant subspace is not a graph: no stabilizing solution.
-    #[error("γ = {gamma:.6}: {which} is not stabilizing: the stable invariant subspace has a singular upper block U1 (rcond {rcond:.3e})")]
+    #[error("γ = {gamma:.6}: {which} has no stabilizing solution ({reason})")]
     NotStabilizing {
         /// Which equation.
         which: Riccati,
         /// The γ tried.
         gamma: f64,
-        /// Reciprocal condition of U1.
-        rcond: f64,
+        /// What the Riccati solver found (U1 singular with its rcond, the stable subspace's
+        /// dimension, or a closed-loop pole).
+        reason: String,
     },
     /// The stabilizing solution is not positive semidefinite.
     #[error("γ = {gamma:.6}: {which} is not positive semidefinite (smallest eigenvalue {min_eig:.3e}, largest {max_eig:.3e})")]
@@ -397,7 +404,7 @@ fn sigma_max(m: &Mat) -> f64 {
     }
 }
 
-/// The lower bound on γ that D11 sets: max(σ̄[D1111 D1112], σ̄[D1111; D1121]) (ZDG 17.13).
+/// The lower bound on γ that D11 sets: max(σ̄[D1111 D1112], σ̄[D1111; D1121]) (ZDG §17.1).
 fn d11_bound(b: &D11Blocks) -> f64 {
     let top = {
         let mut m = Mat::zeros(b.d1111.nrows(), b.d1111.ncols() + b.d1112.ncols());
@@ -448,9 +455,11 @@ fn riccati_solution(
         Err(RiccatiError::EigenvaluesOnBoundary { distance, .. }) => {
             return Ok(Err(GammaFailure::HamiltonianOnAxis { which, gamma, distance }))
         }
-        Err(RiccatiError::SingularU1 { rcond, .. }) => {
-            return Ok(Err(GammaFailure::NotStabilizing { which, gamma, rcond }))
-        }
+        Err(
+            e @ (RiccatiError::SingularU1 { .. }
+            | RiccatiError::StableSubspaceDimension { .. }
+            | RiccatiError::NotStabilizing { .. }),
+        ) => return Ok(Err(GammaFailure::NotStabilizing { which, gamma, reason: e.to_string() })),
         Err(e) => return Err(breakdown(&format!("{which} at γ = {gamma:.6}"), e)),
     };
     let x = sol.x.clone();
@@ -713,11 +722,8 @@ fn prepare(plant: &GeneralizedPlant, opts: &HinfOptions) -> Result<Prepared, Syn
     let (cont, bilinear) = match sys.time {
         TimeBase::Continuous => (sys.clone(), false),
         TimeBase::Discrete { dt } => {
-            let c = d2c_tustin(sys).ok_or_else(|| {
-                breakdown(
-                    "inverse Tustin map of the plant",
-                    format!("A + I is singular: the plant has a pole at z = −1 (dt = {dt} s)"),
-                )
+            let c = d2c_tustin(sys, None).map_err(|e| {
+                breakdown(&format!("inverse Tustin map of the plant (dt = {dt} s)"), e)
             })?;
             (c, true)
         }
@@ -750,12 +756,8 @@ fn deliver(
     let k_cont = loop_shift_controller(&k0, &prep.d22)?;
     let controller = match plant.sys.time {
         TimeBase::Continuous => k_cont,
-        TimeBase::Discrete { dt } => c2d_tustin(&k_cont, dt).ok_or_else(|| {
-            breakdown(
-                "Tustin map of the controller",
-                format!("(2/dt)I − Ak is singular: a controller pole at s = 2/dt = {}", 2.0 / dt),
-            )
-        })?,
+        TimeBase::Discrete { dt } => c2d_tustin(&k_cont, dt, None)
+            .map_err(|e| breakdown(&format!("Tustin map of the controller (dt = {dt} s)"), e))?,
     };
     let check = verify_closed_loop(plant, &controller, gamma, opts.verify_tol_rel)?;
     Ok((controller, sol.rho / (gamma * gamma), check))
@@ -911,6 +913,106 @@ mod tests {
         }
     }
 
+    /// The failure that `hinf_controller_at` reports for `gamma`.
+    fn failure_at(p: &GeneralizedPlant, gamma: f64) -> GammaFailure {
+        match hinf_controller_at(p, gamma, &HinfOptions::default()) {
+            Err(SynthError::Infeasible { failure, .. }) => failure,
+            other => panic!("expected an infeasible γ = {gamma}, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn gamma_below_the_d11_bound_is_named() {
+        // a_mixsens: D11 = [W1(∞); 0] = [2/3; 0] (W1 = (s/1.5 + 10)/(s + 1e-3)), so no γ ≤ 2/3.
+        let p = reference_plant("a_mixsens");
+        let f = failure_at(&p, 0.5);
+        match &f {
+            GammaFailure::BelowD11Bound { bound, .. } => assert!((bound - 2.0 / 3.0).abs() < 1e-12),
+            other => panic!("{other}"),
+        }
+        assert!(f.to_string().contains("feed-through from disturbances to errors"), "{f}");
+    }
+
+    #[test]
+    fn hamiltonian_eigenvalues_on_the_axis_are_named() {
+        // b_2dof_wuconst at γ = 0.3 (γ_opt = 0.892): H∞ has imaginary eigenvalues.
+        let f = failure_at(&reference_plant("b_2dof_wuconst"), 0.3);
+        assert!(matches!(f, GammaFailure::HamiltonianOnAxis { which: Riccati::X, .. }), "{f}");
+        assert!(f.to_string().contains("eigenvalues on the imaginary axis"), "{f}");
+    }
+
+    #[test]
+    fn indefinite_riccati_solution_is_named() {
+        // b_2dof_wuconst at γ = 0.5: H∞ has a stabilizing solution, but it is indefinite.
+        let f = failure_at(&reference_plant("b_2dof_wuconst"), 0.5);
+        assert!(
+            matches!(f, GammaFailure::NotPositiveSemidefinite { which: Riccati::X, min_eig, .. } if min_eig < 0.0),
+            "{f}"
+        );
+        assert!(f.to_string().contains("not positive semidefinite"), "{f}");
+    }
+
+    #[test]
+    fn coupling_condition_is_named() {
+        // ẋ = x + w1 + u, z = [x; u], y = x + w2: X∞ = Y∞ = (1 + √(2 − γ⁻²))/(1 − γ⁻²) (the
+        // scalar Riccati equation 2X − (1 − γ⁻²)X² + 1 = 0), both ≥ 0, but at γ = 1.5
+        // ρ(X∞Y∞) = X∞² ≈ 16.3 ≥ γ² = 2.25.
+        let sys = StateSpace::new(
+            Mat::from_row_slice(1, 1, &[1.0]),
+            Mat::from_row_slice(1, 3, &[1.0, 0.0, 1.0]),
+            Mat::from_row_slice(3, 1, &[1.0, 0.0, 1.0]),
+            Mat::from_row_slice(3, 3, &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0]),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        let p = GeneralizedPlant { sys, nmeas: 1, ncon: 1 };
+        let f = failure_at(&p, 1.5);
+        let g2inv: f64 = 1.0 / 2.25;
+        let x = (1.0 + (2.0 - g2inv).sqrt()) / (1.0 - g2inv);
+        match &f {
+            GammaFailure::SpectralRadius { rho, .. } => {
+                assert!((rho - x * x).abs() < 1e-10 * x * x, "ρ = {rho}, expected {}", x * x)
+            }
+            other => panic!("{other}"),
+        }
+        assert!(
+            f.to_string().contains("coupling condition") && f.to_string().contains("ρ(X∞Y∞)"),
+            "{f}"
+        );
+        // And the γ-iteration still finds the optimum of this plant: with X∞ = Y∞ = X(γ),
+        // γ_opt solves X(γ) = γ.
+        let d = hinfsyn(&p, &HinfOptions::default()).unwrap();
+        let xg = |g: f64| {
+            let t = 1.0 - 1.0 / (g * g);
+            (1.0 + (1.0 + t).sqrt()) / t
+        };
+        assert!(xg(d.gamma) < d.gamma * (1.0 + 1e-12), "X(γ_opt) ≤ γ_opt");
+        let lo = d.gamma_lower.unwrap();
+        assert!(xg(lo) >= lo * (1.0 - 1e-12), "X(γ_lower) ≥ γ_lower");
+    }
+
+    #[test]
+    fn infeasible_up_to_gamma_max_is_a_verdict_with_the_condition() {
+        let p = reference_plant("a_mixsens");
+        let o = HinfOptions { gamma_max: Some(0.8), ..HinfOptions::default() };
+        let e = hinfsyn(&p, &o).unwrap_err();
+        assert!(matches!(e, SynthError::Infeasible { gamma_max, .. } if gamma_max == 0.8), "{e}");
+        assert!(matches!(Error::from(e.clone()), Error::Verdict(_)));
+        assert!(e.to_string().contains("no H∞ controller with γ ≤ 0.8"), "{e}");
+    }
+
+    #[test]
+    fn d22_is_removed_by_loop_shifting_and_restored_in_the_controller() {
+        // a_mixsens with D22 = 0.5: Fl(P, K) must still be stable with the same γ_opt, since
+        // K = K0 (I + D22 K0)⁻¹ gives the same closed loop as K0 with D22 = 0.
+        let mut p = reference_plant("a_mixsens");
+        p.sys.d[(2, 1)] = 0.5;
+        let d = hinfsyn(&p, &HinfOptions::default()).unwrap();
+        let want = reference_number("a_mixsens", "out_hinf_tight.json", "/gamma_opt");
+        assert!((d.gamma - want).abs() <= 2e-4 * want, "{}", d.gamma);
+        assert!(d.closed_loop_norm <= d.gamma_delivered * (1.0 + 1e-3));
+    }
+
     #[test]
     fn a_mixsens_gamma_opt_matches_sb10ad() {
         check_reference("a_mixsens");
@@ -924,5 +1026,38 @@ mod tests {
     #[test]
     fn b_2dof_wuconst_gamma_opt_matches_sb10ad() {
         check_reference("b_2dof_wuconst");
+    }
+}
+#[cfg(test)]
+mod timing {
+    use super::*;
+
+    /// Median wall time of the γ-iteration to 1e-4 (and of the whole `hinfsyn`) on
+    /// `b_2dof_wuconst` (the acceptance's speed figure, ≤ 10 ms). Run on demand:
+    /// `cargo test --release --lib synth::hinf::timing -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn b_2dof_wuconst_gamma_iteration_median() {
+        let p = tests::reference_plant("b_2dof_wuconst");
+        let o = HinfOptions::default();
+        let median = |f: &dyn Fn()| {
+            let mut t: Vec<f64> = (0..51)
+                .map(|_| {
+                    let s = std::time::Instant::now();
+                    f();
+                    s.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            t.sort_by(f64::total_cmp);
+            t[t.len() / 2]
+        };
+        let iter_ms = median(&|| {
+            let prep = prepare(&p, &o).unwrap();
+            gamma_iteration(&prep.np, &prep.blocks, prep.bound, &o).unwrap();
+        });
+        let full_ms = median(&|| {
+            hinfsyn(&p, &o).unwrap();
+        });
+        eprintln!("b_2dof_wuconst: γ-iteration median {iter_ms:.3} ms, hinfsyn (with delivery and verification) {full_ms:.3} ms");
     }
 }

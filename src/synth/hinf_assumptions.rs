@@ -26,17 +26,22 @@
 //!   satisfy an H∞-norm bound and relations to risk sensitivity", Systems & Control Letters
 //!   11, 1988.
 //! - K. Zhou, J. C. Doyle, K. Glover, *Robust and Optimal Control*, 1996, sections 14.1,
-//!   16.1, 17.1 (assumptions A1–A4).
+//!   chapter 16 and §17.1 (assumptions A1–A4).
 //!
 //! # Numerical aspects
 //! O(n³) per test (one real Schur form, one complex SVD per unstable eigenvalue). A double
 //! eigenvalue of a Hamiltonian on the axis is found only to √ε, so the axis test accepts
 //! |Re λ| ≤ 1e-6 (1 + |λ|).
+//!
+//! # Errors
+//! One `SynthError` variant per assumption, carrying the numbers (ranks and singular
+//! values, the mode λ and its PBH figure, the zero's frequency); `Breakdown` if an
+//! eigenvalue computation fails or the data overflows.
 
+use crate::linalg::schur::eigenvalues;
 use crate::linalg::{Mat, EPS};
 use crate::synth::hinf::SynthError;
 use crate::synth::hinf_scaling::NormalisedPlant;
-use crate::synth::interim::eigenvalues;
 use nalgebra::{Complex, DMatrix, SVD};
 
 /// Relative tolerance of the imaginary-axis test on Hamiltonian eigenvalues (module docs).
@@ -96,11 +101,17 @@ pub fn d21_full_row_rank(
 /// ‖[A B]‖, with that λ; None when A has no such eigenvalue.
 fn worst_pbh(a: &Mat, b: &Mat) -> Result<Option<(Complex<f64>, f64)>, SynthError> {
     let n = a.nrows();
-    let ev = eigenvalues(a).ok_or_else(|| SynthError::Breakdown {
+    let ev = eigenvalues(a).map_err(|e| SynthError::Breakdown {
         step: "eigenvalues of A".into(),
-        reason: "the Schur iteration did not converge".into(),
+        reason: e.to_string(),
     })?;
     let scale = (a.norm_squared() + b.norm_squared()).sqrt().max(f64::MIN_POSITIVE);
+    if !scale.is_finite() {
+        return Err(SynthError::Breakdown {
+            step: "PBH test".into(),
+            reason: "‖[A B]‖ overflows: the plant data is too badly scaled".into(),
+        });
+    }
     let mut worst: Option<(Complex<f64>, f64)> = None;
     for l in ev.iter().filter(|l| l.re >= -1e2 * EPS * scale && l.im >= 0.0) {
         let mut m: DMatrix<Complex<f64>> = DMatrix::zeros(n, n + b.ncols());
@@ -155,9 +166,9 @@ fn axis_frequencies(a: &Mat, g: &Mat, q: &Mat) -> Result<Vec<f64>, SynthError> {
     h.view_mut((0, n), (n, n)).copy_from(&(-g));
     h.view_mut((n, 0), (n, n)).copy_from(&(-q));
     h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    let ev = eigenvalues(&h).ok_or_else(|| SynthError::Breakdown {
+    let ev = eigenvalues(&h).map_err(|e| SynthError::Breakdown {
         step: "H2 Hamiltonian eigenvalues".into(),
-        reason: "the Schur iteration did not converge".into(),
+        reason: e.to_string(),
     })?;
     let mut w: Vec<f64> = ev
         .iter()
@@ -194,5 +205,151 @@ pub fn p21_no_zeros_on_axis(np: &NormalisedPlant) -> Result<(), SynthError> {
     match w.first() {
         Some(&omega) => Err(SynthError::P21ZeroOnAxis { omega_rad_s: omega }),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::io::statespace::GeneralizedPlant;
+    use crate::linalg::Mat;
+    use crate::lti::{StateSpace, TimeBase};
+    use crate::synth::hinf::{hinfsyn, HinfOptions, SynthError};
+
+    /// A generalized plant from row-major blocks: n states, m inputs, p outputs.
+    fn plant(
+        n: usize,
+        m: usize,
+        p: usize,
+        a: &[f64],
+        b: &[f64],
+        c: &[f64],
+        d: &[f64],
+    ) -> GeneralizedPlant {
+        let sys = StateSpace::new(
+            Mat::from_row_slice(n, n, a),
+            Mat::from_row_slice(n, m, b),
+            Mat::from_row_slice(p, n, c),
+            Mat::from_row_slice(p, m, d),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        GeneralizedPlant { sys, nmeas: 1, ncon: 1 }
+    }
+
+    fn fails(p: &GeneralizedPlant) -> SynthError {
+        hinfsyn(p, &HinfOptions::default()).expect_err("an assumption is violated")
+    }
+
+    #[test]
+    fn d12_rank_loss_is_named() {
+        // z = [x; 0·u]: the control is not penalised.
+        let p =
+            plant(1, 2, 3, &[-1.0], &[1.0, 1.0], &[1.0, 0.0, 1.0], &[0.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+        let e = fails(&p);
+        assert!(matches!(e, SynthError::D12NotFullColumnRank { rank: 0, ncon: 1, .. }), "{e}");
+        assert!(e.to_string().contains("D12") && e.to_string().contains("full column rank"), "{e}");
+    }
+
+    #[test]
+    fn d21_rank_loss_is_named() {
+        // y = x exactly: no measurement noise.
+        let p =
+            plant(1, 2, 3, &[-1.0], &[1.0, 1.0], &[1.0, 0.0, 1.0], &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+        let e = fails(&p);
+        assert!(matches!(e, SynthError::D21NotFullRowRank { rank: 0, nmeas: 1, .. }), "{e}");
+        assert!(e.to_string().contains("D21") && e.to_string().contains("full row rank"), "{e}");
+    }
+
+    #[test]
+    fn unstabilizable_mode_is_named() {
+        // A = diag(1, −1), B2 = [0; 1]: the unstable mode at 1 is not reachable from u.
+        let p = plant(
+            2,
+            2,
+            3,
+            &[1.0, 0.0, 0.0, -1.0],
+            &[1.0, 0.0, 1.0, 1.0],
+            &[1.0, 1.0, 0.0, 0.0, 1.0, 1.0],
+            &[0.0, 0.0, 0.0, 1.0, 1.0, 0.0],
+        );
+        let e = fails(&p);
+        match &e {
+            SynthError::NotStabilizable { re, im, .. } => {
+                assert!((re - 1.0).abs() < 1e-12 && im.abs() < 1e-12, "{e}")
+            }
+            other => panic!("expected NotStabilizable, got {other}"),
+        }
+        assert!(e.to_string().contains("not stabilizable"), "{e}");
+    }
+
+    #[test]
+    fn undetectable_mode_is_named() {
+        // A = diag(1, −1), C2 = [0 1]: the unstable mode at 1 is not seen by y.
+        let p = plant(
+            2,
+            2,
+            3,
+            &[1.0, 0.0, 0.0, -1.0],
+            &[1.0, 1.0, 1.0, 1.0],
+            &[1.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            &[0.0, 0.0, 0.0, 1.0, 1.0, 0.0],
+        );
+        let e = fails(&p);
+        assert!(matches!(e, SynthError::NotDetectable { .. }), "{e}");
+        assert!(e.to_string().contains("not detectable"), "{e}");
+    }
+
+    #[test]
+    fn p12_zero_on_the_axis_is_named() {
+        // P12 = [0; 1 − 1/(s + 1)] = [0; s/(s + 1)]: a zero at s = 0.
+        let p = plant(
+            1,
+            2,
+            3,
+            &[-1.0],
+            &[1.0, 1.0],
+            &[0.0, -1.0, 1.0],
+            &[0.0, 0.0, 0.0, 1.0, 1.0, 0.0],
+        );
+        let e = fails(&p);
+        match &e {
+            SynthError::P12ZeroOnAxis { omega_rad_s } => assert!(omega_rad_s.abs() < 1e-6, "{e}"),
+            other => panic!("expected P12ZeroOnAxis, got {other}"),
+        }
+        assert!(e.to_string().contains("P12") && e.to_string().contains("imaginary axis"), "{e}");
+    }
+
+    #[test]
+    fn p21_zero_on_the_axis_is_named() {
+        // P21 = [0, 1 − 1/(s + 1)]: a zero at s = 0 (the dual of the P12 case).
+        let p = plant(
+            1,
+            3,
+            3,
+            &[-1.0],
+            &[0.0, -1.0, 1.0],
+            &[1.0, 0.0, 1.0],
+            &[
+                0.0, 0.0, 0.0, //
+                0.0, 0.0, 1.0, //
+                0.0, 1.0, 0.0,
+            ],
+        );
+        let e = fails(&p);
+        match &e {
+            SynthError::P21ZeroOnAxis { omega_rad_s } => assert!(omega_rad_s.abs() < 1e-6, "{e}"),
+            other => panic!("expected P21ZeroOnAxis, got {other}"),
+        }
+        assert!(e.to_string().contains("P21") && e.to_string().contains("imaginary axis"), "{e}");
+    }
+
+    #[test]
+    fn partition_that_does_not_fit_is_named() {
+        let mut p =
+            plant(1, 2, 3, &[-1.0], &[1.0, 1.0], &[1.0, 0.0, 1.0], &[0.0, 0.0, 0.0, 1.0, 1.0, 0.0]);
+        p.nmeas = 3;
+        let e = fails(&p);
+        assert!(matches!(e, SynthError::PartitionDoesNotFit { nmeas: 3, .. }), "{e}");
+        assert!(e.to_string().contains("partition does not fit"), "{e}");
     }
 }

@@ -15,11 +15,17 @@
 //! # Numerical aspects
 //! One (n + nk)-state real Schur form for the poles plus the norm computation, O((n + nk)³)
 //! per level-set step.
+//!
+//! # Errors
+//! `SynthError::VerificationFailed` (unstable loop, norm above the bound, or no norm),
+//! `SynthError::Breakdown` (ill-posed loop, Schur failure).
 
 use crate::io::statespace::GeneralizedPlant;
+use crate::linalg::schur::eigenvalues;
+use crate::lti::connect::lft_lower;
+use crate::lti::norms::hinf_norm;
 use crate::lti::{StateSpace, TimeBase};
 use crate::synth::hinf::SynthError;
-use crate::synth::interim::{eigenvalues, hinf_norm, lft_lower};
 
 /// The figures of the closed-loop check.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,9 +40,9 @@ pub struct ClosedLoopCheck {
 
 /// The closed loop Fl(P, K) with u = K y.
 pub fn closed_loop(plant: &GeneralizedPlant, k: &StateSpace) -> Result<StateSpace, SynthError> {
-    lft_lower(&plant.sys, k, plant.nmeas, plant.ncon).ok_or_else(|| SynthError::Breakdown {
+    lft_lower(&plant.sys, k, plant.nmeas, plant.ncon).map_err(|e| SynthError::Breakdown {
         step: "closed loop Fl(P, K)".into(),
-        reason: "I − Dk·D22 is singular: the loop is ill-posed".into(),
+        reason: e.to_string(),
     })
 }
 
@@ -48,9 +54,9 @@ pub fn verify_closed_loop(
     tol: f64,
 ) -> Result<ClosedLoopCheck, SynthError> {
     let cl = closed_loop(plant, k)?;
-    let poles = eigenvalues(&cl.a).ok_or_else(|| SynthError::Breakdown {
+    let poles = eigenvalues(&cl.a).map_err(|e| SynthError::Breakdown {
         step: "closed-loop poles".into(),
-        reason: "the Schur iteration did not converge".into(),
+        reason: e.to_string(),
     })?;
     let (max_pole, stable) = match cl.time {
         TimeBase::Continuous => {

@@ -9,3 +9,6 @@ mod schemas;
 mod simulate;
 mod support;
 mod weights;
+mod schemas;
+mod support;
+mod synthesize;
