@@ -426,11 +426,14 @@ pub struct RunResult {
 pub struct SimOptions {
     /// Multiplies the number of sub-steps (2 halves the step; for convergence checks).
     pub substep_factor: usize,
+    /// Hanus conditioning of the second loop when the first loop clips (default on; off
+    /// shows the windup it prevents).
+    pub anti_windup: bool,
 }
 
 impl Default for SimOptions {
     fn default() -> Self {
-        SimOptions { substep_factor: 1 }
+        SimOptions { substep_factor: 1, anti_windup: true }
     }
 }
 
@@ -660,7 +663,7 @@ pub fn simulate(
             }
             if let Some(c) = outer[i].as_mut() {
                 if controller_sample {
-                    let realised = if out.clipped && c.is_conditioned() {
+                    let realised = if out.clipped && c.is_conditioned() && options.anti_windup {
                         Some(loops[i].realisable_reference(&out))
                     } else {
                         None
@@ -710,7 +713,8 @@ mod tests {
 
     fn run(plant: &Plant, spring: usize, y: YSetting, signal: Signal, factor: usize) -> RunResult {
         let e = Experiment::with_spring(plant, spring, Axis::X, y, signal, 1).unwrap();
-        simulate(plant, &e, &[], &SimOptions { substep_factor: factor }).unwrap()
+        simulate(plant, &e, &[], &SimOptions { substep_factor: factor, ..SimOptions::default() })
+            .unwrap()
     }
 
     #[test]

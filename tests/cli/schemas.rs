@@ -52,7 +52,9 @@ fn every_schema_file_is_a_draft_2020_12_schema_for_its_kind() {
         kinds.push(kind.to_string());
     }
     kinds.sort();
-    for k in ["analysis", "generalized_plant", "statespace"] {
+    for k in
+        ["analysis", "campaign", "controller", "generalized_plant", "plant", "run", "statespace"]
+    {
         assert!(kinds.iter().any(|x| x == k), "schemas/{k}.schema.json is missing");
     }
 }

@@ -249,3 +249,47 @@ fn bad_input_is_refused_with_exit_2_naming_file_and_field() {
         assert_fails(&o, 2, needles, &out_dir);
     }
 }
+
+/// Validates `instance` against `schemas/<kind>.schema.json`, listing every violation.
+fn assert_schema_valid(kind: &str, instance: &serde_json::Value) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("schemas/{kind}.schema.json"));
+    let schema = read_json(&path);
+    let v = jsonschema::draft202012::new(&schema).unwrap_or_else(|e| panic!("{kind}: {e}"));
+    let errors: Vec<String> =
+        v.iter_errors(instance).map(|e| format!("{}: {e}", e.instance_path)).collect();
+    assert!(errors.is_empty(), "{kind}: {errors:#?}");
+}
+
+#[test]
+fn examples_and_sidecars_validate_against_their_schemas() {
+    assert_schema_valid("plant", &read_json(&examples("xytable.json")));
+    for c in ["ident-x.json", "ident-y.json", "test-grid.json"] {
+        assert_schema_valid("campaign", &read_json(&examples(&format!("campaigns/{c}"))));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let k = write(
+        dir.path(),
+        "k.json",
+        r#"{"kind":"controller","schema_version":1,"dt":0.01,"A":[[0.5]],"B":[[1,-1]],"C":[[1]],"D":[[1,-0.5]],"axis":"x","gamma":1.05,"iteration":1}"#,
+    );
+    assert_schema_valid("controller", &read_json(Path::new(&k)));
+    let p = plant();
+    let out = run_in(
+        dir.path(),
+        &[
+            "simulate",
+            "--plant",
+            &p,
+            "--signal",
+            "ident",
+            "--duration",
+            "1",
+            "--controller",
+            &k,
+            "-o",
+            "r.csv",
+        ],
+    );
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert_schema_valid("run", &read_json(&dir.path().join("r.csv.json")));
+}
