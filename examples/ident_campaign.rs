@@ -1,0 +1,180 @@
+//! The x identification campaign of Table 5.1 (22 experiments) on the simulator, identified
+//! and bounded in process, with the acceptance figures of issue 4:
+//!
+//! - honesty: for each fixed-y experiment, the fraction of grid points below 60 rad/s where
+//!   `|Ĝl − G_true| ≤ Δn + bias`, G_true the friction-free linearised first loop
+//!   (`sim::linearize::first_loop_x`), with friction off and on in the plant;
+//! - the fraction of grid points up to 20 rad/s where the low-order model is within Δn of the
+//!   high-order one (`|Ĝn − Ĝl| ≤ Δn`);
+//! - the validation-run (time- and sign-reversed signal) RMS simulation error over the
+//!   estimation-run one;
+//! - that the nominal cover contains every model plus its Δ at every grid point;
+//! - wall time of identify (in process, without file reading) and of the bound.
+//!
+//! Usage: `cargo run --release --example ident_campaign [PLANT_JSON] [--friction off|on|both]`
+//! (default: examples/xytable.json, both). Slow (44 simulations per friction setting).
+
+use nalgebra::{Complex, DMatrix};
+use std::time::Instant;
+use xytable::ident::bound::{compute_bound, BoundModel, NominalChoice};
+use xytable::ident::{identify, IdentOptions, IoData};
+use xytable::lti::StateSpace;
+use xytable::sim::experiment::{simulate, Experiment, SimOptions, Signal, YSetting};
+use xytable::sim::Axis;
+
+fn freqresp(sys: &StateSpace, omega: &[f64]) -> Vec<Complex<f64>> {
+    let dt = sys.time.dt().expect("discrete");
+    let n = sys.nstates();
+    let a = sys.a.map(|v| Complex::new(v, 0.0));
+    let b = sys.b.map(|v| Complex::new(v, 0.0));
+    let c = sys.c.map(|v| Complex::new(v, 0.0));
+    omega
+        .iter()
+        .map(|w| {
+            let z = Complex::from_polar(1.0, w * dt);
+            let m = DMatrix::<Complex<f64>>::identity(n, n) * z - &a;
+            let x = m.lu().solve(&b).expect("z not a pole");
+            (&c * x)[(0, 0)] + sys.d[(0, 0)]
+        })
+        .collect()
+}
+
+fn table51() -> Vec<(usize, YSetting)> {
+    let fixed = [-0.25, -0.125, 0.0, 0.125, 0.25];
+    let mut v = Vec::new();
+    for s in 1..=7 {
+        v.push((s, YSetting::Var));
+        if [1, 4, 7].contains(&s) {
+            v.extend(fixed.iter().map(|&y| (s, YSetting::Fixed(y))));
+        }
+    }
+    v
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let plant_path = args
+        .iter()
+        .find(|a| a.ends_with(".json"))
+        .cloned()
+        .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/examples/xytable.json").into());
+    let which = args
+        .iter()
+        .position(|a| a == "--friction")
+        .and_then(|i| args.get(i + 1))
+        .cloned()
+        .unwrap_or_else(|| "both".into());
+    let (plant0, _) = xytable::io::plant::read_plant(std::path::Path::new(&plant_path))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let settings: Vec<bool> = match which.as_str() {
+        "off" => vec![false],
+        "on" => vec![true],
+        _ => vec![false, true],
+    };
+    let opts = IdentOptions::default();
+    for friction in settings {
+        let mut plant = plant0.clone();
+        plant.friction = friction;
+        println!("\n== friction {}", if friction { "on" } else { "off" });
+        println!(
+            "{:<22} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>6} {:>6}",
+            "experiment", "honest<60", "low≤Δn<20", "rms_est", "rms_val", "val/est", "id_ms", "oe_it", "conv"
+        );
+        let mut models = Vec::new();
+        let mut id_ms = Vec::new();
+        for (i, (spring, y)) in table51().into_iter().enumerate() {
+            let seed = 1000 + i as u64;
+            let run = |signal: Signal| {
+                let e = Experiment::with_spring(&plant, spring, Axis::X, y.clone(), signal, seed)
+                    .expect("experiment");
+                let r = simulate(&plant, &e, &[], &SimOptions::default()).expect("simulate");
+                (e, r)
+            };
+            let (exp, est) = run(Signal::Ident);
+            let (_, val) = run(Signal::IdentReversed);
+            let data = |r: &xytable::sim::experiment::RunResult| IoData {
+                dt: plant.sample_time_s,
+                u: r.x.u.clone(),
+                y: r.x.m.clone(),
+                actuator: Some(r.x.f_pd.clone()),
+                input_name: "u_x".into(),
+                output_name: "x_m".into(),
+            };
+            let (de, dv) = (data(&est), data(&val));
+            let t0 = Instant::now();
+            let m = identify(&de, Some(&dv), &opts).expect("identify");
+            let ms = t0.elapsed().as_secs_f64() * 1e3;
+            id_ms.push(ms);
+            let f = &m.freq;
+            let honest = match y {
+                YSetting::Fixed(yv) => {
+                    let g0 = xytable::sim::linearize::first_loop_x(&plant, exp.k_n_per_m, yv)
+                        .expect("linearise");
+                    let gt = freqresp(&g0, &f.omega_rad_s);
+                    let idx: Vec<usize> =
+                        (0..f.omega_rad_s.len()).filter(|&k| f.omega_rad_s[k] < 60.0).collect();
+                    let ok = idx
+                        .iter()
+                        .filter(|&&k| (f.g_low[k] - gt[k]).norm() <= f.delta_n[k] + f.bias[k])
+                        .count();
+                    format!("{:.1}%", 100.0 * ok as f64 / idx.len() as f64)
+                }
+                _ => "-".into(),
+            };
+            let idx20: Vec<usize> =
+                (0..f.omega_rad_s.len()).filter(|&k| f.omega_rad_s[k] <= 20.0).collect();
+            let within = idx20.iter().filter(|&&k| f.bias[k] <= f.delta_n[k]).count();
+            let ve = m.validation.validation.expect("validation").rms;
+            let ee = m.validation.estimation.rms;
+            println!(
+                "{:<22} {:>8} {:>8.1}% {:>8.2}mm {:>8.2}mm {:>8.2} {:>7.1} {:>6} {:>6}",
+                exp.name(),
+                honest,
+                100.0 * within as f64 / idx20.len() as f64,
+                ee * 1e3,
+                ve * 1e3,
+                ve / ee,
+                ms,
+                m.low.report.iterations,
+                m.low.report.converged
+            );
+            models.push(BoundModel {
+                name: exp.name(),
+                axis: Some("x".into()),
+                dt: m.dt,
+                omega_rad_s: f.omega_rad_s.clone(),
+                g: f.g_low.clone(),
+                delta_n: f.delta_n.clone(),
+                bias: f.bias.clone(),
+                phi_v: f.phi_v.clone(),
+                actuator_gain: f.tf_u.as_ref().map(|t| t.iter().map(|c| c.norm()).collect()),
+                low_order: m.low_sys.clone(),
+            });
+        }
+        let t0 = Instant::now();
+        let b = compute_bound(&models, NominalChoice::Auto).expect("bound");
+        let bound_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let mut worst = f64::NEG_INFINITY;
+        for m in &models {
+            for k in 0..b.cover.len() {
+                let need = (m.g[k] - b.nominal_response[k]).norm() + m.delta_n[k] + m.bias[k];
+                worst = worst.max(need / b.cover[k]);
+            }
+        }
+        let at = |w: f64| {
+            let k = b.omega_rad_s.iter().position(|&x| x >= w).unwrap_or(b.omega_rad_s.len() - 1);
+            (b.omega_rad_s[k], b.cover[k], b.cover_variance_only[k], &b.models[b.cover_set_by[k]])
+        };
+        println!(
+            "nominal {} ; max over models and grid of (|Ĝi−Ĝnom|+Δi)/cover = {worst:.6} (≤ 1: contained)",
+            b.nominal_file
+        );
+        for w in [1.0, 3.0, 10.0, 25.0, 60.0] {
+            let (wk, c, cv, who) = at(w);
+            println!("  cover at {wk:.2} rad/s: {c:.4} (variance only {cv:.4}), set by {who}");
+        }
+        let mean = id_ms.iter().sum::<f64>() / id_ms.len() as f64;
+        let max = id_ms.iter().copied().fold(0.0, f64::max);
+        println!("identify in process: mean {mean:.1} ms, max {max:.1} ms; bound over {} models: {bound_ms:.2} ms", models.len());
+    }
+}
