@@ -31,6 +31,21 @@ pub struct Cli {
 /// The subcommands, one per stage of the loop plus utilities.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Reduce a system by Schur balanced truncation (unstable part kept exactly).
+    Reduce(reduce::ReduceArgs),
+    /// Poles, stability, H∞ norm and peak frequency, H2 norm and Hankel singular values of
+    /// a `statespace` artifact.
+    Analyze(analyze::AnalyzeArgs),
+    /// H∞ design by γ-iteration: `--generalized-plant P.json` (any generalized plant) → design.json.
+    Synthesize(synthesize::Args),
+    /// Weight filters Vr, Vd, Vn, We, Wu for one axis, Vd and Wu fitted to bound.json.
+    Weights(weights::WeightsArgs),
+    /// Discretise a continuous `statespace`: Tustin (optionally prewarped) or zero-order hold.
+    C2d(c2d::C2dArgs),
+    /// Map a discrete `statespace` to continuous time by the inverse Tustin transformation.
+    D2c(c2d::D2cArgs),
+    /// Simulate experiments on the nonlinear XY-table (one run or a campaign).
+    Simulate(simulate::Args),
     /// Identify one experiment: high-order ARX, low-order model, spectra, Zhu's error bound,
     /// actuator model, validation figures → model.json.
     Identify(identify::IdentifyArgs),
@@ -85,6 +100,13 @@ pub fn main() -> i32 {
 /// Dispatches to the subcommand.
 pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
     match command {
+        Command::Reduce(args) => reduce::run(&args, ctx),
+        Command::Analyze(args) => analyze::run(&args, ctx),
+        Command::Synthesize(args) => synthesize::run(args, ctx),
+        Command::Weights(args) => weights::run(args, ctx),
+        Command::C2d(args) => c2d::run(args, ctx),
+        Command::D2c(args) => c2d::run_d2c(args, ctx),
+        Command::Simulate(args) => simulate::run(args, ctx),
         Command::Identify(args) => identify::run(args, ctx),
         Command::Bound(args) => bound::run(args, ctx),
     }
