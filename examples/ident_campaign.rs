@@ -11,15 +11,17 @@
 //! - that the nominal cover contains every model plus its Δ at every grid point;
 //! - wall time of identify (in process, without file reading) and of the bound.
 //!
-//! Usage: `cargo run --release --example ident_campaign [PLANT_JSON] [--friction off|on|both]`
-//! (default: examples/xytable.json, both). Slow (44 simulations per friction setting).
+//! Usage: `cargo run --release --example ident_campaign [PLANT_JSON] [--friction off|on|both]
+//! [--out-dir DIR]` (default: examples/xytable.json, both). With `--out-dir`, the model
+//! artifacts (`DIR/<friction>/<experiment>.json`) and the estimation CSVs are written too, for
+//! timing `xytable identify` and `xytable bound` on real files.
 
 use nalgebra::{Complex, DMatrix};
 use std::time::Instant;
 use xytable::ident::bound::{compute_bound, BoundModel, NominalChoice};
 use xytable::ident::{identify, IdentOptions, IoData};
 use xytable::lti::StateSpace;
-use xytable::sim::experiment::{simulate, Experiment, SimOptions, Signal, YSetting};
+use xytable::sim::experiment::{simulate, Experiment, Signal, SimOptions, YSetting};
 use xytable::sim::Axis;
 
 fn freqresp(sys: &StateSpace, omega: &[f64]) -> Vec<Complex<f64>> {
@@ -53,11 +55,10 @@ fn table51() -> Vec<(usize, YSetting)> {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let plant_path = args
-        .iter()
-        .find(|a| a.ends_with(".json"))
-        .cloned()
-        .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/examples/xytable.json").into());
+    let plant_path =
+        args.iter().find(|a| a.ends_with(".json")).cloned().unwrap_or_else(|| {
+            concat!(env!("CARGO_MANIFEST_DIR"), "/examples/xytable.json").into()
+        });
     let which = args
         .iter()
         .position(|a| a == "--friction")
@@ -71,6 +72,11 @@ fn main() {
         "on" => vec![true],
         _ => vec![false, true],
     };
+    let out_dir = args
+        .iter()
+        .position(|a| a == "--out-dir")
+        .and_then(|i| args.get(i + 1))
+        .map(std::path::PathBuf::from);
     let opts = IdentOptions::default();
     for friction in settings {
         let mut plant = plant0.clone();
@@ -78,7 +84,15 @@ fn main() {
         println!("\n== friction {}", if friction { "on" } else { "off" });
         println!(
             "{:<22} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>6} {:>6}",
-            "experiment", "honest<60", "low≤Δn<20", "rms_est", "rms_val", "val/est", "id_ms", "oe_it", "conv"
+            "experiment",
+            "honest<60",
+            "low≤Δn<20",
+            "rms_est",
+            "rms_val",
+            "val/est",
+            "id_ms",
+            "oe_it",
+            "conv"
         );
         let mut models = Vec::new();
         let mut id_ms = Vec::new();
@@ -101,10 +115,40 @@ fn main() {
                 output_name: "x_m".into(),
             };
             let (de, dv) = (data(&est), data(&val));
+            let dir = out_dir.as_ref().map(|d| d.join(if friction { "on" } else { "off" }));
+            if let Some(dir) = &dir {
+                std::fs::create_dir_all(dir).expect("out dir");
+                let mut ts = xytable::io::timeseries::TimeSeries::with_names(
+                    ["t", "u_x", "x_m", "F_pd_x"].iter().map(|s| s.to_string()).collect(),
+                );
+                for k in 0..est.t.len() {
+                    ts.push_row(&[est.t[k], est.x.u[k], est.x.m[k], est.x.f_pd[k]]);
+                }
+                ts.write(&dir.join(format!("{}.csv", exp.name()))).expect("csv");
+            }
             let t0 = Instant::now();
             let m = identify(&de, Some(&dv), &opts).expect("identify");
             let ms = t0.elapsed().as_secs_f64() * 1e3;
             id_ms.push(ms);
+            if let Some(dir) = &dir {
+                let meta = xytable::io::model::ModelMeta {
+                    axis: Some("x".into()),
+                    input: "u_x".into(),
+                    output: "x_m".into(),
+                    actuator_output: Some("F_pd_x".into()),
+                    dt_data: plant.sample_time_s,
+                    validation_file: None,
+                };
+                let w = xytable::io::model::ModelWire::from_identified(
+                    &m,
+                    &opts,
+                    &meta,
+                    None,
+                    m.warnings.clone(),
+                );
+                xytable::io::write_json_atomic(&dir.join(format!("{}.json", exp.name())), &w)
+                    .expect("model");
+            }
             let f = &m.freq;
             let honest = match y {
                 YSetting::Fixed(yv) => {

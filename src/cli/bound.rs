@@ -20,6 +20,9 @@ pub struct BoundArgs {
     /// log grid) or one of the model files.
     #[arg(long, default_value = "auto", value_name = "auto|FILE")]
     pub nominal: String,
+    /// Also write the thesis' Fig. 5.5c (nominal model and cover) as SVG.
+    #[arg(long, value_name = "SVG")]
+    pub svg: Option<PathBuf>,
     /// The bound artifact to write.
     #[arg(short = 'o', long = "out", value_name = "JSON")]
     pub out: PathBuf,
@@ -65,5 +68,9 @@ pub fn run(args: BoundArgs, ctx: &Context) -> Result<()> {
     }
     let wire =
         BoundWire::from_bound(&b, choice == NominalChoice::Auto, Some(prov), b.warnings.clone());
+    if let Some(svg) = &args.svg {
+        let text = crate::io::bound::bound_figure(&wire, "bound: nominal model and cover")?;
+        crate::io::write_text_atomic(svg, &text)?;
+    }
     write_json_atomic(&args.out, &wire)
 }

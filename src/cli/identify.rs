@@ -72,6 +72,9 @@ pub struct IdentifyArgs {
     /// Grid points per decade.
     #[arg(long, default_value_t = 50)]
     pub points_per_decade: usize,
+    /// Also write the thesis' Fig. 5.3b (|Ĝn|, |Ĝl|, Δn, Δn + bias) as SVG.
+    #[arg(long, value_name = "SVG")]
+    pub svg: Option<PathBuf>,
     /// The model artifact to write.
     #[arg(short = 'o', long = "out", value_name = "JSON")]
     pub out: PathBuf,
@@ -196,5 +199,10 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         validation_file: args.validate.as_ref().map(|p| p.display().to_string()),
     };
     let wire = ModelWire::from_identified(&r, &opts, &meta, Some(prov), warnings);
+    if let Some(svg) = &args.svg {
+        let title = format!("identify {}", args.run.display());
+        let text = crate::io::model::model_figure(&wire, &title).map_err(Error::from)?;
+        crate::io::write_text_atomic(svg, &text)?;
+    }
     write_json_atomic(&args.out, &wire)
 }

@@ -14,9 +14,12 @@
 //! low-order estimate (after eq. 3.27).
 //!
 //! # Method
-//! 1. Initial estimate by the Steiglitz–McBride iteration (at most 10 ARX fits of the
-//!    `1/F`-prefiltered data, F from the previous fit); unstable roots of F are reflected into
-//!    the unit disk (`z → 1/z̄`, radius capped at 0.999); the iterate of least OE loss is kept.
+//! 1. Initial estimates: the Steiglitz–McBride iteration (at most 10 ARX fits of the
+//!    `1/F`-prefiltered data, F from the previous fit; unstable roots of F are reflected into
+//!    the unit disk, `z → 1/z̄`, radius capped at 0.999; the iterate of least OE loss is kept),
+//!    and, for the reduction with nk = 1, the balanced truncation of the high-order model
+//!    (cf. AB09AD; [`crate::reduce::balred::balred_schur`]) when it succeeds.
+//!    Step 2 runs from each; the result of least loss is returned.
 //! 2. Levenberg–Marquardt on V: the Jacobian columns are `∂ŷ/∂b_k = q^{−(nk+k−1)}/F u_f` and
 //!    `∂ŷ/∂f_k = −q⁻ᵏ/F ŷ`; the step solves `(JᵀJ + μ diag JᵀJ) δ = Jᵀε` (Cholesky); a step is
 //!    taken only if it lowers V and keeps F stable (Schur–Cohn test), otherwise μ ← 10μ.
@@ -60,6 +63,8 @@ pub struct OeReport {
     pub stop_reason: String,
     /// True when the initial estimate had roots of F reflected into the unit disk.
     pub stabilized_initial: bool,
+    /// The initial estimate the returned model started from.
+    pub start: String,
 }
 
 /// An output-error model `B/F` with its fit report.
@@ -81,17 +86,57 @@ const SM_ITER: usize = 10;
 pub fn reduce_min_variance(arx: &ArxModel, u: &[f64], order: usize) -> Result<OeModel, IdentError> {
     let uf = filter_qinv(&arx.a, &[1.0], u);
     let yf = filter_qinv(&arx.b, &[1.0], u);
-    oe_fit(&uf, &yf, order, arx.orders.nk)
+    let mut starts = vec![steiglitz_mcbride(&uf, &yf, order, arx.orders.nk)?];
+    if arx.orders.nk == 1 {
+        if let Some(bt) = balanced_truncation_start(arx, order) {
+            starts.push(bt);
+        }
+    }
+    oe_from_starts(&uf, &yf, order, arx.orders.nk, starts)
+}
+
+/// `(B, F)` of the balanced truncation of the high-order model B̂n/Ân to `order` (strictly
+/// proper since B̂n has b₀ = 0 at nk = 1), or None when it fails or is unstable.
+fn balanced_truncation_start(arx: &ArxModel, order: usize) -> Option<Start> {
+    let high = qinv_tf_to_statespace(&arx.b, &arx.a, 1.0);
+    let red = crate::reduce::balred::balred_schur(&high, order).ok()?;
+    let tf = crate::lti::tf::tf_from_statespace(&red.sys, 0, 0).ok()?;
+    let lead = *tf.den.first()?;
+    let n = tf.den.len() - 1;
+    if n != order || lead == 0.0 || tf.num.len() > n {
+        return None;
+    }
+    let f: Vec<f64> = tf.den.iter().map(|v| v / lead).collect();
+    if !is_schur_stable(&f) {
+        return None;
+    }
+    // num has degree ≤ n − 1 in z: in q⁻¹ it starts at q^{−(n − deg)}.
+    let mut b = vec![0.0; n + 1 - tf.num.len()];
+    b.extend(tf.num.iter().map(|v| v / lead));
+    Some(Start { b, f, stabilized: false, source: "balanced truncation" })
+}
+
+/// An initial estimate for the Levenberg–Marquardt iteration.
+#[derive(Debug, Clone)]
+struct Start {
+    b: Vec<f64>,
+    f: Vec<f64>,
+    stabilized: bool,
+    source: &'static str,
 }
 
 /// Output-error fit of `y ≈ B/F u` with `n = order` poles and `order` B coefficients from
-/// delay `nk`, from zero initial conditions. See the module documentation.
+/// delay `nk`, from zero initial conditions, started from Steiglitz–McBride. See the module
+/// documentation.
 pub fn oe_fit(u: &[f64], y: &[f64], order: usize, nk: usize) -> Result<OeModel, IdentError> {
+    let start = steiglitz_mcbride(u, y, order, nk)?;
+    oe_from_starts(u, y, order, nk, vec![start])
+}
+
+fn check_sizes(n: usize, order: usize, nk: usize) -> Result<ArxOrders, IdentError> {
     if order == 0 {
         return Err(IdentError::BadOrder { what: "order", value: 0, expected: "≥ 1".into() });
     }
-    let n = u.len().min(y.len());
-    let (u, y) = (&u[..n], &y[..n]);
     let orders = ArxOrders { na: order, nb: order, nk };
     if n < orders.min_samples() {
         return Err(IdentError::TooFewSamples {
@@ -100,30 +145,64 @@ pub fn oe_fit(u: &[f64], y: &[f64], order: usize, nk: usize) -> Result<OeModel, 
             what: format!("an output-error model of order {order}"),
         });
     }
-    let ms_y = y.iter().map(|v| v * v).sum::<f64>() / n as f64;
-    // 1. Steiglitz–McBride.
+    Ok(orders)
+}
+
+fn steiglitz_mcbride(u: &[f64], y: &[f64], order: usize, nk: usize) -> Result<Start, IdentError> {
+    let n = u.len().min(y.len());
+    let orders = check_sizes(n, order, nk)?;
+    let (u, y) = (&u[..n], &y[..n]);
     let mut f = vec![1.0];
-    let mut best: Option<(Vec<f64>, Vec<f64>, f64, bool)> = None;
+    let mut best: Option<(Start, f64)> = None;
     for _ in 0..SM_ITER {
         let uk = filter_qinv(&[1.0], &f, u);
         let yk = filter_qinv(&[1.0], &f, y);
         let m = arx_fit(&uk, &yk, orders)?;
         let (f_new, reflected) = stabilize(&m.a);
-        let b_new = m.b.clone();
-        let v = oe_loss(&b_new, &f_new, u, y);
-        let better = best.as_ref().map_or(true, |(_, _, vb, _)| v < *vb);
+        let v = oe_loss(&m.b, &f_new, u, y);
         let change = f_new.iter().zip(&f).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        if better {
-            best = Some((b_new, f_new.clone(), v, reflected));
+        if best.as_ref().map_or(true, |(_, vb)| v < *vb) {
+            let s = Start {
+                b: m.b.clone(),
+                f: f_new.clone(),
+                stabilized: reflected,
+                source: "Steiglitz–McBride",
+            };
+            best = Some((s, v));
         }
         f = f_new;
         if change < 1e-10 {
             break;
         }
     }
-    let (mut b, mut f, initial_loss, stabilized_initial) =
-        best.expect("at least one Steiglitz–McBride step ran");
-    // 2. Levenberg–Marquardt.
+    Ok(best.expect("at least one Steiglitz–McBride step ran").0)
+}
+
+fn oe_from_starts(
+    u: &[f64],
+    y: &[f64],
+    order: usize,
+    nk: usize,
+    starts: Vec<Start>,
+) -> Result<OeModel, IdentError> {
+    let n = u.len().min(y.len());
+    check_sizes(n, order, nk)?;
+    let (u, y) = (&u[..n], &y[..n]);
+    let mut best: Option<OeModel> = None;
+    for s in starts {
+        let m = levenberg_marquardt(u, y, order, nk, s);
+        if best.as_ref().map_or(true, |b| m.report.final_loss < b.report.final_loss) {
+            best = Some(m);
+        }
+    }
+    Ok(best.expect("at least one start"))
+}
+
+fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Start) -> OeModel {
+    let n = u.len();
+    let ms_y = y.iter().map(|v| v * v).sum::<f64>() / n as f64;
+    let Start { mut b, mut f, stabilized: stabilized_initial, source } = start;
+    let initial_loss = oe_loss(&b, &f, u, y);
     let d = 2 * order;
     let mut v = initial_loss;
     let mut mu = 1e-3;
@@ -221,8 +300,9 @@ pub fn oe_fit(u: &[f64], y: &[f64], order: usize, nk: usize) -> Result<OeModel, 
         converged,
         stop_reason,
         stabilized_initial,
+        start: source.to_string(),
     };
-    Ok(OeModel { b, f, report })
+    OeModel { b, f, report }
 }
 
 /// Mean square output error of `B/F` on the data.

@@ -7,8 +7,8 @@
 pub mod analysis;
 pub mod artifact;
 pub mod bound;
-pub mod model;
 pub mod design;
+pub mod model;
 pub mod statespace;
 pub mod svg;
 pub mod timeseries;

@@ -147,6 +147,8 @@ pub struct ReductionWire {
     pub stop_reason: String,
     /// Whether the initial estimate was stabilised.
     pub stabilized_initial: bool,
+    /// The initial estimate the result started from.
+    pub start: String,
 }
 
 /// The anti-alias filter used.
@@ -365,7 +367,7 @@ impl ModelWire {
             low_order,
             low_order_tf: TfWire { num: r.low.b.clone(), den: r.low.f.clone() },
             reduction: ReductionWire {
-                method: "output error on the Ân-filtered input (minimum variance), Steiglitz–McBride start, Levenberg–Marquardt".into(),
+                method: "output error on the Ân-filtered input (minimum variance), Levenberg–Marquardt from Steiglitz–McBride and balanced truncation, best kept".into(),
                 iterations: rep.iterations,
                 initial_loss: rep.initial_loss,
                 final_loss: rep.final_loss,
@@ -374,6 +376,7 @@ impl ModelWire {
                 converged: rep.converged,
                 stop_reason: rep.stop_reason.clone(),
                 stabilized_initial: rep.stabilized_initial,
+                start: rep.start.clone(),
             },
             actuator: match (&r.actuator, &meta.actuator_output) {
                 (Some(m), Some(name)) => {
@@ -487,4 +490,24 @@ pub fn read_bound_model(path: &Path) -> Result<(BoundModel, Vec<u8>)> {
     let name = path.display().to_string();
     let m = wire.to_bound_model(&name).map_err(|e| Error::from(e.in_file(path)))?;
     Ok((m, bytes))
+}
+
+/// Fig. 5.3b of the thesis for one model: |Ĝn|, |Ĝl|, the bound Δn and Δl = Δn + bias, on a
+/// log–log Bode magnitude panel (SVG text, deterministic).
+pub fn model_figure(m: &ModelWire, title: &str) -> Result<String, InputError> {
+    use crate::io::svg::{Figure, Panel};
+    let g = &m.grid;
+    let w = &g.omega_rad_s;
+    let mag = |c: &ComplexWire, f: &str| -> Result<Vec<f64>, InputError> {
+        Ok(c.to_values(f)?.iter().map(|v| v.norm()).collect())
+    };
+    let panel = Panel::new()
+        .title("high- and low-order model and error bound")
+        .x_log("ω (rad/s)")
+        .y_log("magnitude")
+        .line_styled("|Ĝn| (ARX)", w, &mag(&g.g_high, ".grid.g_high")?, "#7f7f7f", None)
+        .line_styled("|Ĝl| (low order)", w, &mag(&g.g_low, ".grid.g_low")?, "#1f77b4", None)
+        .line_styled("Δn (3σ)", w, &g.delta_n, "#d62728", Some("6 3"))
+        .line_styled("Δn + |Ĝn − Ĝl|", w, &g.delta_low, "#ff7f0e", Some("2 2"));
+    Ok(Figure::new(title).panel(panel).to_svg())
 }

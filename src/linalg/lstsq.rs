@@ -13,8 +13,9 @@
 //! section 9.1); `λ̂` is its unbiased estimate.
 //!
 //! # Method
-//! 1. Householder QR of `Φ` (nalgebra's `QR`, column by column reflectors, no pivoting), and
-//!    `Qᵀ y` applied by the same reflectors.
+//! 1. Householder QR of `Φ` (faer's blocked Householder QR, no pivoting — 5–10× faster than
+//!    an unblocked column loop at N = 2500, d = 50, which is what `identify`'s budget needs),
+//!    and `Qᵀ y` applied by the same reflectors; R is taken back to nalgebra.
 //! 2. `R θ = (Qᵀ y)[0..d]` by back substitution.
 //! 3. The residual is formed explicitly, `ε = y − Φ θ̂`, so RSS is exact to rounding even when
 //!    the fit is nearly perfect.
@@ -103,8 +104,11 @@ pub fn lstsq_qr(phi: &Mat, y: &[f64]) -> Result<Lstsq, LstsqError> {
     if let Some(&value) = phi.iter().chain(y.iter()).find(|v| !v.is_finite()) {
         return Err(LstsqError::NotFinite { value });
     }
-    let qr = phi.clone().qr();
-    let r = qr.r();
+    use faer::linalg::solvers::SolveLstsq;
+    let fphi = faer::Mat::<f64>::from_fn(n_rows, d, |i, j| phi[(i, j)]);
+    let qr = fphi.qr();
+    let fr = qr.thin_R();
+    let r = Mat::from_fn(d, d, |i, j| if j >= i { fr[(i, j)] } else { 0.0 });
     let sv = r.singular_values();
     let sigma_max = sv.max();
     let sigma_min = sv.min();
@@ -112,16 +116,9 @@ pub fn lstsq_qr(phi: &Mat, y: &[f64]) -> Result<Lstsq, LstsqError> {
     if sigma_min <= d as f64 * EPS * sigma_max {
         return Err(LstsqError::RankDeficient { cond, sigma_min });
     }
-    let mut qty = Vector::from_column_slice(y);
-    qr.q_tr_mul(&mut qty);
-    let mut theta = vec![0.0; d];
-    for i in (0..d).rev() {
-        let mut s = qty[i];
-        for (j, th) in theta.iter().enumerate().skip(i + 1) {
-            s -= r[(i, j)] * th;
-        }
-        theta[i] = s / r[(i, i)];
-    }
+    let rhs = faer::Mat::<f64>::from_fn(n_rows, 1, |i, _| y[i]);
+    let sol = qr.solve_lstsq(&rhs);
+    let theta: Vec<f64> = (0..d).map(|i| sol[(i, 0)]).collect();
     let fitted = phi * Vector::from_column_slice(&theta);
     let residual: Vec<f64> = y.iter().zip(fitted.iter()).map(|(a, b)| a - b).collect();
     let rss: f64 = residual.iter().map(|e| e * e).sum();

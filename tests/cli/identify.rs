@@ -124,6 +124,8 @@ fn identify_writes_a_complete_model_and_bound_combines_models() {
                 "10",
                 "--order",
                 "2",
+                "--decimate",
+                "1",
                 "-o",
                 s(&out),
             ],
@@ -131,7 +133,9 @@ fn identify_writes_a_complete_model_and_bound_combines_models() {
         assert_eq!(code(&o), 0, "{}", stderr(&o));
         let m = read_json(&out);
         assert_eq!(m["axis"], "x");
-        assert_eq!(m["dt"].as_f64().unwrap(), 0.02);
+        assert_eq!(m["dt"].as_f64().unwrap(), 0.01);
+        // The true system is order 2 at the data's rate (no decimation): the order-2 model is
+        // unbiased, so both simulation errors are the noise level and differ by chance only.
         let ve = m["validation"]["validation"]["rms"].as_f64().unwrap();
         let ee = m["validation"]["estimation"]["rms"].as_f64().unwrap();
         assert!(ve <= 1.5 * ee, "validation {ve} vs estimation {ee}");
@@ -143,10 +147,13 @@ fn identify_writes_a_complete_model_and_bound_combines_models() {
     let out = dir.path().join("bound.json");
     let mut args = vec!["bound"];
     args.extend(models.iter().map(|p| s(p)));
-    args.extend(["-o", s(&out)]);
+    let svg = dir.path().join("fig55c.svg");
+    args.extend(["--svg", s(&svg), "-o", s(&out)]);
     let o = run_in(dir.path(), &args);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let b = read_json(&out);
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg") && text.contains("ΔG,max"), "{}", &text[..80]);
     assert_eq!(b["kind"], "bound");
     // The middle gain (1.0) is the natural nominal: it is closest to both others.
     assert_eq!(b["nominal_file"], s(&models[0]));
@@ -182,7 +189,7 @@ fn identify_writes_a_complete_model_and_bound_combines_models() {
             "--order",
             "2",
             "--decimate",
-            "1",
+            "3",
             "-o",
             s(&fast),
         ],
@@ -190,7 +197,7 @@ fn identify_writes_a_complete_model_and_bound_combines_models() {
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let out2 = dir.path().join("bound2.json");
     let o = run_in(dir.path(), &["bound", s(&models[0]), s(&fast), "-o", s(&out2)]);
-    assert_fails(&o, 2, &["fast.json", ".dt", "0.01"], &out2);
+    assert_fails(&o, 2, &["fast.json", ".dt", "0.03"], &out2);
     // Mixed axes.
     let mut m: serde_json::Value = read_json(&models[1]);
     m["axis"] = "y".into();
