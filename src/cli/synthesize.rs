@@ -13,12 +13,29 @@ use std::path::PathBuf;
 
 /// Arguments of `xytable synthesize`. Exactly one plant source is given (the `source` group).
 #[derive(Debug, clap::Args)]
-#[command(group(ArgGroup::new("source").required(true).multiple(false).args(["generalized_plant"])))]
+#[command(group(ArgGroup::new("source").required(true).multiple(false).args(["generalized_plant", "bound"])))]
 pub struct Args {
     /// A generalized plant (kind `generalized_plant`, continuous or discrete, any size; the
     /// last `nmeas` outputs are measured, the last `ncon` inputs controlled, u = K y).
     #[arg(long, value_name = "P.json")]
     pub generalized_plant: Option<PathBuf>,
+    /// XY flow: the bound artifact (kind `bound`): the nominal 50 Hz model and the grid.
+    /// The plant of the thesis' Fig. 5.4 is built from it and `--weights`; the design is in s
+    /// (inverse Tustin map of the model) and the controller [Cpf, −Cfb] is delivered at
+    /// 0.01 s (Tustin).
+    #[arg(long, value_name = "bound.json", requires = "weights")]
+    pub bound: Option<PathBuf>,
+    /// XY flow: the weights artifact (kind `weights`, from `xytable weights`).
+    #[arg(long, value_name = "weights.json", requires = "bound")]
+    pub weights: Option<PathBuf>,
+    /// XY flow, iterations ≥ 2: the previous controller (kind `controller`, 0.01 s);
+    /// the result is Cpf = Cpf_k·Cpf_new, Cfb = Cfb_k + Cpf_k·Cfb_new.
+    #[arg(long, value_name = "K.json", requires = "bound")]
+    pub previous: Option<PathBuf>,
+    /// XY flow: tune the scale c of We to the largest value with γ ≤ 1 (bisection on ln c
+    /// to 1e-3 relative, starting from the weights' We_scale).
+    #[arg(long, requires = "bound")]
+    pub tune_we: bool,
     /// Relative width of the final γ bracket, (γ_hi − γ_lo)/γ_hi.
     #[arg(long, value_name = "TOL", default_value_t = 1e-4)]
     pub gamma_tol: f64,
@@ -42,6 +59,9 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
         suboptimal_margin: args.suboptimal_margin,
         ..HinfOptions::default()
     };
+    if args.bound.is_some() {
+        return run_xy(&args, opts, ctx);
+    }
     let mut provenance = ctx.provenance();
     let Some(path) = args.generalized_plant.as_deref() else {
         unreachable!("clap requires one member of the `source` group");
@@ -55,5 +75,112 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
     let mut out = DesignWire::from_design(&design, &opts, None, Some(provenance));
     out.controller.inputs = wire.outputs.as_ref().map(|o| o[o.len() - plant.nmeas..].to_vec());
     out.controller.outputs = wire.inputs.as_ref().map(|i| i[i.len() - plant.ncon..].to_vec());
+    write_json_atomic(&args.output, &out)
+}
+
+/// The XY flow: bound + weights (+ previous controller) → Fig. 5.4 plant → design.
+fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context) -> Result<()> {
+    use crate::io::design::RegularisationWire;
+    use crate::io::statespace::StateSpaceWire;
+    use crate::io::weights::{
+        read_bound_view, read_previous_controller, read_weights, TransferWire, TuneStepWire,
+        WeTuningWire, XyDesignWire,
+    };
+    use crate::synth::xy::{design_xy, XyOptions, CONTROLLER_DT};
+    let (Some(bound_path), Some(weights_path)) = (args.bound.as_deref(), args.weights.as_deref())
+    else {
+        unreachable!("clap requires --bound and --weights together");
+    };
+    let mut provenance = ctx.provenance();
+    let (bound, bound_bytes) = read_bound_view(bound_path)?;
+    provenance.add_input(bound_path, &bound_bytes);
+    let (weights, weights_wire, weights_bytes) = read_weights(weights_path)?;
+    provenance.add_input(weights_path, &weights_bytes);
+    if let (Some(a), Some(b)) = (&weights_wire.axis, &bound.axis) {
+        if a != b {
+            return Err(crate::error::InputError::new(format!(
+                "axis {a:?} differs from the bound's axis {b:?} ({})",
+                bound_path.display()
+            ))
+            .field(".axis")
+            .in_file(weights_path)
+            .into());
+        }
+    }
+    let previous = match args.previous.as_deref() {
+        Some(p) => {
+            let (k, iteration, _, bytes) = read_previous_controller(p)?;
+            provenance.add_input(p, &bytes);
+            Some((p, k, iteration))
+        }
+        None => None,
+    };
+    let opts = XyOptions { hinf, tune_we: args.tune_we, ..XyOptions::default() };
+    let omega = &bound.data.omega_rad_s;
+    let design = design_xy(&bound.nominal, &weights, omega, previous.as_ref().map(|p| &p.1), &opts)
+        .map_err(|e| {
+            let in_previous = matches!(
+                e,
+                crate::synth::xy::XyError::PreviousSampleTime { .. }
+                    | crate::synth::xy::XyError::PreviousShape { .. }
+            );
+            let err = crate::Error::from(e);
+            match (&previous, in_previous) {
+                (Some((p, _, _)), true) => err.in_file(p),
+                _ => err.in_file(bound_path),
+            }
+        })?;
+    for w in &design.hinf.warnings {
+        ctx.warn(w);
+    }
+    let regularisation = RegularisationWire {
+        method: "fictitious noise on the reference measurement (D21 full row rank)".to_string(),
+        weight: Some(design.weights.reference_noise),
+    };
+    let mut out = crate::io::design::DesignWire::from_design(
+        &design.hinf,
+        &opts.hinf,
+        Some(regularisation),
+        Some(provenance),
+    );
+    let mut k = StateSpaceWire::from_statespace(&design.controller, None, Vec::new());
+    k.inputs = Some(vec!["r".to_string(), "a_m".to_string()]);
+    k.outputs = Some(vec!["u".to_string()]);
+    out.controller = k;
+    let tuning = design.tuning.as_ref().map(|t| WeTuningWire {
+        we_scale: t.we_scale,
+        we_scale_upper: t.we_scale_upper.is_finite().then_some(t.we_scale_upper),
+        steps: t
+            .steps
+            .iter()
+            .map(|s| TuneStepWire { we_scale: s.we_scale, feasible: s.feasible })
+            .collect(),
+    });
+    out.xy = Some(XyDesignWire {
+        axis: weights_wire.axis.clone().or(bound.axis.clone()),
+        iteration: previous.as_ref().map_or(1, |p| p.2 + 1),
+        we_scale: design.weights.we_scale,
+        we_tuning: tuning,
+        plant_order: design.plant_order,
+        controller_order: design.controller.nstates(),
+        controller_dt: CONTROLLER_DT,
+        previous: args.previous.as_ref().map(|p| p.display().to_string()),
+        nominal_continuous: StateSpaceWire::from_statespace(
+            &crate::synth::xy::nominal_continuous(&bound.nominal)?,
+            None,
+            Vec::new(),
+        ),
+        omega_rad_s: omega.clone(),
+        transfers: design
+            .transfers
+            .iter()
+            .map(|t| TransferWire {
+                name: t.name.to_string(),
+                magnitude: t.magnitude.clone(),
+                bound: t.bound.clone(),
+                max_ratio: t.max_ratio,
+            })
+            .collect(),
+    });
     write_json_atomic(&args.output, &out)
 }

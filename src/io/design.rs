@@ -104,6 +104,10 @@ pub struct DesignWire {
     pub iterations: Vec<GammaStepWire>,
     /// The controller `u = K y` (measurements in, controls out).
     pub controller: StateSpaceWire,
+    /// The XY flow's design data (weights, We tuning, closed-loop transfers); absent for the
+    /// generic `--generalized-plant` path.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub xy: Option<crate::io::weights::XyDesignWire>,
     /// Where it came from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub provenance: Option<Provenance>,
@@ -159,6 +163,7 @@ impl DesignWire {
             regularisation,
             iterations,
             controller: StateSpaceWire::from_statespace(&d.controller, None, Vec::new()),
+            xy: None,
             provenance,
             warnings: d.warnings.clone(),
         }

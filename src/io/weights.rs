@@ -469,6 +469,115 @@ pub fn read_weights(path: &Path) -> Result<(AxisWeights, WeightsWire, Vec<u8>)> 
     Ok((w, wire, bytes))
 }
 
+/// One closed-loop transfer of `M` on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransferWire {
+    /// `"u/r"`, `"u/d"`, `"u/n"`, `"e/r"`, `"e/d"`, `"e/n"`.
+    pub name: String,
+    /// |M_ij(jω)| on the bound's grid.
+    pub magnitude: Vec<f64>,
+    /// Its bound 1/(|W_i| |V_j|).
+    pub bound: Vec<f64>,
+    /// max |M_ij| / bound over the grid.
+    pub max_ratio: f64,
+}
+
+/// One step of the `We` tuning on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneStepWire {
+    /// The scale tried.
+    pub we_scale: f64,
+    /// Whether γ = 1 was achievable.
+    pub feasible: bool,
+}
+
+/// The `We` tuning on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WeTuningWire {
+    /// The largest feasible scale (used).
+    pub we_scale: f64,
+    /// The infeasible end of the final bracket (null: any scale was feasible).
+    pub we_scale_upper: Option<f64>,
+    /// The steps, in order.
+    pub steps: Vec<TuneStepWire>,
+}
+
+/// The XY flow's part of a `design` artifact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct XyDesignWire {
+    /// `"x"` or `"y"`, when known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis: Option<String>,
+    /// Iteration of the thesis' loop (1, or the previous controller's + 1).
+    pub iteration: u32,
+    /// The scale c of `We` used.
+    #[serde(rename = "We_scale")]
+    pub we_scale: f64,
+    /// The `--tune-we` search, when asked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub we_tuning: Option<WeTuningWire>,
+    /// Order of the generalized plant of Fig. 5.4 (= of the full-order controller).
+    pub plant_order: usize,
+    /// Order of the delivered controller (after any combination).
+    pub controller_order: usize,
+    /// The delivered controller's sample time (s).
+    pub controller_dt: f64,
+    /// The previous controller's file when combined (`Cpf = Cpf_k·Cpf_new`,
+    /// `Cfb = Cfb_k + Cpf_k·Cfb_new`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub previous: Option<String>,
+    /// The continuous nominal model designed for (inverse Tustin map of the bound's model).
+    pub nominal_continuous: StateSpaceWire,
+    /// Frequency grid of the transfers (the bound's, rad/s).
+    pub omega_rad_s: Vec<f64>,
+    /// The six closed-loop transfers of M against their bounds (new controller, nominal
+    /// model, continuous time).
+    pub transfers: Vec<TransferWire>,
+}
+
+/// The fields of a `controller` artifact (kind `controller`, pipeline.md) that `--previous`
+/// needs: the discrete state space `[Cpf, −Cfb]` and the iteration. Other fields are
+/// allowed: the simulator's reader owns the full, strict schema.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct ControllerView {
+    /// Sample time (s).
+    pub dt: Option<f64>,
+    /// State matrix rows.
+    #[serde(rename = "A")]
+    pub a: crate::io::statespace::WireMatrix,
+    /// Input matrix rows.
+    #[serde(rename = "B")]
+    pub b: crate::io::statespace::WireMatrix,
+    /// Output matrix rows.
+    #[serde(rename = "C")]
+    pub c: crate::io::statespace::WireMatrix,
+    /// Feed-through rows.
+    #[serde(rename = "D")]
+    pub d: crate::io::statespace::WireMatrix,
+    /// Iteration of the loop that designed it.
+    #[serde(default)]
+    pub iteration: Option<u32>,
+    /// Axis.
+    #[serde(default)]
+    pub axis: Option<String>,
+}
+
+/// Reads the previous iteration's controller (kind `controller`): the system and its
+/// iteration (1 when absent).
+pub fn read_previous_controller(path: &Path) -> Result<(StateSpace, u32, Option<String>, Vec<u8>)> {
+    let bytes = crate::io::artifact::read_bytes(path)?;
+    let value = crate::io::artifact::parse_artifact_value(&bytes, "controller", &[1])
+        .map_err(|e| e.in_file(path))?;
+    let v: ControllerView = from_value_with_path(value).map_err(|e| e.in_file(path))?;
+    let sys = crate::io::statespace::statespace_from_parts(v.dt, &v.a, &v.b, &v.c, &v.d)
+        .map_err(|e| Error::from(e.in_file(path)))?;
+    Ok((sys, v.iteration.unwrap_or(1), v.axis, bytes))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

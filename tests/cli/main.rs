@@ -2,4 +2,5 @@
 //! temporary directory and reads back what it writes (one module per subcommand).
 
 mod support;
+mod synthesize_xy;
 mod weights;

@@ -1,0 +1,136 @@
+//! `xytable synthesize --bound --weights [--tune-we] [--previous]`: the XY flow on a
+//! synthetic bound with a nominal model like reference-design.md's.
+
+use crate::support::{assert_fails, code, examples, read_json, run_in, stderr};
+use crate::weights::synthetic_bound;
+use serde_json::json;
+use std::path::Path;
+use xytable::lti::discretize::c2d_tustin;
+use xytable::lti::tf::Tf;
+use xytable::lti::TimeBase;
+
+/// reference-design.md's nominal x model: poles −2.29 ± 2.14j, −15.6 ± 40.2j, zeros at 84
+/// and 274 rad/s (delay, hold, decimation), D ≈ 0.004, unit DC gain; Tustin at 0.02 s.
+fn nominal_discrete() -> serde_json::Value {
+    let mul = |a: &[f64], b: &[f64]| {
+        let mut o = vec![0.0; a.len() + b.len() - 1];
+        for (i, x) in a.iter().enumerate() {
+            for (j, y) in b.iter().enumerate() {
+                o[i + j] += x * y;
+            }
+        }
+        o
+    };
+    let num = mul(&mul(&[0.004, -0.004 * 84.0], &[1.0, -274.0]), &[1.0, 20.0, 198.3]);
+    let den = mul(
+        &[1.0, 4.58, 2.29f64.powi(2) + 2.14f64.powi(2)],
+        &[1.0, 31.2, 15.6f64.powi(2) + 40.2f64.powi(2)],
+    );
+    let g = Tf::new(num, den, TimeBase::Continuous).unwrap().to_statespace().unwrap();
+    let gd = c2d_tustin(&g, 0.02, None).unwrap();
+    let rows = |m: &xytable::linalg::Mat| -> Vec<Vec<f64>> {
+        (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
+    };
+    json!({"kind": "statespace", "schema_version": 1, "dt": 0.02,
+           "A": rows(&gd.a), "B": rows(&gd.b), "C": rows(&gd.c), "D": rows(&gd.d)})
+}
+
+fn setup(dir: &Path) {
+    let mut b = synthetic_bound(0.02);
+    b["nominal"] = nominal_discrete();
+    std::fs::write(dir.join("bound.json"), b.to_string()).unwrap();
+    let spec = examples("weights-x.json");
+    let out =
+        run_in(dir, &["weights", "bound.json", "--spec", spec.to_str().unwrap(), "-o", "w.json"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+}
+
+#[test]
+fn synthesize_xy_tune_we_reaches_gamma_one() {
+    let dir = tempfile::tempdir().unwrap();
+    setup(dir.path());
+    let out = run_in(
+        dir.path(),
+        &[
+            "synthesize",
+            "--bound",
+            "bound.json",
+            "--weights",
+            "w.json",
+            "--tune-we",
+            "-o",
+            "d.json",
+        ],
+    );
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let d = read_json(&dir.path().join("d.json"));
+    let gamma = d["gamma"].as_f64().unwrap();
+    assert!((0.95..=1.0).contains(&gamma), "γ = {gamma}");
+    let xy = &d["xy"];
+    eprintln!(
+        "tuned We_scale = {}, γ = {gamma}, plant order {}, controller order {}",
+        xy["We_scale"], xy["plant_order"], xy["controller_order"]
+    );
+    assert_eq!(d["controller"]["dt"], 0.01);
+    assert_eq!(d["controller"]["inputs"], json!(["r", "a_m"]));
+    assert_eq!(d["regularisation"]["weight"], 1e-4);
+    assert_eq!(xy["transfers"].as_array().unwrap().len(), 6);
+    for t in xy["transfers"].as_array().unwrap() {
+        // Each weighted transfer is an entry of Fl(P, K): at most the closed-loop norm.
+        let r = t["max_ratio"].as_f64().unwrap();
+        assert!(r <= d["closed_loop"]["norm"].as_f64().unwrap() * (1.0 + 1e-9), "{t}");
+    }
+
+    // Iteration 2: combine with the delivered controller as the previous one.
+    let mut k = d["controller"].clone();
+    k["kind"] = json!("controller");
+    k["axis"] = json!("x");
+    k["gamma"] = d["gamma"].clone();
+    k["iteration"] = json!(1);
+    std::fs::write(dir.path().join("k1.json"), k.to_string()).unwrap();
+    let out = run_in(
+        dir.path(),
+        &[
+            "synthesize",
+            "--bound",
+            "bound.json",
+            "--weights",
+            "w.json",
+            "--previous",
+            "k1.json",
+            "-o",
+            "d2.json",
+        ],
+    );
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let d2 = read_json(&dir.path().join("d2.json"));
+    assert_eq!(d2["xy"]["iteration"], 2);
+    let n1 = d["controller"]["A"].as_array().unwrap().len();
+    assert_eq!(d2["controller"]["A"].as_array().unwrap().len(), 2 * n1);
+
+    // A previous controller at another sample time is bad input.
+    k["dt"] = json!(0.02);
+    std::fs::write(dir.path().join("k2.json"), k.to_string()).unwrap();
+    let out = run_in(
+        dir.path(),
+        &[
+            "synthesize",
+            "--bound",
+            "bound.json",
+            "--weights",
+            "w.json",
+            "--previous",
+            "k2.json",
+            "-o",
+            "d3.json",
+        ],
+    );
+    assert_fails(&out, 2, &["k2.json", ".dt", "0.02"], &dir.path().join("d3.json"));
+}
+
+#[test]
+fn synthesize_xy_needs_bound_and_weights_together() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = run_in(dir.path(), &["synthesize", "--bound", "bound.json", "-o", "d.json"]);
+    assert_fails(&out, 2, &["--weights"], &dir.path().join("d.json"));
+}
