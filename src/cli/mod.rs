@@ -35,6 +35,11 @@ pub enum Command {
     Synthesize(synthesize::Args),
     /// Weight filters Vr, Vd, Vn, We, Wu for one axis, Vd and Wu fitted to bound.json.
     Weights(weights::WeightsArgs),
+    /// Identify one experiment: high-order ARX, low-order model, spectra, Zhu's error bound,
+    /// actuator model, validation figures → model.json.
+    Identify(identify::IdentifyArgs),
+    /// Combine many models: the nominal model and the cover ΔG,max → bound.json.
+    Bound(bound::BoundArgs),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -86,5 +91,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
     match command {
         Command::Synthesize(args) => synthesize::run(args, ctx),
         Command::Weights(args) => weights::run(args, ctx),
+        Command::Identify(args) => identify::run(args, ctx),
+        Command::Bound(args) => bound::run(args, ctx),
     }
 }

@@ -5,9 +5,12 @@
 //! validation, so that a bad file is reported with its file name, field path and value.
 
 pub mod artifact;
+pub mod bound;
 pub mod design;
+pub mod model;
 pub mod statespace;
 pub mod timeseries;
 pub mod weights;
 
 pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenance};
+pub mod plant;

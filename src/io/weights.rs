@@ -184,32 +184,6 @@ pub fn read_weights_spec(path: &Path) -> Result<(WeightsSpec, WeightsSpecWire, V
     Ok((spec, wire, bytes))
 }
 
-/// The fields of a `bound` artifact (kind `bound`, written by `xytable bound`) that the
-/// weights and synthesize stages read. Other fields are allowed here: the bound stage owns
-/// the full, strict schema.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-pub struct BoundView {
-    /// Always `"bound"`.
-    pub kind: String,
-    /// Schema version.
-    pub schema_version: u32,
-    /// `"x"` or `"y"`.
-    #[serde(default)]
-    pub axis: Option<String>,
-    /// The model sample time (s).
-    pub dt: f64,
-    /// Frequency grid (rad/s).
-    pub omega_rad_s: Vec<f64>,
-    /// ΔG,max on the grid.
-    pub cover: Vec<f64>,
-    /// Φd max on the grid.
-    pub disturbance_spectrum_max: Vec<f64>,
-    /// max |TF_u| on the grid.
-    pub actuator_gain_max: Vec<f64>,
-    /// The nominal model (discrete).
-    pub nominal: StateSpaceWire,
-}
-
 /// A `bound.json`'s data for the weights stage, its nominal model and its axis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoundInput {
@@ -221,13 +195,11 @@ pub struct BoundInput {
     pub axis: Option<String>,
 }
 
-/// Reads the parts of a `bound` artifact the weights/synthesize stages need, checking
+/// Reads a `bound` artifact (strictly, by the bound stage's reader) and keeps what the
+/// weights/synthesize stages need, checking
 /// that the nominal model is a discrete SISO system whose sample time equals `dt`.
 pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
-    let bytes = crate::io::artifact::read_bytes(path)?;
-    let value = crate::io::artifact::parse_artifact_value(&bytes, "bound", &[1])
-        .map_err(|e| e.in_file(path))?;
-    let v: BoundView = from_value_with_path(value).map_err(|e| e.in_file(path))?;
+    let (v, nominal, bytes) = crate::io::bound::read_bound(path)?;
     let fail = |field: &str, msg: String| -> Error {
         InputError::new(msg).field(field.to_string()).in_file(path).into()
     };
@@ -237,10 +209,6 @@ pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
     if !(v.dt.is_finite() && v.dt > 0.0) {
         return Err(fail(".dt", format!("expected a positive sample time in s, found {}", v.dt)));
     }
-    let nominal = v.nominal.to_statespace().map_err(|mut e| {
-        e.field = Some(format!(".nominal{}", e.field.clone().unwrap_or_default()));
-        Error::from(e.in_file(path))
-    })?;
     match nominal.time.dt() {
         Some(t) if (t - v.dt).abs() <= 1e-9 * v.dt => {}
         other => {
@@ -264,13 +232,19 @@ pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
             ),
         ));
     }
+    let n = v.omega_rad_s.len();
     let data = BoundData {
         omega_rad_s: v.omega_rad_s,
         cover: v.cover,
         disturbance_spectrum_max: v.disturbance_spectrum_max,
-        actuator_gain_max: v.actuator_gain_max,
+        // An empty list: no model had an actuator model (then Wu must be given as text).
+        actuator_gain_max: if v.actuator_gain_max.is_empty() {
+            vec![0.0; n]
+        } else {
+            v.actuator_gain_max
+        },
     };
-    Ok((BoundInput { data, nominal, axis: v.axis }, bytes))
+    Ok((BoundInput { data, nominal, axis: v.axis.clone() }, bytes))
 }
 
 /// One weight on the wire.

@@ -140,6 +140,9 @@ pub enum WeightError {
         /// "numerator" or "denominator".
         which: &'static str,
     },
+    /// `Wu` is to be fitted but the bound has no actuator gain |TF_u|.
+    #[error("Wu: a fit needs |TF_u| (actuator_gain_max), which the bound does not have (no model has an actuator model); give Wu as text")]
+    NoActuatorData,
     /// A fit failed or the bound data are unusable.
     #[error("{0}")]
     Fit(#[from] FitError),
@@ -459,6 +462,9 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     let (wu, wu_fit) = match &spec.wu {
         WeightSource::Given(text) => (Weight::parse(WeightName::Wu, text)?, None),
         WeightSource::Fit(d) => {
+            if l_u.iter().all(|&v| v == 0.0) {
+                return Err(WeightError::NoActuatorData);
+            }
             let held = match d.floor_below_rad_s {
                 Some(wf) => hold_below(omega, &l_u, positive("Wu.fit.floor_below_rad_s", wf)?),
                 None => l_u.clone(),

@@ -1,6 +1,7 @@
 //! The integration-test binary: drives the real `xytable` binary on small inputs in a
 //! temporary directory and reads back what it writes (one module per subcommand).
 
+mod identify;
 mod support;
 mod synthesize_xy;
 mod weights;

@@ -29,7 +29,12 @@ pub fn synthetic_bound(nominal_dt: f64) -> serde_json::Value {
         "disturbance_spectrum_max": phi, "actuator_gain_max": gain,
         "nominal": {"kind": "statespace", "schema_version": 1, "dt": nominal_dt,
                     "A": [[0.9]], "B": [[0.1]], "C": [[1.0]], "D": [[0.0]]},
-        "nominal_file": "model.json", "models": ["model.json"], "warnings": []
+        "nominal_file": "model.json", "nominal_choice": "given",
+        "nominal_criterion": "synthetic", "nominal_scores": [0.0],
+        "nominal_response": {"re": vec![0.0; n], "im": vec![0.0; n]},
+        "cover_set_by": vec![0; n], "cover_variance_only_set_by": vec![0; n],
+        "disturbance_set_by": vec![0; n], "actuator_set_by": vec![0; n],
+        "models": ["model.json"], "warnings": []
     })
 }
 
