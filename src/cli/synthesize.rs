@@ -83,8 +83,7 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context) -> Result<()> {
     use crate::io::design::RegularisationWire;
     use crate::io::statespace::StateSpaceWire;
     use crate::io::weights::{
-        read_bound_view, read_previous_controller, read_weights, TransferWire, TuneStepWire,
-        WeTuningWire, XyDesignWire,
+        read_bound_view, read_weights, TransferWire, TuneStepWire, WeTuningWire, XyDesignWire,
     };
     use crate::synth::xy::{design_xy, XyOptions, CONTROLLER_DT};
     let (Some(bound_path), Some(weights_path)) = (args.bound.as_deref(), args.weights.as_deref())
@@ -109,9 +108,9 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context) -> Result<()> {
     }
     let previous = match args.previous.as_deref() {
         Some(p) => {
-            let (k, iteration, _, bytes) = read_previous_controller(p)?;
+            let (k, _, bytes) = crate::io::controller::read_controller(p)?;
             provenance.add_input(p, &bytes);
-            Some((p, k, iteration))
+            Some((p, k.sys, k.iteration))
         }
         None => None,
     };

@@ -4,13 +4,18 @@
 //! the file) are separate from domain types (what the algorithms use) and convert with
 //! validation, so that a bad file is reported with its file name, field path and value.
 
+pub mod analysis;
 pub mod artifact;
 pub mod bound;
 pub mod design;
 pub mod model;
 pub mod statespace;
+pub mod svg;
 pub mod timeseries;
 pub mod weights;
 
 pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenance};
+pub mod campaign;
+pub mod controller;
 pub mod plant;
+pub mod run;

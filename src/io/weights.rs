@@ -513,45 +513,6 @@ pub struct XyDesignWire {
     pub transfers: Vec<TransferWire>,
 }
 
-/// The fields of a `controller` artifact (kind `controller`, pipeline.md) that `--previous`
-/// needs: the discrete state space `[Cpf, −Cfb]` and the iteration. Other fields are
-/// allowed: the simulator's reader owns the full, strict schema.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-pub struct ControllerView {
-    /// Sample time (s).
-    pub dt: Option<f64>,
-    /// State matrix rows.
-    #[serde(rename = "A")]
-    pub a: crate::io::statespace::WireMatrix,
-    /// Input matrix rows.
-    #[serde(rename = "B")]
-    pub b: crate::io::statespace::WireMatrix,
-    /// Output matrix rows.
-    #[serde(rename = "C")]
-    pub c: crate::io::statespace::WireMatrix,
-    /// Feed-through rows.
-    #[serde(rename = "D")]
-    pub d: crate::io::statespace::WireMatrix,
-    /// Iteration of the loop that designed it.
-    #[serde(default)]
-    pub iteration: Option<u32>,
-    /// Axis.
-    #[serde(default)]
-    pub axis: Option<String>,
-}
-
-/// Reads the previous iteration's controller (kind `controller`): the system and its
-/// iteration (1 when absent).
-pub fn read_previous_controller(path: &Path) -> Result<(StateSpace, u32, Option<String>, Vec<u8>)> {
-    let bytes = crate::io::artifact::read_bytes(path)?;
-    let value = crate::io::artifact::parse_artifact_value(&bytes, "controller", &[1])
-        .map_err(|e| e.in_file(path))?;
-    let v: ControllerView = from_value_with_path(value).map_err(|e| e.in_file(path))?;
-    let sys = crate::io::statespace::statespace_from_parts(v.dt, &v.a, &v.b, &v.c, &v.d)
-        .map_err(|e| Error::from(e.in_file(path)))?;
-    Ok((sys, v.iteration.unwrap_or(1), v.axis, bytes))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,7 +1,12 @@
 //! The integration-test binary: drives the real `xytable` binary on small inputs in a
 //! temporary directory and reads back what it writes (one module per subcommand).
 
+mod analyze;
+mod c2d;
 mod identify;
+mod reduce;
+mod schemas;
+mod simulate;
 mod support;
 mod synthesize_xy;
 mod weights;
