@@ -6,7 +6,7 @@
 //! {"kind": "weights_spec", "schema_version": 1, "axis": "x",
 //!  "Vr": "2.1/(s+4.6)^2", "Vn": "5e-5", "We": "(s+20)/(s+1)", "We_scale": 29.5,
 //!  "Vd": {"fit": {"max_order": 4, "tolerance_db": 3, "margin": 1.01}},
-//!  "Wu": {"fit": {"max_order": 2, "f_rms_n": 100, "floor_below_rad_s": 1}},
+//!  "Wu": {"fit": {"max_order": 2, "f_rms_n": 100, "floor_below_rad_s": 2.5, "floor_gain": 5}},
 //!  "reference_noise": 1e-4}
 //! ```
 //! `Vd` and `Wu` are each either a transfer function in `s` as text or `{"fit": {...}}`.
@@ -108,6 +108,9 @@ pub struct FitDirectiveWire {
     /// Hold the `Wu` bound constant below this frequency (rad/s), `Wu` only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub floor_below_rad_s: Option<f64>,
+    /// The least `Wu` bound below `floor_below_rad_s`, `Wu` only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub floor_gain: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -127,10 +130,12 @@ fn source_from_value(name: WeightName, v: &serde_json::Value) -> Result<WeightSo
                 e
             })?;
             if name == WeightName::Vd
-                && (f.fit.f_rms_n.is_some() || f.fit.floor_below_rad_s.is_some())
+                && (f.fit.f_rms_n.is_some()
+                    || f.fit.floor_below_rad_s.is_some()
+                    || f.fit.floor_gain.is_some())
             {
                 return Err(InputError::new(
-                    "f_rms_n and floor_below_rad_s belong to the Wu fit, not to Vd",
+                    "f_rms_n, floor_below_rad_s and floor_gain belong to the Wu fit, not to Vd",
                 )
                 .field(format!(".{name}.fit")));
             }
@@ -140,6 +145,7 @@ fn source_from_value(name: WeightName, v: &serde_json::Value) -> Result<WeightSo
                 margin: f.fit.margin,
                 f_rms_n: f.fit.f_rms_n,
                 floor_below_rad_s: f.fit.floor_below_rad_s,
+                floor_gain: f.fit.floor_gain,
             }))
         }
         other => Err(InputError::new(format!(

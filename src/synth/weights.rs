@@ -319,6 +319,11 @@ pub struct FitDirective {
     pub f_rms_n: Option<f64>,
     /// For `Wu`: below this frequency (rad/s) the lower bound is held at its value there.
     pub floor_below_rad_s: Option<f64>,
+    /// For `Wu`: below `floor_below_rad_s` the lower bound is at least this gain (the
+    /// reference design's Wu(0) = 5 = 0.5/|Vr(0)|: a large low-frequency Wu lets Vd, hence
+    /// the disturbance the error weight sees, stay small, while |Wu Vr| ≤ 1/2 still allows
+    /// u ≈ r).
+    pub floor_gain: Option<f64>,
 }
 
 /// The weights spec of one axis (domain form of the `weights_spec` kind).
@@ -466,7 +471,13 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
                 return Err(WeightError::NoActuatorData);
             }
             let held = match d.floor_below_rad_s {
-                Some(wf) => hold_below(omega, &l_u, positive("Wu.fit.floor_below_rad_s", wf)?),
+                Some(wf) => {
+                    let gain = match d.floor_gain {
+                        Some(g) => positive("Wu.fit.floor_gain", g)?,
+                        None => 0.0,
+                    };
+                    hold_below(omega, &l_u, positive("Wu.fit.floor_below_rad_s", wf)?, gain)
+                }
                 None => l_u.clone(),
             };
             let held_dense = fit::interp_loglog(omega, &held, &dense);
@@ -553,9 +564,10 @@ fn tolerance_warning(name: &str, d: &FitDirective, tried: &[(usize, f64)], order
     )
 }
 
-/// `L(ω)` held at its value at `omega_floor` below it (linear interpolation in log–log).
-fn hold_below(omega: &[f64], l: &[f64], omega_floor: f64) -> Vec<f64> {
-    let at = fit::interp_loglog(omega, l, &[omega_floor])[0];
+/// `L(ω)` held at its value at `omega_floor` (linear interpolation in log–log), or at
+/// `gain` if larger, below `omega_floor`.
+fn hold_below(omega: &[f64], l: &[f64], omega_floor: f64, gain: f64) -> Vec<f64> {
+    let at = fit::interp_loglog(omega, l, &[omega_floor])[0].max(gain);
     omega.iter().zip(l).map(|(&w, &v)| if w < omega_floor { v.max(at) } else { v }).collect()
 }
 
@@ -679,6 +691,7 @@ mod tests {
                 margin: 1.01,
                 f_rms_n: None,
                 floor_below_rad_s: None,
+                floor_gain: None,
             }),
             wu: WeightSource::Fit(FitDirective {
                 max_order: 2,
@@ -686,6 +699,7 @@ mod tests {
                 margin: 1.01,
                 f_rms_n: Some(100.0),
                 floor_below_rad_s: Some(1.0),
+                floor_gain: None,
             }),
             f_rms_n: 100.0,
             reference_noise: 1e-4,
