@@ -6,7 +6,7 @@
 //! {"kind": "weights_spec", "schema_version": 1, "axis": "x",
 //!  "Vr": "2.1/(s+4.6)^2", "Vn": "5e-5", "We": "(s+20)/(s+1)", "We_scale": 29.5,
 //!  "Vd": {"fit": {"max_order": 4, "tolerance_db": 3, "margin": 1.01}},
-//!  "Wu": {"fit": {"max_order": 2, "f_rms_n": 100, "floor_below_rad_s": 1}},
+//!  "Wu": {"fit": {"max_order": 2, "f_rms_n": 100, "floor_below_rad_s": 2.5, "floor_gain": 5}},
 //!  "reference_noise": 1e-4}
 //! ```
 //! `Vd` and `Wu` are each either a transfer function in `s` as text or `{"fit": {...}}`.
@@ -108,6 +108,9 @@ pub struct FitDirectiveWire {
     /// Hold the `Wu` bound constant below this frequency (rad/s), `Wu` only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub floor_below_rad_s: Option<f64>,
+    /// The least `Wu` bound below `floor_below_rad_s`, `Wu` only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub floor_gain: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -127,10 +130,12 @@ fn source_from_value(name: WeightName, v: &serde_json::Value) -> Result<WeightSo
                 e
             })?;
             if name == WeightName::Vd
-                && (f.fit.f_rms_n.is_some() || f.fit.floor_below_rad_s.is_some())
+                && (f.fit.f_rms_n.is_some()
+                    || f.fit.floor_below_rad_s.is_some()
+                    || f.fit.floor_gain.is_some())
             {
                 return Err(InputError::new(
-                    "f_rms_n and floor_below_rad_s belong to the Wu fit, not to Vd",
+                    "f_rms_n, floor_below_rad_s and floor_gain belong to the Wu fit, not to Vd",
                 )
                 .field(format!(".{name}.fit")));
             }
@@ -140,6 +145,7 @@ fn source_from_value(name: WeightName, v: &serde_json::Value) -> Result<WeightSo
                 margin: f.fit.margin,
                 f_rms_n: f.fit.f_rms_n,
                 floor_below_rad_s: f.fit.floor_below_rad_s,
+                floor_gain: f.fit.floor_gain,
             }))
         }
         other => Err(InputError::new(format!(
@@ -184,32 +190,6 @@ pub fn read_weights_spec(path: &Path) -> Result<(WeightsSpec, WeightsSpecWire, V
     Ok((spec, wire, bytes))
 }
 
-/// The fields of a `bound` artifact (kind `bound`, written by `xytable bound`) that the
-/// weights and synthesize stages read. Other fields are allowed here: the bound stage owns
-/// the full, strict schema.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-pub struct BoundView {
-    /// Always `"bound"`.
-    pub kind: String,
-    /// Schema version.
-    pub schema_version: u32,
-    /// `"x"` or `"y"`.
-    #[serde(default)]
-    pub axis: Option<String>,
-    /// The model sample time (s).
-    pub dt: f64,
-    /// Frequency grid (rad/s).
-    pub omega_rad_s: Vec<f64>,
-    /// ΔG,max on the grid.
-    pub cover: Vec<f64>,
-    /// Φd max on the grid.
-    pub disturbance_spectrum_max: Vec<f64>,
-    /// max |TF_u| on the grid.
-    pub actuator_gain_max: Vec<f64>,
-    /// The nominal model (discrete).
-    pub nominal: StateSpaceWire,
-}
-
 /// A `bound.json`'s data for the weights stage, its nominal model and its axis.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoundInput {
@@ -221,13 +201,11 @@ pub struct BoundInput {
     pub axis: Option<String>,
 }
 
-/// Reads the parts of a `bound` artifact the weights/synthesize stages need, checking
+/// Reads a `bound` artifact (strictly, by the bound stage's reader) and keeps what the
+/// weights/synthesize stages need, checking
 /// that the nominal model is a discrete SISO system whose sample time equals `dt`.
 pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
-    let bytes = crate::io::artifact::read_bytes(path)?;
-    let value = crate::io::artifact::parse_artifact_value(&bytes, "bound", &[1])
-        .map_err(|e| e.in_file(path))?;
-    let v: BoundView = from_value_with_path(value).map_err(|e| e.in_file(path))?;
+    let (v, nominal, bytes) = crate::io::bound::read_bound(path)?;
     let fail = |field: &str, msg: String| -> Error {
         InputError::new(msg).field(field.to_string()).in_file(path).into()
     };
@@ -237,10 +215,6 @@ pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
     if !(v.dt.is_finite() && v.dt > 0.0) {
         return Err(fail(".dt", format!("expected a positive sample time in s, found {}", v.dt)));
     }
-    let nominal = v.nominal.to_statespace().map_err(|mut e| {
-        e.field = Some(format!(".nominal{}", e.field.clone().unwrap_or_default()));
-        Error::from(e.in_file(path))
-    })?;
     match nominal.time.dt() {
         Some(t) if (t - v.dt).abs() <= 1e-9 * v.dt => {}
         other => {
@@ -264,13 +238,19 @@ pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
             ),
         ));
     }
+    let n = v.omega_rad_s.len();
     let data = BoundData {
         omega_rad_s: v.omega_rad_s,
         cover: v.cover,
         disturbance_spectrum_max: v.disturbance_spectrum_max,
-        actuator_gain_max: v.actuator_gain_max,
+        // An empty list: no model had an actuator model (then Wu must be given as text).
+        actuator_gain_max: if v.actuator_gain_max.is_empty() {
+            vec![0.0; n]
+        } else {
+            v.actuator_gain_max
+        },
     };
-    Ok((BoundInput { data, nominal, axis: v.axis }, bytes))
+    Ok((BoundInput { data, nominal, axis: v.axis.clone() }, bytes))
 }
 
 /// One weight on the wire.
@@ -467,6 +447,76 @@ pub fn read_weights(path: &Path) -> Result<(AxisWeights, WeightsWire, Vec<u8>)> 
     let (wire, bytes): (WeightsWire, _) = read_artifact(path, "weights", WEIGHTS_VERSIONS)?;
     let w = wire.to_weights().map_err(|e| Error::from(e.in_file(path)))?;
     Ok((w, wire, bytes))
+}
+
+/// One closed-loop transfer of `M` on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransferWire {
+    /// `"u/r"`, `"u/d"`, `"u/n"`, `"e/r"`, `"e/d"`, `"e/n"`.
+    pub name: String,
+    /// |M_ij(jω)| on the bound's grid.
+    pub magnitude: Vec<f64>,
+    /// Its bound 1/(|W_i| |V_j|).
+    pub bound: Vec<f64>,
+    /// max |M_ij| / bound over the grid.
+    pub max_ratio: f64,
+}
+
+/// One step of the `We` tuning on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneStepWire {
+    /// The scale tried.
+    pub we_scale: f64,
+    /// Whether γ = 1 was achievable.
+    pub feasible: bool,
+}
+
+/// The `We` tuning on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WeTuningWire {
+    /// The largest feasible scale (used).
+    pub we_scale: f64,
+    /// The infeasible end of the final bracket (null: any scale was feasible).
+    pub we_scale_upper: Option<f64>,
+    /// The steps, in order.
+    pub steps: Vec<TuneStepWire>,
+}
+
+/// The XY flow's part of a `design` artifact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct XyDesignWire {
+    /// `"x"` or `"y"`, when known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis: Option<String>,
+    /// Iteration of the thesis' loop (1, or the previous controller's + 1).
+    pub iteration: u32,
+    /// The scale c of `We` used.
+    #[serde(rename = "We_scale")]
+    pub we_scale: f64,
+    /// The `--tune-we` search, when asked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub we_tuning: Option<WeTuningWire>,
+    /// Order of the generalized plant of Fig. 5.4 (= of the full-order controller).
+    pub plant_order: usize,
+    /// Order of the delivered controller (after any combination).
+    pub controller_order: usize,
+    /// The delivered controller's sample time (s).
+    pub controller_dt: f64,
+    /// The previous controller's file when combined (`Cpf = Cpf_k·Cpf_new`,
+    /// `Cfb = Cfb_k + Cpf_k·Cfb_new`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub previous: Option<String>,
+    /// The continuous nominal model designed for (inverse Tustin map of the bound's model).
+    pub nominal_continuous: StateSpaceWire,
+    /// Frequency grid of the transfers (the bound's, rad/s).
+    pub omega_rad_s: Vec<f64>,
+    /// The six closed-loop transfers of M against their bounds (new controller, nominal
+    /// model, continuous time).
+    pub transfers: Vec<TransferWire>,
 }
 
 #[cfg(test)]

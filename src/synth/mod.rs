@@ -11,7 +11,6 @@ pub mod hinf;
 pub mod hinf_assumptions;
 pub mod hinf_scaling;
 pub mod hinf_verify;
-pub mod interim;
 
 pub mod fit;
 pub mod tfparse;

@@ -8,6 +8,7 @@ mod reduce;
 mod schemas;
 mod simulate;
 mod support;
+mod synthesize_xy;
 mod weights;
 mod schemas;
 mod support;
