@@ -7,6 +7,7 @@
 
 pub mod cli;
 pub mod error;
+pub mod eval;
 pub mod ident;
 pub mod io;
 pub mod linalg;

@@ -7,6 +7,7 @@
 pub mod analyze;
 pub mod bound;
 pub mod c2d;
+pub mod evaluate;
 pub mod identify;
 pub mod reduce;
 pub mod simulate;
@@ -31,6 +32,9 @@ pub struct Cli {
 /// The subcommands, one per stage of the loop plus utilities.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Run the test campaign on the simulator with the first loop alone and with the given
+    /// controllers: tracking errors, stability verdicts, robust-stability checks, figures.
+    Evaluate(evaluate::EvaluateArgs),
     /// Reduce a system by Schur balanced truncation (unstable part kept exactly).
     Reduce(reduce::ReduceArgs),
     /// Poles, stability, H∞ norm and peak frequency, H2 norm and Hankel singular values of
@@ -89,9 +93,24 @@ pub fn main() -> i32 {
 /// Dispatches to the subcommand.
 pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
     match command {
+        Command::Evaluate(args) => evaluate::run(args, ctx),
         Command::Reduce(args) => reduce::run(&args, ctx),
         Command::Analyze(args) => analyze::run(&args, ctx),
         Command::Synthesize(args) => synthesize::run(args, ctx),
         Command::Weights(args) => weights::run(args, ctx),
     }
+}
+
+/// A progress bar on stderr for `len` steps when stderr is a terminal, hidden otherwise.
+pub fn progress_bar(ctx: &Context, len: u64, label: &str) -> indicatif::ProgressBar {
+    if !ctx.progress {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    let style = indicatif::ProgressStyle::with_template("{prefix:>12} [{bar:40}] {pos}/{len} {elapsed}")
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> ");
+    bar.set_style(style);
+    bar.set_prefix(label.to_string());
+    bar
 }

@@ -148,9 +148,9 @@ pub fn from_value_with_path<T: DeserializeOwned>(
 
 /// Serializes `value` as pretty JSON with a final newline and writes it atomically.
 ///
-/// Non-finite numbers cannot be written to JSON (serde_json would write `null`): they are
-/// refused with a numerical-breakdown error naming the path, so no artifact silently
-/// carries a hole.
+/// JSON has no NaN or infinity: serde_json writes a non-finite f64 as `null`. Wire types
+/// therefore hold quantities that can be infinite or undefined as `Option<f64>` (`null`
+/// meaning "none"), and stages check their numbers before writing.
 pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     let json = serde_json::to_value(value)
         .map_err(|e| Error::Numerical(format!("{}: cannot serialize: {e}", path.display())))?;

@@ -16,3 +16,5 @@ pub mod weights;
 
 pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenance};
 pub mod plant;
+pub mod eval;
+pub mod eval_figures;

@@ -1,0 +1,359 @@
+//! `xytable evaluate`: the test campaign on the nonlinear simulator with the first loop alone
+//! and with the given controllers; metrics, stability verdicts, linear and robust-stability
+//! checks, `eval.json` and SVG figures.
+
+use crate::cli::Context;
+use crate::error::{Error, InputError, Result};
+use crate::eval::case::{evaluate_case, CaseEvaluation, CaseTraces, EvalOptions};
+use crate::eval::linear::{closed_loop_any_rate, pole_figure, two_loop_closed_loop, PoleFigure};
+use crate::io::campaign::read_campaign;
+use crate::io::controller::read_controller;
+use crate::io::eval::{
+    AxisSummary, ControllerSummary, EvalWire, LinearCheck, RobustCheck, SignalSummary,
+};
+use crate::io::model::read_model;
+use crate::io::plant::read_plant;
+use crate::io::{write_json_atomic, write_text_atomic};
+use crate::sim::campaign::{default_threads, run_parallel};
+use crate::sim::linearize::{first_loop_x, first_loop_y};
+use crate::sim::second_loop::SecondLoop;
+use crate::sim::{Axis, Experiment, Plant};
+use clap::Args;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `xytable evaluate`.
+#[derive(Debug, Args)]
+pub struct EvaluateArgs {
+    /// The plant file (kind `plant`).
+    #[arg(long, value_name = "P.json")]
+    pub plant: PathBuf,
+    /// A controller (kind `controller`), at most one per axis; repeat for x and y.
+    #[arg(long = "controller", value_name = "K.json")]
+    pub controllers: Vec<PathBuf>,
+    /// The test campaign (kind `campaign`).
+    #[arg(long, value_name = "C.json", default_value = "examples/campaigns/test-grid.json")]
+    pub campaign: PathBuf,
+    /// An extra campaign whose runs are judged for stability and clipping only (e.g.
+    /// `examples/campaigns/stability-grid.json`: 7 springs × 5 fixed y × 2 signals).
+    #[arg(long, value_name = "C.json")]
+    pub stability_campaign: Option<PathBuf>,
+    /// Identified models (kind `model`) to check the controllers' robust stability against;
+    /// each is checked with the controller of its axis.
+    #[arg(long = "model", value_name = "MODEL.json")]
+    pub models: Vec<PathBuf>,
+    /// Fixed y positions (m) of the linearised stability check over every spring.
+    #[arg(long, value_delimiter = ',', default_value = "-0.25,-0.125,0,0.125,0.25", allow_hyphen_values = true)]
+    pub linear_y: Vec<f64>,
+    /// Where to write the evaluation (kind `eval`).
+    #[arg(short = 'o', long, value_name = "eval.json")]
+    pub output: PathBuf,
+    /// A folder for the SVG figures (tracking errors, RMS against stiffness, orbit).
+    #[arg(long, value_name = "DIR")]
+    pub plots: Option<PathBuf>,
+}
+
+struct LoadedController {
+    path: PathBuf,
+    axis: Axis,
+    sys: crate::lti::StateSpace,
+    gamma: f64,
+    iteration: u32,
+    second_loop: SecondLoop,
+}
+
+/// Runs `xytable evaluate`.
+pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
+    let mut provenance = ctx.provenance();
+    let (plant, bytes) = read_plant(&args.plant)?;
+    provenance.add_input(&args.plant, &bytes);
+    let campaign = read_campaign(&args.campaign, &plant)?;
+    for f in &campaign.inputs {
+        provenance.inputs.push(f.clone());
+    }
+    let stability = match &args.stability_campaign {
+        Some(p) => {
+            let c = read_campaign(p, &plant)?;
+            provenance.inputs.extend(c.inputs.iter().cloned());
+            Some(c)
+        }
+        None => None,
+    };
+    let controllers = load_controllers(&args.controllers, &plant, &mut provenance)?;
+    let mut models = Vec::new();
+    for p in &args.models {
+        let (wire, bytes) = read_model(p)?;
+        provenance.add_input(p, &bytes);
+        let sys = wire.low_order.to_statespace().map_err(|e| Error::from(e.in_file(p).field(".low_order")))?;
+        models.push((p.clone(), wire.axis.clone(), sys));
+    }
+    for &y in &args.linear_y {
+        if !(y.is_finite() && y.abs() <= plant.y.range_m) {
+            return Err(InputError::new(format!(
+                "y = {y} m is outside the travel ±{} m",
+                plant.y.range_m
+            ))
+            .field("--linear-y")
+            .into());
+        }
+    }
+
+    let loops: Vec<(Axis, SecondLoop)> =
+        controllers.iter().map(|c| (c.axis, c.second_loop.clone())).collect();
+    let opts = EvalOptions::default();
+    let progress = crate::cli::progress_bar(ctx, campaign.experiments.len() as u64, "evaluate");
+    let results = run_cases(&plant, &campaign.experiments, &loops, &opts, &progress);
+    progress.finish_and_clear();
+    let mut cases = Vec::new();
+    let mut traces = Vec::new();
+    for r in results {
+        let (c, t) = r.map_err(Error::from)?;
+        cases.push(c);
+        traces.push(t);
+    }
+    let stability_cases = match &stability {
+        Some(c) if !loops.is_empty() => {
+            let bar = crate::cli::progress_bar(ctx, c.experiments.len() as u64, "stability");
+            let r = run_cases(&plant, &c.experiments, &loops, &opts, &bar);
+            bar.finish_and_clear();
+            r.into_iter().map(|r| r.map(|(c, _)| c).map_err(Error::from)).collect::<Result<Vec<_>>>()?
+        }
+        _ => Vec::new(),
+    };
+
+    let linear = linear_checks(&plant, &controllers, &args.linear_y)?;
+    let robust = robust_checks(&controllers, &models)?;
+    let mut warnings = Vec::new();
+    for c in cases.iter().chain(&stability_cases) {
+        for w in c.two_loop.iter().flat_map(|l| &l.warnings).chain(&c.first_loop.warnings) {
+            let w = format!("{}: {w}", c.name);
+            if !warnings.contains(&w) {
+                warnings.push(w);
+            }
+        }
+    }
+    for w in &warnings {
+        ctx.warn(w);
+    }
+    let summary = summarise(&cases);
+    let unstable: Vec<String> = cases
+        .iter()
+        .chain(&stability_cases)
+        .filter(|c| c.two_loop.as_ref().is_some_and(|l| !l.is_stable()))
+        .map(|c| c.name.clone())
+        .collect();
+    let robust_failures: Vec<String> =
+        robust.iter().filter(|r| !r.closed_loop.stable).map(|r| r.model.clone()).collect();
+    let linear_failures: Vec<String> = linear
+        .iter()
+        .filter(|l| l.two_loop.as_ref().is_some_and(|f| !f.stable))
+        .map(|l| format!("{} k = {} N/m, y = {} m", l.axis, l.k_n_per_m, l.y_m))
+        .collect();
+    let wire = EvalWire {
+        kind: "eval".into(),
+        schema_version: 1,
+        plant: args.plant.display().to_string(),
+        campaign: args.campaign.display().to_string(),
+        controllers: controllers
+            .iter()
+            .map(|c| ControllerSummary {
+                file: c.path.display().to_string(),
+                axis: c.axis.label().into(),
+                gamma: c.gamma,
+                iteration: c.iteration,
+                order: c.sys.nstates(),
+                dt: c.sys.time.dt().unwrap_or(0.0),
+                conditioned: c.second_loop.is_conditioned(),
+            })
+            .collect(),
+        options: opts.clone(),
+        all_stable: unstable.is_empty() && robust_failures.is_empty() && linear_failures.is_empty(),
+        unstable_cases: unstable.clone(),
+        robust_failures: robust_failures.clone(),
+        linear_failures: linear_failures.clone(),
+        summary,
+        cases,
+        stability_cases,
+        linear,
+        robust,
+        provenance: Some(provenance),
+        warnings,
+    };
+    if let Some(dir) = &args.plots {
+        write_plots(dir, &wire, &traces, plant.sample_time_s)?;
+    }
+    write_json_atomic(&args.output, &wire)?;
+    if !unstable.is_empty() || !robust_failures.is_empty() || !linear_failures.is_empty() {
+        let mut what = Vec::new();
+        if !unstable.is_empty() {
+            what.push(format!("unstable on the simulator: {}", unstable.join(", ")));
+        }
+        if !linear_failures.is_empty() {
+            what.push(format!("linearised two-loop system unstable at {}", linear_failures.join("; ")));
+        }
+        if !robust_failures.is_empty() {
+            what.push(format!("not stable with the identified models {}", robust_failures.join(", ")));
+        }
+        return Err(Error::Verdict(format!(
+            "{}: the controllers fail the stability checks: {}",
+            args.output.display(),
+            what.join("; ")
+        )));
+    }
+    Ok(())
+}
+
+fn run_cases(
+    plant: &Plant,
+    experiments: &[Experiment],
+    loops: &[(Axis, SecondLoop)],
+    opts: &EvalOptions,
+    bar: &indicatif::ProgressBar,
+) -> Vec<std::result::Result<(CaseEvaluation, CaseTraces), crate::sim::experiment::SimError>> {
+    let threads = default_threads(experiments.len());
+    run_parallel(
+        experiments.len(),
+        threads,
+        |i| evaluate_case(plant, &experiments[i], loops, opts),
+        || bar.inc(1),
+    )
+}
+
+fn load_controllers(
+    paths: &[PathBuf],
+    plant: &Plant,
+    provenance: &mut crate::io::Provenance,
+) -> Result<Vec<LoadedController>> {
+    let mut out: Vec<LoadedController> = Vec::new();
+    for p in paths {
+        let (k, _wire, bytes) = read_controller(p)?;
+        provenance.add_input(p, &bytes);
+        if let Some(prev) = out.iter().find(|c| c.axis == k.axis) {
+            return Err(InputError::new(format!(
+                "a second controller for axis {}: {} already controls it",
+                k.axis.label(),
+                prev.path.display()
+            ))
+            .in_file(p)
+            .field(".axis")
+            .into());
+        }
+        let second_loop = SecondLoop::new(&k.sys, plant.sample_time_s).map_err(|e| {
+            Error::from(InputError::new(e.to_string()).in_file(p).field(e.field()))
+        })?;
+        out.push(LoadedController {
+            path: p.clone(),
+            axis: k.axis,
+            sys: k.sys,
+            gamma: k.gamma,
+            iteration: k.iteration,
+            second_loop,
+        });
+    }
+    Ok(out)
+}
+
+fn linear_checks(plant: &Plant, controllers: &[LoadedController], ys: &[f64]) -> Result<Vec<LinearCheck>> {
+    let mut out = Vec::new();
+    let numerical = |e: crate::sim::linearize::LinearizeError| Error::Numerical(e.to_string());
+    let with_controller = |axis: Axis, g: &crate::lti::StateSpace| -> Result<Option<PoleFigure>> {
+        match controllers.iter().find(|c| c.axis == axis) {
+            Some(c) if c.sys.time == g.time => Ok(Some(pole_figure(&two_loop_closed_loop(g, &c.sys)?))),
+            Some(c) => Ok(Some(pole_figure(&closed_loop_any_rate(g, &c.sys)?))),
+            None => Ok(None),
+        }
+    };
+    for &k in &plant.springs_n_per_m {
+        for &y in ys {
+            let g = first_loop_x(plant, k, y).map_err(numerical)?;
+            out.push(LinearCheck {
+                axis: "x".into(),
+                k_n_per_m: k,
+                y_m: y,
+                first_loop: pole_figure(&g),
+                two_loop: with_controller(Axis::X, &g)?,
+            });
+        }
+    }
+    let g = first_loop_y(plant).map_err(numerical)?;
+    out.push(LinearCheck {
+        axis: "y".into(),
+        k_n_per_m: 0.0,
+        y_m: 0.0,
+        first_loop: pole_figure(&g),
+        two_loop: with_controller(Axis::Y, &g)?,
+    });
+    Ok(out)
+}
+
+fn robust_checks(
+    controllers: &[LoadedController],
+    models: &[(PathBuf, Option<String>, crate::lti::StateSpace)],
+) -> Result<Vec<RobustCheck>> {
+    let mut out = Vec::new();
+    for (path, axis, g) in models {
+        let axis = axis.as_deref().unwrap_or("x");
+        let Some(c) = controllers.iter().find(|c| c.axis.label() == axis) else {
+            continue;
+        };
+        let cl = closed_loop_any_rate(g, &c.sys).map_err(|e| match e {
+            Error::Input(ie) => Error::Input(ie.in_file(path)),
+            other => other,
+        })?;
+        out.push(RobustCheck {
+            model: path.display().to_string(),
+            axis: axis.to_string(),
+            closed_loop: pole_figure(&cl),
+        });
+    }
+    Ok(out)
+}
+
+fn summarise(cases: &[CaseEvaluation]) -> Vec<AxisSummary> {
+    let mut out = Vec::new();
+    for axis in ["x", "y"] {
+        let mut signals: Vec<SignalSummary> = Vec::new();
+        for c in cases {
+            let Some(two) = &c.two_loop else { continue };
+            let (f, t) = if axis == "x" { (&c.first_loop.x, &two.x) } else { (&c.first_loop.y, &two.y) };
+            if f.reference_rms_m == 0.0 {
+                continue;
+            }
+            let ratio = f.rms_m / t.rms_m;
+            let s = match signals.iter_mut().find(|s| s.signal == c.signal) {
+                Some(s) => s,
+                None => {
+                    signals.push(SignalSummary {
+                        signal: c.signal.clone(),
+                        cases: 0,
+                        min_improvement: f64::INFINITY,
+                        max_improvement: 0.0,
+                        worst_case: String::new(),
+                        max_two_loop_rms_m: 0.0,
+                        max_first_loop_rms_m: 0.0,
+                    });
+                    signals.last_mut().expect("just pushed")
+                }
+            };
+            s.cases += 1;
+            if ratio < s.min_improvement {
+                s.min_improvement = ratio;
+                s.worst_case = c.name.clone();
+            }
+            s.max_improvement = s.max_improvement.max(ratio);
+            s.max_two_loop_rms_m = s.max_two_loop_rms_m.max(t.rms_m);
+            s.max_first_loop_rms_m = s.max_first_loop_rms_m.max(f.rms_m);
+        }
+        if !signals.is_empty() {
+            out.push(AxisSummary { axis: axis.into(), signals });
+        }
+    }
+    out
+}
+
+fn write_plots(dir: &Path, wire: &EvalWire, traces: &[CaseTraces], dt: f64) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Io { path: dir.to_path_buf(), source })?;
+    for (name, svg) in crate::io::eval_figures::figures(wire, traces, dt) {
+        write_text_atomic(&dir.join(name), &svg)?;
+    }
+    Ok(())
+}

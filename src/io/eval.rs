@@ -1,0 +1,124 @@
+//! The `eval` artifact (what `xytable evaluate` writes): per test case the first-loop and
+//! two-loop tracking figures and stability verdicts, the linearised stability check over
+//! every spring and fixed y, the robust-stability check against identified models, and a
+//! summary of the improvement per axis and signal.
+//!
+//! Output only (the pipeline reads it into the report). Figures that can be undefined (a
+//! diverged run's RMS) are written as `null`.
+
+use crate::eval::case::{CaseEvaluation, EvalOptions};
+use crate::eval::linear::PoleFigure;
+use crate::io::artifact::Provenance;
+use serde::Serialize;
+
+/// The `eval` artifact.
+#[derive(Debug, Clone, Serialize)]
+pub struct EvalWire {
+    /// Always `"eval"`.
+    pub kind: String,
+    /// Schema version, 1.
+    pub schema_version: u32,
+    /// The plant file.
+    pub plant: String,
+    /// The test campaign file.
+    pub campaign: String,
+    /// The controllers evaluated.
+    pub controllers: Vec<ControllerSummary>,
+    /// The evaluation's parameters (start-up, verdict tolerances).
+    pub options: EvalOptions,
+    /// True when every two-loop run, linearised check and robust check is stable.
+    pub all_stable: bool,
+    /// Names of the runs whose two-loop verdict is not stable.
+    pub unstable_cases: Vec<String>,
+    /// Models the controllers are not stable with.
+    pub robust_failures: Vec<String>,
+    /// Linearised cases that are not stable with the controllers.
+    pub linear_failures: Vec<String>,
+    /// Improvement (first-loop RMS / two-loop RMS) per axis and signal.
+    pub summary: Vec<AxisSummary>,
+    /// The test cases.
+    pub cases: Vec<CaseEvaluation>,
+    /// The stability campaign's cases (if one was given).
+    pub stability_cases: Vec<CaseEvaluation>,
+    /// The linearised (friction-free) first and two-loop systems' pole figures.
+    pub linear: Vec<LinearCheck>,
+    /// The controllers closed with every identified model.
+    pub robust: Vec<RobustCheck>,
+    /// Where it came from.
+    pub provenance: Option<Provenance>,
+    /// Warnings (clipping, unconditioned controllers, …).
+    pub warnings: Vec<String>,
+}
+
+/// A controller as evaluated.
+#[derive(Debug, Clone, Serialize)]
+pub struct ControllerSummary {
+    /// The file.
+    pub file: String,
+    /// Its axis.
+    pub axis: String,
+    /// The γ recorded in it.
+    pub gamma: f64,
+    /// Its iteration.
+    pub iteration: u32,
+    /// Its number of states.
+    pub order: usize,
+    /// Its sample time (s).
+    pub dt: f64,
+    /// Whether the simulator can condition it against windup (feed-through from r).
+    pub conditioned: bool,
+}
+
+/// The improvement over the cases of one signal.
+#[derive(Debug, Clone, Serialize)]
+pub struct SignalSummary {
+    /// The signal (`sine`, `sweep`).
+    pub signal: String,
+    /// How many cases.
+    pub cases: usize,
+    /// The smallest first-loop / two-loop RMS ratio.
+    pub min_improvement: f64,
+    /// The largest ratio.
+    pub max_improvement: f64,
+    /// The case with the smallest ratio.
+    pub worst_case: String,
+    /// The largest two-loop RMS error (m).
+    pub max_two_loop_rms_m: f64,
+    /// The largest first-loop RMS error (m).
+    pub max_first_loop_rms_m: f64,
+}
+
+/// The summary of one axis.
+#[derive(Debug, Clone, Serialize)]
+pub struct AxisSummary {
+    /// `x` or `y`.
+    pub axis: String,
+    /// Per signal.
+    pub signals: Vec<SignalSummary>,
+}
+
+/// The linearised check at one spring and fixed y.
+#[derive(Debug, Clone, Serialize)]
+pub struct LinearCheck {
+    /// `x` or `y`.
+    pub axis: String,
+    /// Torsion stiffness (N/m); 0 for y, which does not depend on it.
+    pub k_n_per_m: f64,
+    /// Fixed y (m).
+    pub y_m: f64,
+    /// The first loop alone.
+    pub first_loop: PoleFigure,
+    /// With the axis' controller, if one was given.
+    pub two_loop: Option<PoleFigure>,
+}
+
+/// The controller closed with one identified model.
+#[derive(Debug, Clone, Serialize)]
+pub struct RobustCheck {
+    /// The model file.
+    pub model: String,
+    /// Its axis.
+    pub axis: String,
+    /// The closed loop's pole figure.
+    pub closed_loop: PoleFigure,
+}
