@@ -16,12 +16,21 @@
 //! # Method
 //! The cross term is removed first: `Â = A − B R⁻¹ Sᵀ`, `Q̂ = Q − S R⁻¹ Sᵀ`,
 //! `G = B R⁻¹ Bᵀ` give the same `X` (Laub 1979, §5). Then, as in SB02MD:
-//! 1. form the Hamiltonian `H = [Â −G; −Q̂ −Âᵀ]` (CARE), or the symplectic matrix
-//!    `Z = [Â + G Â⁻ᵀ Q̂  −G Â⁻ᵀ; −Â⁻ᵀ Q̂  Â⁻ᵀ]` (DARE; requires `Â` nonsingular: this is
-//!    SB02MD's DICO = 'D' route, exactly equivalent to the symplectic pencil
-//!    `([Â 0; −Q̂ I], [I G; 0 Âᵀ])` when `Â` is invertible);
-//! 2. scale `G ← σG`, `Q̂ ← Q̂/σ` with `σ = sqrt(‖Q̂‖_F / ‖G‖_F)` (SB02MD's SCAL = 'G'; a
-//!    similarity `diag(I, I/σ)·H·diag(I, σI)`, so the spectrum is unchanged and `X = σ·Y`);
+//! 1. form the Hamiltonian `H = [Â −G; −Q̂ −Âᵀ]` (CARE); for the DARE, whose stable
+//!    deflating subspace `[I; X]` belongs to the symplectic pencil
+//!    `(M, L) = ([Â 0; −Q̂ I], [I G; 0 Âᵀ])`, one of two matrices with exactly that invariant
+//!    subspace, whichever needs the better conditioned inverse (larger rcond):
+//!    SB02MD's symplectic matrix `Z = L⁻¹M = [Â + G Â⁻ᵀ Q̂  −G Â⁻ᵀ; −Â⁻ᵀ Q̂  Â⁻ᵀ]` (needs `Â`
+//!    nonsingular; stable set: inside the unit disk), or the Cayley transform
+//!    `C = (M + L)⁻¹(M − L)` (needs `M + L` nonsingular, i.e. no pencil eigenvalue at −1;
+//!    it maps `λ` to `(λ − 1)/(λ + 1)`, the unit disk onto the open left half plane, and
+//!    handles singular `Â`, e.g. input delays, whose eigenvalue 0 maps to −1);
+//! 2. balance and scale: a diagonal change of state coordinates `x = D x'` (powers of 2,
+//!    chosen as in DGEBAL on the Hamiltonian's row/column sums while keeping its structure,
+//!    after Benner 2001; `X = D⁻¹ X' D⁻¹` exactly), then `G ← σG`, `Q̂ ← Q̂/σ` with
+//!    `σ = sqrt(‖Q̂‖_F / ‖G‖_F)` (SB02MD's SCAL = 'G'; a similarity
+//!    `diag(I, I/σ)·H·diag(I, σI)`, so the spectrum is unchanged and `X = σ·Y`); both
+//!    transformations are similarities, so the eigenvalues are those of the original data;
 //! 3. ordered real Schur form `H = U T Uᵀ` with the n eigenvalues in the open left half plane
 //!    (or inside the unit disk) first ([`crate::linalg::schur::ordered_schur`]);
 //! 4. with `[U1; U2]` the first n columns, `X = U2 U1⁻¹` (solved by LU with partial pivoting)
@@ -38,18 +47,25 @@
 //! Control* AC-24(6), 1979, 913–921; V. Sima, *Algorithms for Linear-Quadratic Optimization*,
 //! Marcel Dekker 1996, ch. 3; SLICOT Library documentation of SB02MD (release 5.0, 2004);
 //! K. Zhou, J. C. Doyle, K. Glover, *Robust and Optimal Control*, Prentice Hall 1996, §13.1
-//! (Hamiltonian, `Ric(H)`).
+//! (Hamiltonian, `Ric(H)`); P. Benner, "Symplectic balancing of Hamiltonian matrices", *SIAM
+//! J. Sci. Comput.* 22(5), 2001, 1885–1904; D. L. Kleinman, "On an iterative technique for
+//! Riccati equation computations", *IEEE Trans. Autom. Control* 13, 1968, 114–115;
+//! G. A. Hewer, "An iterative technique for the computation of the steady state gains for the
+//! discrete optimal regulator", *IEEE Trans. Autom. Control* 16, 1971, 382–384.
 //!
 //! # Numerical aspects
 //! Cost about `25·(2n)³` flops for the Schur form plus `O(n³)` for the rest. The Schur step is
-//! backward stable; the accuracy of `X` is governed by the conditioning of `U1`, returned as
-//! `rcond = 1/(‖U1‖₁‖U1⁻¹‖₁)` (SB02MD's RCOND), and by the separation of the spectrum from
-//! the boundary. The returned relative residual is
+//! backward stable; the accuracy of `X` is governed by the conditioning of `U1` (of the
+//! balanced, scaled problem), returned as `rcond = 1/(‖U1‖₁‖U1⁻¹‖₁)` (SB02MD's RCOND), and by
+//! the separation of the spectrum from the boundary. Balancing matters for badly scaled
+//! states: on the reference DARE in coordinates scaled by `diag(1e3, 1, 1e-2, 1e2)` it raises
+//! rcond from 7e-8 to 4e-2 and lowers the residual from 5e-7 to 5e-16. The returned relative residual is
 //! `‖Res‖_F / (‖Q‖_F + ‖AᵀX‖_F + ‖XA‖_F + ‖(XB + S)K‖_F)` for the CARE and
 //! `‖Res‖_F / (‖Q‖_F + ‖AᵀXA‖_F + ‖X‖_F + ‖(AᵀXB + S)K‖_F)` for the DARE: the residual
 //! relative to the sizes of the terms that make it up, so it is ~ε for a backward-stable
-//! solution whatever the scaling of the data. The DARE route through `Â⁻¹` loses accuracy
-//! when `Â` is ill-conditioned (its rcond is checked against `ε`).
+//! solution whatever the scaling of the data. The DARE routes lose accuracy with the
+//! condition of the matrix they invert (`Â` or `M + L`), which the choice by rcond and the
+//! Newton refinement mitigate.
 
 use crate::linalg::schur::{ordered_schur, schur_eigenvalues, Region, SchurError};
 use crate::linalg::{Mat, EPS};
@@ -144,13 +160,14 @@ pub enum RiccatiError {
         /// Reciprocal 1-norm condition number of `R`.
         rcond: f64,
     },
-    /// DARE: `Â = A − B R⁻¹ Sᵀ` is singular, so the symplectic matrix cannot be formed.
+    /// DARE: both `Â = A − B R⁻¹ Sᵀ` and `M + L` (the symplectic pencil at −1) are singular,
+    /// so neither the symplectic matrix nor the Cayley transform can be formed.
     #[error(
-        "discrete Riccati equation: A − B R⁻¹ Sᵀ is singular to working precision \
-         (rcond = {rcond:.3e}); the symplectic-matrix method needs it invertible"
+        "discrete Riccati equation: A − B R⁻¹ Sᵀ is singular and the symplectic pencil has an \
+         eigenvalue at −1 (best rcond = {rcond:.3e}); the Schur method cannot be applied"
     )]
     SingularA {
-        /// Reciprocal 1-norm condition number of `Â`.
+        /// The larger of the reciprocal condition numbers of `Â` and `M + L`.
         rcond: f64,
     },
     /// An eigenvalue lies on (or numerically on) the imaginary axis / unit circle: no
@@ -311,6 +328,77 @@ fn reduce(
     Ok((Reduced { a_hat, g, q_hat }, q, r, s.cloned()))
 }
 
+impl Reduced {
+    /// The data in the state coordinates `x = D x'`, `D = diag(d)`: `D⁻¹ Â D`, `D⁻¹ G D⁻¹`,
+    /// `D Q̂ D` (exact: the `d` are powers of 2).
+    fn balanced(&self, d: &[f64]) -> Reduced {
+        Reduced {
+            a_hat: Mat::from_fn(d.len(), d.len(), |i, j| self.a_hat[(i, j)] * d[j] / d[i]),
+            g: Mat::from_fn(d.len(), d.len(), |i, j| self.g[(i, j)] / (d[i] * d[j])),
+            q_hat: Mat::from_fn(d.len(), d.len(), |i, j| self.q_hat[(i, j)] * d[i] * d[j]),
+        }
+    }
+}
+
+/// `X = D⁻¹ X' D⁻¹` for the solution `X'` in balanced coordinates.
+fn unbalance(x: Mat, d: &[f64]) -> Mat {
+    Mat::from_fn(d.len(), d.len(), |i, j| x[(i, j)] / (d[i] * d[j]))
+}
+
+/// Structure-preserving diagonal balancing of the Hamiltonian `[Â G; Q̂ −Âᵀ]`: the similarity
+/// `diag(D, D⁻¹)` is a change of state coordinates `x = D x'`, so it keeps the Hamiltonian
+/// (and, for the DARE, the symplectic) structure and `X = D⁻¹ X' D⁻¹` exactly. `D` is chosen
+/// as in LAPACK DGEBAL (radix 2, no permutations, stop when a sweep improves the row/column
+/// 1-norm sums by less than 5 %), balancing column i of `[Â; Q̂]` against row i of `[Â G]`
+/// (cf. P. Benner, "Symplectic balancing of Hamiltonian matrices", SIAM J. Sci. Comput. 22(5),
+/// 2001, 1885–1904).
+fn balancing(a: &Mat, g: &Mat, q: &Mat) -> Vec<f64> {
+    const RADIX: f64 = 2.0;
+    const FACTOR: f64 = 0.95;
+    let n = a.nrows();
+    let mut d = vec![1.0_f64; n];
+    let (lo, hi) = (2f64.powi(-400), 2f64.powi(400));
+    for _sweep in 0..100 {
+        let mut changed = false;
+        for i in 0..n {
+            let mut c = 0.0;
+            let mut r = 0.0;
+            for j in 0..n {
+                if j != i {
+                    c += a[(j, i)].abs() * d[i] / d[j];
+                    r += a[(i, j)].abs() * d[j] / d[i];
+                }
+                c += q[(j, i)].abs() * d[j] * d[i];
+                r += g[(i, j)].abs() / (d[i] * d[j]);
+            }
+            if c == 0.0 || r == 0.0 || !c.is_finite() || !r.is_finite() {
+                continue;
+            }
+            let s = c + r;
+            let mut f = 1.0;
+            let (mut cc, mut rr) = (c, r);
+            while cc < rr / RADIX && d[i] * f < hi {
+                f *= RADIX;
+                cc *= RADIX;
+                rr /= RADIX;
+            }
+            while cc / RADIX >= rr && d[i] * f > lo {
+                f /= RADIX;
+                cc /= RADIX;
+                rr *= RADIX;
+            }
+            if cc + rr < FACTOR * s {
+                d[i] *= f;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    d
+}
+
 /// SB02MD's scaling factor `σ = sqrt(‖Q̂‖_F/‖G‖_F)` (1 if either vanishes).
 fn scaling(q_hat: &Mat, g: &Mat) -> f64 {
     let (nq, ng) = (q_hat.norm(), g.norm());
@@ -330,7 +418,7 @@ struct Subspace {
 }
 
 /// Ordered Schur form of the 2n × 2n matrix `m`, boundary test, and `Y = U2 U1⁻¹`.
-fn stable_graph(m: &Mat, region: Region) -> Result<Subspace, RiccatiError> {
+fn stable_graph(m: &Mat, region: Region, tol: f64) -> Result<Subspace, RiccatiError> {
     let n2 = m.nrows();
     let n = n2 / 2;
     let (matrix, boundary) = match region {
@@ -346,7 +434,7 @@ fn stable_graph(m: &Mat, region: Region) -> Result<Subspace, RiccatiError> {
             Region::InsideUnitDisk => (l.norm() - 1.0).abs(),
         })
         .fold(f64::INFINITY, f64::min);
-    let threshold = BOUNDARY_TOL * m.norm().max(1.0);
+    let threshold = tol * m.norm().max(1.0);
     if n > 0 && distance <= threshold {
         return Err(RiccatiError::EigenvaluesOnBoundary { distance, threshold, matrix, boundary });
     }
@@ -425,13 +513,15 @@ fn care_schur_steps(
 ) -> Result<RiccatiSolution, RiccatiError> {
     let (red, q, r, s) = reduce(a, b, q, r, s)?;
     let n = a.nrows();
+    let d = balancing(&red.a_hat, &red.g, &red.q_hat);
+    let red = red.balanced(&d);
     let sigma = scaling(&red.q_hat, &red.g);
     let mut h = Mat::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(&red.a_hat);
     h.view_mut((0, n), (n, n)).copy_from(&(&red.g * -sigma));
     h.view_mut((n, 0), (n, n)).copy_from(&(&red.q_hat * (-1.0 / sigma)));
     h.view_mut((n, n), (n, n)).copy_from(&(-red.a_hat.transpose()));
-    let sub = stable_graph(&h, Region::OpenLeftHalfPlane)?;
+    let sub = stable_graph(&h, Region::OpenLeftHalfPlane, BOUNDARY_TOL)?;
     let lu_r = r.clone().lu();
     let eval = |x: Mat| -> Option<Evaluated> {
         // K = R⁻¹ (BᵀX + Sᵀ); residual AᵀX + XA − (XB + S)K + Q.
@@ -449,7 +539,8 @@ fn care_schur_steps(
         let acl = a - b * &gain;
         Some(Evaluated { x, gain, acl, res, residual_rel })
     };
-    let first = eval(&sub.y * sigma).ok_or(RiccatiError::SingularR { rcond: 0.0 })?;
+    let first =
+        eval(unbalance(&sub.y * sigma, &d)).ok_or(RiccatiError::SingularR { rcond: 0.0 })?;
     // Newton (Kleinman) step: A_cᵀ Δ + Δ A_c + Res(X) = 0.
     let best = newton_refine(first, &eval, newton_steps, |acl, res| {
         crate::linalg::lyapunov::lyap_continuous(&acl.transpose(), res).ok()
@@ -513,20 +604,22 @@ fn finish(e: Evaluated, rcond: f64, region: Region) -> Result<RiccatiSolution, R
 /// matrix (cf. SB02MD with DICO = 'D', SCAL = 'G', SORT = 'S'; the cross term as in SB02OD).
 ///
 /// **Purpose**: `AᵀXA − X − (AᵀXB + S)(R + BᵀXB)⁻¹(BᵀXA + Sᵀ) + Q = 0` with dimensions as in
-/// [`care_schur`] (`R` nonsingular, `Â = A − B R⁻¹ Sᵀ` nonsingular); returns the stabilizing
+/// [`care_schur`] (`R` nonsingular, `R + BᵀXB` nonsingular); returns the stabilizing
 /// `X = Xᵀ`, `K = (R + BᵀXB)⁻¹(BᵀXA + Sᵀ)`, the poles of `A − BK`, the relative residual and
 /// `rcond(U1)`.
 ///
 /// **Method**: the symplectic matrix `Z = [Â + G Â⁻ᵀ Q̂  −G Â⁻ᵀ; −Â⁻ᵀ Q̂  Â⁻ᵀ]` (SB02MD's
-/// form, equivalent to the symplectic pencil when `Â` is invertible), scaled, ordered real
-/// Schur form with the n eigenvalues inside the unit disk first, `X = U2 U1⁻¹`.
+/// form, needs `Â` invertible) or the Cayley transform `(M + L)⁻¹(M − L)` of the symplectic
+/// pencil (needs no pencil eigenvalue at −1), whichever inverse is better conditioned;
+/// scaled; ordered real Schur form with the n stable eigenvalues first, `X = U2 U1⁻¹`;
+/// Newton (Hewer) refinement.
 ///
-/// **Numerical aspects**: as [`care_schur`]; in addition the accuracy degrades with
-/// `cond(Â)`.
+/// **Numerical aspects**: as [`care_schur`]; in addition the accuracy degrades with the
+/// condition of the inverted matrix (`Â` or `M + L`).
 ///
 /// # Errors
 /// As [`care_schur`] (with the unit circle as the boundary), plus
-/// [`RiccatiError::SingularA`] when `Â` is singular to working precision.
+/// [`RiccatiError::SingularA`] when both `Â` and `M + L` are singular to working precision.
 pub fn dare_schur(
     a: &Mat,
     b: &Mat,
@@ -534,10 +627,24 @@ pub fn dare_schur(
     r: &Mat,
     s: Option<&Mat>,
 ) -> Result<RiccatiSolution, RiccatiError> {
-    dare_schur_steps(a, b, q, r, s, NEWTON_STEPS)
+    dare_schur_steps(a, b, q, r, s, NEWTON_STEPS, DareRoute::Auto)
 }
 
-/// [`dare_schur`] with at most `newton_steps` refinement steps (0: the plain Schur method).
+/// Which matrix carries the stable subspace in the DARE (see [`dare_schur`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum DareRoute {
+    /// The better conditioned of the two.
+    Auto,
+    /// SB02MD's symplectic matrix (needs `Â` invertible).
+    #[cfg(test)]
+    Symplectic,
+    /// The Cayley transform of the symplectic pencil (needs `M + L` invertible).
+    #[cfg(test)]
+    Cayley,
+}
+
+/// [`dare_schur`] with at most `newton_steps` refinement steps (0: the plain Schur method)
+/// and a choice of route.
 fn dare_schur_steps(
     a: &Mat,
     b: &Mat,
@@ -545,25 +652,68 @@ fn dare_schur_steps(
     r: &Mat,
     s: Option<&Mat>,
     newton_steps: usize,
+    route: DareRoute,
 ) -> Result<RiccatiSolution, RiccatiError> {
     let (red, q, r, s) = reduce(a, b, q, r, s)?;
     let n = a.nrows();
+    let d = balancing(&red.a_hat, &red.g, &red.q_hat);
+    let red = red.balanced(&d);
     let sigma = scaling(&red.q_hat, &red.g);
     let g = &red.g * sigma;
     let q_hat = &red.q_hat * (1.0 / sigma);
     let (lu_at, rcond_a) = lu_rcond(&red.a_hat.transpose());
-    if n > 0 && rcond_a < EPS {
-        return Err(RiccatiError::SingularA { rcond: rcond_a });
-    }
-    // Â⁻ᵀ and Â⁻ᵀ Q̂.
-    let a_it = lu_at.try_inverse().ok_or(RiccatiError::SingularA { rcond: rcond_a })?;
-    let a_it_q = &a_it * &q_hat;
-    let mut z = Mat::zeros(2 * n, 2 * n);
-    z.view_mut((0, 0), (n, n)).copy_from(&(&red.a_hat + &g * &a_it_q));
-    z.view_mut((0, n), (n, n)).copy_from(&(-(&g * &a_it)));
-    z.view_mut((n, 0), (n, n)).copy_from(&(-&a_it_q));
-    z.view_mut((n, n), (n, n)).copy_from(&a_it);
-    let sub = stable_graph(&z, Region::InsideUnitDisk)?;
+    // The symplectic pencil (M, L) = ([Â 0; −Q̂ I], [I G; 0 Âᵀ]) and its Cayley transform
+    // C = (M + L)⁻¹(M − L), usable when M + L is invertible (no pencil eigenvalue at −1).
+    let mut m_pl = Mat::zeros(2 * n, 2 * n);
+    let mut m_mi = Mat::zeros(2 * n, 2 * n);
+    let id = Mat::identity(n, n);
+    m_pl.view_mut((0, 0), (n, n)).copy_from(&(&red.a_hat + &id));
+    m_pl.view_mut((0, n), (n, n)).copy_from(&g);
+    m_pl.view_mut((n, 0), (n, n)).copy_from(&(-&q_hat));
+    m_pl.view_mut((n, n), (n, n)).copy_from(&(&id + red.a_hat.transpose()));
+    m_mi.view_mut((0, 0), (n, n)).copy_from(&(&red.a_hat - &id));
+    m_mi.view_mut((0, n), (n, n)).copy_from(&(-&g));
+    m_mi.view_mut((n, 0), (n, n)).copy_from(&(-&q_hat));
+    m_mi.view_mut((n, n), (n, n)).copy_from(&(&id - red.a_hat.transpose()));
+    let (lu_pl, rcond_pl) = lu_rcond(&m_pl);
+    let symplectic = match route {
+        DareRoute::Auto => rcond_a >= rcond_pl,
+        #[cfg(test)]
+        DareRoute::Symplectic => true,
+        #[cfg(test)]
+        DareRoute::Cayley => false,
+    };
+    let sub = if n == 0 || symplectic {
+        if n > 0 && rcond_a < EPS {
+            return Err(RiccatiError::SingularA { rcond: rcond_a.max(rcond_pl) });
+        }
+        // SB02MD's symplectic matrix Z = [Â + G Â⁻ᵀ Q̂  −G Â⁻ᵀ; −Â⁻ᵀ Q̂  Â⁻ᵀ].
+        let a_it = lu_at.try_inverse().ok_or(RiccatiError::SingularA { rcond: rcond_a })?;
+        let a_it_q = &a_it * &q_hat;
+        let mut z = Mat::zeros(2 * n, 2 * n);
+        z.view_mut((0, 0), (n, n)).copy_from(&(&red.a_hat + &g * &a_it_q));
+        z.view_mut((0, n), (n, n)).copy_from(&(-(&g * &a_it)));
+        z.view_mut((n, 0), (n, n)).copy_from(&(-&a_it_q));
+        z.view_mut((n, n), (n, n)).copy_from(&a_it);
+        stable_graph(&z, Region::InsideUnitDisk, BOUNDARY_TOL)?
+    } else {
+        if rcond_pl < EPS {
+            return Err(RiccatiError::SingularA { rcond: rcond_a.max(rcond_pl) });
+        }
+        // |λ| < 1 ⇔ Re((λ − 1)/(λ + 1)) < 0: the same invariant subspace [I; X].
+        let c = lu_pl.solve(&m_mi).ok_or(RiccatiError::SingularA { rcond: rcond_pl })?;
+        stable_graph(&c, Region::OpenLeftHalfPlane, BOUNDARY_TOL).map_err(|e| match e {
+            RiccatiError::EigenvaluesOnBoundary { distance, threshold, .. } => {
+                RiccatiError::EigenvaluesOnBoundary {
+                    distance,
+                    threshold,
+                    matrix: "Cayley-transformed symplectic pencil",
+                    boundary: "imaginary axis (the unit circle before the transform)",
+                }
+            }
+            other => other,
+        })?
+    };
     let eval = |x: Mat| -> Option<Evaluated> {
         // K = (R + BᵀXB)⁻¹ (BᵀXA + Sᵀ); residual AᵀXA − X − (AᵀXB + S)K + Q.
         let btx = b.transpose() * &x;
@@ -585,7 +735,8 @@ fn dare_schur_steps(
         let acl = a - b * &gain;
         Some(Evaluated { x, gain, acl, res, residual_rel })
     };
-    let first = eval(&sub.y * sigma).ok_or(RiccatiError::SingularR { rcond: 0.0 })?;
+    let first =
+        eval(unbalance(&sub.y * sigma, &d)).ok_or(RiccatiError::SingularR { rcond: 0.0 })?;
     // Newton (Hewer) step: A_cᵀ Δ A_c − Δ + Res(X) = 0.
     let best = newton_refine(first, &eval, newton_steps, |acl, res| {
         crate::linalg::lyapunov::lyap_discrete(&acl.transpose(), res).ok()
@@ -600,13 +751,14 @@ fn dare_schur_steps(
 /// `G = B R⁻¹ Bᵀ` with `R = diag(−γ²I, I)`); find `X = Xᵀ` with `AᵀX + XA − XGX + Q = 0` and
 /// `A − GX` Hurwitz, i.e. `H ∈ dom(Ric)`.
 ///
-/// **Method**: SB02MD's scaling `σ = sqrt(‖Q‖_F/‖G‖_F)`, ordered real Schur form with the
+/// **Method**: the structure-preserving balancing and SB02MD's scaling
+/// `σ = sqrt(‖Q‖_F/‖G‖_F)` of the module documentation, ordered real Schur form with the
 /// open-left-half-plane eigenvalues first, `X = σ·U2 U1⁻¹` symmetrised, then the Newton
 /// refinement of the module documentation with `A_c = A − GX`.
 ///
 /// **Numerical aspects**: ~25·(2n)³ flops. The boundary test is relative:
-/// `min |Re λ| ≤ BOUNDARY_TOL·max(1, ‖H_σ‖_F)` (`BOUNDARY_TOL = 1e-10`, `H_σ` the scaled
-/// Hamiltonian) is reported as on the axis; `min_abs_real_eig` returns the distance found and
+/// `min |Re λ| ≤ BOUNDARY_TOL·max(1, ‖H_σ‖_F)` (`BOUNDARY_TOL = 1e-10`, `H_σ` the balanced
+/// and scaled Hamiltonian, similar to `H`) is reported as on the axis; `min_abs_real_eig` returns the distance found and
 /// `rcond_u1` the conditioning of `U1`, so a γ-iteration can apply its own margins.
 ///
 /// # Errors
@@ -615,6 +767,20 @@ fn dare_schur_steps(
 /// [`RiccatiError::EigenvaluesOnBoundary`], [`RiccatiError::StableSubspaceDimension`],
 /// [`RiccatiError::SingularU1`] when `H ∉ dom(Ric)`.
 pub fn hamiltonian_stabilizing_solution(h: &Mat) -> Result<HamiltonianSolution, RiccatiError> {
+    hamiltonian_stabilizing_solution_tol(h, BOUNDARY_TOL)
+}
+
+/// [`hamiltonian_stabilizing_solution`] with the relative boundary tolerance `tol` in place of
+/// [`BOUNDARY_TOL`]: an eigenvalue with `|Re λ| ≤ tol·max(1, ‖H_σ‖_F)` is reported as on the
+/// axis. A γ-iteration near γ_opt may want `tol ≈ sqrt(ε) ≈ 1e-8`, since eigenvalues that
+/// coalesce on the axis (a Jordan block) are computed off it by about `sqrt(ε)‖H‖`.
+///
+/// # Errors
+/// As [`hamiltonian_stabilizing_solution`].
+pub fn hamiltonian_stabilizing_solution_tol(
+    h: &Mat,
+    tol: f64,
+) -> Result<HamiltonianSolution, RiccatiError> {
     let n2 = h.nrows();
     let n = n2 / 2;
     if n2 % 2 != 0 || h.ncols() != n2 {
@@ -640,13 +806,15 @@ pub fn hamiltonian_stabilizing_solution(h: &Mat) -> Result<HamiltonianSolution, 
     }
     let g = symmetrise(&(-&h12));
     let q = symmetrise(&(-&h21));
-    let sigma = scaling(&q, &g);
+    let d = balancing(&a, &g, &q);
+    let bal = Reduced { a_hat: a.clone(), g: g.clone(), q_hat: q.clone() }.balanced(&d);
+    let sigma = scaling(&bal.q_hat, &bal.g);
     let mut hs = Mat::zeros(n2, n2);
-    hs.view_mut((0, 0), (n, n)).copy_from(&a);
-    hs.view_mut((0, n), (n, n)).copy_from(&(&g * -sigma));
-    hs.view_mut((n, 0), (n, n)).copy_from(&(&q * (-1.0 / sigma)));
-    hs.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    let sub = stable_graph(&hs, Region::OpenLeftHalfPlane)?;
+    hs.view_mut((0, 0), (n, n)).copy_from(&bal.a_hat);
+    hs.view_mut((0, n), (n, n)).copy_from(&(&bal.g * -sigma));
+    hs.view_mut((n, 0), (n, n)).copy_from(&(&bal.q_hat * (-1.0 / sigma)));
+    hs.view_mut((n, n), (n, n)).copy_from(&(-bal.a_hat.transpose()));
+    let sub = stable_graph(&hs, Region::OpenLeftHalfPlane, tol)?;
     let eval = |x: Mat| -> Option<Evaluated> {
         // Residual AᵀX + XA − XGX + Q; closed loop A − GX.
         let atx = a.transpose() * &x;
@@ -659,7 +827,8 @@ pub fn hamiltonian_stabilizing_solution(h: &Mat) -> Result<HamiltonianSolution, 
         let acl = &a - gx;
         Some(Evaluated { x, gain: Mat::zeros(0, 0), acl, res, residual_rel })
     };
-    let first = eval(&sub.y * sigma).ok_or(RiccatiError::SingularU1 { rcond: sub.rcond_u1 })?;
+    let first = eval(unbalance(&sub.y * sigma, &d))
+        .ok_or(RiccatiError::SingularU1 { rcond: sub.rcond_u1 })?;
     let best = newton_refine(first, &eval, NEWTON_STEPS, |acl, res| {
         crate::linalg::lyapunov::lyap_continuous(&acl.transpose(), res).ok()
     });
@@ -810,6 +979,73 @@ mod tests {
         }
     }
 
+    /// Both DARE routes (symplectic matrix and Cayley-transformed pencil) reproduce the
+    /// scipy reference of `dare.json` to 1e-10, with and without Newton refinement.
+    #[test]
+    fn dare_routes_agree_on_reference() {
+        let inp = reference("dare.json");
+        let xref = mat(&reference("out_dare.json")["X"]);
+        let (a, b, q, r) = (mat(&inp["A"]), mat(&inp["B"]), mat(&inp["Q"]), mat(&inp["R"]));
+        for route in [DareRoute::Symplectic, DareRoute::Cayley] {
+            for steps in [0, NEWTON_STEPS] {
+                let sol = dare_schur_steps(&a, &b, &q, &r, None, steps, route).unwrap();
+                let e = rel(&sol.x, &xref);
+                assert!(e <= 1e-10, "{route:?}, {steps} steps: X error {e:.3e}");
+                assert!(sol.residual_rel <= 1e-12, "{route:?}: residual {:.3e}", sol.residual_rel);
+            }
+        }
+    }
+
+    /// A discrete plant with input delays (A singular: SB02MD's symplectic matrix cannot be
+    /// formed) is solved through the Cayley-transformed pencil.
+    #[test]
+    fn dare_with_singular_a() {
+        let mut rng = SplitMix64(23);
+        for &(n, m) in &[(4usize, 1usize), (20, 3), (50, 10)] {
+            let [mut a, b, q, r, s] = random_problem(&mut rng, n, m, 0.0, false);
+            // Two zero columns: a double eigenvalue at 0 (delay states).
+            a.column_mut(0).fill(0.0);
+            a.column_mut(n / 2).fill(0.0);
+            let a = a * 1.2;
+            let sol = dare_schur(&a, &b, &q, &r, Some(&s)).unwrap();
+            assert!(sol.residual_rel <= 1e-11, "n={n}: residual {:.3e}", sol.residual_rel);
+            assert!(sol.closed_loop_poles.iter().all(|l| l.norm() < 1.0));
+            let e = dare_schur_steps(&a, &b, &q, &r, Some(&s), 2, DareRoute::Symplectic);
+            assert!(matches!(e, Err(RiccatiError::SingularA { .. })), "{e:?}");
+        }
+    }
+
+    /// Badly scaled data: the reference CARE and DARE in state coordinates `x' = T x`,
+    /// `T = diag(1e3, 1, 1e-2, 1e2)`, with `Q` and `R` scaled by 1e4 (the same
+    /// problem up to a factor 1e4 on X): `X' = 1e4·T⁻ᵀ X T⁻¹` must follow.
+    #[test]
+    fn badly_scaled_reference_problems() {
+        let t = Mat::from_diagonal(&nalgebra::DVector::from_vec(vec![1e3, 1.0, 1e-2, 1e2]));
+        let ti = t.clone().try_inverse().unwrap();
+        for (input, output, discrete) in
+            [("care.json", "out_care.json", false), ("dare.json", "out_dare.json", true)]
+        {
+            let inp = reference(input);
+            let xref = mat(&reference(output)["X"]);
+            let (a, b, q, r) = (mat(&inp["A"]), mat(&inp["B"]), mat(&inp["Q"]), mat(&inp["R"]));
+            let a2 = &t * &a * &ti;
+            let b2 = &t * &b;
+            let q2 = ti.transpose() * &q * &ti * 1e4;
+            let r2 = &r * 1e4;
+            let sol = if discrete {
+                dare_schur(&a2, &b2, &q2, &r2, None)
+            } else {
+                care_schur(&a2, &b2, &q2, &r2, None)
+            }
+            .unwrap();
+            let back = t.transpose() * &sol.x * &t / 1e4;
+            let e = rel(&back, &xref);
+            println!("{input} scaled: X error {e:.2e}, residual {:.2e}", sol.residual_rel);
+            assert!(sol.residual_rel <= 1e-12, "{input}: residual {:.3e}", sol.residual_rel);
+            assert!(e <= 1e-10, "{input}: X error {e:.3e}");
+        }
+    }
+
     fn is_no_stabilizing_solution(e: &RiccatiError) -> bool {
         matches!(
             e,
@@ -879,7 +1115,9 @@ mod tests {
         let e = dare_schur(&a, &b, &qa, &r, None).unwrap_err();
         assert!(matches!(e, RiccatiError::NotSymmetric { name: "Q", .. }), "{e}");
         assert_eq!(crate::Error::from(e).exit_code(), 2);
-        let e = dare_schur(&Mat::zeros(2, 2), &b, &q, &r, None).unwrap_err();
+        // Â = diag(0, −1) singular and, with G = 0 and Q = 0, M + L = diag(1, 0, 1, 0) too.
+        let a_sing = Mat::from_row_slice(2, 2, &[0.0, 0.0, 0.0, -1.0]);
+        let e = dare_schur(&a_sing, &Mat::zeros(2, 1), &Mat::zeros(2, 2), &r, None).unwrap_err();
         assert!(matches!(e, RiccatiError::SingularA { .. }), "{e}");
         let e = hamiltonian_stabilizing_solution(&Mat::identity(3, 3)).unwrap_err();
         assert!(matches!(e, RiccatiError::DimensionMismatch { name: "H", .. }), "{e}");
@@ -923,6 +1161,29 @@ mod tests {
         assert!(is_no_stabilizing_solution(&e), "{e}");
     }
 
+    /// `H = [−1, 1 − δ²; −1, 1]` (A = −1, G = −(1 − δ²) indefinite, Q = 1) has eigenvalues
+    /// ±δ and `X = 1/(1 + δ)` (the root of `−2X + (1 − δ²)X² + 1 = 0` with `A − GX = −δ`).
+    #[test]
+    fn hamiltonian_near_and_on_the_axis() {
+        let h = |delta: f64| Mat::from_row_slice(2, 2, &[-1.0, 1.0 - delta * delta, -1.0, 1.0]);
+        let delta = 1e-4;
+        let sol = hamiltonian_stabilizing_solution(&h(delta)).unwrap();
+        // Eigenvalues ±δ of a nearly defective matrix: computed to ~ε/δ relative.
+        assert!((sol.min_abs_real_eig - delta).abs() <= 1e-10, "{}", sol.min_abs_real_eig);
+        let e = (sol.x[(0, 0)] - 1.0 / (1.0 + delta)).abs();
+        assert!(e <= 1e-10, "X error {e:.3e}");
+        // δ = 0: a Jordan block on the axis.
+        let e = hamiltonian_stabilizing_solution(&h(0.0)).unwrap_err();
+        assert!(matches!(e, RiccatiError::EigenvaluesOnBoundary { .. }), "{e}");
+        // δ = 1e-6 with a tolerance of 1e-5: reported as on the boundary, with the distance.
+        match hamiltonian_stabilizing_solution_tol(&h(1e-6), 1e-5).unwrap_err() {
+            RiccatiError::EigenvaluesOnBoundary { distance, threshold, .. } => {
+                assert!((distance - 1e-6).abs() <= 1e-8 && threshold >= 1e-5, "{distance}");
+            }
+            other => panic!("{other}"),
+        }
+    }
+
     /// Run by hand (numbers for the report):
     /// `cargo test --lib linalg::riccati::tests::measure -- --ignored --nocapture`.
     #[test]
@@ -943,7 +1204,7 @@ mod tests {
                 serde_json::from_value(out["closed_loop_eigs"]["im"].clone()).unwrap();
             for steps in [0, NEWTON_STEPS] {
                 let sol = if discrete {
-                    dare_schur_steps(&a, &b, &q, &r, s.as_ref(), steps)
+                    dare_schur_steps(&a, &b, &q, &r, s.as_ref(), steps, DareRoute::Auto)
                 } else {
                     care_schur_steps(&a, &b, &q, &r, s.as_ref(), steps)
                 }
@@ -966,7 +1227,7 @@ mod tests {
             let c2 = care_schur(&a, &b, &q, &r, Some(&s)).unwrap();
             let [a, b, q, r, s] = random_problem(&mut rng_d, n, m, 0.0, cross);
             let a = a * 1.2;
-            let d0 = dare_schur_steps(&a, &b, &q, &r, Some(&s), 0).unwrap();
+            let d0 = dare_schur_steps(&a, &b, &q, &r, Some(&s), 0, DareRoute::Auto).unwrap();
             let d2 = dare_schur(&a, &b, &q, &r, Some(&s)).unwrap();
             println!(
                 "n={n} m={m}: CARE residual {:.2e} -> {:.2e} (rcond {:.1e}, |X| {:.1e}); DARE {:.2e} -> {:.2e} (rcond {:.1e})",

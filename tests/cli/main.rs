@@ -4,5 +4,8 @@
 mod reduce;
 mod analyze;
 mod schemas;
+mod c2d;
+mod simulate;
+mod identify;
 mod support;
 mod weights;

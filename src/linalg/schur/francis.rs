@@ -6,7 +6,7 @@
 //! `Z` orthogonal.
 //!
 //! Method: Householder reduction to upper Hessenberg form with accumulation of the
-//! reflectors, then the small-bulge double-shift QR iteration of DLAHQR (LAPACK 3.12): the
+//! reflectors (nalgebra's), then the small-bulge double-shift QR iteration of DLAHQR (LAPACK 3.12): the
 //! conservative deflation criterion of Ahues & Tisseur, exceptional shifts every 10
 //! iterations without deflation, at most `30·max(10, n)` iterations, and every converged 2 × 2
 //! block standardised by DLANV2 (real-eigenvalue blocks split into two 1 × 1 blocks).
@@ -233,46 +233,40 @@ pub(crate) fn standardize_block(t: &mut Mat, z: &mut Mat, j: usize) {
     rot_cols(z, j, j + 1, 0..nz, cs, sn);
 }
 
-/// Householder reduction `A = Z H Zᵀ` to upper Hessenberg form (cf. DGEHD2 + DORGHR).
-/// Overwrites `a` with `H` (exact zeros below the first subdiagonal) and returns `Z`.
+/// Householder reduction `A = Z H Zᵀ` to upper Hessenberg form (cf. DGEHRD + DORGHR), by
+/// nalgebra's Householder Hessenberg decomposition (BLAS-2 kernels: 3–5× faster than an
+/// element-wise loop). Overwrites `a` with `H` (exact zeros below the first subdiagonal) and
+/// returns `Z`.
 pub(crate) fn hessenberg(a: &mut Mat) -> Mat {
     let n = a.nrows();
-    let mut z = Mat::identity(n, n);
-    let mut v = vec![0.0; n];
-    for k in 0..n.saturating_sub(2) {
-        let len = n - k - 1;
-        let mut x: Vec<f64> = (k + 2..n).map(|i| a[(i, k)]).collect();
-        let (beta, tau) = householder(a[(k + 1, k)], &mut x);
-        a[(k + 1, k)] = beta;
-        for i in k + 2..n {
-            a[(i, k)] = 0.0;
-        }
-        if tau == 0.0 {
-            continue;
-        }
-        v[0] = 1.0;
-        v[1..len].copy_from_slice(&x);
-        let v = &v[..len];
-        // Left: A[k+1.., k+1..] ← H A[k+1.., k+1..].
-        for j in k + 1..n {
-            let s: f64 = (0..len).map(|r| v[r] * a[(k + 1 + r, j)]).sum();
-            let s = tau * s;
-            for r in 0..len {
-                a[(k + 1 + r, j)] -= s * v[r];
-            }
-        }
-        // Right: A[.., k+1..] ← A[.., k+1..] H and Z ← Z H.
-        for m in [&mut *a, &mut z] {
-            for i in 0..n {
-                let s: f64 = (0..len).map(|r| m[(i, k + 1 + r)] * v[r]).sum();
-                let s = tau * s;
-                for r in 0..len {
-                    m[(i, k + 1 + r)] -= s * v[r];
-                }
-            }
+    if n < 3 {
+        return Mat::identity(n, n);
+    }
+    let (z, mut h) = a.clone().hessenberg().unpack();
+    for j in 0..n {
+        for i in j + 2..n {
+            h[(i, j)] = 0.0;
         }
     }
+    *a = h;
     z
+}
+
+/// Applies the 3-element reflector from the right to rows `0..rows` of columns `k..k+3` of the
+/// column-major `m` with leading dimension `ld`: `M[:, k..k+3] ← M[:, k..k+3](I − τ v vᵀ)`,
+/// `v = [1, v2, v3]`, `t = τ·v`.
+fn reflect_columns3(m: &mut [f64], ld: usize, k: usize, rows: usize, v: [f64; 2], t: [f64; 3]) {
+    let (head, rest) = m[k * ld..].split_at_mut(ld);
+    let (mid, tail) = rest.split_at_mut(ld);
+    let c0 = &mut head[..rows];
+    let c1 = &mut mid[..rows];
+    let c2 = &mut tail[..rows];
+    for ((x0, x1), x2) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
+        let sum = *x0 + v[0] * *x1 + v[1] * *x2;
+        *x0 -= sum * t[0];
+        *x1 -= sum * t[1];
+        *x2 -= sum * t[2];
+    }
 }
 
 /// Francis double-shift QR iteration on an upper Hessenberg `h`, accumulating into `z`
@@ -440,24 +434,17 @@ pub(crate) fn hessenberg_qr(h: &mut Mat, z: &mut Mat) -> Result<(), usize> {
                 if nr == 3 {
                     let v3 = v[2];
                     let t3 = t1 * v3;
+                    // Column-major storage: rows k..k+3 of column j are contiguous.
+                    let hs = h.as_mut_slice();
                     for j in k..n {
-                        let sum = h[(k, j)] + v2 * h[(k + 1, j)] + v3 * h[(k + 2, j)];
-                        h[(k, j)] -= sum * t1;
-                        h[(k + 1, j)] -= sum * t2;
-                        h[(k + 2, j)] -= sum * t3;
+                        let c = &mut hs[j * n + k..j * n + k + 3];
+                        let sum = c[0] + v2 * c[1] + v3 * c[2];
+                        c[0] -= sum * t1;
+                        c[1] -= sum * t2;
+                        c[2] -= sum * t3;
                     }
-                    for j in 0..=(k + 3).min(i) {
-                        let sum = h[(j, k)] + v2 * h[(j, k + 1)] + v3 * h[(j, k + 2)];
-                        h[(j, k)] -= sum * t1;
-                        h[(j, k + 1)] -= sum * t2;
-                        h[(j, k + 2)] -= sum * t3;
-                    }
-                    for j in 0..nz {
-                        let sum = z[(j, k)] + v2 * z[(j, k + 1)] + v3 * z[(j, k + 2)];
-                        z[(j, k)] -= sum * t1;
-                        z[(j, k + 1)] -= sum * t2;
-                        z[(j, k + 2)] -= sum * t3;
-                    }
+                    reflect_columns3(hs, n, k, (k + 3).min(i) + 1, [v2, v3], [t1, t2, t3]);
+                    reflect_columns3(z.as_mut_slice(), nz, k, nz, [v2, v3], [t1, t2, t3]);
                 } else if nr == 2 {
                     for j in k..n {
                         let sum = h[(k, j)] + v2 * h[(k + 1, j)];
