@@ -18,4 +18,6 @@ pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenan
 pub mod campaign;
 pub mod controller;
 pub mod plant;
+pub mod eval;
+pub mod eval_figures;
 pub mod run;
