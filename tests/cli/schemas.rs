@@ -62,8 +62,7 @@ fn every_schema_file_is_a_draft_2020_12_schema_for_its_kind() {
         "plant",
         "run",
         "statespace",
-    ]
-    {
+    ] {
         assert!(kinds.iter().any(|x| x == k), "schemas/{k}.schema.json is missing");
     }
 }
