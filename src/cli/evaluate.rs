@@ -42,7 +42,12 @@ pub struct EvaluateArgs {
     #[arg(long = "model", value_name = "MODEL.json")]
     pub models: Vec<PathBuf>,
     /// Fixed y positions (m) of the linearised stability check over every spring.
-    #[arg(long, value_delimiter = ',', default_value = "-0.25,-0.125,0,0.125,0.25", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "-0.25,-0.125,0,0.125,0.25",
+        allow_hyphen_values = true
+    )]
     pub linear_y: Vec<f64>,
     /// Where to write the evaluation (kind `eval`).
     #[arg(short = 'o', long, value_name = "eval.json")]
@@ -83,7 +88,10 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
     for p in &args.models {
         let (wire, bytes) = read_model(p)?;
         provenance.add_input(p, &bytes);
-        let sys = wire.low_order.to_statespace().map_err(|e| Error::from(e.in_file(p).field(".low_order")))?;
+        let sys = wire
+            .low_order
+            .to_statespace()
+            .map_err(|e| Error::from(e.in_file(p).field(".low_order")))?;
         models.push((p.clone(), wire.axis.clone(), sys));
     }
     for &y in &args.linear_y {
@@ -115,7 +123,9 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
             let bar = crate::cli::progress_bar(ctx, c.experiments.len() as u64, "stability");
             let r = run_cases(&plant, &c.experiments, &loops, &opts, &bar);
             bar.finish_and_clear();
-            r.into_iter().map(|r| r.map(|(c, _)| c).map_err(Error::from)).collect::<Result<Vec<_>>>()?
+            r.into_iter()
+                .map(|r| r.map(|(c, _)| c).map_err(Error::from))
+                .collect::<Result<Vec<_>>>()?
         }
         _ => Vec::new(),
     };
@@ -188,10 +198,16 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
             what.push(format!("unstable on the simulator: {}", unstable.join(", ")));
         }
         if !linear_failures.is_empty() {
-            what.push(format!("linearised two-loop system unstable at {}", linear_failures.join("; ")));
+            what.push(format!(
+                "linearised two-loop system unstable at {}",
+                linear_failures.join("; ")
+            ));
         }
         if !robust_failures.is_empty() {
-            what.push(format!("not stable with the identified models {}", robust_failures.join(", ")));
+            what.push(format!(
+                "not stable with the identified models {}",
+                robust_failures.join(", ")
+            ));
         }
         return Err(Error::Verdict(format!(
             "{}: the controllers fail the stability checks: {}",
@@ -237,9 +253,8 @@ fn load_controllers(
             .field(".axis")
             .into());
         }
-        let second_loop = SecondLoop::new(&k.sys, plant.sample_time_s).map_err(|e| {
-            Error::from(InputError::new(e.to_string()).in_file(p).field(e.field()))
-        })?;
+        let second_loop = SecondLoop::new(&k.sys, plant.sample_time_s)
+            .map_err(|e| Error::from(InputError::new(e.to_string()).in_file(p).field(e.field())))?;
         out.push(LoadedController {
             path: p.clone(),
             axis: k.axis,
@@ -252,12 +267,18 @@ fn load_controllers(
     Ok(out)
 }
 
-fn linear_checks(plant: &Plant, controllers: &[LoadedController], ys: &[f64]) -> Result<Vec<LinearCheck>> {
+fn linear_checks(
+    plant: &Plant,
+    controllers: &[LoadedController],
+    ys: &[f64],
+) -> Result<Vec<LinearCheck>> {
     let mut out = Vec::new();
     let numerical = |e: crate::sim::linearize::LinearizeError| Error::Numerical(e.to_string());
     let with_controller = |axis: Axis, g: &crate::lti::StateSpace| -> Result<Option<PoleFigure>> {
         match controllers.iter().find(|c| c.axis == axis) {
-            Some(c) if c.sys.time == g.time => Ok(Some(pole_figure(&two_loop_closed_loop(g, &c.sys)?))),
+            Some(c) if c.sys.time == g.time => {
+                Ok(Some(pole_figure(&two_loop_closed_loop(g, &c.sys)?)))
+            }
             Some(c) => Ok(Some(pole_figure(&closed_loop_any_rate(g, &c.sys)?))),
             None => Ok(None),
         }
@@ -314,7 +335,8 @@ fn summarise(cases: &[CaseEvaluation]) -> Vec<AxisSummary> {
         let mut signals: Vec<SignalSummary> = Vec::new();
         for c in cases {
             let Some(two) = &c.two_loop else { continue };
-            let (f, t) = if axis == "x" { (&c.first_loop.x, &two.x) } else { (&c.first_loop.y, &two.y) };
+            let (f, t) =
+                if axis == "x" { (&c.first_loop.x, &two.x) } else { (&c.first_loop.y, &two.y) };
             if f.reference_rms_m == 0.0 {
                 continue;
             }

@@ -108,8 +108,22 @@ pub fn loop_evaluation(
         f[..n_test.min(f.len())].iter().filter(|v| v.abs() >= limit * (1.0 - 1e-12)).count()
     };
     LoopEvaluation {
-        x: axis_metrics(&run.x.r, &run.x.m, &run.x.f, n_test, startup, clips(&run.x.f, force_limits_n[0])),
-        y: axis_metrics(&run.y.r, &run.y.m, &run.y.f, n_test, startup, clips(&run.y.f, force_limits_n[1])),
+        x: axis_metrics(
+            &run.x.r,
+            &run.x.m,
+            &run.x.f,
+            n_test,
+            startup,
+            clips(&run.x.f, force_limits_n[0]),
+        ),
+        y: axis_metrics(
+            &run.y.r,
+            &run.y.m,
+            &run.y.f,
+            n_test,
+            startup,
+            clips(&run.y.f, force_limits_n[1]),
+        ),
         verdict_x: judge(&run.x.r, &run.x.e, dt, &opts.verdict),
         verdict_y: judge(&run.y.r, &run.y.e, dt, &opts.verdict),
         warnings: run.warnings.clone(),
@@ -204,8 +218,8 @@ fn empty_run() -> RunResult {
         x: Default::default(),
         y: Default::default(),
         clips: [0, 0],
-        substeps: 0,
-        h_s: 0.0,
+        substeps: [0, 0],
+        h_s: [0.0, 0.0],
         warnings: Vec::new(),
     }
 }

@@ -86,9 +86,8 @@ pub fn judge(r: &[f64], a_e: &[f64], dt: f64, opts: &VerdictOptions) -> Verdict 
     }
     let w = ((opts.window_s / dt).round() as usize).clamp(1, n.max(1));
     let tail = &a_e[n.saturating_sub(w)..n];
-    let (lo, hi) = tail.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-        (lo.min(v), hi.max(v))
-    });
+    let (lo, hi) =
+        tail.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
     let final_motion_m = if tail.is_empty() { 0.0 } else { hi - lo };
     if final_motion_m > opts.oscillation_m {
         Verdict::Oscillating { final_motion_m }
@@ -107,16 +106,20 @@ mod tests {
         let n = 800;
         let r = vec![0.0; n];
         let t = |k: usize| k as f64 * dt;
-        let decaying: Vec<f64> = (0..n).map(|k| 0.1 * (-2.0 * t(k)).exp() * (5.0 * t(k)).sin()).collect();
+        let decaying: Vec<f64> =
+            (0..n).map(|k| 0.1 * (-2.0 * t(k)).exp() * (5.0 * t(k)).sin()).collect();
         let sustained: Vec<f64> = (0..n).map(|k| 0.01 * (20.0 * t(k)).sin()).collect();
-        let growing: Vec<f64> = (0..n).map(|k| 1e-3 * (0.5 * t(k)).exp() * (20.0 * t(k)).sin()).collect();
+        let growing: Vec<f64> =
+            (0..n).map(|k| 1e-3 * (0.5 * t(k)).exp() * (20.0 * t(k)).sin()).collect();
         let o = VerdictOptions::default();
         assert!(judge(&r, &decaying, dt, &o).is_stable());
         assert!(matches!(judge(&r, &sustained, dt, &o), Verdict::Oscillating { .. }));
         assert!(matches!(judge(&r, &growing, dt, &o), Verdict::Oscillating { .. }));
         let mut runaway = vec![0.0; n];
         runaway[500] = 2.0;
-        assert!(matches!(judge(&r, &runaway, dt, &o), Verdict::Unbounded { t_s, .. } if (t_s - 5.0).abs() < 1e-12));
+        assert!(
+            matches!(judge(&r, &runaway, dt, &o), Verdict::Unbounded { t_s, .. } if (t_s - 5.0).abs() < 1e-12)
+        );
         runaway[400] = f64::NAN;
         assert!(matches!(judge(&r, &runaway, dt, &o), Verdict::Diverged { .. }));
     }

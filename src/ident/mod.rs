@@ -313,9 +313,8 @@ pub const MIN_EXCITATION_RATIO: f64 = 1e-12;
 /// tolerance [`MIN_EXCITATION_RATIO`] on its eigenvalues. Returns the ratio λ_min/λ_max.
 pub fn check_excitation(u: &[f64], nb: usize) -> Result<f64, IdentError> {
     let n = u.len();
-    let r: Vec<f64> = (0..nb)
-        .map(|k| (k..n).map(|t| u[t] * u[t - k]).sum::<f64>() / n as f64)
-        .collect();
+    let r: Vec<f64> =
+        (0..nb).map(|k| (k..n).map(|t| u[t] * u[t - k]).sum::<f64>() / n as f64).collect();
     let toeplitz = crate::linalg::Mat::from_fn(nb, nb, |i, j| r[i.abs_diff(j)]);
     let ev = toeplitz.symmetric_eigenvalues();
     let max = ev.max();

@@ -39,8 +39,10 @@ fn tracking_figure(
     signal: &str,
     axis: &str,
 ) -> Option<String> {
-    let mut first = Panel::new().title("first loop alone").x_linear("t (s)").y_linear("r − a_m (mm)");
-    let mut two = Panel::new().title("with the second loop").x_linear("t (s)").y_linear("r − a_m (mm)");
+    let mut first =
+        Panel::new().title("first loop alone").x_linear("t (s)").y_linear("r − a_m (mm)");
+    let mut two =
+        Panel::new().title("with the second loop").x_linear("t (s)").y_linear("r − a_m (mm)");
     let mut any = false;
     let mut any_two = false;
     for (case, tr) in wire.cases.iter().zip(traces) {
@@ -69,7 +71,8 @@ fn tracking_figure(
     if !any {
         return None;
     }
-    let mut fig = Figure::new(&format!("{axis} tracking error, test signal: {signal}")).panel(first);
+    let mut fig =
+        Figure::new(&format!("{axis} tracking error, test signal: {signal}")).panel(first);
     if any_two {
         fig = fig.panel(two);
     }
@@ -85,7 +88,11 @@ fn rms_vs_stiffness(wire: &EvalWire) -> Option<String> {
             .iter()
             .filter(|c| c.axis == "x" && c.signal == signal && c.y == "follow")
             .map(|c| {
-                (c.k_n_per_m, 1e3 * c.first_loop.x.rms_m, c.two_loop.as_ref().map(|l| 1e3 * l.x.rms_m))
+                (
+                    c.k_n_per_m,
+                    1e3 * c.first_loop.x.rms_m,
+                    c.two_loop.as_ref().map(|l| 1e3 * l.x.rms_m),
+                )
             })
             .collect();
         if pts.is_empty() {
@@ -127,7 +134,13 @@ fn orbit(wire: &EvalWire, traces: &[CaseTraces]) -> Option<String> {
         .title(&case.name)
         .x_linear("x (mm)")
         .y_linear("y (mm)")
-        .line_styled("reference", &mm(&tr.first_loop.x.r), &mm(&tr.first_loop.y.r), "#2ca02c", Some("6 3"))
+        .line_styled(
+            "reference",
+            &mm(&tr.first_loop.x.r),
+            &mm(&tr.first_loop.y.r),
+            "#2ca02c",
+            Some("6 3"),
+        )
         .line_styled("first loop", &mm(&tr.first_loop.x.e), &mm(&tr.first_loop.y.e), FIRST, None);
     if let Some(run) = &tr.two_loop {
         panel = panel.line_styled("two loops", &mm(&run.x.e), &mm(&run.y.e), TWO, None);

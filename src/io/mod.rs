@@ -7,8 +7,8 @@
 pub mod analysis;
 pub mod artifact;
 pub mod bound;
-pub mod model;
 pub mod design;
+pub mod model;
 pub mod statespace;
 pub mod svg;
 pub mod timeseries;
@@ -17,7 +17,7 @@ pub mod weights;
 pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenance};
 pub mod campaign;
 pub mod controller;
-pub mod plant;
 pub mod eval;
 pub mod eval_figures;
+pub mod plant;
 pub mod run;

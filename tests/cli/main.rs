@@ -1,11 +1,12 @@
 //! The integration-test binary: drives the real `xytable` binary on small inputs in a
 //! temporary directory and reads back what it writes (one module per subcommand).
 
-mod reduce;
 mod analyze;
-mod schemas;
 mod c2d;
-mod simulate;
+mod evaluate;
 mod identify;
+mod reduce;
+mod schemas;
+mod simulate;
 mod support;
 mod weights;

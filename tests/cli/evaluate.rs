@@ -1,0 +1,150 @@
+//! `xytable evaluate`: metrics, the stability verdict on known-stable and known-unstable
+//! loops, the exit code of a negative verdict, and bad input.
+
+use crate::support::{assert_fails, code, examples, read_json, run_in, stderr};
+use std::path::Path;
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    std::fs::write(dir.join(name), text).unwrap();
+    name.to_string()
+}
+
+/// One case: spring 7 (k = 4.6 kN/m) at y = +0.25 m, the sine test: the worst case of
+/// plant-model.md.
+const ONE_CASE: &str = r#"{"kind":"campaign","schema_version":1,"seed":1,
+ "blocks":[{"axis":"x","springs":[7],"y":[0.25],"signals":["sine"]}]}"#;
+
+fn plant_with_omega0x(dir: &Path, omega0: f64) -> String {
+    let text = std::fs::read_to_string(examples("xytable.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["first_loop"]["x"]["omega0_rad_s"] = serde_json::json!(omega0);
+    write(dir, "plant.json", &serde_json::to_string(&v).unwrap())
+}
+
+fn static_controller(dir: &Path, name: &str, kr: f64, ka: f64) -> String {
+    write(
+        dir,
+        name,
+        &format!(
+            r#"{{"kind":"controller","schema_version":1,"dt":0.01,"A":[],"B":[],"C":[[]],
+ "D":[[{kr},{ka}]],"axis":"x","gamma":1.0,"iteration":1}}"#
+        ),
+    )
+}
+
+#[test]
+fn first_loop_verdict_is_stable_at_3_and_unstable_at_5_rad_s() {
+    // plant-model.md: at k = 4.6 kN/m, y = +0.25 m the first loop is stable with ω0x = 3
+    // and unstable for some ω0x ≤ 5 (the reference simulation: unstable at 4).
+    let dir = tempfile::tempdir().unwrap();
+    let c = write(dir.path(), "c.json", ONE_CASE);
+    for (omega0, stable) in [(3.0, true), (5.0, false)] {
+        let p = plant_with_omega0x(dir.path(), omega0);
+        let out =
+            run_in(dir.path(), &["evaluate", "--plant", &p, "--campaign", &c, "-o", "e.json"]);
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        let e = read_json(&dir.path().join("e.json"));
+        let case = &e["cases"][0];
+        let verdict = case["first_loop"]["verdict_x"]["verdict"].as_str().unwrap();
+        assert_eq!(verdict == "stable", stable, "ω0x = {omega0}: {verdict}");
+        // The linearised check agrees with the simulator at the same spring and y.
+        let lin = e["linear"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["axis"] == "x" && l["k_n_per_m"] == 4600.0 && l["y_m"] == 0.25)
+            .unwrap();
+        assert_eq!(lin["first_loop"]["stable"].as_bool().unwrap(), stable, "{lin}");
+    }
+}
+
+#[test]
+fn pass_through_controller_reproduces_the_first_loop_and_a_destabilising_one_is_a_verdict() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = write(dir.path(), "c.json", ONE_CASE);
+    let p = plant_with_omega0x(dir.path(), 3.0);
+    // u = r: the two-loop system is the first loop.
+    let k = static_controller(dir.path(), "k.json", 1.0, 0.0);
+    let out = run_in(
+        dir.path(),
+        &[
+            "evaluate",
+            "--plant",
+            &p,
+            "--campaign",
+            &c,
+            "--controller",
+            &k,
+            "-o",
+            "e.json",
+            "--plots",
+            "plots",
+        ],
+    );
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let e = read_json(&dir.path().join("e.json"));
+    let case = &e["cases"][0];
+    let first = case["first_loop"]["x"]["rms_m"].as_f64().unwrap();
+    let two = case["two_loop"]["x"]["rms_m"].as_f64().unwrap();
+    assert_eq!(first, two, "the same loop must give the same run");
+    assert!(e["all_stable"].as_bool().unwrap());
+    assert!(dir.path().join("plots/tracking-x-sine.svg").exists());
+    // u = r + 2 a_m: positive feedback with loop gain 2 at DC, unstable.
+    let bad = static_controller(dir.path(), "bad.json", 1.0, 2.0);
+    let out = run_in(
+        dir.path(),
+        &["evaluate", "--plant", &p, "--campaign", &c, "--controller", &bad, "-o", "bad-e.json"],
+    );
+    assert_eq!(code(&out), 1, "a negative verdict exits 1: {}", stderr(&out));
+    assert!(stderr(&out).contains("x-k4.6-y0.25-sine"), "{}", stderr(&out));
+    let e = read_json(&dir.path().join("bad-e.json"));
+    assert!(!e["all_stable"].as_bool().unwrap());
+    assert_ne!(e["cases"][0]["two_loop"]["verdict_x"]["verdict"], "stable");
+}
+
+#[test]
+fn bad_input_exits_2_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = write(dir.path(), "c.json", ONE_CASE);
+    let p = plant_with_omega0x(dir.path(), 3.0);
+    let k = static_controller(dir.path(), "k.json", 1.0, 0.0);
+    let k2 = static_controller(dir.path(), "k2.json", 1.0, 0.0);
+    let out_path = dir.path().join("e.json");
+    let out = run_in(
+        dir.path(),
+        &["evaluate", "--plant", "missing.json", "--campaign", &c, "-o", "e.json"],
+    );
+    assert_fails(&out, 2, &["missing.json"], &out_path);
+    let out = run_in(
+        dir.path(),
+        &[
+            "evaluate",
+            "--plant",
+            &p,
+            "--campaign",
+            &c,
+            "--controller",
+            &k,
+            "--controller",
+            &k2,
+            "-o",
+            "e.json",
+        ],
+    );
+    assert_fails(&out, 2, &["k2.json", ".axis"], &out_path);
+    let wrong_dt = write(
+        dir.path(),
+        "k3.json",
+        r#"{"kind":"controller","schema_version":1,"dt":0.015,"A":[],"B":[],"C":[[]],"D":[[1,0]],"axis":"x","gamma":1.0,"iteration":1}"#,
+    );
+    let out = run_in(
+        dir.path(),
+        &["evaluate", "--plant", &p, "--campaign", &c, "--controller", &wrong_dt, "-o", "e.json"],
+    );
+    assert_fails(&out, 2, &["k3.json", ".dt"], &out_path);
+    let out = run_in(
+        dir.path(),
+        &["evaluate", "--plant", &p, "--campaign", &c, "--linear-y", "0.3", "-o", "e.json"],
+    );
+    assert_fails(&out, 2, &["--linear-y"], &out_path);
+}
