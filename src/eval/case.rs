@@ -218,8 +218,8 @@ fn empty_run() -> RunResult {
         x: Default::default(),
         y: Default::default(),
         clips: [0, 0],
-        substeps: 0,
-        h_s: 0.0,
+        substeps: [0, 0],
+        h_s: [0.0, 0.0],
         warnings: Vec::new(),
     }
 }
