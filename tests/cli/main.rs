@@ -3,13 +3,13 @@
 
 mod analyze;
 mod c2d;
-mod identify;
-mod reduce;
-mod schemas;
-mod schemas;
 mod evaluate;
 mod identify;
+mod identify;
 mod reduce;
+mod reduce;
+mod schemas;
+mod schemas;
 mod schemas;
 mod simulate;
 mod support;
