@@ -204,11 +204,8 @@ pub fn evaluate_case(
         first_loop: first,
         two_loop: two,
     };
-    let traces = CaseTraces {
-        first_loop: first_run.unwrap_or_else(|| empty_run()),
-        two_loop: two_run,
-        n_test,
-    };
+    let traces =
+        CaseTraces { first_loop: first_run.unwrap_or_else(empty_run), two_loop: two_run, n_test };
     Ok((case, traces))
 }
 

@@ -161,7 +161,7 @@ fn steiglitz_mcbride(u: &[f64], y: &[f64], order: usize, nk: usize) -> Result<St
         let (f_new, reflected) = stabilize(&m.a);
         let v = oe_loss(&m.b, &f_new, u, y);
         let change = f_new.iter().zip(&f).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-        if best.as_ref().map_or(true, |(_, vb)| v < *vb) {
+        if best.as_ref().is_none_or(|(_, vb)| v < *vb) {
             let s = Start {
                 b: m.b.clone(),
                 f: f_new.clone(),
@@ -191,7 +191,7 @@ fn oe_from_starts(
     let mut best: Option<OeModel> = None;
     for s in starts {
         let m = levenberg_marquardt(u, y, order, nk, s);
-        if best.as_ref().map_or(true, |b| m.report.final_loss < b.report.final_loss) {
+        if best.as_ref().is_none_or(|b| m.report.final_loss < b.report.final_loss) {
             best = Some(m);
         }
     }

@@ -356,7 +356,7 @@ pub fn fit_upper_envelope(
         let db = j * 20.0 / std::f64::consts::LN_10;
         tried.push((order, db));
         // A higher order must improve by at least 0.5 dB to count as better.
-        if best.as_ref().map_or(true, |(_, _, jb)| db < jb - 0.5) {
+        if best.as_ref().is_none_or(|(_, _, jb)| db < jb - 0.5) {
             best = Some((order, x.clone(), db));
         }
         if db <= opts.tolerance_db {

@@ -125,7 +125,7 @@ fn worst_pbh(a: &Mat, b: &Mat) -> Result<Option<(Complex<f64>, f64)>, SynthError
             }
         }
         let s = m.singular_values().min() / scale;
-        if worst.map_or(true, |(_, w)| s < w) {
+        if worst.is_none_or(|(_, w)| s < w) {
             worst = Some((*l, s));
         }
     }
