@@ -96,8 +96,8 @@ pub fn closed_loop_any_rate(g: &StateSpace, k: &StateSpace) -> Result<StateSpace
 mod tests {
     use super::*;
 
-    /// G = 1-sample delay (a_m[k] = u[k−1]) with K = [kp, −kp]: e[k+1] = (1 − kp) e[k] for
-    /// a constant r, so the closed-loop pole is 1 − kp (stable for 0 < kp < 2).
+    /// G = 1-sample delay (a_m[k+1] = u[k]) with K = [kp, −kp]: a_m[k+1] = kp (r − a_m[k]),
+    /// so the closed-loop pole is −kp (stable for kp < 1).
     #[test]
     fn delay_with_proportional_controller() {
         let dt = TimeBase::Discrete { dt: 0.01 };
@@ -109,11 +109,11 @@ mod tests {
             dt,
         )
         .unwrap();
-        for (kp, stable) in [(0.5, true), (1.5, true), (2.5, false)] {
+        for (kp, stable) in [(0.5, true), (0.9, true), (1.5, false)] {
             let k = StateSpace::gain(Mat::from_row_slice(1, 2, &[kp, -kp]), dt).unwrap();
             let cl = two_loop_closed_loop(&g, &k).unwrap();
             let f = pole_figure(&cl);
-            assert!((f.figure - (1.0f64 - kp).abs()).abs() < 1e-14, "{f:?}");
+            assert!((f.figure - kp).abs() < 1e-14, "{f:?}");
             assert_eq!(f.stable, stable);
         }
     }
