@@ -29,8 +29,14 @@ pub struct ReduceArgs {
     /// The system to reduce: a `statespace` or `controller` artifact (JSON).
     pub input: PathBuf,
     /// States of the reduced system, unstable ones included (1 ≤ N ≤ the system's states).
-    #[arg(long, value_name = "N")]
-    pub order: usize,
+    #[arg(long, value_name = "N", required_unless_present = "auto", conflicts_with = "auto")]
+    pub order: Option<usize>,
+    /// For a `design` input: the smallest order whose closed loop with the design's
+    /// generalized plant is stable with ‖T_zw‖∞ within 5 % of the full-order controller's
+    /// (the controller, delivered at its sample time, is mapped to continuous time by the
+    /// inverse Tustin map for this check).
+    #[arg(long)]
+    pub auto: bool,
     /// Output file (written atomically).
     #[arg(short = 'o', long = "output", value_name = "OUT.json")]
     pub output: PathBuf,
@@ -38,8 +44,19 @@ pub struct ReduceArgs {
 
 /// Runs `xytable reduce`.
 pub fn run(args: &ReduceArgs, ctx: &Context) -> Result<()> {
-    if input_kind(&args.input)?.as_deref() == Some("controller") {
-        return run_controller(args, ctx);
+    match input_kind(&args.input)?.as_deref() {
+        Some("controller") => return run_controller(args, ctx),
+        Some("design") => return run_design(args, ctx),
+        _ => {}
+    }
+    if args.auto {
+        return Err(crate::Error::from(
+            crate::InputError::new(
+                "--auto needs a `design` input (it holds the generalized plant)",
+            )
+            .field("--auto")
+            .in_file(&args.input),
+        ));
     }
     let (sys, wire, bytes) = read_statespace(&args.input)?;
     let red = reduce(&sys, args, ctx)?;
@@ -87,8 +104,21 @@ fn input_kind(path: &Path) -> Result<Option<String>> {
 }
 
 fn reduce(sys: &StateSpace, args: &ReduceArgs, ctx: &Context) -> Result<Reduction> {
-    let red =
-        balred_schur(sys, args.order).map_err(|e| crate::Error::from(e).in_file(&args.input))?;
+    let order = args.order.ok_or_else(|| {
+        crate::Error::from(
+            crate::InputError::new("--order N is needed for this input").field("--order"),
+        )
+    })?;
+    reduce_to(sys, order, args, ctx)
+}
+
+fn reduce_to(
+    sys: &StateSpace,
+    order: usize,
+    args: &ReduceArgs,
+    ctx: &Context,
+) -> Result<Reduction> {
+    let red = balred_schur(sys, order).map_err(|e| crate::Error::from(e).in_file(&args.input))?;
     for w in &red.warnings {
         ctx.warn(w);
     }
@@ -99,4 +129,114 @@ fn provenance(args: &ReduceArgs, ctx: &Context, bytes: &[u8]) -> crate::io::Prov
     let mut provenance = ctx.provenance();
     provenance.add_input(&args.input, bytes);
     provenance
+}
+
+/// The closed-loop norm of the design's generalized plant with a discrete controller mapped
+/// to continuous time (inverse Tustin), or `None` when the loop is unstable.
+fn closed_loop_norm(
+    plant: &crate::io::statespace::GeneralizedPlant,
+    k: &StateSpace,
+) -> Result<Option<f64>> {
+    let kc = match k.time {
+        crate::lti::TimeBase::Discrete { .. } => crate::lti::discretize::d2c_tustin(k, None)
+            .map_err(|e| {
+                crate::Error::Numerical(format!("inverse Tustin map of the controller: {e}"))
+            })?,
+        crate::lti::TimeBase::Continuous => k.clone(),
+    };
+    let cl = crate::lti::connect::lft_lower(&plant.sys, &kc, plant.nmeas, plant.ncon)
+        .map_err(|e| crate::Error::Numerical(format!("closed loop: {e}")))?;
+    match crate::lti::norms::hinf_norm(&cl) {
+        Ok(n) => Ok(Some(n.value)),
+        Err(e) if e.is_unstable() => Ok(None),
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// A `design` in, a `controller` out (XY flow), or a `statespace` (generic designs).
+fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
+    let (wire, k_full, bytes) = crate::io::design::read_design(&args.input)?;
+    let in_file = |e: crate::InputError| crate::Error::from(e.in_file(&args.input));
+    let (red, gamma) = if args.auto {
+        let Some(pw) = &wire.generalized_plant else {
+            return Err(in_file(
+                crate::InputError::new(
+                    "the design holds no generalized plant (a combined controller of iteration ≥ 2, \
+                     or a design written before it was recorded): use --order N",
+                )
+                .field(".generalized_plant"),
+            ));
+        };
+        let plant = pw.to_plant().map_err(in_file)?;
+        let full = closed_loop_norm(&plant, &k_full)?.ok_or_else(|| {
+            crate::Error::Numerical(format!(
+                "{}: the full-order controller does not stabilise the design's plant",
+                args.input.display()
+            ))
+        })?;
+        let n = k_full.nstates();
+        let mut chosen = None;
+        for order in 1..=n {
+            let red = match balred_schur(&k_full, order) {
+                Ok(r) => r,
+                Err(crate::reduce::ReduceError::OrderBelowUnstable { .. }) => continue,
+                Err(e) => return Err(crate::Error::from(e).in_file(&args.input)),
+            };
+            if let Some(g) = closed_loop_norm(&plant, &red.sys)? {
+                if g <= 1.05 * full {
+                    chosen = Some((red, g));
+                    break;
+                }
+            }
+        }
+        let (red, g) = chosen.ok_or_else(|| {
+            crate::Error::Numerical(format!(
+                "{}: no order keeps the closed loop stable within 5 % of γ = {full}",
+                args.input.display()
+            ))
+        })?;
+        for w in &red.warnings {
+            ctx.warn(w);
+        }
+        (red, g)
+    } else {
+        (reduce(&k_full, args, ctx)?, wire.closed_loop.norm)
+    };
+    let reduction = controller::ReductionWire {
+        hankel_singular_values: red.hankel_singular_values.clone(),
+        error_bound: red.error_bound,
+        order_from: red.order_from,
+        order: red.order,
+    };
+    let provenance = Some(provenance(args, ctx, &bytes));
+    match &wire.xy {
+        Some(xy) => {
+            let axis_label = xy.axis.as_deref().unwrap_or("x");
+            let axis = crate::sim::Axis::from_label(axis_label).ok_or_else(|| {
+                in_file(
+                    crate::InputError::new(format!("unknown axis {axis_label:?}"))
+                        .field(".xy.axis"),
+                )
+            })?;
+            let k = Controller { sys: red.sys.clone(), axis, gamma, iteration: xy.iteration };
+            let out = ControllerWire::from_controller(
+                &k,
+                Some(reduction),
+                provenance,
+                red.warnings.clone(),
+            );
+            write_controller(&args.output, &out)
+        }
+        None => {
+            let mut out =
+                StateSpaceWire::from_statespace(&red.sys, provenance, red.warnings.clone());
+            out.reduction = Some(ReductionWire {
+                hankel_singular_values: red.hankel_singular_values.clone(),
+                error_bound: red.error_bound,
+                order_from: red.order_from,
+                order: red.order,
+            });
+            write_json_atomic(&args.output, &out)
+        }
+    }
 }

@@ -157,6 +157,13 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context) -> Result<()> {
     k.inputs = Some(vec!["r".to_string(), "a_m".to_string()]);
     k.outputs = Some(vec!["u".to_string()]);
     out.controller = k;
+    if !design.combined {
+        out.generalized_plant = Some(crate::io::statespace::GeneralizedPlantWire::from_plant(
+            &design.plant,
+            None,
+            Vec::new(),
+        ));
+    }
     let tuning = design.tuning.as_ref().map(|t| WeTuningWire {
         we_scale: t.we_scale,
         we_scale_upper: t.we_scale_upper.is_finite().then_some(t.we_scale_upper),

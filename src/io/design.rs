@@ -108,6 +108,10 @@ pub struct DesignWire {
     /// generic `--generalized-plant` path.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub xy: Option<crate::io::weights::XyDesignWire>,
+    /// The generalized plant the controller was designed for (continuous time, or the plant
+    /// as given): `reduce --auto` closes reduced controllers with it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generalized_plant: Option<crate::io::statespace::GeneralizedPlantWire>,
     /// Where it came from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub provenance: Option<Provenance>,
@@ -164,6 +168,7 @@ impl DesignWire {
             iterations,
             controller: StateSpaceWire::from_statespace(&d.controller, None, Vec::new()),
             xy: None,
+            generalized_plant: None,
             provenance,
             warnings: d.warnings.clone(),
         }

@@ -535,6 +535,8 @@ pub struct XyDesign {
     pub plant_order: usize,
     /// Whether the controller was combined with a previous one.
     pub combined: bool,
+    /// The generalized plant of Fig. 5.4 the new controller was designed for (continuous).
+    pub plant: GeneralizedPlant,
 }
 
 /// The XY design flow: nominal model (discrete) → continuous → Fig. 5.4 plant → (tune We) →
@@ -573,6 +575,7 @@ pub fn design_xy(
         transfers,
         plant_order: plant.sys.nstates(),
         combined,
+        plant,
     })
 }
 
