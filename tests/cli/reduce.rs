@@ -110,11 +110,19 @@ fn bad_orders_and_kinds_exit_2_naming_file_and_field() {
     assert_fails(&out, 2, &["unstable.json", "--order", "unstable", "≥ 2"], &out_path);
     std::fs::write(
         dir.path().join("design.json"),
-        r#"{"kind": "design", "schema_version": 1, "gamma": 1.0}"#,
+        r#"{"kind": "bound", "schema_version": 1, "gamma": 1.0}"#,
     )
     .unwrap();
     let out = run_in(dir.path(), &["reduce", "design.json", "--order", "2", "-o", "out.json"]);
     assert_fails(&out, 2, &["design.json", ".kind", "statespace"], &out_path);
+    // A design is read strictly: a truncated one names the missing field.
+    std::fs::write(
+        dir.path().join("d.json"),
+        r#"{"kind": "design", "schema_version": 1, "gamma": 1.0}"#,
+    )
+    .unwrap();
+    let out = run_in(dir.path(), &["reduce", "d.json", "--auto", "-o", "out.json"]);
+    assert_fails(&out, 2, &["d.json", "gamma_tol_rel"], &out_path);
     let out = run_in(dir.path(), &["reduce", "sys.json", "--order", "x", "-o", "out.json"]);
     assert_fails(&out, 2, &["--order"], &out_path);
 }
