@@ -113,7 +113,12 @@ fn main() {
     if let Ok(path) = std::env::var("XYTABLE_BENCH_OUT") {
         let machine = std::fs::read_to_string("/proc/cpuinfo")
             .ok()
-            .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(str::to_string))
+            .and_then(|s| {
+                s.lines()
+                    .find(|l| l.starts_with("model name"))
+                    .and_then(|l| l.split_once(':'))
+                    .map(|(_, v)| v.trim().to_string())
+            })
             .unwrap_or_else(|| "unknown CPU".to_string());
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let text = format!(
