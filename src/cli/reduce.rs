@@ -8,7 +8,7 @@
 use crate::cli::Context;
 use crate::error::Result;
 use crate::io::artifact::{read_bytes, write_json_atomic};
-use crate::io::controller::{self, read_controller, write_controller, Controller, ControllerWire};
+use crate::io::controller::{read_controller, write_controller, Controller, ControllerWire};
 use crate::io::statespace::{read_statespace, ReductionWire, StateSpaceWire};
 use crate::lti::StateSpace;
 use crate::reduce::{balred_schur, Reduction};
@@ -67,12 +67,7 @@ pub fn run(args: &ReduceArgs, ctx: &Context) -> Result<()> {
     );
     out.inputs = wire.inputs.clone();
     out.outputs = wire.outputs.clone();
-    out.reduction = Some(ReductionWire {
-        hankel_singular_values: red.hankel_singular_values.clone(),
-        error_bound: red.error_bound,
-        order_from: red.order_from,
-        order: red.order,
-    });
+    out.reduction = Some(ReductionWire::from_reduction(&red));
     write_json_atomic(&args.output, &out)
 }
 
@@ -80,12 +75,7 @@ fn run_controller(args: &ReduceArgs, ctx: &Context) -> Result<()> {
     let (k, _wire, bytes) = read_controller(&args.input)?;
     let red = reduce(&k.sys, args, ctx)?;
     let reduced = Controller { sys: red.sys.clone(), ..k };
-    let reduction = controller::ReductionWire {
-        hankel_singular_values: red.hankel_singular_values.clone(),
-        error_bound: red.error_bound,
-        order_from: red.order_from,
-        order: red.order,
-    };
+    let reduction = ReductionWire::from_reduction(&red);
     let out = ControllerWire::from_controller(
         &reduced,
         Some(reduction),
@@ -202,12 +192,7 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
     } else {
         (reduce(&k_full, args, ctx)?, wire.closed_loop.norm)
     };
-    let reduction = controller::ReductionWire {
-        hankel_singular_values: red.hankel_singular_values.clone(),
-        error_bound: red.error_bound,
-        order_from: red.order_from,
-        order: red.order,
-    };
+    let reduction = ReductionWire::from_reduction(&red);
     let provenance = Some(provenance(args, ctx, &bytes));
     match &wire.xy {
         Some(xy) => {
@@ -230,12 +215,7 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
         None => {
             let mut out =
                 StateSpaceWire::from_statespace(&red.sys, provenance, red.warnings.clone());
-            out.reduction = Some(ReductionWire {
-                hankel_singular_values: red.hankel_singular_values.clone(),
-                error_bound: red.error_bound,
-                order_from: red.order_from,
-                order: red.order,
-            });
+            out.reduction = Some(reduction);
             write_json_atomic(&args.output, &out)
         }
     }

@@ -20,20 +20,8 @@ use std::path::Path;
 /// Schema versions of `controller` this build reads.
 pub const CONTROLLER_VERSIONS: &[u32] = STATESPACE_VERSIONS;
 
-/// What `reduce` records about the reduction.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ReductionWire {
-    /// Hankel singular values of the stable part, descending.
-    pub hankel_singular_values: Vec<f64>,
-    /// The a-priori error bound (twice the sum of the discarded values, plus the unstable
-    /// part kept exactly).
-    pub error_bound: f64,
-    /// Order before reduction.
-    pub order_from: usize,
-    /// Order after reduction.
-    pub order: usize,
-}
+/// What `reduce` records about the reduction: the same object as a reduced `statespace`'s.
+pub use crate::io::statespace::ReductionWire;
 
 /// The `controller` artifact as it is in the file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

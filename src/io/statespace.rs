@@ -75,6 +75,18 @@ pub struct ReductionWire {
     pub order: usize,
 }
 
+impl ReductionWire {
+    /// The wire form of what `reduce::balred_schur` reports.
+    pub fn from_reduction(red: &crate::reduce::Reduction) -> Self {
+        ReductionWire {
+            hankel_singular_values: red.hankel_singular_values.clone(),
+            error_bound: red.error_bound,
+            order_from: red.order_from,
+            order: red.order,
+        }
+    }
+}
+
 /// The `generalized_plant` artifact: a `statespace` plus the partition.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
