@@ -82,7 +82,7 @@ $$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json 
 	$(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json \
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $$(IT$(1))/controller_x.json --controller $$(IT$(1))/controller_y.json \
-	  $$(addprefix --model ,$$(wildcard $$(IT$(1))/models-x/*.json $$(IT$(1))/models-y/*.json)) \
+	  $$$$(for f in $$(IT$(1))/models-x/*.json $$(IT$(1))/models-y/*.json; do printf -- '--model %s ' "$$$$f"; done) \
 	  --plots $$(IT$(1))/plots -o $$@
 
 iteration$(1): $$(IT$(1))/eval.json

@@ -39,7 +39,11 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
             .into());
         }
     }
-    let design = design_weights(&spec, &bound.data).map_err(|e| match e {
+    // The design is continuous through the bilinear map of the model's sample time: the
+    // bounds are imposed at the frequencies that map carries them to.
+    let dt = bound.nominal.time.dt().expect("read_bound_view checks a discrete nominal");
+    let data = bound.data.on_bilinear_axis(dt);
+    let design = design_weights(&spec, &data).map_err(|e| match e {
         // Grid and bound values come from bound.json; everything else from the spec.
         WeightError::Fit(
             f @ (FitError::BadGrid { .. }
@@ -61,7 +65,7 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
         crate::synth::weights::WeightSource::Given(_) => spec.f_rms_n,
     };
     let axis = spec_wire.axis.clone().or(bound.axis.clone());
-    let dense = dense_grid(&bound.data.omega_rad_s).len();
+    let dense = dense_grid(&data.omega_rad_s).len();
     let wire = WeightsWire::from_design(&design, axis, f_rms, dense, Some(prov));
     write_json_atomic(&args.output, &wire)
 }

@@ -242,7 +242,11 @@ pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
     let data = BoundData {
         omega_rad_s: v.omega_rad_s,
         cover: v.cover,
-        disturbance_spectrum_max: v.disturbance_spectrum_max,
+        // bound.json holds Φv in the discrete normalisation of the model's sample time (a white
+        // sequence of variance σ² has Φ ≡ σ²); the weights are continuous filters driven by
+        // unit-intensity white noise, whose output spectrum is |Vd(jω)|². Below Nyquist the two
+        // normalisations differ by the sample time: Φc(ω) = T·Φv(ω).
+        disturbance_spectrum_max: v.disturbance_spectrum_max.iter().map(|p| p * v.dt).collect(),
         // An empty list: no model had an actuator model (then Wu must be given as text).
         actuator_gain_max: if v.actuator_gain_max.is_empty() {
             vec![0.0; n]

@@ -418,6 +418,26 @@ fn minimise(obj: &Objective<'_>, prev: Option<&[f64]>, w_lo: f64, w_hi: f64) -> 
             starts.push(x);
         }
     }
+    // A resonant start: one lightly damped pole pair (ζ = 0.1 under zeros with ζ = 0.7, a
+    // bump of ≈ 7) at the bound's most prominent peak above its log–log trend, the other
+    // sections spread; resonances (the torsion mode in ΔG,max) are narrow and the spread
+    // starts rarely find them.
+    if nq >= 1 {
+        let peak = prominent_peak(obj);
+        for &c in &[0.2, 0.8] {
+            let mut x = Vec::with_capacity(np);
+            x.extend_from_slice(&[peak, 0.7f64.ln(), peak, 0.1f64.ln()]);
+            for q in 1..nq {
+                let centre = a + (b - a) * (c + 0.15 * q as f64).min(0.95);
+                x.extend_from_slice(&[centre, 0.5f64.ln(), centre + 1.5, 0.5f64.ln()]);
+            }
+            if obj.shape.order % 2 == 1 {
+                let centre = a + (b - a) * c;
+                x.extend_from_slice(&[centre, centre - 1.0]);
+            }
+            starts.push(x);
+        }
+    }
     // The previous order's optimum with a (nearly) cancelling section appended.
     if let Some(p) = prev {
         let prev_order = obj.shape.order - 1;
@@ -451,12 +471,44 @@ fn minimise(obj: &Objective<'_>, prev: Option<&[f64]>, w_lo: f64, w_hi: f64) -> 
             best = (x, j);
         }
     }
-    // One restart from the best point refines it (Nelder–Mead can stall on a nonsmooth J).
+    // Restarts from the best point, first in place (Nelder–Mead can stall on a nonsmooth
+    // J), then perturbed by ±0.5 in a deterministic pattern (a basin-hopping step), keeping
+    // any improvement.
     let (x, j) = nelder_mead(obj, best.0.clone(), 400 * np);
     if j < best.1 {
         best = (x, j);
     }
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    for _ in 0..6 {
+        let mut y = best.0.clone();
+        for v in y.iter_mut() {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            *v += if state >> 63 == 1 { 0.5 } else { -0.5 };
+        }
+        let (x, j) = nelder_mead(obj, y, 400 * np);
+        if j < best.1 {
+            best = (x, j);
+        }
+    }
     best
+}
+
+/// ln ω of the bound's most prominent peak: the largest excess of ln L over its least-squares
+/// line in ln ω (over the active points).
+fn prominent_peak(obj: &Objective<'_>) -> f64 {
+    let pts: Vec<(f64, f64)> = (0..obj.omega.len())
+        .filter(|&i| obj.active[i])
+        .map(|i| (obj.omega[i].ln(), obj.ln_l[i]))
+        .collect();
+    let n = pts.len() as f64;
+    let (mx, my) = pts.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    pts.iter()
+        .map(|p| (p.0, p.1 - my - slope * (p.0 - mx)))
+        .max_by(|p, q| p.1.total_cmp(&q.1))
+        .map_or(mx, |p| p.0)
 }
 
 fn nelder_mead(obj: &Objective<'_>, x0: Vec<f64>, max_eval: usize) -> (Vec<f64>, f64) {
@@ -567,6 +619,30 @@ mod tests {
         let min = d.iter().zip(&ld).map(|(&w, &l)| f.tf.mag(w) / l).fold(f64::INFINITY, f64::min);
         // The final scaling makes the dense minimum ratio the margin, up to rounding.
         assert!((min - 1.01).abs() < 1e-9, "{min}");
+    }
+
+    #[test]
+    fn finds_a_narrow_resonance_over_a_trend() {
+        // L = |0.01 (s+3)/(s+1) · (s²+35s+625)/(s²+2.5s+625)|: a resonance of ×14 at 25 rad/s
+        // (ζ = 0.05, the torsion-mode shape of ΔG,max) on a falling trend, order 3 exactly.
+        // The spread starts alone land in a broad bump; the resonant start must find it.
+        let om = logspace(-1.0, 3.0, 200);
+        let first = Rational { num: vec![0.01, 0.03], den: vec![1.0, 1.0] };
+        let quad = Rational { num: vec![1.0, 35.0, 625.0], den: vec![1.0, 2.5, 625.0] };
+        let mag = |w: f64| first.mag(w) * quad.mag(w);
+        let l: Vec<f64> = om.iter().map(|&w| mag(w)).collect();
+        let d = dense_grid(&om);
+        let ld: Vec<f64> = d.iter().map(|&w| mag(w)).collect();
+        let f = fit_upper_envelope(
+            &om,
+            &l,
+            &d,
+            &ld,
+            &FitOptions { max_order: 3, tolerance_db: 0.5, margin: 1.01 },
+        )
+        .unwrap();
+        assert_eq!(f.order, 3, "{:?}", f.tried);
+        assert!(f.tolerance_met, "{:?}", f.tried);
     }
 
     #[test]

@@ -356,7 +356,9 @@ pub struct BoundData {
     pub omega_rad_s: Vec<f64>,
     /// ΔG,max on the grid.
     pub cover: Vec<f64>,
-    /// Φd (max over experiments) on the grid.
+    /// Φd (max over experiments) on the grid, in the continuous-time normalisation of the
+    /// weights (the spectrum of `Vd` driven by unit-intensity white noise is |Vd(jω)|²): the
+    /// discrete Φv of `bound.json` times the model's sample time.
     pub disturbance_spectrum_max: Vec<f64>,
     /// max |TF_u| on the grid (N per m of first-loop reference).
     pub actuator_gain_max: Vec<f64>,
@@ -434,6 +436,36 @@ fn positive(what: &'static str, value: f64) -> Result<f64, WeightError> {
         Ok(value)
     } else {
         Err(WeightError::BadScale { what, value })
+    }
+}
+
+impl BoundData {
+    /// The bound moved onto the frequency axis of a continuous design made through the
+    /// bilinear map of the model's sample time `dt`.
+    ///
+    /// The nominal model is identified in discrete time and designed for in continuous time
+    /// through `s = (2/T)(z − 1)/(z + 1)` (`synth::xy::nominal_continuous`), which carries the
+    /// discrete frequency ω onto `ωc = (2/T) tan(ωT/2)`. A bound measured at ω therefore
+    /// constrains the continuous weights at ωc, not at ω: the difference is 2 % at 25 rad/s
+    /// for T = 0.02 s, but the last grid points crowd towards Nyquist, where the model's
+    /// |TF_u| and ΔG,max (hold and decimation effects) would otherwise be demanded of `Wu` and
+    /// `Vd` at ω ≤ π/T instead of at ωc → ∞. Points within 3 % of Nyquist (ωc > 21/T, far above
+    /// any loop bandwidth of the design) are dropped.
+    pub fn on_bilinear_axis(&self, dt: f64) -> BoundData {
+        let nyquist = std::f64::consts::PI / dt;
+        let keep: Vec<usize> = (0..self.omega_rad_s.len())
+            .filter(|&i| self.omega_rad_s[i] <= 0.97 * nyquist)
+            .collect();
+        let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        BoundData {
+            omega_rad_s: keep
+                .iter()
+                .map(|&i| 2.0 / dt * (self.omega_rad_s[i] * dt / 2.0).tan())
+                .collect(),
+            cover: pick(&self.cover),
+            disturbance_spectrum_max: pick(&self.disturbance_spectrum_max),
+            actuator_gain_max: pick(&self.actuator_gain_max),
+        }
     }
 }
 
@@ -676,6 +708,28 @@ mod tests {
             disturbance_spectrum_max: phi,
             actuator_gain_max: gain,
         }
+    }
+
+    #[test]
+    fn the_bilinear_axis_warps_the_grid_and_drops_nyquist() {
+        // T = 0.02 s: ωc = 100 tan(0.01 ω); 25 rad/s → 25.5342 rad/s (+2 %), the Nyquist point
+        // π/T (→ ∞) and everything within 3 % of it is dropped, values follow their points.
+        let b = BoundData {
+            omega_rad_s: vec![1.0, 25.0, 155.0, 157.07963267948966],
+            cover: vec![0.1, 0.7, 0.2, 0.3],
+            disturbance_spectrum_max: vec![1e-4, 2e-4, 3e-4, 4e-4],
+            actuator_gain_max: vec![10.0, 50.0, 200.0, 900.0],
+        };
+        let w = b.on_bilinear_axis(0.02);
+        assert_eq!(w.omega_rad_s.len(), 2);
+        for (wc, wd) in w.omega_rad_s.iter().zip([1.0f64, 25.0]) {
+            let expect = 100.0 * (0.01 * wd).tan();
+            assert!((wc - expect).abs() <= 4.0 * crate::linalg::EPS * expect, "{wc} vs {expect}");
+        }
+        assert!((w.omega_rad_s[1] - 25.534192).abs() < 1e-6);
+        assert_eq!(w.cover, vec![0.1, 0.7]);
+        assert_eq!(w.disturbance_spectrum_max, vec![1e-4, 2e-4]);
+        assert_eq!(w.actuator_gain_max, vec![10.0, 50.0]);
     }
 
     #[test]
