@@ -81,9 +81,9 @@ pub fn run_with_hold(
     let (mut r_x, mut r_y) = exp.references(plant);
     let n_test = r_x.len();
     let hold = (opts.verdict.hold_s / plant.sample_time_s).round() as usize;
-    let (lx, ly) = (r_x[n_test - 1], r_y[n_test - 1]);
-    r_x.extend(std::iter::repeat_n(lx, hold));
-    r_y.extend(std::iter::repeat_n(ly, hold));
+    let dt = plant.sample_time_s;
+    crate::eval::verdict::extend_with_stop(&mut r_x, hold, dt);
+    crate::eval::verdict::extend_with_stop(&mut r_y, hold, dt);
     let held = Experiment {
         signal: Signal::Series { name: exp.signal.label(), r_x: Some(r_x), r_y: Some(r_y) },
         duration_s: None,

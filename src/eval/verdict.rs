@@ -1,7 +1,10 @@
 //! The stability verdict of a nonlinear run.
 //!
-//! Definition. The test signal is followed by a hold: the reference stays at its final value
-//! for `hold_s` seconds. A run is **stable** when
+//! Definition. The test signal is followed by a hold: the reference comes to rest and stays
+//! there for the rest of `hold_s` seconds. A signal that ends while moving (the sweep) is
+//! brought to rest smoothly, its velocity falling as a raised cosine at most
+//! [`STOP_DECELERATION`] (the test signals' own acceleration limit), so that the hold does not
+//! begin with a velocity step that would saturate the motor. A run is **stable** when
 //! 1. the simulation did not diverge and the tracking error `|r − a_e|` never exceeded
 //!    `bound_m` (bounded response: the table's travel), and
 //! 2. during the last `window_s` seconds of the hold, the end-effector moved by at most
@@ -15,6 +18,24 @@
 //! the last 2 s judged, 1 mm peak to peak (7 camera quanta), the bound 1 m.
 
 use serde::Serialize;
+
+/// Peak deceleration (m/s²) of the smooth stop that starts the hold: the 3 m/s² acceleration
+/// bound of the test sweep (plant-model.md, tests).
+pub const STOP_DECELERATION: f64 = 3.0;
+
+/// Extends a reference by `n` samples of period `dt` that bring it to rest: its final
+/// velocity `v₀` (backward difference) falls as `v₀ ½(1 + cos(π t/τ))` over
+/// `τ = max(0.2 s, π|v₀| / (2 a))` (peak deceleration `a` = [`STOP_DECELERATION`]), travelling
+/// `v₀ τ/2` further, and then the reference stays where it stopped.
+pub fn extend_with_stop(r: &mut Vec<f64>, n: usize, dt: f64) {
+    let Some(&last) = r.last() else { return };
+    let v0 = if r.len() >= 2 { (last - r[r.len() - 2]) / dt } else { 0.0 };
+    let tau = (std::f64::consts::PI * v0.abs() / (2.0 * STOP_DECELERATION)).max(0.2);
+    r.extend((1..=n).map(|k| {
+        let t = (k as f64 * dt).min(tau);
+        last + 0.5 * v0 * (t + tau / std::f64::consts::PI * (std::f64::consts::PI * t / tau).sin())
+    }));
+}
 
 /// The verdict on one axis of one run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -99,6 +120,29 @@ pub fn judge(r: &[f64], a_e: &[f64], dt: f64, opts: &VerdictOptions) -> Verdict 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_hold_stops_a_moving_reference_smoothly() {
+        // A ramp at 0.5 m/s (the sweep's end velocity): no velocity step into the hold, peak
+        // deceleration ≤ 3 m/s² (plus O(dt) from the differences), at rest after
+        // τ = π·0.5/6 ≈ 0.262 s, 0.5·τ/2 ≈ 0.0654 m further on.
+        let dt = 0.01;
+        let mut r: Vec<f64> = (0..100).map(|k| 0.5 * k as f64 * dt).collect();
+        let end = *r.last().unwrap();
+        extend_with_stop(&mut r, 600, dt);
+        assert_eq!(r.len(), 700);
+        let v: Vec<f64> = r.windows(2).map(|w| (w[1] - w[0]) / dt).collect();
+        assert!((v[99] - 0.5).abs() < 0.01, "velocity step into the hold: {}", v[99]);
+        let a_max = v.windows(2).map(|w| ((w[1] - w[0]) / dt).abs()).fold(0.0, f64::max);
+        assert!(a_max <= STOP_DECELERATION * 1.05, "{a_max}");
+        let tau = std::f64::consts::PI * 0.5 / (2.0 * STOP_DECELERATION);
+        let rest = end + 0.5 * 0.5 * tau;
+        assert!(r[130..].iter().all(|&x| (x - rest).abs() < 1e-12), "{} vs {rest}", r[699]);
+        // A reference at rest stays where it is.
+        let mut still = vec![0.1; 10];
+        extend_with_stop(&mut still, 5, dt);
+        assert!(still.iter().all(|&x| x == 0.1));
+    }
 
     #[test]
     fn decaying_growing_and_sustained_oscillations() {

@@ -129,14 +129,26 @@ impl SecondLoop {
         self.ratio
     }
 
-    /// Sets the state so that the output is `u0` with constant inputs `r0`, `a0` at steady
-    /// state when possible (bumpless start at rest); otherwise leaves it at zero.
+    /// Bumpless start at rest: sets the state so that the controller's first output is `r0`
+    /// (the reference the first loop is holding at rest) and the controller is at a steady
+    /// state. With the DC gains `g_r`, `g_a` of `u = Cpf r − Cfb a_m`, the state is the
+    /// steady state for the constant inputs `(r0, a*)` with `a* = (r0 − g_r r0)/g_a`: the
+    /// measurement the controller would see at the two-loop equilibrium. Taking `a* = a0` (the
+    /// position now) instead would start with `u = (g_r + g_a) r0`, a step of
+    /// `(1 − g_r − g_a) r0` in the first loop's reference — for a controller with a large DC
+    /// feedback gain (near-integral action) and a start away from 0 that step saturates the
+    /// motor (e.g. 7 mm at y = 0.25 m for `g_r + g_a = 0.97`). Where `g_a` vanishes or
+    /// `I − A` is singular the steady state for `(r0, a0)` is used, or state zero.
     pub fn start_at_rest(&mut self, r0: f64, a0: f64) {
         let n = self.x.len();
         if n > 0 {
-            let i_minus_a = Mat::identity(n, n) - &self.a;
-            let rhs = &self.b_r * r0 + &self.b_a * a0;
-            if let Some(x) = i_minus_a.lu().solve(&rhs) {
+            let lu = (Mat::identity(n, n) - &self.a).lu();
+            if let (Some(xr), Some(xa)) = (lu.solve(&self.b_r), lu.solve(&self.b_a)) {
+                let g_r = self.c.dot(&xr.column(0)) + self.d_r;
+                let g_a = self.c.dot(&xa.column(0)) + self.d_a;
+                let a_star =
+                    if g_a.abs() > 1e-9 * (g_r.abs() + 1.0) { (r0 - g_r * r0) / g_a } else { a0 };
+                let x = xr.column(0) * r0 + xa.column(0) * a_star;
                 if x.iter().all(|v| v.is_finite()) {
                     self.x = x;
                 }
@@ -225,5 +237,21 @@ mod tests {
         k.update(r, a, u, Some(u_r));
         assert!((k.x[0] - (0.5 * 0.3 + r_r - a)).abs() < 1e-15);
         assert!(!SecondLoop::new(&sys(0.01, 0.0), 0.01).unwrap().is_conditioned());
+    }
+
+    #[test]
+    fn starts_bumplessly_at_rest_away_from_zero() {
+        // sys(·, 2): x⁺ = 0.5x + r − a, u = x + 2r − 0.1a: DC gains g_r = 2 + 2 = 4,
+        // g_a = −0.1 − 2 = −2.1, g_r + g_a = 1.9 ≠ 1. At rest at 0.25 the naive steady state
+        // for (0.25, 0.25) would send u = 0.475, a step of 0.225; the bumpless start sends
+        // u = r0 (up to d_a (a0 − a*)) from a steady state, with a* = (0.25 − 1)/(−2.1).
+        let mut k = SecondLoop::new(&sys(0.01, 2.0), 0.01).unwrap();
+        let (r0, a0) = (0.25, 0.25);
+        k.start_at_rest(r0, a0);
+        let a_star = (r0 - 4.0 * r0) / -2.1;
+        assert!((k.output(r0, a_star) - r0).abs() < 1e-15, "{}", k.output(r0, a_star));
+        assert!((k.held() - (r0 - 0.1 * (a0 - a_star))).abs() < 1e-15);
+        let x = k.x[0];
+        assert!((0.5 * x + r0 - a_star - x).abs() < 1e-15, "not a steady state: {x}");
     }
 }
