@@ -143,6 +143,82 @@ fn closed_loop_norm(
     }
 }
 
+/// `--auto`: the smallest order whose closed loop with `plant` is stable with
+/// ‖T_zw‖∞ ≤ 1.05 × that of the full-order `k`; returns the reduction and that norm.
+fn auto_order(
+    plant: &crate::io::statespace::GeneralizedPlant,
+    k: &StateSpace,
+    args: &ReduceArgs,
+    ctx: &Context,
+) -> Result<(Reduction, f64)> {
+    let full = closed_loop_norm(plant, k)?.ok_or_else(|| {
+        crate::Error::Numerical(format!(
+            "{}: the full-order controller does not stabilise the design's plant",
+            args.input.display()
+        ))
+    })?;
+    for order in 1..=k.nstates() {
+        let red = match balred_schur(k, order) {
+            Ok(r) => r,
+            Err(crate::reduce::ReduceError::OrderBelowUnstable { .. }) => continue,
+            Err(e) => return Err(crate::Error::from(e).in_file(&args.input)),
+        };
+        if let Some(g) = closed_loop_norm(plant, &red.sys)? {
+            if g <= AUTO_GAMMA_RATIO * full {
+                for w in &red.warnings {
+                    ctx.warn(w);
+                }
+                return Ok((red, g));
+            }
+        }
+    }
+    Err(crate::Error::Numerical(format!(
+        "{}: no order keeps the closed loop stable within 5 % of γ = {full}",
+        args.input.display()
+    )))
+}
+
+/// `--auto` for a combined design (iteration ≥ 2), `K = K_prev ∘ [K_new; [0 1]]`. The
+/// design's plant is that iteration's Fig. 5.4 plant, built on the first loop with the
+/// previous controller in it; its control input is the reference of that two-loop system,
+/// `u_new`. In that convention the combined controller *is* `K_new` (the combination is an
+/// identity on the two-loop system), so the issue's criterion is applied to `K_new`: the
+/// smallest order of `K_new` whose closed loop with the plant is stable with γ within 5 %
+/// of the full order's; the delivered controller is `K_prev ∘ [K_new,r; [0 1]]` with the
+/// previous controller kept exactly (it was reduced and checked in its own iteration).
+/// Reducing the combination as a whole cannot be checked against this plant: expressing a
+/// reduced combination in the `u_new` convention needs `Cpf_prev⁻¹`, whose poles are the
+/// zeros of `Cpf_prev` — outside the unit circle for the default design — and the first
+/// loop alone is not modelled at iteration ≥ 2.
+fn auto_order_combined(
+    plant: &crate::io::statespace::GeneralizedPlant,
+    previous: &StateSpace,
+    new: &StateSpace,
+    k_full: &StateSpace,
+    args: &ReduceArgs,
+    ctx: &Context,
+) -> Result<(Reduction, f64)> {
+    let (red_new, gamma) = auto_order(plant, new, args, ctx)?;
+    let sys = crate::synth::xy::combine_with_previous(previous, &red_new.sys)
+        .map_err(|e| crate::Error::from(e).in_file(&args.input))?;
+    let order = sys.nstates();
+    let note = format!(
+        "combined design: the new part was reduced from {} to {} states against the design's \
+         plant (γ = {gamma:.6}); the previous controller's {} states are kept exactly, so the \
+         Hankel singular values and the error bound are those of the new part",
+        red_new.order_from,
+        red_new.order,
+        previous.nstates()
+    );
+    ctx.warn(&note);
+    let mut warnings = red_new.warnings.clone();
+    warnings.push(note);
+    Ok((Reduction { sys, order_from: k_full.nstates(), order, warnings, ..red_new }, gamma))
+}
+
+/// `--auto` accepts γ up to this multiple of the full-order controller's.
+const AUTO_GAMMA_RATIO: f64 = 1.05;
+
 /// A `design` in, a `controller` out (XY flow), or a `statespace` (generic designs).
 fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
     let (wire, k_full, bytes) = crate::io::design::read_design(&args.input)?;
@@ -151,44 +227,20 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
         let Some(pw) = &wire.generalized_plant else {
             return Err(in_file(
                 crate::InputError::new(
-                    "the design holds no generalized plant (a combined controller of iteration ≥ 2, \
-                     or a design written before it was recorded): use --order N",
+                    "the design holds no generalized plant (a design written before it was \
+                     recorded): use --order N",
                 )
                 .field(".generalized_plant"),
             ));
         };
         let plant = pw.to_plant().map_err(in_file)?;
-        let full = closed_loop_norm(&plant, &k_full)?.ok_or_else(|| {
-            crate::Error::Numerical(format!(
-                "{}: the full-order controller does not stabilise the design's plant",
-                args.input.display()
-            ))
-        })?;
-        let n = k_full.nstates();
-        let mut chosen = None;
-        for order in 1..=n {
-            let red = match balred_schur(&k_full, order) {
-                Ok(r) => r,
-                Err(crate::reduce::ReduceError::OrderBelowUnstable { .. }) => continue,
-                Err(e) => return Err(crate::Error::from(e).in_file(&args.input)),
-            };
-            if let Some(g) = closed_loop_norm(&plant, &red.sys)? {
-                if g <= 1.05 * full {
-                    chosen = Some((red, g));
-                    break;
-                }
+        match &wire.combination {
+            None => auto_order(&plant, &k_full, args, ctx)?,
+            Some(c) => {
+                let (previous, new) = c.to_statespaces().map_err(|e| e.in_file(&args.input))?;
+                auto_order_combined(&plant, &previous, &new, &k_full, args, ctx)?
             }
         }
-        let (red, g) = chosen.ok_or_else(|| {
-            crate::Error::Numerical(format!(
-                "{}: no order keeps the closed loop stable within 5 % of γ = {full}",
-                args.input.display()
-            ))
-        })?;
-        for w in &red.warnings {
-            ctx.warn(w);
-        }
-        (red, g)
     } else {
         (reduce(&k_full, args, ctx)?, wire.closed_loop.norm)
     };

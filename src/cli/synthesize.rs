@@ -157,12 +157,22 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context) -> Result<()> {
     k.inputs = Some(vec!["r".to_string(), "a_m".to_string()]);
     k.outputs = Some(vec!["u".to_string()]);
     out.controller = k;
-    if !design.combined {
-        out.generalized_plant = Some(crate::io::statespace::GeneralizedPlantWire::from_plant(
-            &design.plant,
-            None,
-            Vec::new(),
-        ));
+    out.generalized_plant = Some(crate::io::statespace::GeneralizedPlantWire::from_plant(
+        &design.plant,
+        None,
+        Vec::new(),
+    ));
+    if let (true, Some((_, k_prev, _))) = (design.combined, &previous) {
+        let named = |sys, output: &str| {
+            let mut w = StateSpaceWire::from_statespace(sys, None, Vec::new());
+            w.inputs = Some(vec!["r".to_string(), "a_m".to_string()]);
+            w.outputs = Some(vec![output.to_string()]);
+            w
+        };
+        out.combination = Some(crate::io::design::CombinationWire {
+            previous: named(k_prev, "u"),
+            new: named(&design.new_controller, "u_new"),
+        });
     }
     let tuning = design.tuning.as_ref().map(|t| WeTuningWire {
         we_scale: t.we_scale,

@@ -54,6 +54,32 @@ pub struct RegularisationWire {
     pub weight: Option<f64>,
 }
 
+/// The two parts of a combined controller (iterations ≥ 2, pipeline.md):
+/// `controller = previous ∘ [new; [0 1]]`, i.e. `u = K_prev [u_new; a_m]` with
+/// `u_new = K_new [r; a_m]` (`Cpf = Cpf_prev Cpf_new`, `Cfb = Cfb_prev + Cpf_prev Cfb_new`).
+/// `reduce --auto` reduces `new` against the design's generalized plant (whose control
+/// input is `u_new`) and combines the result with `previous`, kept exactly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CombinationWire {
+    /// The previous iteration's controller (inputs [r, a_m], output u), as read.
+    pub previous: StateSpaceWire,
+    /// The new controller alone (inputs [r, a_m], output u_new, the two-loop reference).
+    pub new: StateSpaceWire,
+}
+
+impl CombinationWire {
+    /// The previous and the new controller as systems, checked.
+    pub fn to_statespaces(&self) -> Result<(StateSpace, StateSpace)> {
+        let p = self
+            .previous
+            .to_statespace()
+            .map_err(|e| Error::from(e.field(".combination.previous")))?;
+        let n = self.new.to_statespace().map_err(|e| Error::from(e.field(".combination.new")))?;
+        Ok((p, n))
+    }
+}
+
 /// One γ tried.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -109,9 +135,14 @@ pub struct DesignWire {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub xy: Option<crate::io::weights::XyDesignWire>,
     /// The generalized plant the controller was designed for (continuous time, or the plant
-    /// as given): `reduce --auto` closes reduced controllers with it.
+    /// as given): `reduce --auto` closes reduced controllers with it. For a combined design
+    /// (iteration ≥ 2) it is the plant of that iteration, whose control input is the
+    /// two-loop reference: `combination.new` is the controller in its convention.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub generalized_plant: Option<crate::io::statespace::GeneralizedPlantWire>,
+    /// For a combined design (XY flow, `--previous`): the two parts of `controller`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub combination: Option<CombinationWire>,
     /// Where it came from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub provenance: Option<Provenance>,
@@ -169,6 +200,7 @@ impl DesignWire {
             controller: StateSpaceWire::from_statespace(&d.controller, None, Vec::new()),
             xy: None,
             generalized_plant: None,
+            combination: None,
             provenance,
             warnings: d.warnings.clone(),
         }

@@ -535,7 +535,14 @@ pub struct XyDesign {
     pub plant_order: usize,
     /// Whether the controller was combined with a previous one.
     pub combined: bool,
-    /// The generalized plant of Fig. 5.4 the new controller was designed for (continuous).
+    /// The new controller alone, `[Cpf_new, −Cfb_new]` at 0.01 s, in the convention of
+    /// `plant` (its output is the control input of `plant`: for iterations ≥ 2 the two-loop
+    /// system's reference, which feeds the previous controller). Equal to `controller`
+    /// when no previous controller was given.
+    pub new_controller: StateSpace,
+    /// The generalized plant of Fig. 5.4 the new controller was designed for (continuous),
+    /// built on the nominal model of this iteration (for iterations ≥ 2: the first loop
+    /// with the previous controller in it).
     pub plant: GeneralizedPlant,
 }
 
@@ -565,7 +572,7 @@ pub fn design_xy(
         .map_err(|source| XyError::Bilinear { what: "Tustin map of the controller", source })?;
     let (controller, combined) = match previous {
         Some(p) => (combine_with_previous(p, &k_new)?, true),
-        None => (k_new, false),
+        None => (k_new.clone(), false),
     };
     Ok(XyDesign {
         hinf,
@@ -575,6 +582,7 @@ pub fn design_xy(
         transfers,
         plant_order: plant.sys.nstates(),
         combined,
+        new_controller: k_new,
         plant,
     })
 }

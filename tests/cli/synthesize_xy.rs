@@ -83,6 +83,8 @@ fn synthesize_xy_tune_we_reaches_gamma_one() {
 
     // Iteration 2: combine with the delivered controller as the previous one.
     let mut k = d["controller"].clone();
+    assert_eq!(d["generalized_plant"]["kind"], "generalized_plant");
+    assert!(d.get("combination").is_none());
     k["kind"] = json!("controller");
     k["axis"] = json!("x");
     k["gamma"] = d["gamma"].clone();
@@ -107,6 +109,26 @@ fn synthesize_xy_tune_we_reaches_gamma_one() {
     assert_eq!(d2["xy"]["iteration"], 2);
     let n1 = d["controller"]["A"].as_array().unwrap().len();
     assert_eq!(d2["controller"]["A"].as_array().unwrap().len(), 2 * n1);
+    // The combined design records this iteration's plant and both parts, so that
+    // `reduce --auto` can reduce the new part against the plant it was designed for.
+    assert_eq!(d2["generalized_plant"]["kind"], "generalized_plant");
+    assert_eq!(d2["combination"]["previous"]["A"], k["A"]);
+    assert_eq!(d2["combination"]["new"]["outputs"], json!(["u_new"]));
+    let out = run_in(dir.path(), &["reduce", "d2.json", "--auto", "-o", "k2.json"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(stderr(&out).contains("the previous controller's"), "{}", stderr(&out));
+    let k2 = read_json(&dir.path().join("k2.json"));
+    assert_eq!((k2["kind"].as_str(), k2["iteration"].as_u64()), (Some("controller"), Some(2)));
+    let order = k2["reduction"]["order"].as_u64().unwrap() as usize;
+    assert_eq!(k2["A"].as_array().unwrap().len(), order);
+    assert!(order > n1 && order <= 2 * n1, "order {order}, previous {n1}");
+    assert_eq!(k2["reduction"]["order_from"].as_u64().unwrap() as usize, 2 * n1);
+    // The criterion: within 5 % of the full-order new part's closed-loop norm, which is
+    // the design's verified closed-loop norm (same plant, same controller up to the
+    // Tustin round trip, exact in exact arithmetic; 1e-6 covers its rounding).
+    let full = d2["closed_loop"]["norm"].as_f64().unwrap();
+    let g2 = k2["gamma"].as_f64().unwrap();
+    assert!(g2 <= 1.05 * full * (1.0 + 1e-6), "γ = {g2}, full order {full}");
 
     // A previous controller at another sample time is bad input.
     k["dt"] = json!(0.02);
