@@ -289,10 +289,17 @@ pub struct TriedWire {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MarginWire {
-    /// Minimum ratio weight / bound on the dense grid.
+    /// Minimum ratio weight / bound on the dense grid; `null` in the file when there is no
+    /// bound to check (e.g. no actuator model, so |TF_u| is empty): read back as +∞.
+    #[serde(deserialize_with = "null_as_infinity")]
     pub min_ratio: f64,
     /// Where it occurs (rad/s).
     pub at_rad_s: f64,
+}
+
+/// serde writes a non-finite f64 as `null`; a margin over an empty bound is +∞.
+fn null_as_infinity<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
 }
 
 /// The three margins.
