@@ -952,6 +952,54 @@ mod tests {
         assert!(f.to_string().contains("not positive semidefinite"), "{f}");
     }
 
+    /// ẋ = x + b1·w1 + u, z = [c1·x; u], y = x + w2 (D12 = [0; 1], D21 = [0 1] already
+    /// normalised, D11 = 0).
+    fn scalar_plant(b1: f64, c1: f64) -> GeneralizedPlant {
+        let sys = StateSpace::new(
+            Mat::from_row_slice(1, 1, &[1.0]),
+            Mat::from_row_slice(1, 3, &[b1, 0.0, 1.0]),
+            Mat::from_row_slice(3, 1, &[c1, 0.0, 1.0]),
+            Mat::from_row_slice(3, 3, &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0]),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        GeneralizedPlant { sys, nmeas: 1, ncon: 1 }
+    }
+
+    #[test]
+    fn riccati_without_a_stabilizing_solution_is_named() {
+        // Scalar X∞ equation 2X − g X² + c1² = 0 with g = 1 − γ⁻² b1² (B2B2ᵀ − γ⁻²B1B1ᵀ).
+        // With b1 = 2 at γ = 2, g = 1 − 0.25·4 = 0 exactly in floating point, so
+        // H∞ = [1 0; −1 −1]: eigenvalues ±1 (off the axis), the stable eigenvector is
+        // [0; 1], U1 = 0: the only solution of 2X + 1 = 0 is X = −1/2, which leaves the
+        // closed loop A − gX = 1 unstable, so no stabilizing X∞ exists. Dually c1 = 2
+        // makes the filter's g = C2ᵀC2 − γ⁻²C1ᵀC1 = 0 and no stabilizing Y∞ exists.
+        let f = failure_at(&scalar_plant(2.0, 1.0), 2.0);
+        assert!(matches!(f, GammaFailure::NotStabilizing { which: Riccati::X, .. }), "{f}");
+        assert!(f.to_string().contains("X∞") && f.to_string().contains("no stabilizing"), "{f}");
+        let f = failure_at(&scalar_plant(1.0, 2.0), 2.0);
+        assert!(matches!(f, GammaFailure::NotStabilizing { which: Riccati::Y, .. }), "{f}");
+        assert!(f.to_string().contains("Y∞") && f.to_string().contains("no stabilizing"), "{f}");
+    }
+
+    #[test]
+    fn filter_riccati_not_semidefinite_is_named() {
+        // The dual of indefinite_riccati_solution_is_named on the scalar plant: with c1 = 2
+        // and γ = 1.9, the filter's g = 1 − 4/3.61 < 0, Y∞ = (1 + √(1 + g))/g < 0 (the
+        // stabilizing root of 2Y − g Y² + 1 = 0), while X∞ (b1 = 1, g = 1 − 1/3.61 > 0)
+        // exists and is positive.
+        let f = failure_at(&scalar_plant(1.0, 2.0), 1.9);
+        let g = 1.0 - 4.0 / (1.9f64 * 1.9);
+        let y = (1.0 + (1.0 + g).sqrt()) / g;
+        match &f {
+            GammaFailure::NotPositiveSemidefinite { which: Riccati::Y, min_eig, .. } => {
+                assert!((min_eig - y).abs() <= 1e-10 * y.abs(), "Y∞ = {min_eig}, expected {y}")
+            }
+            other => panic!("{other}"),
+        }
+        assert!(f.to_string().contains("Y∞") && f.to_string().contains("not positive"), "{f}");
+    }
+
     #[test]
     fn coupling_condition_is_named() {
         // ẋ = x + w1 + u, z = [x; u], y = x + w2: X∞ = Y∞ = (1 + √(2 − γ⁻²))/(1 − γ⁻²) (the
