@@ -57,11 +57,15 @@ fn every_schema_file_is_a_draft_2020_12_schema_for_its_kind() {
         "bound",
         "campaign",
         "controller",
+        "design",
+        "eval",
         "generalized_plant",
         "model",
         "plant",
         "run",
         "statespace",
+        "weights",
+        "weights_spec",
     ] {
         assert!(kinds.iter().any(|x| x == k), "schemas/{k}.schema.json is missing");
     }
@@ -236,4 +240,70 @@ fn models_and_bound_written_by_the_binary_validate() {
     let b = read_json(&d.join("bound.json"));
     assert_valid("bound", &b);
     assert_valid("statespace", &b["nominal"]);
+}
+
+#[test]
+fn weights_designs_controllers_and_eval_written_by_the_binary_validate() {
+    // The XY chain on the synthetic bound: weights → synthesize (iteration 1) → reduce →
+    // synthesize --previous (a combined design) → reduce --auto → evaluate on one case.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    crate::synthesize_xy::setup(d);
+    assert_valid("weights", &read_json(&d.join("w.json")));
+    let ok = |args: &[&str]| {
+        let out = run_in(d, args);
+        assert_eq!(code(&out), 0, "{args:?}: {}", stderr(&out));
+    };
+    ok(&["synthesize", "--bound", "bound.json", "--weights", "w.json", "-o", "d1.json"]);
+    assert_valid("design", &read_json(&d.join("d1.json")));
+    ok(&["reduce", "d1.json", "--auto", "-o", "k1.json"]);
+    assert_valid("controller", &read_json(&d.join("k1.json")));
+    ok(&[
+        "synthesize",
+        "--bound",
+        "bound.json",
+        "--weights",
+        "w.json",
+        "--previous",
+        "k1.json",
+        "-o",
+        "d2.json",
+    ]);
+    let d2 = read_json(&d.join("d2.json"));
+    assert_valid("design", &d2);
+    ok(&["reduce", "d2.json", "--auto", "-o", "k2.json"]);
+    assert_valid("controller", &read_json(&d.join("k2.json")));
+
+    let campaign = json!({"kind": "campaign", "schema_version": 1, "seed": 1,
+        "blocks": [{"axis": "x", "springs": [7], "y": [0.25], "signals": ["sine"]}]});
+    std::fs::write(d.join("c.json"), campaign.to_string()).unwrap();
+    let plant = crate::support::examples("xytable.json");
+    let out = run_in(
+        d,
+        &[
+            "evaluate",
+            "--plant",
+            plant.to_str().unwrap(),
+            "--campaign",
+            "c.json",
+            "--controller",
+            "k1.json",
+            "-o",
+            "e.json",
+        ],
+    );
+    // A stability verdict (exit 1) still writes the artifact.
+    assert!(matches!(code(&out), 0 | 1), "{}", stderr(&out));
+    let e = read_json(&d.join("e.json"));
+    assert_valid("eval", &e);
+    // The schemas are not vacuous: a wrong verdict or a missing margin is refused.
+    let mut bad = e.clone();
+    bad["cases"][0]["first_loop"]["verdict_x"] = json!({"verdict": "fine"});
+    assert!(!is_valid("eval", &bad));
+    let mut bad = read_json(&d.join("w.json"));
+    bad["margins"].as_object_mut().unwrap().remove("wu_vd_over_cover");
+    assert!(!is_valid("weights", &bad));
+    let mut bad = d2.clone();
+    bad["combination"].as_object_mut().unwrap().remove("new");
+    assert!(!is_valid("design", &bad));
 }

@@ -35,7 +35,9 @@ fn nominal_discrete() -> serde_json::Value {
            "A": rows(&gd.a), "B": rows(&gd.b), "C": rows(&gd.c), "D": rows(&gd.d)})
 }
 
-fn setup(dir: &Path) {
+/// Writes `bound.json` (synthetic, with reference-design.md's nominal) and `w.json`
+/// (`xytable weights` with examples/weights-x.json) into `dir`.
+pub fn setup(dir: &Path) {
     let mut b = synthetic_bound(0.02);
     b["nominal"] = nominal_discrete();
     std::fs::write(dir.join("bound.json"), b.to_string()).unwrap();
