@@ -73,11 +73,11 @@ $$(IT$(1))/bound_%.json: $$(IT$(1))/models-%/.done
 WSPEC$(1) := examples/weights-%$(if $(2),-two-loop).json
 
 $$(IT$(1))/weights_%.json: $$(IT$(1))/bound_%.json $$(WSPEC$(1))
-	$(BIN) weights $$< --spec $$(word 2,$$^) -o $$@
+	$(BIN) weights $$< --spec $$(word 2,$$^) --svg $$(@:.json=.svg) -o $$@
 
 $$(IT$(1))/design_%.json: $$(IT$(1))/bound_%.json $$(IT$(1))/weights_%.json $$(if $(2),$(2)/controller_%.json)
 	$(BIN) synthesize --bound $$(IT$(1))/bound_$$*.json --weights $$(IT$(1))/weights_$$*.json \
-	  --tune-we $$(if $(2),--previous $(2)/controller_$$*.json) -o $$@
+	  --tune-we $$(if $(2),--previous $(2)/controller_$$*.json) --svg $$(@:.json=.svg) -o $$@
 
 $$(IT$(1))/controller_%.json: $$(IT$(1))/design_%.json
 	$(BIN) reduce $$< --auto -o $$@

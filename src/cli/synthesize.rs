@@ -36,6 +36,11 @@ pub struct Args {
     /// to 1e-3 relative, starting from the weights' We_scale).
     #[arg(long, requires = "bound")]
     pub tune_we: bool,
+    /// XY flow: also write the thesis' Fig. 5.6 as SVG: the six closed-loop transfers of M
+    /// (u/r, u/d, u/n, e/r, e/d, e/n; new controller with the nominal model, in s) against
+    /// their bounds 1/(|W_out| |V_in|) on the bound's grid.
+    #[arg(long, value_name = "SVG", requires = "bound")]
+    pub svg: Option<PathBuf>,
     /// Relative width of the final γ bracket, (γ_hi − γ_lo)/γ_hi.
     #[arg(long, value_name = "TOL", default_value_t = 1e-4)]
     pub gamma_tol: f64,
@@ -183,8 +188,18 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context) -> Result<()> {
             .map(|s| TuneStepWire { we_scale: s.we_scale, feasible: s.feasible })
             .collect(),
     });
+    let axis = weights_wire.axis.clone().or(bound.axis.clone());
+    if let Some(svg) = &args.svg {
+        let title = format!(
+            "closed-loop transfers of M against their bounds{}, γ = {:.4}",
+            crate::cli::weights::axis_suffix(axis.as_deref()),
+            design.hinf.gamma
+        );
+        let text = crate::io::design_figures::transfers_figure(&design.transfers, omega, &title);
+        crate::io::write_text_atomic(svg, &text)?;
+    }
     out.xy = Some(XyDesignWire {
-        axis: weights_wire.axis.clone().or(bound.axis.clone()),
+        axis,
         iteration: previous.as_ref().map_or(1, |p| p.2 + 1),
         we_scale: design.weights.we_scale,
         we_tuning: tuning,

@@ -19,6 +19,10 @@ pub struct WeightsArgs {
     /// or fit directives.
     #[arg(long)]
     pub spec: PathBuf,
+    /// Also write the thesis' Fig. 5.5 as SVG: |Vd| against sqrt(Φd,max), |Wu| against
+    /// |TF_u|/F_rms and |Wu·Vd| against ΔG,max on the bound's grid.
+    #[arg(long, value_name = "SVG")]
+    pub svg: Option<PathBuf>,
     /// Output file (kind `weights`).
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
@@ -62,6 +66,17 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
     };
     let axis = spec_wire.axis.clone().or(bound.axis.clone());
     let dense = dense_grid(&bound.data.omega_rad_s).len();
+    if let Some(svg) = &args.svg {
+        let title = format!("weights{} against their bounds", axis_suffix(axis.as_deref()));
+        let text =
+            crate::io::design_figures::weights_figure(&design.weights, &bound.data, f_rms, &title);
+        crate::io::write_text_atomic(svg, &text)?;
+    }
     let wire = WeightsWire::from_design(&design, axis, f_rms, dense, Some(prov));
     write_json_atomic(&args.output, &wire)
+}
+
+/// `" (x)"` for a known axis, empty otherwise.
+pub(crate) fn axis_suffix(axis: Option<&str>) -> String {
+    axis.map_or(String::new(), |a| format!(" ({a})"))
 }

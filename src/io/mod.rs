@@ -8,6 +8,7 @@ pub mod analysis;
 pub mod artifact;
 pub mod bound;
 pub mod design;
+pub mod design_figures;
 pub mod model;
 pub mod statespace;
 pub mod svg;

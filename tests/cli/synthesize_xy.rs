@@ -158,3 +158,89 @@ fn synthesize_xy_needs_bound_and_weights_together() {
     let out = run_in(dir.path(), &["synthesize", "--bound", "bound.json", "-o", "d.json"]);
     assert_fails(&out, 2, &["--weights"], &dir.path().join("d.json"));
 }
+
+/// Well-formed XML (the subset SVG text uses): every start tag is closed in order, attribute
+/// values are quoted, `&` only starts an entity, and the root is one `<svg>` element.
+fn assert_well_formed_svg(text: &str) {
+    assert!(text.starts_with("<svg") && text.trim_end().ends_with("</svg>"), "root element");
+    let mut stack: Vec<String> = Vec::new();
+    let mut rest = text;
+    let mut roots = 0;
+    while let Some(i) = rest.find('<') {
+        let body = &rest[..i];
+        for (k, _) in body.match_indices('&') {
+            let ent = &body[k..];
+            assert!(
+                ["&amp;", "&lt;", "&gt;", "&quot;", "&apos;", "&#"]
+                    .iter()
+                    .any(|e| ent.starts_with(e)),
+                "bare & in text: {}",
+                &ent[..ent.len().min(20)]
+            );
+        }
+        let j = rest[i..].find('>').expect("unterminated tag") + i;
+        let tag = &rest[i + 1..j];
+        assert_eq!(tag.matches('"').count() % 2, 0, "unbalanced quotes in <{tag}>");
+        if let Some(name) = tag.strip_prefix('/') {
+            assert_eq!(stack.pop().as_deref(), Some(name.trim()), "mismatched </{name}>");
+        } else if !tag.starts_with('?') && !tag.starts_with('!') {
+            let name = tag.split_whitespace().next().unwrap().trim_end_matches('/').to_string();
+            if stack.is_empty() {
+                roots += 1;
+            }
+            if !tag.ends_with('/') {
+                stack.push(name);
+            }
+        }
+        rest = &rest[j + 1..];
+    }
+    assert!(stack.is_empty(), "unclosed: {stack:?}");
+    assert_eq!(roots, 1);
+}
+
+#[test]
+fn weights_and_synthesize_write_their_figures() {
+    // Fig. 5.5 (weights against their bounds) and Fig. 5.6 (the six transfers of M against
+    // theirs): written when asked, well-formed, byte-identical on a rerun.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    setup(d);
+    let spec = examples("weights-x.json");
+    let weights = |svg: &str| {
+        let args = ["weights", "bound.json", "--spec", spec.to_str().unwrap(), "--svg", svg];
+        let out = run_in(d, &[&args[..], &["-o", "w.json"]].concat());
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        std::fs::read_to_string(d.join(svg)).unwrap()
+    };
+    let a = weights("w1.svg");
+    assert_well_formed_svg(&a);
+    for needle in ["|Vd|", "sqrt(Φd,max)", "|Wu|", "|TF_u| / F_rms", "|Wu·Vd|", "ΔG,max"] {
+        assert!(a.contains(needle), "weights figure lacks {needle}");
+    }
+    assert_eq!(a, weights("w2.svg"), "deterministic");
+
+    let synth = |svg: &str| {
+        let out = run_in(
+            d,
+            &[
+                "synthesize",
+                "--bound",
+                "bound.json",
+                "--weights",
+                "w.json",
+                "--svg",
+                svg,
+                "-o",
+                "d.json",
+            ],
+        );
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        std::fs::read_to_string(d.join(svg)).unwrap()
+    };
+    let m = synth("m1.svg");
+    assert_well_formed_svg(&m);
+    for name in ["u/r", "u/d", "u/n", "e/r", "e/d", "e/n"] {
+        assert!(m.contains(&format!("{name} (max |M|/bound = ")), "transfers figure lacks {name}");
+    }
+    assert_eq!(m, synth("m2.svg"), "deterministic");
+}
