@@ -822,6 +822,22 @@ pub fn hinf_controller_at(
     Ok((k, check))
 }
 
+/// Whether a controller with ‖T_zw‖∞ < γ exists (the γ-test of step 2 alone, without the
+/// central controller and its verification): `Ok(Ok(ρ(X∞Y∞)/γ²))` when it does,
+/// `Ok(Err(condition))` naming the condition that fails when it does not. The cheap test
+/// for searches over a plant family (the `We` tuning); cf. the feasibility part of SB10FD.
+pub fn hinf_feasible(
+    plant: &GeneralizedPlant,
+    gamma: f64,
+    opts: &HinfOptions,
+) -> Result<Result<f64, GammaFailure>, SynthError> {
+    if !(gamma.is_finite() && gamma > 0.0) {
+        return Err(SynthError::InvalidOptions { what: format!("γ must be > 0, found {gamma}") });
+    }
+    let prep = prepare(plant, opts)?;
+    Ok(gamma_test(&prep.np, &prep.blocks, prep.bound, gamma)?.map(|s| s.rho / (gamma * gamma)))
+}
+
 fn check_options(o: &HinfOptions) -> Result<(), SynthError> {
     let bad = |what: String| Err(SynthError::InvalidOptions { what });
     if !(o.gamma_tol_rel > 0.0 && o.gamma_tol_rel < 1.0) {

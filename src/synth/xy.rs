@@ -30,7 +30,7 @@
 //! The plant is assembled signal by signal: every signal is a row over [states | inputs],
 //! each state equation and output a sum of such rows (the SISO blocks are realised in
 //! controllable canonical form, G as given). `--tune-we` bisects ln c on the feasibility of
-//! γ = 1 ([`crate::synth::hinf::hinf_controller_at`]); γ_opt(c) increases with c, since
+//! γ = 1 ([`crate::synth::hinf::hinf_feasible`]); γ_opt(c) increases with c, since
 //! ‖Fl‖∞ is monotone in a scaling of one error channel.
 //!
 //! References
@@ -52,7 +52,7 @@ use crate::lti::connect::series;
 use crate::lti::discretize::{c2d_tustin, d2c_tustin, DiscretizeError};
 use crate::lti::freq::freqresp;
 use crate::lti::{StateSpace, TimeBase};
-use crate::synth::hinf::{hinf_controller_at, hinfsyn, HinfDesign, HinfOptions, SynthError};
+use crate::synth::hinf::{hinf_feasible, hinfsyn, HinfDesign, HinfOptions, SynthError};
 use crate::synth::tfparse::Rational;
 use crate::synth::weights::{rational_statespace, AxisWeights};
 use nalgebra::Complex;
@@ -369,11 +369,7 @@ fn feasible_at_one(
     let mut wc = w.clone();
     wc.we_scale = c;
     let p = fig54_plant(g, &wc)?;
-    match hinf_controller_at(&p, 1.0, opts) {
-        Ok(_) => Ok(true),
-        Err(SynthError::Infeasible { .. }) => Ok(false),
-        Err(e) => Err(e.into()),
-    }
+    Ok(hinf_feasible(&p, 1.0, opts)?.is_ok())
 }
 
 /// The largest scale c of `We` for which a controller with γ ≤ 1 exists (thesis 5.1.2:
@@ -413,8 +409,9 @@ pub fn tune_we(
             lo /= 4.0;
             if lo < c_min {
                 let reason = match fig54_plant(g, &AxisWeights { we_scale: lo, ..w.clone() })
-                    .map(|p| hinf_controller_at(&p, 1.0, opts))
+                    .map(|p| hinf_feasible(&p, 1.0, opts))
                 {
+                    Ok(Ok(Err(failure))) => failure.to_string(),
                     Ok(Err(e)) => e.to_string(),
                     _ => "infeasible".to_string(),
                 };
