@@ -244,3 +244,64 @@ fn weights_and_synthesize_write_their_figures() {
     }
     assert_eq!(m, synth("m2.svg"), "deterministic");
 }
+
+#[test]
+fn synthesize_xy_bad_input_exits_2_and_a_broken_step_exits_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    setup(d);
+    let (bound, weights) = (read_json(&d.join("bound.json")), read_json(&d.join("w.json")));
+    let try_with = |b: &serde_json::Value, w: &serde_json::Value, code: i32, needles: &[&str]| {
+        std::fs::write(d.join("b.json"), b.to_string()).unwrap();
+        std::fs::write(d.join("bad.json"), w.to_string()).unwrap();
+        let out = run_in(
+            d,
+            &["synthesize", "--bound", "b.json", "--weights", "bad.json", "-o", "out.json"],
+        );
+        assert_fails(&out, code, needles, &d.join("out.json"));
+    };
+    // A weight that is unstable, or improper, where neither is allowed.
+    let mut w = weights.clone();
+    w["We"]["den"] = json!([1.0, -1.0]);
+    try_with(&bound, &w, 2, &["bad.json", ".We", "unstable"]);
+    let mut w = weights.clone();
+    w["Wu"]["num"] = json!([1.0, 0.0, 0.0, 0.0]);
+    try_with(&bound, &w, 2, &["bad.json", ".Wu", "improper"]);
+    // A weight the design does not know.
+    let mut w = weights.clone();
+    w["Wx"] = w["Vr"].clone();
+    try_with(&bound, &w, 2, &["bad.json", "Wx"]);
+    // Mismatched sample times: the nominal model's against the bound's.
+    let mut b = bound.clone();
+    b["nominal"]["dt"] = json!(0.01);
+    try_with(&b, &weights, 2, &["b.json", ".nominal.dt", "0.01", "0.02"]);
+    // A nominal model whose partition does not fit the SISO design (2 inputs).
+    let mut b = bound.clone();
+    b["nominal"] = json!({"kind": "statespace", "schema_version": 1, "dt": 0.02,
+        "A": [[0.5]], "B": [[1.0, 1.0]], "C": [[1.0]], "D": [[0.0, 0.0]]});
+    try_with(&b, &weights, 2, &["b.json", ".nominal", "SISO"]);
+    // A pole at z = −1 has no continuous-time counterpart: the inverse Tustin map breaks.
+    let mut b = bound.clone();
+    b["nominal"] = json!({"kind": "statespace", "schema_version": 1, "dt": 0.02,
+        "A": [[-1.0]], "B": [[1.0]], "C": [[1.0]], "D": [[0.0]]});
+    try_with(&b, &weights, 3, &["numerical breakdown", "inverse Tustin", "z = −1"]);
+    // A previous controller of the wrong shape (one input).
+    let k = json!({"kind": "controller", "schema_version": 1, "dt": 0.01, "A": [], "B": [],
+        "C": [[]], "D": [[1.0]], "axis": "x", "gamma": 1.0, "iteration": 1});
+    std::fs::write(d.join("k.json"), k.to_string()).unwrap();
+    let out = run_in(
+        d,
+        &[
+            "synthesize",
+            "--bound",
+            "bound.json",
+            "--weights",
+            "w.json",
+            "--previous",
+            "k.json",
+            "-o",
+            "out.json",
+        ],
+    );
+    assert_fails(&out, 2, &["k.json"], &d.join("out.json"));
+}
