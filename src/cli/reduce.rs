@@ -34,7 +34,9 @@ pub struct ReduceArgs {
     /// For a `design` input: the smallest order whose closed loop with the design's
     /// generalized plant is stable with ‖T_zw‖∞ within 5 % of the full-order controller's
     /// (the controller, delivered at its sample time, is mapped to continuous time by the
-    /// inverse Tustin map for this check).
+    /// inverse Tustin map for this check). For a combined design (iteration ≥ 2, from
+    /// `synthesize --previous`) the new part is reduced this way against that iteration's
+    /// plant and combined with the previous controller, which is kept exactly.
     #[arg(long)]
     pub auto: bool,
     /// Output file (written atomically).
