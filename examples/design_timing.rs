@@ -1,8 +1,10 @@
 //! Timing of the XY design with `--tune-we` (the library call `xytable synthesize --bound
 //! --weights --tune-we` makes), with its phases:
-//! `cargo run --release --example design_timing -- BOUND.json WEIGHTS.json [REPS]`
+//! `cargo run --release --example design_timing -- BOUND.json WEIGHTS.json [REPS] [MODEL.json]`
 //! (default: `runs/iteration1/bound_x.json`, `runs/iteration1/weights_x.json`, 21 reps;
-//! run `make iteration1` first). Prints the median of each phase in ms.
+//! run `make iteration1` first). MODEL.json (a `model` from `identify`) replaces the bound's
+//! nominal by its low-order model: with `identify --order 11` on the nominal experiment the
+//! plant has 20 states, the thesis' design size. Prints the median of each phase in ms.
 use std::path::PathBuf;
 use std::time::Instant;
 use xytable::io::weights::{read_bound_view, read_weights};
@@ -26,7 +28,11 @@ fn main() {
     let bound = PathBuf::from(args.first().map_or("runs/iteration1/bound_x.json", |s| s));
     let weights = PathBuf::from(args.get(1).map_or("runs/iteration1/weights_x.json", |s| s));
     let reps: usize = args.get(2).map_or(21, |s| s.parse().expect("REPS is a number"));
-    let (b, _) = read_bound_view(&bound).expect("bound");
+    let (mut b, _) = read_bound_view(&bound).expect("bound");
+    if let Some(m) = args.get(3) {
+        let (model, _) = xytable::io::model::read_model(std::path::Path::new(m)).expect("model");
+        b.nominal = model.low_order.to_statespace().expect("the model's low-order system");
+    }
     let (w, _, _) = read_weights(&weights).expect("weights");
     let opts = XyOptions { tune_we: true, ..XyOptions::default() };
     let omega = &b.data.omega_rad_s;
