@@ -30,7 +30,7 @@
 //! The plant is assembled signal by signal: every signal is a row over [states | inputs],
 //! each state equation and output a sum of such rows (the SISO blocks are realised in
 //! controllable canonical form, G as given). `--tune-we` bisects ln c on the feasibility of
-//! γ = 1 ([`crate::synth::hinf::hinf_controller_at`]); γ_opt(c) increases with c, since
+//! γ = 1 ([`crate::synth::hinf::hinf_feasible`]); γ_opt(c) increases with c, since
 //! ‖Fl‖∞ is monotone in a scaling of one error channel.
 //!
 //! References
@@ -52,7 +52,7 @@ use crate::lti::connect::series;
 use crate::lti::discretize::{c2d_tustin, d2c_tustin, DiscretizeError};
 use crate::lti::freq::freqresp;
 use crate::lti::{StateSpace, TimeBase};
-use crate::synth::hinf::{hinf_controller_at, hinfsyn, HinfDesign, HinfOptions, SynthError};
+use crate::synth::hinf::{hinf_feasible, hinfsyn, HinfDesign, HinfOptions, SynthError};
 use crate::synth::tfparse::Rational;
 use crate::synth::weights::{rational_statespace, AxisWeights};
 use nalgebra::Complex;
@@ -369,11 +369,7 @@ fn feasible_at_one(
     let mut wc = w.clone();
     wc.we_scale = c;
     let p = fig54_plant(g, &wc)?;
-    match hinf_controller_at(&p, 1.0, opts) {
-        Ok(_) => Ok(true),
-        Err(SynthError::Infeasible { .. }) => Ok(false),
-        Err(e) => Err(e.into()),
-    }
+    Ok(hinf_feasible(&p, 1.0, opts)?.is_ok())
 }
 
 /// The largest scale c of `We` for which a controller with γ ≤ 1 exists (thesis 5.1.2:
@@ -413,8 +409,9 @@ pub fn tune_we(
             lo /= 4.0;
             if lo < c_min {
                 let reason = match fig54_plant(g, &AxisWeights { we_scale: lo, ..w.clone() })
-                    .map(|p| hinf_controller_at(&p, 1.0, opts))
+                    .map(|p| hinf_feasible(&p, 1.0, opts))
                 {
+                    Ok(Ok(Err(failure))) => failure.to_string(),
                     Ok(Err(e)) => e.to_string(),
                     _ => "infeasible".to_string(),
                 };
@@ -535,7 +532,14 @@ pub struct XyDesign {
     pub plant_order: usize,
     /// Whether the controller was combined with a previous one.
     pub combined: bool,
-    /// The generalized plant of Fig. 5.4 the new controller was designed for (continuous).
+    /// The new controller alone, `[Cpf_new, −Cfb_new]` at 0.01 s, in the convention of
+    /// `plant` (its output is the control input of `plant`: for iterations ≥ 2 the two-loop
+    /// system's reference, which feeds the previous controller). Equal to `controller`
+    /// when no previous controller was given.
+    pub new_controller: StateSpace,
+    /// The generalized plant of Fig. 5.4 the new controller was designed for (continuous),
+    /// built on the nominal model of this iteration (for iterations ≥ 2: the first loop
+    /// with the previous controller in it).
     pub plant: GeneralizedPlant,
 }
 
@@ -565,7 +569,7 @@ pub fn design_xy(
         .map_err(|source| XyError::Bilinear { what: "Tustin map of the controller", source })?;
     let (controller, combined) = match previous {
         Some(p) => (combine_with_previous(p, &k_new)?, true),
-        None => (k_new, false),
+        None => (k_new.clone(), false),
     };
     Ok(XyDesign {
         hinf,
@@ -575,6 +579,7 @@ pub fn design_xy(
         transfers,
         plant_order: plant.sys.nstates(),
         combined,
+        new_controller: k_new,
         plant,
     })
 }
