@@ -8,7 +8,7 @@ BIN := target/release/xytable
 RUNS := runs
 CAMPAIGNS := examples/campaigns
 
-.PHONY: build test bench fmt clean-runs iteration1 iteration2 iteration3 all
+.PHONY: build test bench fmt clean-runs iteration1 iteration2 iteration3 all report
 .DELETE_ON_ERROR:
 
 build: $(BIN)
@@ -87,9 +87,12 @@ $$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json 
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $$(IT$(1))/controller_x.json --controller $$(IT$(1))/controller_y.json \
 	  $$$$(for f in $$(IT$(1))/models-x/*.json $$(IT$(1))/models-y/*.json; do printf -- '--model %s ' "$$$$f"; done) \
-	  --plots $$(IT$(1))/plots -o $$@
+	  --plots $$(IT$(1))/plots -o $$@ || [ $$$$? -eq 1 ]
 
+# evaluate exits 1 on a negative stability verdict after writing eval.json, which records it:
+# the file is kept (the report shows it) and the iteration target fails on it here.
 iteration$(1): $$(IT$(1))/eval.json
+	@grep -q '"all_stable": true' $$< || { echo "iteration$(1): the controllers fail the stability checks (unstable_cases, linear_failures, robust_failures in $$<)" >&2; exit 1; }
 endef
 
 $(eval $(call ITERATION,1,))
