@@ -102,4 +102,12 @@ $(eval $(call ITERATION,3,$(RUNS)/iteration2))
 # The per-axis models are intermediate stamps; keep them so reruns do nothing.
 .SECONDARY:
 
-all: iteration1 iteration2 iteration3
+# The report compares the iterations' evaluations (kept even when a verdict is negative).
+EVALS := $(RUNS)/iteration1/eval.json $(RUNS)/iteration2/eval.json $(RUNS)/iteration3/eval.json
+$(RUNS)/report.html: $(EVALS) $(BIN)
+	$(BIN) report $(EVALS) -o $@
+
+report: $(RUNS)/report.html
+
+# Everything, then the iterations' verdicts (the report is written even when one fails).
+all: report iteration1 iteration2 iteration3

@@ -10,6 +10,7 @@ pub mod c2d;
 pub mod evaluate;
 pub mod identify;
 pub mod reduce;
+pub mod report;
 pub mod simulate;
 pub mod synthesize;
 pub mod weights;
@@ -57,6 +58,8 @@ pub enum Command {
     Identify(identify::IdentifyArgs),
     /// Combine many models: the nominal model and the cover ΔG,max → bound.json.
     Bound(bound::BoundArgs),
+    /// One self-contained HTML page comparing the iterations' eval artifacts, with figures.
+    Report(report::ReportArgs),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -116,6 +119,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
         Command::Simulate(args) => simulate::run(args, ctx),
         Command::Identify(args) => identify::run(args, ctx),
         Command::Bound(args) => bound::run(args, ctx),
+        Command::Report(args) => report::run(args, ctx),
     }
 }
 

@@ -104,6 +104,18 @@ fn pass_through_controller_reproduces_the_first_loop_and_a_destabilising_one_is_
     let e = read_json(&dir.path().join("bad-e.json"));
     assert!(!e["all_stable"].as_bool().unwrap());
     assert_ne!(e["cases"][0]["two_loop"]["verdict_x"]["verdict"], "stable");
+
+    // The report of the two evaluations: the pass-through is "all stable" with its figures
+    // inlined, the destabilising one is not, and the second is compared with the first.
+    let out = run_in(dir.path(), &["report", "e.json", "bad-e.json", "-o", "r.html"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let page = std::fs::read_to_string(dir.path().join("r.html")).unwrap();
+    assert!(page.contains("all stable") && page.contains("not all stable"));
+    assert!(page.contains("plots/tracking-x-sine.svg") && page.contains("<svg"));
+    assert!(page.contains("worse ×") || page.contains("better ×"), "no comparison");
+    // A file of another kind is refused with its field, and nothing is written.
+    let out = run_in(dir.path(), &["report", "e.json", &c, "-o", "r2.html"]);
+    assert_fails(&out, 2, &["c.json", ".kind", "eval"], &dir.path().join("r2.html"));
 }
 
 #[test]

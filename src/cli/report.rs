@@ -1,0 +1,70 @@
+//! `xytable report runs/iteration1/eval.json runs/iteration2/eval.json … -o runs/report.html`:
+//! one self-contained HTML page comparing the iterations (see `io::report`). The figures of
+//! an iteration are the SVG files beside its eval file: `plots/*.svg` (evaluate's `--plots`),
+//! `weights_{x,y}.svg` and `design_{x,y}.svg`, when present, in name order.
+
+use crate::cli::Context;
+use crate::error::{InputError, Result};
+use crate::io::artifact::{read_bytes, sha256_hex, write_text_atomic};
+use crate::io::report::{read_eval_view, report_html, ReportIteration};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `xytable report`.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// The eval artifacts (kind `eval`), one per iteration, in iteration order.
+    #[arg(required = true, value_name = "EVAL.json")]
+    pub evals: Vec<PathBuf>,
+    /// Output HTML file.
+    #[arg(short = 'o', long = "output", value_name = "report.html")]
+    pub output: PathBuf,
+}
+
+/// The SVG figures beside an eval file, in name order.
+fn figures_beside(eval: &Path) -> Result<Vec<(String, String)>> {
+    let dir = eval.parent().unwrap_or(Path::new("."));
+    let mut files: Vec<PathBuf> = Vec::new();
+    for name in ["weights_x.svg", "weights_y.svg", "design_x.svg", "design_y.svg"] {
+        let p = dir.join(name);
+        if p.is_file() {
+            files.push(p);
+        }
+    }
+    let plots = dir.join("plots");
+    if plots.is_dir() {
+        let mut found: Vec<PathBuf> = std::fs::read_dir(&plots)
+            .map_err(|e| crate::Error::Io { path: plots.clone(), source: e })?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "svg"))
+            .collect();
+        found.sort();
+        files.extend(found);
+    }
+    files
+        .into_iter()
+        .map(|p| {
+            let bytes = read_bytes(&p)?;
+            let text = String::from_utf8(bytes).map_err(|e| {
+                crate::Error::from(InputError::new(format!("not UTF-8 text: {e}")).in_file(&p))
+            })?;
+            Ok((p.display().to_string(), text))
+        })
+        .collect()
+}
+
+/// Runs `xytable report`.
+pub fn run(args: ReportArgs, _ctx: &Context) -> Result<()> {
+    let mut iterations = Vec::with_capacity(args.evals.len());
+    for (k, path) in args.evals.iter().enumerate() {
+        let (eval, bytes) = read_eval_view(path)?;
+        let n = eval.controllers.iter().map(|c| c.iteration).max().unwrap_or(k as u32 + 1);
+        iterations.push(ReportIteration {
+            label: format!("Iteration {n}"),
+            source: path.display().to_string(),
+            sha256: sha256_hex(&bytes),
+            eval,
+            figures: figures_beside(path)?,
+        });
+    }
+    write_text_atomic(&args.output, &report_html(&iterations))
+}

@@ -1,0 +1,356 @@
+//! The pipeline report (`xytable report`, `make report`): one self-contained HTML page with,
+//! per iteration, the RMS tracking errors per axis and test signal next to the first loop's
+//! and the thesis' figures, whether the iteration improved on the previous one and by how
+//! much, the stability checks, and the figures (SVG inlined).
+//!
+//! The report reads a *view* of each `eval` artifact: kind and schema version are checked
+//! strictly and the fields it shows are parsed with their paths in errors; fields it does not
+//! show are ignored, so that the report keeps reading eval files when evaluate records more.
+//! The page is deterministic (no dates): the same inputs give the same bytes.
+
+use crate::error::Result;
+use crate::io::artifact::{from_value_with_path, parse_artifact_value, read_bytes};
+use serde::Deserialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// What the report needs of one `eval` artifact.
+#[derive(Debug, Clone, Deserialize)]
+pub struct EvalView {
+    /// The controllers evaluated.
+    pub controllers: Vec<ControllerView>,
+    /// Every two-loop run, linearised and robust check stable.
+    pub all_stable: bool,
+    /// Runs whose two-loop verdict is not stable.
+    pub unstable_cases: Vec<String>,
+    /// Identified models the controllers are not stable with.
+    pub robust_failures: Vec<String>,
+    /// Linearised cases that are not stable with the controllers.
+    pub linear_failures: Vec<String>,
+    /// Improvement per axis and signal.
+    pub summary: Vec<AxisView>,
+    /// The test cases (for the clip counts).
+    pub cases: Vec<CaseView>,
+}
+
+/// A controller as the report shows it.
+#[derive(Debug, Clone, Deserialize)]
+pub struct ControllerView {
+    /// `x` or `y`.
+    pub axis: String,
+    /// γ recorded in the controller.
+    pub gamma: f64,
+    /// Its iteration.
+    pub iteration: u32,
+    /// Its number of states.
+    pub order: usize,
+}
+
+/// The summary of one axis.
+#[derive(Debug, Clone, Deserialize)]
+pub struct AxisView {
+    /// `x` or `y`.
+    pub axis: String,
+    /// Per test signal.
+    pub signals: Vec<SignalView>,
+}
+
+/// The improvement over the cases of one signal.
+#[derive(Debug, Clone, Deserialize)]
+pub struct SignalView {
+    /// `sine` or `sweep`.
+    pub signal: String,
+    /// Number of cases.
+    pub cases: usize,
+    /// Smallest first-loop / two-loop RMS ratio.
+    pub min_improvement: f64,
+    /// Largest ratio.
+    pub max_improvement: f64,
+    /// The case with the smallest ratio.
+    pub worst_case: String,
+    /// Largest two-loop RMS error (m).
+    pub max_two_loop_rms_m: f64,
+    /// Largest first-loop RMS error (m).
+    pub max_first_loop_rms_m: f64,
+}
+
+/// One test case (only what the clip count needs).
+#[derive(Debug, Clone, Deserialize)]
+pub struct CaseView {
+    /// The run's name.
+    pub name: String,
+    /// With the second loop(s).
+    pub two_loop: Option<LoopView>,
+}
+
+/// The per-axis figures of one configuration (only the clip counts).
+#[derive(Debug, Clone, Deserialize)]
+pub struct LoopView {
+    /// x axis.
+    pub x: ClipView,
+    /// y axis.
+    pub y: ClipView,
+}
+
+/// Force clip count of one axis in one run.
+#[derive(Debug, Clone, Deserialize)]
+pub struct ClipView {
+    /// Samples at the force limit during the test signal.
+    pub clips: usize,
+}
+
+/// Reads the report's view of an `eval` artifact (exit 2 with file and field on bad input).
+pub fn read_eval_view(path: &Path) -> Result<(EvalView, Vec<u8>)> {
+    let bytes = read_bytes(path)?;
+    let value = parse_artifact_value(&bytes, "eval", &[1]).map_err(|e| e.in_file(path))?;
+    let view: EvalView = from_value_with_path(value).map_err(|e| e.in_file(path))?;
+    Ok((view, bytes))
+}
+
+/// One iteration of the report.
+#[derive(Debug, Clone)]
+pub struct ReportIteration {
+    /// Heading, e.g. `Iteration 1`.
+    pub label: String,
+    /// The eval file as given.
+    pub source: String,
+    /// Its SHA-256 (lower-case hex).
+    pub sha256: String,
+    /// The evaluation.
+    pub eval: EvalView,
+    /// Figures: (title, SVG text).
+    pub figures: Vec<(String, String)>,
+}
+
+/// What the thesis reports for a row (axis, signal, iteration), in words: the thesis gives
+/// most results as plots, so this is the figure its text states.
+fn thesis_figure(axis: &str, signal: &str, iteration: u32) -> &'static str {
+    match (axis, signal, iteration) {
+        ("x", _, 0) => "≈ 70 mm (half the reference RMS), Fig. 4.3",
+        ("y", "sine", 0) => "2.5 mm, Fig. 4.3",
+        ("y", "sweep", 0) => "4.0 mm, Fig. 4.3",
+        ("x", "sine", 1) => "÷ 20, Fig. 5.15",
+        ("x", "sweep", 1) => "error grows from 3 rad/s, Fig. 5.15",
+        ("y", "sine", 1) => "larger than the first loop, Fig. 5.15",
+        ("y", "sweep", 1) => "smaller than the first loop, Fig. 5.15",
+        (_, _, 2) | (_, _, 3) => "no improvement: bounds did not shrink (Fig. 5.17–5.19)",
+        _ => "",
+    }
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// The SVG body without an XML declaration, for inlining.
+fn inline_svg(svg: &str) -> &str {
+    match svg.find("<svg") {
+        Some(i) => &svg[i..],
+        None => svg,
+    }
+}
+
+fn signal<'a>(e: &'a EvalView, axis: &str, sig: &str) -> Option<&'a SignalView> {
+    e.summary
+        .iter()
+        .find(|a| a.axis == axis)
+        .and_then(|a| a.signals.iter().find(|s| s.signal == sig))
+}
+
+fn clips(e: &EvalView) -> (usize, usize) {
+    e.cases
+        .iter()
+        .filter_map(|c| c.two_loop.as_ref())
+        .fold((0, 0), |(x, y), l| (x + l.x.clips, y + l.y.clips))
+}
+
+fn iteration_of(e: &EvalView) -> u32 {
+    e.controllers.iter().map(|c| c.iteration).max().unwrap_or(0)
+}
+
+/// The whole page.
+pub fn report_html(iterations: &[ReportIteration]) -> String {
+    let mut h = String::new();
+    h.push_str(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <title>xytable report</title>\n<style>\
+         body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}\
+         table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;\
+         text-align:right}th{background:#eee}td.l,th.l{text-align:left}.bad{color:#b00}\
+         .ok{color:#070}figure{display:inline-block;margin:0.5em;vertical-align:top}\
+         figure svg{max-width:520px;height:auto}</style></head><body>\n\
+         <h1>xytable: identification for robust control of the XY-table</h1>\n",
+    );
+    h.push_str(
+        "<p>RMS tracking error over the 12 test cases of section 4.3 per axis and test signal: \
+         the largest first-loop and two-loop RMS, the range of the improvement (first-loop RMS / \
+         two-loop RMS, per case) and the change against the previous iteration (its largest \
+         two-loop RMS / this one's: above 1 is better). The thesis column gives what the thesis \
+         reports for the real machine.</p>\n",
+    );
+    // The summary table.
+    h.push_str(
+        "<table><tr><th class=\"l\">iteration</th><th class=\"l\">axis</th>\
+         <th class=\"l\">signal</th><th>first loop, max RMS (mm)</th>\
+         <th>two loops, max RMS (mm)</th><th>improvement (min … max)</th>\
+         <th class=\"l\">worst case</th><th>vs previous</th><th class=\"l\">thesis</th></tr>\n",
+    );
+    for (k, it) in iterations.iter().enumerate() {
+        let iter_no = iteration_of(&it.eval);
+        for axis in ["x", "y"] {
+            for sig in ["sine", "sweep"] {
+                let Some(s) = signal(&it.eval, axis, sig) else { continue };
+                let prev = k
+                    .checked_sub(1)
+                    .and_then(|p| signal(&iterations[p].eval, axis, sig))
+                    .map(|p| p.max_two_loop_rms_m / s.max_two_loop_rms_m);
+                let vs = match prev {
+                    Some(r) if r >= 1.0 => format!("<span class=\"ok\">better ×{r:.2}</span>"),
+                    Some(r) => format!("<span class=\"bad\">worse ×{:.2}</span>", 1.0 / r),
+                    None => "—".to_string(),
+                };
+                let _ = writeln!(
+                    h,
+                    "<tr><td class=\"l\">{}</td><td class=\"l\">{axis}</td><td class=\"l\">{sig}\
+                     </td><td>{:.2}</td><td>{:.2}</td><td>{:.1} … {:.1}</td>\
+                     <td class=\"l\">{}</td><td>{vs}</td><td class=\"l\">{} / {}</td></tr>",
+                    esc(&it.label),
+                    s.max_first_loop_rms_m * 1e3,
+                    s.max_two_loop_rms_m * 1e3,
+                    s.min_improvement,
+                    s.max_improvement,
+                    esc(&s.worst_case),
+                    esc(thesis_figure(axis, sig, 0)),
+                    esc(thesis_figure(axis, sig, iter_no)),
+                );
+            }
+        }
+    }
+    h.push_str("</table>\n");
+    // Stability per iteration.
+    h.push_str(
+        "<table><tr><th class=\"l\">iteration</th><th class=\"l\">verdict</th>\
+         <th>runs not stable</th><th>linearised failures</th><th>robust failures</th>\
+         <th>force clips x / y</th><th class=\"l\">controllers (order, γ)</th></tr>\n",
+    );
+    for it in iterations {
+        let e = &it.eval;
+        let (cx, cy) = clips(e);
+        let verdict = if e.all_stable {
+            "<span class=\"ok\">all stable</span>"
+        } else {
+            "<span class=\"bad\">not all stable</span>"
+        };
+        let ctrl = e
+            .controllers
+            .iter()
+            .map(|c| format!("{}: {} states, γ = {:.4}", c.axis, c.order, c.gamma))
+            .collect::<Vec<_>>()
+            .join("; ");
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{verdict}</td><td>{}</td><td>{}</td>\
+             <td>{}</td><td>{cx} / {cy}</td><td class=\"l\">{}</td></tr>",
+            esc(&it.label),
+            e.unstable_cases.len(),
+            e.linear_failures.len(),
+            e.robust_failures.len(),
+            esc(&ctrl),
+        );
+    }
+    h.push_str("</table>\n");
+    for it in iterations {
+        let e = &it.eval;
+        let _ = writeln!(h, "<h2>{}</h2>", esc(&it.label));
+        let _ = writeln!(
+            h,
+            "<p>From <code>{}</code> (SHA-256 <code>{}</code>).</p>",
+            esc(&it.source),
+            esc(&it.sha256)
+        );
+        for (what, list) in [
+            ("Runs not stable", &e.unstable_cases),
+            ("Linearised (friction-free) checks not stable", &e.linear_failures),
+            ("Identified models the controllers are not stable with", &e.robust_failures),
+        ] {
+            if !list.is_empty() {
+                let _ = writeln!(
+                    h,
+                    "<p class=\"bad\">{what} ({}): {}</p>",
+                    list.len(),
+                    esc(&list.join(", "))
+                );
+            }
+        }
+        for (title, svg) in &it.figures {
+            let _ = writeln!(
+                h,
+                "<figure>{}<figcaption>{}</figcaption></figure>",
+                inline_svg(svg),
+                esc(title)
+            );
+        }
+    }
+    h.push_str("</body></html>\n");
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn view(two_loop_mm: f64, stable: bool) -> EvalView {
+        let s = |sig: &str| SignalView {
+            signal: sig.to_string(),
+            cases: 12,
+            min_improvement: 84.0 / two_loop_mm,
+            max_improvement: 85.0 / two_loop_mm,
+            worst_case: "x-k4.6-y0.25-sine".to_string(),
+            max_two_loop_rms_m: two_loop_mm * 1e-3,
+            max_first_loop_rms_m: 0.085,
+        };
+        EvalView {
+            controllers: vec![ControllerView {
+                axis: "x".into(),
+                gamma: 1.05,
+                iteration: 1,
+                order: 11,
+            }],
+            all_stable: stable,
+            unstable_cases: if stable { vec![] } else { vec!["x-k4.6-y0.25-sweep".into()] },
+            robust_failures: vec![],
+            linear_failures: vec![],
+            summary: vec![AxisView { axis: "x".into(), signals: vec![s("sine"), s("sweep")] }],
+            cases: vec![CaseView {
+                name: "x-k4.6-y0.25-sine".into(),
+                two_loop: Some(LoopView { x: ClipView { clips: 3 }, y: ClipView { clips: 0 } }),
+            }],
+        }
+    }
+
+    #[test]
+    fn the_page_compares_iterations_and_inlines_figures() {
+        let it = |label: &str, mm: f64, stable: bool| ReportIteration {
+            label: label.to_string(),
+            source: format!("runs/{label}/eval.json"),
+            sha256: "ab".repeat(32),
+            eval: view(mm, stable),
+            figures: vec![(
+                "tracking <x>".to_string(),
+                "<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\"></svg>"
+                    .to_string(),
+            )],
+        };
+        let page = report_html(&[it("it1", 10.0, true), it("it2", 8.0, false)]);
+        // 10 mm → 8 mm is better by 1.25; 85/8 = 10.6 the top of the range.
+        assert!(page.contains("better ×1.25"), "{page}");
+        assert!(page.contains("10.6"), "{page}");
+        assert!(page.contains("not all stable"));
+        assert!(page.contains("x-k4.6-y0.25-sweep"));
+        assert!(page.contains("3 / 0"));
+        // Inlined without the XML declaration, titles escaped.
+        assert!(!page.contains("<?xml"));
+        assert!(page.contains("tracking &lt;x&gt;"));
+        assert_eq!(page, report_html(&[it("it1", 10.0, true), it("it2", 8.0, false)]));
+    }
+}
