@@ -200,6 +200,33 @@ fn auto_order_combined(
     args: &ReduceArgs,
     ctx: &Context,
 ) -> Result<(Reduction, f64)> {
+    if new.nstates() == 0 {
+        // synthesize kept the previous controller (K_new = [1, 0]): nothing new to reduce.
+        let note = format!(
+            "combined design without a new dynamic part (the previous controller was kept):              delivered unchanged with its {} states",
+            k_full.nstates()
+        );
+        ctx.warn(&note);
+        // The γ of the delivered controller: its closed loop with this iteration's plant.
+        let gamma = closed_loop_norm(plant, new)?.ok_or_else(|| {
+            crate::Error::Numerical(format!(
+                "{}: the kept previous controller does not stabilise this iteration's \
+                 generalized plant",
+                args.input.display()
+            ))
+        })?;
+        let red = Reduction {
+            sys: k_full.clone(),
+            hankel_singular_values: Vec::new(),
+            error_bound: 0.0,
+            order_from: k_full.nstates(),
+            order: k_full.nstates(),
+            unstable_states: 0,
+            separation_x_norm: 0.0,
+            warnings: vec![note],
+        };
+        return Ok((red, gamma));
+    }
     let (red_new, gamma) = auto_order(plant, new, args, ctx)?;
     let sys = crate::synth::xy::combine_with_previous(previous, &red_new.sys)
         .map_err(|e| crate::Error::from(e).in_file(&args.input))?;

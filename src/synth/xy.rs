@@ -480,6 +480,24 @@ pub fn closed_loop_transfers(
         .collect()
 }
 
+/// The pass-through controller `[1, 0]` (`u = r`): with a previous controller, keeping it.
+fn pass_through(time: TimeBase) -> Result<StateSpace, XyError> {
+    StateSpace::gain(Mat::from_row_slice(1, 2, &[1.0, 0.0]), time)
+        .map_err(|e| XyError::Connect(e.to_string()))
+}
+
+/// The predicted RMS tracking error for a reference with the spectrum of `Vr`:
+/// `‖(e/r)·Vr‖₂ = sqrt(∫ |e/r(jω)|² |Vr(jω)|² dω / π)` by the trapezoid rule on `omega`
+/// (one-sided, the grid's range).
+pub fn weighted_tracking_error(transfers: &[Transfer], w: &AxisWeights, omega: &[f64]) -> f64 {
+    let Some(er) = transfers.iter().find(|t| t.name == "e/r") else { return f64::INFINITY };
+    let f: Vec<f64> =
+        omega.iter().zip(&er.magnitude).map(|(&x, m)| (m * w.vr.tf.mag(x)).powi(2)).collect();
+    let integral: f64 =
+        (1..omega.len()).map(|i| 0.5 * (f[i] + f[i - 1]) * (omega[i] - omega[i - 1])).sum();
+    (integral / std::f64::consts::PI).sqrt()
+}
+
 /// Combines the previous iteration's controller `K_k = [Cpf_k, −Cfb_k]` with the new one
 /// `K_new = [Cpf_new, −Cfb_new]` designed for the two-loop system (pipeline.md, thesis 5.2):
 /// `Cpf = Cpf_k · Cpf_new`, `Cfb = Cfb_k + Cpf_k · Cfb_new`, i.e. `u = K_k [u_new; x_m]`
@@ -563,10 +581,24 @@ pub fn design_xy(
         None
     };
     let plant = fig54_plant(&g, &w)?;
-    let hinf = hinfsyn(&plant, &opts.hinf)?;
+    let mut hinf = hinfsyn(&plant, &opts.hinf)?;
     let transfers = closed_loop_transfers(&g, &hinf.controller, &w, omega);
-    let k_new = c2d_tustin(&hinf.controller, CONTROLLER_DT, None)
+    let mut k_new = c2d_tustin(&hinf.controller, CONTROLLER_DT, None)
         .map_err(|source| XyError::Bilinear { what: "Tustin map of the controller", source })?;
+    // Iterations ≥ 2: keep the previous controller (K_new = [1, 0], u_new = r) unless the new
+    // one is predicted to track better on this iteration's nominal two-loop model.
+    if previous.is_some() {
+        let keep = pass_through(TimeBase::Continuous)?;
+        let j_new = weighted_tracking_error(&transfers, &w, omega);
+        let j_keep =
+            weighted_tracking_error(&closed_loop_transfers(&g, &keep, &w, omega), &w, omega);
+        if j_new >= j_keep {
+            hinf.warnings.push(format!(
+                "the new controller does not improve the predicted tracking on this                  iteration's nominal model (‖(e/r)·Vr‖₂ = {j_new:.4e} against {j_keep:.4e}                  keeping the previous controller): the previous controller is delivered                  unchanged (K_new = [1, 0])"
+            ));
+            k_new = pass_through(TimeBase::Discrete { dt: CONTROLLER_DT })?;
+        }
+    }
     let (controller, combined) = match previous {
         Some(p) => (combine_with_previous(p, &k_new)?, true),
         None => (k_new.clone(), false),
@@ -726,5 +758,35 @@ mod tests {
             combine_with_previous(&bad, &kn),
             Err(XyError::PreviousSampleTime { .. })
         ));
+    }
+
+    #[test]
+    fn keeping_the_previous_controller_and_the_tracking_figure() {
+        // K_new = [1, 0] combined with K_k is K_k exactly (states and all).
+        let (g, w) = reference_design();
+        let kk = c2d_tustin(
+            &hinfsyn(&fig54_plant(&g, &w).unwrap(), &HinfOptions::default()).unwrap().controller,
+            CONTROLLER_DT,
+            None,
+        )
+        .unwrap();
+        let k = combine_with_previous(&kk, &pass_through(kk.time).unwrap()).unwrap();
+        assert_eq!((k.a.clone(), k.b.clone(), k.c.clone(), k.d.clone()), (kk.a, kk.b, kk.c, kk.d));
+        // ‖(e/r)·Vr‖₂ with e/r ≡ 1 and Vr = 2.1/(s+4.6)²: ∫₀^∞ 2.1²/(ω²+4.6²)² dω = π·2.1²/
+        // (4·4.6³) (Gradshteyn 3.241), less the part below the grid's 1e-3 rad/s (1e-3·2.1²/
+        // 4.6⁴ to O(1e-9)); the part above 1e4 rad/s is O(1e-13). Trapezoid on 4000 log points:
+        // relative error O(1e-6) (step Δln ω = 0.004).
+        let omega: Vec<f64> =
+            (0..4000).map(|i| 10f64.powf(-3.0 + 7.0 * i as f64 / 3999.0)).collect();
+        let ones = Transfer {
+            name: "e/r",
+            magnitude: vec![1.0; omega.len()],
+            bound: vec![1.0; omega.len()],
+            max_ratio: 1.0,
+        };
+        let j = weighted_tracking_error(&[ones], &w, &omega);
+        let full = std::f64::consts::PI * 2.1f64.powi(2) / (4.0 * 4.6f64.powi(3));
+        let exact = ((full - 1e-3 * 2.1f64.powi(2) / 4.6f64.powi(4)) / std::f64::consts::PI).sqrt();
+        assert!((j / exact - 1.0).abs() < 1e-5, "{j} vs {exact}");
     }
 }
