@@ -203,7 +203,8 @@ fn auto_order_combined(
     if new.nstates() == 0 {
         // synthesize kept the previous controller (K_new = [1, 0]): nothing new to reduce.
         let note = format!(
-            "combined design without a new dynamic part (the previous controller was kept):              delivered unchanged with its {} states",
+            "combined design without a new dynamic part (the previous controller was kept): \
+             delivered unchanged with its {} states",
             k_full.nstates()
         );
         ctx.warn(&note);

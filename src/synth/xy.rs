@@ -594,7 +594,10 @@ pub fn design_xy(
             weighted_tracking_error(&closed_loop_transfers(&g, &keep, &w, omega), &w, omega);
         if j_new >= j_keep {
             hinf.warnings.push(format!(
-                "the new controller does not improve the predicted tracking on this                  iteration's nominal model (‖(e/r)·Vr‖₂ = {j_new:.4e} against {j_keep:.4e}                  keeping the previous controller): the previous controller is delivered                  unchanged (K_new = [1, 0])"
+                "the new controller does not improve the predicted tracking on this \
+                 iteration's nominal model (‖(e/r)·Vr‖₂ = {j_new:.4e} against {j_keep:.4e} \
+                 keeping the previous controller): the previous controller is delivered \
+                 unchanged (K_new = [1, 0])"
             ));
             k_new = pass_through(TimeBase::Discrete { dt: CONTROLLER_DT })?;
         }
