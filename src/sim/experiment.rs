@@ -707,6 +707,8 @@ pub fn simulate(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::Mat;
+    use crate::lti::StateSpace;
     use crate::sim::dynamics::tests::default_plant;
     use crate::sim::linearize;
     use nalgebra::Complex;
@@ -729,6 +731,46 @@ mod tests {
             assert!((0.002..0.005).contains(&ey), "spring {spring}: y {ey}");
             assert_eq!(r.clips, [0, 0]);
         }
+    }
+
+    #[test]
+    fn conditioning_against_windup_pays_on_a_saturated_start() {
+        // A sine of 0.3 m at 2.75 rad/s that starts at full velocity (0.83 m/s, no raised
+        // cosine) saturates F_x at the start; a PI second loop u = r + 3(r − a_m) + 6∫(r − a_m)
+        // winds up there without Hanus' conditioning. Measured: RMS 33.5 mm conditioned,
+        // 37.6 mm unconditioned (the H∞ controller of iteration 1: 12.0 against 14.1 mm at
+        // 0.2 m). The test asks for at least 5 % and that both runs clip.
+        let p = default_plant();
+        let t = 0.01;
+        let pi = StateSpace::new(
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_row_slice(1, 2, &[6.0 * t, -6.0 * t]),
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_row_slice(1, 2, &[4.0, -3.0]),
+            crate::lti::TimeBase::Discrete { dt: t },
+        )
+        .unwrap();
+        let k = SecondLoop::new(&pi, p.sample_time_s).unwrap();
+        assert!(k.is_conditioned());
+        let n = 1200;
+        let r_x: Vec<f64> = (0..n).map(|i| 0.3 * (2.75 * i as f64 * t).sin()).collect();
+        let exp = Experiment {
+            axis: Axis::X,
+            k_n_per_m: 4600.0,
+            spring: None,
+            y: YSetting::Fixed(0.0),
+            signal: Signal::Series { name: "step-start".into(), r_x: Some(r_x), r_y: None },
+            seed: 1,
+            duration_s: None,
+        };
+        let with = |anti_windup: bool| {
+            let opts = SimOptions { anti_windup, ..SimOptions::default() };
+            simulate(&p, &exp, &[(Axis::X, k.clone())], &opts).unwrap()
+        };
+        let (on, off) = (with(true), with(false));
+        assert!(on.clips[0] > 0 && off.clips[0] > 0, "{:?} {:?}", on.clips, off.clips);
+        let (e_on, e_off) = (on.x.rms_tracking_error(), off.x.rms_tracking_error());
+        assert!(e_on < 0.95 * e_off, "conditioned {e_on} vs unconditioned {e_off}");
     }
 
     #[test]
