@@ -210,21 +210,32 @@ impl Shape {
     /// ln|W₀(jω)| at each ω (gain 1 at high frequency).
     fn log_mag(&self, x: &[f64], omega: &[f64], out: &mut [f64]) {
         let nq = self.order / 2;
-        for (o, &w) in out.iter_mut().zip(omega) {
-            let w2 = w * w;
-            let mut acc = 0.0;
-            for q in 0..nq {
+        // The section parameters once (not per frequency), and one logarithm per frequency:
+        // ln ∏|num|² − ln ∏|den|² (each factor ≤ (ω_max² · 100²)², far from overflow for the
+        // orders allowed).
+        let quads: Vec<[f64; 4]> = (0..nq)
+            .map(|q| {
                 let (wz, zz, wp, zp) =
                     (x[4 * q].exp(), x[4 * q + 1].exp(), x[4 * q + 2].exp(), x[4 * q + 3].exp());
-                let num = (wz * wz - w2).powi(2) + (2.0 * zz * wz * w).powi(2);
-                let den = (wp * wp - w2).powi(2) + (2.0 * zp * wp * w).powi(2);
-                acc += 0.5 * (num.ln() - den.ln());
+                [wz * wz, (2.0 * zz * wz).powi(2), wp * wp, (2.0 * zp * wp).powi(2)]
+            })
+            .collect();
+        let first = (self.order % 2 == 1).then(|| {
+            let (z, p) = (x[4 * nq].exp(), x[4 * nq + 1].exp());
+            (z * z, p * p)
+        });
+        for (o, &w) in out.iter_mut().zip(omega) {
+            let w2 = w * w;
+            let (mut num, mut den) = (1.0f64, 1.0f64);
+            for &[wz2, cz, wp2, cp] in &quads {
+                num *= (wz2 - w2).powi(2) + cz * w2;
+                den *= (wp2 - w2).powi(2) + cp * w2;
             }
-            if self.order % 2 == 1 {
-                let (z, p) = (x[4 * nq].exp(), x[4 * nq + 1].exp());
-                acc += 0.5 * ((z * z + w2).ln() - (p * p + w2).ln());
+            if let Some((z2, p2)) = first {
+                num *= z2 + w2;
+                den *= p2 + w2;
             }
-            *o = acc;
+            *o = 0.5 * (num / den).ln();
         }
     }
     fn rational(&self, x: &[f64], k: f64) -> (Rational, String) {
