@@ -173,6 +173,17 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
             .in_file(path)
             .into());
     }
+    // A device or pipe (`-o /dev/null`, `-o /dev/stdout`, a fifo) is written in place: a
+    // rename over it would replace the special file with a regular one.
+    if let Ok(meta) = std::fs::metadata(path) {
+        if !meta.is_file() {
+            return std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .and_then(|mut f| f.write_all(bytes))
+                .map_err(io_err);
+        }
+    }
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -197,6 +208,17 @@ pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_device_is_written_in_place_not_replaced() {
+        // `-o /dev/null` must leave /dev/null a character device (a rename over it made it a
+        // regular file, which then fed its contents to every reader of /dev/null).
+        use std::os::unix::fs::FileTypeExt;
+        write_text_atomic(Path::new("/dev/null"), "{}\n").unwrap();
+        let meta = std::fs::metadata("/dev/null").unwrap();
+        assert!(meta.file_type().is_char_device());
+        assert!(!Path::new("/dev/.null.tmp-0").exists());
+    }
 
     #[test]
     fn envelope_errors_name_the_field() {
