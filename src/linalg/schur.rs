@@ -202,10 +202,7 @@ pub fn schur_eigenvalues(t: &Mat) -> Vec<Complex<f64>> {
     if t.nrows() == t.ncols() && check_quasi_triangular(t).is_ok() {
         return quasi_triangular_eigenvalues(t);
     }
-    match real_schur(t) {
-        Ok(s) => quasi_triangular_eigenvalues(&s.t),
-        Err(_) => vec![Complex::new(f64::NAN, f64::NAN); n],
-    }
+    eigenvalues(t).unwrap_or_else(|_| vec![Complex::new(f64::NAN, f64::NAN); n])
 }
 
 /// Eigenvalues read off the diagonal blocks of a quasi-upper-triangular `t`.
@@ -227,12 +224,20 @@ fn quasi_triangular_eigenvalues(t: &Mat) -> Vec<Complex<f64>> {
     out
 }
 
-/// The eigenvalues of a general square matrix, via [`real_schur`].
+/// The eigenvalues of a general square matrix (cf. DHSEQR with JOB = 'E', COMPZ = 'N'), in
+/// the order of the diagonal of its real Schur form; a complex pair appears as `re + i·im`,
+/// `re − i·im` with `im > 0`.
+///
+/// The same Hessenberg reduction and Francis iteration as [`real_schur`], but neither the
+/// Schur vectors nor the parts of `T` outside the active block are formed: about `10 n³`
+/// flops instead of `25 n³`, with the same backward error.
 ///
 /// # Errors
 /// As [`real_schur`].
 pub fn eigenvalues(a: &Mat) -> Result<Vec<Complex<f64>>, SchurError> {
-    Ok(real_schur(a)?.eigenvalues())
+    check_input(a)?;
+    let mut h = francis::hessenberg_only(a);
+    francis::hessenberg_eigenvalues(&mut h).map_err(SchurError::NoConvergence)
 }
 
 /// Solves `T11 X − X T22 = C` for `X` (n1 × n2, n1, n2 ∈ {1, 2}) by Gaussian elimination with
@@ -316,31 +321,71 @@ fn small_sylvester(t11: &Mat, t22: &Mat, c: &Mat) -> Mat {
 /// `M[j1..j1+k, cols] ← Wᵀ M[j1..j1+k, cols]` for the small orthogonal `W` (k × k), in place
 /// (the k entries of a column are contiguous in column-major storage).
 fn apply_left_transposed(m: &mut Mat, w: &Mat, j1: usize, cols: std::ops::Range<usize>) {
-    let k = w.nrows();
-    let mut buf = [0.0_f64; 4];
-    for j in cols {
-        let mut col = m.column_mut(j);
-        let c = &mut col.as_mut_slice()[j1..j1 + k];
-        for (i, b) in buf.iter_mut().enumerate().take(k) {
-            *b = (0..k).map(|r| w[(r, i)] * c[r]).sum();
+    match w.nrows() {
+        2 => apply_left_transposed_k::<2>(m, w, j1, cols),
+        3 => apply_left_transposed_k::<3>(m, w, j1, cols),
+        4 => apply_left_transposed_k::<4>(m, w, j1, cols),
+        k => unreachable!("swap_blocks only forms 2 × 2 … 4 × 4 transformations, not {k}"),
+    }
+}
+
+/// `W` as a fixed-size array (row-major `wk[r][c] = W[(r, c)]`), for the unrolled loops.
+fn small<const K: usize>(w: &Mat) -> [[f64; K]; K] {
+    let mut wk = [[0.0; K]; K];
+    for (r, row) in wk.iter_mut().enumerate() {
+        for (c, v) in row.iter_mut().enumerate() {
+            *v = w[(r, c)];
         }
-        c.copy_from_slice(&buf[..k]);
+    }
+    wk
+}
+
+fn apply_left_transposed_k<const K: usize>(
+    m: &mut Mat,
+    w: &Mat,
+    j1: usize,
+    cols: std::ops::Range<usize>,
+) {
+    let wk = small::<K>(w);
+    let ld = m.nrows();
+    let s = m.as_mut_slice();
+    for j in cols {
+        let c: &mut [f64; K] = (&mut s[j * ld + j1..j * ld + j1 + K]).try_into().expect("K rows");
+        let old = *c;
+        for (i, ci) in c.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            for r in 0..K {
+                acc += wk[r][i] * old[r];
+            }
+            *ci = acc;
+        }
     }
 }
 
 /// `M[0..rows, j1..j1+k] ← M[0..rows, j1..j1+k] W` for the small orthogonal `W`, in place.
 fn apply_right(m: &mut Mat, w: &Mat, j1: usize, rows: usize) {
-    let k = w.nrows();
-    let old = m.view((0, j1), (rows, k)).clone_owned();
-    for c in 0..k {
-        let mut dst = m.column_mut(j1 + c);
-        let dst = &mut dst.as_mut_slice()[..rows];
-        dst.fill(0.0);
-        for r in 0..k {
-            let f = w[(r, c)];
-            for (d, &o) in dst.iter_mut().zip(old.column(r).iter()) {
-                *d += o * f;
+    match w.nrows() {
+        2 => apply_right_k::<2>(m, w, j1, rows),
+        3 => apply_right_k::<3>(m, w, j1, rows),
+        4 => apply_right_k::<4>(m, w, j1, rows),
+        k => unreachable!("swap_blocks only forms 2 × 2 … 4 × 4 transformations, not {k}"),
+    }
+}
+
+fn apply_right_k<const K: usize>(m: &mut Mat, w: &Mat, j1: usize, rows: usize) {
+    let wk = small::<K>(w);
+    let ld = m.nrows();
+    let mut it = m.as_mut_slice()[j1 * ld..(j1 + K) * ld].chunks_exact_mut(ld);
+    let mut cols: [&mut [f64]; K] =
+        std::array::from_fn(|_| it.next().expect("K columns").split_at_mut(rows).0);
+    for r in 0..rows {
+        let old: [f64; K] = std::array::from_fn(|c| cols[c][r]);
+        for (c, col) in cols.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            for i in 0..K {
+                acc += old[i] * wk[i][c];
             }
+            col[r] = acc;
         }
     }
 }
@@ -724,6 +769,58 @@ pub(crate) mod tests {
             assert_eq!(s.t[(m, m - 1)], 0.0, "{what}: leading block not closed");
         }
         m
+    }
+
+    /// Checks that every value of [`eigenvalues`] is an eigenvalue of a nearby matrix:
+    /// `σ_min(A − λI) ≤ 10·n·ε·‖A‖_F` (the backward error of the acceptance criteria), that
+    /// complex values come in conjugate pairs and that their sum is the trace.
+    fn assert_eigenvalues_backward_stable(a: &Mat, what: &str) {
+        let n = a.nrows();
+        let ev = eigenvalues(a).unwrap();
+        assert_eq!(ev.len(), n, "{what}");
+        let anorm = a.norm().max(f64::MIN_POSITIVE);
+        let ac = a.map(|x| Complex::new(x, 0.0));
+        for (k, &l) in ev.iter().enumerate() {
+            let shifted = &ac - nalgebra::DMatrix::<Complex<f64>>::identity(n, n) * l;
+            let smin = shifted.singular_values().min();
+            assert!(
+                smin <= 10.0 * n as f64 * EPS * anorm,
+                "{what}: eigenvalue {k} = {l}: σ_min(A − λI) = {smin:e} (‖A‖_F = {anorm:e})"
+            );
+            if l.im > 0.0 {
+                assert_eq!(ev[k + 1], l.conj(), "{what}: pair at {k}");
+            }
+        }
+        let trace: f64 = (0..n).map(|i| a[(i, i)]).sum();
+        let sum: f64 = ev.iter().map(|l| l.re).sum();
+        assert!((trace - sum).abs() <= 10.0 * (n * n) as f64 * EPS * anorm, "{what}: trace");
+    }
+
+    #[test]
+    fn eigenvalues_only_path_is_backward_stable() {
+        let mut rng = SplitMix64(11);
+        for &n in &[1usize, 2, 3, 4, 7, 16, 40, 100] {
+            assert_eigenvalues_backward_stable(&rng.matrix(n, n), &format!("random n={n}"));
+        }
+        // A Hamiltonian (the H∞-norm use case) with eigenvalues near the imaginary axis.
+        let h = 30;
+        let a = rng.matrix(h, h) - Mat::identity(h, h) * 2.0;
+        let b = rng.matrix(h, 2);
+        let c = rng.matrix(2, h);
+        let mut m = Mat::zeros(2 * h, 2 * h);
+        m.view_mut((0, 0), (h, h)).copy_from(&a);
+        m.view_mut((0, h), (h, h)).copy_from(&(-(&b * b.transpose()) * 100.0));
+        m.view_mut((h, 0), (h, h)).copy_from(&(c.transpose() * &c));
+        m.view_mut((h, h), (h, h)).copy_from(&(-a.transpose()));
+        assert_eigenvalues_backward_stable(&m, "Hamiltonian 2n=60");
+        // A Jordan block (defective) and a graded matrix.
+        let mut j = Mat::identity(6, 6) * -1.0;
+        for k in 0..5 {
+            j[(k, k + 1)] = 1.0;
+        }
+        assert_eigenvalues_backward_stable(&j, "Jordan block");
+        let g = Mat::from_fn(12, 12, |r, c| rng.uniform() * 10f64.powi(r as i32 - c as i32));
+        assert_eigenvalues_backward_stable(&g, "graded");
     }
 
     #[test]

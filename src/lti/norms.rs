@@ -119,6 +119,13 @@ impl From<NormError> for Error {
 ///    eigenvalues' frequencies `ω_1 < … < ω_k` (with 0 prepended when k is odd: that
 ///    interval is symmetric about 0), evaluate σ_max(G) at the midpoints of consecutive
 ///    frequencies and take the largest as the new `γ_lb`; repeat. Convergence is quadratic.
+/// 3. Refinement of the lower bound (as in AB13DD's and Boyd–Balakrishnan's variants): the
+///    best candidate of step 1 (within a few widths `ζ = |Re λ|/|λ|` of its resonance, in
+///    ln ω) and every level-set interval whose midpoint lies above the level are searched
+///    for a local maximum of σ_max by Brent's method. `γ_lb` then lies within ~1e-14 of a
+///    local peak, so one Hamiltonian usually certifies it: one or two eigenvalue
+///    computations per norm instead of three or four. Every `γ_lb` is still a value
+///    attained by σ_max(G), so the refinement cannot overestimate.
 ///
 /// Discrete systems are mapped to continuous time by the bilinear transform
 /// `z = (1 + s)/(1 − s)`, which preserves the H∞ norm exactly:
@@ -135,10 +142,14 @@ impl From<NormError> for Error {
 /// a transfer matrix and related problems", Math. Control Signals Systems 2 (1989) 207–219.
 ///
 /// # Numerical aspects
-/// Each level-set step costs the eigenvalues of the 2n × 2n Hamiltonian (Francis QR without
-/// Schur vectors, ≈ 10 (2n)³ flops; the structure is not exploited, unlike AB13DD's
-/// symplectic URV); typically 2–4 steps. The frequency response is evaluated after one
-/// Hessenberg reduction of A ([`HessenbergForm`], cf. TB05AD) at O(n² m) per frequency. An eigenvalue `λ` of `H` counts as imaginary when
+/// Each level-set step costs the eigenvalues of the 2n × 2n Hamiltonian (our Francis QR
+/// without Schur vectors and with active-block sweeps only, ≈ 10 (2n)³ flops; the
+/// structure is not exploited, unlike AB13DD's symplectic URV); with the refinement of
+/// step 3 typically 1–2 steps, plus the poles (≈ 10 n³). The frequency response is
+/// evaluated after one Hessenberg reduction of A ([`HessenbergForm`], cf. TB05AD) at
+/// O(n² m) per frequency, some 20–60 evaluations per norm. A level step continues only
+/// if some midpoint exceeds the level γ itself (a genuine crossing puts σ_max above γ
+/// there). An eigenvalue `λ` of `H` counts as imaginary when
 /// `|Re λ| ≤ 1e-6 |λ| + 100 · 2n · ε · ‖H‖₁`: the unstructured eigensolver moves imaginary
 /// eigenvalues off the axis by roundoff, and a spurious candidate only costs an extra
 /// evaluation (γ_lb is always a value attained by σ_max(G), so it never overestimates).
@@ -193,20 +204,31 @@ pub fn hinf_norm(sys: &StateSpace) -> Result<HinfNorm, NormError> {
         }
     };
 
-    // Step 1: the lower bound from the candidate frequencies.
-    let mut candidates = vec![0.0, f64::INFINITY];
+    // Step 1: the lower bound from the candidate frequencies, each with the relative
+    // damping of its pole (the width of its resonance).
+    let mut candidates = vec![(0.0, 1.0), (f64::INFINITY, 1.0)];
     for l in cont_poles.iter().filter(|l| l.im >= 0.0) {
         let m = l.norm();
         if m > 0.0 {
             let rat = l.re.abs() / m;
-            candidates.push(m * (1.0 - 2.0 * rat * rat).max(0.25).sqrt());
+            candidates.push((m * (1.0 - 2.0 * rat * rat).max(0.25).sqrt(), rat));
         }
     }
-    let (mut gamma_lb, mut peak_c) = (0.0, 0.0);
-    for &w in &candidates {
+    let (mut gamma_lb, mut peak_c, mut peak_damping) = (0.0, 0.0, 1.0);
+    for &(w, zeta) in &candidates {
         let s = sigma_at(w)?;
         if s > gamma_lb {
-            (gamma_lb, peak_c) = (s, w);
+            (gamma_lb, peak_c, peak_damping) = (s, w, zeta);
+        }
+    }
+    if peak_c > 0.0 && peak_c.is_finite() {
+        // The best candidate lies on a resonance of relative width ~ζ: maximise over
+        // ln ω within a few widths of it.
+        let half = (2.0 * peak_damping).clamp(1e-3, std::f64::consts::LN_2);
+        let c = peak_c.ln();
+        let (t, s) = maximize(|t| sigma_at(t.exp()), c - half, c + half, c, gamma_lb)?;
+        if s > gamma_lb {
+            (gamma_lb, peak_c) = (s, t.exp());
         }
     }
     if gamma_lb == 0.0 {
@@ -236,18 +258,30 @@ pub fn hinf_norm(sys: &StateSpace) -> Result<HinfNorm, NormError> {
         if freqs.len() % 2 == 1 {
             freqs.insert(0, 0.0);
         }
-        let mut improved = false;
+        // σ_max at the midpoints (Bruinsma–Steinbuch), then maximised over each interval
+        // whose midpoint lies above the level: the next level is then (nearly) the peak,
+        // and the next step usually certifies it.
+        let mut above = Vec::new();
         for pair in freqs.windows(2) {
             let w = 0.5 * (pair[0] + pair[1]);
             let s = sigma_at(w)?;
+            if s > gamma {
+                above.push((pair[0], pair[1], w, s));
+            }
             if s > gamma_lb {
                 (gamma_lb, peak_c) = (s, w);
-                improved = true;
             }
         }
-        if !improved {
-            // Only spurious (roundoff) imaginary eigenvalues were found at this level.
+        if above.is_empty() {
+            // Only spurious (roundoff) imaginary eigenvalues were found at this level: a
+            // genuine crossing puts σ_max above γ at the midpoint of its interval.
             return Ok(HinfNorm { value: gamma_lb, peak_rad_s: to_rad_s(peak_c) });
+        }
+        for (lo, hi, w, s) in above {
+            let (w, s) = maximize(sigma_at, lo, hi, w, s)?;
+            if s > gamma_lb {
+                (gamma_lb, peak_c) = (s, w);
+            }
         }
     }
     Err(NormError::NoConvergence {
@@ -362,16 +396,91 @@ fn imaginary_eigenvalue_frequencies(sys: &StateSpace, gamma: f64) -> Result<Vec<
         .collect())
 }
 
-/// Eigenvalues of the 2n × 2n Hamiltonian. faer's eigenvalue-only path (blocked Francis QR
-/// without accumulating Schur vectors) is several times faster than a full real Schur form
-/// at 2n ≥ 100; our own Schur form is the fallback.
-fn hamiltonian_eigenvalues(h: &Mat) -> Result<Vec<C64>, NormError> {
-    let n = h.nrows();
-    let f = faer::Mat::<f64>::from_fn(n, n, |i, j| h[(i, j)]);
-    match f.eigenvalues() {
-        Ok(ev) => Ok(ev.into_iter().map(|z| C64::new(z.re, z.im)).collect()),
-        Err(_) => Ok(eigenvalues(h)?),
+/// Local maximum of `f` on `[a, b]` by Brent's method (golden section with parabolic
+/// interpolation; R. P. Brent, *Algorithms for Minimization without Derivatives*,
+/// Prentice-Hall 1973, ch. 5, procedure `localmin` applied to `−f`), started at the interior
+/// point `x0` with `f(x0) = f0`. Returns the best point seen and its value (never below
+/// `f0`). The argument tolerance `1e-8·|x| + 1e-12·(b − a)` makes the value's error
+/// quadratically small (≈ 1e-16 relative at a smooth maximum); at most 60 evaluations.
+fn maximize(
+    mut f: impl FnMut(f64) -> Result<f64, NormError>,
+    a: f64,
+    b: f64,
+    x0: f64,
+    f0: f64,
+) -> Result<(f64, f64), NormError> {
+    const GOLDEN: f64 = 0.381_966_011_250_105_1; // (3 − √5)/2
+    let (mut a, mut b) = (a.min(b), a.max(b));
+    let (mut x, mut w, mut v) = (x0, x0, x0);
+    // Minimise g = −f.
+    let (mut gx, mut gw, mut gv) = (-f0, -f0, -f0);
+    let (mut d, mut e) = (0.0_f64, 0.0_f64);
+    for _ in 0..60 {
+        let m = 0.5 * (a + b);
+        let tol = 1e-8 * x.abs() + 1e-12 * (b - a).abs() + f64::MIN_POSITIVE;
+        let t2 = 2.0 * tol;
+        if (x - m).abs() <= t2 - 0.5 * (b - a) {
+            break;
+        }
+        let mut golden = true;
+        if e.abs() > tol {
+            // Fit a parabola through x, w, v.
+            let r = (x - w) * (gx - gv);
+            let mut q = (x - v) * (gx - gw);
+            let mut p = (x - v) * q - (x - w) * r;
+            q = 2.0 * (q - r);
+            if q > 0.0 {
+                p = -p;
+            } else {
+                q = -q;
+            }
+            let r = e;
+            e = d;
+            if p.abs() < (0.5 * q * r).abs() && p > q * (a - x) && p < q * (b - x) {
+                d = p / q;
+                let u = x + d;
+                if u - a < t2 || b - u < t2 {
+                    d = if x < m { tol } else { -tol };
+                }
+                golden = false;
+            }
+        }
+        if golden {
+            e = if x < m { b - x } else { a - x };
+            d = GOLDEN * e;
+        }
+        let u = if d.abs() >= tol { x + d } else { x + tol.copysign(d) };
+        let gu = -f(u)?;
+        if gu <= gx {
+            if u < x {
+                b = x;
+            } else {
+                a = x;
+            }
+            (v, gv) = (w, gw);
+            (w, gw) = (x, gx);
+            (x, gx) = (u, gu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if gu <= gw || w == x {
+                (v, gv) = (w, gw);
+                (w, gw) = (u, gu);
+            } else if gu <= gv || v == x || v == w {
+                (v, gv) = (u, gu);
+            }
+        }
     }
+    Ok((x, -gx))
+}
+
+/// Eigenvalues of the 2n × 2n Hamiltonian by our Francis QR without Schur vectors
+/// ([`eigenvalues`]: Hessenberg reduction without accumulation, active-block sweeps).
+fn hamiltonian_eigenvalues(h: &Mat) -> Result<Vec<C64>, NormError> {
+    Ok(eigenvalues(h)?)
 }
 
 /// The continuous-time system with the same H∞ norm as the discrete `sys`, by the

@@ -19,6 +19,7 @@
 //! flops with the Schur vectors.
 
 use crate::linalg::{Mat, EPS};
+use nalgebra::Complex;
 
 /// Smallest positive normalised f64 (LAPACK's `DLAMCH('S')`).
 pub(crate) const SAFMIN: f64 = f64::MIN_POSITIVE;
@@ -252,15 +253,38 @@ pub(crate) fn hessenberg(a: &mut Mat) -> Mat {
     z
 }
 
-/// Applies the 3-element reflector from the right to rows `0..rows` of columns `k..k+3` of the
+/// Upper Hessenberg form `H` of `a` without the transformation (cf. DGEHRD): the
+/// Householder reflectors are applied but not accumulated, for eigenvalue-only use.
+pub(crate) fn hessenberg_only(a: &Mat) -> Mat {
+    let n = a.nrows();
+    if n < 3 {
+        return a.clone();
+    }
+    let mut h = a.clone().hessenberg().unpack_h();
+    for j in 0..n {
+        for i in j + 2..n {
+            h[(i, j)] = 0.0;
+        }
+    }
+    h
+}
+
+/// Applies the 3-element reflector from the right to rows `rows` of columns `k..k+3` of the
 /// column-major `m` with leading dimension `ld`: `M[:, k..k+3] ← M[:, k..k+3](I − τ v vᵀ)`,
 /// `v = [1, v2, v3]`, `t = τ·v`.
-fn reflect_columns3(m: &mut [f64], ld: usize, k: usize, rows: usize, v: [f64; 2], t: [f64; 3]) {
+fn reflect_columns3(
+    m: &mut [f64],
+    ld: usize,
+    k: usize,
+    rows: std::ops::Range<usize>,
+    v: [f64; 2],
+    t: [f64; 3],
+) {
     let (head, rest) = m[k * ld..].split_at_mut(ld);
     let (mid, tail) = rest.split_at_mut(ld);
-    let c0 = &mut head[..rows];
-    let c1 = &mut mid[..rows];
-    let c2 = &mut tail[..rows];
+    let c0 = &mut head[rows.clone()];
+    let c1 = &mut mid[rows.clone()];
+    let c2 = &mut tail[rows];
     for ((x0, x1), x2) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
         let sum = *x0 + v[0] * *x1 + v[1] * *x2;
         *x0 -= sum * t[0];
@@ -273,14 +297,49 @@ fn reflect_columns3(m: &mut [f64], ld: usize, k: usize, rows: usize, v: [f64; 2]
 /// (cf. DLAHQR with WANTT = WANTZ = true). On success `h` is in standard real Schur form
 /// and `z ← z·Q`. On failure returns the iteration limit that was exhausted.
 pub(crate) fn hessenberg_qr(h: &mut Mat, z: &mut Mat) -> Result<(), usize> {
+    francis_qr(h, Some(z), true).map(|_| ())
+}
+
+/// The eigenvalues of an upper Hessenberg `h` by the Francis double-shift QR iteration
+/// without Schur vectors or the full Schur form (cf. DLAHQR with WANTT = WANTZ = false):
+/// each sweep only updates the active diagonal block, about a quarter of the work of
+/// [`hessenberg_qr`]. The eigenvalues come in the order of the diagonal of the Schur form
+/// (a complex pair as `re + i·im`, `re − i·im`, `im > 0`); `h` is overwritten. On failure
+/// returns the iteration limit that was exhausted.
+pub(crate) fn hessenberg_eigenvalues(h: &mut Mat) -> Result<Vec<Complex<f64>>, usize> {
+    francis_qr(h, None, false)
+}
+
+/// Eigenvalues of a standardised 2 × 2 block `[a b; c d]` (DLANV2 output).
+fn block_eigenvalues([a, b, c, d]: [f64; 4]) -> (Complex<f64>, Complex<f64>) {
+    if c == 0.0 {
+        (Complex::new(a, 0.0), Complex::new(d, 0.0))
+    } else {
+        let im = b.abs().sqrt() * c.abs().sqrt();
+        (Complex::new(a, im), Complex::new(a, -im))
+    }
+}
+
+/// DLAHQR: with `wantt` the whole of `h` is transformed (Schur form on return), otherwise
+/// only the active block `l..=i` of each sweep; `z`, if given, accumulates the
+/// transformations. Returns the eigenvalues in diagonal order.
+fn francis_qr(
+    h: &mut Mat,
+    mut z: Option<&mut Mat>,
+    wantt: bool,
+) -> Result<Vec<Complex<f64>>, usize> {
     const DAT1: f64 = 0.75;
     const DAT2: f64 = -0.4375;
     const KEXSH: usize = 10;
     let n = h.nrows();
+    let mut w = vec![Complex::new(0.0, 0.0); n];
     if n < 2 {
-        return Ok(());
+        if n == 1 {
+            w[0] = Complex::new(h[(0, 0)], 0.0);
+        }
+        return Ok(w);
     }
-    let nz = z.nrows();
+    let nz = z.as_ref().map_or(0, |z| z.nrows());
     for j in 0..n.saturating_sub(3) {
         h[(j + 2, j)] = 0.0;
         h[(j + 3, j)] = 0.0;
@@ -335,6 +394,9 @@ pub(crate) fn hessenberg_qr(h: &mut Mat, z: &mut Mat) -> Result<(), usize> {
                 converged = true;
                 break;
             }
+            // The rows/columns a sweep must update: all of H for the Schur form, else
+            // the active block.
+            let (i1, i2) = if wantt { (0, n - 1) } else { (l, i) };
             kdefl += 1;
             // Shifts.
             let (h11, h12, h21, h22);
@@ -436,30 +498,34 @@ pub(crate) fn hessenberg_qr(h: &mut Mat, z: &mut Mat) -> Result<(), usize> {
                     let t3 = t1 * v3;
                     // Column-major storage: rows k..k+3 of column j are contiguous.
                     let hs = h.as_mut_slice();
-                    for j in k..n {
+                    for j in k..=i2 {
                         let c = &mut hs[j * n + k..j * n + k + 3];
                         let sum = c[0] + v2 * c[1] + v3 * c[2];
                         c[0] -= sum * t1;
                         c[1] -= sum * t2;
                         c[2] -= sum * t3;
                     }
-                    reflect_columns3(hs, n, k, (k + 3).min(i) + 1, [v2, v3], [t1, t2, t3]);
-                    reflect_columns3(z.as_mut_slice(), nz, k, nz, [v2, v3], [t1, t2, t3]);
+                    reflect_columns3(hs, n, k, i1..(k + 3).min(i) + 1, [v2, v3], [t1, t2, t3]);
+                    if let Some(z) = z.as_deref_mut() {
+                        reflect_columns3(z.as_mut_slice(), nz, k, 0..nz, [v2, v3], [t1, t2, t3]);
+                    }
                 } else if nr == 2 {
-                    for j in k..n {
+                    for j in k..=i2 {
                         let sum = h[(k, j)] + v2 * h[(k + 1, j)];
                         h[(k, j)] -= sum * t1;
                         h[(k + 1, j)] -= sum * t2;
                     }
-                    for j in 0..=i {
+                    for j in i1..=i {
                         let sum = h[(j, k)] + v2 * h[(j, k + 1)];
                         h[(j, k)] -= sum * t1;
                         h[(j, k + 1)] -= sum * t2;
                     }
-                    for j in 0..nz {
-                        let sum = z[(j, k)] + v2 * z[(j, k + 1)];
-                        z[(j, k)] -= sum * t1;
-                        z[(j, k + 1)] -= sum * t2;
+                    if let Some(z) = z.as_deref_mut() {
+                        for j in 0..nz {
+                            let sum = z[(j, k)] + v2 * z[(j, k + 1)];
+                            z[(j, k)] -= sum * t1;
+                            z[(j, k + 1)] -= sum * t2;
+                        }
                     }
                 }
             }
@@ -467,9 +533,27 @@ pub(crate) fn hessenberg_qr(h: &mut Mat, z: &mut Mat) -> Result<(), usize> {
         if !converged {
             return Err(itmax);
         }
-        if l + 1 == i {
+        if l == i {
+            w[i] = Complex::new(h[(i, i)], 0.0);
+        } else {
             // A 2 × 2 block has split off: standardise it.
-            standardize_block(h, z, i - 1);
+            let j = i - 1;
+            let (block, cs, sn) =
+                standardize_2x2(h[(j, j)], h[(j, j + 1)], h[(j + 1, j)], h[(j + 1, j + 1)]);
+            (w[j], w[i]) = block_eigenvalues(block);
+            h[(j, j)] = block[0];
+            h[(j, j + 1)] = block[1];
+            h[(j + 1, j)] = block[2];
+            h[(j + 1, j + 1)] = block[3];
+            if wantt {
+                if j + 2 < n {
+                    rot_rows(h, j, j + 1, j + 2..n, cs, sn);
+                }
+                rot_cols(h, j, j + 1, 0..j, cs, sn);
+            }
+            if let Some(z) = z.as_deref_mut() {
+                rot_cols(z, j, j + 1, 0..nz, cs, sn);
+            }
         }
         kdefl = 0;
         if l == 0 {
@@ -477,8 +561,9 @@ pub(crate) fn hessenberg_qr(h: &mut Mat, z: &mut Mat) -> Result<(), usize> {
         }
         i = l - 1;
         if i == 0 {
+            w[0] = Complex::new(h[(0, 0)], 0.0);
             break;
         }
     }
-    Ok(())
+    Ok(w)
 }
