@@ -1,14 +1,31 @@
-//! `make bench`: median wall-clock times of the numerical kernels and stages on thesis-sized
-//! and scaling problems, printed as a Markdown table (and written to `bench/results.md`
-//! when `XYTABLE_BENCH_OUT` names a file).
+//! `make bench`: median wall-clock times of the numerical kernels, of every pipeline stage on
+//! the thesis-sized problems, and the scaling of `synthesize`, `reduce`, `identify` and
+//! `simulate`, printed as Markdown tables (and written to `bench/results.md` when
+//! `XYTABLE_BENCH_OUT` names a file). `XYTABLE_BENCH_FILTER=text` runs only the cases whose
+//! name contains `text` (the setup of the stage table still runs).
 //!
 //! A small harness of our own (criterion's statistics are not needed for medians and would
 //! double the build): each case runs for at least `MIN_TIME` and `MIN_RUNS` times after one
-//! warm-up call; the median is reported. Times are never asserted: the table is for
-//! comparing ratios (e.g. the O(n³) growth of the dense kernels) on one machine.
+//! warm-up call; a case whose warm-up takes longer than `LONG` runs `LONG_RUNS` times in all
+//! (the warm-up counted), which keeps the whole run to a few minutes. The median is
+//! reported. Times are never asserted: the tables are for comparing ratios (the growth
+//! exponents) on one machine.
+//!
+//! The stage table calls the library function each subcommand calls (`simulate`,
+//! `identify`, `compute_bound`, `design_weights`, `design_xy`) on inputs built in the setup
+//! by running the x-axis pipeline of `make iteration1` in process in a temporary folder;
+//! `reduce --auto` and `evaluate` keep their logic (the order search; the case loop) in the
+//! command, so these two run the subcommand in process (`xytable::cli::run`, with its file
+//! reading and writing).
 
+use clap::Parser;
 use std::hint::black_box;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+use xytable::ident::arx::ArxOrders;
+use xytable::ident::bound::{compute_bound, NominalChoice};
+use xytable::ident::{identify, IdentOptions, IoData};
+use xytable::io::statespace::GeneralizedPlant;
 use xytable::linalg::lyapunov::lyap_continuous;
 use xytable::linalg::riccati::care_schur;
 use xytable::linalg::Mat;
@@ -16,9 +33,16 @@ use xytable::lti::gram::hankel_singular_values;
 use xytable::lti::norms::hinf_norm;
 use xytable::lti::{StateSpace, TimeBase};
 use xytable::reduce::balred_schur;
+use xytable::sim::experiment::{simulate, Experiment, RunResult, Signal, SimOptions, YSetting};
+use xytable::sim::{Axis, Plant};
+use xytable::synth::hinf::{hinfsyn, HinfOptions};
+use xytable::synth::weights::design_weights;
+use xytable::synth::xy::{design_xy, XyOptions};
 
 const MIN_RUNS: usize = 5;
 const MIN_TIME: Duration = Duration::from_millis(300);
+const LONG: Duration = Duration::from_millis(500);
+const LONG_RUNS: usize = 3;
 
 /// SplitMix64: a deterministic generator for the test matrices.
 struct Rng(u64);
@@ -36,7 +60,8 @@ impl Rng {
     }
 }
 
-/// A random stable system: A = S − (‖S‖₂ + 0.1) I shifts every eigenvalue into Re < 0.
+/// A random stable system: A = S − 1.5 (‖S‖_F/√n + 0.1) I shifts every eigenvalue into
+/// Re < 0.
 fn stable_system(n: usize, m: usize, p: usize, seed: u64) -> StateSpace {
     let mut rng = Rng(seed);
     let s = rng.mat(n, n);
@@ -46,16 +71,53 @@ fn stable_system(n: usize, m: usize, p: usize, seed: u64) -> StateSpace {
         .expect("valid system")
 }
 
+/// The mixed-sensitivity (S / KS) generalized plant of a random stable SISO plant `G` of
+/// order `n − 1`: inputs `[w, u]`, outputs `[z1, z2, y]` with `e = w − G u`,
+/// `z1 = We e`, `We = 10/(s + 1)`, `z2 = 0.1 u`, `y = e`; order `n`. `D12 = [0; 0.1]` and
+/// `D21 = 1` have full rank, and the stable `G` and `We` make the jω-axis rank conditions
+/// hold, so the γ-iteration has a solution.
+fn mixed_sensitivity(n: usize, seed: u64) -> GeneralizedPlant {
+    let g = stable_system(n - 1, 1, 1, seed);
+    let ng = n - 1;
+    let (wb, k, rho) = (1.0, 10.0, 0.1);
+    let mut a = Mat::zeros(n, n);
+    a.view_mut((0, 0), (ng, ng)).copy_from(&g.a);
+    a.view_mut((ng, 0), (1, ng)).copy_from(&(&g.c * -wb));
+    a[(ng, ng)] = -wb;
+    let mut b = Mat::zeros(n, 2);
+    b[(ng, 0)] = wb;
+    b.view_mut((0, 1), (ng, 1)).copy_from(&g.b);
+    let mut c = Mat::zeros(3, n);
+    c[(0, ng)] = k;
+    c.view_mut((2, 0), (1, ng)).copy_from(&(-&g.c));
+    let mut d = Mat::zeros(3, 2);
+    d[(1, 1)] = rho;
+    d[(2, 0)] = 1.0;
+    let sys = StateSpace::new(a, b, c, d, TimeBase::Continuous).expect("valid plant");
+    GeneralizedPlant { sys, nmeas: 1, ncon: 1 }
+}
+
 fn median_time(mut f: impl FnMut()) -> (Duration, usize) {
+    let t = Instant::now();
     f();
+    let warm = t.elapsed();
     let mut times = Vec::new();
-    let start = Instant::now();
-    while times.len() < MIN_RUNS || start.elapsed() < MIN_TIME {
-        let t = Instant::now();
-        f();
-        times.push(t.elapsed());
-        if times.len() >= 10_000 {
-            break;
+    if warm > LONG {
+        times.push(warm);
+        while times.len() < LONG_RUNS {
+            let t = Instant::now();
+            f();
+            times.push(t.elapsed());
+        }
+    } else {
+        let start = Instant::now();
+        while times.len() < MIN_RUNS || start.elapsed() < MIN_TIME {
+            let t = Instant::now();
+            f();
+            times.push(t.elapsed());
+            if times.len() >= 10_000 {
+                break;
+            }
         }
     }
     times.sort();
@@ -71,60 +133,435 @@ fn fmt(d: Duration) -> String {
     }
 }
 
-fn main() {
-    let mut rows: Vec<(String, Duration, usize)> = Vec::new();
-    let mut add = |name: String, f: &mut dyn FnMut()| {
+/// Runs the benchmarks whose name passes the filter and collects their medians.
+struct Bench {
+    filter: Option<String>,
+}
+
+impl Bench {
+    fn run(&self, name: &str, f: &mut dyn FnMut()) -> Option<(Duration, usize)> {
+        if self.filter.as_ref().is_some_and(|s| !name.contains(s.as_str())) {
+            return None;
+        }
         let (t, runs) = median_time(f);
-        eprintln!("{name}: {}", fmt(t));
-        rows.push((name, t, runs));
+        eprintln!("{name}: {} ({runs} runs)", fmt(t));
+        Some((t, runs))
+    }
+}
+
+/// One scaling table: sizes, medians, runs.
+struct Scaling {
+    title: String,
+    size_name: &'static str,
+    expected: &'static str,
+    rows: Vec<(f64, Duration, usize)>,
+}
+
+impl Scaling {
+    fn new(title: &str, size_name: &'static str, expected: &'static str) -> Self {
+        Scaling { title: title.to_string(), size_name, expected, rows: Vec::new() }
+    }
+
+    fn markdown(&self) -> String {
+        let mut s = format!(
+            "### {}\n\n| {} | median | runs | growth exponent | expected |\n|---|---|---|---|---|\n",
+            self.title, self.size_name
+        );
+        for (i, (size, t, runs)) in self.rows.iter().enumerate() {
+            let growth = if i == 0 {
+                "–".to_string()
+            } else {
+                let (s0, t0, _) = self.rows[i - 1];
+                let e = (t.as_secs_f64() / t0.as_secs_f64()).ln() / (size / s0).ln();
+                format!("{e:.2}")
+            };
+            s.push_str(&format!(
+                "| {size} | {} | {runs} | {growth} | {} |\n",
+                fmt(*t),
+                self.expected
+            ));
+        }
+        s
+    }
+}
+
+/// Runs a subcommand in process, as `xytable ARGS…` would.
+fn cli(args: &[&str]) {
+    let argv: Vec<String> =
+        std::iter::once("xytable").chain(args.iter().copied()).map(str::to_string).collect();
+    let parsed = xytable::cli::Cli::try_parse_from(&argv).expect("valid command line");
+    let ctx = xytable::cli::Context { argv, progress: false };
+    xytable::cli::run(parsed.command, &ctx).expect("the stage runs");
+}
+
+fn manifest(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+fn path_str(p: &Path) -> &str {
+    p.to_str().expect("UTF-8 path")
+}
+
+/// The identification data of one x run, as `identify` reads it from the CSV.
+fn io_data(plant: &Plant, r: &RunResult, samples: usize) -> IoData {
+    let n = samples.min(r.x.u.len());
+    IoData {
+        dt: plant.sample_time_s,
+        u: r.x.u[..n].to_vec(),
+        y: r.x.m[..n].to_vec(),
+        actuator: Some(r.x.f_pd[..n].to_vec()),
+        input_name: "u_x".into(),
+        output_name: "x_m".into(),
+    }
+}
+
+fn run_x(plant: &Plant, signal: Signal, duration_s: Option<f64>) -> RunResult {
+    let mut e =
+        Experiment::with_spring(plant, 4, Axis::X, YSetting::Var, signal, 1).expect("experiment");
+    e.duration_s = duration_s;
+    simulate(plant, &e, &[], &SimOptions::default()).expect("simulates")
+}
+
+/// The x-axis pipeline of `make iteration1` in `dir`, in process: the identification
+/// campaign, 22 models, bound, weights, design (with --tune-we), reduced controller, and a
+/// one-case test campaign. Returns the model files.
+fn pipeline_setup(dir: &Path) -> Vec<PathBuf> {
+    let plant = manifest("examples/xytable.json");
+    let data = dir.join("data-x");
+    cli(&[
+        "simulate",
+        "--plant",
+        path_str(&plant),
+        "--campaign",
+        path_str(&manifest("examples/campaigns/ident-x.json")),
+        "--out-dir",
+        path_str(&data),
+    ]);
+    let mut runs: Vec<PathBuf> = std::fs::read_dir(&data)
+        .expect("campaign folder")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| path_str(p).ends_with("-ident.csv"))
+        .collect();
+    runs.sort();
+    let models: Vec<PathBuf> = runs
+        .iter()
+        .map(|run| {
+            let stem = path_str(run).trim_end_matches("-ident.csv").to_string();
+            let model = dir.join(format!(
+                "{}.json",
+                Path::new(&stem).file_name().expect("name").to_string_lossy()
+            ));
+            cli(&[
+                "identify",
+                path_str(run),
+                "--validate",
+                &format!("{stem}-ident-reversed.csv"),
+                "--axis",
+                "x",
+                "--input",
+                "u_x",
+                "--output",
+                "x_m",
+                "-o",
+                path_str(&model),
+            ]);
+            model
+        })
+        .collect();
+    let mut bound_args = vec!["bound".to_string()];
+    bound_args.extend(models.iter().map(|m| path_str(m).to_string()));
+    bound_args.extend(["--nominal", "auto", "-o"].map(str::to_string));
+    bound_args.push(path_str(&dir.join("bound_x.json")).to_string());
+    cli(&bound_args.iter().map(String::as_str).collect::<Vec<_>>());
+    let bound = dir.join("bound_x.json");
+    let weights = dir.join("weights_x.json");
+    let design = dir.join("design_x.json");
+    cli(&[
+        "weights",
+        path_str(&bound),
+        "--spec",
+        path_str(&manifest("examples/weights-x.json")),
+        "-o",
+        path_str(&weights),
+    ]);
+    cli(&[
+        "synthesize",
+        "--bound",
+        path_str(&bound),
+        "--weights",
+        path_str(&weights),
+        "--tune-we",
+        "-o",
+        path_str(&design),
+    ]);
+    cli(&["reduce", path_str(&design), "--auto", "-o", path_str(&dir.join("controller_x.json"))]);
+    std::fs::write(
+        dir.join("one-case.json"),
+        r#"{"kind": "campaign", "schema_version": 1, "description": "one test case of Fig. 4.3: spring 4, y following, sine", "seed": 1, "blocks": [{"axis": "x", "springs": [4], "y": ["follow"], "signals": ["sine"]}]}"#,
+    )
+    .expect("campaign written");
+    models
+}
+
+fn kernels(bench: &Bench) -> String {
+    let mut table = String::from("| case | median | runs |\n|---|---|---|\n");
+    let mut row = |name: String, f: &mut dyn FnMut()| {
+        if let Some((t, runs)) = bench.run(&name, f) {
+            table.push_str(&format!("| {name} | {} | {runs} |\n", fmt(t)));
+        }
     };
-    for n in [10, 20, 50, 100] {
+    for n in [10, 20, 30, 50, 100] {
         let sys = stable_system(n, 2, 2, n as u64);
         let q = &sys.c.transpose() * &sys.c;
         let r = Mat::identity(2, 2);
-        add(format!("CARE (care_schur) n = {n}"), &mut || {
+        row(format!("CARE (care_schur) n = {n}"), &mut || {
             black_box(care_schur(&sys.a, &sys.b, &q, &r, None).expect("CARE solves"));
         });
         let bbt = &sys.b * sys.b.transpose();
-        add(format!("Lyapunov (lyap_continuous) n = {n}"), &mut || {
+        row(format!("Lyapunov (lyap_continuous) n = {n}"), &mut || {
             black_box(lyap_continuous(&sys.a, &bbt).expect("Lyapunov solves"));
         });
-        add(format!("H∞ norm (hinf_norm) n = {n}"), &mut || {
+        row(format!("H∞ norm (hinf_norm) n = {n}"), &mut || {
             black_box(hinf_norm(&sys).expect("stable"));
         });
-        add(format!("Hankel singular values n = {n}"), &mut || {
+        row(format!("Hankel singular values n = {n}"), &mut || {
             black_box(hankel_singular_values(&sys).expect("stable"));
         });
-        add(format!("balanced truncation (balred_schur) n = {n} → {}", n / 4), &mut || {
-            black_box(balred_schur(&sys, n / 4).expect("reduces"));
-        });
     }
-    for n in [200, 500] {
+    table
+}
+
+fn stages(bench: &Bench) -> String {
+    let dir = tempfile::tempdir().expect("temporary folder");
+    let t0 = Instant::now();
+    let models = pipeline_setup(dir.path());
+    eprintln!("stage setup (x pipeline in process): {:.1} s", t0.elapsed().as_secs_f64());
+    let (plant, _) =
+        xytable::io::plant::read_plant(&manifest("examples/xytable.json")).expect("default plant");
+    let mut table =
+        String::from("| stage | problem | entry point | median | runs |\n|---|---|---|---|---|\n");
+    let mut row = |name: &str, problem: &str, entry: &str, f: &mut dyn FnMut()| {
+        if let Some((t, runs)) = bench.run(name, f) {
+            table.push_str(&format!("| {name} | {problem} | {entry} | {} | {runs} |\n", fmt(t)));
+        }
+    };
+    row(
+        "simulate",
+        "one 50 s ident run (spring 4, y var, 5000 samples)",
+        "`sim::experiment::simulate`",
+        &mut || {
+            black_box(run_x(&plant, Signal::Ident, None));
+        },
+    );
+    let est = run_x(&plant, Signal::Ident, None);
+    let val = run_x(&plant, Signal::IdentReversed, None);
+    let (de, dv) = (io_data(&plant, &est, usize::MAX), io_data(&plant, &val, usize::MAX));
+    let opts = IdentOptions::default();
+    row(
+        "identify",
+        "one 50 s run, ARX na = nb = 25, reduction to the low order, spectra, bound, validation run",
+        "`ident::identify`",
+        &mut || {
+            black_box(identify(&de, Some(&dv), &opts).expect("identifies"));
+        },
+    );
+    let bound_models: Vec<_> =
+        models.iter().map(|p| xytable::io::model::read_bound_model(p).expect("model").0).collect();
+    row(
+        "bound",
+        &format!("{} models of the x campaign, nominal auto", bound_models.len()),
+        "`ident::bound::compute_bound`",
+        &mut || {
+            black_box(compute_bound(&bound_models, NominalChoice::Auto).expect("bound"));
+        },
+    );
+    let (bound, _) =
+        xytable::io::weights::read_bound_view(&dir.path().join("bound_x.json")).expect("bound");
+    let (spec, _, _) =
+        xytable::io::weights::read_weights_spec(&manifest("examples/weights-x.json"))
+            .expect("weights spec");
+    row(
+        "weights",
+        "examples/weights-x.json: Vd and Wu fitted to the bound",
+        "`synth::weights::design_weights`",
+        &mut || {
+            black_box(design_weights(&spec, &bound.data).expect("weights"));
+        },
+    );
+    let (weights, _, _) =
+        xytable::io::weights::read_weights(&dir.path().join("weights_x.json")).expect("weights");
+    let xy = XyOptions { tune_we: true, ..XyOptions::default() };
+    let omega = &bound.data.omega_rad_s;
+    let order = design_xy(&bound.nominal, &weights, omega, None, &xy).expect("design").plant_order;
+    row(
+        "synthesize",
+        &format!("x axis, --tune-we, generalized plant of order {order}"),
+        "`synth::xy::design_xy`",
+        &mut || {
+            black_box(design_xy(&bound.nominal, &weights, omega, None, &xy).expect("design"));
+        },
+    );
+    let design = dir.path().join("design_x.json");
+    let reduced = dir.path().join("reduced_x.json");
+    row(
+        "reduce",
+        "--auto: smallest order within 5 % of the design's closed-loop γ",
+        "`xytable reduce` in process",
+        &mut || cli(&["reduce", path_str(&design), "--auto", "-o", path_str(&reduced)]),
+    );
+    let controller = dir.path().join("controller_x.json");
+    let campaign = dir.path().join("one-case.json");
+    let eval = dir.path().join("eval.json");
+    let plant_file = manifest("examples/xytable.json");
+    row(
+        "evaluate",
+        "one case (spring 4, y following, sine) with the reduced x controller",
+        "`xytable evaluate` in process",
+        &mut || {
+            cli(&[
+                "evaluate",
+                "--plant",
+                path_str(&plant_file),
+                "--campaign",
+                path_str(&campaign),
+                "--controller",
+                path_str(&controller),
+                "-o",
+                path_str(&eval),
+            ])
+        },
+    );
+    table
+}
+
+fn scaling(bench: &Bench) -> Vec<Scaling> {
+    let mut out = Vec::new();
+
+    let mut s = Scaling::new(
+        "synthesize: `synth::hinf::hinfsyn` on mixed-sensitivity generalized plants (random stable G)",
+        "plant order n",
+        "O(n³)",
+    );
+    for n in [10, 20, 50, 100] {
+        let p = mixed_sensitivity(n, 100 + n as u64);
+        let opts = HinfOptions::default();
+        if let Some((t, runs)) = bench.run(&format!("synthesize n = {n}"), &mut || {
+            black_box(hinfsyn(&p, &opts).expect("a γ-suboptimal controller exists"));
+        }) {
+            s.rows.push((n as f64, t, runs));
+        }
+    }
+    out.push(s);
+
+    let mut s = Scaling::new(
+        "reduce: `reduce::balred_schur` of a random stable SISO system to 20 states",
+        "states n",
+        "O(n³)",
+    );
+    for n in [50, 200, 500] {
         let sys = stable_system(n, 1, 1, n as u64);
-        add(format!("balanced truncation (balred_schur) n = {n} → 20"), &mut || {
+        if let Some((t, runs)) = bench.run(&format!("reduce n = {n}"), &mut || {
             black_box(balred_schur(&sys, 20).expect("reduces"));
-        });
+        }) {
+            s.rows.push((n as f64, t, runs));
+        }
     }
-    let mut table = String::from("| case | median | runs |\n|---|---|---|\n");
-    for (name, t, runs) in &rows {
-        table.push_str(&format!("| {name} | {} | {runs} |\n", fmt(*t)));
+    out.push(s);
+
+    let (plant, _) =
+        xytable::io::plant::read_plant(&manifest("examples/xytable.json")).expect("default plant");
+    let long = run_x(&plant, Signal::Ident, Some(1000.0));
+    let mut s = Scaling::new(
+        "identify: `ident::identify` at na = nb = 10 (the first N samples of a 1000 s run)",
+        "samples N",
+        "O(N·(na+nb)²)",
+    );
+    for n in [2_500, 10_000, 25_000, 100_000] {
+        let d = io_data(&plant, &long, n);
+        let opts =
+            IdentOptions { orders: ArxOrders { na: 10, nb: 10, nk: 1 }, ..IdentOptions::default() };
+        if let Some((t, runs)) = bench.run(&format!("identify N = {n}"), &mut || {
+            black_box(identify(&d, None, &opts).expect("identifies"));
+        }) {
+            s.rows.push((n as f64, t, runs));
+        }
     }
-    println!("{table}");
+    out.push(s);
+
+    let mut s = Scaling::new(
+        "identify: `ident::identify` at N = 5,000 samples",
+        "na = nb",
+        "O(N·(na+nb)²)",
+    );
+    let d = io_data(&plant, &long, 5_000);
+    for na in [10, 25, 50] {
+        let opts =
+            IdentOptions { orders: ArxOrders { na, nb: na, nk: 1 }, ..IdentOptions::default() };
+        if let Some((t, runs)) = bench.run(&format!("identify na = nb = {na}"), &mut || {
+            black_box(identify(&d, None, &opts).expect("identifies"));
+        }) {
+            s.rows.push((na as f64, t, runs));
+        }
+    }
+    out.push(s);
+
+    let mut s = Scaling::new(
+        "simulate: `sim::experiment::simulate`, ident signal, spring 4, y var",
+        "duration T (s)",
+        "O(T)",
+    );
+    for secs in [10.0, 100.0, 1000.0] {
+        if let Some((t, runs)) = bench.run(&format!("simulate T = {secs} s"), &mut || {
+            black_box(run_x(&plant, Signal::Ident, Some(secs)));
+        }) {
+            s.rows.push((secs, t, runs));
+        }
+    }
+    out.push(s);
+    out
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".to_string());
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let load = std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().map(str::to_string))
+        .unwrap_or_else(|| "unknown".to_string());
+    format!("{cpu}, {cores} cores, 1-minute load average {load} at the start")
+}
+
+fn main() {
+    let bench = Bench { filter: std::env::var("XYTABLE_BENCH_FILTER").ok() };
+    let machine = machine();
+    let t0 = Instant::now();
+    let kernels = kernels(&bench);
+    let stages = stages(&bench);
+    let scaling = scaling(&bench);
+    let mut text = format!(
+        "# xytable benchmarks\n\nMachine: {machine}. Release build; medians of at least {MIN_RUNS} \
+         runs and {} ms per case, {LONG_RUNS} runs for cases over {} ms (`make bench`, {:.0} s in \
+         all).\n\n## Kernels (thesis-sized and larger)\n\n{kernels}\n## Pipeline stages \
+         (thesis-sized problems)\n\n{stages}\n## Scaling\n\nGrowth exponent: ln(t₂/t₁) / \
+         ln(size₂/size₁) between successive sizes, next to the algorithm's order.\n\n",
+        MIN_TIME.as_millis(),
+        LONG.as_millis(),
+        t0.elapsed().as_secs_f64()
+    );
+    for s in &scaling {
+        text.push_str(&s.markdown());
+        text.push('\n');
+    }
+    println!("{text}");
     if let Ok(path) = std::env::var("XYTABLE_BENCH_OUT") {
-        let machine = std::fs::read_to_string("/proc/cpuinfo")
-            .ok()
-            .and_then(|s| {
-                s.lines()
-                    .find(|l| l.starts_with("model name"))
-                    .and_then(|l| l.split_once(':'))
-                    .map(|(_, v)| v.trim().to_string())
-            })
-            .unwrap_or_else(|| "unknown CPU".to_string());
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let text = format!(
-            "# xytable benchmarks\n\nMachine: {machine}, {cores} cores. Medians of at least {MIN_RUNS} runs and {} ms per case (`make bench`).\n\n{table}",
-            MIN_TIME.as_millis()
-        );
         std::fs::write(&path, text).expect("bench results written");
     }
 }

@@ -27,12 +27,12 @@ pub(crate) const SAFMIN: f64 = f64::MIN_POSITIVE;
 /// Generates an elementary reflector `H = I − τ v vᵀ`, `v = [1; x]`, with
 /// `H [α; x] = [β; 0]` (cf. DLARFG). Overwrites `x` with the tail of `v`; returns `(β, τ)`.
 pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
-    let mut xnorm = x.iter().fold(0.0_f64, |acc, &v| acc.hypot(v));
+    let mut xnorm = nrm2(x);
     if xnorm == 0.0 {
         return (alpha, 0.0);
     }
     let mut alpha = alpha;
-    let mut beta = -alpha.hypot(xnorm).copysign(alpha);
+    let mut beta = -nrm2(&[alpha, xnorm]).copysign(alpha);
     let rsafmn = EPS / SAFMIN;
     let safmn = SAFMIN / EPS;
     let mut knt = 0;
@@ -44,8 +44,8 @@ pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
             beta *= rsafmn;
             alpha *= rsafmn;
         }
-        xnorm = x.iter().fold(0.0_f64, |acc, &v| acc.hypot(v));
-        beta = -alpha.hypot(xnorm).copysign(alpha);
+        xnorm = nrm2(x);
+        beta = -nrm2(&[alpha, xnorm]).copysign(alpha);
     }
     let tau = (beta - alpha) / beta;
     let scal = 1.0 / (alpha - beta);
@@ -54,6 +54,25 @@ pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
         beta *= safmn;
     }
     (beta, tau)
+}
+
+/// Squares below this may have lost accuracy to underflow (`safmin/ε`, as DNRM2's
+/// small-value threshold).
+const SSQ_MIN: f64 = SAFMIN / EPS;
+
+/// The Euclidean norm `sqrt(Σ xᵢ²)` (cf. DNRM2): the plain sum of squares when it neither
+/// overflows nor comes near underflow (the hot path of the 3-element reflectors of the QR
+/// sweeps, where libm's `hypot` cost a quarter of the time), otherwise the scaled
+/// `hypot` accumulation.
+fn nrm2(x: &[f64]) -> f64 {
+    let ssq: f64 = x.iter().map(|v| v * v).sum();
+    if ssq.is_finite() && ssq >= SSQ_MIN {
+        ssq.sqrt()
+    } else if x.iter().all(|&v| v == 0.0) {
+        0.0
+    } else {
+        x.iter().fold(0.0_f64, |acc, &v| acc.hypot(v))
+    }
 }
 
 /// Plane rotation `(c, s)` with `[c s; −s c] [f; g] = [r; 0]` (cf. DLARTG).
