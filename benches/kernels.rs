@@ -2,7 +2,7 @@
 //! the thesis-sized problems, and the scaling of `synthesize`, `reduce`, `identify` and
 //! `simulate`, printed as Markdown tables (and written to `bench/results.md` when
 //! `XYTABLE_BENCH_OUT` names a file). `XYTABLE_BENCH_FILTER=text` runs only the cases whose
-//! name contains `text` (the setup of the stage table still runs).
+//! name contains `text` (the stage table's setup runs when a stage name contains it).
 //!
 //! A small harness of our own (criterion's statistics are not needed for medians and would
 //! double the build): each case runs for at least `MIN_TIME` and `MIN_RUNS` times after one
@@ -22,7 +22,7 @@ use clap::Parser;
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use xytable::ident::arx::ArxOrders;
+use xytable::ident::arx::{arx_fit, ArxOrders};
 use xytable::ident::bound::{compute_bound, NominalChoice};
 use xytable::ident::{identify, IdentOptions, IoData};
 use xytable::io::statespace::GeneralizedPlant;
@@ -139,8 +139,12 @@ struct Bench {
 }
 
 impl Bench {
+    fn wants(&self, name: &str) -> bool {
+        self.filter.as_ref().is_none_or(|s| name.contains(s.as_str()))
+    }
+
     fn run(&self, name: &str, f: &mut dyn FnMut()) -> Option<(Duration, usize)> {
-        if self.filter.as_ref().is_some_and(|s| !name.contains(s.as_str())) {
+        if !self.wants(name) {
             return None;
         }
         let (t, runs) = median_time(f);
@@ -331,7 +335,14 @@ fn kernels(bench: &Bench) -> String {
     table
 }
 
+/// The rows of the stage table.
+const STAGES: [&str; 7] =
+    ["simulate", "identify", "bound", "weights", "synthesize", "reduce", "evaluate"];
+
 fn stages(bench: &Bench) -> String {
+    if !STAGES.iter().any(|s| bench.wants(s)) {
+        return String::new();
+    }
     let dir = tempfile::tempdir().expect("temporary folder");
     let t0 = Instant::now();
     let models = pipeline_setup(dir.path());
@@ -499,6 +510,37 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
             IdentOptions { orders: ArxOrders { na, nb: na, nk: 1 }, ..IdentOptions::default() };
         if let Some((t, runs)) = bench.run(&format!("identify na = nb = {na}"), &mut || {
             black_box(identify(&d, None, &opts).expect("identifies"));
+        }) {
+            s.rows.push((na as f64, t, runs));
+        }
+    }
+    out.push(s);
+
+    let mut s = Scaling::new(
+        "ARX kernel alone: `ident::arx::arx_fit` (Householder least squares) at na = nb = 10",
+        "samples N",
+        "O(N·(na+nb)²)",
+    );
+    for n in [2_500, 10_000, 25_000, 100_000] {
+        let d = io_data(&plant, &long, n);
+        let orders = ArxOrders { na: 10, nb: 10, nk: 1 };
+        if let Some((t, runs)) = bench.run(&format!("arx_fit N = {n}"), &mut || {
+            black_box(arx_fit(&d.u, &d.y, orders).expect("fits"));
+        }) {
+            s.rows.push((n as f64, t, runs));
+        }
+    }
+    out.push(s);
+
+    let mut s = Scaling::new(
+        "ARX kernel alone: `ident::arx::arx_fit` at N = 5,000 samples",
+        "na = nb",
+        "O(N·(na+nb)²)",
+    );
+    for na in [10, 25, 50] {
+        let orders = ArxOrders { na, nb: na, nk: 1 };
+        if let Some((t, runs)) = bench.run(&format!("arx_fit na = nb = {na}"), &mut || {
+            black_box(arx_fit(&d.u, &d.y, orders).expect("fits"));
         }) {
             s.rows.push((na as f64, t, runs));
         }

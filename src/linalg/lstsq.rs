@@ -15,7 +15,9 @@
 //! # Method
 //! 1. Householder QR of `Φ` (faer's blocked Householder QR, no pivoting — 5–10× faster than
 //!    an unblocked column loop at N = 2500, d = 50, which is what `identify`'s budget needs),
-//!    and `Qᵀ y` applied by the same reflectors; R is taken back to nalgebra.
+//!    and `Qᵀ y` applied by the same reflectors; R is taken back to nalgebra. Above 8192
+//!    rows the triangular factor of `[Φ | y]` is accumulated over blocks of 4096 rows
+//!    (sequential tall-skinny QR), which keeps the cost per row constant as N grows.
 //! 2. `R θ = (Qᵀ y)[0..d]` by back substitution.
 //! 3. The residual is formed explicitly, `ε = y − Φ θ̂`, so RSS is exact to rounding even when
 //!    the fit is nearly perfect.
@@ -104,11 +106,22 @@ pub fn lstsq_qr(phi: &Mat, y: &[f64]) -> Result<Lstsq, LstsqError> {
     if let Some(&value) = phi.iter().chain(y.iter()).find(|v| !v.is_finite()) {
         return Err(LstsqError::NotFinite { value });
     }
-    use faer::linalg::solvers::SolveLstsq;
-    let fphi = faer::Mat::<f64>::from_fn(n_rows, d, |i, j| phi[(i, j)]);
-    let qr = fphi.qr();
-    let fr = qr.thin_R();
-    let r = Mat::from_fn(d, d, |i, j| if j >= i { fr[(i, j)] } else { 0.0 });
+    // Thesis-sized problems (N ≤ 8192): one QR of Φ, Qᵀy by its reflectors; larger N
+    // row block by row block, which keeps the QR in cache.
+    let (r, theta) = if n_rows <= 2 * BLOCK_ROWS {
+        use faer::linalg::solvers::SolveLstsq;
+        let fphi = faer::Mat::<f64>::from_fn(n_rows, d, |i, j| phi[(i, j)]);
+        let qr = fphi.qr();
+        let fr = qr.thin_R();
+        let r = Mat::from_fn(d, d, |i, j| if j >= i { fr[(i, j)] } else { 0.0 });
+        let rhs = faer::Mat::<f64>::from_fn(n_rows, 1, |i, _| y[i]);
+        let sol = qr.solve_lstsq(&rhs);
+        (r, (0..d).map(|i| sol[(i, 0)]).collect::<Vec<f64>>())
+    } else {
+        let (r, z) = blocked_r_factor(phi, y);
+        let theta = back_substitute(&r, &z);
+        (r, theta)
+    };
     let sv = r.singular_values();
     let sigma_max = sv.max();
     let sigma_min = sv.min();
@@ -116,9 +129,6 @@ pub fn lstsq_qr(phi: &Mat, y: &[f64]) -> Result<Lstsq, LstsqError> {
     if sigma_min <= d as f64 * EPS * sigma_max {
         return Err(LstsqError::RankDeficient { cond, sigma_min });
     }
-    let rhs = faer::Mat::<f64>::from_fn(n_rows, 1, |i, _| y[i]);
-    let sol = qr.solve_lstsq(&rhs);
-    let theta: Vec<f64> = (0..d).map(|i| sol[(i, 0)]).collect();
     let fitted = phi * Vector::from_column_slice(&theta);
     let residual: Vec<f64> = y.iter().zip(fitted.iter()).map(|(a, b)| a - b).collect();
     let rss: f64 = residual.iter().map(|e| e * e).sum();
@@ -135,6 +145,71 @@ pub fn lstsq_qr(phi: &Mat, y: &[f64]) -> Result<Lstsq, LstsqError> {
         }
     }
     Ok(Lstsq { theta, residual, rss, variance, covariance, cond })
+}
+
+/// Rows per block of [`blocked_r_factor`] (4096 × 51 doubles: 1.7 MB at d = 50, the
+/// per-core cache of the bench machine; 0.7 MB at d = 20).
+const BLOCK_ROWS: usize = 4096;
+
+/// `(R, z)` from the `(d + 1) × (d + 1)` triangular factor of `[Φ | y]`: `R` its leading
+/// `d × d` block, `z = (Qᵀ y)[0..d]` its last column.
+fn triangular_part(fr: faer::MatRef<'_, f64>, d: usize) -> (Mat, Vec<f64>) {
+    let r = Mat::from_fn(d, d, |i, j| if j >= i { fr[(i, j)] } else { 0.0 });
+    let z = (0..d).map(|i| fr[(i, d)]).collect();
+    (r, z)
+}
+
+/// The triangular factor of `[Φ | y]` row block by row block (a sequential tall-skinny
+/// QR, cf. Demmel, Grigori, Hoemmen, Langou, "Communication-optimal parallel and sequential
+/// QR and LU factorizations", SIAM J. Sci. Comput. 34 (2012) A206–A239): the running
+/// `(d + 1) × (d + 1)` factor is stacked on the next [`BLOCK_ROWS`] rows and refactored.
+/// The same flops as one QR (plus `O(N d³ / BLOCK_ROWS)`), but every pass stays in cache:
+/// one QR of a 100 000 × 21 matrix (16 MB) ran memory-bound, 1.2–1.4× the per-row cost of
+/// a 25 000-row one. Backward stable as one Householder QR.
+fn blocked_r_factor(phi: &Mat, y: &[f64]) -> (Mat, Vec<f64>) {
+    let (n_rows, d) = phi.shape();
+    let mut running = faer::Mat::<f64>::zeros(0, d + 1);
+    let mut start = 0;
+    while start < n_rows {
+        let end = (start + BLOCK_ROWS).min(n_rows);
+        let k = running.nrows();
+        let block = faer::Mat::<f64>::from_fn(k + end - start, d + 1, |i, j| {
+            if i < k {
+                running[(i, j)]
+            } else if j < d {
+                phi[(start + i - k, j)]
+            } else {
+                y[start + i - k]
+            }
+        });
+        let qr = block.qr();
+        let fr = qr.thin_R();
+        running =
+            faer::Mat::<f64>::from_fn(
+                fr.nrows(),
+                d + 1,
+                |i, j| {
+                    if j >= i {
+                        fr[(i, j)]
+                    } else {
+                        0.0
+                    }
+                },
+            );
+        start = end;
+    }
+    triangular_part(running.as_ref(), d)
+}
+
+/// Solves `R θ = z` for upper-triangular nonsingular `R` (cf. DTRSV).
+fn back_substitute(r: &Mat, z: &[f64]) -> Vec<f64> {
+    let d = r.nrows();
+    let mut theta = z.to_vec();
+    for i in (0..d).rev() {
+        let s: f64 = (i + 1..d).map(|k| r[(i, k)] * theta[k]).sum();
+        theta[i] = (theta[i] - s) / r[(i, i)];
+    }
+    theta
 }
 
 /// The inverse of a nonsingular upper-triangular matrix by back substitution (cf. DTRTRI).
@@ -182,6 +257,36 @@ mod tests {
         let expect = Mat::identity(3, 3) * s.variance;
         assert!((pg - expect).amax() <= 1e3 * EPS * s.variance * s.cond * s.cond);
         assert!((s.variance - s.rss / 3.0).abs() <= 4.0 * EPS * s.variance);
+    }
+
+    #[test]
+    fn blocked_factor_agrees_with_one_qr() {
+        // N = 3·BLOCK_ROWS + 17 rows (four blocks, the last short), d = 7: the blocked and
+        // the one-shot factor give the same θ̂ and the normal equations hold to O(ε).
+        let (n, d) = (3 * BLOCK_ROWS + 17, 7);
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let phi = Mat::from_fn(n, d, |_, _| next());
+        let y: Vec<f64> = (0..n).map(|_| next()).collect();
+        let s = lstsq_qr(&phi, &y).unwrap();
+        assert!(n > 2 * BLOCK_ROWS, "the blocked path is taken");
+        let aug =
+            faer::Mat::<f64>::from_fn(n, d + 1, |i, j| if j < d { phi[(i, j)] } else { y[i] });
+        let (r, z) = triangular_part(aug.qr().thin_R(), d);
+        let theta = back_substitute(&r, &z);
+        let tnorm = theta.iter().map(|t| t * t).sum::<f64>().sqrt();
+        for (a, b) in s.theta.iter().zip(&theta) {
+            // Both backward stable: they differ by ~ε κ(Φ) ‖θ̂‖ (κ ≈ 1.1 here), times √N
+            // for the accumulation over the rows.
+            assert!((a - b).abs() <= 10.0 * (n as f64).sqrt() * EPS * s.cond * tnorm, "{a} {b}");
+        }
+        let e = Vector::from_column_slice(&s.residual);
+        let g = phi.transpose() * &e;
+        let scale = phi.norm() * Vector::from_column_slice(&y).norm();
+        assert!(g.amax() <= 10.0 * (n as f64).sqrt() * EPS * scale, "Φᵀε = {g}");
     }
 
     #[test]
