@@ -563,6 +563,24 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     out
 }
 
+/// How to read the scaling tables (what the exponents measure besides the algorithm).
+const NOTES: &str = "## Notes\n\n\
+- `identify` is the whole stage (decimation, ARX, reduction to the low order by output \
+  error iterations, spectra, Zhu's bound on a fixed frequency grid, validation): its fixed \
+  and data-dependent costs (the OE iterations) dominate at N = 5,000, so its growth in na is \
+  far below the ARX order; the `arx_fit` rows show the O(N·(na+nb)²) kernel alone. Above \
+  8192 rows the least squares accumulates its triangular factor over 4096-row blocks, \
+  which keeps the cost per row flat up to N = 100,000.\n\
+- `simulate`: the first seconds of the identification signal (the block part) are cheaper \
+  per sample than the rest, so the 10 → 100 s exponent can come out slightly above 1; from \
+  25 s on the cost per sample is constant.\n\
+- The dense kernels at n = 500 work on 2 MB matrices, beyond the per-core cache; the \
+  unblocked (DLAHQR-style) Francis QR then runs memory-bound and the exponent can come out \
+  slightly above 3 (a blocked multishift QR with aggressive early deflation, as LAPACK's \
+  DLAQR0, would remove that; not done).\n\
+- The machine is shared (other jobs run; see the load average above): compare ratios \
+  within one run rather than absolute times across runs.\n";
+
 fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -602,6 +620,7 @@ fn main() {
         text.push_str(&s.markdown());
         text.push('\n');
     }
+    text.push_str(NOTES);
     println!("{text}");
     if let Ok(path) = std::env::var("XYTABLE_BENCH_OUT") {
         std::fs::write(&path, text).expect("bench results written");

@@ -27,6 +27,17 @@ pub(crate) const SAFMIN: f64 = f64::MIN_POSITIVE;
 /// Generates an elementary reflector `H = I − τ v vᵀ`, `v = [1; x]`, with
 /// `H [α; x] = [β; 0]` (cf. DLARFG). Overwrites `x` with the tail of `v`; returns `(β, τ)`.
 pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
+    let ssq: f64 = x.iter().map(|v| v * v).sum();
+    let full = alpha * alpha + ssq;
+    if ssq.is_finite() && ssq >= SSQ_MIN && full.is_finite() {
+        // The common case: no overflow, no underflow, |β| ≥ sqrt(safmin/ε) ≫ safmin/ε,
+        // so DLARFG's rescaling loop cannot trigger; one square root.
+        let beta = -full.sqrt().copysign(alpha);
+        let tau = (beta - alpha) / beta;
+        let scal = 1.0 / (alpha - beta);
+        x.iter_mut().for_each(|v| *v *= scal);
+        return (beta, tau);
+    }
     let mut xnorm = nrm2(x);
     if xnorm == 0.0 {
         return (alpha, 0.0);
