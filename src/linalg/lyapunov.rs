@@ -329,15 +329,25 @@ fn lyap_chol(a: &Mat, b: &Mat, discrete: bool) -> Result<Mat, LyapunovError> {
     let r0 = triangular_factor(&cz, n);
     let u = hammarling(&t, r0, discrete);
     // X = Z Y Zᴴ = Mᴴ M with M = U Zᴴ.
-    let m = u * z.adjoint();
-    let mut stacked = Mat::zeros(2 * n, n);
-    for j in 0..n {
-        for i in 0..n {
-            stacked[(i, j)] = m[(i, j)].re;
-            stacked[(n + i, j)] = m[(i, j)].im;
-        }
-    }
-    let mut r = stacked.qr().r();
+    let m = mul_adjoint(&u, &z);
+    // The triangular factor of [Re M; Im M] (2n × n) by faer's blocked Householder QR
+    // (nalgebra's unblocked one and its complex product were a third of balanced
+    // truncation at n = 500).
+    let stacked =
+        faer::Mat::<f64>::from_fn(
+            2 * n,
+            n,
+            |i, j| {
+                if i < n {
+                    m[(i, j)].re
+                } else {
+                    m[(i - n, j)].im
+                }
+            },
+        );
+    let qr = stacked.qr();
+    let fr = qr.thin_R();
+    let mut r = Mat::from_fn(n, n, |i, j| if j >= i { fr[(i, j)] } else { 0.0 });
     for i in 0..n {
         if r[(i, i)] < 0.0 {
             for j in i..n {
@@ -346,6 +356,17 @@ fn lyap_chol(a: &Mat, b: &Mat, discrete: bool) -> Result<Mat, LyapunovError> {
         }
     }
     Ok(r)
+}
+
+/// `U Zᴴ` by faer's blocked complex matrix product.
+fn mul_adjoint(u: &CMat, z: &CMat) -> CMat {
+    let to_faer = |m: &CMat| {
+        faer::Mat::<faer::c64>::from_fn(m.nrows(), m.ncols(), |i, j| {
+            faer::c64::new(m[(i, j)].re, m[(i, j)].im)
+        })
+    };
+    let p = to_faer(u) * to_faer(z).adjoint();
+    CMat::from_fn(p.nrows(), p.ncols(), |i, j| C64::new(p[(i, j)].re, p[(i, j)].im))
 }
 
 /// Hammarling's recursion on `Tᴴ Y + Y T + Rᴴ R = 0` (or `Tᴴ Y T − Y + Rᴴ R = 0`): T

@@ -273,7 +273,11 @@ pub(crate) fn hessenberg(a: &mut Mat) -> Mat {
     if n < 3 {
         return Mat::identity(n, n);
     }
-    let (z, mut h) = a.clone().hessenberg().unpack();
+    let (z, mut h) = if n >= BLOCKED_HESSENBERG_MIN {
+        faer_hessenberg(a)
+    } else {
+        a.clone().hessenberg().unpack()
+    };
     for j in 0..n {
         for i in j + 2..n {
             h[(i, j)] = 0.0;
@@ -281,6 +285,50 @@ pub(crate) fn hessenberg(a: &mut Mat) -> Mat {
     }
     *a = h;
     z
+}
+
+/// From this order on, [`hessenberg`] uses faer's blocked reduction (BLAS-3 updates and a
+/// blocked back-accumulation of `Z`): nalgebra's unblocked one ran memory-bound at n = 500
+/// (a fifth of balanced truncation) and is the faster one only for small matrices.
+const BLOCKED_HESSENBERG_MIN: usize = 128;
+
+/// `(Z, H)` with `A = Z H Zᵀ` by faer's Householder Hessenberg reduction (cf. DGEHRD +
+/// DORGHR, the way faer's own eigensolver forms `Z`). `H` has arbitrary entries below the
+/// subdiagonal (the reflectors), cleared by the caller.
+fn faer_hessenberg(a: &Mat) -> (Mat, Mat) {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::{evd::hessenberg, householder};
+    let n = a.nrows();
+    let mut h = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let bs = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(n - 1, n - 1);
+    let mut factor = faer::Mat::<f64>::zeros(bs, n - 1);
+    let scratch =
+        hessenberg::hessenberg_in_place_scratch::<f64>(n, bs, faer::Par::Seq, Default::default())
+            .or(
+                householder::apply_block_householder_sequence_on_the_right_in_place_scratch::<f64>(
+                    n - 1,
+                    bs,
+                    n - 1,
+                ),
+            );
+    let mut mem = MemBuffer::new(scratch);
+    hessenberg::hessenberg_in_place(
+        h.as_mut(),
+        factor.as_mut(),
+        faer::Par::Seq,
+        MemStack::new(&mut mem),
+        Default::default(),
+    );
+    let mut z = faer::Mat::<f64>::identity(n, n);
+    householder::apply_block_householder_sequence_on_the_right_in_place_with_conj(
+        h.as_ref().submatrix(1, 0, n - 1, n - 1),
+        factor.as_ref(),
+        faer::Conj::No,
+        z.as_mut().submatrix_mut(1, 1, n - 1, n - 1),
+        faer::Par::Seq,
+        MemStack::new(&mut mem),
+    );
+    (Mat::from_fn(n, n, |i, j| z[(i, j)]), Mat::from_fn(n, n, |i, j| h[(i, j)]))
 }
 
 /// Upper Hessenberg form `H` of `a` without the transformation (cf. DGEHRD): the
