@@ -119,7 +119,7 @@ impl From<NormError> for Error {
 ///    eigenvalues' frequencies `ω_1 < … < ω_k` (with 0 prepended when k is odd: that
 ///    interval is symmetric about 0), evaluate σ_max(G) at the midpoints of consecutive
 ///    frequencies and take the largest as the new `γ_lb`; repeat. Convergence is quadratic.
-/// 3. Refinement of the lower bound (as in AB13DD's and Boyd–Balakrishnan's variants): the
+/// 3. Refinement of the lower bound by local optimisation (Benner & Mitchell 2018): the
 ///    best candidate of step 1 (within a few widths `ζ = |Re λ|/|λ|` of its resonance, in
 ///    ln ω) and every level-set interval whose midpoint lies above the level are searched
 ///    for a local maximum of σ_max by Brent's method. `γ_lb` then lies within ~1e-14 of a
@@ -140,6 +140,10 @@ impl From<NormError> for Error {
 /// eq. (4), the midpoint rule their algorithm, step 2).
 /// S. Boyd, V. Balakrishnan, P. Kabamba, "A bisection method for computing the H∞ norm of
 /// a transfer matrix and related problems", Math. Control Signals Systems 2 (1989) 207–219.
+/// P. Benner, T. Mitchell, "Faster and more accurate computation of the H∞ norm via
+/// optimization", SIAM J. Sci. Comput. 40 (2018) A3609–A3635 (local maximisation of
+/// σ_max between level-set steps). R. P. Brent, *Algorithms for Minimization without
+/// Derivatives*, Prentice-Hall 1973, ch. 5.
 ///
 /// # Numerical aspects
 /// Each level-set step costs the eigenvalues of the 2n × 2n Hamiltonian (our Francis QR
@@ -577,6 +581,38 @@ mod tests {
         assert!((h.value - peak).abs() <= 1e-12 * peak, "{h:?} vs {peak}");
         // The peak is flat: a relative error δ in the value allows ~sqrt(δ) in frequency.
         assert!((h.peak_rad_s - w_peak).abs() <= 1e-4 * w_peak, "{h:?} vs {w_peak}");
+        check_against_grid(&sys, &h, 1e-2, 1e3);
+    }
+
+    #[test]
+    fn sharp_resonances_are_found_to_the_tolerance() {
+        // ζ = 0.001 (a 0.08 rad/s wide peak at 40 rad/s): the exact peak 1/(2ζ√(1−ζ²)).
+        let (wn, zeta) = (40.0_f64, 0.001_f64);
+        let mode = |wn: f64, zeta: f64, gain: f64| {
+            (
+                Mat::from_row_slice(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * zeta * wn]),
+                Mat::from_row_slice(2, 1, &[0.0, gain * wn * wn]),
+            )
+        };
+        let (a, b) = mode(wn, zeta, 1.0);
+        let c = Mat::from_row_slice(1, 2, &[1.0, 0.0]);
+        let sys = ss(a, b, c, Mat::zeros(1, 1), TimeBase::Continuous);
+        let h = hinf_norm(&sys).unwrap();
+        let peak = 1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
+        assert!((h.value - peak).abs() <= 2.0 * HINF_TOL * peak, "{h:?} vs {peak}");
+        // A broad mode (peak ≈ 1.75 at 2.7 rad/s) and a sharp one (peak ≈ 2.5 at 40 rad/s,
+        // 0.16 rad/s wide): the value is attained and no grid point exceeds it.
+        let (a1, b1) = mode(3.0, 0.3, 1.0);
+        let (a2, b2) = mode(40.0, 0.002, 0.01);
+        let mut a = Mat::zeros(4, 4);
+        a.view_mut((0, 0), (2, 2)).copy_from(&a1);
+        a.view_mut((2, 2), (2, 2)).copy_from(&a2);
+        let mut b = Mat::zeros(4, 1);
+        b.view_mut((0, 0), (2, 1)).copy_from(&b1);
+        b.view_mut((2, 0), (2, 1)).copy_from(&b2);
+        let c = Mat::from_row_slice(1, 4, &[1.0, 0.0, 1.0, 0.0]);
+        let sys = ss(a, b, c, Mat::zeros(1, 1), TimeBase::Continuous);
+        let h = hinf_norm(&sys).unwrap();
         check_against_grid(&sys, &h, 1e-2, 1e3);
     }
 
