@@ -613,6 +613,9 @@ mod tests {
         let c = Mat::from_row_slice(1, 4, &[1.0, 0.0, 1.0, 0.0]);
         let sys = ss(a, b, c, Mat::zeros(1, 1), TimeBase::Continuous);
         let h = hinf_norm(&sys).unwrap();
+        // At 40 rad/s the sharp mode gives 0.01/(2·0.002) = 2.5 at −90°, the broad one
+        // ≈ 0.006 at ≈ −180°: |G| ≈ 2.500007.
+        assert!((h.value - 2.5).abs() < 1e-3 && (h.peak_rad_s - 40.0).abs() < 0.1, "{h:?}");
         check_against_grid(&sys, &h, 1e-2, 1e3);
     }
 
