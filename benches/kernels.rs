@@ -8,7 +8,8 @@
 //! double the build): each case runs for at least `MIN_TIME` and `MIN_RUNS` times after one
 //! warm-up call; a case whose warm-up takes longer than `LONG` runs `LONG_RUNS` times in all
 //! (the warm-up counted), which keeps the whole run to a few minutes. The median is
-//! reported. Times are never asserted: the tables are for comparing ratios (the growth
+//! reported, and in the scaling tables also the minimum (the run least disturbed by other
+//! jobs on a shared machine). Times are never asserted: the tables are for comparing ratios (the growth
 //! exponents) on one machine.
 //!
 //! The stage table calls the library function each subcommand calls (`simulate`,
@@ -97,7 +98,8 @@ fn mixed_sensitivity(n: usize, seed: u64) -> GeneralizedPlant {
     GeneralizedPlant { sys, nmeas: 1, ncon: 1 }
 }
 
-fn median_time(mut f: impl FnMut()) -> (Duration, usize) {
+/// (median, minimum, runs) of the wall-clock times of `f`.
+fn median_time(mut f: impl FnMut()) -> (Duration, Duration, usize) {
     let t = Instant::now();
     f();
     let warm = t.elapsed();
@@ -121,7 +123,7 @@ fn median_time(mut f: impl FnMut()) -> (Duration, usize) {
         }
     }
     times.sort();
-    (times[times.len() / 2], times.len())
+    (times[times.len() / 2], times[0], times.len())
 }
 
 fn fmt(d: Duration) -> String {
@@ -144,12 +146,16 @@ impl Bench {
     }
 
     fn run(&self, name: &str, f: &mut dyn FnMut()) -> Option<(Duration, usize)> {
+        self.run_min(name, f).map(|(t, _, runs)| (t, runs))
+    }
+
+    fn run_min(&self, name: &str, f: &mut dyn FnMut()) -> Option<(Duration, Duration, usize)> {
         if !self.wants(name) {
             return None;
         }
-        let (t, runs) = median_time(f);
-        eprintln!("{name}: {} ({runs} runs)", fmt(t));
-        Some((t, runs))
+        let (t, min, runs) = median_time(f);
+        eprintln!("{name}: {} (min {}, {runs} runs)", fmt(t), fmt(min));
+        Some((t, min, runs))
     }
 }
 
@@ -158,7 +164,7 @@ struct Scaling {
     title: String,
     size_name: &'static str,
     expected: &'static str,
-    rows: Vec<(f64, Duration, usize)>,
+    rows: Vec<(f64, Duration, Duration, usize)>,
 }
 
 impl Scaling {
@@ -168,20 +174,25 @@ impl Scaling {
 
     fn markdown(&self) -> String {
         let mut s = format!(
-            "### {}\n\n| {} | median | runs | growth exponent | expected |\n|---|---|---|---|---|\n",
+            "### {}\n\n| {} | median | runs | growth exponent | min | growth of the min | \
+             expected |\n|---|---|---|---|---|---|---|\n",
             self.title, self.size_name
         );
-        for (i, (size, t, runs)) in self.rows.iter().enumerate() {
-            let growth = if i == 0 {
-                "–".to_string()
-            } else {
-                let (s0, t0, _) = self.rows[i - 1];
-                let e = (t.as_secs_f64() / t0.as_secs_f64()).ln() / (size / s0).ln();
-                format!("{e:.2}")
-            };
+        let growth = |i: usize, pick: fn(&(f64, Duration, Duration, usize)) -> Duration| {
+            if i == 0 {
+                return "–".to_string();
+            }
+            let (a, b) = (&self.rows[i - 1], &self.rows[i]);
+            let e = (pick(b).as_secs_f64() / pick(a).as_secs_f64()).ln() / (b.0 / a.0).ln();
+            format!("{e:.2}")
+        };
+        for (i, (size, t, min, runs)) in self.rows.iter().enumerate() {
             s.push_str(&format!(
-                "| {size} | {} | {runs} | {growth} | {} |\n",
+                "| {size} | {} | {runs} | {} | {} | {} | {} |\n",
                 fmt(*t),
+                growth(i, |r| r.1),
+                fmt(*min),
+                growth(i, |r| r.2),
                 self.expected
             ));
         }
@@ -456,10 +467,10 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     for n in [10, 20, 50, 100] {
         let p = mixed_sensitivity(n, 100 + n as u64);
         let opts = HinfOptions::default();
-        if let Some((t, runs)) = bench.run(&format!("synthesize n = {n}"), &mut || {
+        if let Some((t, min, runs)) = bench.run_min(&format!("synthesize n = {n}"), &mut || {
             black_box(hinfsyn(&p, &opts).expect("a γ-suboptimal controller exists"));
         }) {
-            s.rows.push((n as f64, t, runs));
+            s.rows.push((n as f64, t, min, runs));
         }
     }
     out.push(s);
@@ -471,10 +482,10 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     );
     for n in [50, 200, 500] {
         let sys = stable_system(n, 1, 1, n as u64);
-        if let Some((t, runs)) = bench.run(&format!("reduce n = {n}"), &mut || {
+        if let Some((t, min, runs)) = bench.run_min(&format!("reduce n = {n}"), &mut || {
             black_box(balred_schur(&sys, 20).expect("reduces"));
         }) {
-            s.rows.push((n as f64, t, runs));
+            s.rows.push((n as f64, t, min, runs));
         }
     }
     out.push(s);
@@ -491,10 +502,10 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
         let d = io_data(&plant, &long, n);
         let opts =
             IdentOptions { orders: ArxOrders { na: 10, nb: 10, nk: 1 }, ..IdentOptions::default() };
-        if let Some((t, runs)) = bench.run(&format!("identify N = {n}"), &mut || {
+        if let Some((t, min, runs)) = bench.run_min(&format!("identify N = {n}"), &mut || {
             black_box(identify(&d, None, &opts).expect("identifies"));
         }) {
-            s.rows.push((n as f64, t, runs));
+            s.rows.push((n as f64, t, min, runs));
         }
     }
     out.push(s);
@@ -508,10 +519,12 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     for na in [10, 25, 50] {
         let opts =
             IdentOptions { orders: ArxOrders { na, nb: na, nk: 1 }, ..IdentOptions::default() };
-        if let Some((t, runs)) = bench.run(&format!("identify na = nb = {na}"), &mut || {
-            black_box(identify(&d, None, &opts).expect("identifies"));
-        }) {
-            s.rows.push((na as f64, t, runs));
+        if let Some((t, min, runs)) =
+            bench.run_min(&format!("identify na = nb = {na}"), &mut || {
+                black_box(identify(&d, None, &opts).expect("identifies"));
+            })
+        {
+            s.rows.push((na as f64, t, min, runs));
         }
     }
     out.push(s);
@@ -524,10 +537,10 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     for n in [2_500, 10_000, 25_000, 100_000] {
         let d = io_data(&plant, &long, n);
         let orders = ArxOrders { na: 10, nb: 10, nk: 1 };
-        if let Some((t, runs)) = bench.run(&format!("arx_fit N = {n}"), &mut || {
+        if let Some((t, min, runs)) = bench.run_min(&format!("arx_fit N = {n}"), &mut || {
             black_box(arx_fit(&d.u, &d.y, orders).expect("fits"));
         }) {
-            s.rows.push((n as f64, t, runs));
+            s.rows.push((n as f64, t, min, runs));
         }
     }
     out.push(s);
@@ -539,10 +552,10 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     );
     for na in [10, 25, 50] {
         let orders = ArxOrders { na, nb: na, nk: 1 };
-        if let Some((t, runs)) = bench.run(&format!("arx_fit na = nb = {na}"), &mut || {
+        if let Some((t, min, runs)) = bench.run_min(&format!("arx_fit na = nb = {na}"), &mut || {
             black_box(arx_fit(&d.u, &d.y, orders).expect("fits"));
         }) {
-            s.rows.push((na as f64, t, runs));
+            s.rows.push((na as f64, t, min, runs));
         }
     }
     out.push(s);
@@ -553,10 +566,10 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
         "O(T)",
     );
     for secs in [10.0, 100.0, 1000.0] {
-        if let Some((t, runs)) = bench.run(&format!("simulate T = {secs} s"), &mut || {
+        if let Some((t, min, runs)) = bench.run_min(&format!("simulate T = {secs} s"), &mut || {
             black_box(run_x(&plant, Signal::Ident, Some(secs)));
         }) {
-            s.rows.push((secs, t, runs));
+            s.rows.push((secs, t, min, runs));
         }
     }
     out.push(s);
@@ -579,7 +592,12 @@ const NOTES: &str = "## Notes\n\n\
   slightly above 3 (a blocked multishift QR with aggressive early deflation, as LAPACK's \
   DLAQR0, would remove that; not done).\n\
 - The machine is shared (other jobs run; see the load average above): compare ratios \
-  within one run rather than absolute times across runs.\n";
+  within one run rather than absolute times across runs. The minimum is the run least \
+  disturbed by the other jobs; its growth is the better estimate of the algorithm's.\n\
+- Arrays above glibc's mmap threshold (the 100,000-sample regressor: 16 MB) are fresh \
+  pages on every call, and the kernel's page zeroing is part of the measured time: a \
+  per-byte cost small problems (served from the heap) do not pay, which shows as a \
+  growth exponent somewhat above 1 between 25,000 and 100,000 samples.\n";
 
 fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
