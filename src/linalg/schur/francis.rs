@@ -19,6 +19,7 @@
 //! flops with the Schur vectors.
 
 use crate::linalg::{Mat, EPS};
+use nalgebra::Complex;
 
 /// Smallest positive normalised f64 (LAPACK's `DLAMCH('S')`).
 pub(crate) const SAFMIN: f64 = f64::MIN_POSITIVE;
@@ -26,12 +27,23 @@ pub(crate) const SAFMIN: f64 = f64::MIN_POSITIVE;
 /// Generates an elementary reflector `H = I − τ v vᵀ`, `v = [1; x]`, with
 /// `H [α; x] = [β; 0]` (cf. DLARFG). Overwrites `x` with the tail of `v`; returns `(β, τ)`.
 pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
-    let mut xnorm = x.iter().fold(0.0_f64, |acc, &v| acc.hypot(v));
+    let ssq: f64 = x.iter().map(|v| v * v).sum();
+    let full = alpha * alpha + ssq;
+    if ssq.is_finite() && ssq >= SSQ_MIN && full.is_finite() {
+        // The common case: no overflow, no underflow, |β| ≥ sqrt(safmin/ε) ≫ safmin/ε,
+        // so DLARFG's rescaling loop cannot trigger; one square root.
+        let beta = -full.sqrt().copysign(alpha);
+        let tau = (beta - alpha) / beta;
+        let scal = 1.0 / (alpha - beta);
+        x.iter_mut().for_each(|v| *v *= scal);
+        return (beta, tau);
+    }
+    let mut xnorm = nrm2(x);
     if xnorm == 0.0 {
         return (alpha, 0.0);
     }
     let mut alpha = alpha;
-    let mut beta = -alpha.hypot(xnorm).copysign(alpha);
+    let mut beta = -nrm2(&[alpha, xnorm]).copysign(alpha);
     let rsafmn = EPS / SAFMIN;
     let safmn = SAFMIN / EPS;
     let mut knt = 0;
@@ -43,8 +55,8 @@ pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
             beta *= rsafmn;
             alpha *= rsafmn;
         }
-        xnorm = x.iter().fold(0.0_f64, |acc, &v| acc.hypot(v));
-        beta = -alpha.hypot(xnorm).copysign(alpha);
+        xnorm = nrm2(x);
+        beta = -nrm2(&[alpha, xnorm]).copysign(alpha);
     }
     let tau = (beta - alpha) / beta;
     let scal = 1.0 / (alpha - beta);
@@ -53,6 +65,25 @@ pub(crate) fn householder(alpha: f64, x: &mut [f64]) -> (f64, f64) {
         beta *= safmn;
     }
     (beta, tau)
+}
+
+/// Squares below this may have lost accuracy to underflow (`safmin/ε`, as DNRM2's
+/// small-value threshold).
+const SSQ_MIN: f64 = SAFMIN / EPS;
+
+/// The Euclidean norm `sqrt(Σ xᵢ²)` (cf. DNRM2): the plain sum of squares when it neither
+/// overflows nor comes near underflow (the hot path of the 3-element reflectors of the QR
+/// sweeps, where libm's `hypot` cost a quarter of the time), otherwise the scaled
+/// `hypot` accumulation.
+fn nrm2(x: &[f64]) -> f64 {
+    let ssq: f64 = x.iter().map(|v| v * v).sum();
+    if ssq.is_finite() && ssq >= SSQ_MIN {
+        ssq.sqrt()
+    } else if x.iter().all(|&v| v == 0.0) {
+        0.0
+    } else {
+        x.iter().fold(0.0_f64, |acc, &v| acc.hypot(v))
+    }
 }
 
 /// Plane rotation `(c, s)` with `[c s; −s c] [f; g] = [r; 0]` (cf. DLARTG).
@@ -242,7 +273,11 @@ pub(crate) fn hessenberg(a: &mut Mat) -> Mat {
     if n < 3 {
         return Mat::identity(n, n);
     }
-    let (z, mut h) = a.clone().hessenberg().unpack();
+    let (z, mut h) = if n >= BLOCKED_HESSENBERG_MIN {
+        faer_hessenberg(a)
+    } else {
+        a.clone().hessenberg().unpack()
+    };
     for j in 0..n {
         for i in j + 2..n {
             h[(i, j)] = 0.0;
@@ -252,15 +287,82 @@ pub(crate) fn hessenberg(a: &mut Mat) -> Mat {
     z
 }
 
-/// Applies the 3-element reflector from the right to rows `0..rows` of columns `k..k+3` of the
+/// From this order on, [`hessenberg`] uses faer's blocked reduction (BLAS-3 updates and a
+/// blocked back-accumulation of `Z`): nalgebra's unblocked one ran memory-bound at n = 500
+/// (a fifth of balanced truncation) and is the faster one only for small matrices.
+const BLOCKED_HESSENBERG_MIN: usize = 128;
+
+/// `(Z, H)` with `A = Z H Zᵀ` by faer's Householder Hessenberg reduction (cf. DGEHRD +
+/// DORGHR, the way faer's own eigensolver forms `Z`). `H` has arbitrary entries below the
+/// subdiagonal (the reflectors), cleared by the caller.
+fn faer_hessenberg(a: &Mat) -> (Mat, Mat) {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::{evd::hessenberg, householder};
+    let n = a.nrows();
+    let mut h = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let bs = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(n - 1, n - 1);
+    let mut factor = faer::Mat::<f64>::zeros(bs, n - 1);
+    let scratch =
+        hessenberg::hessenberg_in_place_scratch::<f64>(n, bs, faer::Par::Seq, Default::default())
+            .or(
+                householder::apply_block_householder_sequence_on_the_right_in_place_scratch::<f64>(
+                    n - 1,
+                    bs,
+                    n - 1,
+                ),
+            );
+    let mut mem = MemBuffer::new(scratch);
+    hessenberg::hessenberg_in_place(
+        h.as_mut(),
+        factor.as_mut(),
+        faer::Par::Seq,
+        MemStack::new(&mut mem),
+        Default::default(),
+    );
+    let mut z = faer::Mat::<f64>::identity(n, n);
+    householder::apply_block_householder_sequence_on_the_right_in_place_with_conj(
+        h.as_ref().submatrix(1, 0, n - 1, n - 1),
+        factor.as_ref(),
+        faer::Conj::No,
+        z.as_mut().submatrix_mut(1, 1, n - 1, n - 1),
+        faer::Par::Seq,
+        MemStack::new(&mut mem),
+    );
+    (Mat::from_fn(n, n, |i, j| z[(i, j)]), Mat::from_fn(n, n, |i, j| h[(i, j)]))
+}
+
+/// Upper Hessenberg form `H` of `a` without the transformation (cf. DGEHRD): the
+/// Householder reflectors are applied but not accumulated, for eigenvalue-only use.
+pub(crate) fn hessenberg_only(a: &Mat) -> Mat {
+    let n = a.nrows();
+    if n < 3 {
+        return a.clone();
+    }
+    let mut h = a.clone().hessenberg().unpack_h();
+    for j in 0..n {
+        for i in j + 2..n {
+            h[(i, j)] = 0.0;
+        }
+    }
+    h
+}
+
+/// Applies the 3-element reflector from the right to rows `rows` of columns `k..k+3` of the
 /// column-major `m` with leading dimension `ld`: `M[:, k..k+3] ← M[:, k..k+3](I − τ v vᵀ)`,
 /// `v = [1, v2, v3]`, `t = τ·v`.
-fn reflect_columns3(m: &mut [f64], ld: usize, k: usize, rows: usize, v: [f64; 2], t: [f64; 3]) {
+fn reflect_columns3(
+    m: &mut [f64],
+    ld: usize,
+    k: usize,
+    rows: std::ops::Range<usize>,
+    v: [f64; 2],
+    t: [f64; 3],
+) {
     let (head, rest) = m[k * ld..].split_at_mut(ld);
     let (mid, tail) = rest.split_at_mut(ld);
-    let c0 = &mut head[..rows];
-    let c1 = &mut mid[..rows];
-    let c2 = &mut tail[..rows];
+    let c0 = &mut head[rows.clone()];
+    let c1 = &mut mid[rows.clone()];
+    let c2 = &mut tail[rows];
     for ((x0, x1), x2) in c0.iter_mut().zip(c1.iter_mut()).zip(c2.iter_mut()) {
         let sum = *x0 + v[0] * *x1 + v[1] * *x2;
         *x0 -= sum * t[0];
@@ -273,14 +375,49 @@ fn reflect_columns3(m: &mut [f64], ld: usize, k: usize, rows: usize, v: [f64; 2]
 /// (cf. DLAHQR with WANTT = WANTZ = true). On success `h` is in standard real Schur form
 /// and `z ← z·Q`. On failure returns the iteration limit that was exhausted.
 pub(crate) fn hessenberg_qr(h: &mut Mat, z: &mut Mat) -> Result<(), usize> {
+    francis_qr(h, Some(z), true).map(|_| ())
+}
+
+/// The eigenvalues of an upper Hessenberg `h` by the Francis double-shift QR iteration
+/// without Schur vectors or the full Schur form (cf. DLAHQR with WANTT = WANTZ = false):
+/// each sweep only updates the active diagonal block, about a quarter of the work of
+/// [`hessenberg_qr`]. The eigenvalues come in the order of the diagonal of the Schur form
+/// (a complex pair as `re + i·im`, `re − i·im`, `im > 0`); `h` is overwritten. On failure
+/// returns the iteration limit that was exhausted.
+pub(crate) fn hessenberg_eigenvalues(h: &mut Mat) -> Result<Vec<Complex<f64>>, usize> {
+    francis_qr(h, None, false)
+}
+
+/// Eigenvalues of a standardised 2 × 2 block `[a b; c d]` (DLANV2 output).
+fn block_eigenvalues([a, b, c, d]: [f64; 4]) -> (Complex<f64>, Complex<f64>) {
+    if c == 0.0 {
+        (Complex::new(a, 0.0), Complex::new(d, 0.0))
+    } else {
+        let im = b.abs().sqrt() * c.abs().sqrt();
+        (Complex::new(a, im), Complex::new(a, -im))
+    }
+}
+
+/// DLAHQR: with `wantt` the whole of `h` is transformed (Schur form on return), otherwise
+/// only the active block `l..=i` of each sweep; `z`, if given, accumulates the
+/// transformations. Returns the eigenvalues in diagonal order.
+fn francis_qr(
+    h: &mut Mat,
+    mut z: Option<&mut Mat>,
+    wantt: bool,
+) -> Result<Vec<Complex<f64>>, usize> {
     const DAT1: f64 = 0.75;
     const DAT2: f64 = -0.4375;
     const KEXSH: usize = 10;
     let n = h.nrows();
+    let mut w = vec![Complex::new(0.0, 0.0); n];
     if n < 2 {
-        return Ok(());
+        if n == 1 {
+            w[0] = Complex::new(h[(0, 0)], 0.0);
+        }
+        return Ok(w);
     }
-    let nz = z.nrows();
+    let nz = z.as_ref().map_or(0, |z| z.nrows());
     for j in 0..n.saturating_sub(3) {
         h[(j + 2, j)] = 0.0;
         h[(j + 3, j)] = 0.0;
@@ -335,6 +472,9 @@ pub(crate) fn hessenberg_qr(h: &mut Mat, z: &mut Mat) -> Result<(), usize> {
                 converged = true;
                 break;
             }
+            // The rows/columns a sweep must update: all of H for the Schur form, else
+            // the active block.
+            let (i1, i2) = if wantt { (0, n - 1) } else { (l, i) };
             kdefl += 1;
             // Shifts.
             let (h11, h12, h21, h22);
@@ -436,30 +576,34 @@ pub(crate) fn hessenberg_qr(h: &mut Mat, z: &mut Mat) -> Result<(), usize> {
                     let t3 = t1 * v3;
                     // Column-major storage: rows k..k+3 of column j are contiguous.
                     let hs = h.as_mut_slice();
-                    for j in k..n {
+                    for j in k..=i2 {
                         let c = &mut hs[j * n + k..j * n + k + 3];
                         let sum = c[0] + v2 * c[1] + v3 * c[2];
                         c[0] -= sum * t1;
                         c[1] -= sum * t2;
                         c[2] -= sum * t3;
                     }
-                    reflect_columns3(hs, n, k, (k + 3).min(i) + 1, [v2, v3], [t1, t2, t3]);
-                    reflect_columns3(z.as_mut_slice(), nz, k, nz, [v2, v3], [t1, t2, t3]);
+                    reflect_columns3(hs, n, k, i1..(k + 3).min(i) + 1, [v2, v3], [t1, t2, t3]);
+                    if let Some(z) = z.as_deref_mut() {
+                        reflect_columns3(z.as_mut_slice(), nz, k, 0..nz, [v2, v3], [t1, t2, t3]);
+                    }
                 } else if nr == 2 {
-                    for j in k..n {
+                    for j in k..=i2 {
                         let sum = h[(k, j)] + v2 * h[(k + 1, j)];
                         h[(k, j)] -= sum * t1;
                         h[(k + 1, j)] -= sum * t2;
                     }
-                    for j in 0..=i {
+                    for j in i1..=i {
                         let sum = h[(j, k)] + v2 * h[(j, k + 1)];
                         h[(j, k)] -= sum * t1;
                         h[(j, k + 1)] -= sum * t2;
                     }
-                    for j in 0..nz {
-                        let sum = z[(j, k)] + v2 * z[(j, k + 1)];
-                        z[(j, k)] -= sum * t1;
-                        z[(j, k + 1)] -= sum * t2;
+                    if let Some(z) = z.as_deref_mut() {
+                        for j in 0..nz {
+                            let sum = z[(j, k)] + v2 * z[(j, k + 1)];
+                            z[(j, k)] -= sum * t1;
+                            z[(j, k + 1)] -= sum * t2;
+                        }
                     }
                 }
             }
@@ -467,9 +611,27 @@ pub(crate) fn hessenberg_qr(h: &mut Mat, z: &mut Mat) -> Result<(), usize> {
         if !converged {
             return Err(itmax);
         }
-        if l + 1 == i {
+        if l == i {
+            w[i] = Complex::new(h[(i, i)], 0.0);
+        } else {
             // A 2 × 2 block has split off: standardise it.
-            standardize_block(h, z, i - 1);
+            let j = i - 1;
+            let (block, cs, sn) =
+                standardize_2x2(h[(j, j)], h[(j, j + 1)], h[(j + 1, j)], h[(j + 1, j + 1)]);
+            (w[j], w[i]) = block_eigenvalues(block);
+            h[(j, j)] = block[0];
+            h[(j, j + 1)] = block[1];
+            h[(j + 1, j)] = block[2];
+            h[(j + 1, j + 1)] = block[3];
+            if wantt {
+                if j + 2 < n {
+                    rot_rows(h, j, j + 1, j + 2..n, cs, sn);
+                }
+                rot_cols(h, j, j + 1, 0..j, cs, sn);
+            }
+            if let Some(z) = z.as_deref_mut() {
+                rot_cols(z, j, j + 1, 0..nz, cs, sn);
+            }
         }
         kdefl = 0;
         if l == 0 {
@@ -477,8 +639,9 @@ pub(crate) fn hessenberg_qr(h: &mut Mat, z: &mut Mat) -> Result<(), usize> {
         }
         i = l - 1;
         if i == 0 {
+            w[0] = Complex::new(h[(0, 0)], 0.0);
             break;
         }
     }
-    Ok(())
+    Ok(w)
 }
