@@ -275,13 +275,20 @@ fn linear_checks(
     let mut out = Vec::new();
     let numerical = |e: crate::sim::linearize::LinearizeError| Error::Numerical(e.to_string());
     let with_controller = |axis: Axis, g: &crate::lti::StateSpace| -> Result<Option<PoleFigure>> {
-        match controllers.iter().find(|c| c.axis == axis) {
-            Some(c) if c.sys.time == g.time => {
-                Ok(Some(pole_figure(&two_loop_closed_loop(g, &c.sys)?)))
-            }
-            Some(c) => Ok(Some(pole_figure(&closed_loop_any_rate(g, &c.sys)?))),
-            None => Ok(None),
-        }
+        let Some(c) = controllers.iter().find(|c| c.axis == axis) else {
+            return Ok(None);
+        };
+        let cl = if c.sys.time == g.time {
+            two_loop_closed_loop(g, &c.sys)
+        } else {
+            closed_loop_any_rate(g, &c.sys)
+        };
+        // A breakdown of the closed loop comes from the controller's numbers (e.g. 1e308).
+        let cl = cl.map_err(|e| match e {
+            Error::Numerical(msg) => Error::Numerical(format!("{}: {msg}", c.path.display())),
+            other => other.in_file(&c.path),
+        })?;
+        Ok(Some(pole_figure(&cl)))
     };
     for &k in &plant.springs_n_per_m {
         for &y in ys {

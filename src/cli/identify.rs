@@ -69,7 +69,7 @@ pub struct IdentifyArgs {
     /// Lowest frequency of the log grid, rad/s (the grid ends at the Nyquist frequency).
     #[arg(long, default_value_t = 0.1)]
     pub omega_min: f64,
-    /// Grid points per decade.
+    /// Grid points per decade (1 … 10000).
     #[arg(long, default_value_t = 50)]
     pub points_per_decade: usize,
     /// Also write the thesis' Fig. 5.3b (|Ĝn|, |Ĝl|, Δn, Δn + bias) as SVG.
@@ -88,6 +88,31 @@ fn infer_axis(input: &str, output: &str) -> Option<String> {
     }
 }
 
+/// Largest |value| accepted in a data column: the least-squares normal quantities are sums
+/// of products of two samples over N rows, which overflow beyond about 1e150 (the anti-alias
+/// filter and the spectra likewise).
+const MAX_VALUE: f64 = 1e150;
+
+/// Shortest sample time accepted, 1 ns: below it the frequency grid up to the Nyquist
+/// frequency spans hundreds of decades and the anti-alias filter design overflows.
+const MIN_DT: f64 = 1e-9;
+
+/// The column `name`, refusing values beyond ±[`MAX_VALUE`] with the row (1-based, the header
+/// is row 1) and the value.
+fn column<'a>(ts: &'a TimeSeries, name: &str) -> Result<&'a [f64], InputError> {
+    let col = ts.column(name)?;
+    if let Some(i) = col.iter().position(|v| v.abs() > MAX_VALUE) {
+        return Err(InputError::new(format!(
+            "row {}: {:e} is beyond ±{MAX_VALUE:e}, the range in which identify's sums of products stay finite",
+            i + 2,
+            col[i]
+        ))
+        .field(format!("column {name}"))
+        .hint("rescale the column (e.g. to SI units)"));
+    }
+    Ok(col)
+}
+
 struct Loaded {
     data: IoData,
     bytes: Vec<u8>,
@@ -102,12 +127,22 @@ fn load(
     let (ts, bytes) = TimeSeries::read(path)?;
     let in_file = |e: InputError| Error::from(e.in_file(path));
     let dt = ts.uniform_dt().map_err(in_file)?;
-    let u = ts.column(&args.input).map_err(in_file)?.to_vec();
-    let y = ts.column(&args.output).map_err(in_file)?.to_vec();
+    if dt < MIN_DT {
+        return Err(in_file(
+            InputError::new(format!(
+                "sample time {dt:e} s is below {MIN_DT:e} s: the time column is not in seconds?"
+            ))
+            .field("column t"),
+        ));
+    }
+    let u = column(&ts, &args.input).map_err(in_file)?.to_vec();
+    let y = column(&ts, &args.output).map_err(in_file)?.to_vec();
     let act = match actuator {
-        Some(name) => match ts.column(name) {
+        Some(name) => match column(&ts, name) {
             Ok(c) => Some(c.to_vec()),
-            Err(e) if args.actuator_output.is_some() => return Err(in_file(e)),
+            Err(e) if args.actuator_output.is_some() || ts.names.iter().any(|n| n == name) => {
+                return Err(in_file(e))
+            }
             Err(_) => {
                 warnings.push(format!(
                     "{}: no column `{name}`: the actuator model TF_u is not identified (name a force column with --actuator-output)",

@@ -164,7 +164,8 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
             default_threads(exps.len()),
             |i| -> Result<Vec<String>> {
                 let e = &exps[i];
-                let run = simulate(&plant, e, &loops, &SimOptions::default())?;
+                let run = simulate(&plant, e, &loops, &SimOptions::default())
+                    .map_err(|e| Error::from(e).in_file(&args.plant))?;
                 let csv = out_dir.join(format!("{}.csv", e.name()));
                 write_run(&csv, e, &run, &rc)?;
                 Ok(run.warnings.iter().map(|w| format!("{}: {w}", e.name())).collect())
@@ -240,7 +241,8 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
     exp.validate(&plant).map_err(|e| usage(e.to_string(), &format!("--{}", e.field())))?;
     let (loops, uses) = load_controllers(&args.controller, &plant)?;
     provenance.inputs.extend(uses.iter().map(|u| u.file.clone()));
-    let run = simulate(&plant, &exp, &loops, &SimOptions::default())?;
+    let run = simulate(&plant, &exp, &loops, &SimOptions::default())
+        .map_err(|e| Error::from(e).in_file(&args.plant))?;
     let rc = RunContext {
         plant: plant_file,
         flags,

@@ -135,9 +135,15 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context) -> Result<()> {
                     | crate::synth::xy::XyError::PreviousShape { .. }
             );
             let err = crate::Error::from(e);
-            match (&previous, in_previous) {
-                (Some((p, _, _)), true) => err.in_file(p),
-                _ => err.in_file(bound_path),
+            match (&previous, in_previous, err) {
+                (Some((p, _, _)), true, err) => err.in_file(p),
+                // A breakdown comes from the data of both files (e.g. a huge We_scale).
+                (_, _, crate::Error::Numerical(msg)) => crate::Error::Numerical(format!(
+                    "{}, {}: {msg}",
+                    bound_path.display(),
+                    weights_path.display()
+                )),
+                (_, _, err) => err.in_file(bound_path),
             }
         })?;
     for w in &design.hinf.warnings {

@@ -126,6 +126,9 @@ impl From<IdentError> for Error {
             IdentError::SampleTime { .. } => {
                 Error::Input(InputError::new(e.to_string()).field("column t"))
             }
+            IdentError::BadGrid { .. } => {
+                Error::Input(InputError::new(e.to_string()).field("--omega-min"))
+            }
             _ => Error::Input(InputError::new(e.to_string())),
         }
     }
@@ -252,6 +255,9 @@ pub struct Identified {
 /// a non-constant input and output.
 pub fn check_data(data: &IoData, opts: &IdentOptions) -> Result<(), IdentError> {
     check_options(opts)?;
+    // The grid up to the Nyquist frequency after decimation (also refuses a sample time so
+    // long that --omega-min is above it, before the anti-alias filter is designed for it).
+    log_grid(opts.omega_min, data.dt * opts.decimate as f64, opts.points_per_decade)?;
     let n_dec = data.u.len().div_ceil(opts.decimate);
     if n_dec < opts.orders.min_samples() {
         return Err(IdentError::TooFewSamples {
@@ -292,11 +298,11 @@ fn check_options(opts: &IdentOptions) -> Result<(), IdentError> {
             expected: format!("1 … na = {} (the low order must not exceed the ARX order)", o.na),
         });
     }
-    if opts.points_per_decade == 0 {
+    if opts.points_per_decade == 0 || opts.points_per_decade > 10_000 {
         return Err(IdentError::BadOrder {
             what: "points-per-decade",
-            value: 0,
-            expected: "≥ 1".into(),
+            value: opts.points_per_decade,
+            expected: "1 … 10000".into(),
         });
     }
     Ok(())

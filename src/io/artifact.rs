@@ -84,9 +84,19 @@ pub fn read_artifact<T: DeserializeOwned>(
     versions: &[u32],
 ) -> Result<(T, Vec<u8>)> {
     let bytes = read_bytes(path)?;
-    let value = parse_artifact_value(&bytes, kind, versions).map_err(|e| e.in_file(path))?;
-    let wire = from_value_with_path(value).map_err(|e| e.in_file(path))?;
+    let wire = parse_artifact(&bytes, kind, versions).map_err(|e| e.in_file(path))?;
     Ok((wire, bytes))
+}
+
+/// Parses an artifact of `kind` from its bytes (what [`read_artifact`] does after reading the
+/// file; errors carry no file name): the envelope checks of [`parse_artifact_value`], then
+/// the wire type by [`from_value_with_path`]. Also the entry point of the fuzz targets.
+pub fn parse_artifact<T: DeserializeOwned>(
+    bytes: &[u8],
+    kind: &str,
+    versions: &[u32],
+) -> Result<T, InputError> {
+    from_value_with_path(parse_artifact_value(bytes, kind, versions)?)
 }
 
 /// Parses JSON bytes and checks the envelope's `kind` and `schema_version`.

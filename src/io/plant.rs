@@ -352,8 +352,16 @@ impl PlantWire {
         }
         let mut springs = Vec::with_capacity(self.springs_kn_per_m.len());
         for (i, &k) in self.springs_kn_per_m.iter().enumerate() {
-            springs
-                .push(positive(&format!(".springs_kn_per_m[{i}]"), k, "stiffness in kN/m")? * 1e3);
+            let max_kn = crate::sim::experiment::MAX_STIFFNESS_N_PER_M / 1e3;
+            let field = format!(".springs_kn_per_m[{i}]");
+            springs.push(
+                check(
+                    &field,
+                    k,
+                    k > 0.0 && k <= max_kn,
+                    "a positive stiffness of at most 1e7 kN/m",
+                )? * 1e3,
+            );
         }
         let s = &self.sensor;
         let sensor = Sensor {
@@ -399,6 +407,19 @@ impl PlantWire {
                 },
             },
         };
+        let longest = crate::sim::experiment::MAX_SAMPLES as f64 * sample_time_s;
+        for (field, d) in [
+            (".signals.ident_x.duration_s", plant.signals.ident_x.duration_s),
+            (".signals.ident_y.duration_s", plant.signals.ident_y.duration_s),
+            (".signals.test.duration_s", plant.signals.test.duration_s),
+        ] {
+            if d > longest {
+                return Err(InputError::new(format!(
+                    "expected at most 1e7 samples ({longest} s), found {d} s"
+                ))
+                .field(field));
+            }
+        }
         if plant.signals.y_var.amplitude_m > plant.y.range_m {
             return Err(InputError::new(format!(
                 "expected at most the y range {} m, found {}",

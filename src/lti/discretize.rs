@@ -37,18 +37,52 @@ pub enum DiscretizeError {
         /// Where the offending eigenvalue is.
         reason: &'static str,
     },
+    /// The map of finite data left the finite numbers (entries or a sample time so large
+    /// that the products overflow).
+    #[error("{method}: the discretised system is not finite ({what}[{row}][{col}] = {value}): the entries or the sample time are too large; rescale the system")]
+    Overflow {
+        /// The map (`Tustin`, `zero-order hold`, `inverse Tustin`).
+        method: &'static str,
+        /// The matrix that overflowed.
+        what: &'static str,
+        /// Row of the first non-finite entry.
+        row: usize,
+        /// Column of the first non-finite entry.
+        col: usize,
+        /// The entry.
+        value: f64,
+    },
 }
 
 impl From<DiscretizeError> for Error {
     fn from(e: DiscretizeError) -> Self {
         match &e {
-            DiscretizeError::Singular { .. } => Error::Numerical(e.to_string()),
+            DiscretizeError::Singular { .. } | DiscretizeError::Overflow { .. } => {
+                Error::Numerical(e.to_string())
+            }
             DiscretizeError::NotContinuous(_) | DiscretizeError::NotDiscrete => {
                 Error::Input(InputError::new(e.to_string()).field(".dt"))
             }
             _ => Error::input(e.to_string()),
         }
     }
+}
+
+/// The system (a, b, c, d) of `time`, or [`DiscretizeError::Overflow`] naming the first
+/// non-finite entry (the only way [`StateSpace::new`] can refuse matrices of consistent size).
+fn finite_result(
+    method: &'static str,
+    (a, b, c, d): (Mat, Mat, Mat, Mat),
+    time: TimeBase,
+) -> Result<StateSpace, DiscretizeError> {
+    for (what, m) in [("A", &a), ("B", &b), ("C", &c), ("D", &d)] {
+        if let Some(k) = m.iter().position(|v| !v.is_finite()) {
+            let (row, col) = (k % m.nrows(), k / m.nrows());
+            return Err(DiscretizeError::Overflow { method, what, row, col, value: m[k] });
+        }
+    }
+    Ok(StateSpace::new(a, b, c, d, time)
+        .expect("finite matrices of consistent size make a valid system"))
 }
 
 fn check_dt(dt: f64) -> Result<(), DiscretizeError> {
@@ -106,7 +140,8 @@ pub fn bilinear_step(dt: f64, prewarp_rad_s: Option<f64>) -> Result<f64, Discret
 /// # Errors
 /// [`DiscretizeError::NotContinuous`] for a discrete input, [`DiscretizeError::BadSampleTime`],
 /// [`DiscretizeError::BadPrewarp`] (ω_p ∉ (0, π/T)), [`DiscretizeError::Singular`] when A has an
-/// eigenvalue at 2/h (rcond of `I − Ah/2` below ε).
+/// eigenvalue at 2/h (rcond of `I − Ah/2` below ε), [`DiscretizeError::Overflow`] when the
+/// result is not finite.
 pub fn c2d_tustin(
     sys: &StateSpace,
     dt: f64,
@@ -130,8 +165,7 @@ pub fn c2d_tustin(
     let bd = &mb * sh;
     let cd = &sys.c * &minv * sh;
     let dd = &sys.d + &sys.c * &mb * (h / 2.0);
-    Ok(StateSpace::new(ad, bd, cd, dd, TimeBase::Discrete { dt })
-        .expect("finite data of consistent size stay so under a nonsingular map"))
+    finite_result("Tustin", (ad, bd, cd, dd), TimeBase::Discrete { dt })
 }
 
 /// Zero-order-hold discretisation.
@@ -150,7 +184,8 @@ pub fn c2d_tustin(
 /// O((n + m)³·(log₂‖AT‖ + 6)) flops; accurate to a few ε for ‖AT‖ of moderate size.
 ///
 /// # Errors
-/// [`DiscretizeError::NotContinuous`], [`DiscretizeError::BadSampleTime`].
+/// [`DiscretizeError::NotContinuous`], [`DiscretizeError::BadSampleTime`],
+/// [`DiscretizeError::Overflow`] when e^{AT} is not finite (‖A‖·T too large).
 pub fn c2d_zoh(sys: &StateSpace, dt: f64) -> Result<StateSpace, DiscretizeError> {
     if let TimeBase::Discrete { dt } = sys.time {
         return Err(DiscretizeError::NotContinuous(dt));
@@ -163,8 +198,11 @@ pub fn c2d_zoh(sys: &StateSpace, dt: f64) -> Result<StateSpace, DiscretizeError>
     let e = if n + m == 0 { big } else { big.exp() };
     let ad = e.view((0, 0), (n, n)).into_owned();
     let bd = e.view((0, n), (n, m)).into_owned();
-    Ok(StateSpace::new(ad, bd, sys.c.clone(), sys.d.clone(), TimeBase::Discrete { dt })
-        .expect("the exponential of finite data is finite"))
+    finite_result(
+        "zero-order hold",
+        (ad, bd, sys.c.clone(), sys.d.clone()),
+        TimeBase::Discrete { dt },
+    )
 }
 
 /// Inverse Tustin map (discrete → continuous), with optional prewarping.
@@ -187,7 +225,8 @@ pub fn c2d_zoh(sys: &StateSpace, dt: f64) -> Result<StateSpace, DiscretizeError>
 ///
 /// # Errors
 /// [`DiscretizeError::NotDiscrete`] for a continuous input, [`DiscretizeError::BadPrewarp`],
-/// [`DiscretizeError::Singular`] when Ad has an eigenvalue at −1 (rcond of `I + Ad` < ε).
+/// [`DiscretizeError::Singular`] when Ad has an eigenvalue at −1 (rcond of `I + Ad` < ε),
+/// [`DiscretizeError::Overflow`] when the result is not finite.
 pub fn d2c_tustin(
     sys: &StateSpace,
     prewarp_rad_s: Option<f64>,
@@ -208,8 +247,7 @@ pub fn d2c_tustin(
     let b = &xb * (2.0 / h.sqrt());
     let c = &sys.c * &x * (2.0 / h.sqrt());
     let d = &sys.d - &sys.c * &xb;
-    Ok(StateSpace::new(a, b, c, d, TimeBase::Continuous)
-        .expect("finite data of consistent size stay so under a nonsingular map"))
+    finite_result("inverse Tustin", (a, b, c, d), TimeBase::Continuous)
 }
 
 #[cfg(test)]

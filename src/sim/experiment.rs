@@ -133,8 +133,8 @@ pub enum ExperimentError {
         /// How many springs there are.
         count: usize,
     },
-    /// A torsion stiffness that is not positive.
-    #[error("expected a positive torsion stiffness in N/m, found {0}")]
+    /// A torsion stiffness that is not positive, or above [`MAX_STIFFNESS_N_PER_M`].
+    #[error("expected a positive torsion stiffness of at most 1e10 N/m, found {0} N/m")]
     BadStiffness(f64),
     /// A y position outside the travel.
     #[error("y = {y} m is outside the travel ±{range} m")]
@@ -144,8 +144,8 @@ pub enum ExperimentError {
         /// The plant's range.
         range: f64,
     },
-    /// A duration that is not positive or too short.
-    #[error("expected a duration of at least two samples, found {0} s")]
+    /// A duration that is shorter than two samples or longer than [`MAX_SAMPLES`].
+    #[error("expected a duration of at least two samples and at most 1e7 samples, found {0} s")]
     BadDuration(f64),
     /// A given reference series is empty or the wrong length.
     #[error("reference {which}: {message}")]
@@ -156,6 +156,17 @@ pub enum ExperimentError {
         message: String,
     },
 }
+
+/// The stiffest torsion spring simulated: 1e10 N/m, about 4700 × the stiffest spring of
+/// Table 5.1 (2.1355e6 N/m); it needs about 2800 sub-steps per sample (measured), and the
+/// count grows with √k, so a larger k would run for hours instead of failing.
+pub const MAX_STIFFNESS_N_PER_M: f64 = 1e10;
+
+/// The most sub-steps per sample: 1e5 (a 12 s test at 100 Hz then takes 1.2e8 steps).
+pub const MAX_SUBSTEPS: usize = 100_000;
+
+/// The longest experiment, in samples: 1e7 (28 h at 100 Hz, about 1 GB of columns).
+pub const MAX_SAMPLES: usize = 10_000_000;
 
 impl ExperimentError {
     /// The command-line option or campaign field it concerns.
@@ -185,6 +196,15 @@ pub enum SimError {
     /// The integrator could not be set up.
     #[error(transparent)]
     Integrator(#[from] IntegratorError),
+    /// The plant is so stiff (or its integrator settings so fine) that one sample needs
+    /// more than [`MAX_SUBSTEPS`] sub-steps.
+    #[error("the {axis} axis needs {substeps} sub-steps per sample, more than {MAX_SUBSTEPS}: a stiffness (--k, .springs_kn_per_m, .{axis}.k_belt_n_per_m) is too large, a mass too small, or .integrator.max_omega_h / .integrator.min_substeps out of range")]
+    TooManySubsteps {
+        /// Axis.
+        axis: &'static str,
+        /// The sub-steps needed.
+        substeps: usize,
+    },
     /// The simulation left the finite numbers (an unstable loop).
     #[error("the simulation diverged at t = {t} s ({axis} axis): the closed loop is unstable")]
     Diverged {
@@ -201,6 +221,7 @@ impl From<SimError> for crate::Error {
             SimError::Experiment(e) => e.into(),
             SimError::Integrator(e) => e.into(),
             SimError::Diverged { .. } => crate::Error::Numerical(e.to_string()),
+            SimError::TooManySubsteps { .. } => crate::Error::input(e.to_string()),
         }
     }
 }
@@ -233,7 +254,7 @@ impl Experiment {
 
     /// Checks the experiment against the plant.
     pub fn validate(&self, plant: &Plant) -> Result<(), ExperimentError> {
-        if !(self.k_n_per_m.is_finite() && self.k_n_per_m > 0.0) {
+        if !(self.k_n_per_m > 0.0 && self.k_n_per_m <= MAX_STIFFNESS_N_PER_M) {
             return Err(ExperimentError::BadStiffness(self.k_n_per_m));
         }
         if let YSetting::Fixed(y) = self.y {
@@ -241,10 +262,15 @@ impl Experiment {
                 return Err(ExperimentError::YOutOfRange { y, range: plant.y.range_m });
             }
         }
+        let dt = plant.sample_time_s;
         if let Some(d) = self.duration_s {
-            if !(d.is_finite() && d >= 2.0 * plant.sample_time_s) {
+            if !(d >= 2.0 * dt && d <= MAX_SAMPLES as f64 * dt) {
                 return Err(ExperimentError::BadDuration(d));
             }
+        }
+        let d = self.duration(plant);
+        if !(d <= MAX_SAMPLES as f64 * dt) {
+            return Err(ExperimentError::BadDuration(d));
         }
         if let Signal::Series { r_x, r_y, .. } = &self.signal {
             let len = r_x.as_ref().or(r_y.as_ref()).map(Vec::len);
@@ -295,6 +321,23 @@ impl Experiment {
         }
     }
 
+    /// The duration in s: the one given, or the signal's default (the plant's ident or test
+    /// duration, or the length of a given reference series).
+    pub fn duration(&self, plant: &Plant) -> f64 {
+        let sig = &plant.signals;
+        let default_duration = match &self.signal {
+            Signal::Ident | Signal::IdentReversed => match self.axis {
+                Axis::X => sig.ident_x.duration_s,
+                Axis::Y => sig.ident_y.duration_s,
+            },
+            Signal::Sine | Signal::Sweep => sig.test.duration_s,
+            Signal::Series { r_x, r_y, .. } => {
+                r_x.as_ref().or(r_y.as_ref()).map_or(0, Vec::len) as f64 * plant.sample_time_s
+            }
+        };
+        self.duration_s.unwrap_or(default_duration)
+    }
+
     /// The references `(r_x, r_y)` of the experiment, one value per sample.
     pub fn references(&self, plant: &Plant) -> (Vec<f64>, Vec<f64>) {
         let dt = plant.sample_time_s;
@@ -303,14 +346,7 @@ impl Experiment {
             Axis::X => &sig.ident_x,
             Axis::Y => &sig.ident_y,
         };
-        let default_duration = match &self.signal {
-            Signal::Ident | Signal::IdentReversed => ident_params.duration_s,
-            Signal::Sine | Signal::Sweep => sig.test.duration_s,
-            Signal::Series { r_x, r_y, .. } => {
-                r_x.as_ref().or(r_y.as_ref()).map_or(0, Vec::len) as f64 * dt
-            }
-        };
-        let n = signals::sample_count(self.duration_s.unwrap_or(default_duration), dt);
+        let n = signals::sample_count(self.duration(plant), dt);
         let ident_seed = derive_seed(self.seed, "ident");
         let driven = match &self.signal {
             Signal::Ident => signals::ident(ident_params, dt, n, ident_seed),
@@ -583,6 +619,11 @@ pub fn simulate(
     let (r_x, r_y) = exp.references(plant);
     let n = r_x.len();
     let nsub = substeps_for(plant, exp.k_n_per_m).map(|n| n * options.substep_factor.max(1));
+    for (axis, &substeps) in ["x", "y"].iter().zip(&nsub) {
+        if substeps > MAX_SUBSTEPS {
+            return Err(SimError::TooManySubsteps { axis, substeps });
+        }
+    }
     let [hx, hy] = nsub.map(|n| dt / n as f64);
     let mut warnings = Vec::new();
 

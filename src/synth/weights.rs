@@ -548,8 +548,10 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
 
 fn options(d: &FitDirective) -> Result<FitOptions, WeightError> {
     let tolerance_db = positive("fit.tolerance_db", d.tolerance_db)?;
-    if !(d.margin.is_finite() && d.margin >= 1.0) {
-        return Err(WeightError::BadScale { what: "fit.margin (≥ 1)", value: d.margin });
+    // Above 100 (40 dB) the margin is no longer a safety factor but a different bound, and
+    // at 1e308 the fitted gains overflow.
+    if !(d.margin >= 1.0 && d.margin <= 100.0) {
+        return Err(WeightError::BadScale { what: "fit.margin (1 … 100)", value: d.margin });
     }
     Ok(FitOptions { max_order: d.max_order, tolerance_db, margin: d.margin })
 }
