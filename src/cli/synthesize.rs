@@ -3,7 +3,7 @@
 //! joins the same argument group. Writes a `design` artifact.
 
 use crate::cli::Context;
-use crate::error::{Error, Result};
+use crate::error::{Error, InputError, Result};
 use crate::io::artifact::write_json_atomic;
 use crate::io::design::DesignWire;
 use crate::io::statespace::read_generalized_plant;
@@ -51,8 +51,31 @@ pub struct Args {
     pub output: PathBuf,
 }
 
+/// Checks the numeric flags before any file is read, naming the flag.
+fn check_flags(args: &Args) -> Result<()> {
+    let bad = |flag: &str, msg: String| Err(InputError::new(msg).field(flag).into());
+    if !(args.gamma_tol > 0.0 && args.gamma_tol < 1.0) {
+        return bad("--gamma-tol", format!("expected 0 < TOL < 1, found {}", args.gamma_tol));
+    }
+    if let Some(g) = args.gamma_max {
+        if !(g.is_finite() && g > 0.0) {
+            return bad("--gamma-max", format!("expected a positive finite γ, found {g}"));
+        }
+    }
+    // (1 + MARGIN)·γ_opt: beyond 100 % the controller is not near-optimal any more, and at
+    // 1e308 the scaled γ overflows.
+    if !(args.suboptimal_margin > 0.0 && args.suboptimal_margin <= 1.0) {
+        return bad(
+            "--suboptimal-margin",
+            format!("expected 0 < MARGIN ≤ 1, found {}", args.suboptimal_margin),
+        );
+    }
+    Ok(())
+}
+
 /// Runs `synthesize`: read → `hinfsyn` → write.
 pub fn run(args: Args, ctx: &Context) -> Result<()> {
+    check_flags(&args)?;
     if args.bound.is_some() {
         let opts = options(&args);
         return run_xy(&args, opts, ctx);
@@ -79,7 +102,10 @@ fn run_generalized_plant(path: &Path, args: &Args, ctx: &Context) -> Result<()> 
     let mut provenance = ctx.provenance();
     let (plant, wire, bytes) = read_generalized_plant(path)?;
     provenance.add_input(path, &bytes);
-    let design = hinfsyn(&plant, &opts).map_err(|e| Error::from(e).in_file(path))?;
+    let design = hinfsyn(&plant, &opts).map_err(|e| match Error::from(e) {
+        Error::Numerical(msg) => Error::Numerical(format!("{}: {msg}", path.display())),
+        other => other.in_file(path),
+    })?;
     for w in &design.warnings {
         ctx.warn(w);
     }

@@ -246,7 +246,12 @@ impl CampaignWire {
                             duration_s: b.duration_s,
                         };
                         e.validate(plant).map_err(|err| {
-                            Error::from(InputError::new(err.to_string()).field(f(err.field())))
+                            // The command line's --k is the file's k_n_per_m.
+                            let field = match err.field() {
+                                "k" => "k_n_per_m",
+                                other => other,
+                            };
+                            Error::from(InputError::new(err.to_string()).field(f(field)))
                         })?;
                         experiments.push(e);
                     }

@@ -23,6 +23,9 @@ use std::path::Path;
 /// Schema versions of `model` this build reads.
 pub const MODEL_VERSIONS: &[u32] = &[1];
 
+/// Largest magnitude `bound` accepts on a model's grid (|Ĝ|, Δn, bias, Φv, |TF_u|).
+pub const MAX_MAGNITUDE: f64 = 1e150;
+
 /// How Φu is estimated (recorded in the artifact).
 pub const PHI_U_ESTIMATOR: &str = "Welch: Hann window, segments of max(64, N/4) samples, 50 % overlap, DFT at the grid frequencies; floored at ε·max";
 
@@ -434,10 +437,28 @@ impl ModelWire {
         check("delta_n", g.delta_n.len())?;
         check("bias", g.bias.len())?;
         check("phi_v", g.phi_v.len())?;
-        let actuator_gain = match &g.tf_u {
+        // Bounds, spectra and gains are magnitudes: non-negative, and below 1e150 so that
+        // the cover's sums and the weight fits (squares, products) stay finite.
+        let magnitudes = |field: &str, v: &mut dyn Iterator<Item = f64>| {
+            for (i, x) in v.enumerate() {
+                if !(0.0..=MAX_MAGNITUDE).contains(&x) {
+                    return Err(InputError::new(format!(
+                        "expected a magnitude in [0, {MAX_MAGNITUDE:e}], found {x:e}"
+                    ))
+                    .field(format!(".grid.{field}[{i}]")));
+                }
+            }
+            Ok(())
+        };
+        magnitudes("g_low", &mut gl.iter().map(|c| c.norm()))?;
+        magnitudes("delta_n", &mut g.delta_n.iter().copied())?;
+        magnitudes("bias", &mut g.bias.iter().copied())?;
+        magnitudes("phi_v", &mut g.phi_v.iter().copied())?;
+        let actuator_gain: Option<Vec<f64>> = match &g.tf_u {
             Some(t) => {
                 let v = t.to_values(".grid.tf_u")?;
                 check("tf_u", v.len())?;
+                magnitudes("tf_u", &mut v.iter().map(|c| c.norm()))?;
                 Some(v.iter().map(|c| c.norm()).collect())
             }
             None => None,

@@ -269,7 +269,7 @@ impl Experiment {
             }
         }
         let d = self.duration(plant);
-        if !(d <= MAX_SAMPLES as f64 * dt) {
+        if d.is_nan() || d > MAX_SAMPLES as f64 * dt {
             return Err(ExperimentError::BadDuration(d));
         }
         if let Signal::Series { r_x, r_y, .. } = &self.signal {

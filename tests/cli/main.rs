@@ -3,6 +3,7 @@
 
 mod analyze;
 mod c2d;
+mod catalogue;
 mod evaluate;
 mod identify;
 mod reduce;
