@@ -8,7 +8,8 @@ BIN := target/release/xytable
 RUNS := runs
 CAMPAIGNS := examples/campaigns
 
-.PHONY: build test bench fmt clean-runs iteration1 iteration2 iteration3 all
+.PHONY: build test bench fmt clean-runs iteration1 iteration2 iteration3 all fuzz determinism \
+	iteration1-outputs iteration2-outputs iteration3-outputs
 .DELETE_ON_ERROR:
 
 build: $(BIN)
@@ -30,6 +31,32 @@ bench:
 
 fmt:
 	$(CARGO) fmt --all
+
+# Fuzzing (cargo-fuzz, fuzz/ is its own crate): each target for FUZZ_SECONDS, one job, from
+# the seeds in fuzz/corpus/<target>/. Needs `cargo install cargo-fuzz`; on stable Rust the
+# nightly flags are allowed by RUSTC_BOOTSTRAP. Crashes land in fuzz/artifacts/<target>/.
+FUZZ_SECONDS ?= 600
+FUZZ_TARGETS := csv_timeseries artifacts tfparse
+fuzz:
+	cd fuzz && for t in $(FUZZ_TARGETS); do \
+	  RUSTC_BOOTSTRAP=1 $(CARGO) fuzz run --sanitizer none $$t -- \
+	    -max_total_time=$(FUZZ_SECONDS) -jobs=1 -workers=1 -print_final_stats=1 || exit $$?; \
+	done
+
+# Determinism: iteration 1 twice, each time into the same relative folder (the provenance
+# records command lines, so the paths must be the same), moved aside to $(DET_DIR)/a and
+# $(DET_DIR)/b, then compared file by file. evaluate's verdict (exit 1) is not an error here.
+DET_DIR ?= determinism
+DET_RUNS := $(DET_DIR)/runs
+determinism: $(BIN)
+	rm -rf $(DET_DIR) && mkdir -p $(DET_DIR)
+	for run in a b; do \
+	  rm -rf $(DET_RUNS); \
+	  $(MAKE) --no-print-directory RUNS=$(DET_RUNS) BIN=$(BIN) iteration1-outputs || exit $$?; \
+	  mv $(DET_RUNS) $(DET_DIR)/$$run; \
+	done
+	diff -r $(DET_DIR)/a $(DET_DIR)/b && \
+	  echo "determinism: $$(find $(DET_DIR)/a -type f | wc -l) files identical in $(DET_DIR)/a and $(DET_DIR)/b"
 
 clean-runs:
 	rm -rf $(RUNS)
@@ -78,14 +105,21 @@ $$(IT$(1))/design_%.json: $$(IT$(1))/bound_%.json $$(IT$(1))/weights_%.json $$(i
 $$(IT$(1))/controller_%.json: $$(IT$(1))/design_%.json
 	$(BIN) reduce $$< --auto -o $$@
 
-$$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json
-	$(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json \
+EVALUATE$(1) = $(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json \
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $$(IT$(1))/controller_x.json --controller $$(IT$(1))/controller_y.json \
 	  $$(addprefix --model ,$$(wildcard $$(IT$(1))/models-x/*.json $$(IT$(1))/models-y/*.json)) \
-	  --plots $$(IT$(1))/plots -o $$@
+	  --plots $$(IT$(1))/plots -o $$(IT$(1))/eval.json
+
+$$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json
+	$$(EVALUATE$(1))
 
 iteration$(1): $$(IT$(1))/eval.json
+
+# Everything iteration $(1) makes, with a negative verdict of evaluate (exit 1, eval.json
+# written) not an error: what `make determinism` compares.
+iteration$(1)-outputs: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json
+	$$(EVALUATE$(1)) || [ $$$$? -eq 1 ]
 endef
 
 $(eval $(call ITERATION,1,))

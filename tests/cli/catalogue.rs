@@ -36,7 +36,7 @@ fn lcg(seed: u64, n: usize) -> Vec<f64> {
 
 /// A synthetic first-loop run at 100 Hz (as tests/cli/identify.rs): x_m = G u + noise with
 /// a damped second-order G of static gain `g`, and F_pd = 400 (u − x_m). `eol` ends lines.
-fn run_text(n: usize, seed: u64, g: f64, eol: &str) -> String {
+pub fn run_text(n: usize, seed: u64, g: f64, eol: &str) -> String {
     let u = lcg(seed, n);
     let e = lcg(seed + 77, n);
     let mut x = vec![0.0; n];
@@ -52,7 +52,7 @@ fn run_text(n: usize, seed: u64, g: f64, eol: &str) -> String {
 }
 
 /// The clean estimation run.
-fn run_csv() -> String {
+pub fn run_csv() -> String {
     run_text(1000, 10, 1.0, "\n")
 }
 
@@ -94,14 +94,15 @@ fn make(files: &[(&str, &str)], args: &[&str], out: &str) -> String {
 
 /// What the pipeline makes from the synthetic runs: two models, their bound, the weights
 /// for it (examples/weights-x.json) and the design (made once per test process).
-struct Pipeline {
-    model: String,
-    bound: String,
-    weights: String,
-    design: String,
+pub struct Pipeline {
+    pub model: String,
+    pub model2: String,
+    pub bound: String,
+    pub weights: String,
+    pub design: String,
 }
 
-fn pipeline() -> &'static Pipeline {
+pub fn pipeline() -> &'static Pipeline {
     static P: OnceLock<Pipeline> = OnceLock::new();
     P.get_or_init(|| {
         let run1 = run_csv();
@@ -125,37 +126,50 @@ fn pipeline() -> &'static Pipeline {
             &["synthesize", "--bound", "b.json", "--weights", "w.json", "-o", "d.json"],
             "d.json",
         );
-        Pipeline { model, bound, weights, design }
+        Pipeline { model, model2, bound, weights, design }
     })
 }
 
-fn plant() -> String {
+pub fn plant() -> String {
     std::fs::read_to_string(examples("xytable.json")).unwrap()
 }
 
-fn spec() -> String {
+pub fn spec() -> String {
     std::fs::read_to_string(examples("weights-x.json")).unwrap()
 }
 
 /// One case of plant-model.md's worst case: spring 7 at y = +0.25 m, the sine test.
-const CAMPAIGN: &str = r#"{"kind":"campaign","schema_version":1,"seed":1,
+pub const CAMPAIGN: &str = r#"{"kind":"campaign","schema_version":1,"seed":1,
  "blocks":[{"axis":"x","springs":[7],"y":[0.25],"signals":["sine"]}]}"#;
 
 /// A static pass-through controller u = r (the first loop alone).
-const CONTROLLER: &str = r#"{"kind":"controller","schema_version":1,"dt":0.01,"A":[],"B":[],
+pub const CONTROLLER: &str = r#"{"kind":"controller","schema_version":1,"dt":0.01,"A":[],"B":[],
  "C":[[]],"D":[[1,0]],"axis":"x","gamma":1.0,"iteration":1}"#;
 
 /// A stable continuous 3-state system.
-const SYS: &str = r#"{"kind":"statespace","schema_version":1,"dt":null,
+pub const SYS: &str = r#"{"kind":"statespace","schema_version":1,"dt":null,
  "A":[[-1,0.5,0],[0,-2,1],[0,0,-3]],"B":[[1],[0],[1]],"C":[[1,1,0]],"D":[[0]]}"#;
 
 /// A stable discrete 2-state system at 0.01 s.
-const SYS_D: &str = r#"{"kind":"statespace","schema_version":1,"dt":0.01,
+pub const SYS_D: &str = r#"{"kind":"statespace","schema_version":1,"dt":0.01,
  "A":[[0.9,0.1],[0,0.5]],"B":[[1],[1]],"C":[[1,0]],"D":[[0]]}"#;
 
-/// A small generalized plant (mixed sensitivity of 1/(s+1), nmeas = ncon = 1).
-const GP: &str = r#"{"kind":"generalized_plant","schema_version":1,"dt":null,
+/// A small generalized plant (nmeas = ncon = 1; its P21 has a zero at s = 0, but the
+/// catalogue only needs a well-formed file to spoil).
+pub const GP: &str = r#"{"kind":"generalized_plant","schema_version":1,"dt":null,
  "A":[[-1]],"B":[[1,1]],"C":[[1],[0],[-1]],"D":[[0,0],[0,1],[1,0]],"nmeas":1,"ncon":1}"#;
+
+/// The shared reference problem a_mixsens (shared/reference/README.md) as a
+/// `generalized_plant` artifact: a plant synthesize solves.
+pub fn gp_reference() -> String {
+    let v = crate::support::read_json(&crate::support::reference("a_mixsens/plant.json"));
+    let art = json!({
+        "kind": "generalized_plant", "schema_version": 1, "dt": v["dt"],
+        "A": v["A"], "B": v["B"], "C": v["C"], "D": v["D"],
+        "nmeas": v["nmeas"], "ncon": v["ncon"],
+    });
+    serde_json::to_string_pretty(&art).unwrap()
+}
 
 /// `text` (JSON) with `edit` applied.
 fn edit(text: &str, f: impl FnOnce(&mut Value)) -> String {
@@ -279,7 +293,7 @@ impl Case {
 }
 
 /// Every file name under `dir` (recursively).
-fn walk(dir: &Path) -> Vec<String> {
+pub fn walk(dir: &Path) -> Vec<String> {
     let mut out = Vec::new();
     if let Ok(rd) = std::fs::read_dir(dir) {
         for e in rd.flatten() {

@@ -4,6 +4,7 @@
 mod analyze;
 mod c2d;
 mod catalogue;
+mod determinism;
 mod evaluate;
 mod identify;
 mod reduce;
