@@ -8,8 +8,7 @@ BIN := target/release/xytable
 RUNS := runs
 CAMPAIGNS := examples/campaigns
 
-.PHONY: build test bench fmt clean-runs iteration1 iteration2 iteration3 all fuzz determinism \
-	iteration1-outputs iteration2-outputs iteration3-outputs
+.PHONY: build test bench fmt clean-runs iteration1 iteration2 iteration3 all
 .DELETE_ON_ERROR:
 
 build: $(BIN)
@@ -32,6 +31,8 @@ bench:
 fmt:
 	$(CARGO) fmt --all
 
+.PHONY: fuzz determinism
+
 # Fuzzing (cargo-fuzz, fuzz/ is its own crate): each target for FUZZ_SECONDS, one job, from
 # the seeds in fuzz/corpus/<target>/. Needs `cargo install cargo-fuzz`; on stable Rust the
 # nightly flags are allowed by RUSTC_BOOTSTRAP. Crashes land in fuzz/artifacts/<target>/.
@@ -45,14 +46,16 @@ fuzz:
 
 # Determinism: iteration 1 twice, each time into the same relative folder (the provenance
 # records command lines, so the paths must be the same), moved aside to $(DET_DIR)/a and
-# $(DET_DIR)/b, then compared file by file. evaluate's verdict (exit 1) is not an error here.
+# $(DET_DIR)/b, then compared file by file. It builds eval.json, which is kept on a negative
+# verdict, so everything the iteration writes is compared whatever the verdict.
 DET_DIR ?= determinism
 DET_RUNS := $(DET_DIR)/runs
 determinism: $(BIN)
 	rm -rf $(DET_DIR) && mkdir -p $(DET_DIR)
 	for run in a b; do \
 	  rm -rf $(DET_RUNS); \
-	  $(MAKE) --no-print-directory RUNS=$(DET_RUNS) BIN=$(BIN) iteration1-outputs || exit $$?; \
+	  $(MAKE) --no-print-directory RUNS=$(DET_RUNS) BIN=$(BIN) $(DET_RUNS)/iteration1/eval.json \
+	    || exit $$?; \
 	  mv $(DET_RUNS) $(DET_DIR)/$$run; \
 	done
 	diff -r $(DET_DIR)/a $(DET_DIR)/b && \
@@ -105,21 +108,17 @@ $$(IT$(1))/design_%.json: $$(IT$(1))/bound_%.json $$(IT$(1))/weights_%.json $$(i
 $$(IT$(1))/controller_%.json: $$(IT$(1))/design_%.json
 	$(BIN) reduce $$< --auto -o $$@
 
-EVALUATE$(1) = $(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json \
+$$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json
+	$(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json \
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $$(IT$(1))/controller_x.json --controller $$(IT$(1))/controller_y.json \
-	  $$(addprefix --model ,$$(wildcard $$(IT$(1))/models-x/*.json $$(IT$(1))/models-y/*.json)) \
-	  --plots $$(IT$(1))/plots -o $$(IT$(1))/eval.json
+	  $$$$(for f in $$(IT$(1))/models-x/*.json $$(IT$(1))/models-y/*.json; do printf -- '--model %s ' "$$$$f"; done) \
+	  --plots $$(IT$(1))/plots -o $$@ || [ $$$$? -eq 1 ]
 
-$$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json
-	$$(EVALUATE$(1))
-
+# evaluate exits 1 on a negative stability verdict after writing eval.json, which records it:
+# the file is kept (the report shows it) and the iteration target fails on it here.
 iteration$(1): $$(IT$(1))/eval.json
-
-# Everything iteration $(1) makes, with a negative verdict of evaluate (exit 1, eval.json
-# written) not an error: what `make determinism` compares.
-iteration$(1)-outputs: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json
-	$$(EVALUATE$(1)) || [ $$$$? -eq 1 ]
+	@grep -q '"all_stable": true' $$< || { echo "iteration$(1): the controllers fail the stability checks (unstable_cases, linear_failures, robust_failures in $$<)" >&2; exit 1; }
 endef
 
 $(eval $(call ITERATION,1,))
