@@ -37,7 +37,7 @@ fmt:
 # the seeds in fuzz/corpus/<target>/. Needs `cargo install cargo-fuzz`; on stable Rust the
 # nightly flags are allowed by RUSTC_BOOTSTRAP. Crashes land in fuzz/artifacts/<target>/.
 FUZZ_SECONDS ?= 600
-FUZZ_TARGETS := csv_timeseries artifacts tfparse
+FUZZ_TARGETS := csv_timeseries artifacts tfparse analyze
 fuzz:
 	cd fuzz && for t in $(FUZZ_TARGETS); do \
 	  RUSTC_BOOTSTRAP=1 $(CARGO) fuzz run --sanitizer none $$t -- \
