@@ -31,6 +31,36 @@ bench:
 fmt:
 	$(CARGO) fmt --all
 
+.PHONY: fuzz determinism
+
+# Fuzzing (cargo-fuzz, fuzz/ is its own crate): each target for FUZZ_SECONDS, one job, from
+# the seeds in fuzz/corpus/<target>/. Needs `cargo install cargo-fuzz`; on stable Rust the
+# nightly flags are allowed by RUSTC_BOOTSTRAP. Crashes land in fuzz/artifacts/<target>/.
+FUZZ_SECONDS ?= 600
+FUZZ_TARGETS := csv_timeseries artifacts tfparse analyze
+fuzz:
+	cd fuzz && for t in $(FUZZ_TARGETS); do \
+	  RUSTC_BOOTSTRAP=1 $(CARGO) fuzz run --sanitizer none $$t -- \
+	    -max_total_time=$(FUZZ_SECONDS) -jobs=1 -workers=1 -print_final_stats=1 || exit $$?; \
+	done
+
+# Determinism: iteration 1 twice, each time into the same relative folder (the provenance
+# records command lines, so the paths must be the same), moved aside to $(DET_DIR)/a and
+# $(DET_DIR)/b, then compared file by file. It builds eval.json, which is kept on a negative
+# verdict, so everything the iteration writes is compared whatever the verdict.
+DET_DIR ?= determinism
+DET_RUNS := $(DET_DIR)/runs
+determinism: $(BIN)
+	rm -rf $(DET_DIR) && mkdir -p $(DET_DIR)
+	for run in a b; do \
+	  rm -rf $(DET_RUNS); \
+	  $(MAKE) --no-print-directory RUNS=$(DET_RUNS) BIN=$(BIN) $(DET_RUNS)/iteration1/eval.json \
+	    || exit $$?; \
+	  mv $(DET_RUNS) $(DET_DIR)/$$run; \
+	done
+	diff -r $(DET_DIR)/a $(DET_DIR)/b && \
+	  echo "determinism: $$(find $(DET_DIR)/a -type f | wc -l) files identical in $(DET_DIR)/a and $(DET_DIR)/b"
+
 clean-runs:
 	rm -rf $(RUNS)
 

@@ -3,6 +3,8 @@
 
 mod analyze;
 mod c2d;
+mod catalogue;
+mod determinism;
 mod evaluate;
 mod identify;
 mod reduce;
