@@ -206,7 +206,11 @@ fn cli(args: &[&str]) {
         std::iter::once("xytable").chain(args.iter().copied()).map(str::to_string).collect();
     let parsed = xytable::cli::Cli::try_parse_from(&argv).expect("valid command line");
     let ctx = xytable::cli::Context { argv, progress: false };
-    xytable::cli::run(parsed.command, &ctx).expect("the stage runs");
+    // A negative verdict (evaluate finding an unstable case) is a complete run, not a failure.
+    match xytable::cli::run(parsed.command, &ctx) {
+        Ok(()) | Err(xytable::Error::Verdict(_)) => {}
+        Err(e) => panic!("the stage runs: {e}"),
+    }
 }
 
 fn manifest(rel: &str) -> PathBuf {
