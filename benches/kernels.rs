@@ -598,10 +598,9 @@ const NOTES: &str = "## Notes\n\n\
 - The machine is shared (other jobs run; see the load average above): compare ratios \
   within one run rather than absolute times across runs. The minimum is the run least \
   disturbed by the other jobs; its growth is the better estimate of the algorithm's.\n\
-- Arrays above glibc's mmap threshold (the 100,000-sample regressor: 16 MB) are fresh \
-  pages on every call, and the kernel's page zeroing is part of the measured time: a \
-  per-byte cost small problems (served from the heap) do not pay, which shows as a \
-  growth exponent somewhat above 1 between 25,000 and 100,000 samples.\n";
+- The ARX regressor is never stored whole (`lstsq_qr_fn` forms it block by block where the \
+  QR uses it): storing the 100,000-sample regressor (16 MB) and reading it back three times \
+  made the cost per row grow by 20 % between 25,000 and 100,000 samples.\n";
 
 fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")

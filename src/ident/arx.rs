@@ -32,7 +32,7 @@
 //! [`IdentError::BadOrder`], [`IdentError::TooFewSamples`], [`IdentError::NotExciting`].
 
 use crate::ident::IdentError;
-use crate::linalg::lstsq::{lstsq_qr, LstsqError};
+use crate::linalg::lstsq::{lstsq_qr_fn, LstsqError};
 use crate::linalg::Mat;
 use nalgebra::Complex;
 
@@ -114,15 +114,16 @@ pub fn arx_fit(u: &[f64], y: &[f64], orders: ArxOrders) -> Result<ArxModel, Iden
         });
     }
     let n_eff = n - t0;
-    let phi = Mat::from_fn(n_eff, d, |r, c| {
+    // The regressor by its entries (formed where the QR uses it, never stored whole).
+    let phi = |r: usize, c: usize| {
         let t = t0 + r;
         if c < na {
             -y[t - 1 - c]
         } else {
             u[t - nk - (c - na)]
         }
-    });
-    let sol = lstsq_qr(&phi, &y[t0..n]).map_err(|e| match e {
+    };
+    let sol = lstsq_qr_fn(n_eff, d, phi, &y[t0..n]).map_err(|e| match e {
         LstsqError::RankDeficient { cond, .. } => {
             IdentError::NotExciting { column: String::new(), cond, order: nb }
         }

@@ -42,7 +42,7 @@
 //! or infinite data; [`LstsqError::RankDeficient`] with the condition number.
 
 use crate::error::Error;
-use crate::linalg::{Mat, Vector, EPS};
+use crate::linalg::{Mat, EPS};
 
 /// The least-squares solution with its statistics.
 #[derive(Debug, Clone, PartialEq)]
@@ -100,17 +100,35 @@ impl From<LstsqError> for Error {
 /// `λ̂ (ΦᵀΦ)⁻¹` (cf. DGELS). See the module documentation.
 pub fn lstsq_qr(phi: &Mat, y: &[f64]) -> Result<Lstsq, LstsqError> {
     let (n_rows, d) = phi.shape();
+    lstsq_qr_fn(n_rows, d, |i, j| phi[(i, j)], y)
+}
+
+/// [`lstsq_qr`] for a regressor given by its entries `phi(i, j)` (`n_rows × d`), which is
+/// never stored whole: a structured regressor (ARX: shifted copies of u and y) is formed
+/// block by block where it is used, so a 100 000-row problem does not write and re-read a
+/// 16 MB matrix from memory (the passes that made its cost per row grow with N).
+pub fn lstsq_qr_fn(
+    n_rows: usize,
+    d: usize,
+    phi: impl Fn(usize, usize) -> f64,
+    y: &[f64],
+) -> Result<Lstsq, LstsqError> {
     if y.len() != n_rows || n_rows <= d || d == 0 {
         return Err(LstsqError::Shape { rows: n_rows, unknowns: d, rhs: y.len() });
     }
-    if let Some(&value) = phi.iter().chain(y.iter()).find(|v| !v.is_finite()) {
+    if let Some(value) = (0..n_rows)
+        .flat_map(|i| (0..d).map(move |j| (i, j)))
+        .map(|(i, j)| phi(i, j))
+        .chain(y.iter().copied())
+        .find(|v| !v.is_finite())
+    {
         return Err(LstsqError::NotFinite { value });
     }
     // Thesis-sized problems (N ≤ 8192): one QR of Φ, Qᵀy by its reflectors; larger N
     // row block by row block, which keeps the QR in cache.
     let (r, theta) = if n_rows <= 2 * BLOCK_ROWS {
         use faer::linalg::solvers::SolveLstsq;
-        let fphi = faer::Mat::<f64>::from_fn(n_rows, d, |i, j| phi[(i, j)]);
+        let fphi = faer::Mat::<f64>::from_fn(n_rows, d, &phi);
         let qr = fphi.qr();
         let fr = qr.thin_R();
         let r = Mat::from_fn(d, d, |i, j| if j >= i { fr[(i, j)] } else { 0.0 });
@@ -118,7 +136,7 @@ pub fn lstsq_qr(phi: &Mat, y: &[f64]) -> Result<Lstsq, LstsqError> {
         let sol = qr.solve_lstsq(&rhs);
         (r, (0..d).map(|i| sol[(i, 0)]).collect::<Vec<f64>>())
     } else {
-        let (r, z) = blocked_r_factor(phi, y);
+        let (r, z) = blocked_r_factor(n_rows, d, &phi, y);
         let theta = back_substitute(&r, &z);
         (r, theta)
     };
@@ -129,8 +147,8 @@ pub fn lstsq_qr(phi: &Mat, y: &[f64]) -> Result<Lstsq, LstsqError> {
     if sigma_min <= d as f64 * EPS * sigma_max {
         return Err(LstsqError::RankDeficient { cond, sigma_min });
     }
-    let fitted = phi * Vector::from_column_slice(&theta);
-    let residual: Vec<f64> = y.iter().zip(fitted.iter()).map(|(a, b)| a - b).collect();
+    let residual: Vec<f64> =
+        (0..n_rows).map(|i| y[i] - (0..d).map(|j| phi(i, j) * theta[j]).sum::<f64>()).collect();
     let rss: f64 = residual.iter().map(|e| e * e).sum();
     let variance = rss / (n_rows - d) as f64;
     let r_inv = upper_triangular_inverse(&r);
@@ -166,8 +184,12 @@ fn triangular_part(fr: faer::MatRef<'_, f64>, d: usize) -> (Mat, Vec<f64>) {
 /// The same flops as one QR (plus `O(N d³ / BLOCK_ROWS)`), but every pass stays in cache:
 /// one QR of a 100 000 × 21 matrix (16 MB) ran memory-bound, 1.2–1.4× the per-row cost of
 /// a 25 000-row one. Backward stable as one Householder QR.
-fn blocked_r_factor(phi: &Mat, y: &[f64]) -> (Mat, Vec<f64>) {
-    let (n_rows, d) = phi.shape();
+fn blocked_r_factor(
+    n_rows: usize,
+    d: usize,
+    phi: impl Fn(usize, usize) -> f64,
+    y: &[f64],
+) -> (Mat, Vec<f64>) {
     let mut running = faer::Mat::<f64>::zeros(0, d + 1);
     let mut start = 0;
     while start < n_rows {
@@ -177,7 +199,7 @@ fn blocked_r_factor(phi: &Mat, y: &[f64]) -> (Mat, Vec<f64>) {
             if i < k {
                 running[(i, j)]
             } else if j < d {
-                phi[(start + i - k, j)]
+                phi(start + i - k, j)
             } else {
                 y[start + i - k]
             }
@@ -232,6 +254,7 @@ fn upper_triangular_inverse(r: &Mat) -> Mat {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::linalg::Vector;
 
     #[test]
     fn normal_equations_and_covariance_hold() {
