@@ -7,6 +7,10 @@ PLANT ?= examples/xytable.json
 BIN := target/release/xytable
 RUNS := runs
 CAMPAIGNS := examples/campaigns
+# Order of the low-order models. The thesis' 4 cannot follow the 25/25 ARX model within Δn
+# at the soft springs' torsion mode (0–84 % of the grid below 20 rad/s in 9 of the 22 x
+# experiments); 6 does in all 22 (examples/ident_campaign.rs, XYTABLE_ORDER=6).
+LOW_ORDER ?= 6
 
 .PHONY: build test bench fmt clean-runs iteration1 iteration2 iteration3 all report
 .DELETE_ON_ERROR:
@@ -85,14 +89,14 @@ $$(IT$(1))/models-x/.done: $$(IT$(1))/data-x/.done
 	rm -rf $$(@D) && mkdir -p $$(@D)
 	for f in $$(IT$(1))/data-x/*-ident.csv; do b=$$$$(basename $$$$f -ident.csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-x/$$$$b-ident-reversed.csv --axis x \
-	    --input $$(IN_X$(1)) --output x_m -o $$(@D)/$$$$b.json || exit $$$$?; done
+	    --input $$(IN_X$(1)) --output x_m --order $(LOW_ORDER) -o $$(@D)/$$$$b.json || exit $$$$?; done
 	touch $$@
 
 $$(IT$(1))/models-y/.done: $$(IT$(1))/data-y/.done
 	rm -rf $$(@D) && mkdir -p $$(@D)
 	for f in $$(IT$(1))/data-y/*-ident.csv; do b=$$$$(basename $$$$f -ident.csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-y/$$$$b-ident-reversed.csv --axis y \
-	    --input $$(IN_Y$(1)) --output y_m -o $$(@D)/$$$$b.json || exit $$$$?; done
+	    --input $$(IN_Y$(1)) --output y_m --order $(LOW_ORDER) -o $$(@D)/$$$$b.json || exit $$$$?; done
 	touch $$@
 
 $$(IT$(1))/bound_%.json: $$(IT$(1))/models-%/.done

@@ -77,7 +77,10 @@ fn main() {
         .position(|a| a == "--out-dir")
         .and_then(|i| args.get(i + 1))
         .map(std::path::PathBuf::from);
-    let opts = IdentOptions::default();
+    let opts = IdentOptions {
+        order: std::env::var("XYTABLE_ORDER").ok().and_then(|s| s.parse().ok()).unwrap_or(4),
+        ..IdentOptions::default()
+    };
     for friction in settings {
         let mut plant = plant0.clone();
         plant.friction = friction;
