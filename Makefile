@@ -69,6 +69,9 @@ clean-runs:
 	rm -rf $(RUNS)
 
 # ITERATION(k, previous iteration's folder or empty)
+# The robust check of every iteration closes its controller with the first-loop models of
+# iteration 1 (the system the delivered controller runs around).
+
 # Iteration 1 identifies the first-loop system (u → a_m); later iterations run the
 # identification campaigns with the previous controllers in the loop and identify the
 # two-loop system (r → a_m), design for it and combine with the previous controller.
@@ -120,7 +123,7 @@ $$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json 
 	$(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json \
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $$(IT$(1))/controller_x.json --controller $$(IT$(1))/controller_y.json \
-	  $$$$(for f in $$(IT$(1))/models-x/*.json $$(IT$(1))/models-y/*.json; do printf -- '--model %s ' "$$$$f"; done) \
+	  $$$$(for f in $(RUNS)/iteration1/models-x/*.json $(RUNS)/iteration1/models-y/*.json; do printf -- '--model %s ' "$$$$f"; done) \
 	  --plots $$(IT$(1))/plots -o $$@ || [ $$$$? -eq 1 ]
 
 # evaluate exits 1 on a negative stability verdict after writing eval.json, which records it:

@@ -88,6 +88,20 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
     for p in &args.models {
         let (wire, bytes) = read_model(p)?;
         provenance.add_input(p, &bytes);
+        // The robust check closes the delivered controller [Cpf, −Cfb] with the first loop
+        // (u → a_m). A model of the two-loop system (r → a_m, identified at iterations ≥ 2)
+        // already contains the previous controller, which the delivered one includes again.
+        if wire.input.starts_with("r_") {
+            return Err(InputError::new(format!(
+                "input {:?}: a model of the two-loop system; the robust check closes the \
+                 controller with models of the first loop (input u_x or u_y, as identified \
+                 in iteration 1)",
+                wire.input
+            ))
+            .field(".input")
+            .in_file(p)
+            .into());
+        }
         let sys = wire
             .low_order
             .to_statespace()

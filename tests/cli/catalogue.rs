@@ -653,6 +653,10 @@ catalogue! {
         evaluate_controller(raw(CONTROLLER, "gamma", "Infinity")).fails(2, &["k.json", "invalid JSON"]);
     evaluate_linear_y_nan:
         evaluate_with(plant(), CAMPAIGN.into(), CONTROLLER.into(), &["--linear-y", "NaN"]).fails(2, &["--linear-y", "NaN"]);
+    evaluate_two_loop_model_for_the_robust_check:
+        evaluate_with(plant(), CAMPAIGN.into(), CONTROLLER.into(), &["--model", "m.json"])
+            .file("m.json", edit(&pipeline().model, |v| v["input"] = json!("r_x")))
+            .fails(2, &["m.json", ".input", "r_x", "first loop"]);
     evaluate_model_of_the_wrong_kind:
         evaluate_with(plant(), CAMPAIGN.into(), CONTROLLER.into(), &["--model", "m.json"])
             .file("m.json", pipeline().bound.clone()).fails(2, &["m.json", ".kind", "\"model\""]);
