@@ -106,11 +106,10 @@ $$(IT$(1))/bound_%.json: $$(IT$(1))/models-%/.done
 	$(BIN) bound $$(IT$(1))/models-$$*/*.json --nominal auto -o $$@
 
 # Iterations ≥ 2 identify the two-loop system (r → a_m), which records no actuator model
-# TF_u, so their spec gives Wu as text (iteration 1's fit, rounded) instead of a fit.
-WSPEC$(1) := examples/weights-%$(if $(2),-two-loop).json
-
-$$(IT$(1))/weights_%.json: $$(IT$(1))/bound_%.json $$(WSPEC$(1))
-	$(BIN) weights $$< --spec $$(word 2,$$^) --svg $$(@:.json=.svg) -o $$@
+# TF_u: weights takes iteration 1's |TF_u| through the previous controller instead.
+$$(IT$(1))/weights_%.json: $$(IT$(1))/bound_%.json examples/weights-%.json $$(if $(2),$(2)/controller_%.json $(RUNS)/iteration1/bound_%.json)
+	$(BIN) weights $$< --spec examples/weights-$$*.json --svg $$(@:.json=.svg) \
+	  $$(if $(2),--previous $(2)/controller_$$*.json --first-loop-bound $(RUNS)/iteration1/bound_$$*.json) -o $$@
 
 $$(IT$(1))/design_%.json: $$(IT$(1))/bound_%.json $$(IT$(1))/weights_%.json $$(if $(2),$(2)/controller_%.json)
 	$(BIN) synthesize --bound $$(IT$(1))/bound_$$*.json --weights $$(IT$(1))/weights_$$*.json \

@@ -23,6 +23,15 @@ pub struct WeightsArgs {
     /// |TF_u|/F_rms and |Wu·Vd| against ΔG,max on the bound's grid.
     #[arg(long, value_name = "SVG")]
     pub svg: Option<PathBuf>,
+    /// Iterations ≥ 2: the previous controller (kind `controller`). The bound is then of the
+    /// two-loop system, which has no actuator model of its own: |TF_u| is taken from
+    /// `--first-loop-bound` through the previous controller (see
+    /// `synth::weights::actuator_gain_through_previous`). Needs `--first-loop-bound`.
+    #[arg(long, value_name = "K.json", requires = "first_loop_bound")]
+    pub previous: Option<PathBuf>,
+    /// Iterations ≥ 2: iteration 1's bound (first-loop nominal and |TF_u| on the same grid).
+    #[arg(long, value_name = "bound.json", requires = "previous")]
+    pub first_loop_bound: Option<PathBuf>,
     /// Output file (kind `weights`).
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
@@ -30,7 +39,44 @@ pub struct WeightsArgs {
 
 /// Runs `xytable weights`.
 pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
-    let (bound, bound_bytes) = read_bound_view(&args.bound)?;
+    let (mut bound, bound_bytes) = read_bound_view(&args.bound)?;
+    let mut extra_inputs: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    if let (Some(kp), Some(bp)) = (&args.previous, &args.first_loop_bound) {
+        let (first, first_bytes) = read_bound_view(bp)?;
+        let (k, _, k_bytes) = crate::io::controller::read_controller(kp)?;
+        let omega = &bound.data.omega_rad_s;
+        if first.data.omega_rad_s.len() != omega.len()
+            || first.data.omega_rad_s.iter().zip(omega).any(|(a, b)| (a - b).abs() > 1e-9 * b)
+        {
+            return Err(InputError::new(format!(
+                "its frequency grid differs from {}'s ({} against {} points)",
+                args.bound.display(),
+                first.data.omega_rad_s.len(),
+                omega.len()
+            ))
+            .field(".omega_rad_s")
+            .in_file(bp)
+            .into());
+        }
+        if first.data.actuator_gain_max.iter().all(|&g| g == 0.0) {
+            return Err(InputError::new("no actuator model (actuator_gain_max is empty)")
+                .field(".actuator_gain_max")
+                .in_file(bp)
+                .into());
+        }
+        let g1 = crate::lti::freq::freqresp_siso(&first.nominal, omega);
+        let kj = crate::lti::freq::freqresp(&k.sys, omega);
+        let cpf: Vec<_> = kj.iter().map(|m| m[(0, 0)]).collect();
+        let cfb: Vec<_> = kj.iter().map(|m| -m[(0, 1)]).collect();
+        bound.data.actuator_gain_max = crate::synth::weights::actuator_gain_through_previous(
+            &first.data.actuator_gain_max,
+            &g1,
+            &cpf,
+            &cfb,
+        );
+        extra_inputs.push((bp.clone(), first_bytes));
+        extra_inputs.push((kp.clone(), k_bytes));
+    }
     let (spec, spec_wire, spec_bytes) = read_weights_spec(&args.spec)?;
     if let (Some(a), Some(b)) = (&spec_wire.axis, &bound.axis) {
         if a != b {
@@ -64,6 +110,9 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
     let mut prov = ctx.provenance();
     prov.add_input(&args.bound, &bound_bytes);
     prov.add_input(&args.spec, &spec_bytes);
+    for (p, b) in &extra_inputs {
+        prov.add_input(p, b);
+    }
     let f_rms = match &spec.wu {
         crate::synth::weights::WeightSource::Fit(d) => d.f_rms_n.unwrap_or(spec.f_rms_n),
         crate::synth::weights::WeightSource::Given(_) => spec.f_rms_n,

@@ -469,6 +469,22 @@ impl BoundData {
     }
 }
 
+/// The actuator gain seen by a controller designed around a two-loop system (iterations ≥ 2):
+/// the previous controller `K = [Cpf, −Cfb]` turns the new control signal `u_new` into the
+/// first loop's reference `u₁ = Cpf/(1 + Cfb G₁) · u_new` (`G₁` the first-loop model), so the
+/// force per unit `u_new` is `|TF_u₁| · |Cpf/(1 + Cfb G₁)|`. `tf_u1` is iteration 1's
+/// max |TF_u| on the grid, `g1`, `cpf`, `cfb` the responses on the same grid.
+pub fn actuator_gain_through_previous(
+    tf_u1: &[f64],
+    g1: &[Complex<f64>],
+    cpf: &[Complex<f64>],
+    cfb: &[Complex<f64>],
+) -> Vec<f64> {
+    (0..tf_u1.len())
+        .map(|i| tf_u1[i] * (cpf[i] / (Complex::new(1.0, 0.0) + cfb[i] * g1[i])).norm())
+        .collect()
+}
+
 /// The weights stage (see the module documentation): parses the given weights, fits `Wu`
 /// then `Vd` where asked, and checks the three bounds on the 4× denser grid.
 pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDesign, WeightError> {
@@ -710,6 +726,21 @@ mod tests {
             disturbance_spectrum_max: phi,
             actuator_gain_max: gain,
         }
+    }
+
+    #[test]
+    fn actuator_gain_through_the_previous_controller() {
+        // |TF_u₁| = 10, G₁ = 0.5, Cpf = 2, Cfb = 1: u₁/u_new = 2/(1 + 0.5) and the force per
+        // unit u_new is 10·4/3; with Cfb = −2 the loop 1 + Cfb G₁ = 0 leaves it undefined.
+        let c = |x: f64| Complex::new(x, 0.0);
+        let g = actuator_gain_through_previous(
+            &[10.0, 10.0],
+            &[c(0.5), c(0.5)],
+            &[c(2.0), c(2.0)],
+            &[c(1.0), c(-2.0)],
+        );
+        assert!((g[0] - 40.0 / 3.0).abs() < 1e-13, "{g:?}");
+        assert!(!g[1].is_finite());
     }
 
     #[test]

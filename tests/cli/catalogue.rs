@@ -552,6 +552,15 @@ catalogue! {
 
     // weights: the spec (with the transfer-function text) and the bound.
     weights_empty_spec: weights_with(pipeline().bound.clone(), String::new()).fails(2, &["spec.json", "empty"]);
+    weights_previous_without_a_first_loop_bound:
+        case(&["weights", "bound.json", "--spec", "spec.json", "--previous", "k.json", "-o", "weights.json"])
+            .file("bound.json", pipeline().bound.clone()).file("spec.json", spec()).file("k.json", CONTROLLER)
+            .fails(2, &["--first-loop-bound"]);
+    weights_first_loop_bound_on_another_grid:
+        case(&["weights", "bound.json", "--spec", "spec.json", "--previous", "k.json", "--first-loop-bound", "b1.json", "-o", "weights.json"])
+            .file("bound.json", pipeline().bound.clone()).file("spec.json", spec()).file("k.json", CONTROLLER)
+            .file("b1.json", edit(&pipeline().bound, |v| { v["omega_rad_s"][0] = json!(0.09); }))
+            .fails(2, &["b1.json", ".omega_rad_s", "grid"]);
     weights_spec_of_the_wrong_kind:
         spec_with(|v| v["kind"] = json!("weights")).fails(2, &["spec.json", ".kind", "\"weights_spec\""]);
     weights_spec_with_an_unknown_schema_version:

@@ -186,9 +186,7 @@ fn shipped_campaigns_and_weight_specs_validate() {
         let c = read_json(&crate::support::examples(&format!("campaigns/{name}")));
         assert_valid("campaign", &c);
     }
-    for name in
-        ["weights-x.json", "weights-y.json", "weights-x-two-loop.json", "weights-y-two-loop.json"]
-    {
+    for name in ["weights-x.json", "weights-y.json"] {
         assert_valid("weights_spec", &read_json(&crate::support::examples(name)));
     }
     let mut bad = read_json(&crate::support::examples("weights-x.json"));
