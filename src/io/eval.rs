@@ -9,7 +9,7 @@
 use crate::eval::case::{CaseEvaluation, EvalOptions};
 use crate::eval::linear::PoleFigure;
 use crate::io::artifact::Provenance;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The `eval` artifact.
 #[derive(Debug, Clone, Serialize)]
@@ -51,7 +51,7 @@ pub struct EvalWire {
 }
 
 /// A controller as evaluated.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ControllerSummary {
     /// The file.
     pub file: String,
@@ -70,7 +70,7 @@ pub struct ControllerSummary {
 }
 
 /// The improvement over the cases of one signal.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SignalSummary {
     /// The signal (`sine`, `sweep`).
     pub signal: String,
@@ -89,7 +89,7 @@ pub struct SignalSummary {
 }
 
 /// The summary of one axis.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct AxisSummary {
     /// `x` or `y`.
     pub axis: String,

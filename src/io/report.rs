@@ -3,13 +3,15 @@
 //! and the thesis' figures, whether the iteration improved on the previous one and by how
 //! much, the stability checks, and the figures (SVG inlined).
 //!
-//! The report reads a *view* of each `eval` artifact: kind and schema version are checked
+//! The report reads a *view* of each `eval` artifact (its summaries are `io::eval`'s own
+//! types): kind and schema version are checked
 //! strictly and the fields it shows are parsed with their paths in errors; fields it does not
 //! show are ignored, so that the report keeps reading eval files when evaluate records more.
 //! The page is deterministic (no dates): the same inputs give the same bytes.
 
 use crate::error::Result;
 use crate::io::artifact::{from_value_with_path, parse_artifact_value, read_bytes};
+use crate::io::eval::{AxisSummary, ControllerSummary, SignalSummary};
 use serde::Deserialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -18,7 +20,7 @@ use std::path::Path;
 #[derive(Debug, Clone, Deserialize)]
 pub struct EvalView {
     /// The controllers evaluated.
-    pub controllers: Vec<ControllerView>,
+    pub controllers: Vec<ControllerSummary>,
     /// Every two-loop run, linearised and robust check stable.
     pub all_stable: bool,
     /// Runs whose two-loop verdict is not stable.
@@ -28,50 +30,9 @@ pub struct EvalView {
     /// Linearised cases that are not stable with the controllers.
     pub linear_failures: Vec<String>,
     /// Improvement per axis and signal.
-    pub summary: Vec<AxisView>,
+    pub summary: Vec<AxisSummary>,
     /// The test cases (for the clip counts).
     pub cases: Vec<CaseView>,
-}
-
-/// A controller as the report shows it.
-#[derive(Debug, Clone, Deserialize)]
-pub struct ControllerView {
-    /// `x` or `y`.
-    pub axis: String,
-    /// γ recorded in the controller.
-    pub gamma: f64,
-    /// Its iteration.
-    pub iteration: u32,
-    /// Its number of states.
-    pub order: usize,
-}
-
-/// The summary of one axis.
-#[derive(Debug, Clone, Deserialize)]
-pub struct AxisView {
-    /// `x` or `y`.
-    pub axis: String,
-    /// Per test signal.
-    pub signals: Vec<SignalView>,
-}
-
-/// The improvement over the cases of one signal.
-#[derive(Debug, Clone, Deserialize)]
-pub struct SignalView {
-    /// `sine` or `sweep`.
-    pub signal: String,
-    /// Number of cases.
-    pub cases: usize,
-    /// Smallest first-loop / two-loop RMS ratio.
-    pub min_improvement: f64,
-    /// Largest ratio.
-    pub max_improvement: f64,
-    /// The case with the smallest ratio.
-    pub worst_case: String,
-    /// Largest two-loop RMS error (m).
-    pub max_two_loop_rms_m: f64,
-    /// Largest first-loop RMS error (m).
-    pub max_first_loop_rms_m: f64,
 }
 
 /// One test case (only what the clip count needs).
@@ -150,7 +111,7 @@ fn inline_svg(svg: &str) -> &str {
     }
 }
 
-fn signal<'a>(e: &'a EvalView, axis: &str, sig: &str) -> Option<&'a SignalView> {
+fn signal<'a>(e: &'a EvalView, axis: &str, sig: &str) -> Option<&'a SignalSummary> {
     e.summary
         .iter()
         .find(|a| a.axis == axis)
@@ -300,7 +261,7 @@ mod tests {
     use super::*;
 
     fn view(two_loop_mm: f64, stable: bool) -> EvalView {
-        let s = |sig: &str| SignalView {
+        let s = |sig: &str| SignalSummary {
             signal: sig.to_string(),
             cases: 12,
             min_improvement: 84.0 / two_loop_mm,
@@ -310,17 +271,20 @@ mod tests {
             max_first_loop_rms_m: 0.085,
         };
         EvalView {
-            controllers: vec![ControllerView {
+            controllers: vec![ControllerSummary {
+                file: "k.json".into(),
                 axis: "x".into(),
                 gamma: 1.05,
                 iteration: 1,
                 order: 11,
+                dt: 0.01,
+                conditioned: true,
             }],
             all_stable: stable,
             unstable_cases: if stable { vec![] } else { vec!["x-k4.6-y0.25-sweep".into()] },
             robust_failures: vec![],
             linear_failures: vec![],
-            summary: vec![AxisView { axis: "x".into(), signals: vec![s("sine"), s("sweep")] }],
+            summary: vec![AxisSummary { axis: "x".into(), signals: vec![s("sine"), s("sweep")] }],
             cases: vec![CaseView {
                 name: "x-k4.6-y0.25-sine".into(),
                 two_loop: Some(LoopView { x: ClipView { clips: 3 }, y: ClipView { clips: 0 } }),
