@@ -8,7 +8,7 @@ use crate::io::artifact::write_json_atomic;
 use crate::io::weights::{read_bound_view, read_weights_spec, WeightsWire};
 use crate::synth::fit::{dense_grid, FitError};
 use crate::synth::weights::{design_weights, WeightError};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `xytable weights`.
 #[derive(Debug, clap::Args)]
@@ -40,43 +40,10 @@ pub struct WeightsArgs {
 /// Runs `xytable weights`.
 pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
     let (mut bound, bound_bytes) = read_bound_view(&args.bound)?;
-    let mut extra_inputs: Vec<(PathBuf, Vec<u8>)> = Vec::new();
-    if let (Some(kp), Some(bp)) = (&args.previous, &args.first_loop_bound) {
-        let (first, first_bytes) = read_bound_view(bp)?;
-        let (k, _, k_bytes) = crate::io::controller::read_controller(kp)?;
-        let omega = &bound.data.omega_rad_s;
-        if first.data.omega_rad_s.len() != omega.len()
-            || first.data.omega_rad_s.iter().zip(omega).any(|(a, b)| (a - b).abs() > 1e-9 * b)
-        {
-            return Err(InputError::new(format!(
-                "its frequency grid differs from {}'s ({} against {} points)",
-                args.bound.display(),
-                first.data.omega_rad_s.len(),
-                omega.len()
-            ))
-            .field(".omega_rad_s")
-            .in_file(bp)
-            .into());
-        }
-        if first.data.actuator_gain_max.iter().all(|&g| g == 0.0) {
-            return Err(InputError::new("no actuator model (actuator_gain_max is empty)")
-                .field(".actuator_gain_max")
-                .in_file(bp)
-                .into());
-        }
-        let g1 = crate::lti::freq::freqresp_siso(&first.nominal, omega);
-        let kj = crate::lti::freq::freqresp(&k.sys, omega);
-        let cpf: Vec<_> = kj.iter().map(|m| m[(0, 0)]).collect();
-        let cfb: Vec<_> = kj.iter().map(|m| -m[(0, 1)]).collect();
-        bound.data.actuator_gain_max = crate::synth::weights::actuator_gain_through_previous(
-            &first.data.actuator_gain_max,
-            &g1,
-            &cpf,
-            &cfb,
-        );
-        extra_inputs.push((bp.clone(), first_bytes));
-        extra_inputs.push((kp.clone(), k_bytes));
-    }
+    let extra_inputs = match (&args.previous, &args.first_loop_bound) {
+        (Some(kp), Some(bp)) => through_previous(&mut bound.data, &args.bound, kp, bp)?,
+        _ => Vec::new(),
+    };
     let (spec, spec_wire, spec_bytes) = read_weights_spec(&args.spec)?;
     if let (Some(a), Some(b)) = (&spec_wire.axis, &bound.axis) {
         if a != b {
@@ -131,4 +98,48 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
 /// `" (x)"` for a known axis, empty otherwise.
 pub(crate) fn axis_suffix(axis: Option<&str>) -> String {
     axis.map_or(String::new(), |a| format!(" ({a})"))
+}
+
+/// Iterations ≥ 2: replaces the two-loop bound's (empty) |TF_u| by iteration 1's taken
+/// through the previous controller (`synth::weights::actuator_gain_through_previous`);
+/// returns the files read, for the provenance.
+fn through_previous(
+    data: &mut crate::synth::weights::BoundData,
+    bound_path: &Path,
+    kp: &Path,
+    bp: &Path,
+) -> Result<Vec<(PathBuf, Vec<u8>)>> {
+    let (first, first_bytes) = read_bound_view(bp)?;
+    let (k, _, k_bytes) = crate::io::controller::read_controller(kp)?;
+    let omega = &data.omega_rad_s;
+    if first.data.omega_rad_s.len() != omega.len()
+        || first.data.omega_rad_s.iter().zip(omega).any(|(a, b)| (a - b).abs() > 1e-9 * b)
+    {
+        return Err(InputError::new(format!(
+            "its frequency grid differs from {}'s ({} against {} points)",
+            bound_path.display(),
+            first.data.omega_rad_s.len(),
+            omega.len()
+        ))
+        .field(".omega_rad_s")
+        .in_file(bp)
+        .into());
+    }
+    if first.data.actuator_gain_max.iter().all(|&g| g == 0.0) {
+        return Err(InputError::new("no actuator model (actuator_gain_max is empty)")
+            .field(".actuator_gain_max")
+            .in_file(bp)
+            .into());
+    }
+    let g1 = crate::lti::freq::freqresp_siso(&first.nominal, omega);
+    let kj = crate::lti::freq::freqresp(&k.sys, omega);
+    let cpf: Vec<_> = kj.iter().map(|m| m[(0, 0)]).collect();
+    let cfb: Vec<_> = kj.iter().map(|m| -m[(0, 1)]).collect();
+    data.actuator_gain_max = crate::synth::weights::actuator_gain_through_previous(
+        &first.data.actuator_gain_max,
+        &g1,
+        &cpf,
+        &cfb,
+    );
+    Ok(vec![(bp.to_path_buf(), first_bytes), (kp.to_path_buf(), k_bytes)])
 }
