@@ -227,7 +227,8 @@ mod tests {
         write_text_atomic(Path::new("/dev/null"), "{}\n").unwrap();
         let meta = std::fs::metadata("/dev/null").unwrap();
         assert!(meta.file_type().is_char_device());
-        assert!(!Path::new("/dev/.null.tmp-0").exists());
+        let tmp = format!("/dev/.null.tmp-{}", std::process::id());
+        assert!(!Path::new(&tmp).exists(), "{tmp} left behind");
     }
 
     #[test]
