@@ -362,6 +362,7 @@ fn summarise(cases: &[CaseEvaluation]) -> Vec<AxisSummary> {
                 continue;
             }
             let ratio = f.rms_m / t.rms_m;
+            let measured_ratio = f.measured_rms_m / t.measured_rms_m;
             let s = match signals.iter_mut().find(|s| s.signal == c.signal) {
                 Some(s) => s,
                 None => {
@@ -370,6 +371,7 @@ fn summarise(cases: &[CaseEvaluation]) -> Vec<AxisSummary> {
                         cases: 0,
                         min_improvement: f64::INFINITY,
                         max_improvement: 0.0,
+                        min_measured_improvement: f64::INFINITY,
                         worst_case: String::new(),
                         max_two_loop_rms_m: 0.0,
                         max_first_loop_rms_m: 0.0,
@@ -383,6 +385,7 @@ fn summarise(cases: &[CaseEvaluation]) -> Vec<AxisSummary> {
                 s.worst_case = c.name.clone();
             }
             s.max_improvement = s.max_improvement.max(ratio);
+            s.min_measured_improvement = s.min_measured_improvement.min(measured_ratio);
             s.max_two_loop_rms_m = s.max_two_loop_rms_m.max(t.rms_m);
             s.max_first_loop_rms_m = s.max_first_loop_rms_m.max(f.rms_m);
         }

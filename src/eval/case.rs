@@ -1,6 +1,6 @@
 //! One test case: the experiment with the first loop alone and with the second loop(s).
 
-use crate::eval::metrics::{axis_metrics, AxisMetrics};
+use crate::eval::metrics::{axis_metrics, AxisMetrics, AxisSignals};
 use crate::eval::verdict::{judge, Verdict, VerdictOptions};
 use crate::sim::experiment::SimError;
 use crate::sim::second_loop::SecondLoop;
@@ -109,17 +109,13 @@ pub fn loop_evaluation(
     };
     LoopEvaluation {
         x: axis_metrics(
-            &run.x.r,
-            &run.x.m,
-            &run.x.f,
+            AxisSignals { r: &run.x.r, a_m: &run.x.m, a_e: &run.x.e, force: &run.x.f },
             n_test,
             startup,
             clips(&run.x.f, force_limits_n[0]),
         ),
         y: axis_metrics(
-            &run.y.r,
-            &run.y.m,
-            &run.y.f,
+            AxisSignals { r: &run.y.r, a_m: &run.y.m, a_e: &run.y.e, force: &run.y.f },
             n_test,
             startup,
             clips(&run.y.f, force_limits_n[1]),
@@ -162,6 +158,8 @@ pub fn evaluate_case(
                     rms_m: f64::NAN,
                     peak_m: f64::NAN,
                     rms_after_startup_m: f64::NAN,
+                    measured_rms_m: f64::NAN,
+                    measured_peak_m: f64::NAN,
                     reference_rms_m: 0.0,
                     clips: 0,
                     peak_force_n: 0.0,

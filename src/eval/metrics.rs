@@ -1,21 +1,36 @@
 //! Tracking metrics of one axis of a run.
 //!
-//! The tracking error is `e = r − a_m`, the two-loop reference minus the measured position,
-//! the figure of the thesis' Fig. 4.3 and 5.15: RMS over the whole test signal, its peak,
-//! and the RMS after the start-up (the first `startup_s` seconds, where the raised-cosine
-//! fade-in and any saturation of the motor dominate).
+//! The tracking error is `e = r − a_e`, the two-loop reference minus the true end-effector
+//! position: RMS over the whole test signal, its peak, and the RMS after the start-up (the
+//! first `startup_s` seconds, where the raised-cosine fade-in and any saturation of the motor
+//! dominate).
+//!
+//! The thesis plots `r − a_m` against the camera's position (Fig. 4.3 and 5.15). The camera
+//! delivers each frame one sample late, so `r(t) − a_m(t) = r(t) − a_e(t − T)` carries the
+//! reference's change over one frame: at the sine test (0.2 m at 2.75 rad/s) that alone is
+//! 3.9 mm RMS, more than the whole true error of a good second loop, and a controller could
+//! only shrink it by running the machine one frame *ahead* of its reference. The figure a
+//! user of the machine cares about is where the end-effector is against where it should be;
+//! on a real rig it is measured by comparing each frame with the reference at the instant the
+//! frame was taken, `r(t − T) − a_m(t)`, equal to `r − a_e` up to the 0.07 mm quantisation.
+//! The camera figure `r − a_m` is kept beside it (`measured_*`) for comparison with the
+//! thesis.
 
 use serde::Serialize;
 
 /// Tracking figures of one axis.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AxisMetrics {
-    /// RMS of `r − a_m` over the test signal (m).
+    /// RMS of `r − a_e` over the test signal (m).
     pub rms_m: f64,
-    /// Largest `|r − a_m|` over the test signal (m).
+    /// Largest `|r − a_e|` over the test signal (m).
     pub peak_m: f64,
-    /// RMS of `r − a_m` after the start-up (m).
+    /// RMS of `r − a_e` after the start-up (m).
     pub rms_after_startup_m: f64,
+    /// RMS of the camera figure `r − a_m` over the test signal (m), as the thesis plots it.
+    pub measured_rms_m: f64,
+    /// Largest `|r − a_m|` over the test signal (m).
+    pub measured_peak_m: f64,
     /// RMS of the reference itself about its mean (m): the scale the error is judged on.
     pub reference_rms_m: f64,
     /// Samples at which the first loop clipped its force.
@@ -24,26 +39,44 @@ pub struct AxisMetrics {
     pub peak_force_n: f64,
 }
 
-/// Computes the metrics over samples `0..n` of the traces (`r`, `a_m`, `F`) with the
-/// start-up of `startup_samples` samples, and `clips` counted by the simulator.
+/// The traces one axis is judged on: the two-loop reference `r`, the camera's position
+/// `a_m`, the true end-effector position `a_e` and the applied force `F`.
+#[derive(Debug, Clone, Copy)]
+pub struct AxisSignals<'a> {
+    /// Two-loop reference r (m).
+    pub r: &'a [f64],
+    /// Camera position, quantised and one frame late (m).
+    pub a_m: &'a [f64],
+    /// True end-effector position (m).
+    pub a_e: &'a [f64],
+    /// Applied force after clipping (N).
+    pub force: &'a [f64],
+}
+
+/// RMS of `r − a` over samples `from..n` (0 for an empty range).
+fn rms_error(r: &[f64], a: &[f64], from: usize, n: usize) -> f64 {
+    if from >= n {
+        return 0.0;
+    }
+    let s: f64 = (from..n).map(|k| (r[k] - a[k]) * (r[k] - a[k])).sum();
+    (s / (n - from) as f64).sqrt()
+}
+
+/// Largest `|r − a|` over samples `0..n`.
+fn peak_error(r: &[f64], a: &[f64], n: usize) -> f64 {
+    (0..n).map(|k| (r[k] - a[k]).abs()).fold(0.0, f64::max)
+}
+
+/// Computes the metrics over samples `0..n` of the traces with the start-up of
+/// `startup_samples` samples, and `clips` counted by the simulator.
 pub fn axis_metrics(
-    r: &[f64],
-    a_m: &[f64],
-    force: &[f64],
+    sig: AxisSignals<'_>,
     n: usize,
     startup_samples: usize,
     clips: usize,
 ) -> AxisMetrics {
-    let n = n.min(r.len()).min(a_m.len());
-    let err = |k: usize| r[k] - a_m[k];
-    let rms_over = |from: usize| {
-        if from >= n {
-            return 0.0;
-        }
-        let s: f64 = (from..n).map(|k| err(k) * err(k)).sum();
-        (s / (n - from) as f64).sqrt()
-    };
-    let peak_m = (0..n).map(|k| err(k).abs()).fold(0.0, f64::max);
+    let AxisSignals { r, a_m, a_e, force } = sig;
+    let n = n.min(r.len()).min(a_m.len()).min(a_e.len());
     let mean = r[..n].iter().sum::<f64>() / n.max(1) as f64;
     let reference_rms_m = if n == 0 {
         0.0
@@ -52,9 +85,11 @@ pub fn axis_metrics(
     };
     let peak_force_n = force[..n.min(force.len())].iter().map(|f| f.abs()).fold(0.0, f64::max);
     AxisMetrics {
-        rms_m: rms_over(0),
-        peak_m,
-        rms_after_startup_m: rms_over(startup_samples),
+        rms_m: rms_error(r, a_e, 0, n),
+        peak_m: peak_error(r, a_e, n),
+        rms_after_startup_m: rms_error(r, a_e, startup_samples, n),
+        measured_rms_m: rms_error(r, a_m, 0, n),
+        measured_peak_m: peak_error(r, a_m, n),
         reference_rms_m,
         clips,
         peak_force_n,
@@ -70,14 +105,34 @@ mod tests {
         // Error 2 for the first 2 samples, 1 for the last 2: RMS sqrt((4+4+1+1)/4), after
         // start-up 1, peak 2.
         let r = [2.0, 2.0, 1.0, 1.0];
-        let m = [0.0; 4];
+        let e = [0.0; 4];
+        // The camera sees the true position one sample late: 0, then e shifted.
+        let m = [0.0, 0.0, 0.0, 0.0];
         let f = [0.0, -3.0, 1.0, 0.0];
-        let a = axis_metrics(&r, &m, &f, 4, 2, 1);
+        let sig = AxisSignals { r: &r, a_m: &m, a_e: &e, force: &f };
+        let a = axis_metrics(sig, 4, 2, 1);
         assert!((a.rms_m - (10.0f64 / 4.0).sqrt()).abs() < 1e-15);
         assert_eq!(a.rms_after_startup_m, 1.0);
         assert_eq!(a.peak_m, 2.0);
         assert_eq!(a.peak_force_n, 3.0);
         assert_eq!(a.clips, 1);
         assert!((a.reference_rms_m - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn true_error_and_camera_error_are_told_apart() {
+        // The end-effector follows a ramp exactly; the camera sees it one sample late, so
+        // the camera figure is the ramp's step (0.5) and the true error 0.
+        let r = [0.0, 0.5, 1.0, 1.5, 2.0];
+        let e = r;
+        let m = [0.0, 0.0, 0.5, 1.0, 1.5];
+        let f = [0.0; 5];
+        let sig = AxisSignals { r: &r, a_m: &m, a_e: &e, force: &f };
+        let a = axis_metrics(sig, 5, 1, 0);
+        assert_eq!(a.rms_m, 0.0);
+        assert_eq!(a.peak_m, 0.0);
+        assert_eq!(a.rms_after_startup_m, 0.0);
+        assert_eq!(a.measured_peak_m, 0.5);
+        assert!((a.measured_rms_m - (4.0 * 0.25f64 / 5.0).sqrt()).abs() < 1e-15);
     }
 }

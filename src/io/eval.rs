@@ -76,10 +76,14 @@ pub struct SignalSummary {
     pub signal: String,
     /// How many cases.
     pub cases: usize,
-    /// The smallest first-loop / two-loop RMS ratio.
+    /// The smallest first-loop / two-loop RMS ratio of the true error `r − a_e`.
     pub min_improvement: f64,
     /// The largest ratio.
     pub max_improvement: f64,
+    /// The smallest ratio of the camera figure `r − a_m` (the thesis' measure, which includes
+    /// the camera's one-frame latency).
+    #[serde(default)]
+    pub min_measured_improvement: f64,
     /// The case with the smallest ratio.
     pub worst_case: String,
     /// The largest two-loop RMS error (m).

@@ -40,9 +40,9 @@ fn tracking_figure(
     axis: &str,
 ) -> Option<String> {
     let mut first =
-        Panel::new().title("first loop alone").x_linear("t (s)").y_linear("r − a_m (mm)");
+        Panel::new().title("first loop alone").x_linear("t (s)").y_linear("r − a_e (mm)");
     let mut two =
-        Panel::new().title("with the second loop").x_linear("t (s)").y_linear("r − a_m (mm)");
+        Panel::new().title("with the second loop").x_linear("t (s)").y_linear("r − a_e (mm)");
     let mut any = false;
     let mut any_two = false;
     for (case, tr) in wire.cases.iter().zip(traces) {
@@ -53,9 +53,9 @@ fn tracking_figure(
         let t: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
         let pick = |run: &crate::sim::RunResult| {
             if axis == "x" {
-                error_mm(&run.x.r, &run.x.m, n)
+                error_mm(&run.x.r, &run.x.e, n)
             } else {
-                error_mm(&run.y.r, &run.y.m, n)
+                error_mm(&run.y.r, &run.y.e, n)
             }
         };
         if tr.first_loop.t.is_empty() {

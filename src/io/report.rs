@@ -266,6 +266,7 @@ mod tests {
             cases: 12,
             min_improvement: 84.0 / two_loop_mm,
             max_improvement: 85.0 / two_loop_mm,
+            min_measured_improvement: 84.0 / (two_loop_mm + 3.0),
             worst_case: "x-k4.6-y0.25-sine".to_string(),
             max_two_loop_rms_m: two_loop_mm * 1e-3,
             max_first_loop_rms_m: 0.085,
