@@ -11,6 +11,15 @@ CAMPAIGNS := examples/campaigns
 # at the soft springs' torsion mode (0–84 % of the grid below 20 rad/s in 9 of the 22 x
 # experiments); 6 does in all 22 (examples/ident_campaign.rs, XYTABLE_ORDER=6).
 LOW_ORDER ?= 6
+# Decimation of the identification data per axis (identify --decimate). x: the thesis' 2
+# (50 Hz). y: none. The design is in s through the inverse Tustin map of the model and the
+# controller is delivered at 0.01 s by Tustin; the two maps agree only where the model's
+# sample time is the controller's. At 50 Hz the y loop's belt mode (68 rad/s) lands 13 %
+# higher in the design's frequency axis than where the 100 Hz controller acts on it, and an
+# iteration-2 y design built that way destabilised it (|z| = 1.017 at 64 rad/s, linearised);
+# at 100 Hz the maps cancel exactly. For x the torsion mode (24 rad/s) moves 1.5 %.
+DECIMATE_X ?= 2
+DECIMATE_Y ?= 1
 
 .PHONY: build test bench fmt clean-runs iteration1 iteration2 iteration3 all report
 .DELETE_ON_ERROR:
@@ -92,14 +101,14 @@ $$(IT$(1))/models-x/.done: $$(IT$(1))/data-x/.done
 	rm -rf $$(@D) && mkdir -p $$(@D)
 	for f in $$(IT$(1))/data-x/*-ident.csv; do b=$$$$(basename $$$$f -ident.csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-x/$$$$b-ident-reversed.csv --axis x \
-	    --input $$(IN_X$(1)) --output x_m --order $(LOW_ORDER) -o $$(@D)/$$$$b.json || exit $$$$?; done
+	    --input $$(IN_X$(1)) --output x_m --order $(LOW_ORDER) --decimate $(DECIMATE_X) -o $$(@D)/$$$$b.json || exit $$$$?; done
 	touch $$@
 
 $$(IT$(1))/models-y/.done: $$(IT$(1))/data-y/.done
 	rm -rf $$(@D) && mkdir -p $$(@D)
 	for f in $$(IT$(1))/data-y/*-ident.csv; do b=$$$$(basename $$$$f -ident.csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-y/$$$$b-ident-reversed.csv --axis y \
-	    --input $$(IN_Y$(1)) --output y_m --order $(LOW_ORDER) -o $$(@D)/$$$$b.json || exit $$$$?; done
+	    --input $$(IN_Y$(1)) --output y_m --order $(LOW_ORDER) --decimate $(DECIMATE_Y) -o $$(@D)/$$$$b.json || exit $$$$?; done
 	touch $$@
 
 $$(IT$(1))/bound_%.json: $$(IT$(1))/models-%/.done

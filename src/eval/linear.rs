@@ -12,6 +12,7 @@
 //! open unit disk onto the open left half plane, so stability is decided the same way) and
 //! the largest real part of the poles is reported.
 
+use nalgebra::Complex;
 use crate::error::{Error, Result};
 use crate::linalg::Mat;
 use crate::lti::connect::lft_lower;
@@ -54,20 +55,33 @@ pub struct PoleFigure {
     pub figure: f64,
     /// Whether the system is stable.
     pub stable: bool,
+    /// The frequency of the pole that sets the figure (rad/s): `|arg z| / T` (discrete) or
+    /// `|Im s|` (continuous); 0 for a real pole. Where an unstable loop oscillates.
+    pub frequency_rad_s: f64,
 }
 
 /// The stability figure of `sys`'s poles.
 pub fn pole_figure(sys: &StateSpace) -> PoleFigure {
     let p = poles(sys);
+    // The pole that sets the figure: the first with the largest key.
+    let worst = |key: &dyn Fn(&Complex<f64>) -> f64| {
+        p.iter().copied().fold(None, |best: Option<Complex<f64>>, z| match best {
+            Some(b) if key(&b) >= key(&z) => Some(b),
+            _ => Some(z),
+        })
+    };
     match sys.time {
-        TimeBase::Discrete { .. } => {
-            let figure = p.iter().map(|z| z.norm()).fold(0.0, f64::max);
-            PoleFigure { time: "discrete", figure, stable: figure < 1.0 }
+        TimeBase::Discrete { dt } => {
+            let z = worst(&|z| z.norm());
+            let figure = z.map_or(0.0, |z| z.norm());
+            let frequency_rad_s = z.map_or(0.0, |z| z.im.atan2(z.re).abs() / dt);
+            PoleFigure { time: "discrete", figure, stable: figure < 1.0, frequency_rad_s }
         }
         TimeBase::Continuous => {
-            let figure = p.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
-            let figure = if p.is_empty() { f64::NEG_INFINITY } else { figure };
-            PoleFigure { time: "continuous", figure, stable: figure < 0.0 }
+            let s = worst(&|s| s.re);
+            let figure = s.map_or(f64::NEG_INFINITY, |s| s.re);
+            let frequency_rad_s = s.map_or(0.0, |s| s.im.abs());
+            PoleFigure { time: "continuous", figure, stable: figure < 0.0, frequency_rad_s }
         }
     }
 }
