@@ -86,9 +86,11 @@ fn main() {
         plant.friction = friction;
         println!("\n== friction {}", if friction { "on" } else { "off" });
         println!(
-            "{:<22} {:>8} {:>9} {:>9} {:>9} {:>8} {:>7} {:>6} {:>6}",
+            "{:<22} {:>8} {:>8} {:>6} {:>9} {:>9} {:>9} {:>8} {:>7} {:>6} {:>6}",
             "experiment",
             "honest<60",
+            "asym<60",
+            "clips",
             "low≤Δn<20",
             "rms_est",
             "rms_val",
@@ -98,6 +100,7 @@ fn main() {
             "conv"
         );
         let mut models = Vec::new();
+        let mut models_asym = Vec::new();
         let mut id_ms = Vec::new();
         for (i, (spring, y)) in table51().into_iter().enumerate() {
             let seed = 1000 + i as u64;
@@ -153,7 +156,7 @@ fn main() {
                     .expect("model");
             }
             let f = &m.freq;
-            let honest = match y {
+            let coverage = |delta: &[f64]| match y {
                 YSetting::Fixed(yv) => {
                     let g0 = xytable::sim::linearize::first_loop_x(&plant, exp.k_n_per_m, yv)
                         .expect("linearise");
@@ -162,21 +165,25 @@ fn main() {
                         (0..f.omega_rad_s.len()).filter(|&k| f.omega_rad_s[k] < 60.0).collect();
                     let ok = idx
                         .iter()
-                        .filter(|&&k| (f.g_low[k] - gt[k]).norm() <= f.delta_n[k] + f.bias[k])
+                        .filter(|&&k| (f.g_low[k] - gt[k]).norm() <= delta[k] + f.bias[k])
                         .count();
                     format!("{:.1}%", 100.0 * ok as f64 / idx.len() as f64)
                 }
                 _ => "-".into(),
             };
+            let honest = coverage(&f.delta_n);
+            let honest_asym = coverage(&f.delta_n_asymptotic);
             let idx20: Vec<usize> =
                 (0..f.omega_rad_s.len()).filter(|&k| f.omega_rad_s[k] <= 20.0).collect();
             let within = idx20.iter().filter(|&&k| f.bias[k] <= f.delta_n[k]).count();
             let ve = m.validation.validation.expect("validation").rms;
             let ee = m.validation.estimation.rms;
             println!(
-                "{:<22} {:>8} {:>8.1}% {:>8.2}mm {:>8.2}mm {:>8.2} {:>7.1} {:>6} {:>6}",
+                "{:<22} {:>8} {:>8} {:>6} {:>8.1}% {:>8.2}mm {:>8.2}mm {:>8.2} {:>7.1} {:>6} {:>6}",
                 exp.name(),
                 honest,
+                honest_asym,
+                est.clips[0],
                 100.0 * within as f64 / idx20.len() as f64,
                 ee * 1e3,
                 ve * 1e3,
@@ -185,6 +192,18 @@ fn main() {
                 m.low.report.iterations,
                 m.low.report.converged
             );
+            models_asym.push(BoundModel {
+                name: exp.name(),
+                axis: Some("x".into()),
+                dt: m.dt,
+                omega_rad_s: f.omega_rad_s.clone(),
+                g: f.g_low.clone(),
+                delta_n: f.delta_n_asymptotic.clone(),
+                bias: f.bias.clone(),
+                phi_v: f.phi_v.clone(),
+                actuator_gain: f.tf_u.as_ref().map(|t| t.iter().map(|c| c.norm()).collect()),
+                low_order: m.low_sys.clone(),
+            });
             models.push(BoundModel {
                 name: exp.name(),
                 axis: Some("x".into()),
@@ -201,6 +220,24 @@ fn main() {
         let t0 = Instant::now();
         let b = compute_bound(&models, NominalChoice::Auto).expect("bound");
         let bound_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let ba = compute_bound(&models_asym, NominalChoice::Auto).expect("bound");
+        let max20 = |b: &xytable::ident::bound::Bound| {
+            (0..b.cover.len()).filter(|&k| b.omega_rad_s[k] < 20.0).fold((0.0f64, 0.0), |acc, k| {
+                if b.cover[k] > acc.0 {
+                    (b.cover[k], b.omega_rad_s[k])
+                } else {
+                    acc
+                }
+            })
+        };
+        let ratio20 = (0..b.cover.len())
+            .filter(|&k| b.omega_rad_s[k] < 20.0)
+            .map(|k| b.cover[k] / ba.cover[k])
+            .fold((f64::INFINITY, 0.0f64), |acc, r| (acc.0.min(r), acc.1.max(r)));
+        println!(
+            "cover max over ω < 20 rad/s: covariance Δn {:.4} at {:.2} rad/s (nominal {}), asymptotic Δn {:.4} at {:.2} rad/s (nominal {}); pointwise ratio new/old over ω < 20: {:.3} … {:.3}",
+            max20(&b).0, max20(&b).1, b.nominal_file, max20(&ba).0, max20(&ba).1, ba.nominal_file, ratio20.0, ratio20.1
+        );
         let mut worst = f64::NEG_INFINITY;
         for m in &models {
             for k in 0..b.cover.len() {

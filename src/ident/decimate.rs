@@ -165,6 +165,18 @@ pub fn filtfilt(sections: &[Biquad], x: &[f64]) -> Vec<f64> {
     ext[pad..pad + n].to_vec()
 }
 
+/// How many samples at each end of a decimated record carry the anti-alias filter's edge
+/// transient (the odd-reflection extension is not the signal's own past or future): the
+/// decay length of the slowest section (to 1e-12) in samples after decimation, 0 for
+/// `factor ≤ 1` (no filter).
+pub fn edge_samples(factor: usize, dt: f64) -> usize {
+    if factor <= 1 {
+        return 0;
+    }
+    let omega_c = ANTI_ALIAS_CUTOFF * std::f64::consts::PI / (factor as f64 * dt);
+    decay_length(&butterworth_lowpass(ANTI_ALIAS_ORDER, omega_c, dt)).div_ceil(factor)
+}
+
 /// Anti-alias filters (for `factor > 1`) and keeps every `factor`-th sample.
 pub fn decimate(x: &[f64], factor: usize, dt: f64) -> Vec<f64> {
     if factor <= 1 {

@@ -10,11 +10,13 @@
 //! 3. ARX(na, nb, nk) by QR least squares with λ̂, covariance, FPE, AIC ([`arx`]);
 //! 4. the low-order model by output-error fit of `B̂n u` to `Ân u` ([`oe`]);
 //! 5. on a log grid from `omega_min` to the Nyquist frequency: Ĝn, Ĝl, Φv = λ̂/|Ân|², Φu
-//!    (Welch), Δn = 3√(n/N Φv/Φu), the bias |Ĝn − Ĝl| ([`spectra`]);
+//!    (Welch), the 3σ bound Δn = 3 √(∇Ĝnᴴ P ∇Ĝn) from the ARX covariance P (and, for
+//!    reference, Zhu's asymptotic 3√(n/N Φv/Φu)), the bias |Ĝn − Ĝl| ([`spectra`]);
 //! 6. the actuator model TF_u (ARX from u to the PD force, nk = 0 by default: the PD acts on
 //!    the current reference sample);
 //! 7. validation ([`validation`]) on the estimation data and, if given, the validation data
-//!    (prepared by the same steps 1–2).
+//!    (prepared by the same steps 1–2), each simulation from the initial state that fits
+//!    its record best.
 
 pub mod arx;
 pub mod bound;
@@ -26,7 +28,7 @@ pub mod validation;
 use crate::error::{Error, InputError};
 use crate::linalg::lstsq::LstsqError;
 use crate::lti::StateSpace;
-use arx::{arx_fit, filter_qinv, ArxModel, ArxOrders};
+use arx::{arx_fit, ArxModel, ArxOrders};
 use decimate::Detrend;
 use nalgebra::Complex;
 use oe::OeModel;
@@ -73,6 +75,20 @@ pub enum IdentError {
         /// Condition number of the regressor.
         cond: f64,
     },
+    /// The input excites fewer directions than the model has B coefficients.
+    #[error("the input is not exciting enough for nb = {order}: it is not persistently exciting of order {order}. The smallest eigenvalue of its {order} × {order} lag covariance (after detrending and decimation, {edge} samples at each end left out for the anti-alias filter's edge transients) is {ratio:.2e} of the largest, below {min:.0e}: the input carries power in fewer than {order} directions (e.g. fewer than {order}/2 sinusoids). Use a richer input (more frequencies) or lower --nb")]
+    InputNotExciting {
+        /// The input column.
+        column: String,
+        /// The order the input must excite (nb).
+        order: usize,
+        /// λ_min/λ_max of the lag covariance.
+        ratio: f64,
+        /// Samples left out at each end.
+        edge: usize,
+        /// The smallest ratio accepted.
+        min: f64,
+    },
     /// Validation data at another sample time.
     #[error("sample time {found} s differs from the estimation data's {expected} s")]
     SampleTime {
@@ -104,6 +120,9 @@ impl IdentError {
             IdentError::NotExciting { order, cond, .. } => {
                 IdentError::NotExciting { column: name.to_string(), order, cond }
             }
+            IdentError::InputNotExciting { order, ratio, edge, min, .. } => {
+                IdentError::InputNotExciting { column: name.to_string(), order, ratio, edge, min }
+            }
             other => other,
         }
     }
@@ -113,7 +132,9 @@ impl From<IdentError> for Error {
     fn from(e: IdentError) -> Self {
         match &e {
             IdentError::Lstsq(_) => Error::Numerical(e.to_string()),
-            IdentError::ConstantSignal { column, .. } | IdentError::NotExciting { column, .. } => {
+            IdentError::ConstantSignal { column, .. }
+            | IdentError::NotExciting { column, .. }
+            | IdentError::InputNotExciting { column, .. } => {
                 let mut ie = InputError::new(e.to_string());
                 if !column.is_empty() {
                     ie = ie.field(format!("column {column}"));
@@ -199,8 +220,11 @@ pub struct FrequencyData {
     pub phi_v: Vec<f64>,
     /// Input spectrum Φu (Welch, floored at ε max Φu).
     pub phi_u: Vec<f64>,
-    /// Zhu's 3σ bound Δn of the high-order model.
+    /// The 3σ bound Δn of the high-order model, from its parameter covariance
+    /// ([`spectra::covariance_bound`]); the one the bias is added to and `bound` uses.
     pub delta_n: Vec<f64>,
+    /// Zhu's asymptotic expression 3 √(n/N Φv/Φu) of the same bound, for reference.
+    pub delta_n_asymptotic: Vec<f64>,
     /// The bias |Ĝn − Ĝl|.
     pub bias: Vec<f64>,
 }
@@ -210,8 +234,9 @@ pub struct FrequencyData {
 pub struct Validation {
     /// Low-order model, simulation on the estimation data.
     pub estimation: SimError,
-    /// High-order model, simulation on the estimation data.
-    pub estimation_high: SimError,
+    /// High-order model, simulation on the estimation data (None when its simulation
+    /// overflows: an ARX model with poles outside the unit circle).
+    pub estimation_high: Option<SimError>,
     /// Low-order model, simulation on the validation data.
     pub validation: Option<SimError>,
     /// High-order model, simulation on the validation data.
@@ -308,26 +333,58 @@ fn check_options(opts: &IdentOptions) -> Result<(), IdentError> {
     Ok(())
 }
 
-/// Smallest ratio λ_min/λ_max of the input's nb × nb covariance (Toeplitz) matrix accepted as
-/// persistently exciting of order nb. Below 1e-12 the input's spectrum is zero to working
-/// precision in some direction of the nb-dimensional lag space (a sum of fewer than nb/2
-/// sines, a step, a constant), and the B coefficients are determined by rounding, not data.
+/// Smallest ratio λ_min/λ_max of the input's nb × nb lag covariance accepted as persistently
+/// exciting of order nb. A direction of the lag space with 1e-12 of the strongest one's power
+/// has 1e-6 of its amplitude: below what any real converter resolves (20 bits ≈ 1e-6 of the
+/// range), so it is not input that was applied but rounding. A sum of fewer than nb/2 sines
+/// gives ratios at the eigenvalues' rounding level (a few ε, once the filter's edges are left
+/// out); the
+/// identification signals of the campaigns (integrated random blocks and a sweep, steeply
+/// low-pass) give 1.1e-8 (x) and 3.9e-10 (y) at nb = 25 after decimation by 2, the same for
+/// every experiment and for the reversed runs (`simulate --campaign
+/// examples/campaigns/ident-{x,y}.json`).
 pub const MIN_EXCITATION_RATIO: f64 = 1e-12;
 
-/// Checks that `u` is persistently exciting of order `nb` (Ljung 1999, definition 13.1): its
-/// nb × nb covariance matrix `R̄u = [r_u(i − j)]` is positive definite, to the relative
-/// tolerance [`MIN_EXCITATION_RATIO`] on its eigenvalues. Returns the ratio λ_min/λ_max.
-pub fn check_excitation(u: &[f64], nb: usize) -> Result<f64, IdentError> {
+/// Checks that `u` (detrended and decimated) is persistently exciting of order `nb` (Ljung
+/// 1999, definition 13.1 and theorem 13.1: what the B polynomial of an ARX model needs in open
+/// loop): the nb × nb lag covariance `R = (1/M) Σ_t φ(t) φ(t)ᵀ`, `φ(t) = [u(t) … u(t−nb+1)]`,
+/// must be positive definite, to the relative tolerance [`MIN_EXCITATION_RATIO`] on its
+/// eigenvalues. Returns λ_min/λ_max.
+///
+/// Method: the sum runs over the interior `t = edge + nb − 1 … N − 1 − edge`, `edge` =
+/// [`decimate::edge_samples`] (the anti-alias filter's edge transients; reduced if the record
+/// is short so that at least 2 nb rows remain). Unlike the biased Toeplitz estimate
+/// `[r̂(i−j)]`, whose triangular lag window spreads a line over neighbouring frequencies and so
+/// makes a single sine look exciting of any order (ratio O(1/N²)), every lag vector of a sum
+/// of m sines lies in a 2m-dimensional space, so R has rank 2m exactly, up to rounding.
+/// Cost N nb²/2 multiply-adds for R, O(nb³) for its eigenvalues.
+pub fn check_excitation(u: &[f64], nb: usize, edge: usize) -> Result<f64, IdentError> {
     let n = u.len();
-    let r: Vec<f64> =
-        (0..nb).map(|k| (k..n).map(|t| u[t] * u[t - k]).sum::<f64>() / n as f64).collect();
-    let toeplitz = crate::linalg::Mat::from_fn(nb, nb, |i, j| r[i.abs_diff(j)]);
-    let ev = toeplitz.symmetric_eigenvalues();
+    let rows_max = (n + 1).saturating_sub(nb);
+    let edge = edge.min(rows_max.saturating_sub(2 * nb) / 2);
+    let (first, last) = (edge + nb - 1, n.saturating_sub(edge));
+    let mut r = crate::linalg::Mat::zeros(nb, nb);
+    if last > first {
+        // R_ij = Σ_t u(t−i) u(t−j): the lag-k sums over the row range, by rows i ≤ j.
+        for i in 0..nb {
+            for j in i..nb {
+                let v: f64 = (first..last).map(|t| u[t - i] * u[t - j]).sum();
+                r[(i, j)] = v;
+                r[(j, i)] = v;
+            }
+        }
+    }
+    let ev = r.symmetric_eigenvalues();
     let max = ev.max();
     let ratio = if max > 0.0 { ev.min().max(0.0) / max } else { 0.0 };
-    if ratio < MIN_EXCITATION_RATIO {
-        let cond = if ratio > 0.0 { 1.0 / ratio } else { f64::INFINITY };
-        return Err(IdentError::NotExciting { column: String::new(), order: nb, cond });
+    if ratio.is_nan() || ratio < MIN_EXCITATION_RATIO {
+        return Err(IdentError::InputNotExciting {
+            column: String::new(),
+            order: nb,
+            ratio,
+            edge,
+            min: MIN_EXCITATION_RATIO,
+        });
     }
     Ok(ratio)
 }
@@ -345,6 +402,12 @@ fn prepare(data: &IoData, opts: &IdentOptions) -> Prepared {
         decimate::decimate(&x, opts.decimate, data.dt)
     };
     Prepared { u: run(&data.u), y: run(&data.y), f: data.actuator.as_deref().map(run) }
+}
+
+/// The simulation error, or None when the simulation is not finite (an unstable model's
+/// response overflowed and has no RMS to report).
+fn finite_error(y: &[f64], ysim: &[f64]) -> Option<SimError> {
+    ysim.iter().all(|v| v.is_finite()).then(|| validation::simulation_error(y, ysim))
 }
 
 /// The log grid from `omega_min` to the Nyquist frequency π/dt (included).
@@ -385,7 +448,8 @@ pub fn identify(
     let dt = est.dt * opts.decimate as f64;
     let p = prepare(est, opts);
     let n = p.u.len();
-    check_excitation(&p.u, opts.orders.nb).map_err(|e| e.with_column(&est.input_name))?;
+    let edge = decimate::edge_samples(opts.decimate, est.dt);
+    check_excitation(&p.u, opts.orders.nb, edge).map_err(|e| e.with_column(&est.input_name))?;
     let arx = arx_fit(&p.u, &p.y, opts.orders).map_err(|e| e.with_column(&est.input_name))?;
     let low = oe::reduce_min_variance(&arx, &p.u, opts.order)?;
     if !low.report.converged {
@@ -422,18 +486,20 @@ pub fn identify(
         ));
     }
     let n_order = opts.orders.na.max(opts.orders.nb);
-    let delta_n = spectra::variance_bound(n_order, arx.n_eff, &phi_v, &phi_u);
+    let delta_n_asymptotic = spectra::variance_bound(n_order, arx.n_eff, &phi_v, &phi_u);
+    let delta_n = spectra::covariance_bound(&arx, &omega, dt);
     let bias: Vec<f64> = g_high.iter().zip(&g_low).map(|(h, l)| (h - l).norm()).collect();
     let tf_u = actuator.as_ref().map(|m| m.freqresp(&omega, dt));
 
     // Validation.
     let t0 = opts.orders.first_row();
-    let ysim = filter_qinv(&low.b, &low.f, &p.u);
-    let ysim_high = arx.simulate(&p.u);
+    // Simulations from the initial state that fits each record best (validation module).
+    let ysim = validation::simulate_from_fitted_state(&low.b, &low.f, &p.u, &p.y);
+    let ysim_high = validation::simulate_from_fitted_state(&arx.b, &arx.a, &p.u, &p.y);
     let e_low: Vec<f64> = p.y.iter().zip(&ysim).map(|(a, b)| a - b).collect();
     let mut v = Validation {
         estimation: validation::simulation_error(&p.y, &ysim),
-        estimation_high: validation::simulation_error(&p.y, &ysim_high),
+        estimation_high: finite_error(&p.y, &ysim_high),
         validation: None,
         validation_high: None,
         whiteness: validation::whiteness(&arx.residual),
@@ -442,11 +508,18 @@ pub fn identify(
         validation_whiteness: None,
         validation_independence: None,
     };
+    if v.estimation_high.is_none() {
+        warnings.push(
+            "the high-order ARX model is unstable (its simulation overflows): no simulation error is reported for it; the low-order model's figures stand"
+                .to_string(),
+        );
+    }
     if let Some(vd) = val {
         let q = prepare(vd, opts);
-        let ys = filter_qinv(&low.b, &low.f, &q.u);
+        let ys = validation::simulate_from_fitted_state(&low.b, &low.f, &q.u, &q.y);
+        let ys_high = validation::simulate_from_fitted_state(&arx.b, &arx.a, &q.u, &q.y);
         v.validation = Some(validation::simulation_error(&q.y, &ys));
-        v.validation_high = Some(validation::simulation_error(&q.y, &arx.simulate(&q.u)));
+        v.validation_high = finite_error(&q.y, &ys_high);
         let e = arx.prediction_errors(&q.u, &q.y);
         v.validation_whiteness = Some(validation::whiteness(&e));
         v.validation_independence = Some(validation::independence(&q.u[t0..], &e));
@@ -466,6 +539,7 @@ pub fn identify(
             phi_v,
             phi_u,
             delta_n,
+            delta_n_asymptotic,
             bias,
         },
         validation: v,
@@ -476,6 +550,7 @@ pub fn identify(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use arx::filter_qinv;
 
     fn lcg(seed: u64, n: usize) -> Vec<f64> {
         let mut s = seed;
@@ -543,6 +618,41 @@ mod tests {
         };
         let e = identify(&d, None, &opts).unwrap_err();
         assert!(matches!(e, IdentError::ConstantSignal { .. }), "{e}");
+    }
+
+    /// `n` samples at 100 Hz of a sum of sines (rad/s), mean-detrended and decimated by 2 as
+    /// identify does.
+    fn decimated_sines(n: usize, omegas: &[f64]) -> Vec<f64> {
+        let mut u: Vec<f64> =
+            (0..n).map(|t| omegas.iter().map(|w| (w * 0.01 * t as f64 + w).sin()).sum()).collect();
+        decimate::detrend(&mut u, Detrend::Mean);
+        decimate::decimate(&u, 2, 0.01)
+    }
+
+    #[test]
+    fn persistent_excitation_counts_sinusoids() {
+        let edge = decimate::edge_samples(2, 0.01);
+        // 148 samples at 100 Hz for the slowest section to decay by 1e-12: 74 after R = 2.
+        assert_eq!(edge, 74);
+        // One sine spans 2 directions of the lag space: exciting of order 2, not 4, whatever
+        // the record length (400 samples is the CLI test's): its ratio is the rounding of the
+        // eigenvalues, a few ε (absolute error ε‖R‖ of a symmetric eigensolver).
+        for n in [400, 5000] {
+            let one = decimated_sines(n, &[20.0]);
+            assert!(check_excitation(&one, 2, edge).unwrap() > 1e-3);
+            let e = check_excitation(&one, 4, edge).unwrap_err();
+            assert!(
+                matches!(e, IdentError::InputNotExciting { ratio, order: 4, .. } if ratio < 1e-14),
+                "{e}"
+            );
+        }
+        // Two sines: order 4, not 6.
+        let two = decimated_sines(5000, &[5.0, 40.0]);
+        assert!(check_excitation(&two, 4, edge).unwrap() > 1e-6);
+        assert!(check_excitation(&two, 6, edge).is_err());
+        // White noise excites every order.
+        let w = lcg(9, 5000);
+        assert!(check_excitation(&w, 25, 0).unwrap() > 0.1);
     }
 
     #[test]

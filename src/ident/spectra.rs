@@ -1,5 +1,7 @@
 //! Spectra on a frequency grid: the input spectrum Φu (Welch), the disturbance spectrum
-//! `Φv = λ/|Ân|²` and the 3σ bound `Δn = 3 √(n/N · Φv/Φu)` (thesis eqs. 3.25–3.26).
+//! `Φv = λ/|Ân|²`, the asymptotic 3σ bound `Δn = 3 √(n/N · Φv/Φu)` (thesis eqs. 3.25–3.26)
+//! and the 3σ bound from the estimated parameter covariance, `Δn = 3 √(E|δĜn|²)` with
+//! `E|δĜn|² = ∇θĜnᴴ P ∇θĜn` ([`covariance_bound`], the one `identify` uses).
 //!
 //! # Purpose
 //! All spectra use the discrete-time normalisation `Φ(ω) = Σ_τ R(τ) e^{−jωTτ}` (a white
@@ -17,6 +19,14 @@
 //! - Δn(ω) = 3 √(n/N · Φv/Φu) with n = max(na, nb) and N the number of regression rows.
 //!   Where Φu < ε · max Φu (the input carries nothing there, e.g. beyond the anti-alias
 //!   cut-off) Φu is floored at that value: Δn stays finite but huge, i.e. uninformative.
+//!   This is Ljung's asymptotic expression (n → ∞, n/N → 0); it is kept for reference.
+//! - The bound used: the first-order propagation of the ARX covariance `P = λ̂ (ΦᵀΦ)⁻¹` to
+//!   `Ĝn = B̂/Â` (Ljung 1999, eq. 9.56, of which 9.62 is the limit): with
+//!   `∂Ĝn/∂a_k = −Ĝn e^{−jωTk}/Â` and `∂Ĝn/∂b_k = e^{−jωT(nk+k)}/Â`, the gradient
+//!   `g = gᵣ + j gᵢ` gives `E|δĜn|² = gᵣᵀ P gᵣ + gᵢᵀ P gᵢ` and `Δn = 3 √(E|δĜn|²)`. It uses the
+//!   regressor that was actually formed (no spectral estimate, no window that smears a steep
+//!   input spectrum, no n → ∞ limit), and a disc of radius 3 √(E|δĜn|²) holds a normally
+//!   distributed δĜn with probability ≥ 99.7 % whatever the shape of its covariance ellipse.
 //!
 //! # References
 //! - P. D. Welch, IEEE Trans. Audio Electroacoustics 15(2), 1967.
@@ -26,7 +36,8 @@
 //!   prediction error models", Int. J. Adaptive Control Signal Processing 3, 1989.
 //!
 //! # Numerical aspects
-//! Cost O(N · grid) for Φu (about 1.75 N multiply-adds per frequency).
+//! Cost O(N · grid) for Φu (about 1.75 N multiply-adds per frequency); 2d² per frequency
+//! for the covariance bound (d = na + nb).
 
 use crate::ident::arx::ArxModel;
 use crate::linalg::EPS;
@@ -86,7 +97,41 @@ pub fn floor_spectrum(phi_u: &[f64]) -> (Vec<f64>, usize) {
     (phi_u.iter().map(|&p| p.max(floor).max(f64::MIN_POSITIVE)).collect(), count)
 }
 
-/// Zhu's 3σ bound `Δn(ω) = 3 √(n/N · Φv/Φu)`.
+/// The 3σ bound of the high-order model from its parameter covariance,
+/// `Δn(ω) = 3 √(∇θĜnᴴ P ∇θĜn)` at the grid `omega_rad_s` for sample time `dt` (see the
+/// module documentation; cf. MATLAB `bode`/`spafdr` confidence regions of an `idpoly`).
+pub fn covariance_bound(arx: &ArxModel, omega_rad_s: &[f64], dt: f64) -> Vec<f64> {
+    use crate::ident::arx::poly_qinv;
+    let (na, nb, nk) = (arx.orders.na, arx.orders.nb, arx.orders.nk);
+    let d = na + nb;
+    let p = &arx.covariance;
+    let mut gr = nalgebra::DVector::<f64>::zeros(d);
+    let mut gi = nalgebra::DVector::<f64>::zeros(d);
+    omega_rad_s
+        .iter()
+        .map(|&w| {
+            let wt = w * dt;
+            let a = poly_qinv(&arx.a, wt);
+            let g = poly_qinv(&arx.b, wt) / a;
+            let ga = -g / a;
+            let inv_a = a.inv();
+            for k in 0..na {
+                let v = ga * nalgebra::Complex::from_polar(1.0, -wt * (k + 1) as f64);
+                gr[k] = v.re;
+                gi[k] = v.im;
+            }
+            for k in 0..nb {
+                let v = inv_a * nalgebra::Complex::from_polar(1.0, -wt * (nk + k) as f64);
+                gr[na + k] = v.re;
+                gi[na + k] = v.im;
+            }
+            let var = gr.dot(&(p * &gr)) + gi.dot(&(p * &gi));
+            3.0 * var.max(0.0).sqrt()
+        })
+        .collect()
+}
+
+/// Zhu's asymptotic 3σ bound `Δn(ω) = 3 √(n/N · Φv/Φu)`.
 pub fn variance_bound(n: usize, n_samples: usize, phi_v: &[f64], phi_u: &[f64]) -> Vec<f64> {
     let ratio = n as f64 / n_samples as f64;
     phi_v.iter().zip(phi_u).map(|(v, u)| 3.0 * (ratio * v / u).sqrt()).collect()
@@ -117,6 +162,47 @@ mod tests {
         let alt: Vec<f64> = (0..400).map(|t| if t % 2 == 0 { 1.0 } else { -1.0 }).collect();
         let p = welch(&alt, &[std::f64::consts::PI, 1.0]);
         assert!(p[0] > 1e6 * p[1], "{p:?}");
+    }
+
+    #[test]
+    fn covariance_bound_is_the_propagated_covariance() {
+        use crate::ident::arx::{arx_fit, filter_qinv, poly_qinv, ArxOrders};
+        // ARX(2,2,1) data; the gradient of Ĝ = B/A by central differences (step h = 1e-6,
+        // truncation O(h²|G'''|) ≈ 1e-12 relative) must give the same 3√(gᴴPg).
+        let mut s: u64 = 7;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
+        };
+        let u: Vec<f64> = (0..2000).map(|_| rnd()).collect();
+        let y0 = filter_qinv(&[0.0, 1.0, 0.5], &[1.0, -1.5, 0.7], &u);
+        let y: Vec<f64> = y0.iter().map(|v| v + 0.05 * rnd()).collect();
+        let m = arx_fit(&u, &y, ArxOrders { na: 2, nb: 2, nk: 1 }).unwrap();
+        let dt = 0.01;
+        let omega = [0.5, 20.0, 150.0];
+        let got = covariance_bound(&m, &omega, dt);
+        let h = 1e-6;
+        for (k, &w) in omega.iter().enumerate() {
+            let resp = |th: &[f64]| {
+                poly_qinv(&[0.0, th[2], th[3]], w * dt) / poly_qinv(&[1.0, th[0], th[1]], w * dt)
+            };
+            let grad: Vec<nalgebra::Complex<f64>> = (0..4)
+                .map(|i| {
+                    let (mut p, mut q) = (m.theta.clone(), m.theta.clone());
+                    p[i] += h;
+                    q[i] -= h;
+                    (resp(&p) - resp(&q)) / (2.0 * h)
+                })
+                .collect();
+            let mut var = 0.0;
+            for i in 0..4 {
+                for j in 0..4 {
+                    var += (grad[i].conj() * grad[j]).re * m.covariance[(i, j)];
+                }
+            }
+            let expect = 3.0 * var.sqrt();
+            assert!((got[k] - expect).abs() <= 1e-6 * expect, "{} vs {expect}", got[k]);
+        }
     }
 
     #[test]

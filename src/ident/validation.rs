@@ -11,8 +11,21 @@
 //!   against the same band (for an open-loop experiment ε and u are uncorrelated if the
 //!   model has captured G).
 //!
+//! - The simulated output `ŷ = B/F u` starts from the initial state that fits the data best
+//!   ([`simulate_from_fitted_state`], MATLAB `compare`'s default `InitialCondition = 'e'`):
+//!   the data seldom start from rest in the model's coordinates — a detrended record that
+//!   started from rest at the raw mean is, after subtracting the mean, a record that starts
+//!   in the steady state of −ū — and a zero initial state would charge the model with that
+//!   free response (a lightly damped pole pair rings for hundreds of samples).
+//!
 //! # Method
 //! Biased sample correlations `r(τ) = (1/N) Σ x(t+τ) z(t)`, M = 25 lags (MATLAB's default).
+//! Initial state: every output of `F(q) ŷ = B(q) u` from another initial state differs from
+//! the zero-state one by a sequence z with `(F z)(t) = 0` for `t ≥ m`, `m = max(deg F, deg B)`,
+//! i.e. by a combination of the m shifted impulse responses `h(t − i)` of `1/F`, i = 0 … m−1.
+//! Their coefficients are the least-squares fit to `y − ŷ₀` (normal equations, their Gram
+//! matrix by the shift structure in O(N m); eigenvalues below `m ε λ_max`, the rounding level
+//! of a Gram matrix, are left out — which can only make the fit, and so the figure, worse).
 //!
 //! # References
 //! L. Ljung, *System Identification*, 2nd ed., 1999, section 16.6 (residual analysis).
@@ -55,6 +68,57 @@ impl CorrelationTest {
     pub fn passes(&self) -> bool {
         self.lags_outside == 0
     }
+}
+
+/// The simulated output of `num(q)/den(q)` (powers of q⁻¹, `den[0] ≠ 0`) driven by `u`, from
+/// the initial state that fits `y` best in least squares (see the module documentation).
+pub fn simulate_from_fitted_state(num: &[f64], den: &[f64], u: &[f64], y: &[f64]) -> Vec<f64> {
+    let n = u.len().min(y.len());
+    let mut ysim = crate::ident::arx::filter_qinv(num, den, &u[..n]);
+    let m = (den.len().max(num.len()).saturating_sub(1)).min(n);
+    if m == 0 {
+        return ysim;
+    }
+    let mut delta = vec![0.0; n];
+    delta[0] = 1.0;
+    let h = crate::ident::arx::filter_qinv(&[1.0], den, &delta);
+    if !h.iter().chain(&ysim).all(|v| v.is_finite()) {
+        // An unstable model whose response overflows: nothing to fit (the caller reports
+        // that its simulation diverges).
+        return ysim;
+    }
+    let r: Vec<f64> = (0..n).map(|t| y[t] - ysim[t]).collect();
+    // Gram matrix G_ij = Σ_{t ≥ max(i,j)} h(t−i) h(t−j) = Σ_{s=0}^{n−1−max(i,j)} h(s) h(s+k),
+    // k = |i − j|: the full lag-k sum minus its last min(i, j) terms.
+    let full: Vec<f64> = (0..m).map(|k| (0..n - k).map(|s| h[s] * h[s + k]).sum()).collect();
+    let gram = crate::linalg::Mat::from_fn(m, m, |i, j| {
+        let (lo, k) = (i.min(j), i.abs_diff(j));
+        let tail: f64 = (n - k - lo..n - k).map(|s| h[s] * h[s + k]).sum();
+        full[k] - tail
+    });
+    let c: Vec<f64> = (0..m).map(|i| (i..n).map(|t| h[t - i] * r[t]).sum()).collect();
+    let eig = gram.symmetric_eigen();
+    let lmax = eig.eigenvalues.max();
+    if lmax.is_nan() || lmax <= 0.0 {
+        return ysim;
+    }
+    let tol = m as f64 * crate::linalg::EPS * lmax;
+    let mut w = vec![0.0; m];
+    for (q, &l) in eig.eigenvalues.iter().enumerate() {
+        if l > tol {
+            let v = eig.eigenvectors.column(q);
+            let coef = v.iter().zip(&c).map(|(a, b)| a * b).sum::<f64>() / l;
+            for (wi, vi) in w.iter_mut().zip(v.iter()) {
+                *wi += coef * vi;
+            }
+        }
+    }
+    for (i, &wi) in w.iter().enumerate() {
+        for t in i..n {
+            ysim[t] += wi * h[t - i];
+        }
+    }
+    ysim
 }
 
 /// RMS error and NRMSE fit of `ysim` against `y`.
@@ -135,6 +199,25 @@ mod tests {
         assert_eq!((s.rms, s.fit_percent), (0.0, 100.0));
         let s = simulation_error(&y, &[0.0; 4]);
         assert!((s.rms - 1.0).abs() < 1e-15 && s.fit_percent.abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_fitted_initial_state_removes_a_free_response_exactly() {
+        // y = G u from a non-zero initial state (the first input sample missing from the
+        // recursion): the zero-state simulation is off by a free response, the fitted-state
+        // one reproduces y to rounding (a few ε · max|y| after the Gram solve's κ ≈ 1e2).
+        let (num, den) = ([0.0, 0.02, 0.018], [1.0, -1.9, 0.938]);
+        let u: Vec<f64> = (0..500).map(|t| (((t * 7919) % 23) as f64 - 11.0) / 11.0).collect();
+        let mut y = vec![0.0; u.len()];
+        for t in 2..u.len() {
+            y[t] = 1.9 * y[t - 1] - 0.938 * y[t - 2] + 0.02 * u[t - 1] + 0.018 * u[t - 2];
+        }
+        let zero = crate::ident::arx::filter_qinv(&num, &den, &u);
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(simulation_error(&y, &zero).rms > 1e-3 * scale);
+        let fitted = simulate_from_fitted_state(&num, &den, &u, &y);
+        let rms = simulation_error(&y, &fitted).rms;
+        assert!(rms < 1e-12 * scale, "{rms} vs {scale}");
     }
 
     #[test]

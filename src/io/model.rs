@@ -29,6 +29,9 @@ pub const MAX_MAGNITUDE: f64 = 1e150;
 /// How Φu is estimated (recorded in the artifact).
 pub const PHI_U_ESTIMATOR: &str = "Welch: Hann window, segments of max(64, N/4) samples, 50 % overlap, DFT at the grid frequencies; floored at ε·max";
 
+/// How Δn is computed (recorded in the artifact).
+pub const DELTA_N_METHOD: &str = "3 sqrt(grad^H P grad): the ARX parameter covariance P = lambda (Phi^T Phi)^-1 propagated to Gn = B/A to first order (Ljung 1999, eq. 9.56); delta_n_asymptotic is Zhu's 3 sqrt(n/N Phi_v/Phi_u) (eq. 9.62), for reference";
+
 /// Complex values on a grid.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -186,8 +189,15 @@ pub struct GridWire {
     pub phi_u: Vec<f64>,
     /// How Φu was estimated.
     pub phi_u_estimator: String,
-    /// Δn = 3 √(n/N Φv/Φu).
+    /// The 3σ bound of Ĝn used (see `delta_n_method`).
     pub delta_n: Vec<f64>,
+    /// How `delta_n` was computed.
+    #[serde(default)]
+    pub delta_n_method: String,
+    /// Zhu's asymptotic Δn = 3 √(n/N Φv/Φu), for reference (empty in files written before
+    /// it was recorded).
+    #[serde(default)]
+    pub delta_n_asymptotic: Vec<f64>,
     /// |Ĝn − Ĝl|.
     pub bias: Vec<f64>,
     /// Δl = Δn + bias (eq. 3.27).
@@ -247,8 +257,10 @@ impl From<CorrelationTest> for CorrelationWire {
 pub struct ValidationWire {
     /// Low-order model on the estimation data.
     pub estimation: SimErrorWire,
-    /// High-order model on the estimation data.
-    pub estimation_high: SimErrorWire,
+    /// High-order model on the estimation data (null when its simulation overflows: an
+    /// unstable ARX model).
+    #[serde(default)]
+    pub estimation_high: Option<SimErrorWire>,
     /// The validation file, if any.
     pub validation_file: Option<String>,
     /// Low-order model on the validation data.
@@ -396,12 +408,14 @@ impl ModelWire {
                 phi_u: f.phi_u.clone(),
                 phi_u_estimator: PHI_U_ESTIMATOR.into(),
                 delta_n: f.delta_n.clone(),
+                delta_n_method: DELTA_N_METHOD.into(),
+                delta_n_asymptotic: f.delta_n_asymptotic.clone(),
                 bias: f.bias.clone(),
                 delta_low: f.delta_n.iter().zip(&f.bias).map(|(a, b)| a + b).collect(),
             },
             validation: ValidationWire {
                 estimation: v.estimation.into(),
-                estimation_high: v.estimation_high.into(),
+                estimation_high: v.estimation_high.map(Into::into),
                 validation_file: meta.validation_file.clone(),
                 validation: v.validation.map(Into::into),
                 validation_high: v.validation_high.map(Into::into),

@@ -19,13 +19,17 @@ fn lcg(seed: u64, n: usize) -> Vec<f64> {
 
 /// A synthetic first-loop run at 100 Hz: x_m = G u + noise with
 /// G = g (0.02q⁻¹ + 0.018q⁻²)/(1 − 1.9q⁻¹ + 0.938q⁻²) (a damped 2nd-order lag of static gain
-/// g), and the PD force F_pd = 400 (u − x_m).
+/// g) from rest, and the PD force F_pd = 400 (u − x_m).
 fn write_run(dir: &Path, name: &str, n: usize, seed: u64, g: f64) -> PathBuf {
     let u = lcg(seed, n);
     let e = lcg(seed + 77, n);
+    // From rest: x(1) = 0.02 g u(0) already (the recursion once started at t = 2, which left
+    // u(0) out and set the system off by a free response that rings at the pole radius
+    // 0.968 for ~150 samples: 0.3–2 mm of the simulation error, seed by seed).
     let mut x = vec![0.0; n];
-    for t in 2..n {
-        x[t] = 1.9 * x[t - 1] - 0.938 * x[t - 2] + g * (0.02 * u[t - 1] + 0.018 * u[t - 2]);
+    for t in 1..n {
+        let (x2, u2) = if t >= 2 { (x[t - 2], u[t - 2]) } else { (0.0, 0.0) };
+        x[t] = 1.9 * x[t - 1] - 0.938 * x2 + g * (0.02 * u[t - 1] + 0.018 * u2);
     }
     let mut text = String::from("t,u_x,x_m,F_pd_x\n");
     for t in 0..n {
@@ -104,7 +108,6 @@ fn d_arx_reference_through_the_binary() {
 }
 
 #[test]
-#[ignore = "known failure: the synthetic validation run's RMS error is 2x the estimation run's (0.99 vs 0.49 mm); under investigation"]
 fn identify_writes_a_complete_model_and_bound_combines_models() {
     let dir = tempfile::tempdir().unwrap();
     let mut models = Vec::new();
@@ -136,7 +139,9 @@ fn identify_writes_a_complete_model_and_bound_combines_models() {
         assert_eq!(m["axis"], "x");
         assert_eq!(m["dt"].as_f64().unwrap(), 0.01);
         // The true system is order 2 at the data's rate (no decimation): the order-2 model is
-        // unbiased, so both simulation errors are the noise level and differ by chance only.
+        // unbiased, so both simulation errors (each from its fitted initial state, which
+        // absorbs the start-up transient of the mean detrending) are the noise level,
+        // 1e-3/√12 = 0.29 mm, and differ by chance only.
         let ve = m["validation"]["validation"]["rms"].as_f64().unwrap();
         let ee = m["validation"]["estimation"]["rms"].as_f64().unwrap();
         assert!(ve <= 1.5 * ee, "validation {ve} vs estimation {ee}");
@@ -227,7 +232,6 @@ fn good_rows(n: usize, f: impl Fn(usize) -> (f64, f64, f64)) -> String {
 }
 
 #[test]
-#[ignore = "known failure: a single sine after the default anti-alias filter is not yet refused as non-exciting (edge transients)"]
 fn bad_input_exits_2_with_a_clear_message_and_no_output() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -288,7 +292,12 @@ fn bad_input_exits_2_with_a_clear_message_and_no_output() {
             (i as f64 * 0.01, x[i], if i > 0 { 0.5 * x[i - 1] } else { 0.0 } + 1e-3 * u[i])
         }),
     );
-    assert_fails(&run(&csv), 2, &["sine.csv", "column u_x", "not persistently exciting"], &out);
+    assert_fails(
+        &run(&csv),
+        2,
+        &["sine.csv", "column u_x", "not exciting enough", "not persistently exciting of order 4"],
+        &out,
+    );
     // A bad order.
     let csv = write(d, "ok.csv", &good_rows(400, |i| (i as f64 * 0.01, u[i], u[i])));
     let o =
