@@ -12,7 +12,9 @@
 //! - wall time of identify (in process, without file reading) and of the bound.
 //!
 //! Usage: `cargo run --release --example ident_campaign [PLANT_JSON] [--friction off|on|both]
-//! [--out-dir DIR]` (default: examples/xytable.json, both). With `--out-dir`, the model
+//! [--force-limit N] [--out-dir DIR]` (default: examples/xytable.json, both; `--force-limit`
+//! replaces the x actuator's limit, e.g. 1e9 to see the campaign without saturation: the
+//! `clips` column counts the samples at which the x force was clipped). With `--out-dir`, the model
 //! artifacts (`DIR/<friction>/<experiment>.json`) and the estimation CSVs are written too, for
 //! timing `xytable identify` and `xytable bound` on real files.
 
@@ -65,8 +67,16 @@ fn main() {
         .and_then(|i| args.get(i + 1))
         .cloned()
         .unwrap_or_else(|| "both".into());
-    let (plant0, _) = xytable::io::plant::read_plant(std::path::Path::new(&plant_path))
+    let (mut plant0, _) = xytable::io::plant::read_plant(std::path::Path::new(&plant_path))
         .unwrap_or_else(|e| panic!("{e}"));
+    if let Some(limit) = args
+        .iter()
+        .position(|a| a == "--force-limit")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|s| s.parse::<f64>().ok())
+    {
+        plant0.x.force_limit_n = limit;
+    }
     let settings: Vec<bool> = match which.as_str() {
         "off" => vec![false],
         "on" => vec![true],

@@ -136,6 +136,7 @@ fn load(
         ));
     }
     let u = column(&ts, &args.input).map_err(in_file)?.to_vec();
+    warn_saturation(path, &ts, &args.input, warnings);
     let y = column(&ts, &args.output).map_err(in_file)?.to_vec();
     let act = match actuator {
         Some(name) => match column(&ts, name) {
@@ -162,6 +163,25 @@ fn load(
         output_name: args.output.clone(),
     };
     Ok(Loaded { data, bytes })
+}
+
+/// Warns when the applied force of the input's axis (`F_<axis>` for an input `u_<axis>` or
+/// `r_<axis>`, when the run has that column) shows saturation (`ident::saturated_samples`):
+/// the data are then not those of a linear system, and the bound may be optimistic.
+fn warn_saturation(path: &Path, ts: &TimeSeries, input: &str, warnings: &mut Vec<String>) {
+    let Some(axis) = input.strip_prefix("u_").or_else(|| input.strip_prefix("r_")) else {
+        return;
+    };
+    let name = format!("F_{axis}");
+    let Ok(f) = ts.column(&name) else { return };
+    let (k, max) = crate::ident::saturated_samples(f);
+    if k >= crate::ident::MIN_SATURATED_SAMPLES {
+        warnings.push(format!(
+            "{}: the applied force {name} sits at its extreme ±{max} in {k} of {} samples: the actuator saturated, a nonlinearity the linear model and its error bound do not describe (the bound may be optimistic near lightly damped modes); lower the excitation to stay within the limit",
+            path.display(),
+            f.len()
+        ));
+    }
 }
 
 /// Runs `xytable identify`.

@@ -389,6 +389,23 @@ pub fn check_excitation(u: &[f64], nb: usize, edge: usize) -> Result<f64, IdentE
     Ok(ratio)
 }
 
+/// How many samples of `f` sit at its extreme value ±max|f| (to 1e-12 relative), and that
+/// value. A force clipped at an actuator limit stays exactly at the limit for as many samples
+/// as it is clipped; an unclipped continuous signal attains its largest modulus once (twice by
+/// coincidence, at +max and −max), so three or more samples there mean saturation
+/// ([`MIN_SATURATED_SAMPLES`]). Saturation is a nonlinearity the linear model and its bound
+/// do not describe (identify warns).
+pub fn saturated_samples(f: &[f64]) -> (usize, f64) {
+    let max = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if max == 0.0 || !max.is_finite() {
+        return (0, max);
+    }
+    (f.iter().filter(|v| v.abs() >= max * (1.0 - 1e-12)).count(), max)
+}
+
+/// Samples at the extreme from which [`saturated_samples`] is taken to show saturation.
+pub const MIN_SATURATED_SAMPLES: usize = 3;
+
 struct Prepared {
     u: Vec<f64>,
     y: Vec<f64>,
@@ -653,6 +670,17 @@ mod tests {
         // White noise excites every order.
         let w = lcg(9, 5000);
         assert!(check_excitation(&w, 25, 0).unwrap() > 0.1);
+    }
+
+    #[test]
+    fn saturation_is_seen_as_samples_at_the_extreme() {
+        let f: Vec<f64> = (0..1000).map(|t| 300.0 * (0.01 * t as f64).sin()).collect();
+        assert!(saturated_samples(&f).0 < MIN_SATURATED_SAMPLES);
+        let clipped: Vec<f64> = f.iter().map(|v| v.clamp(-246.0, 246.0)).collect();
+        let (k, max) = saturated_samples(&clipped);
+        // sin > 0.82 over 2 × 0.61 rad of each period: 1000 samples of 0.01 rad cover 1.6
+        // periods, i.e. a few hundred samples at ±246.
+        assert!(k > 100 && max == 246.0, "{k} {max}");
     }
 
     #[test]

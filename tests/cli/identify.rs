@@ -216,6 +216,39 @@ fn identify_writes_a_complete_model_and_bound_combines_models() {
     assert_fails(&o, 2, &["--nominal", "nope.json"], &out2);
 }
 
+#[test]
+fn a_saturated_actuator_is_reported() {
+    // The applied force F_x of a run clipped at ±0.3 (a third of the samples or so): identify
+    // succeeds and warns that the actuator saturated, naming the file, column and count.
+    let dir = tempfile::tempdir().unwrap();
+    let n = 3000;
+    let (u, e) = (lcg(3, n), lcg(4, n));
+    let mut text = String::from("t,u_x,x_m,F_x\n");
+    for t in 0..n {
+        let (ut, xm) = (u[t], 0.5 * u[t] + 1e-3 * e[t]);
+        let _ = writeln!(text, "{},{ut},{xm},{}", t as f64 * 0.01, ut.clamp(-0.3, 0.3));
+    }
+    let csv = dir.path().join("clipped.csv");
+    std::fs::write(&csv, text).unwrap();
+    let out = dir.path().join("m.json");
+    let o = run_in(
+        dir.path(),
+        &["identify", s(&csv), "--na", "4", "--nb", "4", "--order", "2", "-o", s(&out)],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("clipped.csv") && err.contains("F_x") && err.contains("saturated"),
+        "{err}"
+    );
+    let m = read_json(&out);
+    assert!(m["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("saturated")));
+}
+
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
