@@ -52,19 +52,37 @@ fn main() {
         plant.sensor.noise = true;
     }
     let opts = IdentOptions { order: 6, ..IdentOptions::default() };
-    let e =
-        Experiment::with_spring(&plant, spring, Axis::X, YSetting::Fixed(yv), Signal::Ident, seed)
+    let run = |signal| {
+        let e = Experiment::with_spring(&plant, spring, Axis::X, YSetting::Fixed(yv), signal, seed)
             .expect("experiment");
-    let est = simulate(&plant, &e, &[], &SimOptions::default()).expect("simulate");
-    let data = IoData {
+        let r = simulate(&plant, &e, &[], &SimOptions::default()).expect("simulate");
+        (e, r)
+    };
+    // SWAP=1: the reversed run as the estimation run and the ident run as the validation run.
+    let swap = std::env::var("SWAP").as_deref() == Ok("1");
+    let (sig_est, sig_val) = if swap {
+        (Signal::IdentReversed, Signal::Ident)
+    } else {
+        (Signal::Ident, Signal::IdentReversed)
+    };
+    let (e, est) = run(sig_est);
+    let (_, val) = run(sig_val);
+    let io = |r: &xytable::sim::experiment::RunResult| IoData {
         dt: plant.sample_time_s,
-        u: est.x.u.clone(),
-        y: est.x.m.clone(),
+        u: r.x.u.clone(),
+        y: r.x.m.clone(),
         actuator: None,
         input_name: "u_x".into(),
         output_name: "x_m".into(),
     };
-    let m = identify(&data, None, &opts).expect("identify");
+    let (data, vdata) = (io(&est), io(&val));
+    let m = identify(&data, Some(&vdata), &opts).expect("identify");
+    println!(
+        "simulation error of the low-order model: estimation {:.3e} m, validation {:.3e} m (validation run clipped in {} samples)",
+        m.validation.estimation.rms,
+        m.validation.validation.map_or(f64::NAN, |v| v.rms),
+        val.clips[0]
+    );
     let f = &m.freq;
     let g0 = xytable::sim::linearize::first_loop_x(&plant, e.k_n_per_m, yv).expect("linearise");
     let gt = freqresp(&g0, &f.omega_rad_s);

@@ -16,16 +16,21 @@
 //!   the data seldom start from rest in the model's coordinates — a detrended record that
 //!   started from rest at the raw mean is, after subtracting the mean, a record that starts
 //!   in the steady state of −ū — and a zero initial state would charge the model with that
-//!   free response (a lightly damped pole pair rings for hundreds of samples).
+//!   free response (a lightly damped pole pair rings for hundreds of samples). The output
+//!   level is fitted too: detrending removes the means of u and y separately, and for a
+//!   record that does not end at rest the two are not related by the static gain, so the
+//!   detrended output sits at a constant offset from any model's response to the detrended
+//!   input (the reversed-signal runs of the campaigns: 0.36 mm on a 0.04 mm fit).
 //!
 //! # Method
 //! Biased sample correlations `r(τ) = (1/N) Σ x(t+τ) z(t)`, M = 25 lags (MATLAB's default).
 //! Initial state: every output of `F(q) ŷ = B(q) u` from another initial state differs from
 //! the zero-state one by a sequence z with `(F z)(t) = 0` for `t ≥ m`, `m = max(deg F, deg B)`,
 //! i.e. by a combination of the m shifted impulse responses `h(t − i)` of `1/F`, i = 0 … m−1.
-//! Their coefficients are the least-squares fit to `y − ŷ₀` (normal equations, their Gram
-//! matrix by the shift structure in O(N m); eigenvalues below `m ε λ_max`, the rounding level
-//! of a Gram matrix, are left out — which can only make the fit, and so the figure, worse).
+//! Their coefficients and a constant level are the least-squares fit to `y − ŷ₀` (normal
+//! equations, their Gram matrix by the shift structure in O(N m); eigenvalues below
+//! `(m+1) ε λ_max`, the rounding level of a Gram matrix, are left out — which can only make
+//! the fit, and so the figure, worse).
 //!
 //! # References
 //! L. Ljung, *System Identification*, 2nd ed., 1999, section 16.6 (residual analysis).
@@ -71,12 +76,13 @@ impl CorrelationTest {
 }
 
 /// The simulated output of `num(q)/den(q)` (powers of q⁻¹, `den[0] ≠ 0`) driven by `u`, from
-/// the initial state that fits `y` best in least squares (see the module documentation).
+/// the initial state and with the output level that fit `y` best in least squares (see the
+/// module documentation).
 pub fn simulate_from_fitted_state(num: &[f64], den: &[f64], u: &[f64], y: &[f64]) -> Vec<f64> {
     let n = u.len().min(y.len());
     let mut ysim = crate::ident::arx::filter_qinv(num, den, &u[..n]);
-    let m = (den.len().max(num.len()).saturating_sub(1)).min(n);
-    if m == 0 {
+    let m = (den.len().max(num.len()).saturating_sub(1)).min(n.saturating_sub(1));
+    if n == 0 {
         return ysim;
     }
     let mut delta = vec![0.0; n];
@@ -88,22 +94,33 @@ pub fn simulate_from_fitted_state(num: &[f64], den: &[f64], u: &[f64], y: &[f64]
         return ysim;
     }
     let r: Vec<f64> = (0..n).map(|t| y[t] - ysim[t]).collect();
+    // Unknowns: the m coefficients of h(t − i), i < m, and the level (index m).
     // Gram matrix G_ij = Σ_{t ≥ max(i,j)} h(t−i) h(t−j) = Σ_{s=0}^{n−1−max(i,j)} h(s) h(s+k),
-    // k = |i − j|: the full lag-k sum minus its last min(i, j) terms.
+    // k = |i − j|: the full lag-k sum minus its last min(i, j) terms; G_im = Σ_{s<n−i} h(s).
     let full: Vec<f64> = (0..m).map(|k| (0..n - k).map(|s| h[s] * h[s + k]).sum()).collect();
-    let gram = crate::linalg::Mat::from_fn(m, m, |i, j| {
-        let (lo, k) = (i.min(j), i.abs_diff(j));
-        let tail: f64 = (n - k - lo..n - k).map(|s| h[s] * h[s + k]).sum();
-        full[k] - tail
+    let mut prefix = vec![0.0; n + 1];
+    for s in 0..n {
+        prefix[s + 1] = prefix[s] + h[s];
+    }
+    let gram = crate::linalg::Mat::from_fn(m + 1, m + 1, |i, j| match (i == m, j == m) {
+        (true, true) => n as f64,
+        (true, false) => prefix[n - j],
+        (false, true) => prefix[n - i],
+        (false, false) => {
+            let (lo, k) = (i.min(j), i.abs_diff(j));
+            let tail: f64 = (n - k - lo..n - k).map(|s| h[s] * h[s + k]).sum();
+            full[k] - tail
+        }
     });
-    let c: Vec<f64> = (0..m).map(|i| (i..n).map(|t| h[t - i] * r[t]).sum()).collect();
+    let mut c: Vec<f64> = (0..m).map(|i| (i..n).map(|t| h[t - i] * r[t]).sum()).collect();
+    c.push(r.iter().sum());
     let eig = gram.symmetric_eigen();
     let lmax = eig.eigenvalues.max();
     if lmax.is_nan() || lmax <= 0.0 {
         return ysim;
     }
-    let tol = m as f64 * crate::linalg::EPS * lmax;
-    let mut w = vec![0.0; m];
+    let tol = (m + 1) as f64 * crate::linalg::EPS * lmax;
+    let mut w = vec![0.0; m + 1];
     for (q, &l) in eig.eigenvalues.iter().enumerate() {
         if l > tol {
             let v = eig.eigenvectors.column(q);
@@ -113,11 +130,12 @@ pub fn simulate_from_fitted_state(num: &[f64], den: &[f64], u: &[f64], y: &[f64]
             }
         }
     }
-    for (i, &wi) in w.iter().enumerate() {
+    for (i, &wi) in w[..m].iter().enumerate() {
         for t in i..n {
             ysim[t] += wi * h[t - i];
         }
     }
+    ysim.iter_mut().for_each(|v| *v += w[m]);
     ysim
 }
 
@@ -217,6 +235,11 @@ mod tests {
         assert!(simulation_error(&y, &zero).rms > 1e-3 * scale);
         let fitted = simulate_from_fitted_state(&num, &den, &u, &y);
         let rms = simulation_error(&y, &fitted).rms;
+        assert!(rms < 1e-12 * scale, "{rms} vs {scale}");
+        // And with a constant output offset on top (what separate mean detrending leaves).
+        let shifted: Vec<f64> = y.iter().map(|v| v + 0.1 * scale).collect();
+        let fitted = simulate_from_fitted_state(&num, &den, &u, &shifted);
+        let rms = simulation_error(&shifted, &fitted).rms;
         assert!(rms < 1e-12 * scale, "{rms} vs {scale}");
     }
 
