@@ -229,6 +229,7 @@ fn io_data(plant: &Plant, r: &RunResult, samples: usize) -> IoData {
         u: r.x.u[..n].to_vec(),
         y: r.x.m[..n].to_vec(),
         actuator: Some(r.x.f_pd[..n].to_vec()),
+        actuator_excess: None,
         input_name: "u_x".into(),
         output_name: "x_m".into(),
     }

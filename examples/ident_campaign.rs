@@ -14,7 +14,9 @@
 //! Usage: `cargo run --release --example ident_campaign [PLANT_JSON] [--friction off|on|both]
 //! [--force-limit N] [--out-dir DIR]` (default: examples/xytable.json, both; `--force-limit`
 //! replaces the x actuator's limit, e.g. 1e9 to see the campaign without saturation: the
-//! `clips` column counts the samples at which the x force was clipped). With `--out-dir`, the model
+//! `clips` column counts the samples at which the x force was clipped; `--actuator-excess`
+//! identifies with the actuator's excess force F_x − F_pd_x as a second ARX input, as
+//! `xytable identify --actuator-excess F_x` does). With `--out-dir`, the model
 //! artifacts (`DIR/<friction>/<experiment>.json`) and the estimation CSVs are written too, for
 //! timing `xytable identify` and `xytable bound` on real files.
 
@@ -82,6 +84,7 @@ fn main() {
         "on" => vec![true],
         _ => vec![false, true],
     };
+    let with_excess = args.iter().any(|a| a == "--actuator-excess");
     let out_dir = args
         .iter()
         .position(|a| a == "--out-dir")
@@ -127,6 +130,8 @@ fn main() {
                 u: r.x.u.clone(),
                 y: r.x.m.clone(),
                 actuator: Some(r.x.f_pd.clone()),
+                actuator_excess: with_excess
+                    .then(|| r.x.f.iter().zip(&r.x.f_pd).map(|(a, b)| a - b).collect()),
                 input_name: "u_x".into(),
                 output_name: "x_m".into(),
             };
@@ -154,6 +159,7 @@ fn main() {
                     actuator_output: Some("F_pd_x".into()),
                     dt_data: plant.sample_time_s,
                     validation_file: None,
+                    second_input: (!m.arx.c.is_empty()).then(|| "F_x - F_pd_x".to_string()),
                 };
                 let w = xytable::io::model::ModelWire::from_identified(
                     &m,

@@ -8,7 +8,11 @@
 //! Usage: `cargo run --release --example ident_honesty_diag -- SPRING Y [on|off] [SEED]`
 //! (SPRING 1–7 as in Table 5.1; SEED as ident_campaign uses, 1000 + the experiment's index).
 //! Environment: `FLIM=<N>` replaces the x force limit (e.g. 1e9: no saturation),
-//! `QUANT=0` switches the camera's quantisation off, `NOISE=1` its white noise on.
+//! `QUANT=0` switches the camera's quantisation off, `NOISE=1` its white noise on, `SWAP=1`
+//! exchanges the estimation and validation runs. At the end, the high-order model's own
+//! coverage `|Ĝn − G_true| ≤ Δn` below 60 rad/s, for identify's ARX u → x_m and for an ARX
+//! with the actuator's excess force d = F_x − F_pd_x (saturation, friction compensation) as
+//! a second, measured input (a prototype of a saturation-aware identification).
 
 use nalgebra::{Complex, DMatrix, DVector};
 use xytable::ident::{identify, IdentOptions, IoData};
@@ -72,6 +76,7 @@ fn main() {
         u: r.x.u.clone(),
         y: r.x.m.clone(),
         actuator: None,
+        actuator_excess: None,
         input_name: "u_x".into(),
         output_name: "x_m".into(),
     };
@@ -130,5 +135,35 @@ fn main() {
         "honesty below 60 rad/s: covariance Δn {:.1} %, asymptotic Δn {:.1} %",
         100.0 * ok as f64 / total as f64,
         100.0 * ok_asym as f64 / total as f64
+    );
+
+    // identify with the actuator's excess force d = F_x − F_pd_x as a second ARX input.
+    let excess = |r: &xytable::sim::experiment::RunResult| -> Vec<f64> {
+        r.x.f.iter().zip(&r.x.f_pd).map(|(a, b)| a - b).collect()
+    };
+    let (mut data2, mut vdata2) = (data.clone(), vdata.clone());
+    data2.actuator_excess = Some(excess(&est));
+    vdata2.actuator_excess = Some(excess(&val));
+    let m2 = identify(&data2, Some(&vdata2), &opts).expect("identify with the excess force");
+    let f2 = &m2.freq;
+    let cover = |g: &[Complex<f64>], delta: &[f64], bias: Option<&[f64]>| {
+        let idx: Vec<usize> = (0..g.len()).filter(|&k| f.omega_rad_s[k] < 60.0).collect();
+        let ok = idx
+            .iter()
+            .filter(|&&k| (g[k] - gt[k]).norm() <= delta[k] + bias.map_or(0.0, |b| b[k]))
+            .count();
+        100.0 * ok as f64 / idx.len() as f64
+    };
+    println!(
+        "high-order coverage |Ĝn − G| ≤ Δn below 60 rad/s: ARX u → x_m {:.1} %, with the excess force as second input {:.1} %",
+        cover(&f.g_high, &f.delta_n, None),
+        cover(&f2.g_high, &f2.delta_n, None)
+    );
+    println!(
+        "honesty |Ĝl − G| ≤ Δn + bias below 60 rad/s with the excess force as second input: {:.1} % (regressor condition {:.2e}; simulation error estimation {:.3e} m, validation {:.3e} m)",
+        cover(&f2.g_low, &f2.delta_n, Some(&f2.bias)),
+        m2.arx.cond,
+        m2.validation.estimation.rms,
+        m2.validation.validation.map_or(f64::NAN, |v| v.rms)
     );
 }

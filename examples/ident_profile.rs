@@ -15,6 +15,7 @@ fn main() {
         u: r.x.u.clone(),
         y: r.x.m.clone(),
         actuator: Some(r.x.f_pd.clone()),
+        actuator_excess: None,
         input_name: "u_x".into(),
         output_name: "x_m".into(),
     };

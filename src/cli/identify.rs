@@ -41,6 +41,12 @@ pub struct IdentifyArgs {
     /// u_<axis>; skipped with a warning when that default column is absent].
     #[arg(long, value_name = "COLUMN")]
     pub actuator_output: Option<String>,
+    /// Applied-force column F (e.g. F_x): the ARX model gets d = F − F_pd (F_pd the actuator
+    /// force column) as a second, measured input, so that the force the actuator added to or
+    /// cut from the PD force (saturation at its limit, friction compensation) is not fitted
+    /// as if u caused it linearly. Use it when the actuator saturated (identify warns).
+    #[arg(long, value_name = "COLUMN")]
+    pub actuator_excess: Option<String>,
     /// Input delay (samples) of the actuator model: the PD acts on the current sample.
     #[arg(long, default_value_t = 0)]
     pub actuator_nk: usize,
@@ -122,6 +128,7 @@ fn load(
     path: &Path,
     args: &IdentifyArgs,
     actuator: Option<&str>,
+    pd_column: Option<&str>,
     warnings: &mut Vec<String>,
 ) -> Result<Loaded> {
     let (ts, bytes) = TimeSeries::read(path)?;
@@ -154,11 +161,29 @@ fn load(
         },
         None => None,
     };
+    let excess = match (&args.actuator_excess, pd_column) {
+        (Some(f_name), Some(pd_name)) => {
+            let f = column(&ts, f_name).map_err(in_file)?;
+            let pd = column(&ts, pd_name).map_err(|e| {
+                in_file(e.hint("--actuator-excess needs the PD force column (--actuator-output)"))
+            })?;
+            Some(f.iter().zip(pd).map(|(a, b)| a - b).collect())
+        }
+        (Some(_), None) => {
+            return Err(InputError::new(
+                "--actuator-excess needs the PD force column: name it with --actuator-output",
+            )
+            .field("--actuator-excess")
+            .into())
+        }
+        _ => None,
+    };
     let data = IoData {
         dt,
         u,
         y,
         actuator: act,
+        actuator_excess: excess,
         input_name: args.input.clone(),
         output_name: args.output.clone(),
     };
@@ -213,11 +238,11 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         .clone()
         .or_else(|| args.input.strip_prefix("u_").map(|a| format!("F_pd_{a}")));
     let mut warnings = Vec::new();
-    let est = load(&args.run, &args, actuator.as_deref(), &mut warnings)?;
+    let est = load(&args.run, &args, actuator.as_deref(), actuator.as_deref(), &mut warnings)?;
     crate::ident::check_data(&est.data, &opts).map_err(|e| Error::from(e).in_file(&args.run))?;
     let val = match &args.validate {
         Some(p) => {
-            let v = load(p, &args, None, &mut warnings)?;
+            let v = load(p, &args, None, actuator.as_deref(), &mut warnings)?;
             crate::ident::check_data(&v.data, &opts).map_err(|e| Error::from(e).in_file(p))?;
             if (v.data.dt - est.data.dt).abs() > 1e-9 * est.data.dt {
                 return Err(InputError::new(format!(
@@ -249,9 +274,13 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         axis,
         input: args.input.clone(),
         output: args.output.clone(),
-        actuator_output: if r.actuator.is_some() { actuator } else { None },
+        actuator_output: if r.actuator.is_some() { actuator.clone() } else { None },
         dt_data: est.data.dt,
         validation_file: args.validate.as_ref().map(|p| p.display().to_string()),
+        second_input: match (&args.actuator_excess, &actuator) {
+            (Some(f), Some(pd)) if !r.arx.c.is_empty() => Some(format!("{f} - {pd}")),
+            _ => None,
+        },
     };
     let wire = ModelWire::from_identified(&r, &opts, &meta, Some(prov), warnings);
     if let Some(svg) = &args.svg {

@@ -12,6 +12,11 @@
 //! pre-sample padding), thesis eq. (3.12). Coefficients are stored in MATLAB's convention
 //! (pipeline.md): `a = [1, a₁ … a_na]`, `b = [0 × nk, b₀ … b_{nb−1}]`, powers of q⁻¹.
 //!
+//! With a second, measured input `d` (the actuator's excess force, see
+//! [`crate::ident::IoData::actuator_excess`]) the model is `A y = B u + C d + e`,
+//! `C(q) = c₀q⁻ⁿᵏ + … + c_{nb−1} q⁻⁽ⁿᵏ⁺ⁿᵇ⁻¹⁾` of the same structure as B, φ(t) gains
+//! `d(t−nk) … d(t−nk−nb+1)` and θ gains `c₀ … c_{nb−1}` after the b's ([`arx_fit_with`]).
+//!
 //! # Method
 //! The regression matrix (N − t₀) × (na + nb) is built and solved by
 //! [`crate::linalg::lstsq::lstsq_qr`] (Householder QR). The noise variance is the unbiased
@@ -76,7 +81,9 @@ pub struct ArxModel {
     pub a: Vec<f64>,
     /// `[0 × nk, b₀ … b_{nb−1}]`.
     pub b: Vec<f64>,
-    /// `θ̂ = [a₁ … a_na, b₀ … b_{nb−1}]`.
+    /// `[0 × nk, c₀ … c_{nb−1}]` of the second input, empty without one.
+    pub c: Vec<f64>,
+    /// `θ̂ = [a₁ … a_na, b₀ … b_{nb−1}]`, then `c₀ … c_{nb−1}` with a second input.
     pub theta: Vec<f64>,
     /// Covariance of θ̂ (d × d).
     pub covariance: Mat,
@@ -99,13 +106,24 @@ pub struct ArxModel {
 /// Estimates an ARX model from input `u` and output `y` (same length) by QR least squares.
 /// See the module documentation.
 pub fn arx_fit(u: &[f64], y: &[f64], orders: ArxOrders) -> Result<ArxModel, IdentError> {
+    arx_fit_with(u, None, y, orders)
+}
+
+/// [`arx_fit`] with an optional second, measured input `d` (same length as u), whose
+/// polynomial C has the structure (nb, nk) of B: `A y = B u + C d + e`.
+pub fn arx_fit_with(
+    u: &[f64],
+    d_in: Option<&[f64]>,
+    y: &[f64],
+    orders: ArxOrders,
+) -> Result<ArxModel, IdentError> {
     let ArxOrders { na, nb, nk } = orders;
     if nb == 0 {
         return Err(IdentError::BadOrder { what: "nb", value: nb, expected: "≥ 1".to_string() });
     }
-    let n = u.len().min(y.len());
+    let n = u.len().min(y.len()).min(d_in.map_or(usize::MAX, <[f64]>::len));
     let t0 = orders.first_row();
-    let d = orders.nparams();
+    let d = orders.nparams() + if d_in.is_some() { nb } else { 0 };
     if n < orders.min_samples() {
         return Err(IdentError::TooFewSamples {
             samples: n,
@@ -119,8 +137,10 @@ pub fn arx_fit(u: &[f64], y: &[f64], orders: ArxOrders) -> Result<ArxModel, Iden
         let t = t0 + r;
         if c < na {
             -y[t - 1 - c]
-        } else {
+        } else if c < na + nb {
             u[t - nk - (c - na)]
+        } else {
+            d_in.map_or(0.0, |x| x[t - nk - (c - na - nb)])
         }
     };
     let sol = lstsq_qr_fn(n_eff, d, phi, &y[t0..n]).map_err(|e| match e {
@@ -135,13 +155,21 @@ pub fn arx_fit(u: &[f64], y: &[f64], orders: ArxOrders) -> Result<ArxModel, Iden
     let mut a = vec![1.0];
     a.extend_from_slice(&sol.theta[..na]);
     let mut b = vec![0.0; nk];
-    b.extend_from_slice(&sol.theta[na..]);
+    b.extend_from_slice(&sol.theta[na..na + nb]);
+    let c = if d_in.is_some() {
+        let mut c = vec![0.0; nk];
+        c.extend_from_slice(&sol.theta[na + nb..]);
+        c
+    } else {
+        Vec::new()
+    };
     let loss = sol.rss / n_eff as f64;
     let ratio = d as f64 / n_eff as f64;
     Ok(ArxModel {
         orders,
         a,
         b,
+        c,
         theta: sol.theta,
         covariance: sol.covariance,
         noise_variance: sol.variance,
@@ -203,16 +231,29 @@ impl ArxModel {
         filter_qinv(&self.b, &self.a, u)
     }
 
-    /// The one-step prediction errors `A y − B u` at t = t₀ … N−1 on other data.
-    pub fn prediction_errors(&self, u: &[f64], y: &[f64]) -> Vec<f64> {
+    /// The one-step prediction errors `A y − B u` (`− C d` with a second input `d`) at
+    /// t = t₀ … N−1 on other data.
+    pub fn prediction_errors(&self, u: &[f64], d: Option<&[f64]>, y: &[f64]) -> Vec<f64> {
         let t0 = self.orders.first_row();
-        (t0..u.len().min(y.len()))
+        let n = u.len().min(y.len()).min(d.map_or(usize::MAX, <[f64]>::len));
+        (t0..n)
             .map(|t| {
                 let ay: f64 = self.a.iter().enumerate().map(|(k, &ak)| ak * y[t - k]).sum();
                 let bu: f64 = self.b.iter().enumerate().map(|(k, &bk)| bk * u[t - k]).sum();
-                ay - bu
+                let cd: f64 = d
+                    .map_or(0.0, |d| self.c.iter().enumerate().map(|(k, &ck)| ck * d[t - k]).sum());
+                ay - bu - cd
             })
             .collect()
+    }
+
+    /// The response `C/A d` to the second input from zero initial conditions (zeros
+    /// without one).
+    pub fn simulate_second_input(&self, d: Option<&[f64]>, n: usize) -> Vec<f64> {
+        match d {
+            Some(d) if !self.c.is_empty() => filter_qinv(&self.c, &self.a, &d[..n.min(d.len())]),
+            _ => vec![0.0; n],
+        }
     }
 }
 
@@ -300,6 +341,31 @@ mod tests {
         // Frequency response at ω = 0 is B(1)/A(1) = 1.5/0.2.
         let g = m.freqresp(&[0.0], 1.0)[0];
         assert!((g.re - 7.5).abs() < 1e-9 && g.im.abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_second_input_is_separated_from_the_first() {
+        // y = B/A u + C/A d exactly: the two-input fit recovers A, B and C; the one-input fit
+        // of the same data does not recover B/A.
+        let a = [1.0, -1.5, 0.7];
+        let (b, c) = ([0.0, 1.0, 0.5], [0.0, 0.3, -0.2]);
+        let u: Vec<f64> = (0..300).map(|t| ((t * 7919) % 13) as f64 - 6.0).collect();
+        let d: Vec<f64> = (0..300).map(|t| ((t * 104729) % 7) as f64 - 3.0).collect();
+        let y: Vec<f64> = filter_qinv(&b, &a, &u)
+            .iter()
+            .zip(filter_qinv(&c, &a, &d))
+            .map(|(p, q)| p + q)
+            .collect();
+        let o = ArxOrders { na: 2, nb: 2, nk: 1 };
+        let m = arx_fit_with(&u, Some(&d), &y, o).unwrap();
+        for (x, e) in m.theta.iter().zip([-1.5, 0.7, 1.0, 0.5, 0.3, -0.2]) {
+            assert!((x - e).abs() < 1e-10, "{x} vs {e}");
+        }
+        assert_eq!(m.c.len(), 3);
+        let e = m.prediction_errors(&u, Some(&d), &y);
+        assert!(e.iter().all(|v| v.abs() < 1e-9));
+        let single = arx_fit(&u, &y, o).unwrap();
+        assert!((single.theta[2] - 1.0).abs() > 1e-3, "{:?}", single.theta);
     }
 
     #[test]

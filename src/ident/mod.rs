@@ -7,7 +7,9 @@
 //! 1. detrend (none / mean / linear) u, y and the actuator output;
 //! 2. anti-alias filter (8th-order Butterworth at 0.8 × the new Nyquist frequency, zero phase)
 //!    and decimate ([`decimate`]);
-//! 3. ARX(na, nb, nk) by QR least squares with λ̂, covariance, FPE, AIC ([`arx`]);
+//! 3. ARX(na, nb, nk) by QR least squares with λ̂, covariance, FPE, AIC ([`arx`]), with the
+//!    actuator's excess force as a second, measured input when given
+//!    ([`IoData::actuator_excess`]);
 //! 4. the low-order model by output-error fit of `B̂n u` to `Ân u` ([`oe`]);
 //! 5. on a log grid from `omega_min` to the Nyquist frequency: Ĝn, Ĝl, Φv = λ̂/|Ân|², Φu
 //!    (Welch), the 3σ bound Δn = 3 √(∇Ĝnᴴ P ∇Ĝn) from the ARX covariance P (and, for
@@ -166,6 +168,12 @@ pub struct IoData {
     pub y: Vec<f64>,
     /// The PD force, for the actuator model TF_u, if recorded.
     pub actuator: Option<Vec<f64>>,
+    /// The force the actuator applied beyond the PD force, `d = F − F_pd` (saturation at the
+    /// force limit, friction compensation), when it is to be a second, measured input of the
+    /// ARX model (`A y = B u + C d`, [`arx::arx_fit_with`]): Ĝn = B̂/Â is then the transfer
+    /// u → y of the linear loop even where the actuator saturated, instead of a linear fit
+    /// to data that a saturation made nonlinear. None: the single-input ARX u → y.
+    pub actuator_excess: Option<Vec<f64>>,
     /// Input column name (for messages).
     pub input_name: String,
     /// Output column name (for messages).
@@ -410,6 +418,8 @@ struct Prepared {
     u: Vec<f64>,
     y: Vec<f64>,
     f: Option<Vec<f64>>,
+    /// The actuator's excess force (second ARX input), if used.
+    x: Option<Vec<f64>>,
 }
 
 fn prepare(data: &IoData, opts: &IdentOptions) -> Prepared {
@@ -418,7 +428,39 @@ fn prepare(data: &IoData, opts: &IdentOptions) -> Prepared {
         decimate::detrend(&mut x, opts.detrend);
         decimate::decimate(&x, opts.decimate, data.dt)
     };
-    Prepared { u: run(&data.u), y: run(&data.y), f: data.actuator.as_deref().map(run) }
+    Prepared {
+        u: run(&data.u),
+        y: run(&data.y),
+        f: data.actuator.as_deref().map(run),
+        x: data.actuator_excess.as_deref().map(run),
+    }
+}
+
+/// The high-order ARX model: with the actuator's excess force as a second input when it is
+/// given and informative; otherwise (it is zero — no saturation, no compensation — or too
+/// sparse for the C polynomial: a regressor beyond [`arx::MAX_REGRESSOR_COND`]) the
+/// single-input model, with a warning that says why.
+fn fit_arx(
+    p: &Prepared,
+    orders: ArxOrders,
+    warnings: &mut Vec<String>,
+) -> Result<ArxModel, IdentError> {
+    let Some(x) = p.x.as_deref() else { return arx_fit(&p.u, &p.y, orders) };
+    if x.iter().all(|v| *v == 0.0) {
+        warnings.push(
+            "the actuator's excess force is zero throughout (no saturation, no compensation): the single-input ARX model is used".to_string(),
+        );
+        return arx_fit(&p.u, &p.y, orders);
+    }
+    match arx::arx_fit_with(&p.u, Some(x), &p.y, orders) {
+        Err(IdentError::NotExciting { cond, .. }) => {
+            warnings.push(format!(
+                "the actuator's excess force carries too little information for a second input (regressor condition {cond:.2e}): the single-input ARX model is used"
+            ));
+            arx_fit(&p.u, &p.y, orders)
+        }
+        other => other,
+    }
 }
 
 /// The simulation error, or None when the simulation is not finite (an unstable model's
@@ -467,7 +509,8 @@ pub fn identify(
     let n = p.u.len();
     let edge = decimate::edge_samples(opts.decimate, est.dt);
     check_excitation(&p.u, opts.orders.nb, edge).map_err(|e| e.with_column(&est.input_name))?;
-    let arx = arx_fit(&p.u, &p.y, opts.orders).map_err(|e| e.with_column(&est.input_name))?;
+    let arx =
+        fit_arx(&p, opts.orders, &mut warnings).map_err(|e| e.with_column(&est.input_name))?;
     let low = oe::reduce_min_variance(&arx, &p.u, opts.order)?;
     if !low.report.converged {
         warnings.push(format!(
@@ -510,13 +553,19 @@ pub fn identify(
 
     // Validation.
     let t0 = opts.orders.first_row();
-    // Simulations from the initial state that fits each record best (validation module).
-    let ysim = validation::simulate_from_fitted_state(&low.b, &low.f, &p.u, &p.y);
-    let ysim_high = validation::simulate_from_fitted_state(&arx.b, &arx.a, &p.u, &p.y);
-    let e_low: Vec<f64> = p.y.iter().zip(&ysim).map(|(a, b)| a - b).collect();
+    // Simulations from the initial state that fits each record best (validation module), of
+    // the output less the ARX model's response C/A d to the second input, if there is one.
+    let less_second = |q: &Prepared| -> Vec<f64> {
+        let yd = arx.simulate_second_input(q.x.as_deref(), q.y.len());
+        q.y.iter().zip(&yd).map(|(a, b)| a - b).collect()
+    };
+    let y_u = less_second(&p);
+    let ysim = validation::simulate_from_fitted_state(&low.b, &low.f, &p.u, &y_u);
+    let ysim_high = validation::simulate_from_fitted_state(&arx.b, &arx.a, &p.u, &y_u);
+    let e_low: Vec<f64> = y_u.iter().zip(&ysim).map(|(a, b)| a - b).collect();
     let mut v = Validation {
-        estimation: validation::simulation_error(&p.y, &ysim),
-        estimation_high: finite_error(&p.y, &ysim_high),
+        estimation: validation::simulation_error(&y_u, &ysim),
+        estimation_high: finite_error(&y_u, &ysim_high),
         validation: None,
         validation_high: None,
         whiteness: validation::whiteness(&arx.residual),
@@ -533,11 +582,12 @@ pub fn identify(
     }
     if let Some(vd) = val {
         let q = prepare(vd, opts);
-        let ys = validation::simulate_from_fitted_state(&low.b, &low.f, &q.u, &q.y);
-        let ys_high = validation::simulate_from_fitted_state(&arx.b, &arx.a, &q.u, &q.y);
-        v.validation = Some(validation::simulation_error(&q.y, &ys));
-        v.validation_high = finite_error(&q.y, &ys_high);
-        let e = arx.prediction_errors(&q.u, &q.y);
+        let qy = less_second(&q);
+        let ys = validation::simulate_from_fitted_state(&low.b, &low.f, &q.u, &qy);
+        let ys_high = validation::simulate_from_fitted_state(&arx.b, &arx.a, &q.u, &qy);
+        v.validation = Some(validation::simulation_error(&qy, &ys));
+        v.validation_high = finite_error(&qy, &ys_high);
+        let e = arx.prediction_errors(&q.u, q.x.as_deref(), &q.y);
         v.validation_whiteness = Some(validation::whiteness(&e));
         v.validation_independence = Some(validation::independence(&q.u[t0..], &e));
     }
@@ -586,7 +636,15 @@ mod tests {
         let y0 = filter_qinv(&[0.0, 0.05, 0.04], &[1.0, -1.6, 0.7], &u);
         let e = lcg(seed + 1000, n);
         let y = y0.iter().zip(&e).map(|(a, b)| a + noise * b).collect();
-        IoData { dt: 0.01, u, y, actuator: None, input_name: "u".into(), output_name: "y".into() }
+        IoData {
+            dt: 0.01,
+            u,
+            y,
+            actuator: None,
+            actuator_excess: None,
+            input_name: "u".into(),
+            output_name: "y".into(),
+        }
     }
 
     #[test]
@@ -619,6 +677,21 @@ mod tests {
         let ve = r.validation.validation.unwrap();
         assert!(ve.rms <= 1.5 * r.validation.estimation.rms, "{ve:?}");
         assert!(r.validation.estimation.fit_percent > 90.0);
+    }
+
+    #[test]
+    fn a_zero_excess_force_falls_back_to_the_single_input_model() {
+        let opts = IdentOptions {
+            orders: ArxOrders { na: 4, nb: 4, nk: 1 },
+            order: 2,
+            decimate: 1,
+            ..IdentOptions::default()
+        };
+        let mut d = synthetic(4, 2000, 0.01);
+        d.actuator_excess = Some(vec![0.0; 2000]);
+        let r = identify(&d, None, &opts).unwrap();
+        assert!(r.arx.c.is_empty() && r.arx.theta.len() == 8);
+        assert!(r.warnings.iter().any(|w| w.contains("zero throughout")), "{:?}", r.warnings);
     }
 
     #[test]

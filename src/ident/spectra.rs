@@ -104,7 +104,8 @@ pub fn covariance_bound(arx: &ArxModel, omega_rad_s: &[f64], dt: f64) -> Vec<f64
     use crate::ident::arx::poly_qinv;
     let (na, nb, nk) = (arx.orders.na, arx.orders.nb, arx.orders.nk);
     let d = na + nb;
-    let p = &arx.covariance;
+    // The marginal covariance of (a, b): with a second input, θ goes on with its c's.
+    let p = arx.covariance.view((0, 0), (d, d));
     let mut gr = nalgebra::DVector::<f64>::zeros(d);
     let mut gi = nalgebra::DVector::<f64>::zeros(d);
     omega_rad_s

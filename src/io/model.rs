@@ -75,7 +75,11 @@ pub struct ArxWire {
     pub a: Vec<f64>,
     /// `[0 × nk, b₀ … b_{nb−1}]`.
     pub b: Vec<f64>,
-    /// λ̂ = RSS/(N_eff − na − nb).
+    /// `[0 × nk, c₀ … c_{nb−1}]` of the second input (the model's `second_input`), absent
+    /// without one.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub c: Vec<f64>,
+    /// λ̂ = RSS/(N_eff − d), d the number of parameters.
     pub noise_variance: f64,
     /// Covariance of θ = [a₁ … a_na, b₀ …], rows.
     pub covariance: WireMatrix,
@@ -100,6 +104,7 @@ impl ArxWire {
             nk: m.orders.nk,
             a: m.a.clone(),
             b: m.b.clone(),
+            c: m.c.clone(),
             noise_variance: m.noise_variance,
             covariance: matrix_to_rows(&m.covariance),
             loss: m.loss,
@@ -305,6 +310,10 @@ pub struct ModelWire {
     pub anti_alias: Option<FilterWire>,
     /// Samples after decimation.
     pub n_samples: usize,
+    /// The ARX model's second, measured input, e.g. `"F_x - F_pd_x"` (the actuator's
+    /// excess force); absent for the single-input model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub second_input: Option<String>,
     /// High-order ARX model.
     pub arx: ArxWire,
     /// The low-order model (discrete).
@@ -342,6 +351,8 @@ pub struct ModelMeta {
     pub dt_data: f64,
     /// Validation file, if any.
     pub validation_file: Option<String>,
+    /// The second ARX input, e.g. `"F_x - F_pd_x"`, if used.
+    pub second_input: Option<String>,
 }
 
 impl ModelWire {
@@ -378,6 +389,7 @@ impl ModelWire {
             detrend: opts.detrend.name().into(),
             anti_alias,
             n_samples: r.n_samples,
+            second_input: meta.second_input.clone(),
             arx: ArxWire::from_model(&r.arx),
             low_order,
             low_order_tf: TfWire { num: r.low.b.clone(), den: r.low.f.clone() },

@@ -249,6 +249,79 @@ fn a_saturated_actuator_is_reported() {
         .any(|w| w.as_str().unwrap().contains("saturated")));
 }
 
+#[test]
+fn the_actuator_excess_force_is_a_second_input() {
+    // x_m = G u + H d + noise with d = F_x − F_pd_x a known force (a clipped one, say):
+    // G = (0.02q⁻¹ + 0.018q⁻²)/A, H = (0.01q⁻¹ − 0.005q⁻²)/A, A = 1 − 1.9q⁻¹ + 0.938q⁻²
+    // (an ARX(2,2,1) pair). With --actuator-excess F_x the model records the second input
+    // and C; its Ĝn is G's: within Δn (3σ) at ≥ 95 % of the grid, as the theory promises.
+    let dir = tempfile::tempdir().unwrap();
+    let n = 4000;
+    let (u, d, e) = (lcg(21, n), lcg(22, n), lcg(23, n));
+    let mut x = vec![0.0; n];
+    for t in 1..n {
+        let (x2, u2, d2) = if t >= 2 { (x[t - 2], u[t - 2], d[t - 2]) } else { (0.0, 0.0, 0.0) };
+        x[t] = 1.9 * x[t - 1] - 0.938 * x2
+            + (0.02 * u[t - 1] + 0.018 * u2)
+            + (0.01 * d[t - 1] - 0.005 * d2)
+            + 1e-4 * e[t];
+    }
+    let mut text = String::from("t,u_x,x_m,F_pd_x,F_x\n");
+    for t in 0..n {
+        let fpd = 400.0 * (u[t] - x[t]);
+        let _ = writeln!(text, "{},{},{},{fpd},{}", t as f64 * 0.01, u[t], x[t], fpd + d[t]);
+    }
+    let csv = dir.path().join("excess.csv");
+    std::fs::write(&csv, text).unwrap();
+    let out = dir.path().join("m.json");
+    let args = ["--na", "2", "--nb", "2", "--order", "2", "--decimate", "1", "--detrend", "none"];
+    let mut a = vec!["identify", s(&csv), "--actuator-excess", "F_x", "-o", s(&out)];
+    a.extend(args);
+    let o = run_in(dir.path(), &a);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let m = read_json(&out);
+    assert_eq!(m["second_input"], "F_x - F_pd_x");
+    let c: Vec<f64> = serde_json::from_value(m["arx"]["c"].clone()).unwrap();
+    assert_eq!(c.len(), 3);
+    // σ(c) ≈ √(λ/(N var d)) ≈ 1e-4/√12 / √(4000/12) ≈ 2e-6: within 1e-4 of the truth.
+    assert!((c[1] - 0.01).abs() < 1e-4 && (c[2] + 0.005).abs() < 1e-4, "{c:?}");
+    assert_eq!(m["arx"]["covariance"].as_array().unwrap().len(), 6);
+    let w: Vec<f64> = serde_json::from_value(m["grid"]["omega_rad_s"].clone()).unwrap();
+    let re: Vec<f64> = serde_json::from_value(m["grid"]["g_high"]["re"].clone()).unwrap();
+    let im: Vec<f64> = serde_json::from_value(m["grid"]["g_high"]["im"].clone()).unwrap();
+    let dn: Vec<f64> = serde_json::from_value(m["grid"]["delta_n"].clone()).unwrap();
+    let inside = (0..w.len())
+        .filter(|&k| {
+            let z = num_complex_polar(-w[k] * 0.01);
+            let num = (
+                z.0 * 0.02 + (z.0 * z.0 - z.1 * z.1) * 0.018,
+                z.1 * 0.02 + 2.0 * z.0 * z.1 * 0.018,
+            );
+            let den = (
+                1.0 - 1.9 * z.0 + 0.938 * (z.0 * z.0 - z.1 * z.1),
+                -1.9 * z.1 + 0.938 * 2.0 * z.0 * z.1,
+            );
+            let dd = den.0 * den.0 + den.1 * den.1;
+            let g = ((num.0 * den.0 + num.1 * den.1) / dd, (num.1 * den.0 - num.0 * den.1) / dd);
+            ((re[k] - g.0).powi(2) + (im[k] - g.1).powi(2)).sqrt() <= dn[k]
+        })
+        .count();
+    assert!(inside as f64 >= 0.95 * w.len() as f64, "{inside} of {}", w.len());
+    // Without the PD force column the option cannot form d: exit 2, no output.
+    let text = std::fs::read_to_string(&csv).unwrap().replacen("F_pd_x", "P", 1);
+    let csv2 = dir.path().join("nopd.csv");
+    std::fs::write(&csv2, text).unwrap();
+    let out2 = dir.path().join("m2.json");
+    let mut a = vec!["identify", s(&csv2), "--actuator-excess", "F_x", "-o", s(&out2)];
+    a.extend(args);
+    assert_fails(&run_in(dir.path(), &a), 2, &["nopd.csv", "F_pd_x"], &out2);
+}
+
+/// `e^{jθ}` as (cos θ, sin θ).
+fn num_complex_polar(theta: f64) -> (f64, f64) {
+    (theta.cos(), theta.sin())
+}
+
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
