@@ -19,13 +19,15 @@
 //! - Δn(ω) = 3 √(n/N · Φv/Φu) with n = max(na, nb) and N the number of regression rows.
 //!   Where Φu < ε · max Φu (the input carries nothing there, e.g. beyond the anti-alias
 //!   cut-off) Φu is floored at that value: Δn stays finite but huge, i.e. uninformative.
-//!   This is Ljung's asymptotic expression (n → ∞, n/N → 0); it is kept for reference.
+//!   This is Ljung's asymptotic expression (n → ∞, n/N → 0) for a single input; it is kept
+//!   for reference (with a second, measured input it ignores the inputs' cross-spectrum).
 //! - The bound used: the first-order propagation of the ARX covariance `P = λ̂ (ΦᵀΦ)⁻¹` to
 //!   `Ĝn = B̂/Â` (Ljung 1999, eq. 9.56, of which 9.62 is the limit): with
 //!   `∂Ĝn/∂a_k = −Ĝn e^{−jωTk}/Â` and `∂Ĝn/∂b_k = e^{−jωT(nk+k)}/Â`, the gradient
 //!   `g = gᵣ + j gᵢ` gives `E|δĜn|² = gᵣᵀ P gᵣ + gᵢᵀ P gᵢ` and `Δn = 3 √(E|δĜn|²)`. It uses the
 //!   regressor that was actually formed (no spectral estimate, no window that smears a steep
-//!   input spectrum, no n → ∞ limit), and a disc of radius 3 √(E|δĜn|²) holds a normally
+//!   input spectrum, no n → ∞ limit; with a second input, the marginal covariance of
+//!   (a, b) accounts for it), and a disc of radius 3 √(E|δĜn|²) holds a normally
 //!   distributed δĜn with probability ≥ 99.7 % whatever the shape of its covariance ellipse.
 //!
 //! # References
