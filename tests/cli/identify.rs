@@ -19,13 +19,17 @@ fn lcg(seed: u64, n: usize) -> Vec<f64> {
 
 /// A synthetic first-loop run at 100 Hz: x_m = G u + noise with
 /// G = g (0.02q⁻¹ + 0.018q⁻²)/(1 − 1.9q⁻¹ + 0.938q⁻²) (a damped 2nd-order lag of static gain
-/// g), and the PD force F_pd = 400 (u − x_m).
+/// g) from rest, and the PD force F_pd = 400 (u − x_m).
 fn write_run(dir: &Path, name: &str, n: usize, seed: u64, g: f64) -> PathBuf {
     let u = lcg(seed, n);
     let e = lcg(seed + 77, n);
+    // From rest: x(1) = 0.02 g u(0) already (the recursion once started at t = 2, which left
+    // u(0) out and set the system off by a free response that rings at the pole radius
+    // 0.968 for ~150 samples: 0.3–2 mm of the simulation error, seed by seed).
     let mut x = vec![0.0; n];
-    for t in 2..n {
-        x[t] = 1.9 * x[t - 1] - 0.938 * x[t - 2] + g * (0.02 * u[t - 1] + 0.018 * u[t - 2]);
+    for t in 1..n {
+        let (x2, u2) = if t >= 2 { (x[t - 2], u[t - 2]) } else { (0.0, 0.0) };
+        x[t] = 1.9 * x[t - 1] - 0.938 * x2 + g * (0.02 * u[t - 1] + 0.018 * u2);
     }
     let mut text = String::from("t,u_x,x_m,F_pd_x\n");
     for t in 0..n {
@@ -104,7 +108,6 @@ fn d_arx_reference_through_the_binary() {
 }
 
 #[test]
-#[ignore = "known failure: the synthetic validation run's RMS error is 2x the estimation run's (0.99 vs 0.49 mm); under investigation"]
 fn identify_writes_a_complete_model_and_bound_combines_models() {
     let dir = tempfile::tempdir().unwrap();
     let mut models = Vec::new();
@@ -136,7 +139,9 @@ fn identify_writes_a_complete_model_and_bound_combines_models() {
         assert_eq!(m["axis"], "x");
         assert_eq!(m["dt"].as_f64().unwrap(), 0.01);
         // The true system is order 2 at the data's rate (no decimation): the order-2 model is
-        // unbiased, so both simulation errors are the noise level and differ by chance only.
+        // unbiased, so both simulation errors (each from its fitted initial state, which
+        // absorbs the start-up transient of the mean detrending) are the noise level,
+        // 1e-3/√12 = 0.29 mm, and differ by chance only.
         let ve = m["validation"]["validation"]["rms"].as_f64().unwrap();
         let ee = m["validation"]["estimation"]["rms"].as_f64().unwrap();
         assert!(ve <= 1.5 * ee, "validation {ve} vs estimation {ee}");
@@ -211,6 +216,112 @@ fn identify_writes_a_complete_model_and_bound_combines_models() {
     assert_fails(&o, 2, &["--nominal", "nope.json"], &out2);
 }
 
+#[test]
+fn a_saturated_actuator_is_reported() {
+    // The applied force F_x of a run clipped at ±0.3 (a third of the samples or so): identify
+    // succeeds and warns that the actuator saturated, naming the file, column and count.
+    let dir = tempfile::tempdir().unwrap();
+    let n = 3000;
+    let (u, e) = (lcg(3, n), lcg(4, n));
+    let mut text = String::from("t,u_x,x_m,F_x\n");
+    for t in 0..n {
+        let (ut, xm) = (u[t], 0.5 * u[t] + 1e-3 * e[t]);
+        let _ = writeln!(text, "{},{ut},{xm},{}", t as f64 * 0.01, ut.clamp(-0.3, 0.3));
+    }
+    let csv = dir.path().join("clipped.csv");
+    std::fs::write(&csv, text).unwrap();
+    let out = dir.path().join("m.json");
+    let o = run_in(
+        dir.path(),
+        &["identify", s(&csv), "--na", "4", "--nb", "4", "--order", "2", "-o", s(&out)],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("clipped.csv") && err.contains("F_x") && err.contains("saturated"),
+        "{err}"
+    );
+    let m = read_json(&out);
+    assert!(m["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("saturated")));
+}
+
+#[test]
+fn the_actuator_excess_force_is_a_second_input() {
+    // x_m = G u + H d + noise with d = F_x − F_pd_x a known force (a clipped one, say):
+    // G = (0.02q⁻¹ + 0.018q⁻²)/A, H = (0.01q⁻¹ − 0.005q⁻²)/A, A = 1 − 1.9q⁻¹ + 0.938q⁻²
+    // (an ARX(2,2,1) pair). With --actuator-excess F_x the model records the second input
+    // and C; its Ĝn is G's: within Δn (3σ) at ≥ 95 % of the grid, as the theory promises.
+    let dir = tempfile::tempdir().unwrap();
+    let n = 4000;
+    let (u, d, e) = (lcg(21, n), lcg(22, n), lcg(23, n));
+    let mut x = vec![0.0; n];
+    for t in 1..n {
+        let (x2, u2, d2) = if t >= 2 { (x[t - 2], u[t - 2], d[t - 2]) } else { (0.0, 0.0, 0.0) };
+        x[t] = 1.9 * x[t - 1] - 0.938 * x2
+            + (0.02 * u[t - 1] + 0.018 * u2)
+            + (0.01 * d[t - 1] - 0.005 * d2)
+            + 1e-4 * e[t];
+    }
+    let mut text = String::from("t,u_x,x_m,F_pd_x,F_x\n");
+    for t in 0..n {
+        let fpd = 400.0 * (u[t] - x[t]);
+        let _ = writeln!(text, "{},{},{},{fpd},{}", t as f64 * 0.01, u[t], x[t], fpd + d[t]);
+    }
+    let csv = dir.path().join("excess.csv");
+    std::fs::write(&csv, text).unwrap();
+    let out = dir.path().join("m.json");
+    let args = ["--na", "2", "--nb", "2", "--order", "2", "--decimate", "1", "--detrend", "none"];
+    let mut a = vec!["identify", s(&csv), "--actuator-excess", "F_x", "-o", s(&out)];
+    a.extend(args);
+    let o = run_in(dir.path(), &a);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let m = read_json(&out);
+    assert_eq!(m["second_input"], "F_x - F_pd_x");
+    let c: Vec<f64> = serde_json::from_value(m["arx"]["c"].clone()).unwrap();
+    assert_eq!(c.len(), 3);
+    // σ(c) ≈ √(λ/(N var d)) ≈ 1e-4/√12 / √(4000/12) ≈ 2e-6: within 1e-4 of the truth.
+    assert!((c[1] - 0.01).abs() < 1e-4 && (c[2] + 0.005).abs() < 1e-4, "{c:?}");
+    assert_eq!(m["arx"]["covariance"].as_array().unwrap().len(), 6);
+    let w: Vec<f64> = serde_json::from_value(m["grid"]["omega_rad_s"].clone()).unwrap();
+    let re: Vec<f64> = serde_json::from_value(m["grid"]["g_high"]["re"].clone()).unwrap();
+    let im: Vec<f64> = serde_json::from_value(m["grid"]["g_high"]["im"].clone()).unwrap();
+    let dn: Vec<f64> = serde_json::from_value(m["grid"]["delta_n"].clone()).unwrap();
+    let inside = (0..w.len())
+        .filter(|&k| {
+            let z = num_complex_polar(-w[k] * 0.01);
+            let num = (
+                z.0 * 0.02 + (z.0 * z.0 - z.1 * z.1) * 0.018,
+                z.1 * 0.02 + 2.0 * z.0 * z.1 * 0.018,
+            );
+            let den = (
+                1.0 - 1.9 * z.0 + 0.938 * (z.0 * z.0 - z.1 * z.1),
+                -1.9 * z.1 + 0.938 * 2.0 * z.0 * z.1,
+            );
+            let dd = den.0 * den.0 + den.1 * den.1;
+            let g = ((num.0 * den.0 + num.1 * den.1) / dd, (num.1 * den.0 - num.0 * den.1) / dd);
+            ((re[k] - g.0).powi(2) + (im[k] - g.1).powi(2)).sqrt() <= dn[k]
+        })
+        .count();
+    assert!(inside as f64 >= 0.95 * w.len() as f64, "{inside} of {}", w.len());
+    // Without the PD force column the option cannot form d: exit 2, no output.
+    let text = std::fs::read_to_string(&csv).unwrap().replacen("F_pd_x", "P", 1);
+    let csv2 = dir.path().join("nopd.csv");
+    std::fs::write(&csv2, text).unwrap();
+    let out2 = dir.path().join("m2.json");
+    let mut a = vec!["identify", s(&csv2), "--actuator-excess", "F_x", "-o", s(&out2)];
+    a.extend(args);
+    assert_fails(&run_in(dir.path(), &a), 2, &["nopd.csv", "F_pd_x"], &out2);
+}
+
+/// `e^{jθ}` as (cos θ, sin θ).
+fn num_complex_polar(theta: f64) -> (f64, f64) {
+    (theta.cos(), theta.sin())
+}
+
 fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
@@ -227,7 +338,6 @@ fn good_rows(n: usize, f: impl Fn(usize) -> (f64, f64, f64)) -> String {
 }
 
 #[test]
-#[ignore = "known failure: a single sine after the default anti-alias filter is not yet refused as non-exciting (edge transients)"]
 fn bad_input_exits_2_with_a_clear_message_and_no_output() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -288,7 +398,12 @@ fn bad_input_exits_2_with_a_clear_message_and_no_output() {
             (i as f64 * 0.01, x[i], if i > 0 { 0.5 * x[i - 1] } else { 0.0 } + 1e-3 * u[i])
         }),
     );
-    assert_fails(&run(&csv), 2, &["sine.csv", "column u_x", "not persistently exciting"], &out);
+    assert_fails(
+        &run(&csv),
+        2,
+        &["sine.csv", "column u_x", "not exciting enough", "not persistently exciting of order 4"],
+        &out,
+    );
     // A bad order.
     let csv = write(d, "ok.csv", &good_rows(400, |i| (i as f64 * 0.01, u[i], u[i])));
     let o =
