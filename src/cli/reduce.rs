@@ -1,9 +1,11 @@
-//! `xytable reduce SYS.json --order N -o out.json`: Schur balanced truncation of a
-//! `statespace` or `controller` artifact, keeping its unstable part exactly.
+//! `xytable reduce SYS.json (--order N | --auto) [--method truncation|spa] -o out.json`:
+//! Schur balanced truncation or the balanced singular perturbation approximation of a
+//! `statespace`, `controller` or `design` artifact, keeping its unstable part exactly.
 //!
 //! The output has the input's kind (`statespace` with its input/output names, or
-//! `controller` with its axis, γ and iteration), and a `reduction` object with the Hankel singular values of the stable part, the error bound
-//! `2 Σ` of the discarded ones, and the orders before and after.
+//! `controller` with its axis, γ and iteration), and a `reduction` object with the method,
+//! the Hankel singular values of the stable part, the error bound `2 Σ` of the discarded
+//! ones, and the orders before and after.
 
 use crate::cli::Context;
 use crate::error::Result;
@@ -11,19 +13,24 @@ use crate::io::artifact::{read_bytes, write_json_atomic};
 use crate::io::controller::{read_controller, write_controller, Controller, ControllerWire};
 use crate::io::statespace::{read_statespace, ReductionWire, StateSpaceWire};
 use crate::lti::StateSpace;
-use crate::reduce::{balred_schur, Reduction};
+use crate::reduce::{
+    balred, weighted_balred, Method, ReduceError, Reduction, WeightedError, Weighting,
+};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `xytable reduce`.
 #[derive(Debug, clap::Args)]
 #[command(
-    about = "Reduce a system by Schur balanced truncation (unstable part kept exactly)",
+    about = "Reduce a system by balanced truncation or singular perturbation (unstable part \
+kept exactly)",
     long_about = "Reduce a `statespace` artifact to --order states by Schur balanced truncation \
-(balancing-free square-root method, cf. SLICOT AB09AD); a `controller` artifact is reduced \
-the same way and keeps its axis, γ and iteration. Unstable poles are kept exactly and \
-count towards the order; only the stable part is reduced, with ‖G − G_r‖∞ ≤ 2 Σ of its \
-discarded Hankel singular values. The output keeps the input's kind and adds a `reduction` \
-object {hankel_singular_values, error_bound, order_from, order}."
+(balancing-free square-root method, cf. SLICOT AB09AD) or, with --method spa, by the balanced \
+singular perturbation approximation (residualisation, cf. AB09BD: the steady-state gain, G(0) \
+or G(1) in discrete time, is kept exactly); a `controller` artifact is reduced the same way \
+and keeps its axis, γ and iteration. Unstable poles are kept exactly and count towards the \
+order; only the stable part is reduced, with ‖G − G_r‖∞ ≤ 2 Σ of its discarded Hankel \
+singular values for either method. The output keeps the input's kind and adds a `reduction` \
+object {method, hankel_singular_values, error_bound, order_from, order}."
 )]
 pub struct ReduceArgs {
     /// The system to reduce: a `statespace` or `controller` artifact (JSON).
@@ -37,11 +44,60 @@ pub struct ReduceArgs {
     /// inverse Tustin map for this check). For a combined design (iteration ≥ 2, from
     /// `synthesize --previous`) the new part is reduced this way against that iteration's
     /// plant and combined with the previous controller, which is kept exactly.
+    /// At each order both methods are tried, truncation first, unless --method names one.
     #[arg(long)]
     pub auto: bool,
+    /// `truncation` (balanced truncation, the default for --order) or `spa` (balanced
+    /// singular perturbation approximation: residualisation, exact steady-state gain).
+    #[arg(long, value_enum, value_name = "METHOD")]
+    pub method: Option<MethodArg>,
+    /// `none` (the system's own Gramians, the default for --order) or `closed-loop` (for a
+    /// `design` input: Enns' Gramians weighted by the closed loop with the design's
+    /// generalized plant, W_o = P12 (I − K P22)⁻¹ and W_i = (I − P22 K)⁻¹ P21; no error
+    /// bound, the closed loop decides). --auto tries both unless this names one.
+    #[arg(long, value_enum, value_name = "WEIGHTING")]
+    pub weighting: Option<WeightingArg>,
     /// Output file (written atomically).
     #[arg(short = 'o', long = "output", value_name = "OUT.json")]
     pub output: PathBuf,
+}
+
+/// The `--method` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Balanced truncation (cf. AB09AD).
+    Truncation,
+    /// Balanced singular perturbation approximation (cf. AB09BD).
+    Spa,
+}
+
+impl MethodArg {
+    /// The library's method.
+    pub fn method(self) -> Method {
+        match self {
+            MethodArg::Truncation => Method::Truncation,
+            MethodArg::Spa => Method::SingularPerturbation,
+        }
+    }
+}
+
+/// The `--weighting` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum WeightingArg {
+    /// The system's own Gramians.
+    None,
+    /// Closed-loop weighted Gramians (a `design` input).
+    ClosedLoop,
+}
+
+impl WeightingArg {
+    /// The library's weighting.
+    pub fn weighting(self) -> Weighting {
+        match self {
+            WeightingArg::None => Weighting::None,
+            WeightingArg::ClosedLoop => Weighting::ClosedLoop,
+        }
+    }
 }
 
 /// Runs `xytable reduce`.
@@ -60,6 +116,7 @@ pub fn run(args: &ReduceArgs, ctx: &Context) -> Result<()> {
             .in_file(&args.input),
         ));
     }
+    no_weighting_without_design(args)?;
     let (sys, wire, bytes) = read_statespace(&args.input)?;
     let red = reduce(&sys, args, ctx)?;
     let mut out = StateSpaceWire::from_statespace(
@@ -73,7 +130,23 @@ pub fn run(args: &ReduceArgs, ctx: &Context) -> Result<()> {
     write_json_atomic(&args.output, &out)
 }
 
+/// `--weighting closed-loop` needs the generalized plant of a `design` input.
+fn no_weighting_without_design(args: &ReduceArgs) -> Result<()> {
+    if args.weighting == Some(WeightingArg::ClosedLoop) {
+        return Err(crate::Error::from(
+            crate::InputError::new(
+                "--weighting closed-loop needs a `design` input (it holds the generalized \
+                 plant the closed loop is formed with)",
+            )
+            .field("--weighting")
+            .in_file(&args.input),
+        ));
+    }
+    Ok(())
+}
+
 fn run_controller(args: &ReduceArgs, ctx: &Context) -> Result<()> {
+    no_weighting_without_design(args)?;
     let (k, _wire, bytes) = read_controller(&args.input)?;
     let red = reduce(&k.sys, args, ctx)?;
     let reduced = Controller { sys: red.sys.clone(), ..k };
@@ -95,12 +168,18 @@ fn input_kind(path: &Path) -> Result<Option<String>> {
     Ok(value.and_then(|v| v.get("kind").and_then(|k| k.as_str()).map(str::to_string)))
 }
 
-fn reduce(sys: &StateSpace, args: &ReduceArgs, ctx: &Context) -> Result<Reduction> {
-    let order = args.order.ok_or_else(|| {
+fn order_arg(args: &ReduceArgs) -> Result<usize> {
+    args.order.ok_or_else(|| {
         crate::Error::from(
             crate::InputError::new("--order N is needed for this input").field("--order"),
         )
-    })?;
+    })
+}
+
+/// A `statespace` or `controller` input (or a design's controller with `--order`), with
+/// the system's own Gramians.
+fn reduce(sys: &StateSpace, args: &ReduceArgs, ctx: &Context) -> Result<Reduction> {
+    let order = order_arg(args)?;
     reduce_to(sys, order, args, ctx)
 }
 
@@ -110,7 +189,8 @@ fn reduce_to(
     args: &ReduceArgs,
     ctx: &Context,
 ) -> Result<Reduction> {
-    let red = balred_schur(sys, order).map_err(|e| crate::Error::from(e).in_file(&args.input))?;
+    let method = args.method.map_or(Method::Truncation, MethodArg::method);
+    let red = balred(sys, order, method).map_err(|e| crate::Error::from(e).in_file(&args.input))?;
     for w in &red.warnings {
         ctx.warn(w);
     }
@@ -138,6 +218,12 @@ fn closed_loop_norm(
     };
     let cl = crate::lti::connect::lft_lower(&plant.sys, &kc, plant.nmeas, plant.ncon)
         .map_err(|e| crate::Error::Numerical(format!("closed loop: {e}")))?;
+    // Balanced state scaling first: the closed loop joins the plant's and the mapped
+    // controller's coordinates, and without it the Hamiltonians of the norm's level-set
+    // test are badly scaled (‖H‖₁ ≈ 3e10 for the default x design), which lost the
+    // crossings of a flat peak (a similarity-transformed controller then reported the DC
+    // value 1.04688 instead of the peak 1.04824 at 8.9 rad/s).
+    let cl = crate::synth::xy::balance_states(&cl);
     match crate::lti::norms::hinf_norm(&cl) {
         Ok(n) => Ok(Some(n.value)),
         Err(e) if e.is_unstable() => Ok(None),
@@ -146,7 +232,11 @@ fn closed_loop_norm(
 }
 
 /// `--auto`: the smallest order whose closed loop with `plant` is stable with
-/// ‖T_zw‖∞ ≤ 1.05 × that of the full-order `k`; returns the reduction and that norm.
+/// ‖T_zw‖∞ ≤ 1.05 × that of the full-order `k`. At each order the candidates are tried in
+/// the order of [`auto_candidates`] (unweighted truncation, unweighted singular
+/// perturbation, then both with the closed-loop weighted Gramians), or only those
+/// `--method` / `--weighting` name; returns the first reduction that meets the criterion
+/// and its norm.
 fn auto_order(
     plant: &crate::io::statespace::GeneralizedPlant,
     k: &StateSpace,
@@ -159,25 +249,95 @@ fn auto_order(
             args.input.display()
         ))
     })?;
+    let candidates = auto_candidates(args);
+    let limit = AUTO_GAMMA_RATIO * full;
+    // Candidates whose projection or residualisation is singular (a multiple σ at the
+    // split) are passed over; the search goes on with the others and higher orders.
+    let mut passed_over = Vec::new();
     for order in 1..=k.nstates() {
-        let red = match balred_schur(k, order) {
-            Ok(r) => r,
-            Err(crate::reduce::ReduceError::OrderBelowUnstable { .. }) => continue,
-            Err(e) => return Err(crate::Error::from(e).in_file(&args.input)),
-        };
-        if let Some(g) = closed_loop_norm(plant, &red.sys)? {
-            if g <= AUTO_GAMMA_RATIO * full {
+        for &(weighting, method) in &candidates {
+            let mut red = match reduce_candidate(plant, k, order, weighting, method) {
+                Ok(r) => r,
+                Err(WeightedError::Reduce(ReduceError::OrderBelowUnstable { .. })) => break,
+                Err(WeightedError::Reduce(
+                    e @ (ReduceError::SingularResidualisation { .. }
+                    | ReduceError::SingularProjection { .. }),
+                )) => {
+                    passed_over.push(format!(
+                        "order {order}, {} ({} weighting): {e}",
+                        method.label(),
+                        weighting.label()
+                    ));
+                    continue;
+                }
+                Err(e) => return Err(crate::Error::from(e).in_file(&args.input)),
+            };
+            let Some(g) = closed_loop_norm(plant, &red.sys)? else { continue };
+            if g <= limit {
+                if !passed_over.is_empty() {
+                    red.warnings.push(format!(
+                        "--auto passed over candidates that could not be computed: {}",
+                        passed_over.join("; ")
+                    ));
+                }
                 for w in &red.warnings {
                     ctx.warn(w);
                 }
+                eprintln!(
+                    "xytable: reduce --auto: {} of {} states by {} ({}, weighting {}), \
+                     closed-loop γ = {g:.6} ≤ {AUTO_GAMMA_RATIO} × {full:.6}",
+                    red.order,
+                    red.order_from,
+                    method.label(),
+                    method_name(method),
+                    weighting.label()
+                );
                 return Ok((red, g));
             }
         }
     }
     Err(crate::Error::Numerical(format!(
-        "{}: no order keeps the closed loop stable within 5 % of γ = {full}",
-        args.input.display()
+        "{}: no order keeps the closed loop stable within 5 % of γ = {full} (tried: {})",
+        args.input.display(),
+        candidates
+            .iter()
+            .map(|(w, m)| format!("{} with {} weighting", m.label(), w.label()))
+            .collect::<Vec<_>>()
+            .join(", ")
     )))
+}
+
+/// The (weighting, method) pairs `--auto` tries at each order, in this order: unweighted
+/// truncation, unweighted singular perturbation, closed-loop weighted truncation, closed-
+/// loop weighted singular perturbation; restricted by `--weighting` and `--method`.
+fn auto_candidates(args: &ReduceArgs) -> Vec<(Weighting, Method)> {
+    let mut out = Vec::new();
+    for weighting in [Weighting::None, Weighting::ClosedLoop] {
+        for method in [Method::Truncation, Method::SingularPerturbation] {
+            let w_ok = args.weighting.is_none_or(|w| w.weighting() == weighting);
+            let m_ok = args.method.is_none_or(|m| m.method() == method);
+            if w_ok && m_ok {
+                out.push((weighting, method));
+            }
+        }
+    }
+    out
+}
+
+/// One reduction of the design's controller `k` to `order` states.
+fn reduce_candidate(
+    plant: &crate::io::statespace::GeneralizedPlant,
+    k: &StateSpace,
+    order: usize,
+    weighting: Weighting,
+    method: Method,
+) -> std::result::Result<Reduction, WeightedError> {
+    match weighting {
+        Weighting::None => Ok(balred(k, order, method)?),
+        Weighting::ClosedLoop => {
+            weighted_balred(&plant.sys, plant.nmeas, plant.ncon, k, order, method)
+        }
+    }
 }
 
 /// `--auto` for a combined design (iteration ≥ 2), `K = K_prev ∘ [K_new; [0 1]]`. The
@@ -218,6 +378,8 @@ fn auto_order_combined(
         })?;
         let red = Reduction {
             sys: k_full.clone(),
+            method: Method::Truncation,
+            weighting: Weighting::None,
             hankel_singular_values: Vec::new(),
             error_bound: 0.0,
             order_from: k_full.nstates(),
@@ -246,6 +408,14 @@ fn auto_order_combined(
     Ok((Reduction { sys, order_from: k_full.nstates(), order, warnings, ..red_new }, gamma))
 }
 
+/// The long name of a method, for messages.
+fn method_name(method: Method) -> &'static str {
+    match method {
+        Method::Truncation => "balanced truncation",
+        Method::SingularPerturbation => "balanced singular perturbation approximation",
+    }
+}
+
 /// `--auto` accepts γ up to this multiple of the full-order controller's.
 const AUTO_GAMMA_RATIO: f64 = 1.05;
 
@@ -253,17 +423,21 @@ const AUTO_GAMMA_RATIO: f64 = 1.05;
 fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
     let (wire, k_full, bytes) = crate::io::design::read_design(&args.input)?;
     let in_file = |e: crate::InputError| crate::Error::from(e.in_file(&args.input));
-    let (red, gamma) = if args.auto {
+    let weighted = args.weighting.map(WeightingArg::weighting) == Some(Weighting::ClosedLoop);
+    let plant = || -> Result<crate::io::statespace::GeneralizedPlant> {
         let Some(pw) = &wire.generalized_plant else {
             return Err(in_file(
                 crate::InputError::new(
                     "the design holds no generalized plant (a design written before it was \
-                     recorded): use --order N",
+                     recorded): use --order N without --weighting closed-loop",
                 )
                 .field(".generalized_plant"),
             ));
         };
-        let plant = pw.to_plant().map_err(in_file)?;
+        pw.to_plant().map_err(in_file)
+    };
+    let (red, gamma) = if args.auto {
+        let plant = plant()?;
         match &wire.combination {
             None => auto_order(&plant, &k_full, args, ctx)?,
             Some(c) => {
@@ -271,6 +445,26 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
                 auto_order_combined(&plant, &previous, &new, &k_full, args, ctx)?
             }
         }
+    } else if weighted {
+        if wire.combination.is_some() {
+            return Err(in_file(
+                crate::InputError::new(
+                    "--weighting closed-loop with --order is not available for a combined \
+                     design (iteration ≥ 2): use --auto, which reduces its new part against \
+                     the design's plant",
+                )
+                .field("--weighting"),
+            ));
+        }
+        let plant = plant()?;
+        let order = order_arg(args)?;
+        let method = args.method.map_or(Method::Truncation, MethodArg::method);
+        let red = weighted_balred(&plant.sys, plant.nmeas, plant.ncon, &k_full, order, method)
+            .map_err(|e| crate::Error::from(e).in_file(&args.input))?;
+        for w in &red.warnings {
+            ctx.warn(w);
+        }
+        (red, wire.closed_loop.norm)
     } else {
         (reduce(&k_full, args, ctx)?, wire.closed_loop.norm)
     };

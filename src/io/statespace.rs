@@ -65,9 +65,20 @@ pub struct StateSpaceWire {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReductionWire {
-    /// Hankel singular values of the stable part of the original system, descending.
+    /// The method: `"truncation"` (balanced truncation) or `"spa"` (balanced singular
+    /// perturbation approximation). Files written before the field existed were truncated.
+    #[serde(default = "truncation_label")]
+    pub method: String,
+    /// The Gramians balanced: `"none"` (the system's own) or `"closed-loop"` (Enns'
+    /// closed-loop weighted Gramians of a controller; `error_bound` is then not a bound).
+    /// Files written before the field existed used `"none"`.
+    #[serde(default = "no_weighting_label")]
+    pub weighting: String,
+    /// Hankel singular values of the stable part of the original system, descending (the
+    /// weighted ones for `weighting = "closed-loop"`).
     pub hankel_singular_values: Vec<f64>,
-    /// `2 Σ` of the discarded Hankel singular values, a bound on `‖G − G_r‖∞`.
+    /// `2 Σ` of the discarded Hankel singular values, a bound on `‖G − G_r‖∞` (for
+    /// `weighting = "none"`, either method).
     pub error_bound: f64,
     /// States of the original system.
     pub order_from: usize,
@@ -75,10 +86,20 @@ pub struct ReductionWire {
     pub order: usize,
 }
 
+fn no_weighting_label() -> String {
+    crate::reduce::Weighting::None.label().to_string()
+}
+
+fn truncation_label() -> String {
+    crate::reduce::Method::Truncation.label().to_string()
+}
+
 impl ReductionWire {
-    /// The wire form of what `reduce::balred_schur` reports.
+    /// The wire form of what `reduce::balred` reports.
     pub fn from_reduction(red: &crate::reduce::Reduction) -> Self {
         ReductionWire {
+            method: red.method.label().to_string(),
+            weighting: red.weighting.label().to_string(),
             hankel_singular_values: red.hankel_singular_values.clone(),
             error_bound: red.error_bound,
             order_from: red.order_from,

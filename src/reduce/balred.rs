@@ -1,5 +1,6 @@
-//! Schur balanced truncation (Safonov–Chiang) by the balancing-free square-root method,
-//! with the unstable part kept exactly (cf. SLICOT AB09AD with JOB = 'N', and AB09MD for
+//! Schur balanced truncation (Safonov–Chiang) and the balanced singular perturbation
+//! approximation (Liu–Anderson) by the balancing-free square-root method, with the unstable
+//! part kept exactly (cf. SLICOT AB09AD / AB09BD with JOB = 'N', and AB09MD / AB09ND for
 //! unstable systems).
 //!
 //! # Purpose
@@ -19,6 +20,9 @@
 //!    `G₋,r = (T_l A₋ T_r, T_l B₋, C₋ T_r, D)`: the same transfer function as the
 //!    truncated balanced realisation, computed without the ill-conditioned balancing
 //!    transformation (Safonov–Chiang's Schur method in Varga's square-root form).
+//!    For [`Method::SingularPerturbation`] this step is [`residualise`] instead: the
+//!    discarded balanced states are residualised (set to their steady state), not
+//!    truncated, which matches the steady-state gain and has the same error bound.
 //! 4. `G_r = G₋,r + G₊` (block-diagonal state matrix).
 //!
 //! If σ_{r₋} ≤ n₋ ε σ₁ (G₋ is not minimal to working precision) the order is lowered to the
@@ -47,15 +51,74 @@ use crate::lti::connect::parallel;
 use crate::lti::gram::{hankel_svd, GramError};
 use crate::lti::StateSpace;
 use crate::reduce::separate::{stable_unstable, SeparateError};
+use crate::reduce::spa::residualise;
+
+/// How the discarded states of the balanced realisation are removed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Balanced truncation (x₂ = 0): exact at infinite frequency (continuous), cf. AB09AD.
+    Truncation,
+    /// Balanced singular perturbation approximation (residualisation, ẋ₂ = 0 or
+    /// x₂(k+1) = x₂(k)): exact at steady state, `G_r(0) = G(0)` / `G_r(1) = G(1)`;
+    /// cf. AB09BD ([`crate::reduce::spa`]).
+    SingularPerturbation,
+}
+
+impl Method {
+    /// The name used on the command line and in artifacts: `truncation` or `spa`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Method::Truncation => "truncation",
+            Method::SingularPerturbation => "spa",
+        }
+    }
+
+    /// The method named `label` (`truncation` or `spa`), if any.
+    pub fn from_label(label: &str) -> Option<Method> {
+        match label {
+            "truncation" => Some(Method::Truncation),
+            "spa" => Some(Method::SingularPerturbation),
+            _ => None,
+        }
+    }
+}
+
+/// Which Gramians are balanced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Weighting {
+    /// The system's own Gramians: the error bound `2 Σ` of the discarded Hankel singular
+    /// values holds.
+    None,
+    /// Enns' closed-loop weighted Gramians of a controller ([`crate::reduce::weighted`]):
+    /// no a-priori bound; the closed loop is checked instead.
+    ClosedLoop,
+}
+
+impl Weighting {
+    /// The name used on the command line and in artifacts: `none` or `closed-loop`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Weighting::None => "none",
+            Weighting::ClosedLoop => "closed-loop",
+        }
+    }
+}
 
 /// The result of a reduction.
 #[derive(Debug, Clone)]
 pub struct Reduction {
-    /// The reduced system (same inputs, outputs, time base and D).
+    /// The reduced system (same inputs, outputs and time base; D is kept by truncation and
+    /// changed by the singular perturbation approximation).
     pub sys: StateSpace,
-    /// Hankel singular values of the stable part, descending.
+    /// The method used.
+    pub method: Method,
+    /// The Gramians balanced.
+    pub weighting: Weighting,
+    /// Hankel singular values of the stable part, descending (the weighted ones for
+    /// [`Weighting::ClosedLoop`]).
     pub hankel_singular_values: Vec<f64>,
-    /// `2 Σ` of the discarded Hankel singular values: a bound on `‖G − G_r‖∞`.
+    /// `2 Σ` of the discarded Hankel singular values: a bound on `‖G − G_r‖∞` for
+    /// [`Weighting::None`] (for the weighted values it is not a bound).
     pub error_bound: f64,
     /// States of the original system.
     pub order_from: usize,
@@ -101,9 +164,19 @@ pub enum ReduceError {
     #[error("{0}")]
     Gram(#[from] GramError),
     /// The projection `Qyᵀ Qx` is singular.
-    #[error("balanced truncation: the projection is singular (reciprocal condition {rcond:.3e})")]
+    #[error("balanced reduction: the projection is singular (reciprocal condition {rcond:.3e})")]
     SingularProjection {
         /// Estimate of its reciprocal condition number.
+        rcond: f64,
+    },
+    /// Residualisation: `A₂₂` (continuous) or `I − A₂₂` (discrete) of the discarded
+    /// balanced states is singular (a multiple Hankel singular value at the split).
+    #[error(
+        "singular perturbation approximation: A22 (continuous) / I − A22 (discrete) of the \
+         discarded states is singular (reciprocal condition {rcond:.3e})"
+    )]
+    SingularResidualisation {
+        /// Its reciprocal condition number.
         rcond: f64,
     },
 }
@@ -124,6 +197,19 @@ impl From<ReduceError> for Error {
 /// Reduces `sys` to `order` states by Schur balanced truncation, keeping its unstable part;
 /// cf. AB09AD (JOB = 'N') / AB09MD. See the module documentation.
 pub fn balred_schur(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceError> {
+    balred(sys, order, Method::Truncation)
+}
+
+/// Reduces `sys` to `order` states by the balanced singular perturbation approximation,
+/// keeping its unstable part; cf. AB09BD (JOB = 'N') / AB09ND. Steps 1, 2 and 4 as for
+/// [`balred_schur`]; step 3 is [`crate::reduce::spa::residualise`].
+pub fn balred_spa(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceError> {
+    balred(sys, order, Method::SingularPerturbation)
+}
+
+/// Reduces `sys` to `order` states by `method`, keeping its unstable part (see the module
+/// documentation; [`balred_schur`] and [`balred_spa`] are the two methods).
+pub fn balred(sys: &StateSpace, order: usize, method: Method) -> Result<Reduction, ReduceError> {
     let n = sys.nstates();
     if order == 0 {
         return Err(ReduceError::OrderZero);
@@ -154,7 +240,14 @@ pub fn balred_schur(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceE
             r = minimal;
         }
         let bound = 2.0 * h.sigma[r..].iter().sum::<f64>();
-        let reduced = if r == ns { dec.stable.clone() } else { project(&dec.stable, &h, r)? };
+        let reduced = if r == ns {
+            dec.stable.clone()
+        } else {
+            match method {
+                Method::Truncation => project(&dec.stable, &h, r)?,
+                Method::SingularPerturbation => residualise(&dec.stable, &h, r, minimal)?,
+            }
+        };
         (reduced, h.sigma, bound)
     };
     let reduced = if nu == 0 {
@@ -166,6 +259,8 @@ pub fn balred_schur(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceE
     Ok(Reduction {
         order: reduced.nstates(),
         sys: reduced,
+        method,
+        weighting: Weighting::None,
         hankel_singular_values: hsv,
         error_bound,
         order_from: n,
@@ -176,7 +271,7 @@ pub fn balred_schur(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceE
 }
 
 /// Step 3: the balancing-free square-root projection onto r states.
-fn project(
+pub(crate) fn project(
     g: &StateSpace,
     h: &crate::lti::gram::HankelSvd,
     r: usize,

@@ -1,11 +1,20 @@
-//! Model and controller reduction: Schur balanced truncation (Safonov–Chiang) with the
-//! unstable part kept exactly (additive stable/unstable decomposition).
+//! Model and controller reduction: Schur balanced truncation (Safonov–Chiang) and the
+//! balanced singular perturbation approximation (Liu–Anderson), both by the
+//! balancing-free square-root method, with the unstable part kept exactly (additive
+//! stable/unstable decomposition).
 //!
-//! - [`balred::balred_schur`]: the reduction, its Hankel singular values and the error
-//!   bound `‖G − G_r‖∞ ≤ 2 Σ_{i>r} σᵢ`.
+//! - [`balred::balred`] (with [`balred::balred_schur`] for truncation and
+//!   [`balred::balred_spa`] for residualisation): the reduction, its Hankel singular values
+//!   and the error bound `‖G − G_r‖∞ ≤ 2 Σ_{i>r} σᵢ`.
+//! - [`spa::residualise`]: the residualisation step (continuous, or discrete at z = 1).
+//! - [`weighted::weighted_balred`]: controller reduction with Enns' closed-loop weighted
+//!   Gramians (truncation or residualisation), for a controller and its generalized plant.
 //! - [`separate::stable_unstable`]: the additive decomposition `G = G₋ + G₊`.
 
 pub mod balred;
 pub mod separate;
+pub mod spa;
+pub mod weighted;
 
-pub use balred::{balred_schur, ReduceError, Reduction};
+pub use balred::{balred, balred_schur, balred_spa, Method, ReduceError, Reduction, Weighting};
+pub use weighted::{closed_loop_weights, weighted_balred, WeightedError};

@@ -1,0 +1,298 @@
+//! Closed-loop (frequency-weighted) controller reduction: Enns' method with the weights of
+//! the first-order change of the closed loop, by truncation or residualisation (cf. SLICOT
+//! SB16AD, frequency-weighted controller reduction, with the performance-preserving
+//! weights of Goddard and Glover).
+//!
+//! # Purpose
+//! Given a generalized plant P (inputs `[w; u]`, outputs `[z; y]`, `nmeas` = dim y,
+//! `ncon` = dim u) and a stabilising controller K (`u = K y`, n states, n₊ of them
+//! unstable), reduces K to r states so that the closed loop
+//! `T_zw = P₁₁ + P₁₂ K (I − P₂₂ K)⁻¹ P₂₁` changes little. To first order in `ΔK = K − K_r`,
+//! ```text
+//! ΔT_zw ≈ W_o ΔK W_i,   W_o = P₁₂ (I − K P₂₂)⁻¹ (from u to z),
+//!                        W_i = (I − P₂₂ K)⁻¹ P₂₁ (from w to y),
+//! ```
+//! both closed-loop transfers, stable because K stabilises P. The stable part K₋ of K is
+//! reduced by balancing its input-weighted controllability Gramian against its
+//! output-weighted observability Gramian (Enns); the unstable part is kept exactly.
+//!
+//! # Method
+//! 1. P is mapped to K's time base (Tustin at K's sample time when P is continuous and K
+//!    discrete: the closed loop of the mapped plant is the Tustin image of the continuous
+//!    one, so its H∞ norm is the same).
+//! 2. The closed loop with an extra input v added to u and an extra output y gives `W_i`
+//!    (w → y) and `W_o` (v → z) with the closed-loop state `x_cl` ([`lft_lower`]).
+//! 3. `K₋ W_i` has the state `[x_cl; x_K]`; the K-block of its controllability Gramian is
+//!    `P_E = S_Kᵀ S_K`. `W_o K₋` has the state `[x_K; x_cl]`; the K-block of its
+//!    observability Gramian is `Q_E = R_Kᵀ R_K` (Hammarling factors of the augmented
+//!    systems, the K columns re-triangularised by QR).
+//! 4. The SVD `R_K S_Kᵀ = U Σ_E Vᵀ` (the weighted Hankel singular values Σ_E) and the
+//!    balancing-free projection of balanced truncation or the residualisation of the
+//!    singular perturbation approximation, as in [`crate::reduce::balred`].
+//!
+//! There is no a-priori bound on `‖K − K_r‖∞` or on the closed loop (Enns' method with
+//! two-sided weights need not even keep K_r stable); the caller checks the closed loop.
+//! The steady-state gain of K₋ is kept exactly by residualisation, as without weights.
+//!
+//! # References
+//! - D. F. Enns, "Model reduction with balanced realizations: an error bound and a
+//!   frequency weighted generalization", Proc. 23rd IEEE CDC, Las Vegas, 1984,
+//!   pp. 127–132.
+//! - P. J. Goddard, K. Glover, "Controller approximation: approaches for preserving H∞
+//!   performance", IEEE Trans. Autom. Control 43(7), 1998, pp. 858–871 (the closed-loop
+//!   weights).
+//! - G. Obinata, B. D. O. Anderson, *Model Reduction for Control System Design*, Springer,
+//!   2001, ch. 5 (controller reduction by frequency-weighted balancing).
+//! - A. Varga, B. D. O. Anderson, "Accuracy-enhancing methods for balancing-related
+//!   frequency-weighted model and controller reduction", Automatica 39(5), 2003,
+//!   pp. 919–927 (the square-root form, SLICOT SB16AD).
+//!
+//! # Numerical aspects
+//! Two Lyapunov equations of order n_cl + n₋ (n_cl = plant + controller states), about
+//! 50 (n_cl + n₋)³ flops, plus the projection of [`crate::reduce::balred`]. The
+//! conditioning figures are those of the projection and the residualisation.
+//!
+//! # Errors
+//! [`WeightedError::Plant`] for a plant and controller that do not fit (dimensions, time
+//! base), [`WeightedError::NotStabilising`] when K does not stabilise P, and the errors of
+//! the reduction ([`ReduceError`]).
+
+use crate::linalg::lyapunov::{lyap_chol_continuous, lyap_chol_discrete};
+use crate::linalg::{Mat, EPS};
+use crate::lti::connect::{lft_lower, parallel};
+use crate::lti::discretize::c2d_tustin;
+use crate::lti::gram::{GramError, HankelSvd};
+use crate::lti::{StateSpace, TimeBase};
+use crate::reduce::balred::{project, Method, ReduceError, Reduction, Weighting};
+use crate::reduce::separate::stable_unstable;
+use crate::reduce::spa::residualise;
+
+/// Errors of the closed-loop weighted reduction.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WeightedError {
+    /// The plant and the controller do not form a closed loop.
+    #[error("closed-loop weighted reduction: {0}")]
+    Plant(String),
+    /// The controller does not stabilise the plant (the weights are not stable).
+    #[error(
+        "closed-loop weighted reduction: the controller does not stabilise the plant (a \
+         closed-loop pole at {re:.6} {im:+.6}i)"
+    )]
+    NotStabilising {
+        /// Real part of the offending closed-loop pole (of the mapped plant's time base).
+        re: f64,
+        /// Imaginary part.
+        im: f64,
+    },
+    /// The reduction itself failed.
+    #[error("{0}")]
+    Reduce(#[from] ReduceError),
+}
+
+impl From<WeightedError> for crate::Error {
+    fn from(e: WeightedError) -> Self {
+        match e {
+            WeightedError::Reduce(r) => r.into(),
+            other => crate::Error::Numerical(other.to_string()),
+        }
+    }
+}
+
+/// The weights `W_o` (u → z) and `W_i` (w → y) of the closed loop of `p` and `k`, in k's
+/// time base (see the module documentation, steps 1–2).
+pub fn closed_loop_weights(
+    p: &StateSpace,
+    nmeas: usize,
+    ncon: usize,
+    k: &StateSpace,
+) -> Result<(StateSpace, StateSpace), WeightedError> {
+    let p = match (p.time, k.time) {
+        (TimeBase::Continuous, TimeBase::Discrete { dt }) => {
+            c2d_tustin(p, dt, None).map_err(|e| WeightedError::Plant(e.to_string()))?
+        }
+        (a, b) if a == b => p.clone(),
+        (a, b) => {
+            return Err(WeightedError::Plant(format!(
+                "a {a:?} plant and a {b:?} controller (only a continuous plant is mapped)"
+            )))
+        }
+    };
+    let (np, mp) = p.d.shape();
+    if nmeas > np || ncon > mp {
+        return Err(WeightedError::Plant(format!(
+            "nmeas × ncon = {nmeas} × {ncon} does not fit the plant's {np} × {mp}"
+        )));
+    }
+    let (nz, nw) = (np - nmeas, mp - ncon);
+    // P_aug: inputs [w; v; u], outputs [z; y; y].
+    let pick_cols = |m: &Mat| -> Mat {
+        let mut o = Mat::zeros(m.nrows(), nw + 2 * ncon);
+        o.columns_mut(0, nw + ncon).copy_from(&m.columns(0, nw + ncon));
+        o.columns_mut(nw + ncon, ncon).copy_from(&m.columns(nw, ncon));
+        o
+    };
+    let b = pick_cols(&p.b);
+    let d0 = pick_cols(&p.d);
+    let mut c = Mat::zeros(nz + 2 * nmeas, p.nstates());
+    c.rows_mut(0, np).copy_from(&p.c);
+    c.rows_mut(np, nmeas).copy_from(&p.c.rows(nz, nmeas));
+    let mut d = Mat::zeros(nz + 2 * nmeas, nw + 2 * ncon);
+    d.rows_mut(0, np).copy_from(&d0);
+    d.rows_mut(np, nmeas).copy_from(&d0.rows(nz, nmeas));
+    let paug = StateSpace::new(p.a.clone(), b, c, d, p.time)
+        .map_err(|e| WeightedError::Plant(e.to_string()))?;
+    let cl = lft_lower(&paug, k, nmeas, ncon).map_err(|e| WeightedError::Plant(e.to_string()))?;
+    let poles = crate::lti::poles::poles(&cl);
+    if let Some(l) = poles.iter().find(|l| match cl.time {
+        TimeBase::Continuous => l.re >= 0.0,
+        TimeBase::Discrete { .. } => l.norm() >= 1.0,
+    }) {
+        return Err(WeightedError::NotStabilising { re: l.re, im: l.im });
+    }
+    // cl: inputs [w; v], outputs [z; y].
+    let n = cl.nstates();
+    let sub = |rows: (usize, usize), cols: (usize, usize)| -> StateSpace {
+        StateSpace::new(
+            cl.a.clone(),
+            cl.b.columns(cols.0, cols.1).into_owned(),
+            cl.c.rows(rows.0, rows.1).into_owned(),
+            cl.d.view((rows.0, cols.0), (rows.1, cols.1)).into_owned(),
+            cl.time,
+        )
+        .expect("sub-blocks of a valid system")
+    };
+    let w_o = sub((0, nz), (nw, ncon));
+    let w_i = sub((nz, nmeas), (0, nw));
+    debug_assert_eq!(w_o.nstates(), n);
+    Ok((w_o, w_i))
+}
+
+fn lyap_chol(time: TimeBase, a: &Mat, b: &Mat) -> Result<Mat, ReduceError> {
+    let r = match time {
+        TimeBase::Continuous => lyap_chol_continuous(a, b),
+        TimeBase::Discrete { .. } => lyap_chol_discrete(a, b),
+    };
+    r.map_err(|e| ReduceError::Gram(GramError::from(e)))
+}
+
+/// The weighted Gramian factors and their SVD (steps 3–4) for the stable `g`.
+fn weighted_svd(
+    g: &StateSpace,
+    w_o: &StateSpace,
+    w_i: &StateSpace,
+) -> Result<HankelSvd, ReduceError> {
+    let n = g.nstates();
+    let (nci, nco) = (w_i.nstates(), w_o.nstates());
+    // K W_i: state [x_cl; x_K], A = [A_i 0; B_K C_i  A_K], B = [B_i; B_K D_i].
+    let mut a = Mat::zeros(nci + n, nci + n);
+    a.view_mut((0, 0), (nci, nci)).copy_from(&w_i.a);
+    a.view_mut((nci, 0), (n, nci)).copy_from(&(&g.b * &w_i.c));
+    a.view_mut((nci, nci), (n, n)).copy_from(&g.a);
+    let mut b = Mat::zeros(nci + n, w_i.ninputs());
+    b.rows_mut(0, nci).copy_from(&w_i.b);
+    b.rows_mut(nci, n).copy_from(&(&g.b * &w_i.d));
+    let u = lyap_chol(g.time, &a, &b)?;
+    let s = u.columns(nci, n).into_owned().qr().r();
+    // W_o K: state [x_K; x_cl], A = [A_K 0; B_o C_K  A_o], C = [D_o C_K, C_o].
+    let mut a = Mat::zeros(n + nco, n + nco);
+    a.view_mut((0, 0), (n, n)).copy_from(&g.a);
+    a.view_mut((n, 0), (nco, n)).copy_from(&(&w_o.b * &g.c));
+    a.view_mut((n, n), (nco, nco)).copy_from(&w_o.a);
+    let mut c = Mat::zeros(w_o.noutputs(), n + nco);
+    c.columns_mut(0, n).copy_from(&(&w_o.d * &g.c));
+    c.columns_mut(n, nco).copy_from(&w_o.c);
+    let v = lyap_chol(g.time, &a.transpose(), &c.transpose())?;
+    let r = v.columns(0, n).into_owned().qr().r();
+    let prod = &r * s.transpose();
+    let svd = prod
+        .try_svd(true, true, EPS, 100 * n.max(10))
+        .ok_or(ReduceError::Gram(GramError::SvdNoConvergence))?;
+    let (u0, vt0) = match (svd.u, svd.v_t) {
+        (Some(u), Some(vt)) => (u, vt),
+        _ => return Err(ReduceError::Gram(GramError::SvdNoConvergence)),
+    };
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
+    let sigma = order.iter().map(|&i| svd.singular_values[i]).collect();
+    let u = Mat::from_fn(n, n, |i, j| u0[(i, order[j])]);
+    let v = Mat::from_fn(n, n, |i, j| vt0[(order[j], i)]);
+    Ok(HankelSvd { s, r, u, sigma, v })
+}
+
+/// Reduces the controller `k` of the generalized plant `p` (`nmeas`, `ncon`) to `order`
+/// states by closed-loop weighted balancing and `method` (truncation or residualisation),
+/// keeping its unstable part; see the module documentation. The reduction's
+/// `hankel_singular_values` are the weighted ones (Σ_E) and its `error_bound` is
+/// `2 Σ` of the discarded ones, which is *not* a bound here (Enns' weighted method has
+/// none); a warning says so.
+pub fn weighted_balred(
+    p: &StateSpace,
+    nmeas: usize,
+    ncon: usize,
+    k: &StateSpace,
+    order: usize,
+    method: Method,
+) -> Result<Reduction, WeightedError> {
+    let n = k.nstates();
+    if order == 0 {
+        return Err(ReduceError::OrderZero.into());
+    }
+    if order > n {
+        return Err(ReduceError::OrderTooLarge { order, states: n }.into());
+    }
+    let dec = stable_unstable(k).map_err(ReduceError::from)?;
+    let nu = dec.unstable.nstates();
+    if order < nu {
+        return Err(ReduceError::OrderBelowUnstable { order, unstable: nu }.into());
+    }
+    let (w_o, w_i) = closed_loop_weights(p, nmeas, ncon, k)?;
+    let ns = dec.stable.nstates();
+    let mut warnings = vec![
+        "closed-loop weighted reduction: the Hankel singular values are the weighted ones and \
+         `error_bound` (2 Σ of the discarded ones) is not a bound on ‖K − K_r‖∞"
+            .to_string(),
+    ];
+    let (stable_r, hsv, sum) = if ns == 0 {
+        (dec.stable.clone(), vec![], 0.0)
+    } else {
+        let h = weighted_svd(&dec.stable, &w_o, &w_i)?;
+        let tol = ns as f64 * EPS * h.sigma[0];
+        let minimal = h.sigma.iter().filter(|s| **s > tol).count();
+        let mut r = order - nu;
+        if r > minimal {
+            warnings.push(format!(
+                "order lowered from {order} to {}: only {minimal} weighted Hankel singular \
+                 values above n·ε·σ₁ = {tol:.3e}",
+                minimal + nu
+            ));
+            r = minimal;
+        }
+        let sum = 2.0 * h.sigma[r..].iter().sum::<f64>();
+        let reduced = if r == ns {
+            dec.stable.clone()
+        } else {
+            match method {
+                Method::Truncation => project(&dec.stable, &h, r)?,
+                Method::SingularPerturbation => residualise(&dec.stable, &h, r, minimal)?,
+            }
+        };
+        (reduced, h.sigma, sum)
+    };
+    let reduced = if nu == 0 {
+        stable_r
+    } else {
+        parallel(&stable_r, &dec.unstable).expect("parts of one system fit together")
+    };
+    Ok(Reduction {
+        order: reduced.nstates(),
+        sys: reduced,
+        method,
+        weighting: Weighting::ClosedLoop,
+        hankel_singular_values: hsv,
+        error_bound: sum,
+        order_from: n,
+        unstable_states: nu,
+        separation_x_norm: dec.x_norm,
+        warnings,
+    })
+}
