@@ -308,20 +308,28 @@ fn auto_order(
 }
 
 /// The (weighting, method) pairs `--auto` tries at each order, in this order: unweighted
-/// truncation, unweighted singular perturbation, closed-loop weighted truncation, closed-
-/// loop weighted singular perturbation; restricted by `--weighting` and `--method`.
+/// truncation, unweighted singular perturbation, then closed-loop weighted singular
+/// perturbation before closed-loop weighted truncation; restricted by `--weighting` and
+/// `--method`. The weighted pair reaches much lower orders, where keeping the
+/// controller's steady-state gain (its near-integral action, where the tracking is
+/// decided) matters most: on the default x design both weighted methods meet the γ
+/// criterion at 6 states, but only the residualised controller keeps the linearised
+/// two-loop checks of `evaluate` stable (worst |z| 0.99968 against 1.00012 for the
+/// truncated one and 0.99988 at full order).
 fn auto_candidates(args: &ReduceArgs) -> Vec<(Weighting, Method)> {
-    let mut out = Vec::new();
-    for weighting in [Weighting::None, Weighting::ClosedLoop] {
-        for method in [Method::Truncation, Method::SingularPerturbation] {
-            let w_ok = args.weighting.is_none_or(|w| w.weighting() == weighting);
-            let m_ok = args.method.is_none_or(|m| m.method() == method);
-            if w_ok && m_ok {
-                out.push((weighting, method));
-            }
-        }
-    }
-    out
+    let pairs = [
+        (Weighting::None, Method::Truncation),
+        (Weighting::None, Method::SingularPerturbation),
+        (Weighting::ClosedLoop, Method::SingularPerturbation),
+        (Weighting::ClosedLoop, Method::Truncation),
+    ];
+    pairs
+        .into_iter()
+        .filter(|&(w, m)| {
+            args.weighting.is_none_or(|a| a.weighting() == w)
+                && args.method.is_none_or(|a| a.method() == m)
+        })
+        .collect()
 }
 
 /// One reduction of the design's controller `k` to `order` states.

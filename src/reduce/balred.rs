@@ -311,6 +311,7 @@ mod tests {
     use super::*;
     use crate::linalg::lyapunov::complex_schur;
     use crate::linalg::sylvester::tests::Rng;
+    use crate::lti::gram::hankel_svd;
     use crate::lti::TimeBase;
     use nalgebra::{Complex, DMatrix};
 
@@ -515,5 +516,147 @@ mod tests {
         let e = Error::from(balred_schur(&sys, 2).unwrap_err());
         assert_eq!(e.exit_code(), 2);
         assert!(e.to_string().contains("--order"), "{e}");
+    }
+
+    /// The steady-state gain: G(0) = D − C A⁻¹ B (continuous), G(1) = D + C (I − A)⁻¹ B
+    /// (discrete).
+    fn steady_state_gain(g: &StateSpace) -> Mat {
+        let n = g.nstates();
+        if n == 0 {
+            return g.d.clone();
+        }
+        let f = match g.time {
+            TimeBase::Continuous => -g.a.clone(),
+            TimeBase::Discrete { .. } => Mat::identity(n, n) - &g.a,
+        };
+        &g.d + &g.c * f.lu().solve(&g.b).unwrap()
+    }
+
+    /// ‖G − G_r‖∞ by the norms module (AB13DD's algorithm), G_r subtracted in parallel.
+    fn hinf_error(g: &StateSpace, gr: &StateSpace) -> f64 {
+        let mut minus = gr.clone();
+        minus.c = -&minus.c;
+        minus.d = -&minus.d;
+        let diff = crate::lti::connect::parallel(g, &minus).unwrap();
+        crate::lti::norms::hinf_norm(&diff).unwrap().value
+    }
+
+    /// A stable discrete 16-state SISO system with spectral radius 0.97.
+    fn discrete_16() -> StateSpace {
+        let mut rng = Rng(5);
+        let n = 16;
+        let a0 = rng.mat(n, n);
+        let (t, _) = complex_schur(&a0).unwrap();
+        let rho = (0..n).map(|i| t[(i, i)].norm()).fold(0.0, f64::max);
+        StateSpace::new(
+            a0 * (0.97 / rho),
+            rng.mat(n, 1),
+            rng.mat(1, n),
+            Mat::zeros(1, 1),
+            TimeBase::Discrete { dt: 0.01 },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn spa_keeps_the_steady_state_gain_and_obeys_the_bound() {
+        let (c20, _) = c_rand20();
+        for (sys, order) in [(c20, 8), (discrete_16(), 5), (discrete_16(), 9)] {
+            let red = balred_spa(&sys, order).unwrap();
+            assert_eq!((red.order, red.method), (order, Method::SingularPerturbation));
+            assert!(red.warnings.is_empty(), "{:?}", red.warnings);
+            // Residualisation is exact at s = 0 / z = 1 in exact arithmetic; in floating
+            // point the gains differ by the rounding of the projection and of the two LU
+            // solves, ~ n ε κ with κ the conditioning of Q_yᵀQ_x and A₂₂ (or I − A₂₂),
+            // both below 1e3 here: 1e-12 relative leaves a factor ~10 of headroom.
+            let (g0, gr0) = (steady_state_gain(&sys), steady_state_gain(&red.sys));
+            let rel = (&g0 - &gr0).norm() / g0.norm();
+            assert!(rel <= 1e-12, "{:?}: steady-state gain off by {rel:e}", sys.time);
+            // Truncation does not keep it (the reason for the method).
+            let tr = balred_schur(&sys, order).unwrap();
+            let rel_tr = (&g0 - steady_state_gain(&tr.sys)).norm() / g0.norm();
+            assert!(rel_tr > 1e-6, "truncation happens to match the gain: {rel_tr:e}");
+            // The bound of Liu–Anderson: ‖G − G_r‖∞ ≤ 2 Σ_{i>r} σᵢ (the σ are distinct),
+            // and the error is at least σ_{r+1} (Glover's lower bound, any order-r G_r).
+            let err = hinf_error(&sys, &red.sys);
+            assert!(err <= red.error_bound * (1.0 + 1e-9), "{err} > {}", red.error_bound);
+            assert!(err >= red.hankel_singular_values[order] * (1.0 - 1e-6));
+            // Cross-check of the norm by the independent grid search.
+            let (grid, _) = hinf_error_on_grid(&sys, &red.sys);
+            assert!((grid - err).abs() <= 1e-6 * err, "grid {grid} vs norm {err}");
+        }
+    }
+
+    #[test]
+    fn spa_on_c_rand20_order_8_is_below_the_bound() {
+        let (sys, reference) = c_rand20();
+        let red = balred_spa(&sys, 8).unwrap();
+        // The same Hankel singular values and bound as truncation (AB09AD's
+        // `error_bound_2sum` = 0.1822401973093883 in shared/reference/c_rand20).
+        let bound_ref = reference["error_bound_2sum"].as_f64().unwrap();
+        assert!((red.error_bound - bound_ref).abs() <= 1e-7 * bound_ref);
+        let err = hinf_error(&sys, &red.sys);
+        assert!(err < bound_ref, "‖G − G8‖∞ = {err} ≥ {bound_ref}");
+        // Truncation's error at infinite frequency is 0 (same D); SPA's is at s = 0.
+        let gain_inf = (&sys.d - &red.sys.d).norm();
+        assert!(gain_inf > 0.0 && gain_inf <= err * (1.0 + 1e-9));
+    }
+
+    #[test]
+    fn residualising_no_state_gives_back_the_system() {
+        let sys = discrete_16();
+        let n = sys.nstates();
+        let h = hankel_svd(&sys).unwrap();
+        // r = n_min = n: the balancing-free coordinates of the whole system, nothing
+        // residualised; the transfer function is that of G to roundoff (grid maximum of
+        // |G − G_r| relative to ‖G‖∞ ≈ σ₁-scale, κ(Q_yᵀQ_x) ε n ≲ 1e-12).
+        let same = crate::reduce::spa::residualise(&sys, &h, n, n).unwrap();
+        assert_eq!(same.nstates(), n);
+        assert_eq!(same.d, sys.d);
+        let gnorm = crate::lti::norms::hinf_norm(&sys).unwrap().value;
+        let (err, _) = hinf_error_on_grid(&sys, &same);
+        assert!(err <= 1e-11 * gnorm, "{err:e}");
+        // And through the driver: keeping every state returns the system with bound 0.
+        let full = balred_spa(&sys, n).unwrap();
+        assert_eq!(full.error_bound, 0.0);
+        assert!(hinf_error_on_grid(&sys, &full.sys).0 <= 1e-11 * gnorm);
+    }
+
+    #[test]
+    fn spa_keeps_the_unstable_poles_exactly() {
+        for time in [TimeBase::Continuous, TimeBase::Discrete { dt: 0.1 }] {
+            let sys = unstable_3_plus_10(time);
+            let red = balred_spa(&sys, 6).unwrap();
+            assert_eq!((red.order, red.unstable_states), (6, 3));
+            let unstable = |l: &C64| match time {
+                TimeBase::Continuous => l.re > 0.0,
+                TimeBase::Discrete { .. } => l.norm() > 1.0,
+            };
+            let key = |l: &C64| (l.re, l.im);
+            let mut full: Vec<C64> = eigenvalues(&sys.a).into_iter().filter(unstable).collect();
+            let mut kept: Vec<C64> = eigenvalues(&red.sys.a).into_iter().filter(unstable).collect();
+            assert_eq!(kept.len(), 3, "{time:?}");
+            full.sort_by(|a, b| key(a).partial_cmp(&key(b)).unwrap());
+            kept.sort_by(|a, b| key(a).partial_cmp(&key(b)).unwrap());
+            for (f, k) in full.iter().zip(&kept) {
+                // Orthogonal similarity of a Schur block, as for truncation.
+                assert!((f - k).norm() <= 1e-12 * f.norm(), "{time:?}: {f} vs {k}");
+            }
+            // The steady-state gain of the whole system (no unstable pole at 0 or 1), to
+            // n ε κ(V) with κ(V) ≈ 1e2 for this mixing: 1e-11.
+            let (g0, gr0) = (steady_state_gain(&sys), steady_state_gain(&red.sys));
+            let rel = (&g0 - &gr0).norm() / g0.norm();
+            assert!(rel <= 1e-11, "{time:?}: {rel:e}");
+            let (err, _) = hinf_error_on_grid(&sys, &red.sys);
+            assert!(err <= red.error_bound * (1.0 + 1e-9), "{time:?}: {err} > {}", red.error_bound);
+        }
+    }
+
+    #[test]
+    fn method_labels_round_trip() {
+        for m in [Method::Truncation, Method::SingularPerturbation] {
+            assert_eq!(Method::from_label(m.label()), Some(m));
+        }
+        assert_eq!(Method::from_label("foo"), None);
     }
 }

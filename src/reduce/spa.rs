@@ -120,6 +120,11 @@ pub fn residualise(
     let bm = &tl * &g.b;
     let cm = &g.c * &qx;
     let k = nmin - r;
+    if k == 0 {
+        // Nothing to residualise: the minimal realisation in balancing-free coordinates.
+        return StateSpace::new(am, bm, cm, g.d.clone(), g.time)
+            .map_err(|_| ReduceError::SingularProjection { rcond: rc });
+    }
     let a11 = am.view((0, 0), (r, r));
     let a12 = am.view((0, r), (r, k));
     let a21 = am.view((r, 0), (k, r));

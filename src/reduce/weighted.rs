@@ -296,3 +296,92 @@ pub fn weighted_balred(
         warnings,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lti::freq::freqresp;
+
+    /// shared/reference/b_2dof_wuconst: its generalized plant (8 states, nmeas 2, ncon 1)
+    /// and SB10AD's suboptimal controller at γ = 0.9814 (8 states, closed-loop norm 0.97117
+    /// by AB13DD), from out_hinf.json.
+    fn plant_and_controller() -> (StateSpace, usize, usize, StateSpace) {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference/b_2dof_wuconst/");
+        let read = |f: &str| -> serde_json::Value {
+            serde_json::from_str(&std::fs::read_to_string(format!("{dir}{f}")).unwrap()).unwrap()
+        };
+        let m = |v: &serde_json::Value, k: &str| {
+            let rows = v[k].as_array().unwrap();
+            let cols = rows[0].as_array().unwrap().len();
+            Mat::from_fn(rows.len(), cols, |i, j| rows[i][j].as_f64().unwrap())
+        };
+        let p = read("plant.json");
+        let out = read("out_hinf.json");
+        let k = &out["suboptimal"]["controller"];
+        let ss = |v: &serde_json::Value| {
+            StateSpace::new(m(v, "A"), m(v, "B"), m(v, "C"), m(v, "D"), TimeBase::Continuous)
+                .unwrap()
+        };
+        let (nmeas, ncon) = (p["nmeas"].as_u64().unwrap(), p["ncon"].as_u64().unwrap());
+        (ss(&p), nmeas as usize, ncon as usize, ss(k))
+    }
+
+    const OMEGA: [f64; 4] = [0.01, 0.5, 3.0, 40.0];
+
+    #[test]
+    fn the_weights_are_the_first_order_change_of_the_closed_loop() {
+        let (p, nmeas, ncon, k) = plant_and_controller();
+        let (w_o, w_i) = closed_loop_weights(&p, nmeas, ncon, &k).unwrap();
+        // ΔK: a static gain; central difference of T_zw(K ± εΔK) with ε = 1e-4.
+        let delta = Mat::from_row_slice(ncon, nmeas, &[0.7, -0.4]);
+        let eps = 1e-4;
+        let shifted = |sign: f64| {
+            let mut k2 = k.clone();
+            k2.d = &k.d + &delta * (sign * eps);
+            freqresp(&lft_lower(&p, &k2, nmeas, ncon).unwrap(), &OMEGA)
+        };
+        let (tp, tm) = (shifted(1.0), shifted(-1.0));
+        let (go, gi) = (freqresp(&w_o, &OMEGA), freqresp(&w_i, &OMEGA));
+        for j in 0..OMEGA.len() {
+            let lin = &go[j] * delta.map(|x| x.into()) * &gi[j];
+            let fd = (&tp[j] - &tm[j]) / nalgebra::Complex::new(2.0 * eps, 0.0);
+            // The central difference's remainder is O(ε²) times the loop's sensitivities
+            // (1.3e-6 relative at ω = 0.5 rad/s), its rounding the accuracy of the
+            // closed-loop response (≈ 1e-11 absolute at low frequency, the controller's
+            // poles span 1 to 2e4 rad/s) over 2ε |lin| ≈ 6e-6: ≈ 1e-6 relative either way.
+            // 1e-5 still catches a wrong weight (a wrong sign or factor order is O(1)).
+            let rel = (&fd - &lin).norm() / lin.norm();
+            assert!(rel <= 1e-5, "ω = {}: {rel:e} (|lin| = {:e})", OMEGA[j], lin.norm());
+        }
+    }
+
+    #[test]
+    fn weighted_reduction_keeps_the_gain_and_the_full_order() {
+        let (p, nmeas, ncon, k) = plant_and_controller();
+        let n = k.nstates();
+        let full = weighted_balred(&p, nmeas, ncon, &k, n, Method::Truncation).unwrap();
+        assert_eq!((full.order, full.weighting), (n, Weighting::ClosedLoop));
+        let (a, b) = (freqresp(&k, &OMEGA), freqresp(&full.sys, &OMEGA));
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).norm() <= 1e-9 * x.norm(), "{x} vs {y}");
+        }
+        // Weighted residualisation keeps K(0) (the controller's poles span 1 to 2e4 rad/s:
+        // the residualised block's conditioning costs a few digits, 1e-9 relative).
+        let red = weighted_balred(&p, nmeas, ncon, &k, 5, Method::SingularPerturbation).unwrap();
+        assert_eq!(red.order, 5);
+        let (k0, r0) = (freqresp(&k, &[0.0]), freqresp(&red.sys, &[0.0]));
+        let rel = (&k0[0] - &r0[0]).norm() / k0[0].norm();
+        assert!(rel <= 1e-9, "K(0) off by {rel:e}");
+        assert!(red.warnings.iter().any(|w| w.contains("not a bound")));
+    }
+
+    #[test]
+    fn a_discrete_plant_with_a_continuous_controller_is_refused() {
+        let (p, nmeas, ncon, k) = plant_and_controller();
+        let pd = c2d_tustin(&p, 0.01, None).unwrap();
+        let e = closed_loop_weights(&pd, nmeas, ncon, &k).unwrap_err();
+        assert!(matches!(e, WeightedError::Plant(_)), "{e}");
+        let e = weighted_balred(&p, nmeas, ncon, &k, 0, Method::Truncation).unwrap_err();
+        assert_eq!(e, WeightedError::Reduce(ReduceError::OrderZero));
+    }
+}

@@ -154,3 +154,147 @@ fn a_controller_stays_a_controller() {
     let out = run_in(dir.path(), &["reduce", "k.json", "--order", "7", "-o", "bad.json"]);
     assert_fails(&out, 2, &["k.json", "--order", "≤ 6"], &dir.path().join("bad.json"));
 }
+
+/// tests/fixtures/design_x_iteration1.json: the default XY-table's iteration-1 x design
+/// (`make iteration1`: simulate → identify → bound → weights → synthesize --tune-we, 14-state
+/// controller at 0.01 s, γ = 0.99992, closed-loop norm 1.04824 with its continuous
+/// generalized plant), with the figure data `xy.transfers` and `xy.omega_rad_s` emptied
+/// (13.7 kB instead of 85 kB; reduce does not read them). Building it here through the CLI
+/// chain would simulate and identify 22 runs (about a minute): too slow for the suite.
+fn x_design_fixture(dir: &Path) -> std::path::PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/design_x_iteration1.json");
+    let dst = dir.join("design_x.json");
+    std::fs::copy(&src, &dst).unwrap();
+    dst
+}
+
+fn statespace(v: &Value) -> xytable::lti::StateSpace {
+    let time = match v["dt"].as_f64() {
+        Some(dt) => xytable::lti::TimeBase::Discrete { dt },
+        None => xytable::lti::TimeBase::Continuous,
+    };
+    let m = |k: &str| {
+        let d = matrix(&v[k]);
+        if d.nrows() == 0 {
+            // An empty matrix keeps its other dimension from D.
+            let (p, q) = (matrix(&v["D"]).nrows(), matrix(&v["D"]).ncols());
+            let n = matrix(&v["A"]).nrows();
+            return match k {
+                "B" => DMatrix::zeros(n, q),
+                "C" => DMatrix::zeros(p, n),
+                _ => DMatrix::zeros(n, n),
+            };
+        }
+        d
+    };
+    xytable::lti::StateSpace::new(m("A"), m("B"), m("C"), matrix(&v["D"]), time).unwrap()
+}
+
+/// max σ of the closed loop of the design's continuous plant with the discrete controller
+/// `k` mapped by the inverse Tustin map, over 3000 log-spaced points in [1e-3, 1e4] rad/s,
+/// and whether every closed-loop pole is in the open left half plane. Independent of the
+/// norms module (a grid: a lower bound of ‖T_zw‖∞).
+fn closed_loop_on_grid(design: &Value, k: &Value) -> (f64, bool) {
+    let gp = &design["generalized_plant"];
+    let p = statespace(gp);
+    let kc = xytable::lti::discretize::d2c_tustin(&statespace(k), None).unwrap();
+    let (nmeas, ncon) =
+        (gp["nmeas"].as_u64().unwrap() as usize, gp["ncon"].as_u64().unwrap() as usize);
+    let cl = xytable::lti::connect::lft_lower(&p, &kc, nmeas, ncon).unwrap();
+    let stable = xytable::lti::poles::poles(&cl).iter().all(|l| l.re < 0.0);
+    let w: Vec<f64> = (0..3000).map(|i| 10f64.powf(-3.0 + 7.0 * i as f64 / 2999.0)).collect();
+    let peak = xytable::lti::freq::freqresp(&cl, &w)
+        .iter()
+        .map(|g| g.singular_values()[0])
+        .fold(0.0, f64::max);
+    (peak, stable)
+}
+
+#[test]
+fn auto_reduces_the_default_x_controller_to_at_most_12_states_within_5_percent() {
+    let dir = tempfile::tempdir().unwrap();
+    x_design_fixture(dir.path());
+    let out = run_in(dir.path(), &["reduce", "design_x.json", "--auto", "-o", "k.json"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let k = read_json(&dir.path().join("k.json"));
+    let design = read_json(&dir.path().join("design_x.json"));
+    assert_eq!(k["kind"], "controller");
+    let order = k["A"].as_array().unwrap().len();
+    let r = &k["reduction"];
+    assert_eq!(r["order"].as_u64(), Some(order as u64));
+    assert_eq!(r["order_from"].as_u64(), Some(14));
+    assert!(order <= 12, "--auto reached {order} states");
+    // The method is recorded and reported.
+    let (method, weighting) = (r["method"].as_str().unwrap(), r["weighting"].as_str().unwrap());
+    let err = stderr(&out);
+    assert!(err.contains(&format!("by {method}")) && err.contains(weighting), "{err}");
+    // γ within 5 % of the full order's, checked independently on a grid: the full-order
+    // peak is a lower bound of its norm, so `1.05 × full` here is no looser than the tool's.
+    let (full, full_stable) = closed_loop_on_grid(&design, &design["controller"]);
+    assert!(full_stable);
+    // The design's own closed-loop check, 1.048240419401924 (flat peak at 8.94 rad/s; the
+    // grid's resolution costs < 1e-5 relative there).
+    let full_design = design["closed_loop"]["norm"].as_f64().unwrap();
+    assert!((full - full_design).abs() <= 1e-5 * full_design, "{full} vs {full_design}");
+    let gamma = k["gamma"].as_f64().unwrap();
+    let (peak, stable) = closed_loop_on_grid(&design, &k);
+    assert!(stable, "the reduced controller's closed loop is unstable");
+    assert!(gamma <= 1.05 * full, "γ = {gamma} > 1.05 × {full}");
+    // The reported γ is the closed-loop norm: the grid can only find less (to 1e-9), and
+    // finds the peak to its resolution (3000 points over 7 decades: 1e-3 relative for a
+    // peak of relative width ≥ 0.1).
+    assert!(peak <= gamma * (1.0 + 1e-9), "grid {peak} > reported γ {gamma}");
+    assert!(peak >= gamma * (1.0 - 1e-3), "grid {peak} ≪ reported γ {gamma}");
+    // What is written validates against schemas/controller.schema.json.
+    let schema =
+        read_json(&Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas/controller.schema.json"));
+    let validator = jsonschema::draft202012::new(&schema).unwrap();
+    let errors: Vec<String> = validator.iter_errors(&k).map(|e| e.to_string()).collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+}
+
+#[test]
+fn spa_keeps_the_dc_gain_of_c_rand20() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = c_rand20_artifact(dir.path());
+    let args = ["reduce", "sys.json", "--order", "8", "--method", "spa", "-o", "red.json"];
+    let out = run_in(dir.path(), &args);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let red = read_json(&dir.path().join("red.json"));
+    assert_eq!(red["reduction"]["method"], "spa");
+    assert_eq!(red["reduction"]["weighting"], "none");
+    assert_eq!(red["A"].as_array().unwrap().len(), 8);
+    // G(0) kept: residualisation is exact at s = 0 (to the rounding of the projection, and
+    // the JSON round trip of shortest-representation floats is exact).
+    let full = read_json(&input);
+    let (g0, r0) = (response(&full, 0.0), response(&red, 0.0));
+    assert!((g0 - r0).norm() <= 1e-12 * g0.norm(), "G(0) = {g0}, G8(0) = {r0}");
+    // The bound is the same as truncation's (AB09AD's `error_bound_2sum`).
+    let bound_ref =
+        read_json(&reference("c_rand20/out_balred8.json"))["error_bound_2sum"].as_f64().unwrap();
+    let bound = red["reduction"]["error_bound"].as_f64().unwrap();
+    assert!((bound - bound_ref).abs() <= 1e-7 * bound_ref);
+    let schema =
+        read_json(&Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas/statespace.schema.json"));
+    let validator = jsonschema::draft202012::new(&schema).unwrap();
+    let errors: Vec<String> = validator.iter_errors(&red).map(|e| e.to_string()).collect();
+    assert!(errors.is_empty(), "{errors:#?}");
+}
+
+#[test]
+fn bad_method_and_weighting_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    c_rand20_artifact(dir.path());
+    let out_path = dir.path().join("out.json");
+    let args = ["reduce", "sys.json", "--order", "8", "--method", "foo", "-o", "out.json"];
+    let out = run_in(dir.path(), &args);
+    assert_fails(&out, 2, &["--method", "foo", "truncation", "spa"], &out_path);
+    let args = ["reduce", "sys.json", "--order", "8", "--weighting", "bar", "-o", "out.json"];
+    let out = run_in(dir.path(), &args);
+    assert_fails(&out, 2, &["--weighting", "bar", "closed-loop"], &out_path);
+    // The closed-loop weighting needs a design (its generalized plant).
+    let args =
+        ["reduce", "sys.json", "--order", "8", "--weighting", "closed-loop", "-o", "out.json"];
+    let out = run_in(dir.path(), &args);
+    assert_fails(&out, 2, &["sys.json", "--weighting", "design"], &out_path);
+}
