@@ -33,7 +33,7 @@ use xytable::linalg::Mat;
 use xytable::lti::gram::hankel_singular_values;
 use xytable::lti::norms::hinf_norm;
 use xytable::lti::{StateSpace, TimeBase};
-use xytable::reduce::balred_schur;
+use xytable::reduce::{balred_schur, balred_spa};
 use xytable::sim::experiment::{simulate, Experiment, RunResult, Signal, SimOptions, YSetting};
 use xytable::sim::{Axis, Plant};
 use xytable::synth::hinf::{hinfsyn, HinfOptions};
@@ -484,10 +484,25 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
         "states n",
         "O(n³)",
     );
-    for n in [50, 200, 500] {
+    for n in [50, 100, 200, 500] {
         let sys = stable_system(n, 1, 1, n as u64);
         if let Some((t, min, runs)) = bench.run_min(&format!("reduce n = {n}"), &mut || {
             black_box(balred_schur(&sys, 20).expect("reduces"));
+        }) {
+            s.rows.push((n as f64, t, min, runs));
+        }
+    }
+    out.push(s);
+
+    let mut s = Scaling::new(
+        "reduce: `reduce::balred_spa` (singular perturbation) of the same systems to 20 states",
+        "states n",
+        "O(n³)",
+    );
+    for n in [50, 100, 200, 500] {
+        let sys = stable_system(n, 1, 1, n as u64);
+        if let Some((t, min, runs)) = bench.run_min(&format!("reduce spa n = {n}"), &mut || {
+            black_box(balred_spa(&sys, 20).expect("reduces"));
         }) {
             s.rows.push((n as f64, t, min, runs));
         }

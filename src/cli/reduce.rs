@@ -30,7 +30,10 @@ or G(1) in discrete time, is kept exactly); a `controller` artifact is reduced t
 and keeps its axis, γ and iteration. Unstable poles are kept exactly and count towards the \
 order; only the stable part is reduced, with ‖G − G_r‖∞ ≤ 2 Σ of its discarded Hankel \
 singular values for either method. The output keeps the input's kind and adds a `reduction` \
-object {method, hankel_singular_values, error_bound, order_from, order}."
+object {method, weighting, hankel_singular_values, error_bound, order_from, order}. For a \
+`design` input, --weighting closed-loop balances the controller's Gramians weighted by its \
+closed loop with the design's generalized plant (Enns; no error bound), and --auto picks the \
+smallest order whose closed loop stays within 5 % of the full-order γ."
 )]
 pub struct ReduceArgs {
     /// The system to reduce: a `statespace` or `controller` artifact (JSON).
@@ -44,7 +47,10 @@ pub struct ReduceArgs {
     /// inverse Tustin map for this check). For a combined design (iteration ≥ 2, from
     /// `synthesize --previous`) the new part is reduced this way against that iteration's
     /// plant and combined with the previous controller, which is kept exactly.
-    /// At each order both methods are tried, truncation first, unless --method names one.
+    /// At each order four candidates are tried, the first that meets the criterion wins:
+    /// truncation and singular perturbation with the controller's own Gramians, then
+    /// singular perturbation and truncation with the closed-loop weighted Gramians
+    /// (restricted by --method and --weighting). The method used is printed and recorded.
     #[arg(long)]
     pub auto: bool,
     /// `truncation` (balanced truncation, the default for --order) or `spa` (balanced
@@ -502,5 +508,35 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
             out.reduction = Some(reduction);
             write_json_atomic(&args.output, &out)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The closed-loop norm is a property of the transfer function: the same controller in
+    /// its Schur coordinates (what `balred` returns at full order) must give the same value.
+    /// Without the balanced state scaling of the closed loop, the norm's level-set test lost
+    /// the crossings of the default x design's flat peak in those coordinates and returned
+    /// the DC value 1.046883 instead of the peak 1.048240 at 8.94 rad/s.
+    #[test]
+    fn closed_loop_norm_does_not_depend_on_the_controller_coordinates() {
+        let path = Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/fixtures/design_x_iteration1.json"
+        ));
+        let (wire, k, _) = crate::io::design::read_design(path).unwrap();
+        let plant = wire.generalized_plant.as_ref().unwrap().to_plant().unwrap();
+        let full = closed_loop_norm(&plant, &k).unwrap().unwrap();
+        // The design's own closed-loop check (synthesize, continuous controller before its
+        // Tustin map; the map is exact, so the same to the norm's 2e-10 and the rounding
+        // of the map): 1.048240419401924.
+        let design = wire.closed_loop.norm;
+        assert!((full - design).abs() <= 1e-8 * design, "{full} vs {design}");
+        let rotated = balred(&k, k.nstates(), Method::Truncation).unwrap().sys;
+        assert!((rotated.a.clone() - &k.a).norm() > 1e-3, "the coordinates differ");
+        let g = closed_loop_norm(&plant, &rotated).unwrap().unwrap();
+        assert!((g - full).abs() <= 1e-8 * full, "{g} vs {full}");
     }
 }
