@@ -47,10 +47,10 @@ pub struct ReduceArgs {
     /// inverse Tustin map for this check). For a combined design (iteration ≥ 2, from
     /// `synthesize --previous`) the new part is reduced this way against that iteration's
     /// plant and combined with the previous controller, which is kept exactly.
-    /// At each order four candidates are tried, the first that meets the criterion wins:
-    /// truncation and singular perturbation with the controller's own Gramians, then
-    /// singular perturbation and truncation with the closed-loop weighted Gramians
-    /// (restricted by --method and --weighting). The method used is printed and recorded.
+    /// At each order truncation and then singular perturbation are tried (only the one
+    /// --method names, if given), with the controller's own Gramians or, with --weighting
+    /// closed-loop, with the closed-loop weighted ones (singular perturbation first); the
+    /// first that meets the criterion wins. The method used is printed and recorded.
     #[arg(long)]
     pub auto: bool,
     /// `truncation` (balanced truncation, the default for --order) or `spa` (balanced
@@ -60,7 +60,7 @@ pub struct ReduceArgs {
     /// `none` (the system's own Gramians, the default for --order) or `closed-loop` (for a
     /// `design` input: Enns' Gramians weighted by the closed loop with the design's
     /// generalized plant, W_o = P12 (I − K P22)⁻¹ and W_i = (I − P22 K)⁻¹ P21; no error
-    /// bound, the closed loop decides). --auto tries both unless this names one.
+    /// bound, the closed loop decides; it reaches much lower orders with --auto).
     #[arg(long, value_enum, value_name = "WEIGHTING")]
     pub weighting: Option<WeightingArg>,
     /// Output file (written atomically).
@@ -231,18 +231,56 @@ fn closed_loop_norm(
     // value 1.04688 instead of the peak 1.04824 at 8.9 rad/s).
     let cl = crate::synth::xy::balance_states(&cl);
     match crate::lti::norms::hinf_norm(&cl) {
-        Ok(n) => Ok(Some(n.value)),
+        // Even so, the level-set test can stop below a flat peak (the x design's order-13
+        // singular perturbation: 1.048389 against 1.048967 at 7.49 rad/s); every value
+        // either returns is attained by σ_max, so the larger is the better lower bound.
+        Ok(n) => Ok(Some(n.value.max(grid_peak(&cl)))),
         Err(e) if e.is_unstable() => Ok(None),
         Err(e) => Err(e.into()),
     }
 }
 
+/// max σ_max(G(jω)) of a stable continuous system over ω = 0 and 800 log-spaced points from
+/// 1e-3 × its slowest to 1e3 × its fastest pole, refined by golden section in ln ω around
+/// the largest (to 1e-9 relative in ω): a lower bound of ‖G‖∞ attained by σ_max.
+fn grid_peak(g: &StateSpace) -> f64 {
+    use crate::lti::freq::freqresp;
+    let sigma = |w: f64| -> f64 {
+        let r = freqresp(g, &[w]);
+        r.first().map_or(0.0, |m| m.singular_values().max())
+    };
+    let mags: Vec<f64> =
+        crate::lti::poles::poles(g).iter().map(|l| l.norm()).filter(|m| *m > 0.0).collect();
+    let (lo, hi) = mags.iter().fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(*m), b.max(*m)));
+    if !(lo.is_finite() && hi > 0.0) {
+        return sigma(0.0);
+    }
+    let (l0, l1) = ((lo * 1e-3).ln(), (hi * 1e3).ln());
+    let npts = 800;
+    let t: Vec<f64> = (0..npts).map(|i| l0 + (l1 - l0) * i as f64 / (npts - 1) as f64).collect();
+    let f: Vec<f64> = t.iter().map(|x| sigma(x.exp())).collect();
+    let (imax, &fmax) = f.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("800 points");
+    let mut best = fmax.max(sigma(0.0));
+    let (mut a, mut b) = (t[imax.saturating_sub(1)], t[(imax + 1).min(npts - 1)]);
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    while b - a > 1e-9 {
+        let (c, d) = (b - gr * (b - a), a + gr * (b - a));
+        let (fc, fd) = (sigma(c.exp()), sigma(d.exp()));
+        best = best.max(fc).max(fd);
+        if fc > fd {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    best
+}
+
 /// `--auto`: the smallest order whose closed loop with `plant` is stable with
-/// ‖T_zw‖∞ ≤ 1.05 × that of the full-order `k`. At each order the candidates are tried in
-/// the order of [`auto_candidates`] (unweighted truncation, unweighted singular
-/// perturbation, then both with the closed-loop weighted Gramians), or only those
-/// `--method` / `--weighting` name; returns the first reduction that meets the criterion
-/// and its norm.
+/// ‖T_zw‖∞ ≤ 1.05 × that of the full-order `k`. At each order the candidates of
+/// [`auto_candidates`] are tried in turn (truncation, then singular perturbation, by
+/// default with the controller's own Gramians); returns the first reduction that meets
+/// the criterion and its norm.
 fn auto_order(
     plant: &crate::io::statespace::GeneralizedPlant,
     k: &StateSpace,
@@ -313,29 +351,32 @@ fn auto_order(
     )))
 }
 
-/// The (weighting, method) pairs `--auto` tries at each order, in this order: unweighted
-/// truncation, unweighted singular perturbation, then closed-loop weighted singular
-/// perturbation before closed-loop weighted truncation; restricted by `--weighting` and
-/// `--method`. The weighted pair reaches much lower orders, where keeping the
-/// controller's steady-state gain (its near-integral action, where the tracking is
-/// decided) matters most: on the default x design both weighted methods meet the γ
-/// criterion at 6 states, but only the residualised controller keeps the linearised
-/// two-loop checks of `evaluate` stable (worst |z| 0.99968 against 1.00012 for the
-/// truncated one and 0.99988 at full order).
+/// The (weighting, method) pairs `--auto` tries at each order, in this order. Without
+/// `--weighting` (or with `--weighting none`): truncation, then singular perturbation,
+/// with the controller's own Gramians. With `--weighting closed-loop`: singular
+/// perturbation, then truncation, with the closed-loop weighted Gramians. `--method`
+/// keeps only the one it names.
+///
+/// The weighted pair reaches much lower orders (6 states instead of 13 for the default x
+/// design, 8 instead of 12 for y), where keeping the controller's steady-state gain (its
+/// near-integral action, where the tracking is decided) matters most: at 6 states both
+/// weighted methods meet the γ criterion on x, but only the residualised controller keeps
+/// the linearised two-loop checks of `evaluate` stable (worst |z| 0.99968, against 1.00012
+/// for the truncated one and 0.99988 at full order); hence singular perturbation first.
+/// It is not the default: the γ criterion sees only the nominal plant, and with the
+/// weighted iteration-1 controllers the pipeline's iteration-2 design (at any order, the
+/// full one included) fails the simulator's stability checks.
 fn auto_candidates(args: &ReduceArgs) -> Vec<(Weighting, Method)> {
-    let pairs = [
-        (Weighting::None, Method::Truncation),
-        (Weighting::None, Method::SingularPerturbation),
-        (Weighting::ClosedLoop, Method::SingularPerturbation),
-        (Weighting::ClosedLoop, Method::Truncation),
-    ];
-    pairs
-        .into_iter()
-        .filter(|&(w, m)| {
-            args.weighting.is_none_or(|a| a.weighting() == w)
-                && args.method.is_none_or(|a| a.method() == m)
-        })
-        .collect()
+    let pairs = match args.weighting.map(WeightingArg::weighting) {
+        None | Some(Weighting::None) => {
+            [(Weighting::None, Method::Truncation), (Weighting::None, Method::SingularPerturbation)]
+        }
+        Some(Weighting::ClosedLoop) => [
+            (Weighting::ClosedLoop, Method::SingularPerturbation),
+            (Weighting::ClosedLoop, Method::Truncation),
+        ],
+    };
+    pairs.into_iter().filter(|&(_, m)| args.method.is_none_or(|a| a.method() == m)).collect()
 }
 
 /// One reduction of the design's controller `k` to `order` states.

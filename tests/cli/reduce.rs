@@ -211,10 +211,11 @@ fn closed_loop_on_grid(design: &Value, k: &Value) -> (f64, bool) {
 }
 
 #[test]
-fn auto_reduces_the_default_x_controller_to_at_most_12_states_within_5_percent() {
+fn auto_with_closed_loop_weighting_reduces_the_default_x_controller_to_at_most_12_states() {
     let dir = tempfile::tempdir().unwrap();
     x_design_fixture(dir.path());
-    let out = run_in(dir.path(), &["reduce", "design_x.json", "--auto", "-o", "k.json"]);
+    let args = ["reduce", "design_x.json", "--auto", "--weighting", "closed-loop", "-o", "k.json"];
+    let out = run_in(dir.path(), &args);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let k = read_json(&dir.path().join("k.json"));
     let design = read_json(&dir.path().join("design_x.json"));
@@ -297,4 +298,29 @@ fn bad_method_and_weighting_exit_2() {
         ["reduce", "sys.json", "--order", "8", "--weighting", "closed-loop", "-o", "out.json"];
     let out = run_in(dir.path(), &args);
     assert_fails(&out, 2, &["sys.json", "--weighting", "design"], &out_path);
+}
+
+#[test]
+fn auto_without_weighting_tries_truncation_then_spa_on_the_default_x_design() {
+    let dir = tempfile::tempdir().unwrap();
+    x_design_fixture(dir.path());
+    let design = read_json(&dir.path().join("design_x.json"));
+    let (full, _) = closed_loop_on_grid(&design, &design["controller"]);
+    for (method, extra) in [("truncation", None), ("spa", Some("spa"))] {
+        let mut args = vec!["reduce", "design_x.json", "--auto", "-o", "k.json"];
+        if let Some(m) = extra {
+            args.extend(["--method", m]);
+        }
+        let out = run_in(dir.path(), &args);
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        let k = read_json(&dir.path().join("k.json"));
+        let r = &k["reduction"];
+        assert_eq!((r["method"].as_str(), r["weighting"].as_str()), (Some(method), Some("none")));
+        assert!(stderr(&out).contains(&format!("by {method}")), "{}", stderr(&out));
+        // Whatever order it reaches (13 of 14 either way on this design), the closed loop
+        // meets the criterion by the independent grid.
+        let gamma = k["gamma"].as_f64().unwrap();
+        let (peak, stable) = closed_loop_on_grid(&design, &k);
+        assert!(stable && gamma <= 1.05 * full && peak <= gamma * (1.0 + 1e-9), "{gamma} {peak}");
+    }
 }
