@@ -364,8 +364,8 @@ fn auto_order(
 /// the linearised two-loop checks of `evaluate` stable (worst |z| 0.99968, against 1.00012
 /// for the truncated one and 0.99988 at full order); hence singular perturbation first.
 /// It is not the default: the γ criterion sees only the nominal plant, and with the
-/// weighted iteration-1 controllers the pipeline's iteration-2 design (at any order, the
-/// full one included) fails the simulator's stability checks.
+/// weighted iteration-1 controllers the pipeline's iteration-2 y design fails the
+/// simulator's stability checks at each order tried (7, 11 and the full 23 states).
 fn auto_candidates(args: &ReduceArgs) -> Vec<(Weighting, Method)> {
     let pairs = match args.weighting.map(WeightingArg::weighting) {
         None | Some(Weighting::None) => {
