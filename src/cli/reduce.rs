@@ -215,6 +215,17 @@ fn closed_loop_norm(
     plant: &crate::io::statespace::GeneralizedPlant,
     k: &StateSpace,
 ) -> Result<Option<f64>> {
+    closed_loop_norm_against(plant, k, f64::INFINITY)
+}
+
+/// As [`closed_loop_norm`], but a norm already above `limit` is returned without the grid
+/// refinement (which can only raise it): the order search needs the exact value only of
+/// the candidates that may meet the criterion.
+fn closed_loop_norm_against(
+    plant: &crate::io::statespace::GeneralizedPlant,
+    k: &StateSpace,
+    limit: f64,
+) -> Result<Option<f64>> {
     let kc = match k.time {
         crate::lti::TimeBase::Discrete { .. } => crate::lti::discretize::d2c_tustin(k, None)
             .map_err(|e| {
@@ -234,20 +245,28 @@ fn closed_loop_norm(
         // Even so, the level-set test can stop below a flat peak (the x design's order-13
         // singular perturbation: 1.048389 against 1.048967 at 7.49 rad/s); every value
         // either returns is attained by σ_max, so the larger is the better lower bound.
+        Ok(n) if n.value > limit => Ok(Some(n.value)),
         Ok(n) => Ok(Some(n.value.max(grid_peak(&cl)))),
         Err(e) if e.is_unstable() => Ok(None),
         Err(e) => Err(e.into()),
     }
 }
 
-/// max σ_max(G(jω)) of a stable continuous system over ω = 0 and 800 log-spaced points from
+/// max σ_max(G(jω)) of a stable continuous system over ω = 0 and 400 log-spaced points from
 /// 1e-3 × its slowest to 1e3 × its fastest pole, refined by golden section in ln ω around
 /// the largest (to 1e-9 relative in ω): a lower bound of ‖G‖∞ attained by σ_max.
 fn grid_peak(g: &StateSpace) -> f64 {
-    use crate::lti::freq::freqresp;
+    use crate::lti::freq::{frequency_point, HessenbergForm};
+    // One Hessenberg reduction, then O(n²) per frequency (cf. TB05AD).
+    let hess = HessenbergForm::new(g);
     let sigma = |w: f64| -> f64 {
-        let r = freqresp(g, &[w]);
-        r.first().map_or(0.0, |m| m.singular_values().max())
+        let m = hess.eval(frequency_point(g.time, w));
+        let s = m.singular_values().max();
+        if s.is_finite() {
+            s
+        } else {
+            0.0
+        }
     };
     let mags: Vec<f64> =
         crate::lti::poles::poles(g).iter().map(|l| l.norm()).filter(|m| *m > 0.0).collect();
@@ -256,10 +275,10 @@ fn grid_peak(g: &StateSpace) -> f64 {
         return sigma(0.0);
     }
     let (l0, l1) = ((lo * 1e-3).ln(), (hi * 1e3).ln());
-    let npts = 800;
+    let npts = 400;
     let t: Vec<f64> = (0..npts).map(|i| l0 + (l1 - l0) * i as f64 / (npts - 1) as f64).collect();
     let f: Vec<f64> = t.iter().map(|x| sigma(x.exp())).collect();
-    let (imax, &fmax) = f.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("800 points");
+    let (imax, &fmax) = f.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("400 points");
     let mut best = fmax.max(sigma(0.0));
     let (mut a, mut b) = (t[imax.saturating_sub(1)], t[(imax + 1).min(npts - 1)]);
     let gr = 0.5 * (5f64.sqrt() - 1.0);
@@ -316,7 +335,7 @@ fn auto_order(
                 }
                 Err(e) => return Err(crate::Error::from(e).in_file(&args.input)),
             };
-            let Some(g) = closed_loop_norm(plant, &red.sys)? else { continue };
+            let Some(g) = closed_loop_norm_against(plant, &red.sys, limit)? else { continue };
             if g <= limit {
                 if !passed_over.is_empty() {
                     red.warnings.push(format!(
