@@ -38,7 +38,7 @@ pub enum Command {
     /// Run the test campaign on the simulator with the first loop alone and with the given
     /// controllers: tracking errors, stability verdicts, robust-stability checks, figures.
     Evaluate(evaluate::EvaluateArgs),
-    /// Reduce a system by Schur balanced truncation (unstable part kept exactly).
+    /// Reduce a system by balanced truncation or singular perturbation (unstable part kept exactly).
     Reduce(reduce::ReduceArgs),
     /// Poles, stability, H∞ norm and peak frequency, H2 norm and Hankel singular values of
     /// a `statespace` artifact.

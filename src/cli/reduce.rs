@@ -36,7 +36,7 @@ closed loop with the design's generalized plant (Enns; no error bound), and --au
 smallest order whose closed loop stays within 5 % of the full-order γ."
 )]
 pub struct ReduceArgs {
-    /// The system to reduce: a `statespace` or `controller` artifact (JSON).
+    /// The system to reduce: a `statespace`, `controller` or `design` artifact (JSON).
     pub input: PathBuf,
     /// States of the reduced system, unstable ones included (1 ≤ N ≤ the system's states).
     #[arg(long, value_name = "N", required_unless_present = "auto", conflicts_with = "auto")]
