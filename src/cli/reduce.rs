@@ -47,9 +47,9 @@ pub struct ReduceArgs {
     /// inverse Tustin map for this check). For a combined design (iteration ≥ 2, from
     /// `synthesize --previous`) the new part is reduced this way against that iteration's
     /// plant and combined with the previous controller, which is kept exactly.
-    /// At each order truncation and then singular perturbation are tried (only the one
-    /// --method names, if given), with the controller's own Gramians or, with --weighting
-    /// closed-loop, with the closed-loop weighted ones (singular perturbation first); the
+    /// At each order truncation and then singular perturbation are tried with the
+    /// controller's own Gramians, then singular perturbation and truncation with the
+    /// closed-loop weighted ones (--weighting and --method restrict the candidates); the
     /// first that meets the criterion wins. The method used is printed and recorded.
     #[arg(long)]
     pub auto: bool,
@@ -297,9 +297,9 @@ fn grid_peak(g: &StateSpace) -> f64 {
 
 /// `--auto`: the smallest order whose closed loop with `plant` is stable with
 /// ‖T_zw‖∞ ≤ 1.05 × that of the full-order `k`. At each order the candidates of
-/// [`auto_candidates`] are tried in turn (truncation, then singular perturbation, by
-/// default with the controller's own Gramians); returns the first reduction that meets
-/// the criterion and its norm.
+/// [`auto_candidates`] are tried in turn (unweighted truncation and singular perturbation,
+/// then closed-loop weighted singular perturbation and truncation); returns the first
+/// reduction that meets the criterion and its norm.
 fn auto_order(
     plant: &crate::io::statespace::GeneralizedPlant,
     k: &StateSpace,
@@ -370,11 +370,10 @@ fn auto_order(
     )))
 }
 
-/// The (weighting, method) pairs `--auto` tries at each order, in this order. Without
-/// `--weighting` (or with `--weighting none`): truncation, then singular perturbation,
-/// with the controller's own Gramians. With `--weighting closed-loop`: singular
-/// perturbation, then truncation, with the closed-loop weighted Gramians. `--method`
-/// keeps only the one it names.
+/// The (weighting, method) pairs `--auto` tries at each order, in this order: truncation,
+/// then singular perturbation, with the controller's own Gramians; then singular
+/// perturbation, then truncation, with the closed-loop weighted Gramians.
+/// `--weighting` keeps only the pair it names and `--method` only the method it names.
 ///
 /// The weighted pair reaches much lower orders (6 states instead of 13 for the default x
 /// design, 8 instead of 12 for y), where keeping the controller's steady-state gain (its
@@ -382,20 +381,22 @@ fn auto_order(
 /// weighted methods meet the γ criterion on x, but only the residualised controller keeps
 /// the linearised two-loop checks of `evaluate` stable (worst |z| 0.99968, against 1.00012
 /// for the truncated one and 0.99988 at full order); hence singular perturbation first.
-/// It is not the default: the γ criterion sees only the nominal plant, and with the
-/// weighted iteration-1 controllers the pipeline's iteration-2 y design fails the
-/// simulator's stability checks at each order tried (7, 11 and the full 23 states).
+/// With the weighted 6- and 8-state controllers `make iteration1` passes every check of
+/// `evaluate`, with the tracking of the 13- and 12-state ones.
 fn auto_candidates(args: &ReduceArgs) -> Vec<(Weighting, Method)> {
-    let pairs = match args.weighting.map(WeightingArg::weighting) {
-        None | Some(Weighting::None) => {
-            [(Weighting::None, Method::Truncation), (Weighting::None, Method::SingularPerturbation)]
-        }
-        Some(Weighting::ClosedLoop) => [
-            (Weighting::ClosedLoop, Method::SingularPerturbation),
-            (Weighting::ClosedLoop, Method::Truncation),
-        ],
-    };
-    pairs.into_iter().filter(|&(_, m)| args.method.is_none_or(|a| a.method() == m)).collect()
+    let pairs = [
+        (Weighting::None, Method::Truncation),
+        (Weighting::None, Method::SingularPerturbation),
+        (Weighting::ClosedLoop, Method::SingularPerturbation),
+        (Weighting::ClosedLoop, Method::Truncation),
+    ];
+    pairs
+        .into_iter()
+        .filter(|&(w, m)| {
+            args.weighting.is_none_or(|a| a.weighting() == w)
+                && args.method.is_none_or(|a| a.method() == m)
+        })
+        .collect()
 }
 
 /// One reduction of the design's controller `k` to `order` states.

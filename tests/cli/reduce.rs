@@ -211,10 +211,10 @@ fn closed_loop_on_grid(design: &Value, k: &Value) -> (f64, bool) {
 }
 
 #[test]
-fn auto_with_closed_loop_weighting_reduces_the_default_x_controller_to_at_most_12_states() {
+fn auto_reduces_the_default_x_controller_to_at_most_12_states_within_5_percent() {
     let dir = tempfile::tempdir().unwrap();
     x_design_fixture(dir.path());
-    let args = ["reduce", "design_x.json", "--auto", "--weighting", "closed-loop", "-o", "k.json"];
+    let args = ["reduce", "design_x.json", "--auto", "-o", "k.json"];
     let out = run_in(dir.path(), &args);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let k = read_json(&dir.path().join("k.json"));
@@ -307,7 +307,8 @@ fn auto_without_weighting_tries_truncation_then_spa_on_the_default_x_design() {
     let design = read_json(&dir.path().join("design_x.json"));
     let (full, _) = closed_loop_on_grid(&design, &design["controller"]);
     for (method, extra) in [("truncation", None), ("spa", Some("spa"))] {
-        let mut args = vec!["reduce", "design_x.json", "--auto", "-o", "k.json"];
+        let mut args =
+            vec!["reduce", "design_x.json", "--auto", "--weighting", "none", "-o", "k.json"];
         if let Some(m) = extra {
             args.extend(["--method", m]);
         }
