@@ -1,5 +1,6 @@
-//! Schur balanced truncation (Safonov–Chiang) by the balancing-free square-root method,
-//! with the unstable part kept exactly (cf. SLICOT AB09AD with JOB = 'N', and AB09MD for
+//! Schur balanced truncation (Safonov–Chiang) and the balanced singular perturbation
+//! approximation (Liu–Anderson) by the balancing-free square-root method, with the unstable
+//! part kept exactly (cf. SLICOT AB09AD / AB09BD with JOB = 'N', and AB09MD / AB09ND for
 //! unstable systems).
 //!
 //! # Purpose
@@ -19,6 +20,9 @@
 //!    `G₋,r = (T_l A₋ T_r, T_l B₋, C₋ T_r, D)`: the same transfer function as the
 //!    truncated balanced realisation, computed without the ill-conditioned balancing
 //!    transformation (Safonov–Chiang's Schur method in Varga's square-root form).
+//!    For [`Method::SingularPerturbation`] this step is [`residualise`] instead: the
+//!    discarded balanced states are residualised (set to their steady state), not
+//!    truncated, which matches the steady-state gain and has the same error bound.
 //! 4. `G_r = G₋,r + G₊` (block-diagonal state matrix).
 //!
 //! If σ_{r₋} ≤ n₋ ε σ₁ (G₋ is not minimal to working precision) the order is lowered to the
@@ -47,15 +51,74 @@ use crate::lti::connect::parallel;
 use crate::lti::gram::{hankel_svd, GramError};
 use crate::lti::StateSpace;
 use crate::reduce::separate::{stable_unstable, SeparateError};
+use crate::reduce::spa::residualise;
+
+/// How the discarded states of the balanced realisation are removed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Balanced truncation (x₂ = 0): exact at infinite frequency (continuous), cf. AB09AD.
+    Truncation,
+    /// Balanced singular perturbation approximation (residualisation, ẋ₂ = 0 or
+    /// x₂(k+1) = x₂(k)): exact at steady state, `G_r(0) = G(0)` / `G_r(1) = G(1)`;
+    /// cf. AB09BD ([`crate::reduce::spa`]).
+    SingularPerturbation,
+}
+
+impl Method {
+    /// The name used on the command line and in artifacts: `truncation` or `spa`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Method::Truncation => "truncation",
+            Method::SingularPerturbation => "spa",
+        }
+    }
+
+    /// The method named `label` (`truncation` or `spa`), if any.
+    pub fn from_label(label: &str) -> Option<Method> {
+        match label {
+            "truncation" => Some(Method::Truncation),
+            "spa" => Some(Method::SingularPerturbation),
+            _ => None,
+        }
+    }
+}
+
+/// Which Gramians are balanced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Weighting {
+    /// The system's own Gramians: the error bound `2 Σ` of the discarded Hankel singular
+    /// values holds.
+    None,
+    /// Enns' closed-loop weighted Gramians of a controller ([`crate::reduce::weighted`]):
+    /// no a-priori bound; the closed loop is checked instead.
+    ClosedLoop,
+}
+
+impl Weighting {
+    /// The name used on the command line and in artifacts: `none` or `closed-loop`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Weighting::None => "none",
+            Weighting::ClosedLoop => "closed-loop",
+        }
+    }
+}
 
 /// The result of a reduction.
 #[derive(Debug, Clone)]
 pub struct Reduction {
-    /// The reduced system (same inputs, outputs, time base and D).
+    /// The reduced system (same inputs, outputs and time base; D is kept by truncation and
+    /// changed by the singular perturbation approximation).
     pub sys: StateSpace,
-    /// Hankel singular values of the stable part, descending.
+    /// The method used.
+    pub method: Method,
+    /// The Gramians balanced.
+    pub weighting: Weighting,
+    /// Hankel singular values of the stable part, descending (the weighted ones for
+    /// [`Weighting::ClosedLoop`]).
     pub hankel_singular_values: Vec<f64>,
-    /// `2 Σ` of the discarded Hankel singular values: a bound on `‖G − G_r‖∞`.
+    /// `2 Σ` of the discarded Hankel singular values: a bound on `‖G − G_r‖∞` for
+    /// [`Weighting::None`] (for the weighted values it is not a bound).
     pub error_bound: f64,
     /// States of the original system.
     pub order_from: usize,
@@ -101,9 +164,19 @@ pub enum ReduceError {
     #[error("{0}")]
     Gram(#[from] GramError),
     /// The projection `Qyᵀ Qx` is singular.
-    #[error("balanced truncation: the projection is singular (reciprocal condition {rcond:.3e})")]
+    #[error("balanced reduction: the projection is singular (reciprocal condition {rcond:.3e})")]
     SingularProjection {
         /// Estimate of its reciprocal condition number.
+        rcond: f64,
+    },
+    /// Residualisation: `A₂₂` (continuous) or `I − A₂₂` (discrete) of the discarded
+    /// balanced states is singular (a multiple Hankel singular value at the split).
+    #[error(
+        "singular perturbation approximation: A22 (continuous) / I − A22 (discrete) of the \
+         discarded states is singular (reciprocal condition {rcond:.3e})"
+    )]
+    SingularResidualisation {
+        /// Its reciprocal condition number.
         rcond: f64,
     },
 }
@@ -124,6 +197,19 @@ impl From<ReduceError> for Error {
 /// Reduces `sys` to `order` states by Schur balanced truncation, keeping its unstable part;
 /// cf. AB09AD (JOB = 'N') / AB09MD. See the module documentation.
 pub fn balred_schur(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceError> {
+    balred(sys, order, Method::Truncation)
+}
+
+/// Reduces `sys` to `order` states by the balanced singular perturbation approximation,
+/// keeping its unstable part; cf. AB09BD (JOB = 'N') / AB09ND. Steps 1, 2 and 4 as for
+/// [`balred_schur`]; step 3 is [`crate::reduce::spa::residualise`].
+pub fn balred_spa(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceError> {
+    balred(sys, order, Method::SingularPerturbation)
+}
+
+/// Reduces `sys` to `order` states by `method`, keeping its unstable part (see the module
+/// documentation; [`balred_schur`] and [`balred_spa`] are the two methods).
+pub fn balred(sys: &StateSpace, order: usize, method: Method) -> Result<Reduction, ReduceError> {
     let n = sys.nstates();
     if order == 0 {
         return Err(ReduceError::OrderZero);
@@ -154,7 +240,14 @@ pub fn balred_schur(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceE
             r = minimal;
         }
         let bound = 2.0 * h.sigma[r..].iter().sum::<f64>();
-        let reduced = if r == ns { dec.stable.clone() } else { project(&dec.stable, &h, r)? };
+        let reduced = if r == ns {
+            dec.stable.clone()
+        } else {
+            match method {
+                Method::Truncation => project(&dec.stable, &h, r)?,
+                Method::SingularPerturbation => residualise(&dec.stable, &h, r, minimal)?,
+            }
+        };
         (reduced, h.sigma, bound)
     };
     let reduced = if nu == 0 {
@@ -166,6 +259,8 @@ pub fn balred_schur(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceE
     Ok(Reduction {
         order: reduced.nstates(),
         sys: reduced,
+        method,
+        weighting: Weighting::None,
         hankel_singular_values: hsv,
         error_bound,
         order_from: n,
@@ -176,7 +271,7 @@ pub fn balred_schur(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceE
 }
 
 /// Step 3: the balancing-free square-root projection onto r states.
-fn project(
+pub(crate) fn project(
     g: &StateSpace,
     h: &crate::lti::gram::HankelSvd,
     r: usize,
@@ -216,6 +311,7 @@ mod tests {
     use super::*;
     use crate::linalg::lyapunov::complex_schur;
     use crate::linalg::sylvester::tests::Rng;
+    use crate::lti::gram::hankel_svd;
     use crate::lti::TimeBase;
     use nalgebra::{Complex, DMatrix};
 
@@ -420,5 +516,147 @@ mod tests {
         let e = Error::from(balred_schur(&sys, 2).unwrap_err());
         assert_eq!(e.exit_code(), 2);
         assert!(e.to_string().contains("--order"), "{e}");
+    }
+
+    /// The steady-state gain: G(0) = D − C A⁻¹ B (continuous), G(1) = D + C (I − A)⁻¹ B
+    /// (discrete).
+    fn steady_state_gain(g: &StateSpace) -> Mat {
+        let n = g.nstates();
+        if n == 0 {
+            return g.d.clone();
+        }
+        let f = match g.time {
+            TimeBase::Continuous => -g.a.clone(),
+            TimeBase::Discrete { .. } => Mat::identity(n, n) - &g.a,
+        };
+        &g.d + &g.c * f.lu().solve(&g.b).unwrap()
+    }
+
+    /// ‖G − G_r‖∞ by the norms module (AB13DD's algorithm), G_r subtracted in parallel.
+    fn hinf_error(g: &StateSpace, gr: &StateSpace) -> f64 {
+        let mut minus = gr.clone();
+        minus.c = -&minus.c;
+        minus.d = -&minus.d;
+        let diff = crate::lti::connect::parallel(g, &minus).unwrap();
+        crate::lti::norms::hinf_norm(&diff).unwrap().value
+    }
+
+    /// A stable discrete 16-state SISO system with spectral radius 0.97.
+    fn discrete_16() -> StateSpace {
+        let mut rng = Rng(5);
+        let n = 16;
+        let a0 = rng.mat(n, n);
+        let (t, _) = complex_schur(&a0).unwrap();
+        let rho = (0..n).map(|i| t[(i, i)].norm()).fold(0.0, f64::max);
+        StateSpace::new(
+            a0 * (0.97 / rho),
+            rng.mat(n, 1),
+            rng.mat(1, n),
+            Mat::zeros(1, 1),
+            TimeBase::Discrete { dt: 0.01 },
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn spa_keeps_the_steady_state_gain_and_obeys_the_bound() {
+        let (c20, _) = c_rand20();
+        for (sys, order) in [(c20, 8), (discrete_16(), 5), (discrete_16(), 9)] {
+            let red = balred_spa(&sys, order).unwrap();
+            assert_eq!((red.order, red.method), (order, Method::SingularPerturbation));
+            assert!(red.warnings.is_empty(), "{:?}", red.warnings);
+            // Residualisation is exact at s = 0 / z = 1 in exact arithmetic; in floating
+            // point the gains differ by the rounding of the projection and of the two LU
+            // solves, ~ n ε κ with κ the conditioning of Q_yᵀQ_x and A₂₂ (or I − A₂₂),
+            // both below 1e3 here: 1e-12 relative leaves a factor ~10 of headroom.
+            let (g0, gr0) = (steady_state_gain(&sys), steady_state_gain(&red.sys));
+            let rel = (&g0 - &gr0).norm() / g0.norm();
+            assert!(rel <= 1e-12, "{:?}: steady-state gain off by {rel:e}", sys.time);
+            // Truncation does not keep it (the reason for the method).
+            let tr = balred_schur(&sys, order).unwrap();
+            let rel_tr = (&g0 - steady_state_gain(&tr.sys)).norm() / g0.norm();
+            assert!(rel_tr > 1e-6, "truncation happens to match the gain: {rel_tr:e}");
+            // The bound of Liu–Anderson: ‖G − G_r‖∞ ≤ 2 Σ_{i>r} σᵢ (the σ are distinct),
+            // and the error is at least σ_{r+1} (Glover's lower bound, any order-r G_r).
+            let err = hinf_error(&sys, &red.sys);
+            assert!(err <= red.error_bound * (1.0 + 1e-9), "{err} > {}", red.error_bound);
+            assert!(err >= red.hankel_singular_values[order] * (1.0 - 1e-6));
+            // Cross-check of the norm by the independent grid search.
+            let (grid, _) = hinf_error_on_grid(&sys, &red.sys);
+            assert!((grid - err).abs() <= 1e-6 * err, "grid {grid} vs norm {err}");
+        }
+    }
+
+    #[test]
+    fn spa_on_c_rand20_order_8_is_below_the_bound() {
+        let (sys, reference) = c_rand20();
+        let red = balred_spa(&sys, 8).unwrap();
+        // The same Hankel singular values and bound as truncation (AB09AD's
+        // `error_bound_2sum` = 0.1822401973093883 in shared/reference/c_rand20).
+        let bound_ref = reference["error_bound_2sum"].as_f64().unwrap();
+        assert!((red.error_bound - bound_ref).abs() <= 1e-7 * bound_ref);
+        let err = hinf_error(&sys, &red.sys);
+        assert!(err < bound_ref, "‖G − G8‖∞ = {err} ≥ {bound_ref}");
+        // Truncation's error at infinite frequency is 0 (same D); SPA's is at s = 0.
+        let gain_inf = (&sys.d - &red.sys.d).norm();
+        assert!(gain_inf > 0.0 && gain_inf <= err * (1.0 + 1e-9));
+    }
+
+    #[test]
+    fn residualising_no_state_gives_back_the_system() {
+        let sys = discrete_16();
+        let n = sys.nstates();
+        let h = hankel_svd(&sys).unwrap();
+        // r = n_min = n: the balancing-free coordinates of the whole system, nothing
+        // residualised; the transfer function is that of G to roundoff (grid maximum of
+        // |G − G_r| relative to ‖G‖∞ ≈ σ₁-scale, κ(Q_yᵀQ_x) ε n ≲ 1e-12).
+        let same = crate::reduce::spa::residualise(&sys, &h, n, n).unwrap();
+        assert_eq!(same.nstates(), n);
+        assert_eq!(same.d, sys.d);
+        let gnorm = crate::lti::norms::hinf_norm(&sys).unwrap().value;
+        let (err, _) = hinf_error_on_grid(&sys, &same);
+        assert!(err <= 1e-11 * gnorm, "{err:e}");
+        // And through the driver: keeping every state returns the system with bound 0.
+        let full = balred_spa(&sys, n).unwrap();
+        assert_eq!(full.error_bound, 0.0);
+        assert!(hinf_error_on_grid(&sys, &full.sys).0 <= 1e-11 * gnorm);
+    }
+
+    #[test]
+    fn spa_keeps_the_unstable_poles_exactly() {
+        for time in [TimeBase::Continuous, TimeBase::Discrete { dt: 0.1 }] {
+            let sys = unstable_3_plus_10(time);
+            let red = balred_spa(&sys, 6).unwrap();
+            assert_eq!((red.order, red.unstable_states), (6, 3));
+            let unstable = |l: &C64| match time {
+                TimeBase::Continuous => l.re > 0.0,
+                TimeBase::Discrete { .. } => l.norm() > 1.0,
+            };
+            let key = |l: &C64| (l.re, l.im);
+            let mut full: Vec<C64> = eigenvalues(&sys.a).into_iter().filter(unstable).collect();
+            let mut kept: Vec<C64> = eigenvalues(&red.sys.a).into_iter().filter(unstable).collect();
+            assert_eq!(kept.len(), 3, "{time:?}");
+            full.sort_by(|a, b| key(a).partial_cmp(&key(b)).unwrap());
+            kept.sort_by(|a, b| key(a).partial_cmp(&key(b)).unwrap());
+            for (f, k) in full.iter().zip(&kept) {
+                // Orthogonal similarity of a Schur block, as for truncation.
+                assert!((f - k).norm() <= 1e-12 * f.norm(), "{time:?}: {f} vs {k}");
+            }
+            // The steady-state gain of the whole system (no unstable pole at 0 or 1), to
+            // n ε κ(V) with κ(V) ≈ 1e2 for this mixing: 1e-11.
+            let (g0, gr0) = (steady_state_gain(&sys), steady_state_gain(&red.sys));
+            let rel = (&g0 - &gr0).norm() / g0.norm();
+            assert!(rel <= 1e-11, "{time:?}: {rel:e}");
+            let (err, _) = hinf_error_on_grid(&sys, &red.sys);
+            assert!(err <= red.error_bound * (1.0 + 1e-9), "{time:?}: {err} > {}", red.error_bound);
+        }
+    }
+
+    #[test]
+    fn method_labels_round_trip() {
+        for m in [Method::Truncation, Method::SingularPerturbation] {
+            assert_eq!(Method::from_label(m.label()), Some(m));
+        }
+        assert_eq!(Method::from_label("foo"), None);
     }
 }
