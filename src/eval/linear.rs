@@ -12,13 +12,13 @@
 //! open unit disk onto the open left half plane, so stability is decided the same way) and
 //! the largest real part of the poles is reported.
 
-use nalgebra::Complex;
 use crate::error::{Error, Result};
 use crate::linalg::Mat;
 use crate::lti::connect::lft_lower;
 use crate::lti::discretize::d2c_tustin;
 use crate::lti::poles::poles;
 use crate::lti::{StateSpace, TimeBase};
+use nalgebra::Complex;
 use serde::Serialize;
 
 /// The two-loop closed loop from r to `e = r − a_m` of the first-loop system `g` (u → a_m)

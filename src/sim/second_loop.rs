@@ -7,18 +7,31 @@
 //!
 //! Method (conditioning): when the first loop clips its force at a controller sample, the
 //! force applied is the one the first loop would have produced from a realisable reference
-//! `u_r`. The controller's state is then advanced with the realisable two-loop reference
-//! `r_r = D_r⁻¹ (u_r − C x_c − D_a a_m)`, the one that would have produced `u_r`, instead of
-//! r: `x_c⁺ = A x_c + B [r_r; a_m]`. This needs `D_r ≠ 0` (a controller with direct
-//! feed-through from r); without it the controller runs unconditioned (and the caller
-//! records a warning).
+//! `u_r`. The controller's state is then corrected towards the output it could realise,
+//! `x_c⁺ = A x_c + B [r; a_m] + L (u_r − u)` (the observer form of anti-windup, Åström &
+//! Rundqwist 1989), which leaves the controller unchanged while nothing clips. Hanus'
+//! conditioning is the gain `L = B_r / D_r`: the state is advanced with the realisable
+//! two-loop reference `r_r = D_r⁻¹ (u_r − C x_c − D_a a_m)` instead of r. While clipped the
+//! controller then runs as `A − B_r C / D_r`, whose eigenvalues are the zeros of `Cpf`: a
+//! prefilter with a zero outside the unit circle (reduced H∞ designs have them) makes the
+//! conditioned controller unstable and the state runs away for as long as the force stays
+//! at its limit (seen: u = 3e16 on a saturated identification run). Hanus' gain is used when
+//! `A − B_r C / D_r` is stable; otherwise `L` is the gain of the cheap-measurement Kalman
+//! filter of `(A, C)` with its process noise entering along Hanus' direction,
+//! `L = A P Cᵀ (C P Cᵀ + ρ)⁻¹` from the DARE with `Q = l_H l_Hᵀ + δ I`, `ρ = 10⁻⁴ D_r²`:
+//! `A − L C` is then stable, with the stable zeros of `Cpf` kept and the unstable ones
+//! reflected into the unit circle (the cheap limit), i.e. as close to Hanus as stability
+//! allows. A controller without feed-through from r (`D_r = 0`) runs unconditioned (the
+//! caller records a warning).
 //!
 //! References: R. Hanus, M. Kinnaert, J.-L. Henrotte, "Conditioning technique, a general
-//! anti-windup and bumpless transfer method", Automatica 23(6), 1987; pipeline.md
+//! anti-windup and bumpless transfer method", Automatica 23(6), 1987; K. J. Åström,
+//! L. Rundqwist, "Integrator windup and how to avoid it", ACC 1989; pipeline.md
 //! ("controller").
 //!
-//! Numerical aspects: O(n_c²) per controller sample. The conditioning divides by D_r; it is
-//! refused (run unconditioned) when `|D_r| ≤ 1e-12 · (‖C‖ + |D_a| + 1)`.
+//! Numerical aspects: O(n_c²) per controller sample; one n_c × n_c eigenvalue problem (and
+//! possibly one DARE) at construction. The conditioning is refused (run unconditioned) when
+//! `|D_r| ≤ 1e-12 · (‖C‖ + |D_a| + 1)`, or when the DARE has no stabilising solution.
 //!
 //! Errors: [`SecondLoopError`] for a system that is not discrete, not 2-input 1-output, or
 //! whose sample time is not a positive integer multiple of T.
@@ -76,13 +89,68 @@ pub struct SecondLoop {
     a: Mat,
     b_r: Vector,
     b_a: Vector,
+    /// The correction gain while clipped (see the module documentation).
+    l: Vector,
     c: Vector,
     d_r: f64,
     d_a: f64,
     x: Vector,
     ratio: usize,
-    conditioned: bool,
+    conditioning: Conditioning,
     u_held: f64,
+}
+
+/// How the controller's state is corrected while the first loop clips.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Conditioning {
+    /// No correction (no feed-through from r).
+    None,
+    /// Hanus' gain `L = B_r / D_r` (the conditioned controller `A − B_r C / D_r` is stable).
+    Hanus,
+    /// The Kalman gain of the module documentation (Hanus' conditioned controller would be
+    /// unstable, with this spectral radius).
+    Observer {
+        /// Spectral radius of `A − B_r C / D_r`.
+        hanus_radius: f64,
+    },
+}
+
+/// The correction gain `L` and its kind for the controller (`a`, `b_r`, `c`, `d_r`).
+fn conditioning_gain(
+    a: &Mat,
+    b_r: &Vector,
+    c: &Vector,
+    d_r: f64,
+    d_a: f64,
+) -> (Vector, Conditioning) {
+    let n = a.nrows();
+    if d_r.abs() <= 1e-12 * (c.norm() + d_a.abs() + 1.0) {
+        return (Vector::zeros(n), Conditioning::None);
+    }
+    let l_h = b_r / d_r;
+    if n == 0 {
+        return (l_h, Conditioning::Hanus);
+    }
+    let a_h = a - &l_h * c.transpose();
+    let radius = match crate::linalg::schur::eigenvalues(&a_h) {
+        Ok(ev) => ev.iter().map(|z| z.norm()).fold(0.0, f64::max),
+        Err(_) => f64::INFINITY,
+    };
+    if radius < 1.0 {
+        return (l_h, Conditioning::Hanus);
+    }
+    // The dual (filter) DARE on (Aᵀ, Cᵀ): K = (ρ + C X Cᵀ)⁻¹ C X Aᵀ, L = Kᵀ, A − L C stable.
+    let scale = l_h.norm_squared().max(f64::MIN_POSITIVE);
+    let q = &l_h * l_h.transpose() + Mat::identity(n, n) * (1e-9 * scale);
+    let rho = Mat::from_element(1, 1, 1e-4 * d_r * d_r);
+    let ct = Mat::from_fn(n, 1, |i, _| c[i]);
+    match crate::linalg::riccati::dare_schur(&a.transpose(), &ct, &q, &rho, None) {
+        Ok(sol) => {
+            let l = Vector::from_fn(n, |i, _| sol.gain[(0, i)]);
+            (l, Conditioning::Observer { hanus_radius: radius })
+        }
+        Err(_) => (Vector::zeros(n), Conditioning::None),
+    }
 }
 
 impl SecondLoop {
@@ -104,24 +172,31 @@ impl SecondLoop {
         let n = sys.nstates();
         let c = Vector::from_fn(n, |j, _| sys.c[(0, j)]);
         let (d_r, d_a) = (sys.d[(0, 0)], sys.d[(0, 1)]);
-        let conditioned = d_r.abs() > 1e-12 * (c.norm() + d_a.abs() + 1.0);
+        let b_r: Vector = sys.b.column(0).into_owned();
+        let (l, conditioning) = conditioning_gain(&sys.a, &b_r, &c, d_r, d_a);
         Ok(SecondLoop {
             a: sys.a.clone(),
-            b_r: sys.b.column(0).into_owned(),
+            b_r,
             b_a: sys.b.column(1).into_owned(),
+            l,
             c,
             d_r,
             d_a,
             x: Vector::zeros(n),
             ratio: ratio as usize,
-            conditioned,
+            conditioning,
             u_held: 0.0,
         })
     }
 
-    /// Whether the controller can be conditioned (D_r ≠ 0).
+    /// Whether the controller is conditioned against windup (D_r ≠ 0).
     pub fn is_conditioned(&self) -> bool {
-        self.conditioned
+        self.conditioning != Conditioning::None
+    }
+
+    /// How it is conditioned.
+    pub fn conditioning(&self) -> &Conditioning {
+        &self.conditioning
     }
 
     /// First-loop samples per controller sample.
@@ -170,13 +245,14 @@ impl SecondLoop {
     /// Advances the state after a controller sample at which `u` was sent; `u_realised` is
     /// the realisable reference when the first loop clipped (conditioning), else `None`.
     pub fn update(&mut self, r: f64, a_m: f64, u: f64, u_realised: Option<f64>) {
-        let r_used = match u_realised {
-            Some(u_r) if self.conditioned => {
-                (u_r - self.c.dot(&self.x) - self.d_a * a_m) / self.d_r
+        let mut x_new = &self.a * &self.x + &self.b_r * r + &self.b_a * a_m;
+        if let Some(u_r) = u_realised {
+            if self.is_conditioned() {
+                // u − u_r with u the output from the current state (not the held value).
+                let excess = self.output(r, a_m) - u_r;
+                x_new -= &self.l * excess;
             }
-            _ => r,
-        };
-        let x_new = &self.a * &self.x + &self.b_r * r_used + &self.b_a * a_m;
+        }
         self.x = x_new;
         self.u_held = u;
     }
@@ -253,5 +329,54 @@ mod tests {
         assert!((k.held() - (r0 - 0.1 * (a0 - a_star))).abs() < 1e-15);
         let x = k.x[0];
         assert!((0.5 * x + r0 - a_star - x).abs() < 1e-15, "not a steady state: {x}");
+    }
+
+    #[test]
+    fn conditioning_falls_back_to_a_stable_observer_gain_when_hanus_would_run_away() {
+        // x⁺ = 0.5 x + r − a, u = x + 0.5 r: Hanus' conditioned controller is
+        // 0.5 − 1·1/0.5 = −1.5 (|·| > 1, a zero of Cpf outside the unit circle).
+        let k = SecondLoop::new(
+            &StateSpace::new(
+                Mat::from_element(1, 1, 0.5),
+                Mat::from_row_slice(1, 2, &[1.0, -1.0]),
+                Mat::from_element(1, 1, 1.0),
+                Mat::from_row_slice(1, 2, &[0.5, 0.0]),
+                TimeBase::Discrete { dt: 0.01 },
+            )
+            .unwrap(),
+            0.01,
+        )
+        .unwrap();
+        let Conditioning::Observer { hanus_radius } = k.conditioning().clone() else {
+            panic!("expected the observer gain, got {:?}", k.conditioning());
+        };
+        assert!((hanus_radius - 1.5).abs() < 1e-12, "{hanus_radius}");
+        // While clipped the controller runs as a − l c: stable (the cheap-measurement limit
+        // reflects the zero −1.5 to about −1/1.5).
+        let clipped = 0.5 - k.l[0];
+        assert!(clipped.abs() < 1.0, "a − l c = {clipped}");
+        // Held at a limit, the state stays bounded.
+        let mut k2 = k.clone();
+        for _ in 0..10_000 {
+            let u = k2.output(1.0, 0.0);
+            k2.update(1.0, 0.0, u, Some(0.1));
+        }
+        assert!(k2.x[0].is_finite() && k2.x[0].abs() < 10.0, "{}", k2.x[0]);
+        // Unclipped, the update is the controller's own.
+        let mut a = k.clone();
+        let mut b = k.clone();
+        let u = a.output(0.3, 0.1);
+        a.update(0.3, 0.1, u, None);
+        b.update(0.3, 0.1, u, Some(u));
+        assert!((a.x[0] - b.x[0]).abs() < 1e-15);
+        assert!((a.x[0] - (0.3 - 0.1)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn hanus_is_kept_where_its_conditioned_controller_is_stable() {
+        // sys(): 0.5 − 1·1/d_r with d_r = 4: 0.25.
+        let k = SecondLoop::new(&sys(0.01, 4.0), 0.01).unwrap();
+        assert_eq!(k.conditioning(), &Conditioning::Hanus);
+        assert!((k.l[0] - 0.25).abs() < 1e-15);
     }
 }
