@@ -230,6 +230,8 @@ fn io_data(plant: &Plant, r: &RunResult, samples: usize) -> IoData {
         y: r.x.m[..n].to_vec(),
         actuator: Some(r.x.f_pd[..n].to_vec()),
         actuator_excess: None,
+        // As identify reads it by default: the applied force F_x, for the saturation test.
+        saturation_force: Some(r.x.f[..n].to_vec()),
         input_name: "u_x".into(),
         output_name: "x_m".into(),
     }

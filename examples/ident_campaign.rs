@@ -14,7 +14,9 @@
 //! Usage: `cargo run --release --example ident_campaign [PLANT_JSON] [--friction off|on|both]
 //! [--force-limit N] [--out-dir DIR]` (default: examples/xytable.json, both; `--force-limit`
 //! replaces the x actuator's limit, e.g. 1e9 to see the campaign without saturation: the
-//! `clips` column counts the samples at which the x force was clipped; `--actuator-excess`
+//! `clips` column counts the samples at which the x force was clipped, `excl` the ARX
+//! regression rows identify left out for it — its default, the applied force F_x given;
+//! `--saturation none` fits all rows; `--actuator-excess`
 //! identifies with the actuator's excess force F_x − F_pd_x as a second ARX input, as
 //! `xytable identify --actuator-excess F_x` does). With `--out-dir`, the model
 //! artifacts (`DIR/<friction>/<experiment>.json`) and the estimation CSVs are written too, for
@@ -85,6 +87,9 @@ fn main() {
         _ => vec![false, true],
     };
     let with_excess = args.iter().any(|a| a == "--actuator-excess");
+    // identify's default: the applied force F_x is given, and the ARX rows whose window
+    // holds a saturated sample are left out; `--saturation none` fits all rows.
+    let with_saturation = !args.windows(2).any(|w| w[0] == "--saturation" && w[1] == "none");
     let out_dir = args
         .iter()
         .position(|a| a == "--out-dir")
@@ -99,11 +104,12 @@ fn main() {
         plant.friction = friction;
         println!("\n== friction {}", if friction { "on" } else { "off" });
         println!(
-            "{:<22} {:>8} {:>8} {:>6} {:>9} {:>9} {:>9} {:>8} {:>7} {:>6} {:>6}",
+            "{:<22} {:>8} {:>8} {:>6} {:>6} {:>9} {:>9} {:>9} {:>8} {:>7} {:>6} {:>6}",
             "experiment",
             "honest<60",
             "asym<60",
             "clips",
+            "excl",
             "low≤Δn<20",
             "rms_est",
             "rms_val",
@@ -132,6 +138,7 @@ fn main() {
                 actuator: Some(r.x.f_pd.clone()),
                 actuator_excess: with_excess
                     .then(|| r.x.f.iter().zip(&r.x.f_pd).map(|(a, b)| a - b).collect()),
+                saturation_force: with_saturation.then(|| r.x.f.clone()),
                 input_name: "u_x".into(),
                 output_name: "x_m".into(),
             };
@@ -140,10 +147,10 @@ fn main() {
             if let Some(dir) = &dir {
                 std::fs::create_dir_all(dir).expect("out dir");
                 let mut ts = xytable::io::timeseries::TimeSeries::with_names(
-                    ["t", "u_x", "x_m", "F_pd_x"].iter().map(|s| s.to_string()).collect(),
+                    ["t", "u_x", "x_m", "F_pd_x", "F_x"].iter().map(|s| s.to_string()).collect(),
                 );
                 for k in 0..est.t.len() {
-                    ts.push_row(&[est.t[k], est.x.u[k], est.x.m[k], est.x.f_pd[k]]);
+                    ts.push_row(&[est.t[k], est.x.u[k], est.x.m[k], est.x.f_pd[k], est.x.f[k]]);
                 }
                 ts.write(&dir.join(format!("{}.csv", exp.name()))).expect("csv");
             }
@@ -160,6 +167,7 @@ fn main() {
                     dt_data: plant.sample_time_s,
                     validation_file: None,
                     second_input: (!m.arx.c.is_empty()).then(|| "F_x - F_pd_x".to_string()),
+                    saturation_column: with_saturation.then(|| "F_x".to_string()),
                 };
                 let w = xytable::io::model::ModelWire::from_identified(
                     &m,
@@ -195,11 +203,12 @@ fn main() {
             let ve = m.validation.validation.expect("validation").rms;
             let ee = m.validation.estimation.rms;
             println!(
-                "{:<22} {:>8} {:>8} {:>6} {:>8.1}% {:>8.2}mm {:>8.2}mm {:>8.2} {:>7.1} {:>6} {:>6}",
+                "{:<22} {:>8} {:>8} {:>6} {:>6} {:>8.1}% {:>8.2}mm {:>8.2}mm {:>8.2} {:>7.1} {:>6} {:>6}",
                 exp.name(),
                 honest,
                 honest_asym,
                 est.clips[0],
+                m.arx.rows_excluded,
                 100.0 * within as f64 / idx20.len() as f64,
                 ee * 1e3,
                 ve * 1e3,

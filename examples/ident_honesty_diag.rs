@@ -77,6 +77,7 @@ fn main() {
         y: r.x.m.clone(),
         actuator: None,
         actuator_excess: None,
+        saturation_force: None,
         input_name: "u_x".into(),
         output_name: "x_m".into(),
     };

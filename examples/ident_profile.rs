@@ -16,6 +16,7 @@ fn main() {
         y: r.x.m.clone(),
         actuator: Some(r.x.f_pd.clone()),
         actuator_excess: None,
+        saturation_force: None,
         input_name: "u_x".into(),
         output_name: "x_m".into(),
     };

@@ -47,6 +47,14 @@ pub struct IdentifyArgs {
     /// as if u caused it linearly. Use it when the actuator saturated (identify warns).
     #[arg(long, value_name = "COLUMN")]
     pub actuator_excess: Option<String>,
+    /// Applied-force column tested for actuator saturation [default: F_<axis> when the run
+    /// has that column]. A sample is saturated when |F| is at its extreme value max|F| (to
+    /// 1e-12 relative) and at least 3 samples are there; the ARX regression rows whose
+    /// window, widened by the anti-alias filter's reach, holds a saturated sample are left
+    /// out of the fit (a warning and the artifact's `saturation` say how many). `none`: fit
+    /// every row.
+    #[arg(long, value_name = "COLUMN|none")]
+    pub saturation_column: Option<String>,
     /// Input delay (samples) of the actuator model: the PD acts on the current sample.
     #[arg(long, default_value_t = 0)]
     pub actuator_nk: usize,
@@ -122,6 +130,27 @@ fn column<'a>(ts: &'a TimeSeries, name: &str) -> Result<&'a [f64], InputError> {
 struct Loaded {
     data: IoData,
     bytes: Vec<u8>,
+    /// The applied-force column tested for saturation, if any.
+    saturation_column: Option<String>,
+}
+
+/// The saturation column of `ts`: the one named by `--saturation-column` (which must exist),
+/// none for `none`, else `F_<axis>` when the run has it.
+fn saturation_column(
+    ts: &TimeSeries,
+    args: &IdentifyArgs,
+    axis: Option<&str>,
+) -> Result<Option<String>, InputError> {
+    match args.saturation_column.as_deref() {
+        Some("none") => Ok(None),
+        Some(name) => {
+            column(ts, name).map_err(|e| {
+                e.hint("name the applied-force column, or `--saturation-column none`")
+            })?;
+            Ok(Some(name.to_string()))
+        }
+        None => Ok(axis.map(|a| format!("F_{a}")).filter(|n| ts.names.iter().any(|c| c == n))),
+    }
 }
 
 fn load(
@@ -129,6 +158,7 @@ fn load(
     args: &IdentifyArgs,
     actuator: Option<&str>,
     pd_column: Option<&str>,
+    axis: Option<&str>,
     warnings: &mut Vec<String>,
 ) -> Result<Loaded> {
     let (ts, bytes) = TimeSeries::read(path)?;
@@ -143,8 +173,12 @@ fn load(
         ));
     }
     let u = column(&ts, &args.input).map_err(in_file)?.to_vec();
-    warn_saturation(path, &ts, &args.input, warnings);
     let y = column(&ts, &args.output).map_err(in_file)?.to_vec();
+    let sat_name = saturation_column(&ts, args, axis).map_err(in_file)?;
+    let saturation_force = match &sat_name {
+        Some(name) => Some(column(&ts, name).map_err(in_file)?.to_vec()),
+        None => None,
+    };
     let act = match actuator {
         Some(name) => match column(&ts, name) {
             Ok(c) => Some(c.to_vec()),
@@ -184,26 +218,24 @@ fn load(
         y,
         actuator: act,
         actuator_excess: excess,
+        saturation_force,
         input_name: args.input.clone(),
         output_name: args.output.clone(),
     };
-    Ok(Loaded { data, bytes })
+    Ok(Loaded { data, bytes, saturation_column: sat_name })
 }
 
-/// Warns when the applied force of the input's axis (`F_<axis>` for an input `u_<axis>` or
-/// `r_<axis>`, when the run has that column) shows saturation (`ident::saturated_samples`):
-/// the data are then not those of a linear system, and the bound may be optimistic.
-fn warn_saturation(path: &Path, ts: &TimeSeries, input: &str, warnings: &mut Vec<String>) {
-    let Some(axis) = input.strip_prefix("u_").or_else(|| input.strip_prefix("r_")) else {
+/// Warns when the validation run's applied force saturated (`ident::saturation_mask`): its
+/// figures simulate the linear model over the whole record, saturated samples included.
+fn warn_validation_saturation(path: &Path, v: &Loaded, warnings: &mut Vec<String>) {
+    let (Some(name), Some(f)) = (&v.saturation_column, &v.data.saturation_force) else {
         return;
     };
-    let name = format!("F_{axis}");
-    let Ok(f) = ts.column(&name) else { return };
-    let (k, max) = crate::ident::saturated_samples(f);
-    if k >= crate::ident::MIN_SATURATED_SAMPLES {
+    if let Some((mask, max)) = crate::ident::saturation_mask(f) {
         warnings.push(format!(
-            "{}: the applied force {name} sits at its extreme ±{max} in {k} of {} samples: the actuator saturated, a nonlinearity the linear model and its error bound do not describe (the bound may be optimistic near lightly damped modes); lower the excitation to stay within the limit",
+            "{}: the applied force {name} sits at its limit ±{max} in {} of {} samples: the actuator saturated in the validation run, whose simulation errors include the nonlinearity the linear model does not describe",
             path.display(),
+            mask.iter().filter(|s| **s).count(),
             f.len()
         ));
     }
@@ -238,11 +270,19 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         .clone()
         .or_else(|| args.input.strip_prefix("u_").map(|a| format!("F_pd_{a}")));
     let mut warnings = Vec::new();
-    let est = load(&args.run, &args, actuator.as_deref(), actuator.as_deref(), &mut warnings)?;
+    let est = load(
+        &args.run,
+        &args,
+        actuator.as_deref(),
+        actuator.as_deref(),
+        axis.as_deref(),
+        &mut warnings,
+    )?;
     crate::ident::check_data(&est.data, &opts).map_err(|e| Error::from(e).in_file(&args.run))?;
     let val = match &args.validate {
         Some(p) => {
-            let v = load(p, &args, None, actuator.as_deref(), &mut warnings)?;
+            let v = load(p, &args, None, actuator.as_deref(), axis.as_deref(), &mut warnings)?;
+            warn_validation_saturation(p, &v, &mut warnings);
             crate::ident::check_data(&v.data, &opts).map_err(|e| Error::from(e).in_file(p))?;
             if (v.data.dt - est.data.dt).abs() > 1e-9 * est.data.dt {
                 return Err(InputError::new(format!(
@@ -261,7 +301,13 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
     };
     let r = identify(&est.data, val.as_ref().map(|v| &v.data), &opts)
         .map_err(|e| Error::from(e).in_file(&args.run))?;
-    warnings.extend(r.warnings.iter().cloned());
+    warnings.extend(r.warnings.iter().map(|w| match (&r.saturation, &est.saturation_column) {
+        // The library's saturation warning, with the file and column it is about.
+        (Some(_), Some(col)) if w.starts_with("the actuator saturated") => {
+            format!("{}: {col}: {w}", args.run.display())
+        }
+        _ => w.clone(),
+    }));
     for w in &warnings {
         ctx.warn(w);
     }
@@ -281,6 +327,7 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
             (Some(f), Some(pd)) if !r.arx.c.is_empty() => Some(format!("{f} - {pd}")),
             _ => None,
         },
+        saturation_column: est.saturation_column.clone(),
     };
     let wire = ModelWire::from_identified(&r, &opts, &meta, Some(prov), warnings);
     if let Some(svg) = &args.svg {

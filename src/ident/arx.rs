@@ -95,11 +95,13 @@ pub struct ArxModel {
     pub fpe: f64,
     /// Akaike's information criterion `N_eff ln V + 2d`.
     pub aic: f64,
-    /// Number of regression rows N_eff = N − t₀.
+    /// Number of regression rows used, N_eff (N − t₀ less [`ArxModel::rows_excluded`]).
     pub n_eff: usize,
+    /// Regression rows of `t₀ … N−1` left out ([`arx_fit_rows`]; 0 when all are used).
+    pub rows_excluded: usize,
     /// 2-norm condition number of the regressor.
     pub cond: f64,
-    /// Equation-error residuals ε(t), t = t₀ … N−1.
+    /// Equation-error residuals ε(t), t = t₀ … N−1 (zero at rows left out).
     pub residual: Vec<f64>,
 }
 
@@ -117,6 +119,22 @@ pub fn arx_fit_with(
     y: &[f64],
     orders: ArxOrders,
 ) -> Result<ArxModel, IdentError> {
+    arx_fit_rows(u, d_in, y, orders, None)
+}
+
+/// [`arx_fit_with`] over the regression rows `rows` only (times `t`, increasing, each in
+/// `t₀ … N−1`; None: all of them), e.g. the rows whose window is free of actuator saturation
+/// ([`crate::ident::linear_rows`]). The regressor is indexed through `rows`, never copied;
+/// N_eff, λ̂, the covariance and the criteria count the rows kept; [`ArxModel::residual`]
+/// stays on the whole range `t₀ … N−1`, zero at the rows left out, so that its lags keep
+/// their meaning in the correlation tests.
+pub fn arx_fit_rows(
+    u: &[f64],
+    d_in: Option<&[f64]>,
+    y: &[f64],
+    orders: ArxOrders,
+    rows: Option<&[usize]>,
+) -> Result<ArxModel, IdentError> {
     let ArxOrders { na, nb, nk } = orders;
     if nb == 0 {
         return Err(IdentError::BadOrder { what: "nb", value: nb, expected: "≥ 1".to_string() });
@@ -131,10 +149,35 @@ pub fn arx_fit_with(
             what: format!("an ARX model with na = {na}, nb = {nb}, nk = {nk}"),
         });
     }
-    let n_eff = n - t0;
+    let all: Vec<usize>;
+    let rows = match rows {
+        Some(r) => r,
+        None => {
+            all = (t0..n).collect();
+            &all
+        }
+    };
+    if let Some(&t) = rows.iter().find(|&&t| t < t0 || t >= n) {
+        return Err(IdentError::BadOrder {
+            what: "regression row",
+            value: t,
+            expected: format!("{t0} … {} (t₀ … N−1)", n - 1),
+        });
+    }
+    let n_eff = rows.len();
+    if n_eff <= d {
+        return Err(IdentError::TooFewSamples {
+            samples: n_eff,
+            needed: d + 1,
+            what: format!(
+                "the regression rows of an ARX model with na = {na}, nb = {nb}, nk = {nk}"
+            ),
+        });
+    }
+    let y_rows: Vec<f64> = rows.iter().map(|&t| y[t]).collect();
     // The regressor by its entries (formed where the QR uses it, never stored whole).
     let phi = |r: usize, c: usize| {
-        let t = t0 + r;
+        let t = rows[r];
         if c < na {
             -y[t - 1 - c]
         } else if c < na + nb {
@@ -143,7 +186,7 @@ pub fn arx_fit_with(
             d_in.map_or(0.0, |x| x[t - nk - (c - na - nb)])
         }
     };
-    let sol = lstsq_qr_fn(n_eff, d, phi, &y[t0..n]).map_err(|e| match e {
+    let sol = lstsq_qr_fn(n_eff, d, phi, &y_rows).map_err(|e| match e {
         LstsqError::RankDeficient { cond, .. } => {
             IdentError::NotExciting { column: String::new(), cond, order: nb }
         }
@@ -163,6 +206,15 @@ pub fn arx_fit_with(
     } else {
         Vec::new()
     };
+    let residual = if n_eff == n - t0 {
+        sol.residual
+    } else {
+        let mut e = vec![0.0; n - t0];
+        for (&t, &v) in rows.iter().zip(&sol.residual) {
+            e[t - t0] = v;
+        }
+        e
+    };
     let loss = sol.rss / n_eff as f64;
     let ratio = d as f64 / n_eff as f64;
     Ok(ArxModel {
@@ -178,7 +230,8 @@ pub fn arx_fit_with(
         aic: n_eff as f64 * loss.ln() + 2.0 * d as f64,
         n_eff,
         cond: sol.cond,
-        residual: sol.residual,
+        residual,
+        rows_excluded: n - t0 - n_eff,
     })
 }
 

@@ -177,6 +177,30 @@ pub fn edge_samples(factor: usize, dt: f64) -> usize {
     decay_length(&butterworth_lowpass(ANTI_ALIAS_ORDER, omega_c, dt)).div_ceil(factor)
 }
 
+/// The reach of the zero-phase anti-alias filter in raw samples: the smallest `L` with
+/// `|h(k)| ≤ tol · max|h|` for every `|k| > L`, `h` the forward-backward impulse response
+/// (computed, not bounded: the filter run on a unit impulse far from both ends); 0 for
+/// `factor ≤ 1` (no filter). A raw sample affects the filtered signal beyond `L` samples on
+/// either side by less than `tol` of its size.
+pub fn impulse_reach(factor: usize, dt: f64, tol: f64) -> usize {
+    if factor <= 1 {
+        return 0;
+    }
+    let omega_c = ANTI_ALIAS_CUTOFF * std::f64::consts::PI / (factor as f64 * dt);
+    let sections = butterworth_lowpass(ANTI_ALIAS_ORDER, omega_c, dt);
+    // The response decays to 1e-12 within the decay length on each side (the slowest pole
+    // pair, times the polynomial growth of the cascade): 4 decay lengths on each side hold it.
+    let half = 4 * decay_length(&sections).max(1);
+    let mut x = vec![0.0; 2 * half + 1];
+    x[half] = 1.0;
+    let h = filtfilt(&sections, &x);
+    let max = h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    (0..=half)
+        .rev()
+        .find(|&k| h[half + k].abs() > tol * max || h[half - k].abs() > tol * max)
+        .unwrap_or(0)
+}
+
 /// Anti-alias filters (for `factor > 1`) and keeps every `factor`-th sample.
 pub fn decimate(x: &[f64], factor: usize, dt: f64) -> Vec<f64> {
     if factor <= 1 {
@@ -243,6 +267,25 @@ mod tests {
         let d = decimate(&x, 2, dt);
         assert_eq!(d.len(), 1000);
         assert!((d[10] - slow[20]).abs() < 1e-3);
+    }
+
+    #[test]
+    fn the_impulse_reach_brackets_the_filter_response() {
+        // R = 2 at 100 Hz: the zero-phase response falls below 1e-6 of its peak within the
+        // decay length of the slowest pole pair to 1e-12 (148 samples), and further out for
+        // a smaller tolerance; no filter, no reach.
+        let l6 = impulse_reach(2, 0.01, 1e-6);
+        let l12 = impulse_reach(2, 0.01, 1e-12);
+        assert!(l6 > 10 && l6 < l12 && l12 < 4 * 148, "{l6} {l12}");
+        assert_eq!(impulse_reach(1, 0.01, 1e-6), 0);
+        // Beyond the reach an impulse leaves less than 1e-6 of its size.
+        let wc = 0.8 * std::f64::consts::PI / (2.0 * 0.01);
+        let mut x = vec![0.0; 2001];
+        x[1000] = 1.0;
+        let h = filtfilt(&butterworth_lowpass(8, wc, 0.01), &x);
+        let max = h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(h[1000 + l6 + 1..].iter().all(|v| v.abs() <= 1e-6 * max));
+        assert!(h[1000 + l6].abs() > 1e-6 * max || h[1000 - l6].abs() > 1e-6 * max);
     }
 
     #[test]

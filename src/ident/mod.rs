@@ -30,7 +30,7 @@ pub mod validation;
 use crate::error::{Error, InputError};
 use crate::linalg::lstsq::LstsqError;
 use crate::lti::StateSpace;
-use arx::{arx_fit, ArxModel, ArxOrders};
+use arx::{arx_fit_rows, ArxModel, ArxOrders};
 use decimate::Detrend;
 use nalgebra::Complex;
 use oe::OeModel;
@@ -90,6 +90,26 @@ pub enum IdentError {
         edge: usize,
         /// The smallest ratio accepted.
         min: f64,
+    },
+    /// Too few regression rows are free of actuator saturation.
+    #[error("the actuator saturated at ±{limit} in {saturated} samples, and only {kept} of {rows} regression rows of the ARX model (na = {na}, nb = {nb}) have a window free of saturation (the window widened by {margin} samples on each side for the anti-alias filter): at least {needed} (4 per parameter) are needed. Lower the excitation to stay within the force limit, record longer, or lower --na/--nb (--saturation-column none fits all rows regardless)")]
+    TooFewLinearRows {
+        /// Saturated samples (raw).
+        saturated: usize,
+        /// The force at the limit.
+        limit: f64,
+        /// Rows kept.
+        kept: usize,
+        /// Rows before exclusion.
+        rows: usize,
+        /// Rows needed.
+        needed: usize,
+        /// ARX na.
+        na: usize,
+        /// ARX nb.
+        nb: usize,
+        /// Raw samples of widening on each side.
+        margin: usize,
     },
     /// Validation data at another sample time.
     #[error("sample time {found} s differs from the estimation data's {expected} s")]
@@ -174,6 +194,10 @@ pub struct IoData {
     /// u → y of the linear loop even where the actuator saturated, instead of a linear fit
     /// to data that a saturation made nonlinear. None: the single-input ARX u → y.
     pub actuator_excess: Option<Vec<f64>>,
+    /// The force the actuator applied (e.g. column `F_x`), to find the samples where it
+    /// saturated ([`saturation_mask`]) and leave the regression rows whose window contains
+    /// one out of the ARX fits ([`linear_rows`]). None: every row is used.
+    pub saturation_force: Option<Vec<f64>>,
     /// Input column name (for messages).
     pub input_name: String,
     /// Output column name (for messages).
@@ -268,6 +292,9 @@ pub struct Identified {
     pub dt: f64,
     /// Samples after decimation.
     pub n_samples: usize,
+    /// Saturation found in the applied force and the ARX rows left out for it (None: no
+    /// force given, or it did not saturate).
+    pub saturation: Option<SaturationReport>,
     /// The high-order ARX model.
     pub arx: ArxModel,
     /// The low-order output-error model.
@@ -414,6 +441,86 @@ pub fn saturated_samples(f: &[f64]) -> (usize, f64) {
 /// Samples at the extreme from which [`saturated_samples`] is taken to show saturation.
 pub const MIN_SATURATED_SAMPLES: usize = 3;
 
+/// The samples of the applied force `f` at which the actuator saturated, as a mask, with the
+/// force at the limit; None when fewer than [`MIN_SATURATED_SAMPLES`] samples sit at the
+/// extreme ±max|f| (to 1e-12 relative, [`saturated_samples`]): an unsaturated run is left
+/// untouched. The test needs no knowledge of the limit: a clipped force is *exactly* at the
+/// limit (the controller's `clamp`), an unclipped one reaches its extreme once.
+pub fn saturation_mask(f: &[f64]) -> Option<(Vec<bool>, f64)> {
+    let (k, max) = saturated_samples(f);
+    (k >= MIN_SATURATED_SAMPLES)
+        .then(|| (f.iter().map(|v| v.abs() >= max * (1.0 - 1e-12)).collect(), max))
+}
+
+/// Relative size below which a clip's leak through the anti-alias filter into a regression
+/// row is neglected: 1e-6, below the resolution of the data (a 20-bit converter resolves
+/// ≈ 1e-6 of its range, the argument of [`MIN_EXCITATION_RATIO`]).
+pub const SATURATION_LEAK_TOL: f64 = 1e-6;
+
+/// Raw samples by which a regression window is widened on each side to cover the anti-alias
+/// filter's reach ([`decimate::impulse_reach`] at [`SATURATION_LEAK_TOL`]; 0 without
+/// decimation). The filter is run forward and backward, so a raw sample influences filtered
+/// samples on both sides; beyond this distance by less than 1e-6 of its size. (The
+/// filter's edge length [`decimate::edge_samples`], its decay to 1e-12, would be twice as
+/// wide and leave out ~1.5 times as many rows per clip burst for a leak far below any
+/// data's resolution.)
+pub fn saturation_margin(factor: usize, dt: f64) -> usize {
+    decimate::impulse_reach(factor, dt, SATURATION_LEAK_TOL)
+}
+
+/// The regression rows `t` (decimated times, `t₀ … n_dec−1`) of an ARX model with first row
+/// `t0` whose window is free of saturation: no raw sample `k` with `saturated[k]` in
+/// `[(t − t₀)R − margin, tR + margin]`, where decimated sample `j` is raw sample `jR`
+/// ([`decimate::decimate`] keeps samples 0, R, 2R, …) and `margin` is
+/// [`saturation_margin`].
+///
+/// Why this removes the saturation without biasing the fit: with the force clipped at some
+/// instants, `y = G u + H d`, `d = F − F_pd` the excess force, nonzero only at the clip
+/// instants (with friction compensation, also its ±W_c, which the loop's linearisation
+/// takes as cancelling friction). G and H are the closed loop's, with the same
+/// denominator, so `A y = B u + C d` and, in a row whose window holds no clip instant,
+/// `C d = 0`: the deviation from the linear response there is a free response of the same
+/// dynamics, which `A y = B u` satisfies exactly. Dropping the rows whose window contains a
+/// clip leaves equations of the linear loop only; the rows kept are chosen by the force,
+/// not by the noise, so the least-squares estimate keeps its properties with N = the rows
+/// kept. Cost O(raw samples + rows) by a prefix count.
+pub fn linear_rows(
+    saturated: &[bool],
+    factor: usize,
+    margin: usize,
+    t0: usize,
+    n_dec: usize,
+) -> Vec<usize> {
+    let r = factor.max(1);
+    let mut prefix = vec![0usize; saturated.len() + 1];
+    for (k, &s) in saturated.iter().enumerate() {
+        prefix[k + 1] = prefix[k] + usize::from(s);
+    }
+    let last = saturated.len();
+    (t0..n_dec)
+        .filter(|&t| {
+            let lo = ((t - t0) * r).saturating_sub(margin).min(last);
+            let hi = (t * r + margin + 1).min(last);
+            prefix[hi] == prefix[lo]
+        })
+        .collect()
+}
+
+/// What saturation did to the ARX regression.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SaturationReport {
+    /// Raw samples at the force limit.
+    pub samples: usize,
+    /// The force at the limit (max |F|).
+    pub limit: f64,
+    /// Raw samples each window was widened by on each side ([`saturation_margin`]).
+    pub margin: usize,
+    /// Regression rows of the high-order ARX model left out.
+    pub rows_excluded: usize,
+    /// Regression rows kept.
+    pub rows_kept: usize,
+}
+
 struct Prepared {
     u: Vec<f64>,
     y: Vec<f64>,
@@ -443,24 +550,37 @@ fn prepare(data: &IoData, opts: &IdentOptions) -> Prepared {
 fn fit_arx(
     p: &Prepared,
     orders: ArxOrders,
+    rows: Option<&[usize]>,
     warnings: &mut Vec<String>,
 ) -> Result<ArxModel, IdentError> {
-    let Some(x) = p.x.as_deref() else { return arx_fit(&p.u, &p.y, orders) };
+    let single = || arx_fit_rows(&p.u, None, &p.y, orders, rows);
+    let Some(x) = p.x.as_deref() else { return single() };
     if x.iter().all(|v| *v == 0.0) {
         warnings.push(
             "the actuator's excess force is zero throughout (no saturation, no compensation): the single-input ARX model is used".to_string(),
         );
-        return arx_fit(&p.u, &p.y, orders);
+        return single();
     }
-    match arx::arx_fit_with(&p.u, Some(x), &p.y, orders) {
+    match arx_fit_rows(&p.u, Some(x), &p.y, orders, rows) {
         Err(IdentError::NotExciting { cond, .. }) => {
             warnings.push(format!(
                 "the actuator's excess force carries too little information for a second input (regressor condition {cond:.2e}): the single-input ARX model is used"
             ));
-            arx_fit(&p.u, &p.y, orders)
+            single()
         }
         other => other,
     }
+}
+
+/// The rows of an ARX model with orders `o` free of saturation, None when `mask` is None.
+fn rows_for(
+    mask: Option<&(Vec<bool>, f64)>,
+    o: ArxOrders,
+    factor: usize,
+    margin: usize,
+    n_dec: usize,
+) -> Option<Vec<usize>> {
+    mask.map(|(m, _)| linear_rows(m, factor, margin, o.first_row(), n_dec))
 }
 
 /// The simulation error, or None when the simulation is not finite (an unstable model's
@@ -509,8 +629,62 @@ pub fn identify(
     let n = p.u.len();
     let edge = decimate::edge_samples(opts.decimate, est.dt);
     check_excitation(&p.u, opts.orders.nb, edge).map_err(|e| e.with_column(&est.input_name))?;
-    let arx =
-        fit_arx(&p, opts.orders, &mut warnings).map_err(|e| e.with_column(&est.input_name))?;
+    let mask = est.saturation_force.as_deref().and_then(saturation_mask);
+    let margin = saturation_margin(opts.decimate, est.dt);
+    let rows = rows_for(mask.as_ref(), opts.orders, opts.decimate, margin, n);
+    let saturation = match (&mask, &rows) {
+        (Some((m, limit)), Some(rows)) => {
+            let total = n - opts.orders.first_row();
+            let report = SaturationReport {
+                samples: m.iter().filter(|s| **s).count(),
+                limit: *limit,
+                margin,
+                rows_excluded: total - rows.len(),
+                rows_kept: rows.len(),
+            };
+            let needed = 4 * opts.orders.nparams();
+            if rows.len() < needed {
+                return Err(IdentError::TooFewLinearRows {
+                    saturated: report.samples,
+                    limit: *limit,
+                    kept: rows.len(),
+                    rows: total,
+                    needed,
+                    na: opts.orders.na,
+                    nb: opts.orders.nb,
+                    margin,
+                });
+            }
+            warnings.push(format!(
+                "the actuator saturated: the applied force sits at its limit ±{limit} in {} of {} samples; the {} of {total} ARX regression rows whose window (widened by {margin} samples on each side for the anti-alias filter) contains a saturated sample are left out of the fit ({} kept, N in the covariance and Δn)",
+                report.samples,
+                m.len(),
+                report.rows_excluded,
+                report.rows_kept
+            ));
+            Some(report)
+        }
+        _ => None,
+    };
+    let (arx, rows, saturation) = match fit_arx(&p, opts.orders, rows.as_deref(), &mut warnings) {
+        // The rows free of saturation do not excite the order (the clips fell where the
+        // input was richest): the whole record, saturation and all, with a warning.
+        Err(IdentError::NotExciting { cond, .. }) if rows.is_some() => {
+            warnings.push(format!(
+                "the ARX regression rows free of saturation do not excite the model (regressor condition {cond:.2e} > {:.0e}): all rows are used, the saturation is in the fit and the bound may be optimistic",
+                arx::MAX_REGRESSOR_COND
+            ));
+            let arx = fit_arx(&p, opts.orders, None, &mut warnings)
+                .map_err(|e| e.with_column(&est.input_name))?;
+            let report = saturation.map(|r| SaturationReport {
+                rows_excluded: 0,
+                rows_kept: arx.n_eff,
+                ..r
+            });
+            (arx, None, report)
+        }
+        other => (other.map_err(|e| e.with_column(&est.input_name))?, rows, saturation),
+    };
     let low = oe::reduce_min_variance(&arx, &p.u, opts.order)?;
     if !low.report.converged {
         warnings.push(format!(
@@ -528,7 +702,20 @@ pub fn identify(
     let actuator = match &p.f {
         Some(f) => {
             let o = ArxOrders { na: opts.orders.na, nb: opts.orders.nb, nk: opts.actuator_nk };
-            Some(arx_fit(&p.u, f, o).map_err(|e| e.with_column(&est.input_name))?)
+            // F_pd = PD(u − y) carries the loop's saturation like y: the same rows are kept
+            // (none left out when the high-order model had to use them all).
+            let rows =
+                rows.as_ref().and_then(|_| rows_for(mask.as_ref(), o, opts.decimate, margin, n));
+            let fit = match arx_fit_rows(&p.u, None, f, o, rows.as_deref()) {
+                Err(IdentError::NotExciting { cond, .. }) if rows.is_some() => {
+                    warnings.push(format!(
+                        "the actuator model's regression rows free of saturation do not excite it (regressor condition {cond:.2e}): all rows are used for TF_u"
+                    ));
+                    arx_fit_rows(&p.u, None, f, o, None)
+                }
+                other => other,
+            };
+            Some(fit.map_err(|e| e.with_column(&est.input_name))?)
         }
         None => None,
     };
@@ -594,6 +781,7 @@ pub fn identify(
     Ok(Identified {
         dt,
         n_samples: n,
+        saturation,
         arx,
         low,
         low_sys,
@@ -642,6 +830,7 @@ mod tests {
             y,
             actuator: None,
             actuator_excess: None,
+            saturation_force: None,
             input_name: "u".into(),
             output_name: "y".into(),
         }

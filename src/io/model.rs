@@ -116,6 +116,27 @@ impl ArxWire {
     }
 }
 
+/// Actuator saturation found in the applied force, and the ARX regression rows left out for
+/// it (`ident::linear_rows`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SaturationWire {
+    /// The applied-force column tested, e.g. `F_x`.
+    pub column: String,
+    /// Samples (of the data, before decimation) at the force limit.
+    pub samples: usize,
+    /// The force at the limit, max |F|.
+    pub limit: f64,
+    /// Samples of the data each regression window was widened by on each side (the
+    /// anti-alias filter's reach).
+    pub margin_samples: usize,
+    /// Regression rows of the high-order ARX model left out (their window holds a
+    /// saturated sample).
+    pub rows_excluded: usize,
+    /// Regression rows kept (`arx.n_eff`).
+    pub rows_kept: usize,
+}
+
 /// The actuator model TF_u on the wire.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -314,6 +335,10 @@ pub struct ModelWire {
     /// excess force); absent for the single-input model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub second_input: Option<String>,
+    /// Actuator saturation and the ARX rows left out for it; absent when no force column
+    /// was tested or the force did not saturate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub saturation: Option<SaturationWire>,
     /// High-order ARX model.
     pub arx: ArxWire,
     /// The low-order model (discrete).
@@ -353,6 +378,8 @@ pub struct ModelMeta {
     pub validation_file: Option<String>,
     /// The second ARX input, e.g. `"F_x - F_pd_x"`, if used.
     pub second_input: Option<String>,
+    /// The applied-force column tested for saturation, e.g. `F_x`, if any.
+    pub saturation_column: Option<String>,
 }
 
 impl ModelWire {
@@ -390,6 +417,14 @@ impl ModelWire {
             anti_alias,
             n_samples: r.n_samples,
             second_input: meta.second_input.clone(),
+            saturation: r.saturation.as_ref().map(|s| SaturationWire {
+                column: meta.saturation_column.clone().unwrap_or_default(),
+                samples: s.samples,
+                limit: s.limit,
+                margin_samples: s.margin,
+                rows_excluded: s.rows_excluded,
+                rows_kept: s.rows_kept,
+            }),
             arx: ArxWire::from_model(&r.arx),
             low_order,
             low_order_tf: TfWire { num: r.low.b.clone(), den: r.low.f.clone() },
