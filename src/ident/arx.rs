@@ -18,8 +18,10 @@
 //! `d(t−nk) … d(t−nk−nb+1)` and θ gains `c₀ … c_{nb−1}` after the b's ([`arx_fit_with`]).
 //!
 //! # Method
-//! The regression matrix (N − t₀) × (na + nb) is built and solved by
-//! [`crate::linalg::lstsq::lstsq_qr`] (Householder QR). The noise variance is the unbiased
+//! The regression rows may be a subset of `t₀ … N−1` ([`arx_fit_rows`]: those free of
+//! actuator saturation); N_eff is then their number. The regression matrix
+//! N_eff × (na + nb), formed entry by entry through the row map and never stored, is solved by
+//! [`crate::linalg::lstsq::lstsq_qr_fn`] (Householder QR). The noise variance is the unbiased
 //! `λ̂ = RSS/(N_eff − d)`, the covariance `λ̂ (ΦᵀΦ)⁻¹`; Akaike's criteria use the loss
 //! `V = RSS/N_eff`: `FPE = V (1 + d/N_eff)/(1 − d/N_eff)` and `AIC = N_eff ln V + 2d`
 //! (Ljung 1999, eqs. 16.33 and 16.36, without the constant N(ln 2π + 1)).

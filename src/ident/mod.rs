@@ -9,7 +9,12 @@
 //!    and decimate ([`decimate`]);
 //! 3. ARX(na, nb, nk) by QR least squares with λ̂, covariance, FPE, AIC ([`arx`]), with the
 //!    actuator's excess force as a second, measured input when given
-//!    ([`IoData::actuator_excess`]);
+//!    ([`IoData::actuator_excess`]); when the applied force is given
+//!    ([`IoData::saturation_force`]) and saturated ([`saturation_mask`]), over the
+//!    regression rows whose window is free of saturation only ([`linear_rows`]: the
+//!    standard treatment of a saturated experiment), N = the rows kept; the same rows for
+//!    the actuator model of step 6. Fewer than 4 rows per parameter left: an error; rows
+//!    left that do not excite the model: all rows, with a warning;
 //! 4. the low-order model by output-error fit of `B̂n u` to `Ân u` ([`oe`]);
 //! 5. on a log grid from `omega_min` to the Nyquist frequency: Ĝn, Ĝl, Φv = λ̂/|Ân|², Φu
 //!    (Welch), the 3σ bound Δn = 3 √(∇Ĝnᴴ P ∇Ĝn) from the ARX covariance P (and, for
@@ -19,6 +24,13 @@
 //! 7. validation ([`validation`]) on the estimation data and, if given, the validation data
 //!    (prepared by the same steps 1–2), each simulation from the initial state that fits
 //!    its record best.
+//!
+//! The output-error reduction (step 4) and the validation simulations (step 7) use the whole
+//! record even after a saturation: they simulate the models (B̂n/Ân driven by u, the
+//! low-order model against y), so they need the input's whole history, not equations that
+//! hold row by row; a saturated estimation run's simulation error then includes the
+//! nonlinearity the linear model rightly does not describe (and the ARX residuals of the
+//! correlation tests are zero at the rows left out).
 
 pub mod arx;
 pub mod bound;
@@ -943,6 +955,92 @@ mod tests {
         // sin > 0.82 over 2 × 0.61 rad of each period: 1000 samples of 0.01 rad cover 1.6
         // periods, i.e. a few hundred samples at ±246.
         assert!(k > 100 && max == 246.0, "{k} {max}");
+    }
+
+    #[test]
+    fn rows_whose_window_sees_a_clip_are_left_out() {
+        // One saturated raw sample at k = 100, decimation by 2, margin 3, t₀ = 2: row t's raw
+        // window [(t − 2)·2 − 3, 2t + 3] holds k = 100 for t = 49 … 53 only.
+        let mut sat = vec![false; 400];
+        sat[100] = true;
+        let rows = linear_rows(&sat, 2, 3, 2, 200);
+        let left_out: Vec<usize> = (2..200).filter(|t| !rows.contains(t)).collect();
+        assert_eq!(left_out, vec![49, 50, 51, 52, 53]);
+        // No saturation: every row; an unsaturated force: no mask at all.
+        assert_eq!(linear_rows(&[false; 400], 2, 3, 2, 200).len(), 198);
+        let f: Vec<f64> = (0..1000).map(|t| 300.0 * (0.01 * t as f64).sin()).collect();
+        assert!(saturation_mask(&f).is_none());
+    }
+
+    #[test]
+    fn an_arx_fit_through_a_saturation_recovers_theta_on_the_linear_rows() {
+        // y = B/A sat(u), sat at ±0.4 of a uniform u in [−0.5, 0.5): about a fifth of the
+        // samples clipped, in short runs. In a row whose lags (t − 2 … t) hold no clip,
+        // A y = B u exactly, so the fit over those rows recovers θ to rounding: the
+        // least-squares error is bounded by cond(Φ)·ε per unit of θ (the residual is zero),
+        // tolerance 10·d·cond·ε. All rows: a biased θ, off by far more.
+        let (a, b) = ([1.0, -1.5, 0.7], [0.0, 1.0, 0.5]);
+        let u = lcg(11, 6000);
+        let f: Vec<f64> = u.iter().map(|v| v.clamp(-0.4, 0.4)).collect();
+        let y = filter_qinv(&b, &a, &f);
+        let o = ArxOrders { na: 2, nb: 2, nk: 1 };
+        let (mask, limit) = saturation_mask(&f).unwrap();
+        assert_eq!(limit, 0.4);
+        let rows = linear_rows(&mask, 1, 0, o.first_row(), u.len());
+        assert!(rows.len() > 2000 && rows.len() < 5000, "{}", rows.len());
+        let m = arx::arx_fit_rows(&u, None, &y, o, Some(&rows)).unwrap();
+        assert_eq!(m.n_eff, rows.len());
+        assert_eq!(m.rows_excluded, u.len() - 2 - rows.len());
+        let truth = [-1.5, 0.7, 1.0, 0.5];
+        let tol = 10.0 * 4.0 * m.cond * crate::linalg::EPS;
+        let err = |th: &[f64]| th.iter().zip(truth).map(|(x, e)| (x - e).abs()).fold(0.0, f64::max);
+        assert!(err(&m.theta) < tol, "{:?} (tol {tol:e})", m.theta);
+        let all = arx::arx_fit(&u, &y, o).unwrap();
+        assert!(err(&all.theta) > 1e6 * tol, "{:?}", all.theta);
+        // The residuals stay on t₀ … N−1, zero at the rows left out.
+        assert_eq!(m.residual.len(), u.len() - 2);
+    }
+
+    #[test]
+    fn identify_leaves_saturated_rows_out_and_reports_them() {
+        // The synthetic system with its input clipped at ±0.45 (the force, given as the
+        // saturation column) and decimation by 2: rows are left out, N counts the kept ones,
+        // and the high-order model's B/A at ω → 0 stays the true static gain 0.09/0.1.
+        let mut d = synthetic(5, 6000, 1e-4);
+        let f: Vec<f64> = d.u.iter().map(|v| v.clamp(-0.45, 0.45)).collect();
+        let y0 = filter_qinv(&[0.0, 0.05, 0.04], &[1.0, -1.6, 0.7], &f);
+        let e = lcg(77, 6000);
+        d.y = y0.iter().zip(&e).map(|(a, b)| a + 1e-4 * b).collect();
+        d.saturation_force = Some(f);
+        let opts = IdentOptions {
+            orders: ArxOrders { na: 6, nb: 6, nk: 1 },
+            order: 2,
+            decimate: 1,
+            ..IdentOptions::default()
+        };
+        let r = identify(&d, None, &opts).unwrap();
+        let s = r.saturation.clone().unwrap();
+        assert!(s.samples > 100 && s.rows_excluded > 0, "{s:?}");
+        assert_eq!(s.rows_kept, r.arx.n_eff);
+        assert_eq!(s.rows_kept + s.rows_excluded, 6000 - opts.orders.first_row());
+        assert!(r.warnings.iter().any(|w| w.contains(&format!("{} kept", s.rows_kept))));
+        // Ĝn at the lowest grid frequency within its 3σ bound of the truth; without the
+        // saturation column the clipped input's nonlinearity biases it far beyond that.
+        let g0 = |w: f64| {
+            arx::poly_qinv(&[0.0, 0.05, 0.04], w * 0.01)
+                / arx::poly_qinv(&[1.0, -1.6, 0.7], w * 0.01)
+        };
+        let w0 = r.freq.omega_rad_s[0];
+        assert!((r.freq.g_high[0] - g0(w0)).norm() <= r.freq.delta_n[0], "{:?}", r.freq.g_high[0]);
+        let mut plain = d.clone();
+        plain.saturation_force = None;
+        let p = identify(&plain, None, &opts).unwrap();
+        assert!(p.saturation.is_none());
+        assert!((p.freq.g_high[0] - g0(w0)).norm() > 10.0 * r.freq.delta_n[0]);
+        // Everything clipped: too few linear rows, an error.
+        d.saturation_force = Some(d.u.iter().map(|v| v.clamp(-0.05, 0.05)).collect());
+        let e = identify(&d, None, &opts).unwrap_err();
+        assert!(matches!(e, IdentError::TooFewLinearRows { .. }), "{e}");
     }
 
     #[test]
