@@ -216,37 +216,98 @@ fn identify_writes_a_complete_model_and_bound_combines_models() {
     assert_fails(&o, 2, &["--nominal", "nope.json"], &out2);
 }
 
-#[test]
-fn a_saturated_actuator_is_reported() {
-    // The applied force F_x of a run clipped at ±0.3 (a third of the samples or so): identify
-    // succeeds and warns that the actuator saturated, naming the file, column and count.
-    let dir = tempfile::tempdir().unwrap();
+/// A run whose applied force F_x = 100 u_x sits at the limit 246 N in samples 1000 … 1009
+/// only (x_m = 0.5 u + noise).
+fn write_burst_run(dir: &Path, name: &str, clip: impl Fn(usize, f64) -> f64) -> PathBuf {
     let n = 3000;
     let (u, e) = (lcg(3, n), lcg(4, n));
     let mut text = String::from("t,u_x,x_m,F_x\n");
     for t in 0..n {
         let (ut, xm) = (u[t], 0.5 * u[t] + 1e-3 * e[t]);
-        let _ = writeln!(text, "{},{ut},{xm},{}", t as f64 * 0.01, ut.clamp(-0.3, 0.3));
+        let _ = writeln!(text, "{},{ut},{xm},{}", t as f64 * 0.01, clip(t, 100.0 * ut));
     }
-    let csv = dir.path().join("clipped.csv");
+    let csv = dir.join(name);
     std::fs::write(&csv, text).unwrap();
+    csv
+}
+
+#[test]
+fn a_saturated_actuator_is_reported_and_its_rows_left_out() {
+    // Saturation in one burst of 10 samples: identify (default --saturation-column F_x)
+    // succeeds, warns naming the file, the column, the samples and the rows left out, and
+    // records them; the rows left out are those whose window [(t − t₀)R − m, tR + m] holds a
+    // sample of 1000 … 1009 (m the recorded margin).
+    let dir = tempfile::tempdir().unwrap();
+    let burst = |t: usize, f: f64| if (1000..1010).contains(&t) { 246.0 } else { f };
+    let csv = write_burst_run(dir.path(), "clipped.csv", burst);
     let out = dir.path().join("m.json");
-    let o = run_in(
-        dir.path(),
-        &["identify", s(&csv), "--na", "4", "--nb", "4", "--order", "2", "-o", s(&out)],
-    );
+    let args = ["--na", "4", "--nb", "4", "--order", "2"];
+    let mut a = vec!["identify", s(&csv), "-o", s(&out)];
+    a.extend(args);
+    let o = run_in(dir.path(), &a);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let err = stderr(&o);
-    assert!(
-        err.contains("clipped.csv") && err.contains("F_x") && err.contains("saturated"),
-        "{err}"
-    );
     let m = read_json(&out);
+    let sat = &m["saturation"];
+    assert_eq!(sat["column"], "F_x");
+    assert_eq!(sat["samples"], 10);
+    assert_eq!(sat["limit"], 246.0);
+    let margin = sat["margin_samples"].as_u64().unwrap() as usize;
+    let (t0, n_dec) = (4usize, 1500usize);
+    let expect = (t0..n_dec)
+        .filter(|&t| {
+            let lo = ((t - t0) * 2).saturating_sub(margin);
+            (lo..=t * 2 + margin).any(|k| (1000..1010).contains(&k))
+        })
+        .count();
+    assert_eq!(sat["rows_excluded"].as_u64().unwrap() as usize, expect);
+    assert_eq!(sat["rows_kept"].as_u64().unwrap() as usize, n_dec - t0 - expect);
+    assert_eq!(m["arx"]["n_eff"], sat["rows_kept"]);
+    let err = stderr(&o);
+    let needle = format!("{expect} of {} ARX regression rows", n_dec - t0);
+    for s in ["clipped.csv", "F_x", "saturated", "10 of 3000 samples", needle.as_str()] {
+        assert!(err.contains(s), "{s}: {err}");
+    }
     assert!(m["warnings"]
         .as_array()
         .unwrap()
         .iter()
-        .any(|w| w.as_str().unwrap().contains("saturated")));
+        .any(|w| w.as_str().unwrap().contains(&needle)));
+    // --saturation-column none: every row, no saturation entry.
+    let out2 = dir.path().join("m2.json");
+    let mut a = vec!["identify", s(&csv), "--saturation-column", "none", "-o", s(&out2)];
+    a.extend(args);
+    let o = run_in(dir.path(), &a);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let m2 = read_json(&out2);
+    assert!(m2.get("saturation").is_none());
+    assert_eq!(m2["arx"]["n_eff"].as_u64().unwrap() as usize, n_dec - t0);
+    // An unsaturated force: untouched.
+    let csv3 = write_burst_run(dir.path(), "free.csv", |_, f| f);
+    let out3 = dir.path().join("m3.json");
+    let mut a = vec!["identify", s(&csv3), "-o", s(&out3)];
+    a.extend(args);
+    assert_eq!(code(&run_in(dir.path(), &a)), 0);
+    let m3 = read_json(&out3);
+    assert!(m3.get("saturation").is_none());
+    assert_eq!(m3["arx"]["n_eff"].as_u64().unwrap() as usize, n_dec - t0);
+}
+
+#[test]
+fn saturation_bad_input_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = ["--na", "4", "--nb", "4", "--order", "2"];
+    // A named column that does not exist: exit 2 naming it and listing the columns.
+    let csv = write_burst_run(dir.path(), "run.csv", |_, f| f);
+    let out = dir.path().join("m.json");
+    let mut a = vec!["identify", s(&csv), "--saturation-column", "nosuch", "-o", s(&out)];
+    a.extend(args);
+    assert_fails(&run_in(dir.path(), &a), 2, &["run.csv", "nosuch", "t, u_x, x_m, F_x"], &out);
+    // Saturated throughout (|F| clipped at 30 N of up to 50 N): too few rows free of it,
+    // exit 2 naming the file and the counts.
+    let csv = write_burst_run(dir.path(), "sat.csv", |_, f| f.clamp(-30.0, 30.0));
+    let mut a = vec!["identify", s(&csv), "-o", s(&out)];
+    a.extend(args);
+    assert_fails(&run_in(dir.path(), &a), 2, &["sat.csv", "saturated", "regression rows"], &out);
 }
 
 #[test]
