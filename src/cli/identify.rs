@@ -44,7 +44,8 @@ pub struct IdentifyArgs {
     /// Applied-force column F (e.g. F_x): the ARX model gets d = F − F_pd (F_pd the actuator
     /// force column) as a second, measured input, so that the force the actuator added to or
     /// cut from the PD force (saturation at its limit, friction compensation) is not fitted
-    /// as if u caused it linearly. Use it when the actuator saturated (identify warns).
+    /// as if u caused it linearly. (Saturation alone is handled by default, by leaving the
+    /// saturated rows out: --saturation-column; this is the alternative that models it.)
     #[arg(long, value_name = "COLUMN")]
     pub actuator_excess: Option<String>,
     /// Applied-force column tested for actuator saturation [default: F_<axis> when the run

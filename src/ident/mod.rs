@@ -441,7 +441,7 @@ pub fn check_excitation(u: &[f64], nb: usize, edge: usize) -> Result<f64, IdentE
 /// as it is clipped; an unclipped continuous signal attains its largest modulus once (twice by
 /// coincidence, at +max and −max), so three or more samples there mean saturation
 /// ([`MIN_SATURATED_SAMPLES`]). Saturation is a nonlinearity the linear model and its bound
-/// do not describe (identify warns).
+/// do not describe: identify leaves the regression rows that see it out ([`linear_rows`]).
 pub fn saturated_samples(f: &[f64]) -> (usize, f64) {
     let max = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     if max == 0.0 || !max.is_finite() {
