@@ -241,6 +241,39 @@ fn models_and_bound_written_by_the_binary_validate() {
 }
 
 #[test]
+fn a_model_with_saturation_validates() {
+    // The synthetic run with an applied force F_x = F_pd_x clipped to its value at 246 N in
+    // samples 1000 … 1009: the model carries a `saturation` entry.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let run = synthetic_run(d, "run.csv", 3000, 12, 1.0);
+    let text = std::fs::read_to_string(d.join(&run)).unwrap();
+    let mut out = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let f = match i {
+            0 => "F_x".to_string(),
+            _ if (1001..1011).contains(&i) => "246".to_string(),
+            _ => line
+                .rsplit(',')
+                .next()
+                .unwrap()
+                .parse::<f64>()
+                .unwrap()
+                .clamp(-200.0, 200.0)
+                .to_string(),
+        };
+        out.push_str(&format!("{line},{f}\n"));
+    }
+    std::fs::write(d.join("sat.csv"), out).unwrap();
+    let args = ["identify", "sat.csv", "--na", "10", "--nb", "10", "--order", "2", "-o", "m.json"];
+    let o = run_in(d, &args);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let m = read_json(&d.join("m.json"));
+    assert_eq!(m["saturation"]["samples"], 10, "{}", m["saturation"]);
+    assert_valid("model", &m);
+}
+
+#[test]
 fn weights_designs_controllers_and_eval_written_by_the_binary_validate() {
     // The XY chain on the synthetic bound: weights → synthesize (iteration 1) → reduce →
     // synthesize --previous (a combined design) → reduce --auto → evaluate on one case.
