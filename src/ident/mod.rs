@@ -9,7 +9,12 @@
 //!    and decimate ([`decimate`]);
 //! 3. ARX(na, nb, nk) by QR least squares with λ̂, covariance, FPE, AIC ([`arx`]), with the
 //!    actuator's excess force as a second, measured input when given
-//!    ([`IoData::actuator_excess`]);
+//!    ([`IoData::actuator_excess`]); when the applied force is given
+//!    ([`IoData::saturation_force`]) and saturated ([`saturation_mask`]), over the
+//!    regression rows whose window is free of saturation only ([`linear_rows`]: the
+//!    standard treatment of a saturated experiment), N = the rows kept; the same rows for
+//!    the actuator model of step 6. Fewer than 4 rows per parameter left: an error; rows
+//!    left that do not excite the model: all rows, with a warning;
 //! 4. the low-order model by output-error fit of `B̂n u` to `Ân u` ([`oe`]);
 //! 5. on a log grid from `omega_min` to the Nyquist frequency: Ĝn, Ĝl, Φv = λ̂/|Ân|², Φu
 //!    (Welch), the 3σ bound Δn = 3 √(∇Ĝnᴴ P ∇Ĝn) from the ARX covariance P (and, for
@@ -19,6 +24,13 @@
 //! 7. validation ([`validation`]) on the estimation data and, if given, the validation data
 //!    (prepared by the same steps 1–2), each simulation from the initial state that fits
 //!    its record best.
+//!
+//! The output-error reduction (step 4) and the validation simulations (step 7) use the whole
+//! record even after a saturation: they simulate the models (B̂n/Ân driven by u, the
+//! low-order model against y), so they need the input's whole history, not equations that
+//! hold row by row; a saturated estimation run's simulation error then includes the
+//! nonlinearity the linear model rightly does not describe (and the ARX residuals of the
+//! correlation tests are zero at the rows left out).
 
 pub mod arx;
 pub mod bound;
@@ -30,7 +42,7 @@ pub mod validation;
 use crate::error::{Error, InputError};
 use crate::linalg::lstsq::LstsqError;
 use crate::lti::StateSpace;
-use arx::{arx_fit, ArxModel, ArxOrders};
+use arx::{arx_fit_rows, ArxModel, ArxOrders};
 use decimate::Detrend;
 use nalgebra::Complex;
 use oe::OeModel;
@@ -90,6 +102,26 @@ pub enum IdentError {
         edge: usize,
         /// The smallest ratio accepted.
         min: f64,
+    },
+    /// Too few regression rows are free of actuator saturation.
+    #[error("the actuator saturated at ±{limit} in {saturated} samples, and only {kept} of {rows} regression rows of the ARX model (na = {na}, nb = {nb}) have a window free of saturation (the window widened by {margin} samples on each side for the anti-alias filter): at least {needed} (4 per parameter) are needed. Lower the excitation to stay within the force limit, record longer, or lower --na/--nb (--saturation-column none fits all rows regardless)")]
+    TooFewLinearRows {
+        /// Saturated samples (raw).
+        saturated: usize,
+        /// The force at the limit.
+        limit: f64,
+        /// Rows kept.
+        kept: usize,
+        /// Rows before exclusion.
+        rows: usize,
+        /// Rows needed.
+        needed: usize,
+        /// ARX na.
+        na: usize,
+        /// ARX nb.
+        nb: usize,
+        /// Raw samples of widening on each side.
+        margin: usize,
     },
     /// Validation data at another sample time.
     #[error("sample time {found} s differs from the estimation data's {expected} s")]
@@ -174,6 +206,10 @@ pub struct IoData {
     /// u → y of the linear loop even where the actuator saturated, instead of a linear fit
     /// to data that a saturation made nonlinear. None: the single-input ARX u → y.
     pub actuator_excess: Option<Vec<f64>>,
+    /// The force the actuator applied (e.g. column `F_x`), to find the samples where it
+    /// saturated ([`saturation_mask`]) and leave the regression rows whose window contains
+    /// one out of the ARX fits ([`linear_rows`]). None: every row is used.
+    pub saturation_force: Option<Vec<f64>>,
     /// Input column name (for messages).
     pub input_name: String,
     /// Output column name (for messages).
@@ -268,6 +304,9 @@ pub struct Identified {
     pub dt: f64,
     /// Samples after decimation.
     pub n_samples: usize,
+    /// Saturation found in the applied force and the ARX rows left out for it (None: no
+    /// force given, or it did not saturate).
+    pub saturation: Option<SaturationReport>,
     /// The high-order ARX model.
     pub arx: ArxModel,
     /// The low-order output-error model.
@@ -402,7 +441,7 @@ pub fn check_excitation(u: &[f64], nb: usize, edge: usize) -> Result<f64, IdentE
 /// as it is clipped; an unclipped continuous signal attains its largest modulus once (twice by
 /// coincidence, at +max and −max), so three or more samples there mean saturation
 /// ([`MIN_SATURATED_SAMPLES`]). Saturation is a nonlinearity the linear model and its bound
-/// do not describe (identify warns).
+/// do not describe: identify leaves the regression rows that see it out ([`linear_rows`]).
 pub fn saturated_samples(f: &[f64]) -> (usize, f64) {
     let max = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     if max == 0.0 || !max.is_finite() {
@@ -413,6 +452,86 @@ pub fn saturated_samples(f: &[f64]) -> (usize, f64) {
 
 /// Samples at the extreme from which [`saturated_samples`] is taken to show saturation.
 pub const MIN_SATURATED_SAMPLES: usize = 3;
+
+/// The samples of the applied force `f` at which the actuator saturated, as a mask, with the
+/// force at the limit; None when fewer than [`MIN_SATURATED_SAMPLES`] samples sit at the
+/// extreme ±max|f| (to 1e-12 relative, [`saturated_samples`]): an unsaturated run is left
+/// untouched. The test needs no knowledge of the limit: a clipped force is *exactly* at the
+/// limit (the controller's `clamp`), an unclipped one reaches its extreme once.
+pub fn saturation_mask(f: &[f64]) -> Option<(Vec<bool>, f64)> {
+    let (k, max) = saturated_samples(f);
+    (k >= MIN_SATURATED_SAMPLES)
+        .then(|| (f.iter().map(|v| v.abs() >= max * (1.0 - 1e-12)).collect(), max))
+}
+
+/// Relative size below which a clip's leak through the anti-alias filter into a regression
+/// row is neglected: 1e-6, below the resolution of the data (a 20-bit converter resolves
+/// ≈ 1e-6 of its range, the argument of [`MIN_EXCITATION_RATIO`]).
+pub const SATURATION_LEAK_TOL: f64 = 1e-6;
+
+/// Raw samples by which a regression window is widened on each side to cover the anti-alias
+/// filter's reach ([`decimate::impulse_reach`] at [`SATURATION_LEAK_TOL`]; 0 without
+/// decimation). The filter is run forward and backward, so a raw sample influences filtered
+/// samples on both sides; beyond this distance by less than 1e-6 of its size. (The
+/// filter's edge length [`decimate::edge_samples`], its decay to 1e-12, would be twice as
+/// wide and leave out ~1.5 times as many rows per clip burst for a leak far below any
+/// data's resolution.)
+pub fn saturation_margin(factor: usize, dt: f64) -> usize {
+    decimate::impulse_reach(factor, dt, SATURATION_LEAK_TOL)
+}
+
+/// The regression rows `t` (decimated times, `t₀ … n_dec−1`) of an ARX model with first row
+/// `t0` whose window is free of saturation: no raw sample `k` with `saturated[k]` in
+/// `[(t − t₀)R − margin, tR + margin]`, where decimated sample `j` is raw sample `jR`
+/// ([`decimate::decimate`] keeps samples 0, R, 2R, …) and `margin` is
+/// [`saturation_margin`].
+///
+/// Why this removes the saturation without biasing the fit: with the force clipped at some
+/// instants, `y = G u + H d`, `d = F − F_pd` the excess force, nonzero only at the clip
+/// instants (with friction compensation, also its ±W_c, which the loop's linearisation
+/// takes as cancelling friction). G and H are the closed loop's, with the same
+/// denominator, so `A y = B u + C d` and, in a row whose window holds no clip instant,
+/// `C d = 0`: the deviation from the linear response there is a free response of the same
+/// dynamics, which `A y = B u` satisfies exactly. Dropping the rows whose window contains a
+/// clip leaves equations of the linear loop only; the rows kept are chosen by the force,
+/// not by the noise, so the least-squares estimate keeps its properties with N = the rows
+/// kept. Cost O(raw samples + rows) by a prefix count.
+pub fn linear_rows(
+    saturated: &[bool],
+    factor: usize,
+    margin: usize,
+    t0: usize,
+    n_dec: usize,
+) -> Vec<usize> {
+    let r = factor.max(1);
+    let mut prefix = vec![0usize; saturated.len() + 1];
+    for (k, &s) in saturated.iter().enumerate() {
+        prefix[k + 1] = prefix[k] + usize::from(s);
+    }
+    let last = saturated.len();
+    (t0..n_dec)
+        .filter(|&t| {
+            let lo = ((t - t0) * r).saturating_sub(margin).min(last);
+            let hi = (t * r + margin + 1).min(last);
+            prefix[hi] == prefix[lo]
+        })
+        .collect()
+}
+
+/// What saturation did to the ARX regression.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SaturationReport {
+    /// Raw samples at the force limit.
+    pub samples: usize,
+    /// The force at the limit (max |F|).
+    pub limit: f64,
+    /// Raw samples each window was widened by on each side ([`saturation_margin`]).
+    pub margin: usize,
+    /// Regression rows of the high-order ARX model left out.
+    pub rows_excluded: usize,
+    /// Regression rows kept.
+    pub rows_kept: usize,
+}
 
 struct Prepared {
     u: Vec<f64>,
@@ -443,24 +562,37 @@ fn prepare(data: &IoData, opts: &IdentOptions) -> Prepared {
 fn fit_arx(
     p: &Prepared,
     orders: ArxOrders,
+    rows: Option<&[usize]>,
     warnings: &mut Vec<String>,
 ) -> Result<ArxModel, IdentError> {
-    let Some(x) = p.x.as_deref() else { return arx_fit(&p.u, &p.y, orders) };
+    let single = || arx_fit_rows(&p.u, None, &p.y, orders, rows);
+    let Some(x) = p.x.as_deref() else { return single() };
     if x.iter().all(|v| *v == 0.0) {
         warnings.push(
             "the actuator's excess force is zero throughout (no saturation, no compensation): the single-input ARX model is used".to_string(),
         );
-        return arx_fit(&p.u, &p.y, orders);
+        return single();
     }
-    match arx::arx_fit_with(&p.u, Some(x), &p.y, orders) {
+    match arx_fit_rows(&p.u, Some(x), &p.y, orders, rows) {
         Err(IdentError::NotExciting { cond, .. }) => {
             warnings.push(format!(
                 "the actuator's excess force carries too little information for a second input (regressor condition {cond:.2e}): the single-input ARX model is used"
             ));
-            arx_fit(&p.u, &p.y, orders)
+            single()
         }
         other => other,
     }
+}
+
+/// The rows of an ARX model with orders `o` free of saturation, None when `mask` is None.
+fn rows_for(
+    mask: Option<&(Vec<bool>, f64)>,
+    o: ArxOrders,
+    factor: usize,
+    margin: usize,
+    n_dec: usize,
+) -> Option<Vec<usize>> {
+    mask.map(|(m, _)| linear_rows(m, factor, margin, o.first_row(), n_dec))
 }
 
 /// The simulation error, or None when the simulation is not finite (an unstable model's
@@ -509,8 +641,62 @@ pub fn identify(
     let n = p.u.len();
     let edge = decimate::edge_samples(opts.decimate, est.dt);
     check_excitation(&p.u, opts.orders.nb, edge).map_err(|e| e.with_column(&est.input_name))?;
-    let arx =
-        fit_arx(&p, opts.orders, &mut warnings).map_err(|e| e.with_column(&est.input_name))?;
+    let mask = est.saturation_force.as_deref().and_then(saturation_mask);
+    let margin = saturation_margin(opts.decimate, est.dt);
+    let rows = rows_for(mask.as_ref(), opts.orders, opts.decimate, margin, n);
+    let saturation = match (&mask, &rows) {
+        (Some((m, limit)), Some(rows)) => {
+            let total = n - opts.orders.first_row();
+            let report = SaturationReport {
+                samples: m.iter().filter(|s| **s).count(),
+                limit: *limit,
+                margin,
+                rows_excluded: total - rows.len(),
+                rows_kept: rows.len(),
+            };
+            let needed = 4 * opts.orders.nparams();
+            if rows.len() < needed {
+                return Err(IdentError::TooFewLinearRows {
+                    saturated: report.samples,
+                    limit: *limit,
+                    kept: rows.len(),
+                    rows: total,
+                    needed,
+                    na: opts.orders.na,
+                    nb: opts.orders.nb,
+                    margin,
+                });
+            }
+            warnings.push(format!(
+                "the actuator saturated: the applied force sits at its limit ±{limit} in {} of {} samples; the {} of {total} ARX regression rows whose window (widened by {margin} samples on each side for the anti-alias filter) contains a saturated sample are left out of the fit ({} kept, N in the covariance and Δn)",
+                report.samples,
+                m.len(),
+                report.rows_excluded,
+                report.rows_kept
+            ));
+            Some(report)
+        }
+        _ => None,
+    };
+    let (arx, rows, saturation) = match fit_arx(&p, opts.orders, rows.as_deref(), &mut warnings) {
+        // The rows free of saturation do not excite the order (the clips fell where the
+        // input was richest): the whole record, saturation and all, with a warning.
+        Err(IdentError::NotExciting { cond, .. }) if rows.is_some() => {
+            warnings.push(format!(
+                "the ARX regression rows free of saturation do not excite the model (regressor condition {cond:.2e} > {:.0e}): all rows are used, the saturation is in the fit and the bound may be optimistic",
+                arx::MAX_REGRESSOR_COND
+            ));
+            let arx = fit_arx(&p, opts.orders, None, &mut warnings)
+                .map_err(|e| e.with_column(&est.input_name))?;
+            let report = saturation.map(|r| SaturationReport {
+                rows_excluded: 0,
+                rows_kept: arx.n_eff,
+                ..r
+            });
+            (arx, None, report)
+        }
+        other => (other.map_err(|e| e.with_column(&est.input_name))?, rows, saturation),
+    };
     let low = oe::reduce_min_variance(&arx, &p.u, opts.order)?;
     if !low.report.converged {
         warnings.push(format!(
@@ -528,7 +714,20 @@ pub fn identify(
     let actuator = match &p.f {
         Some(f) => {
             let o = ArxOrders { na: opts.orders.na, nb: opts.orders.nb, nk: opts.actuator_nk };
-            Some(arx_fit(&p.u, f, o).map_err(|e| e.with_column(&est.input_name))?)
+            // F_pd = PD(u − y) carries the loop's saturation like y: the same rows are kept
+            // (none left out when the high-order model had to use them all).
+            let rows =
+                rows.as_ref().and_then(|_| rows_for(mask.as_ref(), o, opts.decimate, margin, n));
+            let fit = match arx_fit_rows(&p.u, None, f, o, rows.as_deref()) {
+                Err(IdentError::NotExciting { cond, .. }) if rows.is_some() => {
+                    warnings.push(format!(
+                        "the actuator model's regression rows free of saturation do not excite it (regressor condition {cond:.2e}): all rows are used for TF_u"
+                    ));
+                    arx_fit_rows(&p.u, None, f, o, None)
+                }
+                other => other,
+            };
+            Some(fit.map_err(|e| e.with_column(&est.input_name))?)
         }
         None => None,
     };
@@ -594,6 +793,7 @@ pub fn identify(
     Ok(Identified {
         dt,
         n_samples: n,
+        saturation,
         arx,
         low,
         low_sys,
@@ -642,6 +842,7 @@ mod tests {
             y,
             actuator: None,
             actuator_excess: None,
+            saturation_force: None,
             input_name: "u".into(),
             output_name: "y".into(),
         }
@@ -754,6 +955,92 @@ mod tests {
         // sin > 0.82 over 2 × 0.61 rad of each period: 1000 samples of 0.01 rad cover 1.6
         // periods, i.e. a few hundred samples at ±246.
         assert!(k > 100 && max == 246.0, "{k} {max}");
+    }
+
+    #[test]
+    fn rows_whose_window_sees_a_clip_are_left_out() {
+        // One saturated raw sample at k = 100, decimation by 2, margin 3, t₀ = 2: row t's raw
+        // window [(t − 2)·2 − 3, 2t + 3] holds k = 100 for t = 49 … 53 only.
+        let mut sat = vec![false; 400];
+        sat[100] = true;
+        let rows = linear_rows(&sat, 2, 3, 2, 200);
+        let left_out: Vec<usize> = (2..200).filter(|t| !rows.contains(t)).collect();
+        assert_eq!(left_out, vec![49, 50, 51, 52, 53]);
+        // No saturation: every row; an unsaturated force: no mask at all.
+        assert_eq!(linear_rows(&[false; 400], 2, 3, 2, 200).len(), 198);
+        let f: Vec<f64> = (0..1000).map(|t| 300.0 * (0.01 * t as f64).sin()).collect();
+        assert!(saturation_mask(&f).is_none());
+    }
+
+    #[test]
+    fn an_arx_fit_through_a_saturation_recovers_theta_on_the_linear_rows() {
+        // y = B/A sat(u), sat at ±0.4 of a uniform u in [−0.5, 0.5): about a fifth of the
+        // samples clipped, in short runs. In a row whose lags (t − 2 … t) hold no clip,
+        // A y = B u exactly, so the fit over those rows recovers θ to rounding: the
+        // least-squares error is bounded by cond(Φ)·ε per unit of θ (the residual is zero),
+        // tolerance 10·d·cond·ε. All rows: a biased θ, off by far more.
+        let (a, b) = ([1.0, -1.5, 0.7], [0.0, 1.0, 0.5]);
+        let u = lcg(11, 6000);
+        let f: Vec<f64> = u.iter().map(|v| v.clamp(-0.4, 0.4)).collect();
+        let y = filter_qinv(&b, &a, &f);
+        let o = ArxOrders { na: 2, nb: 2, nk: 1 };
+        let (mask, limit) = saturation_mask(&f).unwrap();
+        assert_eq!(limit, 0.4);
+        let rows = linear_rows(&mask, 1, 0, o.first_row(), u.len());
+        assert!(rows.len() > 2000 && rows.len() < 5000, "{}", rows.len());
+        let m = arx::arx_fit_rows(&u, None, &y, o, Some(&rows)).unwrap();
+        assert_eq!(m.n_eff, rows.len());
+        assert_eq!(m.rows_excluded, u.len() - 2 - rows.len());
+        let truth = [-1.5, 0.7, 1.0, 0.5];
+        let tol = 10.0 * 4.0 * m.cond * crate::linalg::EPS;
+        let err = |th: &[f64]| th.iter().zip(truth).map(|(x, e)| (x - e).abs()).fold(0.0, f64::max);
+        assert!(err(&m.theta) < tol, "{:?} (tol {tol:e})", m.theta);
+        let all = arx::arx_fit(&u, &y, o).unwrap();
+        assert!(err(&all.theta) > 1e6 * tol, "{:?}", all.theta);
+        // The residuals stay on t₀ … N−1, zero at the rows left out.
+        assert_eq!(m.residual.len(), u.len() - 2);
+    }
+
+    #[test]
+    fn identify_leaves_saturated_rows_out_and_reports_them() {
+        // The synthetic system with its input clipped at ±0.45 (the force, given as the
+        // saturation column) and decimation by 2: rows are left out, N counts the kept ones,
+        // and the high-order model's B/A at ω → 0 stays the true static gain 0.09/0.1.
+        let mut d = synthetic(5, 6000, 1e-4);
+        let f: Vec<f64> = d.u.iter().map(|v| v.clamp(-0.45, 0.45)).collect();
+        let y0 = filter_qinv(&[0.0, 0.05, 0.04], &[1.0, -1.6, 0.7], &f);
+        let e = lcg(77, 6000);
+        d.y = y0.iter().zip(&e).map(|(a, b)| a + 1e-4 * b).collect();
+        d.saturation_force = Some(f);
+        let opts = IdentOptions {
+            orders: ArxOrders { na: 6, nb: 6, nk: 1 },
+            order: 2,
+            decimate: 1,
+            ..IdentOptions::default()
+        };
+        let r = identify(&d, None, &opts).unwrap();
+        let s = r.saturation.clone().unwrap();
+        assert!(s.samples > 100 && s.rows_excluded > 0, "{s:?}");
+        assert_eq!(s.rows_kept, r.arx.n_eff);
+        assert_eq!(s.rows_kept + s.rows_excluded, 6000 - opts.orders.first_row());
+        assert!(r.warnings.iter().any(|w| w.contains(&format!("{} kept", s.rows_kept))));
+        // Ĝn at the lowest grid frequency within its 3σ bound of the truth; without the
+        // saturation column the clipped input's nonlinearity biases it far beyond that.
+        let g0 = |w: f64| {
+            arx::poly_qinv(&[0.0, 0.05, 0.04], w * 0.01)
+                / arx::poly_qinv(&[1.0, -1.6, 0.7], w * 0.01)
+        };
+        let w0 = r.freq.omega_rad_s[0];
+        assert!((r.freq.g_high[0] - g0(w0)).norm() <= r.freq.delta_n[0], "{:?}", r.freq.g_high[0]);
+        let mut plain = d.clone();
+        plain.saturation_force = None;
+        let p = identify(&plain, None, &opts).unwrap();
+        assert!(p.saturation.is_none());
+        assert!((p.freq.g_high[0] - g0(w0)).norm() > 10.0 * r.freq.delta_n[0]);
+        // Everything clipped: too few linear rows, an error.
+        d.saturation_force = Some(d.u.iter().map(|v| v.clamp(-0.05, 0.05)).collect());
+        let e = identify(&d, None, &opts).unwrap_err();
+        assert!(matches!(e, IdentError::TooFewLinearRows { .. }), "{e}");
     }
 
     #[test]
