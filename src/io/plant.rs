@@ -113,6 +113,8 @@ pub struct IdentSignalWire {
     pub sweep_amplitude_m: f64,
     pub sweep_accel_max_m_s2: f64,
     pub fade_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub block_lowpass_rad_s: Option<f64>,
 }
 
 /// Test signals on the wire.
@@ -147,6 +149,10 @@ pub struct YVarWire {
 pub struct SignalsWire {
     pub ident_x: IdentSignalWire,
     pub ident_y: IdentSignalWire,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ident_x_two_loop: Option<IdentSignalWire>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ident_y_two_loop: Option<IdentSignalWire>,
     pub test: TestSignalsWire,
     pub y_var: YVarWire,
 }
@@ -311,6 +317,10 @@ impl IdentSignalWire {
                 "acceleration",
             )?,
             fade_s: nonneg(&f("fade_s"), self.fade_s, "duration in s")?,
+            block_lowpass_rad_s: match self.block_lowpass_rad_s {
+                Some(w) => Some(pos("block_lowpass_rad_s", w, "frequency in rad/s")?),
+                None => None,
+            },
         };
         check(
             &f("block_part_s"),
@@ -396,6 +406,14 @@ impl PlantWire {
             signals: SignalSettings {
                 ident_x: self.signals.ident_x.to_domain("ident_x")?,
                 ident_y: self.signals.ident_y.to_domain("ident_y")?,
+                ident_x_two_loop: match &self.signals.ident_x_two_loop {
+                    Some(w) => Some(w.to_domain("ident_x_two_loop")?),
+                    None => None,
+                },
+                ident_y_two_loop: match &self.signals.ident_y_two_loop {
+                    Some(w) => Some(w.to_domain("ident_y_two_loop")?),
+                    None => None,
+                },
                 test: self.signals.test.to_domain()?,
                 y_var: YVar {
                     amplitude_m: nonneg(".signals.y_var.amplitude_m", v.amplitude_m, "length")?,
@@ -426,6 +444,21 @@ impl PlantWire {
                 plant.y.range_m, plant.signals.y_var.amplitude_m
             ))
             .field(".signals.y_var.amplitude_m"));
+        }
+        for (name, two, one) in [
+            ("ident_x_two_loop", &plant.signals.ident_x_two_loop, &plant.signals.ident_x),
+            ("ident_y_two_loop", &plant.signals.ident_y_two_loop, &plant.signals.ident_y),
+        ] {
+            if let Some(two) = two {
+                // A campaign's run length is the axis' identification duration.
+                if two.duration_s != one.duration_s {
+                    return Err(InputError::new(format!(
+                        "expected the duration of the one-loop signal, {} s, found {} s",
+                        one.duration_s, two.duration_s
+                    ))
+                    .field(format!(".signals.{name}.duration_s")));
+                }
+            }
         }
         if plant.y.range_m >= plant.x.beam_length_m / 2.0 {
             return Err(InputError::new(format!(

@@ -340,11 +340,22 @@ impl Experiment {
 
     /// The references `(r_x, r_y)` of the experiment, one value per sample.
     pub fn references(&self, plant: &Plant) -> (Vec<f64>, Vec<f64>) {
+        self.references_for(plant, false)
+    }
+
+    /// The references with (`two_loop`) or without a second loop closed: an identification
+    /// experiment on the two-loop system uses the plant's `ident_<axis>_two_loop` signal
+    /// when it has one. The thesis' block signal steps the reference's velocity every
+    /// 30 ms; a second loop's prefilter passes those steps to the PD loop amplified by its
+    /// feed-through (≈ 12 for the default x design), and the force sits at its limit.
+    pub fn references_for(&self, plant: &Plant, two_loop: bool) -> (Vec<f64>, Vec<f64>) {
         let dt = plant.sample_time_s;
         let sig = &plant.signals;
-        let ident_params = match self.axis {
-            Axis::X => &sig.ident_x,
-            Axis::Y => &sig.ident_y,
+        let ident_params = match (self.axis, two_loop) {
+            (Axis::X, true) => sig.ident_x_two_loop.as_ref().unwrap_or(&sig.ident_x),
+            (Axis::Y, true) => sig.ident_y_two_loop.as_ref().unwrap_or(&sig.ident_y),
+            (Axis::X, false) => &sig.ident_x,
+            (Axis::Y, false) => &sig.ident_y,
         };
         let n = signals::sample_count(self.duration(plant), dt);
         let ident_seed = derive_seed(self.seed, "ident");
@@ -616,7 +627,7 @@ pub fn simulate(
 ) -> Result<RunResult, SimError> {
     exp.validate(plant)?;
     let dt = plant.sample_time_s;
-    let (r_x, r_y) = exp.references(plant);
+    let (r_x, r_y) = exp.references_for(plant, !second_loops.is_empty());
     let n = r_x.len();
     let nsub = substeps_for(plant, exp.k_n_per_m).map(|n| n * options.substep_factor.max(1));
     for (axis, &substeps) in ["x", "y"].iter().zip(&nsub) {

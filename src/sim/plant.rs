@@ -144,6 +144,9 @@ pub struct IdentSignal {
     pub sweep_accel_max_m_s2: f64,
     /// Raised-cosine fade in and out of the sweep (s).
     pub fade_s: f64,
+    /// Corner of an extra first-order low-pass on the block signal before the band-pass
+    /// (rad/s); `None`: none. With it the reference's velocity is continuous.
+    pub block_lowpass_rad_s: Option<f64>,
 }
 
 /// The test signals (Fig. 4.3).
@@ -185,6 +188,10 @@ pub struct SignalSettings {
     pub ident_x: IdentSignal,
     /// Identification of y.
     pub ident_y: IdentSignal,
+    /// Identification of x with a second loop closed (iterations ≥ 2); `None`: `ident_x`.
+    pub ident_x_two_loop: Option<IdentSignal>,
+    /// Identification of y with a second loop closed; `None`: `ident_y`.
+    pub ident_y_two_loop: Option<IdentSignal>,
     /// Tests.
     pub test: TestSignals,
     /// The y "var" motion.

@@ -59,6 +59,9 @@ pub fn ident(s: &IdentSignal, dt: f64, n: usize, seed: u64) -> Vec<f64> {
     let sweep_span = n as f64 * dt - sweep_start;
     let (mut z1, mut z2) = (0.0, 0.0);
     let mut b = 0.0;
+    // The optional low-pass ω_f/(s+ω_f) on the block signal, exact for the held blocks.
+    let lowpass = s.block_lowpass_rad_s.map(|wf| (-wf * dt).exp());
+    let mut b_f = 0.0;
     let mut r = Vec::with_capacity(n);
     for k in 0..n {
         let t = k as f64 * dt;
@@ -78,8 +81,18 @@ pub fn ident(s: &IdentSignal, dt: f64, n: usize, seed: u64) -> Vec<f64> {
         } else {
             b = 0.0;
         }
-        let z1_new = e * z1 + g1 * b;
-        z2 = e * (dt * z1 + z2) + g2 * b;
+        // The band-pass is driven by the (filtered) block value held over the sample; the
+        // low-pass's own output is sampled, a first-order-hold error of O(ω_f T) that the
+        // 30 ms clock makes irrelevant.
+        let drive = match lowpass {
+            Some(ef) => {
+                b_f = ef * b_f + (1.0 - ef) * b;
+                b_f
+            }
+            None => b,
+        };
+        let z1_new = e * z1 + g1 * drive;
+        z2 = e * (dt * z1 + z2) + g2 * drive;
         z1 = z1_new;
     }
     r
@@ -151,6 +164,28 @@ mod tests {
             // 1000 steps of the recursion, each rounding ≈ ε relative: ≤ 1000 ε · A.
             assert!((v - a * t * (-t).exp()).abs() < 1000.0 * f64::EPSILON * a.abs(), "t = {t}");
         }
+    }
+
+    #[test]
+    fn the_two_loop_block_signal_has_a_continuous_velocity() {
+        // The one-loop block signal steps its velocity by up to 2 A at a clock tick; the
+        // low-pass ω_f/(s+ω_f) makes the velocity continuous: its change per sample is at
+        // most 2 A (1 − e^{−ω_f T}) ≈ 2 A ω_f T.
+        let p = default_plant();
+        let one = &p.signals.ident_x;
+        let two = p.signals.ident_x_two_loop.as_ref().expect("the default plant has one");
+        let wf = two.block_lowpass_rad_s.expect("with a low-pass");
+        let (dt, n) = (0.01, 2500);
+        let accel = |r: &[f64]| {
+            (2..n).map(|k| (r[k] - 2.0 * r[k - 1] + r[k - 2]).abs() / dt).fold(0.0, f64::max)
+        };
+        let dv_one = accel(&ident(one, dt, n, 3));
+        let dv_two = accel(&ident(two, dt, n, 3));
+        // One loop: velocity steps of about 2 · 0.75 m/s (less what ω_c takes in one sample).
+        assert!(dv_one > 1.0, "{dv_one}");
+        let limit = 2.0 * two.block_amplitude_m_per_s * (1.0 - (-wf * dt).exp()) * 1.1;
+        assert!(dv_two <= limit, "{dv_two} > {limit}");
+        assert_eq!(two.duration_s, one.duration_s);
     }
 
     #[test]

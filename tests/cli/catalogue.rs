@@ -455,6 +455,12 @@ catalogue! {
     simulate_plant_with_a_1e308_ident_duration:
         simulate_with_plant(edit(&plant(), |v| v["signals"]["ident_x"]["duration_s"] = json!(1e308)), &[])
             .fails(2, &["plant.json", ".signals.ident_x.duration_s", "1e7 samples"]);
+    simulate_plant_with_a_two_loop_ident_of_another_duration:
+        simulate_with_plant(edit(&plant(), |v| v["signals"]["ident_x_two_loop"]["duration_s"] = json!(40.0)), &[])
+            .fails(2, &["plant.json", ".signals.ident_x_two_loop.duration_s", "50 s"]);
+    simulate_plant_with_a_negative_block_lowpass:
+        simulate_with_plant(edit(&plant(), |v| v["signals"]["ident_y_two_loop"]["block_lowpass_rad_s"] = json!(-1.0)), &[])
+            .fails(2, &["plant.json", ".signals.ident_y_two_loop.block_lowpass_rad_s", "-1"]);
     simulate_plant_that_is_a_directory:
         case(&["simulate", "--plant", "plant.json", "--signal", "sine", "-o", "run.csv"])
             .dir("plant.json").fails(2, &["plant.json", "directory"]);
