@@ -104,7 +104,7 @@ fn rms_vs_stiffness(wire: &EvalWire) -> Option<String> {
         let mut panel = Panel::new()
             .title(signal)
             .x_log("k (N/m)")
-            .y_log("RMS r − x_m (mm)")
+            .y_log("RMS r − x_e (mm)")
             .line_styled("first loop", &k, &f, FIRST, None);
         if pts.iter().all(|p| p.2.is_some()) {
             let t: Vec<f64> = pts.iter().map(|p| p.2.unwrap_or(f64::NAN)).collect();

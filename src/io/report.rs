@@ -143,11 +143,14 @@ pub fn report_html(iterations: &[ReportIteration]) -> String {
          <h1>xytable: identification for robust control of the XY-table</h1>\n",
     );
     h.push_str(
-        "<p>RMS tracking error over the 12 test cases of section 4.3 per axis and test signal: \
-         the largest first-loop and two-loop RMS, the range of the improvement (first-loop RMS / \
+        "<p>RMS tracking error r − a_e (reference minus true end-effector position) over the 12 \
+         test cases of section 4.3 per axis and test signal: the largest first-loop and \
+         two-loop RMS, the range of the improvement (first-loop RMS / \
          two-loop RMS, per case) and the change against the previous iteration (its largest \
          two-loop RMS / this one's: above 1 is better). The thesis column gives what the thesis \
-         reports for the real machine.</p>\n",
+         reports for the real machine, which plots r − a_m against the camera; that figure \
+         carries the camera's one-frame latency (3.9 mm RMS on the sine test) and is in \
+         eval.json as measured_rms_m.</p>\n",
     );
     // The summary table.
     h.push_str(

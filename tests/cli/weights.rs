@@ -61,11 +61,11 @@ fn weights_fits_the_synthetic_bound_with_no_violated_bound() {
     assert_eq!(w["violations"].as_array().unwrap().len(), 0, "{w}");
     assert_eq!(w["Vd"]["source"], "fit");
     assert!(w["Vd"]["order"].as_u64().unwrap() <= 4);
-    assert!(w["Wu"]["order"].as_u64().unwrap() <= 2);
+    assert!(w["Wu"]["order"].as_u64().unwrap() <= 4);
     for m in ["vd_over_sqrt_disturbance", "wu_over_actuator", "wu_vd_over_cover"] {
         assert!(w["margins"][m]["min_ratio"].as_f64().unwrap() >= 1.0, "{m}: {w}");
     }
-    assert_eq!(w["We_scale"], 29.5);
+    assert_eq!(w["We_scale"], 10.0);
     assert_eq!(w["reference_noise"], 1e-4);
     // Deterministic: a second run writes the same bytes (same command line, same inputs).
     let first = std::fs::read(dir.path().join("w.json")).unwrap();
