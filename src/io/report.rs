@@ -168,7 +168,10 @@ pub fn report_html(iterations: &[ReportIteration]) -> String {
                     .checked_sub(1)
                     .and_then(|p| signal(&iterations[p].eval, axis, sig))
                     .map(|p| p.max_two_loop_rms_m / s.max_two_loop_rms_m);
+                // Within 0.5 % (the two-decimal resolution of the ratio): the same result, as
+                // when an iteration keeps the previous controller.
                 let vs = match prev {
+                    Some(r) if (r - 1.0).abs() < 0.005 => "unchanged ×1.00".to_string(),
                     Some(r) if r >= 1.0 => format!("<span class=\"ok\">better ×{r:.2}</span>"),
                     Some(r) => format!("<span class=\"bad\">worse ×{:.2}</span>", 1.0 / r),
                     None => "—".to_string(),
@@ -312,6 +315,7 @@ mod tests {
         let page = report_html(&[it("it1", 10.0, true), it("it2", 8.0, false)]);
         // 10 mm → 8 mm is better by 1.25; 85/8 = 10.6 the top of the range.
         assert!(page.contains("better ×1.25"), "{page}");
+        assert!(!page.contains("unchanged"), "{page}");
         assert!(page.contains("10.6"), "{page}");
         assert!(page.contains("not all stable"));
         assert!(page.contains("x-k4.6-y0.25-sweep"));
@@ -320,5 +324,9 @@ mod tests {
         assert!(!page.contains("<?xml"));
         assert!(page.contains("tracking &lt;x&gt;"));
         assert_eq!(page, report_html(&[it("it1", 10.0, true), it("it2", 8.0, false)]));
+        // An iteration that kept the previous controller is reported as unchanged.
+        let same = report_html(&[it("it1", 10.0, true), it("it2", 10.0, true)]);
+        assert!(same.contains("unchanged ×1.00"), "{same}");
+        assert!(!same.contains("better ×1.00"), "{same}");
     }
 }
