@@ -3,6 +3,20 @@
 //!
 //! Frequencies are in rad/s for both time bases: a discrete system's peak `ω` is the
 //! angle `θ = ωT` of the unit-circle point `e^{jθ}` divided by the sample time `T`.
+//!
+//! Scaling. The level-set test decides "is `jω` an eigenvalue of `H(γ)`" from computed
+//! eigenvalues, so it is only as good as their absolute accuracy near the axis, about
+//! `ε‖H‖ · κ(λ)` for our (unstructured) QR. A closed loop joining differently scaled
+//! coordinates (plant, controller in Schur coordinates) gave `‖H‖₁ ≈ 3e10` and moved the
+//! crossings at 4.35 and 13.2 rad/s some 0.1–0.2 off the axis: the test found none and
+//! returned the DC value 1.046883 instead of the peak 1.048240 at 8.94 rad/s. Hence two
+//! exact (power-of-2) diagonal similarities before any eigenvalue is computed: the state
+//! coordinates are balanced (TB01ID), which is a symplectic similarity `diag(D⁻¹, D)` of
+//! every `H(γ)` and changes neither the transfer function nor any σ_max; then `H(γ)` itself
+//! is balanced as a general matrix (DGEBAL, as LAPACK's DGEEV does by default), which also
+//! balances the γ-dependent blocks `BR⁻¹Bᵀ`, `CᵀS⁻¹C` against each other. The same data then
+//! gives `‖H‖₁ ≈ 2.4e3` and the crossings within 1e-8 of the axis. The "on the axis"
+//! tolerance is relative to `|λ|` and to the balanced `‖H‖₁`, never absolute.
 
 use crate::error::Error;
 use crate::linalg::schur::{eigenvalues, SchurError};
@@ -108,12 +122,16 @@ impl From<NormError> for Error {
 ///
 /// # Method
 /// Two-step level-set algorithm (Bruinsma & Steinbuch 1990, after Boyd, Balakrishnan &
-/// Kabamba 1989):
+/// Kabamba 1989), on the system in balanced state coordinates (step 0):
+/// 0. `x = D x̃` with `D` diagonal of powers of 2 balancing column i of `[A; C]` against
+///    row i of `[A B]` (cf. TB01ID; exact, the transfer function is unchanged). Poles,
+///    frequency response and Hamiltonians all use this realisation (see the module doc).
 /// 1. Lower bound `γ_lb` = max of σ_max(G) at ω = 0, ω = ∞ and, for every pole `λ` with
 ///    Im λ ≥ 0, at the resonance frequency `|λ| · sqrt(max(1/4, 1 − 2 (Re λ / |λ|)²))`
 ///    (the candidate set of AB13DD).
 /// 2. With `γ = γ_lb (1 + 2 tol)`, `R = DᵀD − γ²I`, `S = DDᵀ − γ²I`, form the Hamiltonian
-///    `H(γ) = [A − BR⁻¹DᵀC, −γBR⁻¹Bᵀ; γCᵀS⁻¹C, −(A − BR⁻¹DᵀC)ᵀ]` (2n × 2n). `γ` is a
+///    `H(γ) = [A − BR⁻¹DᵀC, −γBR⁻¹Bᵀ; γCᵀS⁻¹C, −(A − BR⁻¹DᵀC)ᵀ]` (2n × 2n), balanced by
+///    a diagonal similarity (DGEBAL, JOB = 'S', radix 2; eigenvalues unchanged). `γ` is a
 ///    singular value of `G(jω)` exactly when `jω` is an eigenvalue of `H(γ)`. If `H(γ)`
 ///    has no imaginary eigenvalues, `γ_lb ≤ ‖G‖∞ < γ`: stop. Otherwise sort the imaginary
 ///    eigenvalues' frequencies `ω_1 < … < ω_k` (with 0 prepended when k is odd: that
@@ -131,8 +149,9 @@ impl From<NormError> for Error {
 /// `z = (1 + s)/(1 − s)`, which preserves the H∞ norm exactly:
 /// `Ac = (A + I)⁻¹(A − I)`, `Bc = √2 (A + I)⁻¹B`, `Cc = √2 C (A + I)⁻¹`,
 /// `Dc = D − C (A + I)⁻¹ B`; the frequency maps back as `θ = 2 atan(ω_c)`, `ω = θ/T`. The
-/// level sets are computed on `(Ac, …, Dc)`, but every σ_max is evaluated on the original
-/// discrete system at `z = e^{jθ}`, so the reported value is a value of the given data.
+/// level sets are computed on `(Ac, …, Dc)` (balanced again after the map), but every
+/// σ_max is evaluated on the (balanced) discrete system at `z = e^{jθ}`, so the reported
+/// value is a value of the given data.
 ///
 /// # References
 /// N. A. Bruinsma, M. Steinbuch, "A fast algorithm to compute the H∞-norm of a transfer
@@ -149,12 +168,15 @@ impl From<NormError> for Error {
 /// Each level-set step costs the eigenvalues of the 2n × 2n Hamiltonian (our Francis QR
 /// without Schur vectors and with active-block sweeps only, ≈ 10 (2n)³ flops; the
 /// structure is not exploited, unlike AB13DD's symplectic URV); with the refinement of
-/// step 3 typically 1–2 steps, plus the poles (≈ 10 n³). The frequency response is
+/// step 3 typically 1–2 steps, plus the poles (≈ 10 n³). The two balancings cost O(n²) per
+/// sweep (a few sweeps; n = 20: no measurable change, 0.23 ms per norm). The frequency response is
 /// evaluated after one Hessenberg reduction of A ([`HessenbergForm`], cf. TB05AD) at
 /// O(n² m) per frequency, some 20–60 evaluations per norm. A level step continues only
 /// if some midpoint exceeds the level γ itself (a genuine crossing puts σ_max above γ
 /// there). An eigenvalue `λ` of `H` counts as imaginary when
-/// `|Re λ| ≤ 1e-6 |λ| + 100 · 2n · ε · ‖H‖₁`: the unstructured eigensolver moves imaginary
+/// `|Re λ| ≤ 1e-6 |λ| + 100 · 2n · ε · ‖H‖₁` (‖H‖₁ of the balanced Hamiltonian: without
+/// the balancing both the roundoff and this bound grow with the scaling, and the former
+/// faster, see the module doc): the unstructured eigensolver moves imaginary
 /// eigenvalues off the axis by roundoff, and a spurious candidate only costs an extra
 /// evaluation (γ_lb is always a value attained by σ_max(G), so it never overestimates).
 /// On return `value ≤ ‖G‖∞ < value · (1 + 2·1e-10)`. Poles within `n ε ‖A‖_F` of the
@@ -172,6 +194,9 @@ pub fn hinf_norm(sys: &StateSpace) -> Result<HinfNorm, NormError> {
     if n == 0 {
         return Ok(HinfNorm { value: d_norm, peak_rad_s: 0.0 });
     }
+    // Balanced state coordinates (exact: powers of 2), for the poles, the frequency
+    // response and the Hamiltonians alike; the transfer function is the same.
+    let sys = &balance_states(sys);
     let poles = stable_poles(sys)?;
     let to_rad_s: Box<dyn Fn(f64) -> f64>;
     // The continuous-time data the level sets are computed on, and its poles.
@@ -184,7 +209,7 @@ pub fn hinf_norm(sys: &StateSpace) -> Result<HinfNorm, NormError> {
             to_rad_s = Box::new(move |wc: f64| 2.0 * wc.atan() / dt);
             let one = C64::new(1.0, 0.0);
             let cp = poles.iter().map(|&l| (l - one) / (l + one)).collect();
-            (bilinear_to_continuous(sys), cp)
+            (balance_states(&bilinear_to_continuous(sys)), cp)
         }
     };
     let response = HessenbergForm::new(sys);
@@ -391,6 +416,7 @@ fn imaginary_eigenvalue_frequencies(sys: &StateSpace, gamma: f64) -> Result<Vec<
     h.view_mut((0, n), (n, n)).copy_from(&h12);
     h.view_mut((n, 0), (n, n)).copy_from(&h21);
     h.view_mut((n, n), (n, n)).copy_from(&(-f.transpose()));
+    balance_matrix(&mut h);
     let h_norm1 = (0..2 * n).map(|j| h.column(j).abs().sum()).fold(0.0, f64::max);
     let abs_tol = 100.0 * (2 * n) as f64 * EPS * h_norm1;
     Ok(hamiltonian_eigenvalues(&h)?
@@ -479,6 +505,77 @@ fn maximize(
         }
     }
     Ok((x, -gx))
+}
+
+/// The same transfer function in balanced state coordinates `x = D x̃` (cf. SLICOT TB01ID
+/// with MAXRED = 0 and no permutations): `D⁻¹AD`, `D⁻¹B`, `CD` with `D` diagonal of powers of
+/// 2 chosen by the Parlett–Reinsch sweeps of LAPACK DGEBAL, balancing the off-diagonal
+/// 1-norm of column i of `[A; C]` against that of row i of `[A B]` (stop when a sweep
+/// reduces no sum by 5 %). Exact in floating point, so the result is the given data in
+/// other coordinates.
+fn balance_states(sys: &StateSpace) -> StateSpace {
+    let n = sys.nstates();
+    let (mut a, mut b, mut c) = (sys.a.clone(), sys.b.clone(), sys.c.clone());
+    for _sweep in 0..100 {
+        let mut changed = false;
+        for i in 0..n {
+            let col: f64 = (0..n).filter(|&k| k != i).map(|k| a[(k, i)].abs()).sum::<f64>()
+                + c.column(i).abs().sum();
+            let row: f64 = (0..n).filter(|&k| k != i).map(|k| a[(i, k)].abs()).sum::<f64>()
+                + b.row(i).abs().sum();
+            let Some(f) = radix_factor(col, row) else { continue };
+            changed = true;
+            a.column_mut(i).scale_mut(f);
+            c.column_mut(i).scale_mut(f);
+            a.row_mut(i).scale_mut(1.0 / f);
+            b.row_mut(i).scale_mut(1.0 / f);
+        }
+        if !changed {
+            break;
+        }
+    }
+    StateSpace { a, b, c, d: sys.d.clone(), time: sys.time }
+}
+
+/// Diagonal similarity balancing `H ← D⁻¹ H D` of a square matrix in place (LAPACK DGEBAL
+/// with JOB = 'S', radix 2, no permutations): the eigenvalues are unchanged exactly.
+fn balance_matrix(h: &mut Mat) {
+    let n = h.nrows();
+    for _sweep in 0..100 {
+        let mut changed = false;
+        for i in 0..n {
+            let col: f64 = (0..n).filter(|&k| k != i).map(|k| h[(k, i)].abs()).sum();
+            let row: f64 = (0..n).filter(|&k| k != i).map(|k| h[(i, k)].abs()).sum();
+            let Some(f) = radix_factor(col, row) else { continue };
+            changed = true;
+            h.column_mut(i).scale_mut(f);
+            h.row_mut(i).scale_mut(1.0 / f);
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
+/// DGEBAL's step for one index: the power of 2 `f` that brings `col·f` and `row/f` within a
+/// factor 2 of each other, if it reduces `col + row` by at least 5 % (and keeps within the
+/// exponent range); `None` when nothing is to be done.
+fn radix_factor(col: f64, row: f64) -> Option<f64> {
+    if col == 0.0 || row == 0.0 || !col.is_finite() || !row.is_finite() {
+        return None;
+    }
+    let (mut cc, mut rr, mut f) = (col, row, 1.0_f64);
+    while cc < rr / 2.0 && f < 2f64.powi(300) {
+        cc *= 2.0;
+        rr /= 2.0;
+        f *= 2.0;
+    }
+    while cc >= rr * 2.0 && f > 2f64.powi(-300) {
+        cc /= 2.0;
+        rr *= 2.0;
+        f /= 2.0;
+    }
+    (cc + rr < 0.95 * (col + row)).then_some(f)
 }
 
 /// Eigenvalues of the 2n × 2n Hamiltonian by our Francis QR without Schur vectors
@@ -816,5 +913,111 @@ mod tests {
         let integral = (sum * h / 3.0 / std::f64::consts::PI).sqrt();
         let h2 = h2_norm(&sys).unwrap().unwrap();
         assert!((h2 - integral).abs() <= 1e-9 * integral, "{h2} vs {integral}");
+    }
+
+    /// An independent estimate of ‖G‖∞ for a continuous system: σ_max on `npts` log-spaced
+    /// frequencies in `[w_lo, w_hi]` (and ω = 0), then golden section in ln ω on the two
+    /// grid intervals beside the largest, to 1e-12 in ln ω. Returns (value, ω).
+    fn dense_grid_peak(sys: &StateSpace, w_lo: f64, w_hi: f64, npts: usize) -> (f64, f64) {
+        let r = HessenbergForm::new(sys);
+        let at = |w: f64| sigma_max(&r.eval(C64::new(0.0, w)));
+        let (l0, l1) = (w_lo.ln(), w_hi.ln());
+        let t: Vec<f64> =
+            (0..npts).map(|i| l0 + (l1 - l0) * i as f64 / (npts - 1) as f64).collect();
+        let f: Vec<f64> = t.iter().map(|x| at(x.exp())).collect();
+        let imax = (0..npts).max_by(|&i, &j| f[i].total_cmp(&f[j])).unwrap();
+        let (mut a, mut b) = (t[imax.saturating_sub(1)], t[(imax + 1).min(npts - 1)]);
+        let (mut best, mut w_best) = (f[imax], t[imax].exp());
+        let gr = 0.5 * (5f64.sqrt() - 1.0);
+        while b - a > 1e-12 {
+            let (c, d) = (b - gr * (b - a), a + gr * (b - a));
+            let (fc, fd) = (at(c.exp()), at(d.exp()));
+            for (x, fx) in [(c, fc), (d, fd)] {
+                if fx > best {
+                    (best, w_best) = (fx, x.exp());
+                }
+            }
+            if fc > fd {
+                b = d;
+            } else {
+                a = c;
+            }
+        }
+        let s0 = at(0.0);
+        if s0 > best {
+            (best, w_best) = (s0, 0.0);
+        }
+        (best, w_best)
+    }
+
+    /// The default x design (tests/fixtures/design_x_iteration1.json) closed with its
+    /// controller after `balred` at `order` (`Truncation` at full order: the same
+    /// controller in its Schur coordinates), as `reduce` forms it but without any state
+    /// scaling: a badly scaled continuous closed loop (‖H‖₁ ≈ 3e10 unbalanced).
+    fn x_design_closed_loop(order: Option<usize>, method: crate::reduce::Method) -> StateSpace {
+        let path = std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/fixtures/design_x_iteration1.json"
+        ));
+        let (wire, k, _) = crate::io::design::read_design(path).unwrap();
+        let plant = wire.generalized_plant.as_ref().unwrap().to_plant().unwrap();
+        let kr = crate::reduce::balred(&k, order.unwrap_or(k.nstates()), method).unwrap().sys;
+        let kc = crate::lti::discretize::d2c_tustin(&kr, None).unwrap();
+        crate::lti::connect::lft_lower(&plant.sys, &kc, plant.nmeas, plant.ncon).unwrap()
+    }
+
+    /// The reported defect: in the Schur coordinates of the controller the unbalanced
+    /// Hamiltonian's eigenvalues came out ~0.1–0.2 off the axis (‖H‖₁ ≈ 3e10, so the
+    /// unbalanced QR's backward error ε‖H‖ ≈ 6e-6 is amplified by their conditioning), no
+    /// crossing was found and the DC value 1.046883 was returned. Expected: the peak
+    /// 1.048240 near 8.94 rad/s (numpy, 20000-point grid: 1.0482404197 at 8.9402 rad/s),
+    /// here cross-checked by the independent dense grid. Tolerance 1e-9 relative: the grid
+    /// maximum is refined to 1e-12 in ln ω, so its value is within ~1e-16 of a smooth local
+    /// peak, and the level-set value is within 2·HINF_TOL = 2e-10 below the norm.
+    #[test]
+    fn badly_scaled_closed_loops_find_their_flat_peaks() {
+        use crate::reduce::Method;
+        for (order, method, w_peak) in
+            [(None, Method::Truncation, 8.94), (Some(13), Method::SingularPerturbation, f64::NAN)]
+        {
+            let cl = x_design_closed_loop(order, method);
+            let h = hinf_norm(&cl).unwrap();
+            let (grid, w_grid) = dense_grid_peak(&cl, 1e-3, 1e4, 20_000);
+            assert!(
+                (h.value - grid).abs() <= 1e-9 * grid,
+                "{order:?} {method:?}: {h:?} vs grid {grid} at {w_grid}"
+            );
+            assert!(h.value >= grid * (1.0 - 2e-10 - 1e-13), "{h:?} below the grid {grid}");
+            if w_peak.is_finite() {
+                assert!((h.value - 1.048240).abs() <= 1e-6 * 1.048240, "{h:?}");
+                assert!((h.peak_rad_s - w_peak).abs() < 0.01, "{h:?}");
+            }
+        }
+    }
+
+    /// A diagonal similarity `T⁻¹AT`, `T⁻¹B`, `CT` with `T = diag(1e±6 …)` (not powers of 2,
+    /// so the balancing does not undo it exactly) leaves the transfer function and the norm
+    /// unchanged: the same value within 1e-9 relative (the two level-set answers are each
+    /// within 2e-10 of the norm; the rest is the roundoff of the scaled data, ~ε·κ of the
+    /// balanced form).
+    #[test]
+    fn diagonal_similarity_leaves_the_norm_unchanged() {
+        for rel in ["c_rand20/sys.json", "e_c2d/sys.json", "e_c2d/sys_tustin_0.01.json"] {
+            let sys = reference_system(rel);
+            let n = sys.nstates();
+            // t_i from 1e-6 to 1e6, alternating ends: 1e-6, 1e6·…, so neighbours differ most.
+            let t: Vec<f64> = (0..n)
+                .map(|i| {
+                    let e = 6.0 * (2.0 * i as f64 / (n - 1).max(1) as f64 - 1.0);
+                    10f64.powf(if i % 2 == 0 { e } else { -e })
+                })
+                .collect();
+            let a = Mat::from_fn(n, n, |i, j| sys.a[(i, j)] * t[j] / t[i]);
+            let b = Mat::from_fn(n, sys.ninputs(), |i, j| sys.b[(i, j)] / t[i]);
+            let c = Mat::from_fn(sys.noutputs(), n, |i, j| sys.c[(i, j)] * t[j]);
+            let scaled = ss(a, b, c, sys.d.clone(), sys.time);
+            let (h0, h1) = (hinf_norm(&sys).unwrap(), hinf_norm(&scaled).unwrap());
+            assert!((h0.value - h1.value).abs() <= 1e-9 * h0.value, "{rel}: {h0:?} vs {h1:?}");
+        }
     }
 }
