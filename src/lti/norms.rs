@@ -917,10 +917,19 @@ mod tests {
 
     /// An independent estimate of ‖G‖∞ for a continuous system: σ_max on `npts` log-spaced
     /// frequencies in `[w_lo, w_hi]` (and ω = 0), then golden section in ln ω on the two
-    /// grid intervals beside the largest, to 1e-12 in ln ω. Returns (value, ω).
+    /// grid intervals beside the largest, to 1e-12 in ln ω. Returns (value, ω). `G(jω)` by
+    /// a dense complex LU with partial pivoting of `jωI − A` on the data as given: neither
+    /// the balancing nor the Hessenberg form of [`hinf_norm`] (the Hessenberg evaluation
+    /// of the unbalanced closed loop below is off by 1e-9 relative; this LU agrees with
+    /// the balanced one to ~1e-12).
     fn dense_grid_peak(sys: &StateSpace, w_lo: f64, w_hi: f64, npts: usize) -> (f64, f64) {
-        let r = HessenbergForm::new(sys);
-        let at = |w: f64| sigma_max(&r.eval(C64::new(0.0, w)));
+        let n = sys.nstates();
+        let cplx = |m: &Mat| m.map(|x| C64::new(x, 0.0));
+        let (a, b, c, d) = (cplx(&sys.a), cplx(&sys.b), cplx(&sys.c), cplx(&sys.d));
+        let at = |w: f64| {
+            let jw_a = CMat::from_diagonal_element(n, n, C64::new(0.0, w)) - &a;
+            sigma_max(&(&c * jw_a.lu().solve(&b).expect("a stable system") + &d))
+        };
         let (l0, l1) = (w_lo.ln(), w_hi.ln());
         let t: Vec<f64> =
             (0..npts).map(|i| l0 + (l1 - l0) * i as f64 / (npts - 1) as f64).collect();
@@ -973,7 +982,10 @@ mod tests {
     /// 1.048240 near 8.94 rad/s (numpy, 20000-point grid: 1.0482404197 at 8.9402 rad/s),
     /// here cross-checked by the independent dense grid. Tolerance 1e-9 relative: the grid
     /// maximum is refined to 1e-12 in ln ω, so its value is within ~1e-16 of a smooth local
-    /// peak, and the level-set value is within 2·HINF_TOL = 2e-10 below the norm.
+    /// peak, the level-set value is within 2·HINF_TOL = 2e-10 below the norm, and the two
+    /// evaluations of σ_max differ by ~1e-12 (measured), so 1e-9 leaves a factor 4. The
+    /// second case is the order-13 singular perturbation of the same controller, reported
+    /// at 1.048389 against 1.048967 (7.49 rad/s) even after reduce's state scaling.
     #[test]
     fn badly_scaled_closed_loops_find_their_flat_peaks() {
         use crate::reduce::Method;
@@ -987,7 +999,8 @@ mod tests {
                 (h.value - grid).abs() <= 1e-9 * grid,
                 "{order:?} {method:?}: {h:?} vs grid {grid} at {w_grid}"
             );
-            assert!(h.value >= grid * (1.0 - 2e-10 - 1e-13), "{h:?} below the grid {grid}");
+            // Not below the grid either (both are values of σ_max; 1e-11: evaluation noise).
+            assert!(h.value >= grid * (1.0 - 2e-10 - 1e-11), "{h:?} below the grid {grid}");
             if w_peak.is_finite() {
                 assert!((h.value - 1.048240).abs() <= 1e-6 * 1.048240, "{h:?}");
                 assert!((h.peak_rad_s - w_peak).abs() < 0.01, "{h:?}");
