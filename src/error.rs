@@ -54,13 +54,61 @@ impl fmt::Display for InputError {
         if let Some(field) = &self.field {
             write!(f, "{field}: ")?;
         }
-        write!(f, "{}", self.message)?;
+        write!(f, "{}", compact_numbers(&self.message))?;
         if let Some(hint) = &self.hint {
-            write!(f, " (hint: {hint})")?;
+            write!(f, " (hint: {})", compact_numbers(hint))?;
         }
         Ok(())
     }
 }
+
+/// Rewrites the decimal numbers of a message that Rust's `{}` for `f64` spells out in full
+/// (`1e300` as 301 digits, `1e-300` as 300 zeros) in scientific notation: a run of more
+/// than [`LONG_NUMBER_DIGITS`] digits (with an optional sign and decimal point) that parses
+/// as a finite `f64` is printed with `{:e}`, the shortest form that reads back to the same
+/// value. Shorter numbers, and everything else, are left as they are.
+pub fn compact_numbers(message: &str) -> String {
+    let bytes = message.as_bytes();
+    let mut out = String::with_capacity(message.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let starts_number = bytes[i].is_ascii_digit()
+            && (i == 0 || !(bytes[i - 1].is_ascii_alphanumeric() || bytes[i - 1] == b'_'));
+        if !starts_number {
+            // Copy one UTF-8 character.
+            let ch = message[i..].chars().next().expect("in bounds");
+            out.push(ch);
+            i += ch.len_utf8();
+            continue;
+        }
+        let mut j = i;
+        let mut digits = 0;
+        let mut seen_point = false;
+        while j < bytes.len() {
+            match bytes[j] {
+                b'0'..=b'9' => digits += 1,
+                b'.' if !seen_point && j + 1 < bytes.len() && bytes[j + 1].is_ascii_digit() => {
+                    seen_point = true
+                }
+                _ => break,
+            }
+            j += 1;
+        }
+        let run = &message[i..j];
+        match run.parse::<f64>() {
+            Ok(v) if digits > LONG_NUMBER_DIGITS && v.is_finite() => {
+                out.push_str(&format!("{v:e}"))
+            }
+            _ => out.push_str(run),
+        }
+        i = j;
+    }
+    out
+}
+
+/// Digit runs up to this length are printed as written (an `f64` needs at most 17
+/// significant digits; a longer run is padding from the full decimal expansion).
+pub const LONG_NUMBER_DIGITS: usize = 24;
 
 impl std::error::Error for InputError {}
 
@@ -80,7 +128,7 @@ pub enum Error {
     },
     /// A numerical breakdown with its reason (a Riccati solution that does not exist, a
     /// singular pencil, an iteration that did not converge). Exit code 3.
-    #[error("numerical breakdown: {0}")]
+    #[error("numerical breakdown: {}", compact_numbers(.0))]
     Numerical(String),
     /// A negative verdict that is not an error (an unstable case in `evaluate`, no γ below
     /// the given bound in `synthesize`). Exit code 1.
@@ -114,3 +162,24 @@ impl Error {
 
 /// Shorthand for results of this crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_decimal_expansions_become_scientific() {
+        let big = format!("found {}", 1e300);
+        assert!(big.len() > 300);
+        assert_eq!(compact_numbers(&big), "found 1e300");
+        assert_eq!(compact_numbers(&format!("found {} s", 1e-300)), "found 1e-300 s");
+        assert_eq!(compact_numbers(&format!("{}", -2.5e200)), "-2.5e200");
+        // Ordinary numbers, names with digits and non-ASCII text are kept.
+        let plain = "k4.6 at 23.6 rad/s, |z| = 0.99824, 0.30000000000000004, x2_1000000000000000000000000000, γ 1e308";
+        assert_eq!(compact_numbers(plain), plain);
+        let e = InputError::new(format!("expected at most 1e10 N/m, found {}", 1e300)).field("--k");
+        assert_eq!(e.to_string(), "--k: expected at most 1e10 N/m, found 1e300");
+        let n = Error::Numerical(format!("dt = {}", 1e308));
+        assert_eq!(n.to_string(), "numerical breakdown: dt = 1e308");
+    }
+}
