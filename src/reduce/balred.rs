@@ -48,9 +48,9 @@
 use crate::error::{Error, InputError};
 use crate::linalg::{Mat, EPS};
 use crate::lti::connect::parallel;
-use crate::lti::gram::{hankel_svd, GramError};
+use crate::lti::gram::{hankel_svd, GramError, HankelSvd};
 use crate::lti::StateSpace;
-use crate::reduce::separate::{stable_unstable, SeparateError};
+use crate::reduce::separate::{stable_unstable, Decomposition, SeparateError};
 use crate::reduce::spa::residualise;
 
 /// How the discarded states of the balanced realisation are removed.
@@ -210,6 +210,17 @@ pub fn balred_spa(sys: &StateSpace, order: usize) -> Result<Reduction, ReduceErr
 /// Reduces `sys` to `order` states by `method`, keeping its unstable part (see the module
 /// documentation; [`balred_schur`] and [`balred_spa`] are the two methods).
 pub fn balred(sys: &StateSpace, order: usize, method: Method) -> Result<Reduction, ReduceError> {
+    let dec = separate_for_order(sys, order)?;
+    let h = if dec.stable.nstates() == 0 { None } else { Some(hankel_svd(&dec.stable)?) };
+    reduce_separated(&dec, order, method, Weighting::None, h, Vec::new())
+}
+
+/// Steps 1–2 for a reduction of `sys` to `order` states: the order checks and the
+/// stable/unstable separation (shared with [`crate::reduce::weighted::weighted_balred`]).
+pub(crate) fn separate_for_order(
+    sys: &StateSpace,
+    order: usize,
+) -> Result<Decomposition, ReduceError> {
     let n = sys.nstates();
     if order == 0 {
         return Err(ReduceError::OrderZero);
@@ -222,33 +233,54 @@ pub fn balred(sys: &StateSpace, order: usize, method: Method) -> Result<Reductio
     if order < nu {
         return Err(ReduceError::OrderBelowUnstable { order, unstable: nu });
     }
+    Ok(dec)
+}
+
+/// Steps 3–4: reduces the stable part of `dec` by `method` with its (plain or weighted)
+/// Hankel factorisation `h` (`None` when it has no states) to `order` minus the unstable
+/// states, and puts the unstable part back. `warnings` are those of the caller so far.
+pub(crate) fn reduce_separated(
+    dec: &Decomposition,
+    order: usize,
+    method: Method,
+    weighting: Weighting,
+    h: Option<HankelSvd>,
+    mut warnings: Vec<String>,
+) -> Result<Reduction, ReduceError> {
+    let nu = dec.unstable.nstates();
     let ns = dec.stable.nstates();
-    let mut warnings = Vec::new();
-    let (stable_r, hsv, error_bound) = if ns == 0 {
-        (dec.stable.clone(), vec![], 0.0)
-    } else {
-        let h = hankel_svd(&dec.stable)?;
-        let tol = ns as f64 * EPS * h.sigma[0];
-        let minimal = h.sigma.iter().filter(|s| **s > tol).count();
-        let mut r = order - nu;
-        if r > minimal {
-            warnings.push(format!(
-                "order lowered from {order} to {}: the stable part has only {minimal} Hankel \
-                 singular values above n·ε·σ₁ = {tol:.3e} (it is not minimal)",
-                minimal + nu
-            ));
-            r = minimal;
-        }
-        let bound = 2.0 * h.sigma[r..].iter().sum::<f64>();
-        let reduced = if r == ns {
-            dec.stable.clone()
-        } else {
-            match method {
-                Method::Truncation => project(&dec.stable, &h, r)?,
-                Method::SingularPerturbation => residualise(&dec.stable, &h, r, minimal)?,
+    let (stable_r, hsv, error_bound) = match h {
+        None => (dec.stable.clone(), vec![], 0.0),
+        Some(h) => {
+            let tol = ns as f64 * EPS * h.sigma[0];
+            let minimal = h.sigma.iter().filter(|s| **s > tol).count();
+            let mut r = order - nu;
+            if r > minimal {
+                warnings.push(match weighting {
+                    Weighting::None => format!(
+                        "order lowered from {order} to {}: the stable part has only {minimal} \
+                         Hankel singular values above n·ε·σ₁ = {tol:.3e} (it is not minimal)",
+                        minimal + nu
+                    ),
+                    Weighting::ClosedLoop => format!(
+                        "order lowered from {order} to {}: only {minimal} weighted Hankel \
+                         singular values above n·ε·σ₁ = {tol:.3e}",
+                        minimal + nu
+                    ),
+                });
+                r = minimal;
             }
-        };
-        (reduced, h.sigma, bound)
+            let bound = 2.0 * h.sigma[r..].iter().sum::<f64>();
+            let reduced = if r == ns {
+                dec.stable.clone()
+            } else {
+                match method {
+                    Method::Truncation => project(&dec.stable, &h, r)?,
+                    Method::SingularPerturbation => residualise(&dec.stable, &h, r, minimal)?,
+                }
+            };
+            (reduced, h.sigma, bound)
+        }
     };
     let reduced = if nu == 0 {
         stable_r
@@ -260,14 +292,22 @@ pub fn balred(sys: &StateSpace, order: usize, method: Method) -> Result<Reductio
         order: reduced.nstates(),
         sys: reduced,
         method,
-        weighting: Weighting::None,
+        weighting,
         hankel_singular_values: hsv,
         error_bound,
-        order_from: n,
+        order_from: ns + nu,
         unstable_states: nu,
         separation_x_norm: dec.x_norm,
         warnings,
     })
+}
+
+/// The static gain `D` of `g` as a system without states (the reduction to order 0 of its
+/// stable part).
+pub(crate) fn static_gain(g: &StateSpace) -> StateSpace {
+    let (p, m) = g.d.shape();
+    StateSpace::new(Mat::zeros(0, 0), Mat::zeros(0, m), Mat::zeros(p, 0), g.d.clone(), g.time)
+        .expect("a static gain is valid")
 }
 
 /// Step 3: the balancing-free square-root projection onto r states.
@@ -277,15 +317,7 @@ pub(crate) fn project(
     r: usize,
 ) -> Result<StateSpace, ReduceError> {
     if r == 0 {
-        let (p, m) = g.d.shape();
-        return Ok(StateSpace::new(
-            Mat::zeros(0, 0),
-            Mat::zeros(0, m),
-            Mat::zeros(p, 0),
-            g.d.clone(),
-            g.time,
-        )
-        .expect("a static gain is valid"));
+        return Ok(static_gain(g));
     }
     let qx = (h.s.transpose() * h.v.columns(0, r)).qr().q();
     let qy = (h.r.transpose() * h.u.columns(0, r)).qr().q();

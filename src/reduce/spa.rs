@@ -89,17 +89,10 @@ pub fn residualise(
 ) -> Result<StateSpace, ReduceError> {
     let n = g.nstates();
     debug_assert!(r <= nmin && nmin <= n);
-    let (p, m) = g.d.shape();
     if nmin == 0 {
-        return Ok(StateSpace::new(
-            Mat::zeros(0, 0),
-            Mat::zeros(0, m),
-            Mat::zeros(p, 0),
-            g.d.clone(),
-            g.time,
-        )
-        .expect("a static gain is valid"));
+        return Ok(crate::reduce::balred::static_gain(g));
     }
+    let m = g.d.ncols();
     let orth = |x: Mat| if x.ncols() == 0 { x } else { x.qr().q() };
     let mut qx = Mat::zeros(n, nmin);
     let mut qy = Mat::zeros(n, nmin);

@@ -59,13 +59,13 @@
 
 use crate::linalg::lyapunov::{lyap_chol_continuous, lyap_chol_discrete};
 use crate::linalg::{Mat, EPS};
-use crate::lti::connect::{lft_lower, parallel};
+use crate::lti::connect::lft_lower;
 use crate::lti::discretize::c2d_tustin;
 use crate::lti::gram::{GramError, HankelSvd};
 use crate::lti::{StateSpace, TimeBase};
-use crate::reduce::balred::{project, Method, ReduceError, Reduction, Weighting};
-use crate::reduce::separate::stable_unstable;
-use crate::reduce::spa::residualise;
+use crate::reduce::balred::{
+    reduce_separated, separate_for_order, Method, ReduceError, Reduction, Weighting,
+};
 
 /// Errors of the closed-loop weighted reduction.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -233,68 +233,16 @@ pub fn weighted_balred(
     order: usize,
     method: Method,
 ) -> Result<Reduction, WeightedError> {
-    let n = k.nstates();
-    if order == 0 {
-        return Err(ReduceError::OrderZero.into());
-    }
-    if order > n {
-        return Err(ReduceError::OrderTooLarge { order, states: n }.into());
-    }
-    let dec = stable_unstable(k).map_err(ReduceError::from)?;
-    let nu = dec.unstable.nstates();
-    if order < nu {
-        return Err(ReduceError::OrderBelowUnstable { order, unstable: nu }.into());
-    }
+    let dec = separate_for_order(k, order)?;
     let (w_o, w_i) = closed_loop_weights(p, nmeas, ncon, k)?;
-    let ns = dec.stable.nstates();
-    let mut warnings = vec![
+    let warnings = vec![
         "closed-loop weighted reduction: the Hankel singular values are the weighted ones and \
          `error_bound` (2 Σ of the discarded ones) is not a bound on ‖K − K_r‖∞"
             .to_string(),
     ];
-    let (stable_r, hsv, sum) = if ns == 0 {
-        (dec.stable.clone(), vec![], 0.0)
-    } else {
-        let h = weighted_svd(&dec.stable, &w_o, &w_i)?;
-        let tol = ns as f64 * EPS * h.sigma[0];
-        let minimal = h.sigma.iter().filter(|s| **s > tol).count();
-        let mut r = order - nu;
-        if r > minimal {
-            warnings.push(format!(
-                "order lowered from {order} to {}: only {minimal} weighted Hankel singular \
-                 values above n·ε·σ₁ = {tol:.3e}",
-                minimal + nu
-            ));
-            r = minimal;
-        }
-        let sum = 2.0 * h.sigma[r..].iter().sum::<f64>();
-        let reduced = if r == ns {
-            dec.stable.clone()
-        } else {
-            match method {
-                Method::Truncation => project(&dec.stable, &h, r)?,
-                Method::SingularPerturbation => residualise(&dec.stable, &h, r, minimal)?,
-            }
-        };
-        (reduced, h.sigma, sum)
-    };
-    let reduced = if nu == 0 {
-        stable_r
-    } else {
-        parallel(&stable_r, &dec.unstable).expect("parts of one system fit together")
-    };
-    Ok(Reduction {
-        order: reduced.nstates(),
-        sys: reduced,
-        method,
-        weighting: Weighting::ClosedLoop,
-        hankel_singular_values: hsv,
-        error_bound: sum,
-        order_from: n,
-        unstable_states: nu,
-        separation_x_norm: dec.x_norm,
-        warnings,
-    })
+    let h =
+        if dec.stable.nstates() == 0 { None } else { Some(weighted_svd(&dec.stable, &w_o, &w_i)?) };
+    Ok(reduce_separated(&dec, order, method, Weighting::ClosedLoop, h, warnings)?)
 }
 
 #[cfg(test)]
