@@ -350,7 +350,35 @@ fn kernels(bench: &Bench) -> String {
             black_box(hankel_singular_values(&sys).expect("stable"));
         });
     }
+    // The γ-iteration (bisection to 1e-4, then the controller at 1.05 γ_opt and its
+    // closed-loop check) on the reference problems of ../shared/reference, as
+    // `xytable synthesize --generalized-plant` runs it.
+    for name in ["a_mixsens", "a_mixsens_wu1", "b_2dof_wuconst"] {
+        let Some(plant) = reference_plant(name) else {
+            eprintln!("bench: ../shared/reference/{name}/plant.json not found, skipped");
+            continue;
+        };
+        let order = plant.sys.nstates();
+        row(format!("γ-iteration (hinfsyn, tol 1e-4) {name}, order {order}"), &mut || {
+            black_box(hinfsyn(&plant, &HinfOptions::default()).expect("γ-iteration"));
+        });
+    }
     table
+}
+
+/// The generalized plant of the reference problem `name` (`../shared/reference/<name>/
+/// plant.json`: A, B, C, D, dt, nmeas, ncon), or `None` when the folder is not there.
+fn reference_plant(name: &str) -> Option<GeneralizedPlant> {
+    let path = manifest(&format!("../shared/reference/{name}/plant.json"));
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut v: serde_json::Value = serde_json::from_str(&text).expect("reference plant is JSON");
+    let obj = v.as_object_mut().expect("reference plant is an object");
+    obj.remove("description");
+    v["kind"] = "generalized_plant".into();
+    v["schema_version"] = 1.into();
+    let wire: xytable::io::statespace::GeneralizedPlantWire =
+        serde_json::from_value(v).expect("reference plant fields");
+    Some(wire.to_plant().expect("reference plant partition"))
 }
 
 /// The rows of the stage table.
