@@ -21,7 +21,7 @@ LOW_ORDER ?= 6
 DECIMATE_X ?= 2
 DECIMATE_Y ?= 1
 
-.PHONY: build test bench fmt clean-runs iteration1 iteration2 iteration3 all report
+.PHONY: build test bench fmt clean-runs clean-stale iteration1 iteration2 iteration3 all report
 .DELETE_ON_ERROR:
 
 build: $(BIN)
@@ -77,6 +77,35 @@ determinism: $(BIN)
 clean-runs:
 	rm -rf $(RUNS)
 
+# Weights specs per axis: $(SPECS)/weights-<axis>.json.
+SPECS ?= examples
+
+# A failed stage leaves nothing stale behind it: its own output from an earlier run and
+# everything built from it (the axis' later stages, the iteration's evaluation and plots,
+# the later iterations and the report) are removed, and the stage's exit code is kept.
+# $(call AXIS_OUTPUTS,folder,axis): one axis' outputs in pipeline order; a stage's number is
+# the index of its first output: data 1, models 2, bound 3, weights 4, design 6, controller 8.
+AXIS_OUTPUTS = $(1)/data-$(2) $(1)/models-$(2) $(1)/bound_$(2).json $(1)/weights_$(2).svg \
+  $(1)/weights_$(2).json $(1)/design_$(2).svg $(1)/design_$(2).json $(1)/controller_$(2).json
+LATER1 := $(RUNS)/iteration2 $(RUNS)/iteration3
+LATER2 := $(RUNS)/iteration3
+LATER3 :=
+# $(call DOWNSTREAM,k): what every stage of iteration k feeds.
+DOWNSTREAM = $(RUNS)/iteration$(1)/eval.json $(RUNS)/iteration$(1)/plots $(LATER$(1)) $(RUNS)/report.html
+# clean-stale K=k AXIS=axis STAGE=n: removes what a failed stage n of iteration k leaves
+# stale (STAGE=99: only what the whole iteration feeds).
+clean-stale:
+	rm -rf $(wordlist $(STAGE),99,$(call AXIS_OUTPUTS,$(RUNS)/iteration$(K),$(AXIS))) \
+	  $(call DOWNSTREAM,$(K))
+# $(call ON_FAIL,k,axis,stage number), as `cmd || $(call ON_FAIL,…)`: runs clean-stale in a
+# make of its own (through SELF, so that `make -n` does not run the recipe line, with the
+# flags reset, so that it needs no job slot) and keeps the command's exit code.
+SELF := $(MAKE) -f $(firstword $(MAKEFILE_LIST))
+CLEAN_STALE = MAKEFLAGS= $(SELF) -s clean-stale RUNS=$(RUNS) K=$(1) AXIS=$(2) STAGE=$(3)
+ON_FAIL = { s=$$?; $(call CLEAN_STALE,$(1),$(2),$(3)); exit $$s; }
+# evaluate exits 1 on a negative verdict after writing eval.json: that file is kept.
+EVAL_FAIL = { s=$$?; [ $$s -eq 1 ] || { $(call CLEAN_STALE,$(1),x,99); exit $$s; }; }
+
 # ITERATION(k, previous iteration's folder or empty)
 # The robust check of every iteration closes its controller with the first-loop models of
 # iteration 1 (the system the delivered controller runs around).
@@ -94,45 +123,50 @@ IN_Y$(1) := $(if $(2),r_y,u_y)
 
 $$(IT$(1))/data-%/.done: $(BIN) $(PLANT) $(CAMPAIGNS)/ident-%.json $$(CTRL_IN$(1))
 	rm -rf $$(@D) && mkdir -p $$(dir $$(@D))
-	$(BIN) simulate --plant $(PLANT) --campaign $(CAMPAIGNS)/ident-$$*.json --out-dir $$(@D) $$(SIM_CTRL$(1))
+	$(BIN) simulate --plant $(PLANT) --campaign $(CAMPAIGNS)/ident-$$*.json --out-dir $$(@D) $$(SIM_CTRL$(1)) \
+	  || $$(call ON_FAIL,$(1),$$*,1)
 	touch $$@
 
 $$(IT$(1))/models-x/.done: $$(IT$(1))/data-x/.done
 	rm -rf $$(@D) && mkdir -p $$(@D)
 	for f in $$(IT$(1))/data-x/*-ident.csv; do b=$$$$(basename $$$$f -ident.csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-x/$$$$b-ident-reversed.csv --axis x \
-	    --input $$(IN_X$(1)) --output x_m --order $(LOW_ORDER) --decimate $(DECIMATE_X) -o $$(@D)/$$$$b.json || exit $$$$?; done
+	    --input $$(IN_X$(1)) --output x_m --order $(LOW_ORDER) --decimate $(DECIMATE_X) -o $$(@D)/$$$$b.json \
+	    || $$(call ON_FAIL,$(1),x,2); done
 	touch $$@
 
 $$(IT$(1))/models-y/.done: $$(IT$(1))/data-y/.done
 	rm -rf $$(@D) && mkdir -p $$(@D)
 	for f in $$(IT$(1))/data-y/*-ident.csv; do b=$$$$(basename $$$$f -ident.csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-y/$$$$b-ident-reversed.csv --axis y \
-	    --input $$(IN_Y$(1)) --output y_m --order $(LOW_ORDER) --decimate $(DECIMATE_Y) -o $$(@D)/$$$$b.json || exit $$$$?; done
+	    --input $$(IN_Y$(1)) --output y_m --order $(LOW_ORDER) --decimate $(DECIMATE_Y) -o $$(@D)/$$$$b.json \
+	    || $$(call ON_FAIL,$(1),y,2); done
 	touch $$@
 
 $$(IT$(1))/bound_%.json: $$(IT$(1))/models-%/.done
-	$(BIN) bound $$(IT$(1))/models-$$*/*.json --nominal auto -o $$@
+	$(BIN) bound $$(IT$(1))/models-$$*/*.json --nominal auto -o $$@ || $$(call ON_FAIL,$(1),$$*,3)
 
 # Iterations ≥ 2 identify the two-loop system (r → a_m), which records no actuator model
 # TF_u: weights takes iteration 1's |TF_u| through the previous controller instead.
-$$(IT$(1))/weights_%.json: $$(IT$(1))/bound_%.json examples/weights-%.json $$(if $(2),$(2)/controller_%.json $(RUNS)/iteration1/bound_%.json)
-	$(BIN) weights $$< --spec examples/weights-$$*.json --svg $$(@:.json=.svg) \
-	  $$(if $(2),--previous $(2)/controller_$$*.json --first-loop-bound $(RUNS)/iteration1/bound_$$*.json) -o $$@
+$$(IT$(1))/weights_%.json: $$(IT$(1))/bound_%.json $(SPECS)/weights-%.json $$(if $(2),$(2)/controller_%.json $(RUNS)/iteration1/bound_%.json)
+	$(BIN) weights $$< --spec $(SPECS)/weights-$$*.json --svg $$(@:.json=.svg) \
+	  $$(if $(2),--previous $(2)/controller_$$*.json --first-loop-bound $(RUNS)/iteration1/bound_$$*.json) -o $$@ \
+	  || $$(call ON_FAIL,$(1),$$*,4)
 
 $$(IT$(1))/design_%.json: $$(IT$(1))/bound_%.json $$(IT$(1))/weights_%.json $$(if $(2),$(2)/controller_%.json)
 	$(BIN) synthesize --bound $$(IT$(1))/bound_$$*.json --weights $$(IT$(1))/weights_$$*.json \
-	  --tune-we $$(if $(2),--previous $(2)/controller_$$*.json) --svg $$(@:.json=.svg) -o $$@
+	  --tune-we $$(if $(2),--previous $(2)/controller_$$*.json) --svg $$(@:.json=.svg) -o $$@ \
+	  || $$(call ON_FAIL,$(1),$$*,6)
 
 $$(IT$(1))/controller_%.json: $$(IT$(1))/design_%.json
-	$(BIN) reduce $$< --auto -o $$@
+	$(BIN) reduce $$< --auto -o $$@ || $$(call ON_FAIL,$(1),$$*,8)
 
 $$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json
 	$(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json \
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $$(IT$(1))/controller_x.json --controller $$(IT$(1))/controller_y.json \
 	  $$$$(for f in $(RUNS)/iteration1/models-x/*.json $(RUNS)/iteration1/models-y/*.json; do printf -- '--model %s ' "$$$$f"; done) \
-	  --plots $$(IT$(1))/plots -o $$@ || [ $$$$? -eq 1 ]
+	  --plots $$(IT$(1))/plots -o $$@ || $$(call EVAL_FAIL,$(1))
 
 # evaluate exits 1 on a negative stability verdict after writing eval.json, which records it:
 # the file is kept (the report shows it) and the iteration target fails on it here.
@@ -150,7 +184,7 @@ $(eval $(call ITERATION,3,$(RUNS)/iteration2))
 # The report compares the iterations' evaluations (kept even when a verdict is negative).
 EVALS := $(RUNS)/iteration1/eval.json $(RUNS)/iteration2/eval.json $(RUNS)/iteration3/eval.json
 $(RUNS)/report.html: $(EVALS) $(BIN)
-	$(BIN) report $(EVALS) -o $@
+	$(BIN) report $(EVALS) -o $@ || { s=$$?; rm -f $@; exit $$s; }
 
 report: $(RUNS)/report.html
 

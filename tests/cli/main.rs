@@ -7,6 +7,7 @@ mod catalogue;
 mod determinism;
 mod evaluate;
 mod identify;
+mod pipeline;
 mod reduce;
 mod schemas;
 mod simulate;
