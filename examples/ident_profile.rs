@@ -1,5 +1,6 @@
 //! Phase timings of `identify` on one simulated 50 s x run of the default plant (release):
-//! `cargo run --release --example ident_profile`.
+//! `cargo run --release --example ident_profile [SPRING] [Y|var] [ORDER]` (default: spring 4,
+//! y var, the pipeline's low order 6).
 use std::time::Instant;
 use xytable::ident::{arx, decimate, identify, oe, spectra, IdentOptions, IoData};
 use xytable::sim::experiment::{simulate, Experiment, Signal, SimOptions, YSetting};
@@ -8,7 +9,14 @@ use xytable::sim::Axis;
 fn main() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/xytable.json");
     let (plant, _) = xytable::io::plant::read_plant(std::path::Path::new(path)).unwrap();
-    let e = Experiment::with_spring(&plant, 4, Axis::X, YSetting::Var, Signal::Ident, 1).unwrap();
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let spring: usize = args.first().map_or(4, |a| a.parse().expect("SPRING: 1 to 7"));
+    let y = match args.get(1).map(String::as_str) {
+        None | Some("var") => YSetting::Var,
+        Some(v) => YSetting::Fixed(v.parse().expect("Y: a position in m or var")),
+    };
+    let order: usize = args.get(2).map_or(6, |a| a.parse().expect("ORDER"));
+    let e = Experiment::with_spring(&plant, spring, Axis::X, y, Signal::Ident, 1).unwrap();
     let r = simulate(&plant, &e, &[], &SimOptions::default()).unwrap();
     let d = IoData {
         dt: plant.sample_time_s,
@@ -20,7 +28,7 @@ fn main() {
         input_name: "u_x".into(),
         output_name: "x_m".into(),
     };
-    let opts = IdentOptions::default();
+    let opts = IdentOptions { order, ..IdentOptions::default() };
     let t = Instant::now();
     let u = decimate::decimate(&d.u, 2, d.dt);
     let y = decimate::decimate(&d.y, 2, d.dt);
@@ -29,7 +37,7 @@ fn main() {
     let m = arx::arx_fit(&u, &y, opts.orders).unwrap();
     println!("arx 25/25: {:.2} ms", t.elapsed().as_secs_f64() * 1e3);
     let t = Instant::now();
-    let l = oe::reduce_min_variance(&m, &u, 4).unwrap();
+    let l = oe::reduce_min_variance(&m, &u, order).unwrap();
     println!(
         "oe reduction: {:.2} ms ({} it, start {})",
         t.elapsed().as_secs_f64() * 1e3,
@@ -61,7 +69,7 @@ fn main() {
     println!("arx 25/25: {:.1} ms CPU per run", (cpu_ms() - c0) / reps as f64);
     let c0 = cpu_ms();
     for _ in 0..reps {
-        let _ = oe::reduce_min_variance(&m, &u, 4).unwrap();
+        let _ = oe::reduce_min_variance(&m, &u, order).unwrap();
     }
     println!("oe reduction: {:.1} ms CPU per run", (cpu_ms() - c0) / reps as f64);
     let c0 = cpu_ms();
