@@ -172,6 +172,13 @@ impl Scaling {
         Scaling { title: title.to_string(), size_name, expected, rows: Vec::new() }
     }
 
+    /// Times `f` as the case `name` (when the filter wants it) and adds its row at `size`.
+    fn time(&mut self, bench: &Bench, name: &str, size: f64, f: &mut dyn FnMut()) {
+        if let Some((t, min, runs)) = bench.run_min(name, f) {
+            self.rows.push((size, t, min, runs));
+        }
+    }
+
     fn markdown(&self) -> String {
         let mut s = format!(
             "### {}\n\n| {} | median | runs | growth exponent | min | growth of the min | \
@@ -502,11 +509,9 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     for n in [10, 20, 50, 100] {
         let p = mixed_sensitivity(n, 100 + n as u64);
         let opts = HinfOptions::default();
-        if let Some((t, min, runs)) = bench.run_min(&format!("synthesize n = {n}"), &mut || {
+        s.time(bench, &format!("synthesize n = {n}"), n as f64, &mut || {
             black_box(hinfsyn(&p, &opts).expect("a γ-suboptimal controller exists"));
-        }) {
-            s.rows.push((n as f64, t, min, runs));
-        }
+        });
     }
     out.push(s);
 
@@ -517,11 +522,9 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     );
     for n in [50, 100, 200, 500] {
         let sys = stable_system(n, 1, 1, n as u64);
-        if let Some((t, min, runs)) = bench.run_min(&format!("reduce n = {n}"), &mut || {
+        s.time(bench, &format!("reduce n = {n}"), n as f64, &mut || {
             black_box(balred_schur(&sys, 20).expect("reduces"));
-        }) {
-            s.rows.push((n as f64, t, min, runs));
-        }
+        });
     }
     out.push(s);
 
@@ -532,11 +535,9 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     );
     for n in [50, 100, 200, 500] {
         let sys = stable_system(n, 1, 1, n as u64);
-        if let Some((t, min, runs)) = bench.run_min(&format!("reduce spa n = {n}"), &mut || {
+        s.time(bench, &format!("reduce spa n = {n}"), n as f64, &mut || {
             black_box(balred_spa(&sys, 20).expect("reduces"));
-        }) {
-            s.rows.push((n as f64, t, min, runs));
-        }
+        });
     }
     out.push(s);
 
@@ -552,11 +553,9 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
         let d = io_data(&plant, &long, n);
         let opts =
             IdentOptions { orders: ArxOrders { na: 10, nb: 10, nk: 1 }, ..IdentOptions::default() };
-        if let Some((t, min, runs)) = bench.run_min(&format!("identify N = {n}"), &mut || {
+        s.time(bench, &format!("identify N = {n}"), n as f64, &mut || {
             black_box(identify(&d, None, &opts).expect("identifies"));
-        }) {
-            s.rows.push((n as f64, t, min, runs));
-        }
+        });
     }
     out.push(s);
 
@@ -569,13 +568,9 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     for na in [10, 25, 50] {
         let opts =
             IdentOptions { orders: ArxOrders { na, nb: na, nk: 1 }, ..IdentOptions::default() };
-        if let Some((t, min, runs)) =
-            bench.run_min(&format!("identify na = nb = {na}"), &mut || {
-                black_box(identify(&d, None, &opts).expect("identifies"));
-            })
-        {
-            s.rows.push((na as f64, t, min, runs));
-        }
+        s.time(bench, &format!("identify na = nb = {na}"), na as f64, &mut || {
+            black_box(identify(&d, None, &opts).expect("identifies"));
+        });
     }
     out.push(s);
 
@@ -587,11 +582,9 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     for n in [2_500, 10_000, 25_000, 100_000] {
         let d = io_data(&plant, &long, n);
         let orders = ArxOrders { na: 10, nb: 10, nk: 1 };
-        if let Some((t, min, runs)) = bench.run_min(&format!("arx_fit N = {n}"), &mut || {
+        s.time(bench, &format!("arx_fit N = {n}"), n as f64, &mut || {
             black_box(arx_fit(&d.u, &d.y, orders).expect("fits"));
-        }) {
-            s.rows.push((n as f64, t, min, runs));
-        }
+        });
     }
     out.push(s);
 
@@ -602,11 +595,9 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     );
     for na in [10, 25, 50] {
         let orders = ArxOrders { na, nb: na, nk: 1 };
-        if let Some((t, min, runs)) = bench.run_min(&format!("arx_fit na = nb = {na}"), &mut || {
+        s.time(bench, &format!("arx_fit na = nb = {na}"), na as f64, &mut || {
             black_box(arx_fit(&d.u, &d.y, orders).expect("fits"));
-        }) {
-            s.rows.push((na as f64, t, min, runs));
-        }
+        });
     }
     out.push(s);
 
@@ -616,11 +607,9 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
         "O(T)",
     );
     for secs in [10.0, 100.0, 1000.0] {
-        if let Some((t, min, runs)) = bench.run_min(&format!("simulate T = {secs} s"), &mut || {
+        s.time(bench, &format!("simulate T = {secs} s"), secs, &mut || {
             black_box(run_x(&plant, Signal::Ident, Some(secs)));
-        }) {
-            s.rows.push((secs, t, min, runs));
-        }
+        });
     }
     out.push(s);
     out
