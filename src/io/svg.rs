@@ -267,34 +267,14 @@ impl Figure {
         }
         // Grid: minor lines light, major lines (the labelled ticks) darker.
         for &v in &xt.minor {
-            let x = map_x(v);
-            let _ = writeln!(
-                s,
-                r##"<line x1="{x}" y1="{a}" x2="{x}" y2="{b}" stroke="#eeeeee"/>"##,
-                x = num(x),
-                a = num(y0),
-                b = num(y1)
-            );
+            grid_line(s, (map_x(v), y0), (map_x(v), y1), "#eeeeee");
         }
         for &v in &yt.minor {
-            let y = map_y(v);
-            let _ = writeln!(
-                s,
-                r##"<line x1="{a}" y1="{y}" x2="{b}" y2="{y}" stroke="#eeeeee"/>"##,
-                y = num(y),
-                a = num(x0),
-                b = num(x1)
-            );
+            grid_line(s, (x0, map_y(v)), (x1, map_y(v)), "#eeeeee");
         }
         for &v in &xt.major {
             let x = map_x(v);
-            let _ = writeln!(
-                s,
-                r##"<line x1="{x}" y1="{a}" x2="{x}" y2="{b}" stroke="#cccccc"/>"##,
-                x = num(x),
-                a = num(y0),
-                b = num(y1)
-            );
+            grid_line(s, (x, y0), (x, y1), "#cccccc");
             let _ = writeln!(
                 s,
                 r#"<text x="{}" y="{}" text-anchor="middle">{}</text>"#,
@@ -305,13 +285,7 @@ impl Figure {
         }
         for &v in &yt.major {
             let y = map_y(v);
-            let _ = writeln!(
-                s,
-                r##"<line x1="{a}" y1="{y}" x2="{b}" y2="{y}" stroke="#cccccc"/>"##,
-                y = num(y),
-                a = num(x0),
-                b = num(x1)
-            );
+            grid_line(s, (x0, y), (x1, y), "#cccccc");
             let _ = writeln!(
                 s,
                 r#"<text x="{}" y="{}" text-anchor="end">{}</text>"#,
@@ -633,6 +607,18 @@ fn tick_label(v: f64) -> String {
 }
 
 /// A coordinate with two decimals (deterministic text).
+/// A grid line from `a` to `b` in the colour `stroke`.
+fn grid_line(s: &mut String, a: (f64, f64), b: (f64, f64), stroke: &str) {
+    let _ = writeln!(
+        s,
+        r#"<line x1="{}" y1="{}" x2="{}" y2="{}" stroke="{stroke}"/>"#,
+        num(a.0),
+        num(a.1),
+        num(b.0),
+        num(b.1)
+    );
+}
+
 fn num(v: f64) -> String {
     let s = format!("{v:.2}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
