@@ -246,25 +246,52 @@ pub fn poly_qinv(p: &[f64], omega: f64) -> Complex<f64> {
 /// Filters `x` through `num(q)/den(q)` (polynomials in q⁻¹, `den[0] ≠ 0`) from zero initial
 /// conditions (cf. MATLAB `filter`).
 pub fn filter_qinv(num: &[f64], den: &[f64], x: &[f64]) -> Vec<f64> {
-    let mut y = vec![0.0; x.len()];
+    let n = x.len();
+    // The moving-average part first, one coefficient at a time over the whole signal (a loop
+    // the compiler vectorises), then the recursion.
+    let mut y = vec![0.0; n];
+    for (k, &bk) in num.iter().enumerate().take(n) {
+        for (yt, &xt) in y[k..].iter_mut().zip(&x[..n - k]) {
+            *yt += bk * xt;
+        }
+    }
     let d0 = den[0];
-    for t in 0..x.len() {
-        let mut s = 0.0;
-        for (k, &bk) in num.iter().enumerate() {
-            if k > t {
-                break;
-            }
-            s += bk * x[t - k];
+    let Some((&a1, far)) = den[1..].split_first() else {
+        if d0 != 1.0 {
+            y.iter_mut().for_each(|v| *v /= d0);
         }
-        for (k, &ak) in den.iter().enumerate().skip(1) {
-            if k > t {
-                break;
-            }
-            s -= ak * y[t - k];
+        return y;
+    };
+    for t in 0..n {
+        let (past, rest) = y.split_at_mut(t);
+        // The terms of y[t−2], y[t−3], … first and a₁·y[t−1] last: only one multiply and
+        // one subtraction wait for the previous sample, the rest overlaps with it.
+        let mut s = rest[0];
+        for (&ak, &yk) in far.iter().zip(past.iter().rev().skip(1)) {
+            s -= ak * yk;
         }
-        y[t] = s / d0;
+        if let Some(&y1) = past.last() {
+            s -= a1 * y1;
+        }
+        rest[0] = if d0 == 1.0 { s } else { s / d0 };
     }
     y
+}
+
+/// `Σ a[i]·b[i]` over the common length, in four interleaved partial sums (which the compiler
+/// vectorises).
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 impl ArxModel {

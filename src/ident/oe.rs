@@ -38,7 +38,7 @@
 //! Each iteration costs O(N n) for the filtering and O(N n²) for JᵀJ (n ≤ 10 in practice).
 //! The result is a local minimum; the report says how the iteration ended.
 
-use crate::ident::arx::{arx_fit, filter_qinv, ArxModel, ArxOrders};
+use crate::ident::arx::{arx_fit, dot, filter_qinv, ArxModel, ArxOrders};
 use crate::ident::IdentError;
 use crate::linalg::Mat;
 use crate::lti::{StateSpace, TimeBase};
@@ -188,10 +188,20 @@ fn oe_from_starts(
     let n = u.len().min(y.len());
     check_sizes(n, order, nk)?;
     let (u, y) = (&u[..n], &y[..n]);
+    // A later start replaces an earlier one only with a loss lower by more than
+    // SAME_MINIMUM: the iterations stop when a step lowers the loss by less than 1e-12 of it,
+    // so two starts that end in the same minimum can differ by ~1e-10 and by rounding, and
+    // the choice between them must not flip on the last bits (which start wins changes the
+    // low-order model only within that minimum's flat directions, but every later stage
+    // sees it).
+    const SAME_MINIMUM: f64 = 1e-8;
     let mut best: Option<OeModel> = None;
     for s in starts {
         let m = levenberg_marquardt(u, y, order, nk, s);
-        if best.as_ref().is_none_or(|b| m.report.final_loss < b.report.final_loss) {
+        if best
+            .as_ref()
+            .is_none_or(|b| m.report.final_loss < b.report.final_loss * (1.0 - SAME_MINIMUM))
+        {
             best = Some(m);
         }
     }
@@ -210,32 +220,16 @@ fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Sta
     let mut rel_grad = f64::INFINITY;
     let mut converged = false;
     let mut stop_reason = format!("iteration limit {MAX_ITER} reached");
+    let mut yhat = filter_qinv(&b, &f, u);
     while iterations < MAX_ITER {
-        let yhat = filter_qinv(&b, &f, u);
         let w = filter_qinv(&[1.0], &f, u);
         let z = filter_qinv(&[1.0], &f, &yhat);
         let eps: Vec<f64> = y.iter().zip(&yhat).map(|(a, p)| a - p).collect();
-        let jac = Mat::from_fn(n, d, |t, c| {
-            if c < order {
-                let k = c + 1;
-                if t >= k {
-                    -z[t - k]
-                } else {
-                    0.0
-                }
-            } else {
-                let lag = nk + (c - order);
-                if t >= lag {
-                    w[t - lag]
-                } else {
-                    0.0
-                }
-            }
-        });
-        let jtj = jac.transpose() * &jac;
-        let jte = jac.transpose() * nalgebra::DVector::from_column_slice(&eps);
+        let (jtj, jte) = normal_equations(&z, &w, &eps, order, nk);
         let e_norm = eps.iter().map(|e| e * e).sum::<f64>().sqrt();
-        rel_grad = jte.norm() / (jac.norm() * e_norm).max(f64::MIN_POSITIVE);
+        // ‖J‖_F = sqrt(trace JᵀJ).
+        let j_norm = (0..d).map(|i| jtj[(i, i)]).sum::<f64>().sqrt();
+        rel_grad = jte.norm() / (j_norm * e_norm).max(f64::MIN_POSITIVE);
         if rel_grad < 1e-10 {
             converged = true;
             stop_reason = format!("relative gradient {rel_grad:.2e} below 1e-10");
@@ -263,12 +257,14 @@ fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Sta
                 mu *= 10.0;
                 continue;
             }
-            let v_try = oe_loss(&b_try, &f_try, u, y);
+            let yhat_try = filter_qinv(&b_try, &f_try, u);
+            let v_try = mean_square_error(y, &yhat_try);
             if v_try < v {
                 let decrease = (v - v_try) / v.max(f64::MIN_POSITIVE);
                 b = b_try;
                 f = f_try;
                 v = v_try;
+                yhat = yhat_try;
                 mu = (mu / 10.0).max(1e-12);
                 stepped = true;
                 if decrease < 1e-12 {
@@ -307,8 +303,72 @@ fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Sta
 
 /// Mean square output error of `B/F` on the data.
 fn oe_loss(b: &[f64], f: &[f64], u: &[f64], y: &[f64]) -> f64 {
-    let yhat = filter_qinv(b, f, u);
-    y.iter().zip(&yhat).map(|(a, p)| (a - p) * (a - p)).sum::<f64>() / y.len() as f64
+    mean_square_error(y, &filter_qinv(b, f, u))
+}
+
+/// Mean of `(y − ŷ)²`.
+fn mean_square_error(y: &[f64], yhat: &[f64]) -> f64 {
+    y.iter().zip(yhat).map(|(a, p)| (a - p) * (a - p)).sum::<f64>() / y.len() as f64
+}
+
+/// `JᵀJ` and `Jᵀε` of the output-error Jacobian `J = ∂ŷ/∂θ`, θ = (f₁ … f_n, b_nk …), from
+/// its columns' structure instead of the N × 2·order matrix: the column of `f_k` is `−z`
+/// delayed by k (`z = ŷ/F`), that of the j-th B coefficient is `w = u/F` delayed by nk + j,
+/// both zero before the delay. Entry (i, j) of JᵀJ is a lagged product of two of the
+/// signals over the samples where both columns are defined: the full lagged product at lag
+/// |k_i − k_j| (one dot product per signal pair and lag, shared by every entry on that
+/// diagonal) less the few end samples one of the two columns does not reach.
+fn normal_equations(
+    z: &[f64],
+    w: &[f64],
+    eps: &[f64],
+    order: usize,
+    nk: usize,
+) -> (Mat, nalgebra::DVector<f64>) {
+    let n = eps.len();
+    let d = 2 * order;
+    // Column c: (sign, signal index 0 = z / 1 = w, delay).
+    let column = |c: usize| -> (f64, usize, usize) {
+        if c < order {
+            (-1.0, 0, c + 1)
+        } else {
+            (1.0, 1, nk + c - order)
+        }
+    };
+    let signal = |k: usize| if k == 0 { z } else { w };
+    // full[(a, b, l)] = Σ_{τ = 0}^{N−1−l} a[τ + l]·b[τ], computed once.
+    let max_lag = order + nk + order;
+    let mut full: Vec<Option<f64>> = vec![None; 4 * (max_lag + 1)];
+    let mut lagged = |a: usize, b: usize, l: usize| -> f64 {
+        let slot = &mut full[(2 * a + b) * (max_lag + 1) + l];
+        *slot.get_or_insert_with(|| dot(&signal(a)[l..n], &signal(b)[..n - l]))
+    };
+    let mut jtj = Mat::zeros(d, d);
+    let mut jte = nalgebra::DVector::zeros(d);
+    for i in 0..d {
+        let (si, ai, ki) = column(i);
+        if ki >= n {
+            continue;
+        }
+        jte[i] = si * dot(&signal(ai)[..n - ki], &eps[ki..]);
+        for j in i..d {
+            let (sj, aj, kj) = column(j);
+            if ki.max(kj) >= n {
+                continue;
+            }
+            // Order the pair so that `a` has the smaller delay: Σ_{τ=0}^{N−1−k_b} a[τ+l]·b[τ]
+            // with l = k_b − k_a, i.e. the full product less τ from N − k_b to N − 1 − l.
+            let ((a, ka), (b, kb)) =
+                if ki <= kj { ((ai, ki), (aj, kj)) } else { ((aj, kj), (ai, ki)) };
+            let l = kb - ka;
+            let (xa, xb) = (signal(a), signal(b));
+            let tail: f64 = (n - kb..n - l).map(|t| xa[t + l] * xb[t]).sum();
+            let v = si * sj * (lagged(a, b, l) - tail);
+            jtj[(i, j)] = v;
+            jtj[(j, i)] = v;
+        }
+    }
+    (jtj, jte)
 }
 
 /// True when all roots of `z^n + p₁ z^{n−1} + … + p_n` (`p = [1, p₁ … p_n]`) lie strictly
@@ -413,6 +473,50 @@ mod tests {
                 ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
             })
             .collect()
+    }
+
+    #[test]
+    fn structured_normal_equations_equal_the_dense_jacobians() {
+        // JᵀJ and Jᵀε from the lagged products against the explicit N × 2·order Jacobian
+        // (columns −z delayed by k and w delayed by nk + j), for delays 0, 1 and 3 and a
+        // record shorter than the largest delay plus one. Both sum the same products in a
+        // different order: the difference is rounding, ≤ 8·N·ε relative to Σ|products|
+        // (the Cauchy–Schwarz bound sqrt(JᵀJ_ii·JᵀJ_jj)).
+        let u = test_input(700);
+        let z: Vec<f64> = filter_qinv(&[1.0], &[1.0, -0.9, 0.3], &u);
+        let w: Vec<f64> = filter_qinv(&[1.0], &[1.0, -0.5], &u);
+        let eps: Vec<f64> = u.iter().rev().map(|v| 0.3 * v).collect();
+        for (order, nk, n) in [(4, 1, 700), (6, 0, 700), (3, 3, 700), (5, 1, 4)] {
+            let (z, w, eps) = (&z[..n], &w[..n], &eps[..n]);
+            let d = 2 * order;
+            let jac = Mat::from_fn(n, d, |t, c| {
+                let (sign, x, k) =
+                    if c < order { (-1.0, z, c + 1) } else { (1.0, w, nk + c - order) };
+                if t >= k {
+                    sign * x[t - k]
+                } else {
+                    0.0
+                }
+            });
+            let want = jac.transpose() * &jac;
+            let want_e = jac.transpose() * nalgebra::DVector::from_column_slice(eps);
+            let (got, got_e) = normal_equations(z, w, eps, order, nk);
+            let tol = 8.0 * n as f64 * f64::EPSILON;
+            for i in 0..d {
+                for j in 0..d {
+                    let scale = (want[(i, i)] * want[(j, j)]).sqrt().max(f64::MIN_POSITIVE);
+                    assert!(
+                        (got[(i, j)] - want[(i, j)]).abs() <= tol * scale,
+                        "order {order} nk {nk} N {n}: JᵀJ[{i},{j}] {} vs {}",
+                        got[(i, j)],
+                        want[(i, j)]
+                    );
+                }
+                let e_norm = eps.iter().map(|e| e * e).sum::<f64>().sqrt();
+                let scale = (want[(i, i)].sqrt() * e_norm).max(f64::MIN_POSITIVE);
+                assert!((got_e[i] - want_e[i]).abs() <= tol * scale, "Jᵀε[{i}]");
+            }
+        }
     }
 
     #[test]
