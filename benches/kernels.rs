@@ -628,8 +628,11 @@ const NOTES: &str = "## Notes\n\n\
   25 s on the cost per sample is constant.\n\
 - The dense kernels at n = 500 work on 2 MB matrices, beyond the per-core cache; the \
   unblocked (DLAHQR-style) Francis QR then runs memory-bound and the exponent can come out \
-  slightly above 3 (a blocked multishift QR with aggressive early deflation, as LAPACK's \
-  DLAQR0, would remove that; not done).\n\
+  above 3 (a blocked multishift QR with aggressive early deflation, as LAPACK's DLAQR0, \
+  would remove that; not done). Where is machine-dependent: on a 2-core AMD EPYC the \
+  balanced reductions grew 21× from n = 100 to 200 (exponent 4.4, the Francis sweeps' \
+  `reflect_columns3` and `francis_qr` taking 72 % of the time in `perf`), on a 2-core Intel \
+  Xeon 6× (2.6).\n\
 - The machine is shared (other jobs run; see the load average above): compare ratios \
   within one run rather than absolute times across runs. The minimum is the run least \
   disturbed by the other jobs; its growth is the better estimate of the algorithm's.\n\
