@@ -8,8 +8,9 @@
 //! The thesis plots `r − a_m` against the camera's position (Fig. 4.3 and 5.15). The camera
 //! delivers each frame one sample late, so `r(t) − a_m(t) = r(t) − a_e(t − T)` carries the
 //! reference's change over one frame: at the sine test (0.2 m at 2.75 rad/s) that alone is
-//! 3.9 mm RMS, more than the whole true error of a good second loop, and a controller could
-//! only shrink it by running the machine one frame *ahead* of its reference. The figure a
+//! 3.9 mm RMS, two thirds of the second loop's whole true error on the default plant and
+//! four times what is left with friction off, and a controller could only shrink it by
+//! running the machine one frame *ahead* of its reference. The figure a
 //! user of the machine cares about is where the end-effector is against where it should be;
 //! on a real rig it is measured by comparing each frame with the reference at the instant the
 //! frame was taken, `r(t − T) − a_m(t)`, equal to `r − a_e` up to the 0.07 mm quantisation.
