@@ -315,9 +315,8 @@ fn mean_square_error(y: &[f64], yhat: &[f64]) -> f64 {
 /// its columns' structure instead of the N × 2·order matrix: the column of `f_k` is `−z`
 /// delayed by k (`z = ŷ/F`), that of the j-th B coefficient is `w = u/F` delayed by nk + j,
 /// both zero before the delay. Entry (i, j) of JᵀJ is a lagged product of two of the
-/// signals over the samples where both columns are defined: the full lagged product at lag
-/// |k_i − k_j| (one dot product per signal pair and lag, shared by every entry on that
-/// diagonal) less the few end samples one of the two columns does not reach.
+/// signals over the samples where both columns are defined; the entries on one diagonal of a
+/// block share all but their last few samples, summed once.
 fn normal_equations(
     z: &[f64],
     w: &[f64],
@@ -336,12 +335,20 @@ fn normal_equations(
         }
     };
     let signal = |k: usize| if k == 0 { z } else { w };
-    // full[(a, b, l)] = Σ_{τ = 0}^{N−1−l} a[τ + l]·b[τ], computed once.
-    let max_lag = order + nk + order;
-    let mut full: Vec<Option<f64>> = vec![None; 4 * (max_lag + 1)];
-    let mut lagged = |a: usize, b: usize, l: usize| -> f64 {
-        let slot = &mut full[(2 * a + b) * (max_lag + 1) + l];
-        *slot.get_or_insert_with(|| dot(&signal(a)[l..n], &signal(b)[..n - l]))
+    // Every entry is a lagged product Σ_{τ=0}^{e−1} a[τ+l]·b[τ] ending at e = N − k_b, and
+    // every e is at least N − k_max. The part up to N − k_max is the same for all the entries
+    // of one signal pair and lag: one dot product, computed once. Each entry adds its own few
+    // end samples to it. Only additions, so the accuracy is a dot product's, relative to the
+    // entry's own terms.
+    let k_max = order.max(nk + order - 1);
+    let common = n.saturating_sub(k_max);
+    let max_lag = 2 * order + nk;
+    let mut shared: Vec<Option<f64>> = vec![None; 4 * (max_lag + 1)];
+    let mut lagged = |a: usize, b: usize, l: usize, e: usize| -> f64 {
+        let (xa, xb) = (signal(a), signal(b));
+        let slot = &mut shared[(2 * a + b) * (max_lag + 1) + l];
+        let head = *slot.get_or_insert_with(|| dot(&xa[l..l + common], &xb[..common]));
+        head + (common..e).map(|t| xa[t + l] * xb[t]).sum::<f64>()
     };
     let mut jtj = Mat::zeros(d, d);
     let mut jte = nalgebra::DVector::zeros(d);
@@ -357,13 +364,10 @@ fn normal_equations(
                 continue;
             }
             // Order the pair so that `a` has the smaller delay: Σ_{τ=0}^{N−1−k_b} a[τ+l]·b[τ]
-            // with l = k_b − k_a, i.e. the full product less τ from N − k_b to N − 1 − l.
+            // with l = k_b − k_a.
             let ((a, ka), (b, kb)) =
                 if ki <= kj { ((ai, ki), (aj, kj)) } else { ((aj, kj), (ai, ki)) };
-            let l = kb - ka;
-            let (xa, xb) = (signal(a), signal(b));
-            let tail: f64 = (n - kb..n - l).map(|t| xa[t + l] * xb[t]).sum();
-            let v = si * sj * (lagged(a, b, l) - tail);
+            let v = si * sj * lagged(a, b, kb - ka, n - kb);
             jtj[(i, j)] = v;
             jtj[(j, i)] = v;
         }
@@ -478,16 +482,27 @@ mod tests {
     #[test]
     fn structured_normal_equations_equal_the_dense_jacobians() {
         // JᵀJ and Jᵀε from the lagged products against the explicit N × 2·order Jacobian
-        // (columns −z delayed by k and w delayed by nk + j), for delays 0, 1 and 3 and a
-        // record shorter than the largest delay plus one. Both sum the same products in a
+        // (columns −z delayed by k and w delayed by nk + j), for delays 0, 1 and 3, a record
+        // shorter than the largest delay plus one, and a signal that ends in a spike. Both sum the same products in a
         // different order: the difference is rounding, ≤ 8·N·ε relative to Σ|products|
         // (the Cauchy–Schwarz bound sqrt(JᵀJ_ii·JᵀJ_jj)).
+        // The last case ends in a spike of 1e8 that only some entries reach (a sum that
+        // included it and took it out again would lose every digit of the others).
         let u = test_input(700);
         let z: Vec<f64> = filter_qinv(&[1.0], &[1.0, -0.9, 0.3], &u);
         let w: Vec<f64> = filter_qinv(&[1.0], &[1.0, -0.5], &u);
         let eps: Vec<f64> = u.iter().rev().map(|v| 0.3 * v).collect();
-        for (order, nk, n) in [(4, 1, 700), (6, 0, 700), (3, 3, 700), (5, 1, 4)] {
-            let (z, w, eps) = (&z[..n], &w[..n], &eps[..n]);
+        let mut z_spike = z.clone();
+        z_spike[699] = 1e8;
+        for (order, nk, n, spike) in [
+            (4, 1, 700, false),
+            (6, 0, 700, false),
+            (3, 3, 700, false),
+            (5, 1, 4, false),
+            (2, 1, 700, true),
+        ] {
+            let z = if spike { &z_spike[..n] } else { &z[..n] };
+            let (w, eps) = (&w[..n], &eps[..n]);
             let d = 2 * order;
             let jac = Mat::from_fn(n, d, |t, c| {
                 let (sign, x, k) =
