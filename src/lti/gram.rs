@@ -115,7 +115,13 @@ pub struct HankelSvd {
 pub fn hankel_svd(sys: &StateSpace) -> Result<HankelSvd, GramError> {
     let s = controllability_gramian_chol(sys)?;
     let r = observability_gramian_chol(sys)?;
-    let n = sys.nstates();
+    hankel_svd_of_factors(s, r)
+}
+
+/// The SVD of `R Sᵀ` for Gramian factors `P = Sᵀ S`, `Q = Rᵀ R` (n × n), singular values
+/// descending: the plain Gramians' ([`hankel_svd`]) or frequency-weighted ones.
+pub fn hankel_svd_of_factors(s: Mat, r: Mat) -> Result<HankelSvd, GramError> {
+    let n = s.ncols();
     if n == 0 {
         return Ok(HankelSvd { s, r, u: Mat::zeros(0, 0), sigma: vec![], v: Mat::zeros(0, 0) });
     }

@@ -58,10 +58,10 @@
 //! the reduction ([`ReduceError`]).
 
 use crate::linalg::lyapunov::{lyap_chol_continuous, lyap_chol_discrete};
-use crate::linalg::{Mat, EPS};
+use crate::linalg::Mat;
 use crate::lti::connect::lft_lower;
 use crate::lti::discretize::c2d_tustin;
-use crate::lti::gram::{GramError, HankelSvd};
+use crate::lti::gram::{hankel_svd_of_factors, GramError, HankelSvd};
 use crate::lti::{StateSpace, TimeBase};
 use crate::reduce::balred::{
     reduce_separated, separate_for_order, Method, ReduceError, Reduction, Weighting,
@@ -203,20 +203,7 @@ fn weighted_svd(
     c.columns_mut(n, nco).copy_from(&w_o.c);
     let v = lyap_chol(g.time, &a.transpose(), &c.transpose())?;
     let r = v.columns(0, n).into_owned().qr().r();
-    let prod = &r * s.transpose();
-    let svd = prod
-        .try_svd(true, true, EPS, 100 * n.max(10))
-        .ok_or(ReduceError::Gram(GramError::SvdNoConvergence))?;
-    let (u0, vt0) = match (svd.u, svd.v_t) {
-        (Some(u), Some(vt)) => (u, vt),
-        _ => return Err(ReduceError::Gram(GramError::SvdNoConvergence)),
-    };
-    let mut order: Vec<usize> = (0..n).collect();
-    order.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
-    let sigma = order.iter().map(|&i| svd.singular_values[i]).collect();
-    let u = Mat::from_fn(n, n, |i, j| u0[(i, order[j])]);
-    let v = Mat::from_fn(n, n, |i, j| vt0[(order[j], i)]);
-    Ok(HankelSvd { s, r, u, sigma, v })
+    hankel_svd_of_factors(s, r).map_err(ReduceError::Gram)
 }
 
 /// Reduces the controller `k` of the generalized plant `p` (`nmeas`, `ncon`) to `order`
