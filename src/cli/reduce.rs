@@ -240,7 +240,7 @@ fn closed_loop_norm_against(
     // test are badly scaled (‖H‖₁ ≈ 3e10 for the default x design), which lost the
     // crossings of a flat peak (a similarity-transformed controller then reported the DC
     // value 1.04688 instead of the peak 1.04824 at 8.9 rad/s).
-    let cl = crate::synth::xy::balance_states(&cl);
+    let cl = crate::lti::norms::balance_states(&cl);
     match crate::lti::norms::hinf_norm(&cl) {
         // Even so, the level-set test can stop below a flat peak (the x design's order-13
         // singular perturbation: 1.048389 against 1.048967 at 7.49 rad/s); every value

@@ -512,8 +512,10 @@ fn maximize(
 /// 2 chosen by the Parlett–Reinsch sweeps of LAPACK DGEBAL, balancing the off-diagonal
 /// 1-norm of column i of `[A; C]` against that of row i of `[A B]` (stop when a sweep
 /// reduces no sum by 5 %). Exact in floating point, so the result is the given data in
-/// other coordinates.
-fn balance_states(sys: &StateSpace) -> StateSpace {
+/// other coordinates. The design flow also balances its generalized plants with it, which
+/// keeps the canonical-form blocks' large coefficients from inflating the Hamiltonians of
+/// the γ-test.
+pub fn balance_states(sys: &StateSpace) -> StateSpace {
     let n = sys.nstates();
     let (mut a, mut b, mut c) = (sys.a.clone(), sys.b.clone(), sys.c.clone());
     for _sweep in 0..100 {

@@ -51,6 +51,7 @@ use crate::linalg::Mat;
 use crate::lti::connect::series;
 use crate::lti::discretize::{c2d_tustin, d2c_tustin, DiscretizeError};
 use crate::lti::freq::freqresp;
+use crate::lti::norms::balance_states;
 use crate::lti::{StateSpace, TimeBase};
 use crate::synth::hinf::{hinf_feasible, hinfsyn, HinfDesign, HinfOptions, SynthError};
 use crate::synth::tfparse::Rational;
@@ -252,61 +253,6 @@ pub fn fig54_from_blocks(
     let sys = StateSpace::new(a, b, c, d, TimeBase::Continuous)
         .map_err(|e| XyError::Connect(e.to_string()))?;
     Ok(GeneralizedPlant { sys: balance_states(&sys), nmeas: 2, ncon: 1 })
-}
-
-/// Diagonal state scaling `(T⁻¹AT, T⁻¹B, CT, D)` with T a diagonal of powers of 2 that
-/// balances the row and column norms of the system matrix `[A B; C 0]` (cf. SLICOT TB01ID,
-/// the Parlett–Reinsch iteration of LAPACK DGEBAL extended to B and C). Exact in floating
-/// point (powers of 2), it keeps the canonical-form blocks' large coefficients from
-/// inflating the Hamiltonians of the γ-test.
-pub fn balance_states(sys: &StateSpace) -> StateSpace {
-    let n = sys.nstates();
-    let (mut a, mut b, mut c) = (sys.a.clone(), sys.b.clone(), sys.c.clone());
-    for _sweep in 0..100 {
-        let mut changed = false;
-        for i in 0..n {
-            // Column i of [A; C] and row i of [A B], off-diagonal, 1-norms.
-            let col: f64 = (0..n).filter(|&k| k != i).map(|k| a[(k, i)].abs()).sum::<f64>()
-                + (0..c.nrows()).map(|k| c[(k, i)].abs()).sum::<f64>();
-            let row: f64 = (0..n).filter(|&k| k != i).map(|k| a[(i, k)].abs()).sum::<f64>()
-                + (0..b.ncols()).map(|k| b[(i, k)].abs()).sum::<f64>();
-            if col == 0.0 || row == 0.0 {
-                continue;
-            }
-            let mut f = 1.0;
-            let (mut cc, mut rr) = (col, row);
-            while cc < rr / 2.0 {
-                cc *= 2.0;
-                rr /= 2.0;
-                f *= 2.0;
-            }
-            while cc >= rr * 2.0 {
-                cc /= 2.0;
-                rr *= 2.0;
-                f /= 2.0;
-            }
-            if cc + rr < 0.95 * (col + row) {
-                changed = true;
-                // x_i = f x̃_i: column i (A, C) times f, row i (A, B) divided by f.
-                for k in 0..n {
-                    a[(k, i)] *= f;
-                }
-                for k in 0..c.nrows() {
-                    c[(k, i)] *= f;
-                }
-                for k in 0..n {
-                    a[(i, k)] /= f;
-                }
-                for k in 0..b.ncols() {
-                    b[(i, k)] /= f;
-                }
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
-    StateSpace { a, b, c, d: sys.d.clone(), time: sys.time }
 }
 
 /// The continuous nominal model: the inverse Tustin map of the discrete one.
