@@ -515,31 +515,30 @@ fn scaling(bench: &Bench) -> Vec<Scaling> {
     }
     out.push(s);
 
-    let mut s = Scaling::new(
-        "reduce: `reduce::balred_schur` of a random stable SISO system to 20 states",
-        "states n",
-        "O(n³)",
-    );
-    for n in [50, 100, 200, 500] {
-        let sys = stable_system(n, 1, 1, n as u64);
-        s.time(bench, &format!("reduce n = {n}"), n as f64, &mut || {
-            black_box(balred_schur(&sys, 20).expect("reduces"));
-        });
+    type Reducer =
+        fn(&StateSpace, usize) -> Result<xytable::reduce::Reduction, xytable::reduce::ReduceError>;
+    let reducers: [(&str, &str, Reducer); 2] = [
+        (
+            "reduce: `reduce::balred_schur` of a random stable SISO system to 20 states",
+            "reduce",
+            balred_schur,
+        ),
+        (
+            "reduce: `reduce::balred_spa` (singular perturbation) of the same systems to 20 states",
+            "reduce spa",
+            balred_spa,
+        ),
+    ];
+    for (title, case, reduce) in reducers {
+        let mut s = Scaling::new(title, "states n", "O(n³)");
+        for n in [50, 100, 200, 500] {
+            let sys = stable_system(n, 1, 1, n as u64);
+            s.time(bench, &format!("{case} n = {n}"), n as f64, &mut || {
+                black_box(reduce(&sys, 20).expect("reduces"));
+            });
+        }
+        out.push(s);
     }
-    out.push(s);
-
-    let mut s = Scaling::new(
-        "reduce: `reduce::balred_spa` (singular perturbation) of the same systems to 20 states",
-        "states n",
-        "O(n³)",
-    );
-    for n in [50, 100, 200, 500] {
-        let sys = stable_system(n, 1, 1, n as u64);
-        s.time(bench, &format!("reduce spa n = {n}"), n as f64, &mut || {
-            black_box(balred_spa(&sys, 20).expect("reduces"));
-        });
-    }
-    out.push(s);
 
     let (plant, _) =
         xytable::io::plant::read_plant(&manifest("examples/xytable.json")).expect("default plant");

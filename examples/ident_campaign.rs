@@ -22,30 +22,14 @@
 //! artifacts (`DIR/<friction>/<experiment>.json`) and the estimation CSVs are written too, for
 //! timing `xytable identify` and `xytable bound` on real files.
 
-use nalgebra::{Complex, DMatrix};
 use std::time::Instant;
 use xytable::ident::bound::{compute_bound, BoundModel, NominalChoice};
 use xytable::ident::{identify, IdentOptions, IoData};
-use xytable::lti::StateSpace;
 use xytable::sim::experiment::{simulate, Experiment, Signal, SimOptions, YSetting};
 use xytable::sim::Axis;
 
-fn freqresp(sys: &StateSpace, omega: &[f64]) -> Vec<Complex<f64>> {
-    let dt = sys.time.dt().expect("discrete");
-    let n = sys.nstates();
-    let a = sys.a.map(|v| Complex::new(v, 0.0));
-    let b = sys.b.map(|v| Complex::new(v, 0.0));
-    let c = sys.c.map(|v| Complex::new(v, 0.0));
-    omega
-        .iter()
-        .map(|w| {
-            let z = Complex::from_polar(1.0, w * dt);
-            let m = DMatrix::<Complex<f64>>::identity(n, n) * z - &a;
-            let x = m.lu().solve(&b).expect("z not a pole");
-            (&c * x)[(0, 0)] + sys.d[(0, 0)]
-        })
-        .collect()
-}
+mod common;
+use common::freqresp;
 
 fn table51() -> Vec<(usize, YSetting)> {
     let fixed = [-0.25, -0.125, 0.0, 0.125, 0.25];

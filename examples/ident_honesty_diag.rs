@@ -14,28 +14,13 @@
 //! with the actuator's excess force d = F_x − F_pd_x (saturation, friction compensation) as
 //! a second, measured input (a prototype of a saturation-aware identification).
 
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{Complex, DVector};
 use xytable::ident::{identify, IdentOptions, IoData};
-use xytable::lti::StateSpace;
 use xytable::sim::experiment::{simulate, Experiment, Signal, SimOptions, YSetting};
 use xytable::sim::Axis;
 
-fn freqresp(sys: &StateSpace, omega: &[f64]) -> Vec<Complex<f64>> {
-    let dt = sys.time.dt().expect("discrete");
-    let n = sys.nstates();
-    let a = sys.a.map(|v| Complex::new(v, 0.0));
-    let b = sys.b.map(|v| Complex::new(v, 0.0));
-    let c = sys.c.map(|v| Complex::new(v, 0.0));
-    omega
-        .iter()
-        .map(|w| {
-            let z = Complex::from_polar(1.0, w * dt);
-            let m = DMatrix::<Complex<f64>>::identity(n, n) * z - &a;
-            let x = m.lu().solve(&b).expect("z not a pole");
-            (&c * x)[(0, 0)] + sys.d[(0, 0)]
-        })
-        .collect()
-}
+mod common;
+use common::freqresp;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
