@@ -18,10 +18,24 @@ LOW_ORDER ?= 6
 # higher in the design's frequency axis than where the 100 Hz controller acts on it, and an
 # iteration-2 y design built that way destabilised it (|z| = 1.017 at 64 rad/s, linearised);
 # at 100 Hz the maps cancel exactly. For x the torsion mode (24 rad/s) moves 1.5 %.
-DECIMATE_X ?= 2
+DECIMATE_X ?= 1
 DECIMATE_Y ?= 1
+# The identification signal of the campaigns (examples/campaigns/ident-<axis>.json):
+# `legs`, legs of one direction at two speeds, with the regression rows near the
+# reversals left out (identify --exclude-reversals, below this velocity in m/s). Coulomb
+# friction is a force of fixed sign inside a leg, so the models describe the friction-free
+# loop that the linearised checks judge; the thesis' block signal reverses every few
+# hundred ms, and the friction damps the torsion mode in the data (|Ĝ| 0.58 against 2.50
+# friction-free at k = 4.6 kN/m, y = +0.25 m).
+IDENT := legs
+REVERSAL_V ?= 0.05
+# The first loop's friction compensation: `identified` (iteration 0 estimates each axis'
+# friction from the friction campaigns, `xytable friction`, and every later stage runs the
+# first loop with the compensation law of runs/iteration0/friction_<axis>.json) or `thesis`
+# (the plant file's constant 30 N / 6 N).
+FRICTION ?= identified
 
-.PHONY: build test bench fmt clean-runs clean-stale iteration1 iteration2 iteration3 all report
+.PHONY: build test bench fmt clean-runs clean-stale iteration0 iteration1 iteration2 iteration3 all report
 .DELETE_ON_ERROR:
 
 build: $(BIN)
@@ -106,6 +120,30 @@ ON_FAIL = { s=$$?; $(call CLEAN_STALE,$(1),$(2),$(3)); exit $$s; }
 # evaluate exits 1 on a negative verdict after writing eval.json: that file is kept.
 EVAL_FAIL = { s=$$?; [ $$s -eq 1 ] || { $(call CLEAN_STALE,$(1),x,99); exit $$s; }; }
 
+# Iteration 0: the friction of each axis from first-loop runs with the plant's own
+# compensation (examples/campaigns/friction-<axis>.json), and the compensation law the
+# later iterations' first loop uses. A failure removes it and everything after it.
+IT0 := $(RUNS)/iteration0
+ifeq ($(FRICTION),thesis)
+COMP_FILES :=
+else ifeq ($(FRICTION),identified)
+COMP_FILES := $(IT0)/friction_x.json $(IT0)/friction_y.json
+else
+$(error FRICTION must be identified or thesis, found $(FRICTION))
+endif
+COMP := $(foreach f,$(COMP_FILES),--compensation $(f))
+CLEAN_FROM0 = MAKEFLAGS= $(SELF) -s clean-stale RUNS=$(RUNS) K=1 AXIS=x STAGE=1 && \
+  MAKEFLAGS= $(SELF) -s clean-stale RUNS=$(RUNS) K=1 AXIS=y STAGE=1
+$(IT0)/data-%/.done: $(BIN) $(PLANT) $(CAMPAIGNS)/friction-%.json
+	rm -rf $(@D) && mkdir -p $(dir $(@D))
+	$(BIN) simulate --plant $(PLANT) --campaign $(CAMPAIGNS)/friction-$*.json --out-dir $(@D) \
+	  || { s=$$?; rm -rf $(@D) $(IT0)/friction_$*.json; $(CLEAN_FROM0); exit $$s; }
+	touch $@
+$(IT0)/friction_%.json: $(IT0)/data-%/.done
+	$(BIN) friction $(IT0)/data-$*/*.csv --axis $* -o $@ \
+	  || { s=$$?; $(CLEAN_FROM0); exit $$s; }
+iteration0: $(IT0)/friction_x.json $(IT0)/friction_y.json
+
 # ITERATION(k, previous iteration's folder or empty)
 # The robust check of every iteration closes its controller with the first-loop models of
 # iteration 1 (the system the delivered controller runs around).
@@ -121,25 +159,27 @@ SIM_CTRL$(1) := $(if $(2),--controller $(2)/controller_x.json --controller $(2)/
 IN_X$(1) := $(if $(2),r_x,u_x)
 IN_Y$(1) := $(if $(2),r_y,u_y)
 
-$$(IT$(1))/data-%/.done: $(BIN) $(PLANT) $(CAMPAIGNS)/ident-%.json $$(CTRL_IN$(1))
+$$(IT$(1))/data-%/.done: $(BIN) $(PLANT) $(CAMPAIGNS)/ident-%.json $$(CTRL_IN$(1)) $(COMP_FILES)
 	rm -rf $$(@D) && mkdir -p $$(dir $$(@D))
-	$(BIN) simulate --plant $(PLANT) --campaign $(CAMPAIGNS)/ident-$$*.json --out-dir $$(@D) $$(SIM_CTRL$(1)) \
+	$(BIN) simulate --plant $(PLANT) --campaign $(CAMPAIGNS)/ident-$$*.json --out-dir $$(@D) $$(SIM_CTRL$(1)) $(COMP) \
 	  || $$(call ON_FAIL,$(1),$$*,1)
 	touch $$@
 
 $$(IT$(1))/models-x/.done: $$(IT$(1))/data-x/.done
 	rm -rf $$(@D) && mkdir -p $$(@D)
-	for f in $$(IT$(1))/data-x/*-ident.csv; do b=$$$$(basename $$$$f -ident.csv); \
-	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-x/$$$$b-ident-reversed.csv --axis x \
-	    --input $$(IN_X$(1)) --output x_m --order $(LOW_ORDER) --decimate $(DECIMATE_X) -o $$(@D)/$$$$b.json \
+	for f in $$(IT$(1))/data-x/*-$(IDENT).csv; do b=$$$$(basename $$$$f -$(IDENT).csv); \
+	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-x/$$$$b-$(IDENT)-reversed.csv --axis x \
+	    --input $$(IN_X$(1)) --output x_m --order $(LOW_ORDER) --decimate $(DECIMATE_X) \
+	    --exclude-reversals $(REVERSAL_V) -o $$(@D)/$$$$b.json \
 	    || $$(call ON_FAIL,$(1),x,2); done
 	touch $$@
 
 $$(IT$(1))/models-y/.done: $$(IT$(1))/data-y/.done
 	rm -rf $$(@D) && mkdir -p $$(@D)
-	for f in $$(IT$(1))/data-y/*-ident.csv; do b=$$$$(basename $$$$f -ident.csv); \
-	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-y/$$$$b-ident-reversed.csv --axis y \
-	    --input $$(IN_Y$(1)) --output y_m --order $(LOW_ORDER) --decimate $(DECIMATE_Y) -o $$(@D)/$$$$b.json \
+	for f in $$(IT$(1))/data-y/*-$(IDENT).csv; do b=$$$$(basename $$$$f -$(IDENT).csv); \
+	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-y/$$$$b-$(IDENT)-reversed.csv --axis y \
+	    --input $$(IN_Y$(1)) --output y_m --order $(LOW_ORDER) --decimate $(DECIMATE_Y) \
+	    --exclude-reversals $(REVERSAL_V) -o $$(@D)/$$$$b.json \
 	    || $$(call ON_FAIL,$(1),y,2); done
 	touch $$@
 
@@ -161,8 +201,8 @@ $$(IT$(1))/design_%.json: $$(IT$(1))/bound_%.json $$(IT$(1))/weights_%.json $$(i
 $$(IT$(1))/controller_%.json: $$(IT$(1))/design_%.json
 	$(BIN) reduce $$< --auto -o $$@ || $$(call ON_FAIL,$(1),$$*,8)
 
-$$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json
-	$(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json \
+$$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json $(COMP_FILES)
+	$(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json $(COMP) \
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $$(IT$(1))/controller_x.json --controller $$(IT$(1))/controller_y.json \
 	  $$$$(for f in $(RUNS)/iteration1/models-x/*.json $(RUNS)/iteration1/models-y/*.json; do printf -- '--model %s ' "$$$$f"; done) \

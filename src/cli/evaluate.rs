@@ -49,6 +49,10 @@ pub struct EvaluateArgs {
         allow_hyphen_values = true
     )]
     pub linear_y: Vec<f64>,
+    /// A `friction` artifact whose compensation law replaces the plant file's first-loop
+    /// compensation of its axis (first loop alone and with the second loop); repeatable.
+    #[arg(long, value_name = "FRICTION.json")]
+    pub compensation: Vec<PathBuf>,
     /// Where to write the evaluation (kind `eval`).
     #[arg(short = 'o', long, value_name = "eval.json")]
     pub output: PathBuf,
@@ -69,8 +73,9 @@ struct LoadedController {
 /// Runs `xytable evaluate`.
 pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
     let mut provenance = ctx.provenance();
-    let (plant, bytes) = read_plant(&args.plant)?;
+    let (mut plant, bytes) = read_plant(&args.plant)?;
     provenance.add_input(&args.plant, &bytes);
+    crate::io::friction::apply_compensation(&mut plant, &args.compensation, &mut provenance)?;
     let campaign = read_campaign(&args.campaign, &plant)?;
     for f in &campaign.inputs {
         provenance.inputs.push(f.clone());

@@ -56,6 +56,15 @@ pub struct IdentifyArgs {
     /// every row.
     #[arg(long, value_name = "COLUMN|none")]
     pub saturation_column: Option<String>,
+    /// Leave out the ARX regression rows near velocity reversals of the output (a measured
+    /// position) and fit an intercept per leg of one direction: V is the velocity (output
+    /// units per second, e.g. m/s) below which a sample counts as a reversal. Coulomb
+    /// friction is a force of fixed sign inside a leg, so the legs describe the
+    /// friction-free loop; across a reversal it switches and damps the lightly damped modes.
+    /// Needs an identification signal with legs of one direction (the plant's
+    /// `ident_<axis>_legs` signals); the artifact's `reversals` says what was left out.
+    #[arg(long, value_name = "V")]
+    pub exclude_reversals: Option<f64>,
     /// Input delay (samples) of the actuator model: the PD acts on the current sample.
     #[arg(long, default_value_t = 0)]
     pub actuator_nk: usize,
@@ -252,6 +261,13 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         .field("--omega-min")
         .into());
     }
+    if let Some(v) = args.exclude_reversals {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(InputError::new(format!("expected a positive velocity, found {v}"))
+                .field("--exclude-reversals")
+                .into());
+        }
+    }
     let opts = IdentOptions {
         orders: ArxOrders { na: args.na, nb: args.nb, nk: args.nk },
         order: args.order,
@@ -264,6 +280,7 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         actuator_nk: args.actuator_nk,
         omega_min: args.omega_min,
         points_per_decade: args.points_per_decade,
+        exclude_reversals: args.exclude_reversals,
     };
     let axis = args.axis.clone().or_else(|| infer_axis(&args.input, &args.output));
     let actuator = args

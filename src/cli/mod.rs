@@ -8,6 +8,7 @@ pub mod analyze;
 pub mod bound;
 pub mod c2d;
 pub mod evaluate;
+pub mod friction;
 pub mod identify;
 pub mod reduce;
 pub mod report;
@@ -58,6 +59,9 @@ pub enum Command {
     Identify(identify::IdentifyArgs),
     /// Combine many models: the nominal model and the cover ΔG,max → bound.json.
     Bound(bound::BoundArgs),
+    /// Estimate an axis' Coulomb friction (level, position ripple, period, viscous part) from
+    /// first-loop runs → friction.json, with the first-loop compensation chosen from it.
+    Friction(friction::FrictionArgs),
     /// One self-contained HTML page comparing the iterations' eval artifacts, with figures.
     Report(report::ReportArgs),
 }
@@ -119,6 +123,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
         Command::Simulate(args) => simulate::run(args, ctx),
         Command::Identify(args) => identify::run(args, ctx),
         Command::Bound(args) => bound::run(args, ctx),
+        Command::Friction(args) => friction::run(args, ctx),
         Command::Report(args) => report::run(args, ctx),
     }
 }

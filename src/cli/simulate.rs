@@ -39,7 +39,8 @@ pub struct Args {
     /// Torsion stiffness in N/m instead of a spring number.
     #[arg(long, value_name = "N/m")]
     pub k: Option<f64>,
-    /// Reference signal of the driven axis: ident, ident-reversed, sine, sweep.
+    /// Reference signal of the driven axis: ident, ident-reversed, legs, legs-reversed, sine,
+    /// sweep (legs: the plant's `signals.ident_<axis>_legs`, legs of one direction).
     #[arg(long, value_name = "SIGNAL")]
     pub signal: Option<String>,
     /// A reference CSV (columns t, r_x and/or r_y at the plant's sample time) instead of --signal.
@@ -61,6 +62,10 @@ pub struct Args {
     /// Second-loop controller (kind `controller`), repeatable, at most one per axis.
     #[arg(long, value_name = "K.json")]
     pub controller: Vec<PathBuf>,
+    /// A `friction` artifact (from `xytable friction`) whose compensation law replaces the
+    /// plant file's first-loop compensation of its axis; repeatable, one per axis.
+    #[arg(long, value_name = "FRICTION.json")]
+    pub compensation: Vec<PathBuf>,
     /// Seed of the random block signal and of the measurement noise.
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub seed: u64,
@@ -122,11 +127,12 @@ fn load_controllers(paths: &[PathBuf], plant: &Plant) -> Result<LoadedController
 
 /// Runs `xytable simulate`.
 pub fn run(args: Args, ctx: &Context) -> Result<()> {
-    let (plant, plant_bytes) = read_plant(&args.plant)?;
+    let (mut plant, plant_bytes) = read_plant(&args.plant)?;
     let plant_file =
         InputFile { path: args.plant.display().to_string(), sha256: sha256_hex(&plant_bytes) };
     let mut provenance = ctx.provenance();
     provenance.inputs.push(plant_file.clone());
+    crate::io::friction::apply_compensation(&mut plant, &args.compensation, &mut provenance)?;
     provenance.seed = Some(args.seed);
     let flags = [plant.friction, plant.sensor.quantise, plant.sensor.noise];
 
@@ -195,10 +201,7 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
         .ok_or_else(|| usage(format!("expected x or y, found \"{}\"", args.axis), "--axis"))?;
     let signal = match (&args.signal, &args.reference) {
         (Some(s), _) => Signal::from_name(s).ok_or_else(|| {
-            usage(
-                format!("unknown signal \"{s}\": expected ident, ident-reversed, sine or sweep"),
-                "--signal",
-            )
+            usage(format!("unknown signal \"{s}\": expected {}", Signal::NAMES), "--signal")
         })?,
         (None, Some(path)) => {
             let (sig, bytes) = read_reference(path, &plant)?;

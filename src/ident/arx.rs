@@ -17,6 +17,15 @@
 //! `C(q) = c₀q⁻ⁿᵏ + … + c_{nb−1} q⁻⁽ⁿᵏ⁺ⁿᵇ⁻¹⁾` of the same structure as B, φ(t) gains
 //! `d(t−nk) … d(t−nk−nb+1)` and θ gains `c₀ … c_{nb−1}` after the b's ([`arx_fit_with`]).
 //!
+//! With segment intercepts ([`arx_fit_segments`]) the rows kept fall into segments (maximal
+//! runs of consecutive rows between rows left out) and each segment `s` gets a constant
+//! `o_s` of its own: `A y = B u + o_s + e` in segment s. This is the model of a linear
+//! system driven by a disturbance that is constant inside each segment and changes between
+//! them — Coulomb friction while the slides keep one direction (`W sign(v)`, whose response
+//! `C_H(q) W sign(v)` is the constant `C_H(1) W sign(v)` in every row whose window sees one
+//! direction only): the rows across a reversal are left out, and the intercepts absorb the
+//! friction level of each leg without a model of it.
+//!
 //! # Method
 //! The regression rows may be a subset of `t₀ … N−1` ([`arx_fit_rows`]: those free of
 //! actuator saturation); N_eff is then their number. The regression matrix
@@ -85,7 +94,10 @@ pub struct ArxModel {
     pub b: Vec<f64>,
     /// `[0 × nk, c₀ … c_{nb−1}]` of the second input, empty without one.
     pub c: Vec<f64>,
-    /// `θ̂ = [a₁ … a_na, b₀ … b_{nb−1}]`, then `c₀ … c_{nb−1}` with a second input.
+    /// The per-segment intercepts `o_s` ([`arx_fit_segments`]), empty without segments.
+    pub offsets: Vec<f64>,
+    /// `θ̂ = [a₁ … a_na, b₀ … b_{nb−1}]`, then `c₀ … c_{nb−1}` with a second input, then
+    /// the segment intercepts.
     pub theta: Vec<f64>,
     /// Covariance of θ̂ (d × d).
     pub covariance: Mat,
@@ -137,13 +149,48 @@ pub fn arx_fit_rows(
     orders: ArxOrders,
     rows: Option<&[usize]>,
 ) -> Result<ArxModel, IdentError> {
+    arx_fit_impl(u, d_in, y, orders, rows, None)
+}
+
+/// [`arx_fit_rows`] over `rows` with an intercept per segment: `segment[r]` is the segment
+/// (0, 1, …, increasing with r) of row `rows[r]` (see the module documentation). The
+/// intercepts follow the other parameters in θ and the covariance, and are returned in
+/// [`ArxModel::offsets`].
+pub fn arx_fit_segments(
+    u: &[f64],
+    d_in: Option<&[f64]>,
+    y: &[f64],
+    orders: ArxOrders,
+    rows: &[usize],
+    segment: &[usize],
+) -> Result<ArxModel, IdentError> {
+    if segment.len() != rows.len() {
+        return Err(IdentError::BadOrder {
+            what: "segment",
+            value: segment.len(),
+            expected: format!("one segment per regression row ({})", rows.len()),
+        });
+    }
+    arx_fit_impl(u, d_in, y, orders, Some(rows), Some(segment))
+}
+
+fn arx_fit_impl(
+    u: &[f64],
+    d_in: Option<&[f64]>,
+    y: &[f64],
+    orders: ArxOrders,
+    rows: Option<&[usize]>,
+    segment: Option<&[usize]>,
+) -> Result<ArxModel, IdentError> {
     let ArxOrders { na, nb, nk } = orders;
     if nb == 0 {
         return Err(IdentError::BadOrder { what: "nb", value: nb, expected: "≥ 1".to_string() });
     }
     let n = u.len().min(y.len()).min(d_in.map_or(usize::MAX, <[f64]>::len));
     let t0 = orders.first_row();
-    let d = orders.nparams() + if d_in.is_some() { nb } else { 0 };
+    let n_lin = orders.nparams() + if d_in.is_some() { nb } else { 0 };
+    let n_seg = segment.and_then(|s| s.last()).map_or(0, |&s| s + 1);
+    let d = n_lin + n_seg;
     if n < orders.min_samples() {
         return Err(IdentError::TooFewSamples {
             samples: n,
@@ -184,8 +231,10 @@ pub fn arx_fit_rows(
             -y[t - 1 - c]
         } else if c < na + nb {
             u[t - nk - (c - na)]
-        } else {
+        } else if c < n_lin {
             d_in.map_or(0.0, |x| x[t - nk - (c - na - nb)])
+        } else {
+            f64::from(segment.is_some_and(|s| s[r] == c - n_lin))
         }
     };
     let sol = lstsq_qr_fn(n_eff, d, phi, &y_rows).map_err(|e| match e {
@@ -203,11 +252,12 @@ pub fn arx_fit_rows(
     b.extend_from_slice(&sol.theta[na..na + nb]);
     let c = if d_in.is_some() {
         let mut c = vec![0.0; nk];
-        c.extend_from_slice(&sol.theta[na + nb..]);
+        c.extend_from_slice(&sol.theta[na + nb..n_lin]);
         c
     } else {
         Vec::new()
     };
+    let offsets = sol.theta[n_lin..].to_vec();
     let residual = if n_eff == n - t0 {
         sol.residual
     } else {
@@ -224,6 +274,7 @@ pub fn arx_fit_rows(
         a,
         b,
         c,
+        offsets,
         theta: sol.theta,
         covariance: sol.covariance,
         noise_variance: sol.variance,

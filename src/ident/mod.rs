@@ -35,7 +35,9 @@
 pub mod arx;
 pub mod bound;
 pub mod decimate;
+pub mod friction;
 pub mod oe;
+pub mod reversal;
 pub mod spectra;
 pub mod validation;
 
@@ -122,6 +124,20 @@ pub enum IdentError {
         nb: usize,
         /// Raw samples of widening on each side.
         margin: usize,
+    },
+    /// Too few regression rows are left between the velocity reversals.
+    #[error("the output reverses its velocity {reversals} times (or moves slower than {v_min} per second), and only {kept} of {rows} ARX regression rows lie in legs of one direction: at least {needed} (4 per parameter, one intercept per leg) are needed. Use an identification signal with longer legs of one direction (a velocity offset larger than the excitation's), record longer, or lower --exclude-reversals")]
+    TooFewLegRows {
+        /// Sign changes of the velocity.
+        reversals: usize,
+        /// The threshold.
+        v_min: f64,
+        /// Rows kept.
+        kept: usize,
+        /// Rows in all.
+        rows: usize,
+        /// Rows needed.
+        needed: usize,
     },
     /// Validation data at another sample time.
     #[error("sample time {found} s differs from the estimation data's {expected} s")]
@@ -233,7 +249,15 @@ pub struct IdentOptions {
     pub omega_min: f64,
     /// Grid points per decade (50).
     pub points_per_decade: usize,
+    /// Leave out the regression rows near velocity reversals of the output (a measured
+    /// position), with the velocity threshold v_min (output units per second), and fit an
+    /// intercept per segment between them ([`reversal`]); None: every row (the thesis).
+    pub exclude_reversals: Option<f64>,
 }
+
+/// Raw samples by which the reversal mask is widened on each side: the camera's frame
+/// latency (1) and the velocity estimate's half-width ([`reversal::VELOCITY_HALF_WIDTH`]).
+pub const REVERSAL_WIDEN: usize = 1 + reversal::VELOCITY_HALF_WIDTH;
 
 impl Default for IdentOptions {
     fn default() -> Self {
@@ -245,6 +269,7 @@ impl Default for IdentOptions {
             actuator_nk: 0,
             omega_min: 0.1,
             points_per_decade: 50,
+            exclude_reversals: None,
         }
     }
 }
@@ -307,6 +332,8 @@ pub struct Identified {
     /// Saturation found in the applied force and the ARX rows left out for it (None: no
     /// force given, or it did not saturate).
     pub saturation: Option<SaturationReport>,
+    /// The reversals left out of the ARX fit (None: not asked for).
+    pub reversals: Option<ReversalReport>,
     /// The high-order ARX model.
     pub arx: ArxModel,
     /// The low-order output-error model.
@@ -533,6 +560,23 @@ pub struct SaturationReport {
     pub rows_kept: usize,
 }
 
+/// What leaving out the reversals did to the ARX regression.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReversalReport {
+    /// The velocity threshold (output units per second).
+    pub v_min: f64,
+    /// Sign changes of the estimated velocity.
+    pub reversals: usize,
+    /// Raw samples in the widened mask.
+    pub samples: usize,
+    /// Segments of consecutive rows kept (one intercept each).
+    pub segments: usize,
+    /// Regression rows kept (all masks together).
+    pub rows_kept: usize,
+    /// Regression rows of the record.
+    pub rows_total: usize,
+}
+
 struct Prepared {
     u: Vec<f64>,
     y: Vec<f64>,
@@ -563,9 +607,14 @@ fn fit_arx(
     p: &Prepared,
     orders: ArxOrders,
     rows: Option<&[usize]>,
+    segment: Option<&[usize]>,
     warnings: &mut Vec<String>,
 ) -> Result<ArxModel, IdentError> {
-    let single = || arx_fit_rows(&p.u, None, &p.y, orders, rows);
+    let fit = |x: Option<&[f64]>| match (rows, segment) {
+        (Some(r), Some(s)) => arx::arx_fit_segments(&p.u, x, &p.y, orders, r, s),
+        _ => arx_fit_rows(&p.u, x, &p.y, orders, rows),
+    };
+    let single = || fit(None);
     let Some(x) = p.x.as_deref() else { return single() };
     if x.iter().all(|v| *v == 0.0) {
         warnings.push(
@@ -573,7 +622,7 @@ fn fit_arx(
         );
         return single();
     }
-    match arx_fit_rows(&p.u, Some(x), &p.y, orders, rows) {
+    match fit(Some(x)) {
         Err(IdentError::NotExciting { cond, .. }) => {
             warnings.push(format!(
                 "the actuator's excess force carries too little information for a second input (regressor condition {cond:.2e}): the single-input ARX model is used"
@@ -644,6 +693,53 @@ pub fn identify(
     let mask = est.saturation_force.as_deref().and_then(saturation_mask);
     let margin = saturation_margin(opts.decimate, est.dt);
     let rows = rows_for(mask.as_ref(), opts.orders, opts.decimate, margin, n);
+    let rev =
+        opts.exclude_reversals.map(|v| reversal::reversal_mask(&est.y, est.dt, v, REVERSAL_WIDEN));
+    // The rows the fit uses: free of saturation and of reversals, in segments with an
+    // intercept each when reversals are left out.
+    let combined: Option<(Vec<bool>, f64)> = match (&mask, &rev) {
+        (_, None) => mask.clone(),
+        (None, Some(r)) => Some((r.mask.clone(), 0.0)),
+        (Some((m, limit)), Some(r)) => {
+            Some((m.iter().zip(&r.mask).map(|(a, b)| *a || *b).collect(), *limit))
+        }
+    };
+    let rows_of = |o: ArxOrders| -> (Option<Vec<usize>>, Option<Vec<usize>>) {
+        let rows = rows_for(combined.as_ref(), o, opts.decimate, margin, n);
+        match (rows, &rev) {
+            (Some(r), Some(_)) => {
+                let (kept, seg) = reversal::segments(&r);
+                (Some(kept), Some(seg))
+            }
+            (r, _) => (r, None),
+        }
+    };
+    let (fit_rows, fit_segments) = rows_of(opts.orders);
+    let reversals = match (&rev, &fit_rows, &fit_segments) {
+        (Some(r), Some(kept), Some(seg)) => {
+            let total = n - opts.orders.first_row();
+            let needed = 4 * (opts.orders.nparams() + seg.last().map_or(0, |s| s + 1));
+            if kept.len() < needed {
+                return Err(IdentError::TooFewLegRows {
+                    reversals: r.reversals,
+                    v_min: r.v_min,
+                    kept: kept.len(),
+                    rows: total,
+                    needed,
+                });
+            }
+            let report = ReversalReport {
+                v_min: r.v_min,
+                reversals: r.reversals,
+                samples: r.mask.iter().filter(|s| **s).count(),
+                segments: seg.last().map_or(0, |s| s + 1),
+                rows_kept: kept.len(),
+                rows_total: total,
+            };
+            Some(report)
+        }
+        _ => None,
+    };
     let saturation = match (&mask, &rows) {
         (Some((m, limit)), Some(rows)) => {
             let total = n - opts.orders.first_row();
@@ -678,15 +774,21 @@ pub fn identify(
         }
         _ => None,
     };
-    let (arx, rows, saturation) = match fit_arx(&p, opts.orders, rows.as_deref(), &mut warnings) {
+    let (arx, rows, saturation) = match fit_arx(
+        &p,
+        opts.orders,
+        fit_rows.as_deref(),
+        fit_segments.as_deref(),
+        &mut warnings,
+    ) {
         // The rows free of saturation do not excite the order (the clips fell where the
         // input was richest): the whole record, saturation and all, with a warning.
-        Err(IdentError::NotExciting { cond, .. }) if rows.is_some() => {
+        Err(IdentError::NotExciting { cond, .. }) if rows.is_some() && rev.is_none() => {
             warnings.push(format!(
                 "the ARX regression rows free of saturation do not excite the model (regressor condition {cond:.2e} > {:.0e}): all rows are used, the saturation is in the fit and the bound may be optimistic",
                 arx::MAX_REGRESSOR_COND
             ));
-            let arx = fit_arx(&p, opts.orders, None, &mut warnings)
+            let arx = fit_arx(&p, opts.orders, None, None, &mut warnings)
                 .map_err(|e| e.with_column(&est.input_name))?;
             let report = saturation.map(|r| SaturationReport {
                 rows_excluded: 0,
@@ -695,7 +797,7 @@ pub fn identify(
             });
             (arx, None, report)
         }
-        other => (other.map_err(|e| e.with_column(&est.input_name))?, rows, saturation),
+        other => (other.map_err(|e| e.with_column(&est.input_name))?, fit_rows, saturation),
     };
     let low = oe::reduce_min_variance(&arx, &p.u, opts.order)?;
     if !low.report.converged {
@@ -716,9 +818,15 @@ pub fn identify(
             let o = ArxOrders { na: opts.orders.na, nb: opts.orders.nb, nk: opts.actuator_nk };
             // F_pd = PD(u − y) carries the loop's saturation like y: the same rows are kept
             // (none left out when the high-order model had to use them all).
-            let rows =
-                rows.as_ref().and_then(|_| rows_for(mask.as_ref(), o, opts.decimate, margin, n));
-            let fit = match arx_fit_rows(&p.u, None, f, o, rows.as_deref()) {
+            let (rows, segment) = match rows.as_ref() {
+                Some(_) => rows_of(o),
+                None => (None, None),
+            };
+            let fit_once = |rows: Option<&[usize]>| match (rows, segment.as_deref()) {
+                (Some(r), Some(s)) => arx::arx_fit_segments(&p.u, None, f, o, r, s),
+                _ => arx_fit_rows(&p.u, None, f, o, rows),
+            };
+            let fit = match fit_once(rows.as_deref()) {
                 Err(IdentError::NotExciting { cond, .. }) if rows.is_some() => {
                     warnings.push(format!(
                         "the actuator model's regression rows free of saturation do not excite it (regressor condition {cond:.2e}): all rows are used for TF_u"
@@ -794,6 +902,7 @@ pub fn identify(
         dt,
         n_samples: n,
         saturation,
+        reversals,
         arx,
         low,
         low_sys,

@@ -176,10 +176,8 @@ impl CampaignWire {
             let mut signals = Vec::new();
             for (i, s) in b.signals.iter().enumerate() {
                 signals.push(Signal::from_name(s).ok_or_else(|| {
-                    InputError::new(format!(
-                        "unknown signal \"{s}\": expected ident, ident-reversed, sine or sweep"
-                    ))
-                    .field(format!(".blocks[{bi}].signals[{i}]"))
+                    InputError::new(format!("unknown signal \"{s}\": expected {}", Signal::NAMES))
+                        .field(format!(".blocks[{bi}].signals[{i}]"))
                 })?);
             }
             for (i, r) in b.references.iter().enumerate() {

@@ -21,5 +21,6 @@ pub mod campaign;
 pub mod controller;
 pub mod eval;
 pub mod eval_figures;
+pub mod friction;
 pub mod plant;
 pub mod run;

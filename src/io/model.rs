@@ -79,6 +79,10 @@ pub struct ArxWire {
     /// without one.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub c: Vec<f64>,
+    /// The intercept of each leg of one direction (`identify --exclude-reversals`), absent
+    /// without them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub segment_offsets: Vec<f64>,
     /// λ̂ = RSS/(N_eff − d), d the number of parameters.
     pub noise_variance: f64,
     /// Covariance of θ = [a₁ … a_na, b₀ …], rows.
@@ -105,6 +109,7 @@ impl ArxWire {
             a: m.a.clone(),
             b: m.b.clone(),
             c: m.c.clone(),
+            segment_offsets: m.offsets.clone(),
             noise_variance: m.noise_variance,
             covariance: matrix_to_rows(&m.covariance),
             loss: m.loss,
@@ -135,6 +140,25 @@ pub struct SaturationWire {
     pub rows_excluded: usize,
     /// Regression rows kept (`arx.n_eff`).
     pub rows_kept: usize,
+}
+
+/// The velocity reversals left out of the ARX fit (`identify --exclude-reversals`,
+/// `ident::reversal`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReversalsWire {
+    /// The velocity threshold (output units per second).
+    pub velocity_threshold: f64,
+    /// Sign changes of the output's estimated velocity.
+    pub reversals: usize,
+    /// Samples of the data (before decimation) in the widened reversal mask.
+    pub samples: usize,
+    /// Legs of one direction kept, each with its intercept (`arx.segment_offsets`).
+    pub segments: usize,
+    /// Regression rows kept (`arx.n_eff`), saturation and reversals left out.
+    pub rows_kept: usize,
+    /// Regression rows of the record.
+    pub rows_total: usize,
 }
 
 /// The actuator model TF_u on the wire.
@@ -339,6 +363,9 @@ pub struct ModelWire {
     /// was tested or the force did not saturate.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub saturation: Option<SaturationWire>,
+    /// The velocity reversals left out of the fit; absent when not asked for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reversals: Option<ReversalsWire>,
     /// High-order ARX model.
     pub arx: ArxWire,
     /// The low-order model (discrete).
@@ -424,6 +451,14 @@ impl ModelWire {
                 margin_samples: s.margin,
                 rows_excluded: s.rows_excluded,
                 rows_kept: s.rows_kept,
+            }),
+            reversals: r.reversals.as_ref().map(|s| ReversalsWire {
+                velocity_threshold: s.v_min,
+                reversals: s.reversals,
+                samples: s.samples,
+                segments: s.segments,
+                rows_kept: s.rows_kept,
+                rows_total: s.rows_total,
             }),
             arx: ArxWire::from_model(&r.arx),
             low_order,

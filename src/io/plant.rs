@@ -8,8 +8,8 @@
 use crate::error::{Error, InputError, Result};
 use crate::io::artifact::{read_artifact, Provenance};
 use crate::sim::plant::{
-    FirstLoop, IdentSignal, IntegratorSettings, PdAxis, Plant, Sensor, SignalSettings, TestSignals,
-    XAxis, YAxis, YVar,
+    FirstLoop, FrictionCompensation, IdentSignal, IntegratorSettings, LegsSignal, PdAxis, Plant,
+    Sensor, SignalSettings, TestSignals, XAxis, YAxis, YVar,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -117,6 +117,69 @@ pub struct IdentSignalWire {
     pub block_lowpass_rad_s: Option<f64>,
 }
 
+/// Legs identification signal on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct LegsSignalWire {
+    pub duration_s: f64,
+    pub velocities_m_per_s: Vec<f64>,
+    pub amplitude_m: f64,
+    pub reversal_s: f64,
+    pub block_amplitude_m_per_s: f64,
+    pub block_clock_s: f64,
+    pub omega_c_rad_s: f64,
+    pub fade_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub block_lowpass_two_loop_rad_s: Option<f64>,
+}
+
+impl LegsSignalWire {
+    fn to_domain(&self, name: &str) -> Result<LegsSignal, InputError> {
+        let f = |field: &str| format!(".signals.{name}.{field}");
+        let pos = |field: &str, v: f64, what: &str| positive(&f(field), v, what);
+        if self.velocities_m_per_s.is_empty() || self.velocities_m_per_s.len() > 100 {
+            return Err(InputError::new(format!(
+                "expected 1 … 100 leg velocities, found {}",
+                self.velocities_m_per_s.len()
+            ))
+            .field(f("velocities_m_per_s")));
+        }
+        let mut velocities = Vec::with_capacity(self.velocities_m_per_s.len());
+        for (i, &v) in self.velocities_m_per_s.iter().enumerate() {
+            velocities.push(pos(&format!("velocities_m_per_s[{i}]"), v, "velocity in m/s")?);
+        }
+        let slowest = velocities.iter().copied().fold(f64::INFINITY, f64::min);
+        let s = LegsSignal {
+            duration_s: pos("duration_s", self.duration_s, "duration in s")?,
+            velocities_m_per_s: velocities,
+            amplitude_m: pos("amplitude_m", self.amplitude_m, "length in m")?,
+            reversal_s: pos("reversal_s", self.reversal_s, "duration in s")?,
+            block_amplitude_m_per_s: nonneg(
+                &f("block_amplitude_m_per_s"),
+                self.block_amplitude_m_per_s,
+                "velocity in m/s",
+            )?,
+            block_clock_s: pos("block_clock_s", self.block_clock_s, "duration in s")?,
+            omega_c_rad_s: pos("omega_c_rad_s", self.omega_c_rad_s, "frequency in rad/s")?,
+            fade_s: nonneg(&f("fade_s"), self.fade_s, "duration in s")?,
+            block_lowpass_two_loop_rad_s: match self.block_lowpass_two_loop_rad_s {
+                Some(w) => Some(pos("block_lowpass_two_loop_rad_s", w, "frequency in rad/s")?),
+                None => None,
+            },
+        };
+        check(
+            &f("block_amplitude_m_per_s"),
+            s.block_amplitude_m_per_s,
+            s.block_amplitude_m_per_s < slowest,
+            &format!(
+                "below the slowest leg velocity {slowest} m/s (the excitation must not reverse the legs)"
+            ),
+        )?;
+        Ok(s)
+    }
+}
+
 /// Test signals on the wire.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -153,6 +216,10 @@ pub struct SignalsWire {
     pub ident_x_two_loop: Option<IdentSignalWire>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ident_y_two_loop: Option<IdentSignalWire>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ident_x_legs: Option<LegsSignalWire>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ident_y_legs: Option<LegsSignalWire>,
     pub test: TestSignalsWire,
     pub y_var: YVarWire,
 }
@@ -285,11 +352,11 @@ impl PdAxisWire {
             mass_kg: positive(&f("mass_kg"), self.mass_kg, "mass in kg")?,
             omega0_rad_s: positive(&f("omega0_rad_s"), self.omega0_rad_s, "frequency in rad/s")?,
             beta: positive(&f("beta"), self.beta, "damping factor")?,
-            friction_compensation_n: nonneg(
+            compensation: FrictionCompensation::constant(nonneg(
                 &f("friction_compensation_n"),
                 self.friction_compensation_n,
                 "force in N",
-            )?,
+            )?),
         })
     }
 }
@@ -414,6 +481,14 @@ impl PlantWire {
                     Some(w) => Some(w.to_domain("ident_y_two_loop")?),
                     None => None,
                 },
+                ident_x_legs: match &self.signals.ident_x_legs {
+                    Some(w) => Some(w.to_domain("ident_x_legs")?),
+                    None => None,
+                },
+                ident_y_legs: match &self.signals.ident_y_legs {
+                    Some(w) => Some(w.to_domain("ident_y_legs")?),
+                    None => None,
+                },
                 test: self.signals.test.to_domain()?,
                 y_var: YVar {
                     amplitude_m: nonneg(".signals.y_var.amplitude_m", v.amplitude_m, "length")?,
@@ -436,6 +511,29 @@ impl PlantWire {
                     "expected at most 1e7 samples ({longest} s), found {d} s"
                 ))
                 .field(field));
+            }
+        }
+        for (name, legs) in [
+            ("ident_x_legs", &plant.signals.ident_x_legs),
+            ("ident_y_legs", &plant.signals.ident_y_legs),
+        ] {
+            if let Some(l) = legs {
+                if l.duration_s > longest {
+                    return Err(InputError::new(format!(
+                        "expected at most 1e7 samples ({longest} s), found {} s",
+                        l.duration_s
+                    ))
+                    .field(format!(".signals.{name}.duration_s")));
+                }
+            }
+        }
+        if let Some(l) = &plant.signals.ident_y_legs {
+            if l.amplitude_m >= plant.y.range_m {
+                return Err(InputError::new(format!(
+                    "expected less than the y range {} m (the excitation rides on the legs), found {}",
+                    plant.y.range_m, l.amplitude_m
+                ))
+                .field(".signals.ident_y_legs.amplitude_m"));
             }
         }
         if plant.signals.y_var.amplitude_m > plant.y.range_m {

@@ -55,6 +55,10 @@ pub enum Signal {
     Ident,
     /// Identification, time- and sign-reversed (validation data).
     IdentReversed,
+    /// Identification in legs of one direction (the plant's `ident_<axis>_legs`).
+    Legs,
+    /// The legs signal, time- and sign-reversed (validation data).
+    LegsReversed,
     /// Test 1: sine.
     Sine,
     /// Test 2: sweep.
@@ -77,17 +81,25 @@ impl Signal {
         match self {
             Signal::Ident => "ident".into(),
             Signal::IdentReversed => "ident-reversed".into(),
+            Signal::Legs => "legs".into(),
+            Signal::LegsReversed => "legs-reversed".into(),
             Signal::Sine => "sine".into(),
             Signal::Sweep => "sweep".into(),
             Signal::Series { name, .. } => name.clone(),
         }
     }
 
-    /// The signal named `ident`, `ident-reversed`, `sine` or `sweep`.
+    /// The names [`Signal::from_name`] knows, for messages.
+    pub const NAMES: &'static str = "ident, ident-reversed, legs, legs-reversed, sine or sweep";
+
+    /// The signal named `ident`, `ident-reversed`, `legs`, `legs-reversed`, `sine` or
+    /// `sweep`.
     pub fn from_name(name: &str) -> Option<Signal> {
         Some(match name {
             "ident" => Signal::Ident,
             "ident-reversed" => Signal::IdentReversed,
+            "legs" => Signal::Legs,
+            "legs-reversed" => Signal::LegsReversed,
             "sine" => Signal::Sine,
             "sweep" => Signal::Sweep,
             _ => return None,
@@ -97,7 +109,9 @@ impl Signal {
     /// The default y setting for this signal: `var` for identification, `follow` otherwise.
     pub fn default_y(&self) -> YSetting {
         match self {
-            Signal::Ident | Signal::IdentReversed => YSetting::Var,
+            Signal::Ident | Signal::IdentReversed | Signal::Legs | Signal::LegsReversed => {
+                YSetting::Var
+            }
             _ => YSetting::Follow,
         }
     }
@@ -147,6 +161,14 @@ pub enum ExperimentError {
     /// A duration that is shorter than two samples or longer than [`MAX_SAMPLES`].
     #[error("expected a duration of at least two samples and at most 1e7 samples, found {0} s")]
     BadDuration(f64),
+    /// The legs signal of an axis whose plant has none.
+    #[error(
+        "the plant has no signals.ident_{axis}_legs: the legs signal is not defined for {axis}"
+    )]
+    NoLegsSignal {
+        /// The axis.
+        axis: &'static str,
+    },
     /// A given reference series is empty or the wrong length.
     #[error("reference {which}: {message}")]
     BadReference {
@@ -177,6 +199,7 @@ impl ExperimentError {
             ExperimentError::YOutOfRange { .. } => "y",
             ExperimentError::BadDuration(_) => "duration",
             ExperimentError::BadReference { which, .. } => which,
+            ExperimentError::NoLegsSignal { .. } => "signal",
         }
     }
 }
@@ -262,6 +285,10 @@ impl Experiment {
                 return Err(ExperimentError::YOutOfRange { y, range: plant.y.range_m });
             }
         }
+        if matches!(self.signal, Signal::Legs | Signal::LegsReversed) && self.legs(plant).is_none()
+        {
+            return Err(ExperimentError::NoLegsSignal { axis: self.axis.label() });
+        }
         let dt = plant.sample_time_s;
         if let Some(d) = self.duration_s {
             if !(d >= 2.0 * dt && d <= MAX_SAMPLES as f64 * dt) {
@@ -330,6 +357,7 @@ impl Experiment {
                 Axis::X => sig.ident_x.duration_s,
                 Axis::Y => sig.ident_y.duration_s,
             },
+            Signal::Legs | Signal::LegsReversed => self.legs(plant).map_or(0.0, |l| l.duration_s),
             Signal::Sine | Signal::Sweep => sig.test.duration_s,
             Signal::Series { r_x, r_y, .. } => {
                 r_x.as_ref().or(r_y.as_ref()).map_or(0, Vec::len) as f64 * plant.sample_time_s
@@ -359,11 +387,17 @@ impl Experiment {
         };
         let n = signals::sample_count(self.duration(plant), dt);
         let ident_seed = derive_seed(self.seed, "ident");
+        let legs = |two_loop: bool| match self.legs(plant) {
+            Some(l) => signals::legs(l, dt, n, ident_seed, two_loop),
+            None => vec![0.0; n],
+        };
         let driven = match &self.signal {
             Signal::Ident => signals::ident(ident_params, dt, n, ident_seed),
             Signal::IdentReversed => {
                 signals::reversed(&signals::ident(ident_params, dt, n, ident_seed))
             }
+            Signal::Legs => legs(two_loop),
+            Signal::LegsReversed => signals::reversed(&legs(two_loop)),
             Signal::Sine => signals::test_sine(&sig.test, dt, n),
             Signal::Sweep => signals::test_sweep(&sig.test, dt, n),
             Signal::Series { r_x, r_y, .. } => {
@@ -389,6 +423,14 @@ impl Experiment {
                 (driven, ry)
             }
             Axis::Y => (vec![0.0; n], driven),
+        }
+    }
+
+    /// The plant's legs signal for the driven axis, if it has one.
+    fn legs<'p>(&self, plant: &'p Plant) -> Option<&'p crate::sim::plant::LegsSignal> {
+        match self.axis {
+            Axis::X => plant.signals.ident_x_legs.as_ref(),
+            Axis::Y => plant.signals.ident_y_legs.as_ref(),
         }
     }
 
@@ -667,9 +709,12 @@ pub fn simulate(
     let mut cams =
         [Camera::new(&plant.sensor, x0, noise_x), Camera::new(&plant.sensor, y0, noise_y)];
     let fl = &plant.first_loop;
+    // Each first loop starts at rest with the camera's frame of the rest position as its
+    // previous measurement, so that sample 0 sees no velocity (and no compensation).
+    let (xm0, ym0) = (cams[0].quantise(x0), cams[1].quantise(y0));
     let mut loops = [
-        FirstLoopAxis::new(&fl.x, plant.x.force_limit_n, dt, x0, plant.friction),
-        FirstLoopAxis::new(&fl.y, plant.y.force_limit_n, dt, y0, plant.friction),
+        FirstLoopAxis::new(&fl.x, plant.x.force_limit_n, dt, x0, xm0, plant.friction),
+        FirstLoopAxis::new(&fl.y, plant.y.force_limit_n, dt, y0, ym0, plant.friction),
     ];
     let mut outer: [Option<SecondLoop>; 2] = [None, None];
     for (axis, k) in second_loops {

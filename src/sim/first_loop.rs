@@ -4,20 +4,23 @@
 //! Purpose: at each sample k (period T),
 //! ```text
 //!     v_m = (p_m[k] − p_m[k−1]) / T,   ṙ = (u[k] − u[k−1]) / T,
-//!     F_PD = P (u − p_m) + D (ṙ − v_m),   F = clip(W_c sign(v_m) + F_PD, ±F_max)
+//!     F_PD = P (u − p_m) + D (ṙ − v_m),   F = clip(C(p_m, v_m) + F_PD, ±F_max)
 //! ```
-//! with `P = m ω0²`, `D = 2 β m ω0`, `sign(0) = 0`; F is held over the sample (ZOH).
+//! with `P = m ω0²`, `D = 2 β m ω0`; F is held over the sample (ZOH). The compensation
+//! `C(p, v) = W_c(p) sat(v / v_r)`, `W_c(p) = level (1 + ripple sin(2π p/period + phase))`
+//! ([`FrictionCompensation`]), is the thesis' `W_c sign(v_m)` (`sign(0) = 0`) when the
+//! ripple and the ramp v_r are 0.
 //!
 //! References: thesis section 4.2, eq. 4.2–4.5; plant-model.md ("The first-loop controller").
 
-use crate::sim::plant::PdAxis;
+use crate::sim::plant::{FrictionCompensation, PdAxis};
 
 /// One axis of the first loop with its memory of the previous sample.
 #[derive(Debug, Clone)]
 pub struct FirstLoopAxis {
     p: f64,
     d: f64,
-    w_c: f64,
+    w_c: Option<FrictionCompensation>,
     f_max: f64,
     dt: f64,
     prev_u: f64,
@@ -38,16 +41,24 @@ pub struct FirstLoopOutput {
 }
 
 impl FirstLoopAxis {
-    /// A first loop at rest: previous reference and measurement equal `initial_m`.
+    /// A first loop at rest at reference `initial_u`, having measured `initial_m` (the
+    /// camera's frame of the rest position, so that the first sample sees no velocity).
     /// `with_compensation = false` leaves out `W_c sign(v_m)` (the friction-free plant).
-    pub fn new(pd: &PdAxis, f_max: f64, dt: f64, initial_m: f64, with_compensation: bool) -> Self {
+    pub fn new(
+        pd: &PdAxis,
+        f_max: f64,
+        dt: f64,
+        initial_u: f64,
+        initial_m: f64,
+        with_compensation: bool,
+    ) -> Self {
         FirstLoopAxis {
             p: pd.p(),
             d: pd.d(),
-            w_c: if with_compensation { pd.friction_compensation_n } else { 0.0 },
+            w_c: with_compensation.then(|| pd.compensation.clone()),
             f_max,
             dt,
-            prev_u: initial_m,
+            prev_u: initial_u,
             prev_pm: initial_m,
         }
     }
@@ -57,13 +68,7 @@ impl FirstLoopAxis {
         let v_m = (p_m - self.prev_pm) / self.dt;
         let r_dot = (u - self.prev_u) / self.dt;
         let f_pd = self.p * (u - p_m) + self.d * (r_dot - v_m);
-        let compensation = if v_m > 0.0 {
-            self.w_c
-        } else if v_m < 0.0 {
-            -self.w_c
-        } else {
-            0.0
-        };
+        let compensation = self.w_c.as_ref().map_or(0.0, |w| w.force(p_m, v_m));
         let raw = compensation + f_pd;
         let force = raw.clamp(-self.f_max, self.f_max);
         self.prev_u = u;
@@ -90,12 +95,17 @@ mod tests {
     use super::*;
 
     fn pd() -> PdAxis {
-        PdAxis { mass_kg: 40.0, omega0_rad_s: 3.0, beta: 0.7, friction_compensation_n: 30.0 }
+        PdAxis {
+            mass_kg: 40.0,
+            omega0_rad_s: 3.0,
+            beta: 0.7,
+            compensation: FrictionCompensation::constant(30.0),
+        }
     }
 
     #[test]
     fn pd_law_of_eq_4_5() {
-        let mut fl = FirstLoopAxis::new(&pd(), 246.0, 0.01, 0.0, true);
+        let mut fl = FirstLoopAxis::new(&pd(), 246.0, 0.01, 0.0, 0.0, true);
         // u = 1 mm, p_m = 0: F_PD = 360·1e-3 + 168·(0.1 − 0) = 17.16 N, v_m = 0 → no compensation.
         let o = fl.update(1e-3, 0.0);
         assert!((o.f_pd - 17.16).abs() < 1e-12, "{o:?}");
@@ -110,11 +120,11 @@ mod tests {
 
     #[test]
     fn the_realisable_reference_reproduces_the_clipped_force() {
-        let mut fl = FirstLoopAxis::new(&pd(), 246.0, 0.01, 0.0, true);
+        let mut fl = FirstLoopAxis::new(&pd(), 246.0, 0.01, 0.0, 0.0, true);
         fl.update(0.0, 0.0);
         let o = fl.update(0.5, 0.001);
         assert!(o.clipped);
-        let mut again = FirstLoopAxis::new(&pd(), 246.0, 0.01, 0.0, true);
+        let mut again = FirstLoopAxis::new(&pd(), 246.0, 0.01, 0.0, 0.0, true);
         again.update(0.0, 0.0);
         let u_real = fl.realisable_reference(&o);
         let o2 = again.update(u_real, 0.001);

@@ -87,8 +87,75 @@ pub struct PdAxis {
     pub omega0_rad_s: f64,
     /// Damping factor β.
     pub beta: f64,
-    /// Friction compensation W_c (N).
-    pub friction_compensation_n: f64,
+    /// The friction compensation `W_c(p_m) sign(v_m)` (the thesis: a constant W_c).
+    pub compensation: FrictionCompensation,
+}
+
+/// The first loop's Coulomb friction compensation as a function of the measured position
+/// and velocity: `W_c(p) = level (1 + ripple sin(2π p / period + phase))`, applied as
+/// `W_c(p_m) sat(v_m / v_r)` (sat: clipped to ±1), v_r = `ramp_m_per_s`; with v_r = 0 it is
+/// `W_c(p_m) sign(v_m)`. The thesis' law is the constant `level` with the sign (ripple 0,
+/// no ramp); `xytable friction` estimates the level, ripple, period and phase from data.
+///
+/// The ramp keeps the compensation from switching in at the first quantum of motion: at
+/// rest the measured velocity is 0 or a camera quantum per sample, and with a soft shaft
+/// the motor half can swing against stuck slides until they slip; a full `W_c` at each
+/// slip then feeds a hunting limit cycle (seen on the default XY-table at k = 4.6 kN/m,
+/// y = −0.25 m, with the thesis' 30 N). Below v_r the compensation is a fraction of the
+/// friction it meets, so a slow slip is braked, not pushed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrictionCompensation {
+    /// Mean level (N).
+    pub level_n: f64,
+    /// Relative amplitude of the position ripple (0 = none).
+    pub ripple: f64,
+    /// Spatial period of the ripple (m); unused when `ripple` is 0.
+    pub period_m: f64,
+    /// Phase of the ripple at p = 0 (rad).
+    pub phase_rad: f64,
+    /// Velocity below which the compensation ramps down linearly to 0 (m/s); 0: the sign.
+    pub ramp_m_per_s: f64,
+}
+
+impl FrictionCompensation {
+    /// The thesis' constant compensation `level_n`.
+    pub fn constant(level_n: f64) -> Self {
+        FrictionCompensation {
+            level_n,
+            ripple: 0.0,
+            period_m: 1.0,
+            phase_rad: 0.0,
+            ramp_m_per_s: 0.0,
+        }
+    }
+
+    /// The compensation force at measured position `p_m` and velocity `v_m` (N).
+    pub fn force(&self, p_m: f64, v_m: f64) -> f64 {
+        let dir = if self.ramp_m_per_s > 0.0 {
+            (v_m / self.ramp_m_per_s).clamp(-1.0, 1.0)
+        } else if v_m > 0.0 {
+            1.0
+        } else if v_m < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        if dir == 0.0 {
+            0.0
+        } else {
+            dir * self.at(p_m)
+        }
+    }
+
+    /// `W_c(p)` (N).
+    pub fn at(&self, p_m: f64) -> f64 {
+        if self.ripple == 0.0 {
+            self.level_n
+        } else {
+            let arg = 2.0 * std::f64::consts::PI * p_m / self.period_m + self.phase_rad;
+            self.level_n * (1.0 + self.ripple * arg.sin())
+        }
+    }
 }
 
 impl PdAxis {
@@ -149,6 +216,39 @@ pub struct IdentSignal {
     pub block_lowpass_rad_s: Option<f64>,
 }
 
+/// An identification reference in legs of one direction: a triangle that crosses the travel
+/// at a constant velocity, with the thesis' band-passed random block signal on top, so that
+/// the slides reverse only at the triangle's turns (`ident::reversal` leaves those out).
+///
+/// `r(t) = fade(t) (p_tri(t) + e(t))`: `p_tri` runs between ±`amplitude_m`, leg after leg
+/// at the velocities of `velocities_m_per_s` in turn (legs at several speeds separate
+/// viscous from Coulomb friction), its velocity turning over `reversal_s` by a raised
+/// cosine; `e` is the block signal (amplitude `block_amplitude_m_per_s`, clock
+/// `block_clock_s`) through `s/(s+ω_c)²`, whose velocity swings by about
+/// ±`block_amplitude_m_per_s` about the leg's: below the slowest leg's, so the direction
+/// holds; `fade` is a raised cosine in and out over `fade_s`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegsSignal {
+    /// Total duration (s).
+    pub duration_s: f64,
+    /// Velocities of the legs, in turn (m/s).
+    pub velocities_m_per_s: Vec<f64>,
+    /// The turns are at ±amplitude (m).
+    pub amplitude_m: f64,
+    /// Duration of a turn (s).
+    pub reversal_s: f64,
+    /// Amplitude of the excitation's block signal (m/s).
+    pub block_amplitude_m_per_s: f64,
+    /// Clock of the block signal (s).
+    pub block_clock_s: f64,
+    /// ω_c of the band-pass `s/(s+ω_c)²` (rad/s).
+    pub omega_c_rad_s: f64,
+    /// Raised-cosine fade in and out (s).
+    pub fade_s: f64,
+    /// Low-pass corner on the block signal with a second loop closed (rad/s); None: none.
+    pub block_lowpass_two_loop_rad_s: Option<f64>,
+}
+
 /// The test signals (Fig. 4.3).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TestSignals {
@@ -192,6 +292,10 @@ pub struct SignalSettings {
     pub ident_x_two_loop: Option<IdentSignal>,
     /// Identification of y with a second loop closed; `None`: `ident_y`.
     pub ident_y_two_loop: Option<IdentSignal>,
+    /// Identification of x in legs of one direction (signal `legs`), if defined.
+    pub ident_x_legs: Option<LegsSignal>,
+    /// Identification of y in legs of one direction, if defined.
+    pub ident_y_legs: Option<LegsSignal>,
     /// Tests.
     pub test: TestSignals,
     /// The y "var" motion.

@@ -18,7 +18,7 @@
 //! References: thesis sections 4.3 (Fig. 4.3) and 5.1.1 (Fig. 5.1, Table 5.1);
 //! plant-model.md ("Signals").
 
-use crate::sim::plant::{IdentSignal, TestSignals, YVar};
+use crate::sim::plant::{IdentSignal, LegsSignal, TestSignals, YVar};
 use crate::sim::prng::Rng;
 use std::f64::consts::PI;
 
@@ -96,6 +96,86 @@ pub fn ident(s: &IdentSignal, dt: f64, n: usize, seed: u64) -> Vec<f64> {
         z1 = z1_new;
     }
     r
+}
+
+/// The band-passed block signal `b/(s+ω_c)² · s` of [`ident`], `n` samples, with an optional
+/// first-order low-pass `ω_f/(s+ω_f)` on the blocks (exact for held blocks).
+fn band_passed_blocks(
+    amplitude: f64,
+    clock_s: f64,
+    omega_c: f64,
+    lowpass: Option<f64>,
+    dt: f64,
+    n: usize,
+    seed: u64,
+) -> Vec<f64> {
+    let p = IdentSignal {
+        duration_s: n as f64 * dt,
+        block_part_s: n as f64 * dt,
+        block_amplitude_m_per_s: amplitude,
+        block_clock_s: clock_s,
+        omega_c_rad_s: omega_c,
+        sweep_from_rad_s: 1.0,
+        sweep_to_rad_s: 1.0,
+        sweep_amplitude_m: 0.0,
+        sweep_accel_max_m_s2: 1.0,
+        fade_s: 0.0,
+        block_lowpass_rad_s: lowpass,
+    };
+    ident(&p, dt, n, seed)
+}
+
+/// The identification reference in legs of one direction ([`LegsSignal`]), `n` samples at
+/// `dt`; `two_loop` applies the signal's low-pass for a second loop to the blocks. The
+/// triangle starts at 0 moving up (so the fade-in does not reverse it); its velocity turns
+/// as `±v cos(π s)`, s the fraction of the turn, from the sample the position passes
+/// ±amplitude (it overshoots by `v·reversal_s/π`).
+pub fn legs(s: &LegsSignal, dt: f64, n: usize, seed: u64, two_loop: bool) -> Vec<f64> {
+    let lowpass = if two_loop { s.block_lowpass_two_loop_rad_s } else { None };
+    let e = band_passed_blocks(
+        s.block_amplitude_m_per_s,
+        s.block_clock_s,
+        s.omega_c_rad_s,
+        lowpass,
+        dt,
+        n,
+        seed,
+    );
+    let (a, t_rev) = (s.amplitude_m, s.reversal_s);
+    let speeds = &s.velocities_m_per_s;
+    let mut leg = 0;
+    let mut x = 0.0;
+    let mut dir = 1.0;
+    let mut t_turn = f64::INFINITY; // time since the turn began (∞: on a leg)
+    let end = n as f64 * dt;
+    (0..n)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let fade = raised_cosine(t, s.fade_s) * raised_cosine(end - dt - t, s.fade_s);
+            let r = fade * (x + e[k]);
+            let v0 = speeds[leg % speeds.len()];
+            let v1 = speeds[(leg + 1) % speeds.len()];
+            // Through a turn the velocity goes from +v0 to −v1 (directions dir, −dir).
+            let v = if t_turn < t_rev {
+                let c = (PI * t_turn / t_rev).cos();
+                dir * (0.5 * (v0 + v1) * c + 0.5 * (v0 - v1))
+            } else {
+                dir * v0
+            };
+            x += v * dt;
+            if t_turn < t_rev {
+                t_turn += dt;
+                if t_turn >= t_rev {
+                    dir = -dir;
+                    leg += 1;
+                    t_turn = f64::INFINITY;
+                }
+            } else if (dir > 0.0 && x >= a) || (dir < 0.0 && x <= -a) {
+                t_turn = 0.0;
+            }
+            r
+        })
+        .collect()
 }
 
 /// The time- and sign-reversed signal `r_val[k] = −r[n−1−k]`.
