@@ -34,6 +34,9 @@ REVERSAL_V ?= 0.05
 # first loop with the compensation law of runs/iteration0/friction_<axis>.json) or `thesis`
 # (the plant file's constant 30 N / 6 N).
 FRICTION ?= identified
+# The share of the identified Coulomb level the first loop compensates (xytable friction
+# --compensate).
+COMPENSATE ?= 0.9
 
 .PHONY: build test bench fmt clean-runs clean-stale iteration0 iteration1 iteration2 iteration3 all report
 .DELETE_ON_ERROR:
@@ -132,6 +135,7 @@ else
 $(error FRICTION must be identified or thesis, found $(FRICTION))
 endif
 COMP := $(foreach f,$(COMP_FILES),--compensation $(f))
+
 CLEAN_FROM0 = MAKEFLAGS= $(SELF) -s clean-stale RUNS=$(RUNS) K=1 AXIS=x STAGE=1 && \
   MAKEFLAGS= $(SELF) -s clean-stale RUNS=$(RUNS) K=1 AXIS=y STAGE=1
 $(IT0)/data-%/.done: $(BIN) $(PLANT) $(CAMPAIGNS)/friction-%.json
@@ -140,7 +144,7 @@ $(IT0)/data-%/.done: $(BIN) $(PLANT) $(CAMPAIGNS)/friction-%.json
 	  || { s=$$?; rm -rf $(@D) $(IT0)/friction_$*.json; $(CLEAN_FROM0); exit $$s; }
 	touch $@
 $(IT0)/friction_%.json: $(IT0)/data-%/.done
-	$(BIN) friction $(IT0)/data-$*/*.csv --axis $* -o $@ \
+	$(BIN) friction $(IT0)/data-$*/*.csv --axis $* --compensate $(COMPENSATE) -o $@ \
 	  || { s=$$?; $(CLEAN_FROM0); exit $$s; }
 iteration0: $(IT0)/friction_x.json $(IT0)/friction_y.json
 
@@ -188,8 +192,8 @@ $$(IT$(1))/bound_%.json: $$(IT$(1))/models-%/.done
 
 # Iterations ≥ 2 identify the two-loop system (r → a_m), which records no actuator model
 # TF_u: weights takes iteration 1's |TF_u| through the previous controller instead.
-$$(IT$(1))/weights_%.json: $$(IT$(1))/bound_%.json $(SPECS)/weights-%.json $$(if $(2),$(2)/controller_%.json $(RUNS)/iteration1/bound_%.json)
-	$(BIN) weights $$< --spec $(SPECS)/weights-$$*.json --svg $$(@:.json=.svg) \
+$$(IT$(1))/weights_%.json: $$(IT$(1))/bound_%.json $(SPECS)/weights-%.json $(IT0)/friction_%.json $$(if $(2),$(2)/controller_%.json $(RUNS)/iteration1/bound_%.json)
+	$(BIN) weights $$< --spec $(SPECS)/weights-$$*.json --svg $$(@:.json=.svg) --reference-delay-from $(IT0)/friction_$$*.json \
 	  $$(if $(2),--previous $(2)/controller_$$*.json --first-loop-bound $(RUNS)/iteration1/bound_$$*.json) -o $$@ \
 	  || $$(call ON_FAIL,$(1),$$*,4)
 
@@ -201,8 +205,9 @@ $$(IT$(1))/design_%.json: $$(IT$(1))/bound_%.json $$(IT$(1))/weights_%.json $$(i
 $$(IT$(1))/controller_%.json: $$(IT$(1))/design_%.json
 	$(BIN) reduce $$< --auto -o $$@ || $$(call ON_FAIL,$(1),$$*,8)
 
-$$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json $(COMP_FILES)
+$$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json $(COMP_FILES) $(RUNS)/iteration1/bound_x.json $(RUNS)/iteration1/bound_y.json
 	$(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json $(COMP) \
+	  --bound $(RUNS)/iteration1/bound_x.json --bound $(RUNS)/iteration1/bound_y.json \
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $$(IT$(1))/controller_x.json --controller $$(IT$(1))/controller_y.json \
 	  $$$$(for f in $(RUNS)/iteration1/models-x/*.json $(RUNS)/iteration1/models-y/*.json; do printf -- '--model %s ' "$$$$f"; done) \
@@ -211,7 +216,7 @@ $$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json 
 # evaluate exits 1 on a negative stability verdict after writing eval.json, which records it:
 # the file is kept (the report shows it) and the iteration target fails on it here.
 iteration$(1): $$(IT$(1))/eval.json
-	@grep -q '"all_stable": true' $$< || { echo "iteration$(1): the controllers fail the stability checks (unstable_cases, linear_failures, robust_failures in $$<)" >&2; exit 1; }
+	@grep -q '"all_checks_passed": true' $$< || { echo "iteration$(1): the controllers fail the checks (unstable_cases, linear_failures, robust_failures, certificates in $$<)" >&2; exit 1; }
 endef
 
 $(eval $(call ITERATION,1,))

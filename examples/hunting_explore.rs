@@ -11,6 +11,15 @@ fn main() {
     ))
     .unwrap();
     let base = plant.clone();
+    if let Ok(c) = std::env::var("DUMPY") {
+        let (fw, _) = xytable::io::friction::read_friction(std::path::Path::new(
+            "runs/iteration0/friction_y.json",
+        ))
+        .unwrap();
+        plant.first_loop.y.compensation = fw.compensation_law().unwrap().1;
+        dump_y(&plant, &c);
+        return;
+    }
     if std::env::var("DUMP").is_ok() {
         plant.first_loop.x.compensation = FrictionCompensation::constant(30.0);
         dump(&plant, 4600.0, -0.25, Signal::Sweep);
@@ -77,6 +86,30 @@ pub fn dump(plant: &xytable::sim::Plant, k: f64, y: f64, sig: Signal) {
         println!(
             "{:.2} r {:.5} e {:.5} m {:.5} F {:.2} Fpd {:.2}",
             run.t[i], run.x.r[i], run.x.e[i], run.x.m[i], run.x.f[i], run.x.f_pd[i]
+        );
+    }
+}
+
+#[allow(dead_code)]
+pub fn dump_y(plant: &xytable::sim::Plant, ctrl: &str) {
+    let (k, _, _) = xytable::io::controller::read_controller(std::path::Path::new(ctrl)).unwrap();
+    let sl = xytable::sim::second_loop::SecondLoop::new(&k.sys, plant.sample_time_s).unwrap();
+    let e = Experiment {
+        axis: Axis::X,
+        k_n_per_m: 4600.0,
+        spring: None,
+        y: YSetting::Follow,
+        signal: Signal::Sweep,
+        seed: 1,
+        duration_s: None,
+    };
+    let (run, n) =
+        xytable::eval::case::run_with_hold(plant, &e, &[(Axis::Y, sl)], &EvalOptions::default())
+            .unwrap();
+    for i in (n - 100..run.t.len()).step_by(10) {
+        println!(
+            "{:.2} r {:.5} e {:.5} m {:.5} u {:.5} F {:.2}",
+            run.t[i], run.y.r[i], run.y.e[i], run.y.m[i], run.y.u[i], run.y.f[i]
         );
     }
 }

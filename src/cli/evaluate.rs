@@ -5,11 +5,12 @@
 use crate::cli::Context;
 use crate::error::{Error, InputError, Result};
 use crate::eval::case::{evaluate_case, CaseEvaluation, CaseTraces, EvalOptions};
-use crate::eval::linear::{closed_loop_any_rate, pole_figure, two_loop_closed_loop, PoleFigure};
+use crate::eval::linear::{closed_loop_any_rate, pole_figure, two_loop_closed_loop};
+use crate::eval::margins::{least_damped, loop_margins, robust_margin};
 use crate::io::campaign::read_campaign;
 use crate::io::controller::read_controller;
 use crate::io::eval::{
-    AxisSummary, ControllerSummary, EvalWire, LinearCheck, RobustCheck, SignalSummary,
+    AxisSummary, Certificate, ControllerSummary, EvalWire, LinearCheck, RobustCheck, SignalSummary,
 };
 use crate::io::model::read_model;
 use crate::io::plant::read_plant;
@@ -41,6 +42,17 @@ pub struct EvaluateArgs {
     /// each is checked with the controller of its axis.
     #[arg(long = "model", value_name = "MODEL.json")]
     pub models: Vec<PathBuf>,
+    /// The bound of an axis (kind `bound`, from `xytable bound`), repeatable: its nominal model
+    /// and cover give the controllers' robust-stability margins `min 1/(|T_u| ΔG)`.
+    #[arg(long = "bound", value_name = "BOUND.json")]
+    pub bounds: Vec<PathBuf>,
+    /// The damping ratio every linearised two-loop pole must have, or the first loop's own
+    /// at that point where it is less (the second loop must not take damping away).
+    #[arg(long, default_value_t = 0.02, value_name = "ZETA")]
+    pub min_damping: f64,
+    /// The delay margin the second loop must have at every linearised point (samples).
+    #[arg(long, default_value_t = 1.0, value_name = "SAMPLES")]
+    pub min_delay_margin: f64,
     /// Fixed y positions (m) of the linearised stability check over every spring.
     #[arg(
         long,
@@ -59,6 +71,14 @@ pub struct EvaluateArgs {
     /// A folder for the SVG figures (tracking errors, RMS against stiffness, orbit).
     #[arg(long, value_name = "DIR")]
     pub plots: Option<PathBuf>,
+}
+
+/// One axis' bound: the nominal model's response and the cover on the bound's grid.
+struct AxisBound {
+    axis: Axis,
+    omega: Vec<f64>,
+    g0: Vec<nalgebra::Complex<f64>>,
+    cover: Vec<f64>,
 }
 
 struct LoadedController {
@@ -113,6 +133,44 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
             .map_err(|e| Error::from(e.in_file(p).field(".low_order")))?;
         models.push((p.clone(), wire.axis.clone(), sys));
     }
+    let mut bounds: Vec<AxisBound> = Vec::new();
+    for p in &args.bounds {
+        let (wire, _nominal, bytes) = crate::io::bound::read_bound(p)?;
+        provenance.add_input(p, &bytes);
+        let axis = wire.axis.as_deref().and_then(Axis::from_label).ok_or_else(|| {
+            Error::from(
+                InputError::new("the bound does not say its axis (x or y)")
+                    .field(".axis")
+                    .in_file(p),
+            )
+        })?;
+        if bounds.iter().any(|b| b.axis == axis) {
+            return Err(InputError::new(format!("a second bound for axis {}", axis.label()))
+                .field(".axis")
+                .in_file(p)
+                .into());
+        }
+        let g0 = wire
+            .nominal_response
+            .to_values(".nominal_response")
+            .map_err(|e| Error::from(e.in_file(p)))?;
+        bounds.push(AxisBound {
+            axis,
+            omega: wire.omega_rad_s.clone(),
+            g0,
+            cover: wire.cover.clone(),
+        });
+    }
+    for (name, v, hi) in [
+        ("--min-damping", args.min_damping, 1.0),
+        ("--min-delay-margin", args.min_delay_margin, 1e6),
+    ] {
+        if !(v.is_finite() && v >= 0.0 && v <= hi) {
+            return Err(InputError::new(format!("expected a value in [0, {hi}], found {v}"))
+                .field(name)
+                .into());
+        }
+    }
     for &y in &args.linear_y {
         if !(y.is_finite() && y.abs() <= plant.y.range_m) {
             return Err(InputError::new(format!(
@@ -149,7 +207,9 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         _ => Vec::new(),
     };
 
-    let linear = linear_checks(&plant, &controllers, &args.linear_y)?;
+    let linear = linear_checks(&plant, &controllers, &args.linear_y, &bounds)?;
+    let certificates =
+        certify(&controllers, &linear, &bounds, args.min_damping, args.min_delay_margin);
     let robust = robust_checks(&controllers, &models)?;
     let mut warnings = Vec::new();
     for c in cases.iter().chain(&stability_cases) {
@@ -196,6 +256,11 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
             .collect(),
         options: opts.clone(),
         all_stable: unstable.is_empty() && robust_failures.is_empty() && linear_failures.is_empty(),
+        all_checks_passed: unstable.is_empty()
+            && robust_failures.is_empty()
+            && linear_failures.is_empty()
+            && certificates.iter().all(|c| c.failures.is_empty()),
+        certificates: certificates.clone(),
         unstable_cases: unstable.clone(),
         robust_failures: robust_failures.clone(),
         linear_failures: linear_failures.clone(),
@@ -211,8 +276,19 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         write_plots(dir, &wire, &traces, plant.sample_time_s)?;
     }
     write_json_atomic(&args.output, &wire)?;
-    if !unstable.is_empty() || !robust_failures.is_empty() || !linear_failures.is_empty() {
+    let cert_failures: Vec<String> = certificates
+        .iter()
+        .flat_map(|c| c.failures.iter().map(move |f| format!("{}: {f}", c.axis)))
+        .collect();
+    if !unstable.is_empty()
+        || !robust_failures.is_empty()
+        || !linear_failures.is_empty()
+        || !cert_failures.is_empty()
+    {
         let mut what = Vec::new();
+        if !cert_failures.is_empty() {
+            what.push(format!("margins below the requirements: {}", cert_failures.join("; ")));
+        }
         if !unstable.is_empty() {
             what.push(format!("unstable on the simulator: {}", unstable.join(", ")));
         }
@@ -290,46 +366,128 @@ fn linear_checks(
     plant: &Plant,
     controllers: &[LoadedController],
     ys: &[f64],
+    bounds: &[AxisBound],
 ) -> Result<Vec<LinearCheck>> {
     let mut out = Vec::new();
     let numerical = |e: crate::sim::linearize::LinearizeError| Error::Numerical(e.to_string());
-    let with_controller = |axis: Axis, g: &crate::lti::StateSpace| -> Result<Option<PoleFigure>> {
+    let check = |axis: Axis,
+                 k_n_per_m: f64,
+                 y_m: f64,
+                 g: &crate::lti::StateSpace|
+     -> Result<LinearCheck> {
+        let mut lc = LinearCheck {
+            axis: axis.label().into(),
+            k_n_per_m,
+            y_m,
+            first_loop: pole_figure(g),
+            two_loop: None,
+            first_loop_damping: least_damped(g),
+            two_loop_damping: None,
+            margins: None,
+            robust_margin: None,
+        };
         let Some(c) = controllers.iter().find(|c| c.axis == axis) else {
-            return Ok(None);
+            return Ok(lc);
         };
-        let cl = if c.sys.time == g.time {
-            two_loop_closed_loop(g, &c.sys)
-        } else {
-            closed_loop_any_rate(g, &c.sys)
-        };
+        let same = c.sys.time == g.time;
+        let cl =
+            if same { two_loop_closed_loop(g, &c.sys) } else { closed_loop_any_rate(g, &c.sys) };
         // A breakdown of the closed loop comes from the controller's numbers (e.g. 1e308).
         let cl = cl.map_err(|e| match e {
             Error::Numerical(msg) => Error::Numerical(format!("{}: {msg}", c.path.display())),
             other => other.in_file(&c.path),
         })?;
-        Ok(Some(pole_figure(&cl)))
+        lc.two_loop = Some(pole_figure(&cl));
+        lc.two_loop_damping = Some(least_damped(&cl));
+        if same {
+            lc.margins = Some(loop_margins(g, &c.sys));
+        }
+        if let Some(b) = bounds.iter().find(|b| b.axis == axis) {
+            // This plant's difference from the nominal model as the cover.
+            let gp = crate::lti::freq::freqresp_siso(g, &b.omega);
+            let nyq = g.time.dt().map_or(f64::INFINITY, |t| std::f64::consts::PI / t);
+            let diff: Vec<f64> = gp
+                .iter()
+                .zip(&b.g0)
+                .zip(&b.omega)
+                .map(|((a, n), &w)| if w < nyq { (a - n).norm() } else { 0.0 })
+                .collect();
+            lc.robust_margin = Some(robust_margin(&c.sys, &b.omega, &b.g0, &diff).0);
+        }
+        Ok(lc)
     };
     for &k in &plant.springs_n_per_m {
         for &y in ys {
             let g = first_loop_x(plant, k, y).map_err(numerical)?;
-            out.push(LinearCheck {
-                axis: "x".into(),
-                k_n_per_m: k,
-                y_m: y,
-                first_loop: pole_figure(&g),
-                two_loop: with_controller(Axis::X, &g)?,
-            });
+            out.push(check(Axis::X, k, y, &g)?);
         }
     }
     let g = first_loop_y(plant).map_err(numerical)?;
-    out.push(LinearCheck {
-        axis: "y".into(),
-        k_n_per_m: 0.0,
-        y_m: 0.0,
-        first_loop: pole_figure(&g),
-        two_loop: with_controller(Axis::Y, &g)?,
-    });
+    out.push(check(Axis::Y, 0.0, 0.0, &g)?);
     Ok(out)
+}
+
+/// The certificate of each controller's axis (see `io::eval::Certificate`).
+fn certify(
+    controllers: &[LoadedController],
+    linear: &[LinearCheck],
+    bounds: &[AxisBound],
+    min_damping: f64,
+    min_delay: f64,
+) -> Vec<Certificate> {
+    let mut out = Vec::new();
+    for c in controllers {
+        let label = c.axis.label();
+        let mut cert = Certificate {
+            axis: label.into(),
+            min_damping: f64::INFINITY,
+            min_damping_at: String::new(),
+            required_damping: min_damping,
+            min_delay_margin_samples: None,
+            min_delay_margin_at: String::new(),
+            required_delay_margin_samples: min_delay,
+            robust_margin: None,
+            robust_margin_rad_s: None,
+            failures: Vec::new(),
+        };
+        for l in linear.iter().filter(|l| l.axis == label) {
+            let at = if label == "x" {
+                format!("k = {} kN/m, y = {} m", l.k_n_per_m / 1e3, l.y_m)
+            } else {
+                "y".to_string()
+            };
+            if let Some(d) = &l.two_loop_damping {
+                if d.zeta < cert.min_damping {
+                    cert.min_damping = d.zeta;
+                    cert.min_damping_at = format!("{at} ({:.1} rad/s)", d.frequency_rad_s);
+                }
+                let need = min_damping.min(l.first_loop_damping.zeta);
+                if d.zeta < need {
+                    cert.failures.push(format!(
+                        "{at}: a pole at {:.1} rad/s is damped {:.4}, below {need:.4} (the required {min_damping} or the first loop's own {:.4})",
+                        d.frequency_rad_s, d.zeta, l.first_loop_damping.zeta
+                    ));
+                }
+            }
+            if let Some(dm) = l.margins.as_ref().and_then(|m| m.delay_margin_samples) {
+                if cert.min_delay_margin_samples.is_none_or(|m| dm < m) {
+                    cert.min_delay_margin_samples = Some(dm);
+                    cert.min_delay_margin_at = at.clone();
+                }
+                if dm < min_delay {
+                    cert.failures
+                        .push(format!("{at}: delay margin {dm:.2} samples, below {min_delay}"));
+                }
+            }
+        }
+        if let Some(b) = bounds.iter().find(|b| b.axis == c.axis) {
+            let (m, w) = robust_margin(&c.sys, &b.omega, &b.g0, &b.cover);
+            cert.robust_margin = Some(m);
+            cert.robust_margin_rad_s = Some(w);
+        }
+        out.push(cert);
+    }
+    out
 }
 
 fn robust_checks(

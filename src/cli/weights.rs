@@ -32,6 +32,16 @@ pub struct WeightsArgs {
     /// Iterations ≥ 2: iteration 1's bound (first-loop nominal and |TF_u| on the same grid).
     #[arg(long, value_name = "bound.json", requires = "previous")]
     pub first_loop_bound: Option<PathBuf>,
+    /// The measurement's latency in samples of the models (e.g. the camera's frame, as
+    /// `xytable friction` estimates it in `latency_samples`): the design's tracking error is
+    /// `z^{−L} r − y`, so that the true position, which the measurement shows L samples late,
+    /// tracks r. Overrides the spec's `reference_delay_samples`.
+    #[arg(long, value_name = "L", conflicts_with = "reference_delay_from")]
+    pub reference_delay: Option<usize>,
+    /// The same, from a `friction` artifact's estimated `latency_samples` (data of the same
+    /// sample time as the models).
+    #[arg(long, value_name = "FRICTION.json")]
+    pub reference_delay_from: Option<PathBuf>,
     /// Output file (kind `weights`).
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
@@ -44,7 +54,24 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
         (Some(kp), Some(bp)) => through_previous(&mut bound.data, &args.bound, kp, bp)?,
         _ => Vec::new(),
     };
-    let (spec, spec_wire, spec_bytes) = read_weights_spec(&args.spec)?;
+    let (mut spec, spec_wire, spec_bytes) = read_weights_spec(&args.spec)?;
+    let mut delay_input = None;
+    let from_friction = match &args.reference_delay_from {
+        Some(p) => {
+            let (f, bytes) = crate::io::friction::read_friction(p)?;
+            delay_input = Some((p.clone(), bytes));
+            Some(f.latency_samples)
+        }
+        None => None,
+    };
+    if let Some(l) = args.reference_delay.or(from_friction) {
+        if l > 1000 {
+            return Err(InputError::new(format!("expected at most 1000 samples, found {l}"))
+                .field("--reference-delay")
+                .into());
+        }
+        spec.reference_delay_samples = l;
+    }
     if let (Some(a), Some(b)) = (&spec_wire.axis, &bound.axis) {
         if a != b {
             return Err(InputError::new(format!(
@@ -77,7 +104,7 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
     let mut prov = ctx.provenance();
     prov.add_input(&args.bound, &bound_bytes);
     prov.add_input(&args.spec, &spec_bytes);
-    for (p, b) in &extra_inputs {
+    for (p, b) in extra_inputs.iter().chain(&delay_input) {
         prov.add_input(p, b);
     }
     let f_rms = match &spec.wu {
@@ -91,7 +118,8 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
         let text = crate::io::design_figures::weights_figure(&design.weights, &data, f_rms, &title);
         crate::io::write_text_atomic(svg, &text)?;
     }
-    let wire = WeightsWire::from_design(&design, axis, f_rms, dense, Some(prov));
+    let wire =
+        WeightsWire::from_design(&design, axis, f_rms, spec.robust_margin, dense, Some(prov));
     write_json_atomic(&args.output, &wire)
 }
 

@@ -6,6 +6,8 @@
 //! - [`linear`]: the linearised two-loop system (the simulator's friction-free
 //!   linearisation with the controller) and the robust-stability check of a controller
 //!   against identified models;
+//! - [`margins`]: the least damped closed-loop pole, the second loop's gain, phase and delay
+//!   margins, and its robust-stability margin against the cover;
 //! - [`case`]: one test case with the first loop alone and with the second loop.
 //!
 //! Like `sim`, this module judges designs; it takes nothing from the design code but the
@@ -13,6 +15,7 @@
 
 pub mod case;
 pub mod linear;
+pub mod margins;
 pub mod metrics;
 pub mod verdict;
 

@@ -8,6 +8,7 @@
 
 use crate::eval::case::{CaseEvaluation, EvalOptions};
 use crate::eval::linear::PoleFigure;
+use crate::eval::margins::{Damping, LoopMargins};
 use crate::io::artifact::Provenance;
 use serde::{Deserialize, Serialize};
 
@@ -34,6 +35,10 @@ pub struct EvalWire {
     pub robust_failures: Vec<String>,
     /// Linearised cases that are not stable with the controllers.
     pub linear_failures: Vec<String>,
+    /// True when `all_stable` and every certificate holds (damping, delay margin).
+    pub all_checks_passed: bool,
+    /// Per axis with a controller: the margins against the requirements.
+    pub certificates: Vec<Certificate>,
     /// Improvement (first-loop RMS / two-loop RMS) per axis and signal.
     pub summary: Vec<AxisSummary>,
     /// The test cases.
@@ -114,6 +119,41 @@ pub struct LinearCheck {
     pub first_loop: PoleFigure,
     /// With the axis' controller, if one was given.
     pub two_loop: Option<PoleFigure>,
+    /// The first loop's least damped pole.
+    pub first_loop_damping: Damping,
+    /// The two-loop system's least damped pole.
+    pub two_loop_damping: Option<Damping>,
+    /// The second loop's margins (loop broken at the measurement, L = Cfb G).
+    pub margins: Option<LoopMargins>,
+    /// `min_ω 1/(|T_u| |G − G_nom|)`: how far this plant's difference from the bound's nominal
+    /// model is inside what the controller tolerates (above 1: stable with that factor to
+    /// spare), when the axis' bound was given.
+    pub robust_margin: Option<f64>,
+}
+
+/// The certificate of one axis' controller: its margins against the requirements.
+#[derive(Debug, Clone, Serialize)]
+pub struct Certificate {
+    /// `x` or `y`.
+    pub axis: String,
+    /// The least damping ratio of the two-loop poles over the linearised points.
+    pub min_damping: f64,
+    /// Where: the point and frequency.
+    pub min_damping_at: String,
+    /// The damping required at a point: `min(required_damping, first loop's own)`.
+    pub required_damping: f64,
+    /// The smallest delay margin over the points (samples).
+    pub min_delay_margin_samples: Option<f64>,
+    /// Where.
+    pub min_delay_margin_at: String,
+    /// The delay margin required (samples).
+    pub required_delay_margin_samples: f64,
+    /// `min_ω 1/(|T_u| ΔG)` with the bound's nominal model and cover (None: no bound given).
+    pub robust_margin: Option<f64>,
+    /// Where (rad/s).
+    pub robust_margin_rad_s: Option<f64>,
+    /// The points that fail a requirement, with the reason.
+    pub failures: Vec<String>,
 }
 
 /// The controller closed with one identified model.

@@ -66,6 +66,14 @@ pub struct WeightsSpecWire {
     /// Weight of the fictitious reference-measurement noise (default 1e-4).
     #[serde(default = "reference_noise_default")]
     pub reference_noise: f64,
+    /// The robust-stability margin m: `Vd` is fitted so that `|Wu·Vd| ≥ m·ΔG,max`
+    /// (default 1, the thesis' bound).
+    #[serde(default = "one")]
+    pub robust_margin: f64,
+    /// The measurement's latency in model samples: the tracking error is `z^{−L} r − y`
+    /// (default 0; `weights --reference-delay` overrides it).
+    #[serde(default)]
+    pub reference_delay_samples: usize,
     /// Where it came from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub provenance: Option<Provenance>,
@@ -170,6 +178,8 @@ impl WeightsSpecWire {
             wu: source_from_value(WeightName::Wu, &self.wu)?,
             f_rms_n: self.f_rms_n,
             reference_noise: self.reference_noise,
+            robust_margin: self.robust_margin,
+            reference_delay_samples: self.reference_delay_samples,
         })
     }
 }
@@ -253,6 +263,7 @@ pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
         } else {
             v.actuator_gain_max
         },
+        dt: v.dt,
     };
     Ok((BoundInput { data, nominal, axis: v.axis.clone() }, bytes))
 }
@@ -353,6 +364,15 @@ pub struct WeightsWire {
     pub f_rms_n: f64,
     /// Weight of the fictitious reference-measurement noise (the D21 regularisation).
     pub reference_noise: f64,
+    /// The robust-stability margin m the fit used (`|Wu·Vd| ≥ m·ΔG,max`).
+    #[serde(default = "one")]
+    pub robust_margin: f64,
+    /// The reference delay of the tracking error (model samples; 0: none).
+    #[serde(default)]
+    pub reference_delay_samples: usize,
+    /// Its sample time (s).
+    #[serde(default = "one")]
+    pub reference_delay_dt_s: f64,
     /// Margins against the bounds (absent when written without a bound).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margins: Option<MarginsWire>,
@@ -396,6 +416,7 @@ impl WeightsWire {
         d: &WeightsDesign,
         axis: Option<String>,
         f_rms_n: f64,
+        robust_margin: f64,
         dense_points: usize,
         provenance: Option<Provenance>,
     ) -> Self {
@@ -412,6 +433,9 @@ impl WeightsWire {
             wu: weight_wire(&w.wu, d.wu_fit.as_ref()),
             f_rms_n,
             reference_noise: w.reference_noise,
+            robust_margin,
+            reference_delay_samples: w.reference_delay_samples,
+            reference_delay_dt_s: w.reference_delay_dt_s,
             margins: Some(MarginsWire {
                 vd_over_sqrt_disturbance: margin_wire(&d.margin_vd),
                 wu_over_actuator: margin_wire(&d.margin_wu),
@@ -449,6 +473,16 @@ impl WeightsWire {
             we_scale: positive(".We_scale", self.we_scale)?,
             wu: conv(WeightName::Wu, &self.wu)?,
             reference_noise: positive(".reference_noise", self.reference_noise)?,
+            reference_delay_samples: if self.reference_delay_samples <= 1000 {
+                self.reference_delay_samples
+            } else {
+                return Err(InputError::new(format!(
+                    "expected at most 1000 samples, found {}",
+                    self.reference_delay_samples
+                ))
+                .field(".reference_delay_samples"));
+            },
+            reference_delay_dt_s: positive(".reference_delay_dt_s", self.reference_delay_dt_s)?,
         })
     }
 }

@@ -347,6 +347,14 @@ pub struct WeightsSpec {
     /// Weight of the fictitious noise on the reference measurement (regularisation of the
     /// singular D21, README of `shared/reference`: 1e-4 by default).
     pub reference_noise: f64,
+    /// The robust-stability margin m: `Vd` is fitted so that `|Wu Vd| ≥ m ΔG,max`, so a
+    /// design with γ ≤ 1 tolerates m times the cover (1: the thesis' bound itself).
+    pub robust_margin: f64,
+    /// The measurement's latency L in samples of the model: the tracking error of the
+    /// design is `z^{−L} r − y`, so that the measured position tracks the reference delayed
+    /// by the frames it lags and the true position tracks the reference itself (0: `r − y`,
+    /// the thesis').
+    pub reference_delay_samples: usize,
 }
 
 /// The bound data the weights are fitted to (from `bound.json`).
@@ -362,6 +370,8 @@ pub struct BoundData {
     pub disturbance_spectrum_max: Vec<f64>,
     /// max |TF_u| on the grid (N per m of first-loop reference).
     pub actuator_gain_max: Vec<f64>,
+    /// The models' sample time (s).
+    pub dt: f64,
 }
 
 /// The weights of one axis, ready for the generalized plant.
@@ -381,12 +391,26 @@ pub struct AxisWeights {
     pub wu: Weight,
     /// Weight of the fictitious reference-measurement noise.
     pub reference_noise: f64,
+    /// The reference delay of the tracking error, L samples of `reference_delay_dt_s`
+    /// (0: none; see [`WeightsSpec::reference_delay_samples`]).
+    pub reference_delay_samples: usize,
+    /// The sample time of the delay (the models', s).
+    pub reference_delay_dt_s: f64,
 }
 
 impl AxisWeights {
     /// `We = c · shape` as a rational function.
     pub fn we(&self) -> Rational {
         self.we_shape.tf.scaled(self.we_scale)
+    }
+
+    /// The reference model of the tracking error in s: the inverse Tustin image of
+    /// `z^{−L}` at the models' sample time T, `((2/T − s)/(2/T + s))^L` (exact in the design
+    /// domain, which is the inverse Tustin image of the discrete model); 1 for L = 0.
+    pub fn reference_model(&self) -> Rational {
+        let a = 2.0 / self.reference_delay_dt_s;
+        let one = Rational { num: vec![-1.0, a], den: vec![1.0, a] };
+        (0..self.reference_delay_samples).fold(Rational::constant(1.0), |acc, _| acc.mul(&one))
     }
 }
 
@@ -465,6 +489,7 @@ impl BoundData {
             cover: pick(&self.cover),
             disturbance_spectrum_max: pick(&self.disturbance_spectrum_max),
             actuator_gain_max: pick(&self.actuator_gain_max),
+            dt: self.dt,
         }
     }
 }
@@ -493,6 +518,10 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     let we_shape = Weight::parse(WeightName::We, &spec.we)?;
     let we_scale = positive("We_scale", spec.we_scale)?;
     let reference_noise = positive("reference_noise", spec.reference_noise)?;
+    let m_rs = positive("robust_margin", spec.robust_margin)?;
+    if spec.reference_delay_samples > 0 {
+        positive("dt", bound.dt)?;
+    }
     fit::check_grid(&bound.omega_rad_s)?;
     let n = bound.omega_rad_s.len();
     for (what, v) in [
@@ -543,12 +572,13 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     let wu_mag = wu.magnitude(omega);
     let wu_mag_dense = wu.magnitude(&dense);
     let sqrt_phi_dense = fit::interp_loglog(omega, &sqrt_phi, &dense);
-    let cover_dense = fit::interp_loglog(omega, &bound.cover, &dense);
+    // The cover times the robust-stability margin: what |Wu Vd| must bound.
+    let cover_m: Vec<f64> = bound.cover.iter().map(|c| m_rs * c).collect();
+    let cover_dense = fit::interp_loglog(omega, &cover_m, &dense);
     let (vd, vd_fit) = match &spec.vd {
         WeightSource::Given(text) => (Weight::parse(WeightName::Vd, text)?, None),
         WeightSource::Fit(d) => {
-            let l_d: Vec<f64> =
-                (0..n).map(|i| sqrt_phi[i].max(bound.cover[i] / wu_mag[i])).collect();
+            let l_d: Vec<f64> = (0..n).map(|i| sqrt_phi[i].max(cover_m[i] / wu_mag[i])).collect();
             let l_d_dense: Vec<f64> = (0..dense.len())
                 .map(|i| sqrt_phi_dense[i].max(cover_dense[i] / wu_mag_dense[i]))
                 .collect();
@@ -567,14 +597,17 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     let margin_vd = min_ratio(&dense, &vd_mag_dense, &sqrt_phi_dense);
     let margin_wu = min_ratio(&dense, &wu_mag_dense, &l_u_dense);
     let product: Vec<f64> = (0..dense.len()).map(|i| wu_mag_dense[i] * vd_mag_dense[i]).collect();
-    let margin_cover = min_ratio(&dense, &product, &cover_dense);
+    // Against the cover itself, so that the margin m shows as a ratio ≥ m.
+    let cover_plain_dense = fit::interp_loglog(omega, &bound.cover, &dense);
+    let margin_cover = min_ratio(&dense, &product, &cover_plain_dense);
     let mut violations = Vec::new();
-    for (what, m) in [
-        ("|Vd| ≥ sqrt(Φd)", &margin_vd),
-        ("|Wu| ≥ |TF_u|/F_rms", &margin_wu),
-        ("|Wu·Vd| ≥ ΔG,max", &margin_cover),
+    let need_cover = format!("|Wu·Vd| ≥ {m_rs}·ΔG,max");
+    for (what, m, need) in [
+        ("|Vd| ≥ sqrt(Φd)", &margin_vd, 1.0),
+        ("|Wu| ≥ |TF_u|/F_rms", &margin_wu, 1.0),
+        (need_cover.as_str(), &margin_cover, m_rs),
     ] {
-        if m.min_ratio < 1.0 {
+        if m.min_ratio < need {
             violations.push(format!(
                 "{what} violated: minimum ratio {:.4} at {:.3} rad/s",
                 m.min_ratio, m.at_rad_s
@@ -583,7 +616,17 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     }
     warnings.extend(violations.iter().cloned());
     Ok(WeightsDesign {
-        weights: AxisWeights { vr, vd, vn, we_shape, we_scale, wu, reference_noise },
+        weights: AxisWeights {
+            vr,
+            vd,
+            vn,
+            we_shape,
+            we_scale,
+            wu,
+            reference_noise,
+            reference_delay_samples: spec.reference_delay_samples,
+            reference_delay_dt_s: if spec.reference_delay_samples > 0 { bound.dt } else { 1.0 },
+        },
         vd_fit,
         wu_fit,
         margin_vd,
@@ -725,6 +768,7 @@ mod tests {
             cover,
             disturbance_spectrum_max: phi,
             actuator_gain_max: gain,
+            dt: 0.02,
         }
     }
 
@@ -752,6 +796,7 @@ mod tests {
             cover: vec![0.1, 0.7, 0.2, 0.3],
             disturbance_spectrum_max: vec![1e-4, 2e-4, 3e-4, 4e-4],
             actuator_gain_max: vec![10.0, 50.0, 200.0, 900.0],
+            dt: 0.02,
         };
         let w = b.on_bilinear_axis(0.02);
         assert_eq!(w.omega_rad_s.len(), 2);
@@ -790,6 +835,8 @@ mod tests {
             }),
             f_rms_n: 100.0,
             reference_noise: 1e-4,
+            robust_margin: 1.0,
+            reference_delay_samples: 0,
         };
         let b = synthetic_bound();
         let d = design_weights(&spec, &b).unwrap();

@@ -184,17 +184,27 @@ impl Block<'_> {
 }
 
 /// The generalized plant of Fig. 5.4 (module documentation) for a continuous SISO nominal
-/// model `g` and the weights `w` (`We = We_scale · shape`). States: [G, Vr, Vd, Vn, We, Wu];
+/// model `g` and the weights `w` (`We = We_scale · shape`, the reference model
+/// [`AxisWeights::reference_model`] in `e = A r − y`). States: [G, Vr, Vd, Vn, We, Wu, A];
 /// inputs [w_r, w_d, w_n, w_nr, u]; outputs [z_u, z_e, r_m, x_m]; nmeas = 2, ncon = 1.
 pub fn fig54_plant(g: &StateSpace, w: &AxisWeights) -> Result<GeneralizedPlant, XyError> {
     if g.ninputs() != 1 || g.noutputs() != 1 {
         return Err(XyError::NotSiso { inputs: g.ninputs(), outputs: g.noutputs() });
     }
     let we = w.we();
-    fig54_from_blocks(g, &w.vr.tf, &w.vd.tf, &w.vn.tf, &we, &w.wu.tf, w.reference_noise)
+    fig54_with_reference_model(
+        g,
+        &w.vr.tf,
+        &w.vd.tf,
+        &w.vn.tf,
+        &we,
+        &w.wu.tf,
+        w.reference_noise,
+        &w.reference_model(),
+    )
 }
 
-/// [`fig54_plant`] from the individual rational weights.
+/// [`fig54_plant`] from the individual rational weights (no reference model: `e = r − y`).
 pub fn fig54_from_blocks(
     g: &StateSpace,
     vr: &Rational,
@@ -204,6 +214,23 @@ pub fn fig54_from_blocks(
     wu: &Rational,
     reference_noise: f64,
 ) -> Result<GeneralizedPlant, XyError> {
+    fig54_with_reference_model(g, vr, vd, vn, we, wu, reference_noise, &Rational::constant(1.0))
+}
+
+/// [`fig54_from_blocks`] with the tracking error taken against the reference through the
+/// reference model `A` (`e = A r − y`, e.g. the measurement's latency,
+/// [`AxisWeights::reference_model`]).
+#[allow(clippy::too_many_arguments)]
+pub fn fig54_with_reference_model(
+    g: &StateSpace,
+    vr: &Rational,
+    vd: &Rational,
+    vn: &Rational,
+    we: &Rational,
+    wu: &Rational,
+    reference_noise: f64,
+    reference_model: &Rational,
+) -> Result<GeneralizedPlant, XyError> {
     let systems = [
         g.clone(),
         rational_statespace(vr),
@@ -211,6 +238,7 @@ pub fn fig54_from_blocks(
         rational_statespace(vn),
         rational_statespace(we),
         rational_statespace(wu),
+        rational_statespace(reference_model),
     ];
     let mut offset = 0;
     let mut blocks = Vec::new();
@@ -226,11 +254,11 @@ pub fn fig54_from_blocks(
         r
     };
     let (wr, wd, wn, wnr, u) = (input(0), input(1), input(2), input(3), input(4));
-    let [bg, br, bd, bn, be, bu] = [0, 1, 2, 3, 4, 5].map(|i| &blocks[i]);
+    let [bg, br, bd, bn, be, bu, ba] = [0, 1, 2, 3, 4, 5, 6].map(|i| &blocks[i]);
     let r = br.output(&wr);
     let mut y = bg.output(&u);
     axpy(&mut y, 1.0, &bd.output(&wd));
-    let mut e = r.clone();
+    let mut e = ba.output(&r);
     axpy(&mut e, -1.0, &y);
     let mut ym = y.clone();
     axpy(&mut ym, 1.0, &bn.output(&wn));
@@ -245,6 +273,7 @@ pub fn fig54_from_blocks(
     state_rows.extend(bn.derivatives(&wn));
     state_rows.extend(be.derivatives(&e));
     state_rows.extend(bu.derivatives(&u));
+    state_rows.extend(ba.derivatives(&r));
     let out_rows = [zu, ze, rm, ym];
     let a = Mat::from_fn(n, n, |i, j| state_rows[i][j]);
     let b = Mat::from_fn(n, 5, |i, j| state_rows[i][n + j]);
@@ -391,7 +420,8 @@ pub struct Transfer {
 
 /// The six transfers of `M` (thesis Fig. 5.6) for the continuous nominal model `g` and the
 /// continuous controller `k = [K_r, K_y]` (`u = K_r r + K_y x_m`): with
-/// `S = 1/(1 − K_y G)`, `u/r = S K_r`, `u/d = u/n = S K_y`, `e/r = 1 − G S K_r`,
+/// `S = 1/(1 − K_y G)`, `u/r = S K_r`, `u/d = u/n = S K_y`, `e/r = A − G S K_r` (A the
+/// reference model, 1 without one),
 /// `e/d = −S`, `e/n = −G S K_y`.
 pub fn closed_loop_transfers(
     g: &StateSpace,
@@ -404,12 +434,14 @@ pub fn closed_loop_transfers(
     let mag = |wt: &Rational| -> Vec<f64> { omega.iter().map(|&x| wt.mag(x)).collect() };
     let (vr, vd, vn, we, wu) =
         (mag(&w.vr.tf), mag(&w.vd.tf), mag(&w.vn.tf), mag(&w.we()), mag(&w.wu.tf));
+    let a = w.reference_model();
     let one = Complex::new(1.0, 0.0);
     let mut m: Vec<[Complex<f64>; 6]> = Vec::with_capacity(omega.len());
     for i in 0..omega.len() {
         let (gi, kr, ky) = (gj[i][(0, 0)], kj[i][(0, 0)], kj[i][(0, 1)]);
         let s = one / (one - ky * gi);
-        m.push([s * kr, s * ky, s * ky, one - gi * s * kr, -s, -gi * s * ky]);
+        let ai = a.eval(Complex::new(0.0, omega[i]));
+        m.push([s * kr, s * ky, s * ky, ai - gi * s * kr, -s, -gi * s * ky]);
     }
     let names = ["u/r", "u/d", "u/n", "e/r", "e/d", "e/n"];
     let outs = [&wu, &wu, &wu, &we, &we, &we];

@@ -1,0 +1,292 @@
+//! Margins of a two-loop design: the damping of the closed loop's poles, the second loop's
+//! gain, phase and delay margins, and its robust-stability margin against an additive cover.
+//!
+//! Purpose
+//! -------
+//! For a controller `K = [K_r, K_a]` (`u = K_r r + K_a a_m`, `K_a = −Cfb`) around a first-loop
+//! system G (u → a_m), both discrete at T or both continuous:
+//! - the **damping ratio** of each closed-loop pole, `ζ = −Re s / |s|` with `s = ln(z)/T` for
+//!   a discrete pole (the continuous pole that z samples), and the least damped one;
+//! - the **loop margins** of the feedback loop broken at the measurement, loop gain
+//!   `L = −K_a G` (negative feedback): the gain margin `1/|L|` at the phase crossovers
+//!   (`arg L = −180°`), the phase margin `180° + arg L` at the gain crossovers (`|L| = 1`),
+//!   and the delay margin `min lag_i / ω_i` over the gain crossovers,
+//!   `lag_i = (π + arg L(ω_i)) mod 2π` — a delay only takes phase away, so a crossover whose
+//!   phase margin reads negative (a loop gain above −180° by going round, e.g. with positive
+//!   feedback at low frequency) still tolerates the lag down to −180°: the smallest extra
+//!   delay that makes the loop unstable, in seconds and in samples of T;
+//! - the **robust-stability margin** against an additive error of magnitude ΔG(ω) about the
+//!   nominal model G₀: the loop stays stable for every G = G₀ + Δ with |Δ| ≤ m ΔG iff
+//!   `m < 1 / max_ω |T_u(jω)| ΔG(ω)`, `T_u = K_a / (1 − K_a G₀)` (the transfer from an additive
+//!   error's output to its input), by the small-gain theorem (Zhou, Doyle & Glover 1996,
+//!   theorem 9.1 for additive uncertainty). The margin is `min_ω 1/(|T_u| ΔG)`; above 1 the
+//!   cover is certified with that factor to spare.
+//!
+//! Method
+//! ------
+//! Poles by [`crate::lti::poles::poles`]. The crossings are bracketed on a log grid of
+//! [`GRID_POINTS`] frequencies from [`OMEGA_MIN`] to the Nyquist frequency π/T (continuous:
+//! to [`OMEGA_MAX_CONTINUOUS`]) and refined by bisection to 1e-10 relative; the frequency
+//! responses by [`crate::lti::freq::frequency_point`] and the Hessenberg evaluation.
+//!
+//! References
+//! ----------
+//! K. J. Åström, R. M. Murray, *Feedback Systems*, 2nd ed., 2021, section 10.3 (stability
+//! margins, the delay margin); Zhou, Doyle & Glover, *Robust and Optimal Control*, 1996,
+//! chapter 9; cf. MATLAB `allmargin`, python-control `stability_margins`.
+
+use crate::lti::freq::{frequency_point, HessenbergForm};
+use crate::lti::poles::poles;
+use crate::lti::{StateSpace, TimeBase};
+use nalgebra::Complex;
+use serde::Serialize;
+
+/// Lowest frequency of the crossing search (rad/s).
+pub const OMEGA_MIN: f64 = 1e-3;
+/// Highest frequency of the search for continuous systems (rad/s).
+pub const OMEGA_MAX_CONTINUOUS: f64 = 1e4;
+/// Points of the bracketing grid.
+pub const GRID_POINTS: usize = 4000;
+
+/// The least damped pole of a system.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Damping {
+    /// Its damping ratio ζ (1 for a real stable pole, ≤ 0 for an unstable one).
+    pub zeta: f64,
+    /// Its frequency |s| (rad/s).
+    pub frequency_rad_s: f64,
+}
+
+/// The damping ratio and frequency of a pole `p` on the time base `time`.
+pub fn pole_damping(p: Complex<f64>, time: TimeBase) -> Damping {
+    let s = match time {
+        TimeBase::Discrete { dt } => {
+            if p.norm() == 0.0 {
+                return Damping { zeta: 1.0, frequency_rad_s: f64::INFINITY };
+            }
+            p.ln() / dt
+        }
+        TimeBase::Continuous => p,
+    };
+    let w = s.norm();
+    if w == 0.0 {
+        return Damping { zeta: 0.0, frequency_rad_s: 0.0 };
+    }
+    Damping { zeta: -s.re / w, frequency_rad_s: w }
+}
+
+/// The least damped pole of `sys` (ζ = 1 at 0 rad/s for a system without poles).
+pub fn least_damped(sys: &StateSpace) -> Damping {
+    poles(sys).into_iter().map(|p| pole_damping(p, sys.time)).fold(
+        Damping { zeta: 1.0, frequency_rad_s: 0.0 },
+        |best, d| if d.zeta < best.zeta { d } else { best },
+    )
+}
+
+/// The margins of the loop gain L (see the module documentation).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LoopMargins {
+    /// The smallest gain margin `1/|L|` over the phase crossovers where it exceeds 1 (None:
+    /// no phase crossover with |L| < 1).
+    pub gain_margin: Option<f64>,
+    /// Where (rad/s).
+    pub gain_margin_rad_s: Option<f64>,
+    /// The smallest phase margin over the gain crossovers (degrees; None: |L| never 1).
+    pub phase_margin_deg: Option<f64>,
+    /// Where (rad/s).
+    pub phase_margin_rad_s: Option<f64>,
+    /// The delay margin `min lag_i/ω_i` over the gain crossovers, `lag_i = (π + arg L) mod 2π`
+    /// the phase an extra delay may take away there before L passes −1 (s; None without
+    /// gain crossover).
+    pub delay_margin_s: Option<f64>,
+    /// The delay margin in samples of the loop's sample time (None: continuous or no
+    /// crossover).
+    pub delay_margin_samples: Option<f64>,
+    /// The gain crossover frequencies (rad/s).
+    pub crossovers_rad_s: Vec<f64>,
+}
+
+/// Bisection of a sign change of `f` on `[a, b]` (f(a), f(b) of opposite signs).
+fn bisect(f: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+    let mut fa = f(a);
+    for _ in 0..200 {
+        let m = (a * b).sqrt();
+        let fm = f(m);
+        if (fm > 0.0) == (fa > 0.0) {
+            a = m;
+            fa = fm;
+        } else {
+            b = m;
+        }
+        if b - a <= 1e-10 * b {
+            break;
+        }
+    }
+    (a * b).sqrt()
+}
+
+/// The margins of the loop gain `l(ω)` on `[OMEGA_MIN, omega_max]`, `dt` the sample time
+/// (for the delay margin in samples).
+pub fn margins_of(l: &dyn Fn(f64) -> Complex<f64>, omega_max: f64, dt: Option<f64>) -> LoopMargins {
+    let n = GRID_POINTS;
+    let ratio = (omega_max / OMEGA_MIN).ln();
+    let grid: Vec<f64> =
+        (0..n).map(|i| OMEGA_MIN * (ratio * i as f64 / (n - 1) as f64).exp()).collect();
+    let vals: Vec<Complex<f64>> = grid.iter().map(|&w| l(w)).collect();
+    let gain = |w: f64| l(w).norm().ln();
+    let imag = |w: f64| l(w).im;
+    let mut crossovers = Vec::new();
+    let mut pm: Option<(f64, f64)> = None;
+    let mut dm: Option<f64> = None;
+    let mut gm: Option<(f64, f64)> = None;
+    for i in 1..n {
+        let (a, b) = (vals[i - 1], vals[i]);
+        if (a.norm() - 1.0) * (b.norm() - 1.0) < 0.0 {
+            let w = bisect(&gain, grid[i - 1], grid[i]);
+            let li = l(w);
+            let phase = li.im.atan2(li.re); // (−π, π]
+                                            // The lag an extra delay may add before L reaches −1: (π + arg L) mod 2π.
+            let lag = (std::f64::consts::PI + phase).rem_euclid(std::f64::consts::TAU);
+            // The phase margin in (−π, π], as allmargin reports it.
+            let margin = if lag > std::f64::consts::PI { lag - std::f64::consts::TAU } else { lag };
+            crossovers.push(w);
+            if pm.is_none_or(|(m, _)| margin < m) {
+                pm = Some((margin, w));
+            }
+            let d = lag / w;
+            if dm.is_none_or(|m| d < m) {
+                dm = Some(d);
+            }
+        }
+        // A crossing of the negative real axis.
+        if a.im * b.im < 0.0 && (a.re + b.re) < 0.0 {
+            let w = bisect(&imag, grid[i - 1], grid[i]);
+            let li = l(w);
+            if li.re < 0.0 {
+                let g = 1.0 / li.norm();
+                if g > 1.0 && gm.is_none_or(|(m, _)| g < m) {
+                    gm = Some((g, w));
+                }
+            }
+        }
+    }
+    LoopMargins {
+        gain_margin: gm.map(|g| g.0),
+        gain_margin_rad_s: gm.map(|g| g.1),
+        phase_margin_deg: pm.map(|p| p.0.to_degrees()),
+        phase_margin_rad_s: pm.map(|p| p.1),
+        delay_margin_s: dm,
+        delay_margin_samples: match (dm, dt) {
+            (Some(d), Some(t)) => Some(d / t),
+            _ => None,
+        },
+        crossovers_rad_s: crossovers,
+    }
+}
+
+/// The frequency response of the SISO system `sys` at `omega` (rad/s).
+pub fn response(h: &HessenbergForm, sys: &StateSpace, omega: f64) -> Complex<f64> {
+    h.eval(frequency_point(sys.time, omega))[(0, 0)]
+}
+
+/// The feedback part `K_a` of a controller `[K_r, K_a]` as a SISO system.
+pub fn feedback_part(k: &StateSpace) -> StateSpace {
+    let b = k.b.columns(1, 1).into_owned();
+    let d = k.d.columns(1, 1).into_owned();
+    StateSpace::new(k.a.clone(), b, k.c.clone(), d, k.time).expect("a column of a valid system")
+}
+
+/// The margins of the loop `L = −K_a G` of controller `k` around the first-loop system `g`
+/// (same time base).
+pub fn loop_margins(g: &StateSpace, k: &StateSpace) -> LoopMargins {
+    let ka = feedback_part(k);
+    let (hg, hk) = (HessenbergForm::new(g), HessenbergForm::new(&ka));
+    let l = |w: f64| -response(&hk, &ka, w) * response(&hg, g, w);
+    let omega_max = match g.time {
+        TimeBase::Discrete { dt } => std::f64::consts::PI / dt * (1.0 - 1e-9),
+        TimeBase::Continuous => OMEGA_MAX_CONTINUOUS,
+    };
+    margins_of(&l, omega_max, g.time.dt())
+}
+
+/// `min_ω 1 / (|T_u(ω)| ΔG(ω))` over `omega` with `T_u = K_a/(1 − K_a G₀)`, G₀ given by its
+/// response `g0` on the grid and ΔG by `cover`; also where. `k` is the controller
+/// `[K_r, K_a]` (any time base: evaluated at the physical frequency).
+pub fn robust_margin(
+    k: &StateSpace,
+    omega: &[f64],
+    g0: &[Complex<f64>],
+    cover: &[f64],
+) -> (f64, f64) {
+    let ka = feedback_part(k);
+    let hk = HessenbergForm::new(&ka);
+    let nyquist = k.time.dt().map_or(f64::INFINITY, |t| std::f64::consts::PI / t);
+    let mut best = (f64::INFINITY, 0.0);
+    for ((&w, g), &c) in omega.iter().zip(g0).zip(cover) {
+        if w >= nyquist || !(c > 0.0) {
+            continue;
+        }
+        let kv = response(&hk, &ka, w);
+        let tu = kv / (Complex::new(1.0, 0.0) - kv * g);
+        let m = 1.0 / (tu.norm() * c);
+        if m < best.0 {
+            best = (m, w);
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::Mat;
+
+    #[test]
+    fn damping_of_a_sampled_pole_is_that_of_the_continuous_one() {
+        // s = −ζω ± jω√(1−ζ²) with ζ = 0.05, ω = 20 rad/s, sampled at 0.01 s.
+        let (zeta, w, dt) = (0.05, 20.0, 0.01);
+        let s = Complex::new(-zeta * w, w * (1.0f64 - zeta * zeta).sqrt());
+        let d = pole_damping((s * dt).exp(), TimeBase::Discrete { dt });
+        assert!((d.zeta - zeta).abs() < 1e-12 && (d.frequency_rad_s - w).abs() < 1e-9, "{d:?}");
+        assert_eq!(pole_damping(Complex::new(0.5, 0.0), TimeBase::Discrete { dt }).zeta, 1.0);
+        assert!(pole_damping(Complex::new(1.01, 0.0), TimeBase::Discrete { dt }).zeta < 0.0);
+    }
+
+    #[test]
+    fn margins_of_an_integrator_with_delay() {
+        // L(s) = (ω_c/s) e^{−sτ}: crossover at ω_c, phase margin 90° − ω_c τ, delay margin
+        // π/2/ω_c − τ... measured from L: PM/ω_c = (π/2 − ω_c τ)/ω_c; phase crossover where
+        // ω τ = π/2: gain margin π/(2 ω_c τ).
+        let (wc, tau) = (2.0, 0.1);
+        let l = |w: f64| Complex::new(0.0, -wc / w) * Complex::from_polar(1.0, -w * tau);
+        let m = margins_of(&l, 1e3, None);
+        let pm = 90.0 - (wc * tau).to_degrees();
+        assert!((m.phase_margin_deg.unwrap() - pm).abs() < 1e-6, "{m:?}");
+        let dm = (std::f64::consts::FRAC_PI_2 - wc * tau) / wc;
+        assert!((m.delay_margin_s.unwrap() - dm).abs() < 1e-8, "{m:?}");
+        let gm = std::f64::consts::PI / (2.0 * wc * tau);
+        assert!((m.gain_margin.unwrap() - gm).abs() < 1e-6 * gm, "{m:?}");
+        assert!(m.delay_margin_samples.is_none());
+    }
+
+    #[test]
+    fn loop_margins_of_a_delayed_proportional_loop() {
+        // G = one-sample delay, K = [k, −k]: L = k z⁻¹, |L| = k < 1: no gain crossover;
+        // phase crossover at ω = π/T where L = −k: gain margin 1/k.
+        let t = TimeBase::Discrete { dt: 0.01 };
+        let g = StateSpace::new(
+            Mat::from_element(1, 1, 0.0),
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_element(1, 1, 1.0),
+            Mat::zeros(1, 1),
+            t,
+        )
+        .unwrap();
+        let k = StateSpace::gain(Mat::from_row_slice(1, 2, &[0.5, -0.5]), t).unwrap();
+        let m = loop_margins(&g, &k);
+        assert!(m.phase_margin_deg.is_none() && m.crossovers_rad_s.is_empty(), "{m:?}");
+        // The phase reaches −180° only at the Nyquist frequency, the grid's end.
+        let k2 = StateSpace::gain(Mat::from_row_slice(1, 2, &[2.0, -2.0]), t).unwrap();
+        assert!(loop_margins(&g, &k2).phase_margin_deg.is_none());
+    }
+}
