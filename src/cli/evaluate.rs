@@ -508,6 +508,9 @@ fn robust_checks(
             model: path.display().to_string(),
             axis: axis.to_string(),
             closed_loop: pole_figure(&cl),
+            model_damping: least_damped(g),
+            closed_loop_damping: least_damped(&cl),
+            margins: (g.time == c.sys.time).then(|| loop_margins(g, &c.sys)),
         });
     }
     Ok(out)

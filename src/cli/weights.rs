@@ -118,8 +118,14 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
         let text = crate::io::design_figures::weights_figure(&design.weights, &data, f_rms, &title);
         crate::io::write_text_atomic(svg, &text)?;
     }
-    let wire =
-        WeightsWire::from_design(&design, axis, f_rms, spec.robust_margin, dense, Some(prov));
+    let wire = WeightsWire::from_design(
+        &design,
+        axis,
+        f_rms,
+        (spec.robust_margin, spec.robust_margin_relative),
+        dense,
+        Some(prov),
+    );
     write_json_atomic(&args.output, &wire)
 }
 

@@ -165,4 +165,10 @@ pub struct RobustCheck {
     pub axis: String,
     /// The closed loop's pole figure.
     pub closed_loop: PoleFigure,
+    /// The model's own least damped pole (the identified first loop).
+    pub model_damping: Damping,
+    /// The closed loop's least damped pole.
+    pub closed_loop_damping: Damping,
+    /// The second loop's margins with this model (same sample time only).
+    pub margins: Option<LoopMargins>,
 }

@@ -70,6 +70,10 @@ pub struct WeightsSpecWire {
     /// (default 1, the thesis' bound).
     #[serde(default = "one")]
     pub robust_margin: f64,
+    /// The cap R of the margin's growth with the relative cover,
+    /// `m·min(R, max(1, ΔG,max/|Ĝ_nom|))` (default 1: no growth).
+    #[serde(default = "one")]
+    pub robust_margin_relative: f64,
     /// The measurement's latency in model samples: the tracking error is `z^{−L} r − y`
     /// (default 0; `weights --reference-delay` overrides it).
     #[serde(default)]
@@ -179,6 +183,7 @@ impl WeightsSpecWire {
             f_rms_n: self.f_rms_n,
             reference_noise: self.reference_noise,
             robust_margin: self.robust_margin,
+            robust_margin_relative: self.robust_margin_relative,
             reference_delay_samples: self.reference_delay_samples,
         })
     }
@@ -264,6 +269,13 @@ pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
             v.actuator_gain_max
         },
         dt: v.dt,
+        nominal_gain: v
+            .nominal_response
+            .to_values(".nominal_response")
+            .map_err(|e| Error::from(e.in_file(path)))?
+            .iter()
+            .map(|g| g.norm())
+            .collect(),
     };
     Ok((BoundInput { data, nominal, axis: v.axis.clone() }, bytes))
 }
@@ -367,6 +379,9 @@ pub struct WeightsWire {
     /// The robust-stability margin m the fit used (`|Wu·Vd| ≥ m·ΔG,max`).
     #[serde(default = "one")]
     pub robust_margin: f64,
+    /// The cap R of the margin's growth with the relative cover (1: none).
+    #[serde(default = "one")]
+    pub robust_margin_relative: f64,
     /// The reference delay of the tracking error (model samples; 0: none).
     #[serde(default)]
     pub reference_delay_samples: usize,
@@ -416,7 +431,7 @@ impl WeightsWire {
         d: &WeightsDesign,
         axis: Option<String>,
         f_rms_n: f64,
-        robust_margin: f64,
+        robust_margin: (f64, f64),
         dense_points: usize,
         provenance: Option<Provenance>,
     ) -> Self {
@@ -433,7 +448,8 @@ impl WeightsWire {
             wu: weight_wire(&w.wu, d.wu_fit.as_ref()),
             f_rms_n,
             reference_noise: w.reference_noise,
-            robust_margin,
+            robust_margin: robust_margin.0,
+            robust_margin_relative: robust_margin.1,
             reference_delay_samples: w.reference_delay_samples,
             reference_delay_dt_s: w.reference_delay_dt_s,
             margins: Some(MarginsWire {

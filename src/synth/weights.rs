@@ -350,6 +350,13 @@ pub struct WeightsSpec {
     /// The robust-stability margin m: `Vd` is fitted so that `|Wu Vd| ≥ m ΔG,max`, so a
     /// design with γ ≤ 1 tolerates m times the cover (1: the thesis' bound itself).
     pub robust_margin: f64,
+    /// The most the margin grows with the relative cover where it exceeds 1:
+    /// `m(ω) = m · min(R, max(1, ΔG,max/|Ĝ_nom|))`, R this cap (1: no growth). Where the cover is larger than the nominal model
+    /// the model says nothing about the phase, and a controller with gain there can take
+    /// damping from the modes the cover hides (a pole of damping ζ at ω moves by up to
+    /// |T_u| times its residue); the margin makes |T_u| fall as the model's relative error
+    /// grows, so the modes the second loop cannot see keep the damping the first loop gives.
+    pub robust_margin_relative: f64,
     /// The measurement's latency L in samples of the model: the tracking error of the
     /// design is `z^{−L} r − y`, so that the measured position tracks the reference delayed
     /// by the frames it lags and the true position tracks the reference itself (0: `r − y`,
@@ -372,6 +379,8 @@ pub struct BoundData {
     pub actuator_gain_max: Vec<f64>,
     /// The models' sample time (s).
     pub dt: f64,
+    /// |Ĝ_nom| on the grid (empty: not known; the relative margin is then not applied).
+    pub nominal_gain: Vec<f64>,
 }
 
 /// The weights of one axis, ready for the generalized plant.
@@ -490,6 +499,11 @@ impl BoundData {
             disturbance_spectrum_max: pick(&self.disturbance_spectrum_max),
             actuator_gain_max: pick(&self.actuator_gain_max),
             dt: self.dt,
+            nominal_gain: if self.nominal_gain.is_empty() {
+                Vec::new()
+            } else {
+                pick(&self.nominal_gain)
+            },
         }
     }
 }
@@ -573,7 +587,22 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     let wu_mag_dense = wu.magnitude(&dense);
     let sqrt_phi_dense = fit::interp_loglog(omega, &sqrt_phi, &dense);
     // The cover times the robust-stability margin: what |Wu Vd| must bound.
-    let cover_m: Vec<f64> = bound.cover.iter().map(|c| m_rs * c).collect();
+    let cap = spec.robust_margin_relative;
+    if !(cap.is_finite() && cap >= 1.0) {
+        return Err(WeightError::BadScale { what: "robust_margin_relative", value: cap });
+    }
+    let relative = cap > 1.0 && bound.nominal_gain.len() == n;
+    let cover_m: Vec<f64> = (0..n)
+        .map(|i| {
+            let c = bound.cover[i];
+            let grow = if relative && bound.nominal_gain[i] > 0.0 {
+                (c / bound.nominal_gain[i]).clamp(1.0, cap)
+            } else {
+                1.0
+            };
+            m_rs * c * grow
+        })
+        .collect();
     let cover_dense = fit::interp_loglog(omega, &cover_m, &dense);
     let (vd, vd_fit) = match &spec.vd {
         WeightSource::Given(text) => (Weight::parse(WeightName::Vd, text)?, None),
@@ -769,6 +798,7 @@ mod tests {
             disturbance_spectrum_max: phi,
             actuator_gain_max: gain,
             dt: 0.02,
+            nominal_gain: Vec::new(),
         }
     }
 
@@ -797,6 +827,7 @@ mod tests {
             disturbance_spectrum_max: vec![1e-4, 2e-4, 3e-4, 4e-4],
             actuator_gain_max: vec![10.0, 50.0, 200.0, 900.0],
             dt: 0.02,
+            nominal_gain: Vec::new(),
         };
         let w = b.on_bilinear_axis(0.02);
         assert_eq!(w.omega_rad_s.len(), 2);
@@ -836,6 +867,7 @@ mod tests {
             f_rms_n: 100.0,
             reference_noise: 1e-4,
             robust_margin: 1.0,
+            robust_margin_relative: 1.0,
             reference_delay_samples: 0,
         };
         let b = synthetic_bound();
