@@ -75,6 +75,10 @@ use crate::synth::hinf_scaling::{loop_shift_controller, normalise, NormalisedPla
 use crate::synth::hinf_verify::{verify_closed_loop, ClosedLoopCheck};
 use std::fmt;
 
+/// How often [`hinfsyn`] doubles the suboptimal margin when the central controller does
+/// not verify (0.05 → 0.1, 0.2, 0.4).
+pub const MAX_MARGIN_DOUBLINGS: usize = 3;
+
 /// Options of [`hinfsyn`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct HinfOptions {
@@ -770,20 +774,42 @@ pub fn hinfsyn(plant: &GeneralizedPlant, opts: &HinfOptions) -> Result<HinfDesig
     let prep = prepare(plant, opts)?;
     let (gamma, gamma_lower, mut iterations) =
         gamma_iteration(&prep.np, &prep.blocks, prep.bound, opts)?;
-    let gamma_delivered = (1.0 + opts.suboptimal_margin) * gamma;
-    let (controller, rho_over_gamma_sq, check) = deliver(plant, &prep, gamma_delivered, opts)
-        .map_err(|e| match e {
+    // The central controller at (1 + margin) γ_opt; where it does not verify (near γ_opt
+    // the Riccati solutions of a plant with lightly damped modes can be too inaccurate for
+    // the controller to reach γ), at doubled margins, up to [`MAX_MARGIN_DOUBLINGS`] times,
+    // with a warning: the verification, independent of the Riccati algebra, decides.
+    let mut margin = opts.suboptimal_margin;
+    let mut retried = Vec::new();
+    let (gamma_delivered, controller, rho_over_gamma_sq, check) = loop {
+        let gamma_delivered = (1.0 + margin) * gamma;
+        let attempt = deliver(plant, &prep, gamma_delivered, opts).map_err(|e| match e {
             SynthError::Infeasible { failure, .. } => breakdown(
                 &format!("delivered controller at γ = {gamma_delivered:.6} (γ_opt = {gamma:.6})"),
                 format!("the γ-test is not monotone here: {failure}"),
             ),
             other => other,
-        })?;
+        });
+        match attempt {
+            Ok((k, rho, check)) => break (gamma_delivered, k, rho, check),
+            Err(e) if retried.len() < MAX_MARGIN_DOUBLINGS && margin > 0.0 => {
+                retried.push(format!("{gamma_delivered:.6}: {e}"));
+                margin *= 2.0;
+            }
+            Err(e) => return Err(e),
+        }
+    };
     iterations.push(GammaStep {
         gamma: gamma_delivered,
         outcome: GammaOutcome::Feasible { rho_over_gamma_sq },
     });
     let mut warnings = Vec::new();
+    if !retried.is_empty() {
+        warnings.push(format!(
+            "the central controller did not verify at {} (γ_opt = {gamma:.6}); delivered at γ = {gamma_delivered:.6}, {:.1} % above γ_opt",
+            retried.join("; "),
+            100.0 * (gamma_delivered / gamma - 1.0)
+        ));
+    }
     let (r12, r21) = (prep.np.rcond_d12, prep.np.rcond_d21);
     if r12 < 1e-6 || r21 < 1e-6 {
         warnings.push(format!(
