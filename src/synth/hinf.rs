@@ -10,8 +10,13 @@
 //!
 //! # Method
 //! 1. Loop shifting removes D22 and scaling normalises D12 = [0; I], D21 = [0 I]
-//!    ([`crate::synth::hinf_scaling`]); the assumptions are checked
-//!    ([`crate::synth::hinf_assumptions`]).
+//!    ([`crate::synth::hinf_scaling`]); before that the plant is put in normalised units,
+//!    P(α s) with α the power of 2 nearest its balanced ‖A‖, in balanced states
+//!    ([`crate::synth::hinf_scaling::normalise_units`]: exact, and γ is invariant under
+//!    both), so that no verdict below depends on the plant's time unit or state
+//!    coordinates, and the controller is mapped back, K(s) = K_α(s/α). The assumptions are
+//!    checked there ([`crate::synth::hinf_assumptions`]): the zeros of P12 and P21 on the
+//!    axis first, then stabilizability and detectability.
 //! 2. For a given γ (ZDG §17.1, general D11): with D1• = [D11 D12],
 //!    D•1 = [D11; D21], `R = D1•ᵀD1• − diag(γ²I, 0)`, `R̃ = D•1D•1ᵀ − diag(γ²I, 0)`,
 //!    ```text
@@ -32,7 +37,9 @@
 //!    else a verdict naming the condition at the largest γ) or by halving while feasible
 //!    (down to the D11 bound); then bisection at the geometric mean until
 //!    (γ_hi − γ_lo) ≤ tol·γ_hi. γ_opt is the feasible end γ_hi, `gamma_lower` the
-//!    infeasible end (`None` when no infeasible γ exists above 2⁻⁶⁰ γ0).
+//!    infeasible end (`None` when no infeasible γ exists above [`GAMMA_FLOOR_REL`]·γ0 = √ε·γ0:
+//!    γ_opt is then zero to working precision, with a warning, as for python-control's
+//!    one-state test plant whose closed loop can be made exactly zero).
 //! 5. Discrete plants are mapped to continuous time by the inverse Tustin map (‖·‖∞ is
 //!    invariant under it), designed for, and the controller is mapped back.
 //! 6. Verification, independent of the Riccati algebra: Fl(P, K) of the original plant is
@@ -71,7 +78,10 @@ use crate::lti::{StateSpace, TimeBase};
 use crate::synth::hinf_assumptions::{
     detectable, p12_no_zeros_on_axis, p21_no_zeros_on_axis, stabilizable,
 };
-use crate::synth::hinf_scaling::{loop_shift_controller, normalise, NormalisedPlant};
+use crate::synth::hinf_scaling::{
+    controller_in_plant_units, loop_shift_controller, normalise, normalise_units, NormalisedPlant,
+    UnitScaledPlant,
+};
 use crate::synth::hinf_verify::{verify_closed_loop, ClosedLoopCheck};
 use std::fmt;
 
@@ -132,14 +142,16 @@ pub enum GammaFailure {
         bound: f64,
     },
     /// The Hamiltonian has eigenvalues on the imaginary axis.
-    #[error("γ = {gamma:.6}: the Hamiltonian of {which} has eigenvalues on the imaginary axis (min |Re λ| = {distance:.3e}), so no stabilizing solution exists")]
+    #[error("γ = {gamma:.6}: the Hamiltonian of {which} has eigenvalues on the imaginary axis (min |Re λ| = {distance:.3e}, within the solver's {threshold:.3e}, 1e-10 of the balanced Hamiltonian's norm), so no stabilizing solution exists")]
     HamiltonianOnAxis {
         /// Which equation.
         which: Riccati,
         /// The γ tried.
         gamma: f64,
-        /// min |Re λ|.
+        /// min |Re λ| (in the plant's time unit).
         distance: f64,
+        /// The distance below which an eigenvalue counts as on the axis (same unit).
+        threshold: f64,
     },
     /// The stable invariant subspace is not a graph: no stabilizing solution.
     #[error("γ = {gamma:.6}: {which} has no stabilizing solution ({reason})")]
@@ -292,16 +304,23 @@ pub enum SynthError {
         sigma_rel: f64,
     },
     /// P12 has a zero on the imaginary axis.
-    #[error("P12 (controls → errors) has a transmission zero on the imaginary axis at ω = {omega_rad_s:.6} rad/s: [A − jωI, B2; C1, D12] loses column rank, so the Hamiltonian H∞ has eigenvalues on the axis for every γ")]
+    #[error("P12 (controls → errors) has a transmission zero on the imaginary axis at ω = {omega_rad_s:.6} rad/s{}: [A − jωI, B2; C1, D12] loses column rank, so the Hamiltonian H∞ has eigenvalues on the axis for every γ", if *uncontrolled_mode { " (a mode of A there that the controls cannot move)" } else { "" })]
     P12ZeroOnAxis {
         /// Frequency of the zero, rad/s.
         omega_rad_s: f64,
+        /// The zero is a mode of A on the axis that B2 does not reach (a disturbance-side
+        /// weight's pole), not a zero of the path from the controls to the errors.
+        uncontrolled_mode: bool,
     },
     /// P21 has a zero on the imaginary axis.
-    #[error("P21 (disturbances → measurements) has a transmission zero on the imaginary axis at ω = {omega_rad_s:.6} rad/s: [A − jωI, B1; C2, D21] loses row rank, so the Hamiltonian J∞ has eigenvalues on the axis for every γ")]
+    #[error("P21 (disturbances → measurements) has a transmission zero on the imaginary axis at ω = {omega_rad_s:.6} rad/s{}: [A − jωI, B1; C2, D21] loses row rank (SB10AD's INFO = 2), so the Hamiltonian J∞ has eigenvalues on the axis for every γ", if *unmeasured_mode { " (a mode of A there that the measurements do not see)" } else { "" })]
     P21ZeroOnAxis {
         /// Frequency of the zero, rad/s.
         omega_rad_s: f64,
+        /// The zero is a mode of A on the axis that C2 does not see (an error weight's pole,
+        /// e.g. an integrator in a performance weight), not a zero of the path from the
+        /// disturbances to the measurements.
+        unmeasured_mode: bool,
     },
     /// No controller up to the largest γ tried.
     #[error("no H∞ controller with γ ≤ {gamma_max:.6}: at the largest γ tried, {failure}")]
@@ -354,11 +373,22 @@ impl From<SynthError> for Error {
                      moved slightly into the left half plane (e.g. an integrator 1/s → 1/(s + ε))",
                 ))
             }
-            SynthError::P12ZeroOnAxis { .. } | SynthError::P21ZeroOnAxis { .. } => {
+            SynthError::P12ZeroOnAxis { uncontrolled_mode: true, .. } => {
                 Error::Input(InputError::new(msg).hint(
-                    "move weight zeros or plant zeros on the imaginary axis slightly into the left half plane",
+                    "a pole on the imaginary axis that the controls cannot move, typically in a weight on a disturbance or reference (e.g. Vd = 1/s): move it slightly into the left half plane (1/s → 1/(s + ε))",
                 ))
             }
+            SynthError::P12ZeroOnAxis { .. } => Error::Input(InputError::new(msg).hint(
+                "a zero on the imaginary axis from the controls to the errors, typically of the control weight Wu or of the plant: move it slightly into the left half plane",
+            )),
+            SynthError::P21ZeroOnAxis { unmeasured_mode: true, .. } => {
+                Error::Input(InputError::new(msg).hint(
+                    "a pole on the imaginary axis that the measurements do not see, typically in a performance (error) weight (e.g. We = 1/s): move it slightly into the left half plane (1/s → 1/(s + ε))",
+                ))
+            }
+            SynthError::P21ZeroOnAxis { .. } => Error::Input(InputError::new(msg).hint(
+                "a zero on the imaginary axis from the disturbances to the measurements, typically of a noise or disturbance weight or of the plant: move it slightly into the left half plane",
+            )),
             SynthError::Infeasible { .. } => Error::Verdict(msg),
             SynthError::IllPosedLoopShift { .. }
             | SynthError::Breakdown { .. }
@@ -436,6 +466,14 @@ fn breakdown(step: &str, reason: impl fmt::Display) -> SynthError {
 }
 
 /// Solves one Riccati equation of the γ-test; a missing solution is an infeasible γ.
+///
+/// With `Q = 0` (D12 square and no error beyond the controls, as in python-control's
+/// one-state test plant) the Hamiltonian is block triangular, its eigenvalues are those of
+/// ±A, and SB02MD's scaling σ = √(‖Q‖/‖G‖) is undefined, so its G block, of size γ⁻²
+/// for small γ, would set the scale of the solver's relative boundary test (‖H‖ = 2e10 at
+/// γ = 7e-6, reporting eigenvalues ±2 as on the axis). The symplectic similarity
+/// `diag(tI, I/t)` turns `(G, Q, X)` into `(G/t², t²Q, t²X)`; with Q = 0, t² = ‖G‖/‖A‖
+/// brings G to the size of A and leaves the equation otherwise unchanged.
 fn riccati_solution(
     which: Riccati,
     gamma: f64,
@@ -443,6 +481,13 @@ fn riccati_solution(
     g: &Mat,
     q: &Mat,
 ) -> Result<Result<Mat, GammaFailure>, SynthError> {
+    let (a_norm, g_norm) = (a.norm(), g.norm());
+    let t2 = if q.norm() == 0.0 && a_norm > 0.0 && g_norm > a_norm && g_norm.is_finite() {
+        g_norm / a_norm
+    } else {
+        1.0
+    };
+    let g = &(g / t2);
     let h = hamiltonian(a, g, q);
     if h.iter().any(|v| !v.is_finite()) {
         return Err(breakdown(
@@ -452,8 +497,8 @@ fn riccati_solution(
     }
     let sol = match hamiltonian_stabilizing_solution(&h) {
         Ok(s) => s,
-        Err(RiccatiError::EigenvaluesOnBoundary { distance, .. }) => {
-            return Ok(Err(GammaFailure::HamiltonianOnAxis { which, gamma, distance }))
+        Err(RiccatiError::EigenvaluesOnBoundary { distance, threshold, .. }) => {
+            return Ok(Err(GammaFailure::HamiltonianOnAxis { which, gamma, distance, threshold }))
         }
         Err(
             e @ (RiccatiError::SingularU1 { .. }
@@ -481,12 +526,12 @@ fn riccati_solution(
             return Ok(Err(GammaFailure::NotPositiveSemidefinite {
                 which,
                 gamma,
-                min_eig,
-                max_eig,
+                min_eig: min_eig / t2,
+                max_eig: max_eig / t2,
             }));
         }
     }
-    Ok(Ok(x))
+    Ok(Ok(x / t2))
 }
 
 /// Relative tolerance of the semidefiniteness test (see [`riccati_solution`]).
@@ -609,24 +654,33 @@ fn central_controller(
         .map_err(|e| breakdown(&format!("central controller at γ = {gamma:.6}"), e))
 }
 
+/// The smallest γ the halving tries, relative to the start γ0 ≥ 1: 2⁻²⁶ ≈ √ε. Below it the
+/// γ-test mixes entries of size γ⁻² with the plant's O(1) ones (after normalisation, D12 and
+/// D21 hold identities), beyond what double precision separates (γ² is then below ε of
+/// `D1•ᵀD1•` in R), and the delivered controller's closed loop is at the rounding level
+/// of its own evaluation, so its check against (1 + tol)·γ would measure rounding.
+pub const GAMMA_FLOOR_REL: f64 = 1.0 / 67_108_864.0;
+
 /// The largest γ tried when none is given: 2⁶⁰ (a plant that meets the assumptions is
 /// feasible for large enough γ, so this only stops a runaway on broken data).
 const GAMMA_CEILING: f64 = 1.152921504606847e18;
 
 /// The γ-iteration (step 4) on a normalised continuous plant: (γ_opt, γ_lower, log).
 fn gamma_iteration(
-    np: &NormalisedPlant,
-    blocks: &D11Blocks,
-    bound: f64,
+    prep: &Prepared,
     opts: &HinfOptions,
 ) -> Result<(f64, Option<f64>, Vec<GammaStep>), SynthError> {
+    let (np, blocks, bound) = (&prep.np, &prep.blocks, prep.bound);
     let gmax = opts.gamma_max.unwrap_or(GAMMA_CEILING);
     let mut log = Vec::new();
     let test = |gamma: f64, log: &mut Vec<GammaStep>| -> Result<Option<GammaFailure>, SynthError> {
         let r = gamma_test(np, blocks, bound, gamma)?;
         let (outcome, failure) = match r {
             Ok(s) => (GammaOutcome::Feasible { rho_over_gamma_sq: s.rho / (gamma * gamma) }, None),
-            Err(f) => (GammaOutcome::Infeasible(f.clone()), Some(f)),
+            Err(f) => {
+                let f = failure_in_plant_units(f, prep.time_scale);
+                (GammaOutcome::Infeasible(f.clone()), Some(f))
+            }
         };
         log.push(GammaStep { gamma, outcome });
         Ok(failure)
@@ -640,7 +694,7 @@ fn gamma_iteration(
         None => {
             hi = Some(start);
             // Halve until infeasible (or until the D11 bound, which is infeasible).
-            let floor = start * 2f64.powi(-60);
+            let floor = start * GAMMA_FLOOR_REL;
             let mut g = start;
             while lo.is_none_or_below(g / 2.0) && g / 2.0 > floor {
                 g /= 2.0;
@@ -705,6 +759,8 @@ struct Prepared {
     bound: f64,
     d22: Mat,
     bilinear: bool,
+    /// α of [`normalise_units`]: the γ-tests run on P(α s).
+    time_scale: f64,
 }
 
 fn prepare(plant: &GeneralizedPlant, opts: &HinfOptions) -> Result<Prepared, SynthError> {
@@ -730,14 +786,55 @@ fn prepare(plant: &GeneralizedPlant, opts: &HinfOptions) -> Result<Prepared, Syn
     };
     let (p1, m1) = (cont.noutputs() - nmeas, cont.ninputs() - ncon);
     let d22 = cont.d.view((p1, m1), (nmeas, ncon)).into_owned();
-    let np = normalise(&cont, nmeas, ncon, opts.rank_tol)?;
-    stabilizable(&cont.a, &cont.b.columns(m1, ncon).into_owned())?;
-    detectable(&cont.c.rows(p1, nmeas).into_owned(), &cont.a)?;
-    p12_no_zeros_on_axis(&np)?;
-    p21_no_zeros_on_axis(&np)?;
+    // Every verdict on the plant in normalised units (time and states), so that none
+    // depends on the time unit or the state coordinates the plant came in.
+    let UnitScaledPlant { sys: scaled, time_scale } = normalise_units(&cont);
+    let np = normalise(&scaled, nmeas, ncon, opts.rank_tol)?;
+    let in_plant_units = |e: SynthError| error_in_plant_units(e, time_scale);
+    // The zeros on the axis first: they assume nothing else, and an unseen integrator is
+    // structurally a zero of P21 (or P12) on the axis before it is an undetectable mode.
+    p12_no_zeros_on_axis(&np).map_err(in_plant_units)?;
+    p21_no_zeros_on_axis(&np).map_err(in_plant_units)?;
+    stabilizable(&scaled.a, &scaled.b.columns(m1, ncon).into_owned()).map_err(in_plant_units)?;
+    detectable(&scaled.c.rows(p1, nmeas).into_owned(), &scaled.a).map_err(in_plant_units)?;
     let blocks = d11_blocks(&np);
     let bound = d11_bound(&blocks);
-    Ok(Prepared { np, blocks, bound, d22, bilinear })
+    Ok(Prepared { np, blocks, bound, d22, bilinear, time_scale })
+}
+
+/// An assumption's error with its frequencies and modes in the plant's time unit (the tests
+/// run on the plant in normalised units, `P(α s)`, whose frequencies are those of P over α).
+fn error_in_plant_units(e: SynthError, alpha: f64) -> SynthError {
+    match e {
+        SynthError::NotStabilizable { re, im, sigma_rel } => {
+            SynthError::NotStabilizable { re: re * alpha, im: im * alpha, sigma_rel }
+        }
+        SynthError::NotDetectable { re, im, sigma_rel } => {
+            SynthError::NotDetectable { re: re * alpha, im: im * alpha, sigma_rel }
+        }
+        SynthError::P12ZeroOnAxis { omega_rad_s, uncontrolled_mode } => {
+            SynthError::P12ZeroOnAxis { omega_rad_s: omega_rad_s * alpha, uncontrolled_mode }
+        }
+        SynthError::P21ZeroOnAxis { omega_rad_s, unmeasured_mode } => {
+            SynthError::P21ZeroOnAxis { omega_rad_s: omega_rad_s * alpha, unmeasured_mode }
+        }
+        other => other,
+    }
+}
+
+/// A γ-test's failure with the Hamiltonian's eigenvalue distance in the plant's time unit.
+fn failure_in_plant_units(f: GammaFailure, alpha: f64) -> GammaFailure {
+    match f {
+        GammaFailure::HamiltonianOnAxis { which, gamma, distance, threshold } => {
+            GammaFailure::HamiltonianOnAxis {
+                which,
+                gamma,
+                distance: distance * alpha,
+                threshold: threshold * alpha,
+            }
+        }
+        other => other,
+    }
 }
 
 /// The central controller at `gamma` in the plant's time base, verified.
@@ -749,11 +846,15 @@ fn deliver(
 ) -> Result<(StateSpace, f64, ClosedLoopCheck), SynthError> {
     let sol = match gamma_test(&prep.np, &prep.blocks, prep.bound, gamma)? {
         Ok(s) => s,
-        Err(failure) => return Err(SynthError::Infeasible { gamma_max: gamma, failure }),
+        Err(failure) => {
+            let failure = failure_in_plant_units(failure, prep.time_scale);
+            return Err(SynthError::Infeasible { gamma_max: gamma, failure });
+        }
     };
     let k_norm = central_controller(&prep.np, &prep.blocks, gamma, &sol)?;
     let k0 = prep.np.denormalise_controller(&k_norm)?;
-    let k_cont = loop_shift_controller(&k0, &prep.d22)?;
+    let k_cont =
+        controller_in_plant_units(&loop_shift_controller(&k0, &prep.d22)?, prep.time_scale);
     let controller = match plant.sys.time {
         TimeBase::Continuous => k_cont,
         TimeBase::Discrete { dt } => c2d_tustin(&k_cont, dt, None)
@@ -768,8 +869,7 @@ fn deliver(
 /// map, with the controller mapped back to the plant's sample time.
 pub fn hinfsyn(plant: &GeneralizedPlant, opts: &HinfOptions) -> Result<HinfDesign, SynthError> {
     let prep = prepare(plant, opts)?;
-    let (gamma, gamma_lower, mut iterations) =
-        gamma_iteration(&prep.np, &prep.blocks, prep.bound, opts)?;
+    let (gamma, gamma_lower, mut iterations) = gamma_iteration(&prep, opts)?;
     let gamma_delivered = (1.0 + opts.suboptimal_margin) * gamma;
     let (controller, rho_over_gamma_sq, check) = deliver(plant, &prep, gamma_delivered, opts)
         .map_err(|e| match e {
@@ -784,6 +884,11 @@ pub fn hinfsyn(plant: &GeneralizedPlant, opts: &HinfOptions) -> Result<HinfDesig
         outcome: GammaOutcome::Feasible { rho_over_gamma_sq },
     });
     let mut warnings = Vec::new();
+    if gamma_lower.is_none() {
+        warnings.push(format!(
+            "every γ tried is feasible, down to {gamma:.3e} (√ε of the first γ tried): γ_opt is zero to working precision (the controller can make T_zw vanish), so no infeasible γ brackets it (gamma_lower is null)"
+        ));
+    }
     let (r12, r21) = (prep.np.rcond_d12, prep.np.rcond_d21);
     if r12 < 1e-6 || r21 < 1e-6 {
         warnings.push(format!(
@@ -835,7 +940,9 @@ pub fn hinf_feasible(
         return Err(SynthError::InvalidOptions { what: format!("γ must be > 0, found {gamma}") });
     }
     let prep = prepare(plant, opts)?;
-    Ok(gamma_test(&prep.np, &prep.blocks, prep.bound, gamma)?.map(|s| s.rho / (gamma * gamma)))
+    Ok(gamma_test(&prep.np, &prep.blocks, prep.bound, gamma)?
+        .map(|s| s.rho / (gamma * gamma))
+        .map_err(|f| failure_in_plant_units(f, prep.time_scale)))
 }
 
 fn check_options(o: &HinfOptions) -> Result<(), SynthError> {
@@ -1077,6 +1184,170 @@ mod tests {
         assert!(d.closed_loop_norm <= d.gamma_delivered * (1.0 + 1e-3));
     }
 
+    /// `P(α s)` in the state coordinates `x = T x̃`, `T = diag(t)`: `(T⁻¹AT/α, T⁻¹B/α, CT, D)`.
+    fn rescaled(p: &GeneralizedPlant, alpha: f64, t: &[f64]) -> GeneralizedPlant {
+        let n = p.sys.nstates();
+        let tm = Mat::from_diagonal(&nalgebra::DVector::from_column_slice(t));
+        let ti =
+            Mat::from_diagonal(&nalgebra::DVector::from_iterator(n, t.iter().map(|v| 1.0 / v)));
+        let sys = StateSpace::new(
+            &ti * &p.sys.a * &tm / alpha,
+            &ti * &p.sys.b / alpha,
+            &p.sys.c * &tm,
+            p.sys.d.clone(),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        GeneralizedPlant { sys, ..p.clone() }
+    }
+
+    /// Issue 17 E: γ_opt must not depend on the time unit or the state coordinates. On main
+    /// at 183b145, a_mixsens with x₁ in units 1e-4 gave γ = 0.93273 (+1 %, silently), and
+    /// with the states scaled by (1, 1e4, 1e8, 1e-4) it was refused as "(A, B2) not
+    /// stabilizable: mode λ = 0" (the mode is −0.001). Every reference plant, under time
+    /// scaling by 10^±3 and diagonal similarities up to 1e±8 (each state alone, and
+    /// mixed), gives the unscaled γ within the bisection tolerance, and that γ within 2e-4 of
+    /// SB10AD's (`out_hinf_tight.json`).
+    #[test]
+    fn gamma_is_the_same_in_every_time_unit_and_state_coordinates() {
+        let o = HinfOptions::default();
+        for name in ["a_mixsens", "a_mixsens_wu1", "b_2dof_wuconst"] {
+            let p = reference_plant(name);
+            let n = p.sys.nstates();
+            let want = reference_number(name, "out_hinf_tight.json", "/gamma_opt");
+            let base = hinfsyn(&p, &o).unwrap().gamma;
+            assert!((base - want).abs() <= 2e-4 * want, "{name}: {base} vs SB10AD {want}");
+            let mut cases: Vec<(f64, Vec<f64>)> =
+                [1e-3, 1e-1, 10.0, 1e3].iter().map(|&a| (a, vec![1.0; n])).collect();
+            for i in 0..n {
+                for f in [1e-8, 1e-4, 1e4, 1e8] {
+                    let mut t = vec![1.0; n];
+                    t[i] = f;
+                    cases.push((1.0, t));
+                }
+            }
+            let mixed: Vec<f64> = (0..n).map(|i| [1.0, 1e4, 1e8, 1e-4][i % 4]).collect();
+            cases.push((1.0, mixed.clone()));
+            cases.push((1e3, mixed));
+            for (alpha, t) in cases {
+                let d = hinfsyn(&rescaled(&p, alpha, &t), &o)
+                    .unwrap_or_else(|e| panic!("{name} α = {alpha}, T = {t:?}: {e}"));
+                assert!(
+                    (d.gamma - base).abs() <= o.gamma_tol_rel * base,
+                    "{name} α = {alpha}, T = {t:?}: γ {} vs {base}",
+                    d.gamma
+                );
+                assert!(d.closed_loop_max_pole < 0.0);
+            }
+        }
+    }
+
+    /// RobustAndOptimalControl.jl's DC-servo example (hinfsynthesize test): G = 11.2/((s +
+    /// 0.12)(s + 1e-5)) (the integrator moved to −1e-5), WS = (s/1.5 + 20)/(s + 2e-7), WU = 1,
+    /// the S/KS plant z = [WS e; u], y = e = w − G u. Zeros of P21 at −2e-7, −1e-5, −0.12.
+    fn dc_servo() -> GeneralizedPlant {
+        let (ws0, ws_pole) = (1.0 / 1.5, 20.0 * 1e-8);
+        let sys = StateSpace::new(
+            Mat::from_row_slice(3, 3, &[-0.12, 0.0, 0.0, 1.0, -1e-5, 0.0, 0.0, -11.2, -ws_pole]),
+            Mat::from_row_slice(3, 2, &[0.0, 1.0, 0.0, 0.0, 1.0, 0.0]),
+            Mat::from_row_slice(
+                3,
+                3,
+                &[0.0, -11.2 * ws0, 20.0 - ws_pole * ws0, 0.0, 0.0, 0.0, 0.0, -11.2, 0.0],
+            ),
+            Mat::from_row_slice(3, 2, &[ws0, 0.0, 0.0, 1.0, 1.0, 0.0]),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        GeneralizedPlant { sys, nmeas: 1, ncon: 1 }
+    }
+
+    /// Issue 17 D: on main at 183b145 the DC servo was refused ("P21 has a transmission zero
+    /// on the imaginary axis at ω = 0", the axis test absolute for small |λ|) and solved with
+    /// time scaled by 10. SB10AD (slycot 0.7.1, `sb10ad(…, gtol=1e-9)` on this plant built
+    /// with python-control 0.10.2) gives γ_opt = 4.463187665 at α = 1 and 4.46318768 ± 2e-8
+    /// at α = 1e-3 … 1e3.
+    #[test]
+    fn dc_servo_with_its_integrator_off_the_axis_is_solved_in_every_time_unit() {
+        let want = 4.463187665;
+        let o = HinfOptions::default();
+        let p = dc_servo();
+        for alpha in [1e-3, 1e-2, 0.1, 1.0, 10.0, 100.0, 1e3] {
+            let d = hinfsyn(&rescaled(&p, alpha, &[1.0; 3]), &o)
+                .unwrap_or_else(|e| panic!("α = {alpha}: {e}"));
+            let lo = d.gamma_lower.unwrap();
+            assert!(lo <= want && want <= d.gamma, "α = {alpha}: [{lo}, {}] ∌ {want}", d.gamma);
+            assert!(d.gamma - lo <= o.gamma_tol_rel * d.gamma);
+            assert!(d.closed_loop_norm <= d.gamma_delivered * (1.0 + 1e-3));
+        }
+    }
+
+    /// Issue 17 F, python-control's hinfsyn test plant (robust_test.py): ẋ = −x + w + u,
+    /// z = x + u, y = x + w. Its closed loop can be made zero (γ_opt = 0: SB10AD returns
+    /// 5e-10, its bisection's end) by K = −1/(s + 3) (Octave's and SB10AD's controller, in
+    /// that test). On main at 183b145 the halving stopped at 7.07e-6, recorded as infeasible
+    /// because "the Hamiltonian has eigenvalues on the imaginary axis (min |Re λ| = 2.0)":
+    /// the Hamiltonian [−2, γ⁻²; 0, 2] with Q = 0, whose G block set the scale of the
+    /// solver's relative test.
+    #[test]
+    fn gamma_opt_zero_is_reported_as_zero_not_as_an_axis_eigenvalue() {
+        let sys = StateSpace::new(
+            Mat::from_row_slice(1, 1, &[-1.0]),
+            Mat::from_row_slice(1, 2, &[1.0, 1.0]),
+            Mat::from_row_slice(2, 1, &[1.0, 1.0]),
+            Mat::from_row_slice(2, 2, &[0.0, 1.0, 1.0, 0.0]),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        let p = GeneralizedPlant { sys, nmeas: 1, ncon: 1 };
+        for (alpha, t) in [(1.0, 1.0), (1e3, 1.0), (1e-3, 1e8)] {
+            let d = hinfsyn(&rescaled(&p, alpha, &[t]), &HinfOptions::default()).unwrap();
+            assert_eq!(d.gamma_lower, None, "α = {alpha}: {:?}", d.iterations);
+            assert!(d.gamma <= 1e-7, "{}", d.gamma);
+            assert!(d.warnings.iter().any(|w| w.contains("zero to working precision")));
+            assert!(d
+                .iterations
+                .iter()
+                .all(|s| matches!(s.outcome, GammaOutcome::Feasible { .. })));
+            // The plant is P0(α s), so K(s) = K0(α s) = −1/(α s + 3) (at s real, ≥ 0).
+            let k = &d.controller;
+            let ks = |s: f64| k.c[(0, 0)] * k.b[(0, 0)] / (s - k.a[(0, 0)]) + k.d[(0, 0)];
+            for s in [0.0, 1.0, 5.0] {
+                let want = -1.0 / (alpha * s + 3.0);
+                assert!(
+                    (ks(s) - want).abs() <= 1e-9 * want.abs(),
+                    "α = {alpha}: K({s}) = {}",
+                    ks(s)
+                );
+            }
+            assert!(d.closed_loop_norm <= 1e-12, "{}", d.closed_loop_norm);
+        }
+    }
+
+    /// Issue 17 F: a true integrator in P21 (a_mixsens with W1's pole moved from −1e-3 to
+    /// 0: the state that the measurement e does not see) was refused on main at 183b145 as
+    /// "(C2, A) is not detectable: λ = 0", whose hint is about unstable weights in general;
+    /// its structural reason is P21 losing rank at ω = 0 (SB10AD's INFO = 2), a pole of the
+    /// performance weight that the measurement does not see.
+    #[test]
+    fn an_integrator_the_measurements_do_not_see_is_a_p21_zero_at_dc() {
+        let mut p = reference_plant("a_mixsens");
+        assert_eq!(p.sys.a[(0, 0)], -0.001);
+        p.sys.a[(0, 0)] = 0.0;
+        for alpha in [1e-3, 1.0, 1e3] {
+            let e = hinfsyn(&rescaled(&p, alpha, &[1.0, 1e4, 1.0, 1e-4]), &HinfOptions::default())
+                .unwrap_err();
+            match &e {
+                SynthError::P21ZeroOnAxis { omega_rad_s, unmeasured_mode: true } => {
+                    assert!(omega_rad_s.abs() < 1e-9, "{e}")
+                }
+                other => panic!("α = {alpha}: expected P21ZeroOnAxis, got {other}"),
+            }
+            let Error::Input(ie) = Error::from(e) else { panic!("bad input") };
+            assert!(ie.hint.unwrap().contains("performance (error) weight"));
+        }
+    }
+
     #[test]
     fn a_mixsens_gamma_opt_matches_sb10ad() {
         check_reference("a_mixsens");
@@ -1117,7 +1388,7 @@ mod timing {
         };
         let iter_ms = median(&|| {
             let prep = prepare(&p, &o).unwrap();
-            gamma_iteration(&prep.np, &prep.blocks, prep.bound, &o).unwrap();
+            gamma_iteration(&prep, &o).unwrap();
         });
         let full_ms = median(&|| {
             hinfsyn(&p, &o).unwrap();

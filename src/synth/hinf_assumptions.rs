@@ -15,11 +15,12 @@
 //! # Method
 //! (A1): the PBH test σmin([A − λI, B2]) at every eigenvalue λ of A with Re λ ≥ 0.
 //! (A2): the SVD of D12, D21 with a relative tolerance on σmin/σmax (SB10PD's TOL).
-//! (A3)/(A4) on the normalised plant (D12 = [0; I], D21 = [0 I]): the zeros of P12 on the
-//! axis are the imaginary eigenvalues of the γ → ∞ (H2) Hamiltonian
-//! `[A − B2 C̃12, −B2 B2ᵀ; −C̃11ᵀ C̃11, −(A − B2 C̃12)ᵀ]` once (A1) holds (C̃1 = [C̃11; C̃12]
-//! split as D12); dually for P21. Such zeros are eigenvalues of the H∞ Hamiltonian for every
-//! γ, which is why no γ would work.
+//! (A3)/(A4) on the normalised plant (D12 = [0; I], D21 = [0 I]): the zeros of P12 are the
+//! eigenvalues of `A − B2 C̃12` that C̃11 does not observe (C̃1 = [C̃11; C̃12] split as D12),
+//! dually for P21 ([`p12_no_zeros_on_axis`]); those on the axis are eigenvalues of the H∞
+//! Hamiltonian for every γ, which is why no γ would work. They are checked before (A1),
+//! which they do not assume: an integrator that the measurements do not see is first of all
+//! a zero of P21 on the axis (SB10AD's INFO = 2), and the error says so.
 //!
 //! # References
 //! - K. Glover, J. C. Doyle, "State-space formulae for all stabilizing controllers that
@@ -29,9 +30,12 @@
 //!   chapter 16 and §17.1 (assumptions A1–A4).
 //!
 //! # Numerical aspects
-//! O(n³) per test (one real Schur form, one complex SVD per unstable eigenvalue). A double
-//! eigenvalue of a Hamiltonian on the axis is found only to √ε, so the axis test accepts
-//! |Re λ| ≤ 1e-6 (1 + |λ|).
+//! O(n³) per test (one real Schur form, one complex SVD per unstable eigenvalue). The tests
+//! are made on the plant in normalised units (time scaled to a balanced ‖A‖ of 1, states
+//! balanced: [`crate::synth::hinf_scaling::normalise_units`]), so their tolerances, relative
+//! to the data, give the same verdict in every time unit and state coordinates; the axis
+//! test accepts |Re λ| ≤ max([`AXIS_TOL`], 100 n ε κ(λ))·‖A‖, κ(λ) the eigenvalue's
+//! condition number.
 //!
 //! # Errors
 //! One `SynthError` variant per assumption, carrying the numbers (ranks and singular
@@ -44,8 +48,15 @@ use crate::synth::hinf::SynthError;
 use crate::synth::hinf_scaling::NormalisedPlant;
 use nalgebra::{Complex, DMatrix, SVD};
 
-/// Relative tolerance of the imaginary-axis test on Hamiltonian eigenvalues (module docs).
-pub const AXIS_TOL: f64 = 1e-6;
+/// Smallest tolerance of the imaginary-axis test on the zeros of P12 and P21, relative to the
+/// plant's size: |Re λ| ≤ AXIS_TOL·‖A‖ is on the axis whatever its condition ([`on_axis`]
+/// adds each eigenvalue's own error bound). It is the Riccati solver's boundary tolerance
+/// (`linalg::riccati::BOUNDARY_TOL`): a zero closer to the axis puts eigenvalues of the
+/// Hamiltonians within that tolerance for every γ, so it is reported here, as a zero, and
+/// not as an infeasible γ at the largest one tried. The plant is in normalised units
+/// ([`crate::synth::hinf_scaling::normalise_units`]), so the verdict does not depend on its
+/// time unit.
+pub const AXIS_TOL: f64 = 1e-10;
 
 fn svd_ratio(d: &Mat) -> (f64, f64) {
     let s = d.singular_values();
@@ -158,52 +169,131 @@ pub fn detectable(c2: &Mat, a: &Mat) -> Result<(), SynthError> {
     }
 }
 
-/// Imaginary-axis eigenvalues (ω ≥ 0) of `[a, −g; −q, −aᵀ]`.
-fn axis_frequencies(a: &Mat, g: &Mat, q: &Mat) -> Result<Vec<f64>, SynthError> {
-    let n = a.nrows();
-    let mut h = Mat::zeros(2 * n, 2 * n);
-    h.view_mut((0, 0), (n, n)).copy_from(a);
-    h.view_mut((0, n), (n, n)).copy_from(&(-g));
-    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
-    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
-    let ev = eigenvalues(&h).map_err(|e| SynthError::Breakdown {
-        step: "H2 Hamiltonian eigenvalues".into(),
+/// The eigenvalues λ of `a` on the imaginary axis (Im λ ≥ 0; see [`on_axis`]) at which
+/// `[a − λI, b]` loses row rank (relative PBH figure ≤ [`PBH_TOL`]; every such λ when `b`
+/// has no columns), smallest ω first. `size` is the plant's scale (‖A‖_F for the axis test,
+/// ‖[A B]‖_F of the plant's blocks for the PBH figure), so that an `a` or `b` whose entries
+/// cancel to rounding is not its own yardstick.
+fn uncontrollable_axis_modes(
+    a: &Mat,
+    b: &Mat,
+    size: f64,
+    pbh_size: f64,
+) -> Result<Vec<f64>, SynthError> {
+    let ev = eigenvalues(a).map_err(|e| SynthError::Breakdown {
+        step: "eigenvalues of the zero pencil".into(),
         reason: e.to_string(),
     })?;
-    let mut w: Vec<f64> = ev
-        .iter()
-        .filter(|l| l.re.abs() <= AXIS_TOL * (1.0 + l.norm()) && l.im >= 0.0)
-        .map(|l| l.im)
-        .collect();
+    let size = a.norm().max(size);
+    let scale = (a.norm_squared() + b.norm_squared()).sqrt().max(pbh_size).max(f64::MIN_POSITIVE);
+    let mut w = Vec::new();
+    for l in ev.iter().filter(|l| l.im >= 0.0 && on_axis(a, **l, size)) {
+        if b.ncols() > 0 && pbh_sigma(a, b, *l) / scale > PBH_TOL {
+            continue;
+        }
+        w.push(l.im);
+    }
     w.sort_by(f64::total_cmp);
     Ok(w)
 }
 
+/// Whether the computed eigenvalue λ of `a` lies on the imaginary axis to within what the
+/// computation can tell: `|Re λ| ≤ size · max(AXIS_TOL, 100 n ε κ(λ))`, κ(λ) = 1/|yᴴx| the
+/// eigenvalue's condition number (x, y its unit right and left eigenvectors, here the
+/// singular vectors of the smallest singular value of `a − λI`). A computed eigenvalue is
+/// within ε‖a‖κ(λ) of the exact one (Wilkinson; Stewart & Sun 1990, IV.2): a simple,
+/// well-conditioned zero at −2e-7 of a plant of size 1 is off the axis, a zero on it
+/// is at the rounding level, and a double one (a Jordan block, computed as ±√ε‖a‖) has
+/// κ ≈ 1/√ε, so its error bound covers it.
+fn on_axis(a: &Mat, l: Complex<f64>, size: f64) -> bool {
+    let n = a.nrows();
+    let re = l.re.abs();
+    if re <= AXIS_TOL * size {
+        return true;
+    }
+    if re > 1e-4 * size {
+        return false;
+    }
+    let mut m: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
+    for i in 0..n {
+        m[(i, i)] -= l;
+    }
+    let svd = m.svd(true, true);
+    let (Some(u), Some(vt)) = (&svd.u, &svd.v_t) else { return true };
+    let k = svd.singular_values.imin();
+    let yx: Complex<f64> = (0..n).map(|i| u[(i, k)].conj() * vt[(k, i)].conj()).sum();
+    let kappa = 1.0 / yx.norm().max(f64::MIN_POSITIVE);
+    re <= 1e2 * n as f64 * EPS * kappa * size
+}
+
+/// σmin([A − λI, B]).
+fn pbh_sigma(a: &Mat, b: &Mat, l: Complex<f64>) -> f64 {
+    let n = a.nrows();
+    let mut m: DMatrix<Complex<f64>> = DMatrix::zeros(n, n + b.ncols());
+    for i in 0..n {
+        for j in 0..n {
+            m[(i, j)] = Complex::new(a[(i, j)], 0.0);
+        }
+        m[(i, i)] -= l;
+        for j in 0..b.ncols() {
+            m[(i, n + j)] = Complex::new(b[(i, j)], 0.0);
+        }
+    }
+    m.singular_values().min()
+}
+
+/// True when `jω` is (to [`PBH_TOL`]) an eigenvalue of `a` at which `[a − jωI, b]` loses
+/// rank: a mode of A on the axis that `b` does not reach.
+fn unreached_mode(a: &Mat, b: &Mat, omega: f64) -> bool {
+    let scale = (a.norm_squared() + b.norm_squared()).sqrt().max(f64::MIN_POSITIVE);
+    pbh_sigma(a, b, Complex::new(0.0, omega)) / scale <= PBH_TOL
+}
+
 /// (A3) P12 (from the controls to the errors) has no transmission zero on the imaginary axis:
-/// `[A − jωI, B2; C1, D12]` keeps full column rank for every ω. Assumes (A1), (A2) and a
-/// normalised plant.
+/// `[A − jωI, B2; C1, D12]` keeps full column rank for every ω. Assumes a normalised plant
+/// (D12 = [0; I]); nothing else, so it is checked before (A1).
+///
+/// Method: with C̃1 = [C11; C12] split as D12, `[x; u]` in the kernel at s means
+/// `u = −C12 x`, `(A − B2 C12 − sI) x = 0`, `C11 x = 0`: s is an eigenvalue of
+/// `Ã = A − B2 C12` unobservable from C11 (every eigenvalue of Ã when D12 is square). So the
+/// zeros on the axis are the eigenvalues of Ã on the axis that pass the PBH test of
+/// (Ãᵀ, C11ᵀ); eigenvalues are computed to O(ε‖Ã‖), not to the O(√ε) of the Hamiltonian
+/// whose eigenvalues they also are.
 pub fn p12_no_zeros_on_axis(np: &NormalisedPlant) -> Result<(), SynthError> {
     let (_, m2, p1, _) = np.dims();
     let c11 = np.c1.rows(0, p1 - m2).into_owned();
     let c12 = np.c1.rows(p1 - m2, m2).into_owned();
     let a = &np.a - &np.b2 * &c12;
-    let w = axis_frequencies(&a, &(&np.b2 * np.b2.transpose()), &(c11.transpose() * &c11))?;
+    let pbh_size = (np.a.norm_squared() + np.c1.norm_squared()).sqrt();
+    let w = uncontrollable_axis_modes(&a.transpose(), &c11.transpose(), np.a.norm(), pbh_size)?;
     match w.first() {
-        Some(&omega) => Err(SynthError::P12ZeroOnAxis { omega_rad_s: omega }),
+        Some(&omega) => Err(SynthError::P12ZeroOnAxis {
+            omega_rad_s: omega,
+            uncontrolled_mode: unreached_mode(&np.a, &np.b2, omega),
+        }),
         None => Ok(()),
     }
 }
 
 /// (A4) P21 (from the disturbances to the measurements) has no transmission zero on the
-/// imaginary axis: `[A − jωI, B1; C2, D21]` keeps full row rank for every ω.
+/// imaginary axis: `[A − jωI, B1; C2, D21]` keeps full row rank for every ω. Assumes a
+/// normalised plant (D21 = [0 I]); checked before (A1).
+///
+/// Method: the dual of [`p12_no_zeros_on_axis`]: with B̃1 = [B11 B12] split as D21, the
+/// zeros on the axis are the eigenvalues of `Ã = A − B12 C2` on the axis uncontrollable
+/// from B11 (every eigenvalue of Ã when D21 is square).
 pub fn p21_no_zeros_on_axis(np: &NormalisedPlant) -> Result<(), SynthError> {
     let (m1, _, _, p2) = np.dims();
     let b11 = np.b1.columns(0, m1 - p2).into_owned();
     let b12 = np.b1.columns(m1 - p2, p2).into_owned();
-    let a = (&np.a - &b12 * &np.c2).transpose();
-    let w = axis_frequencies(&a, &(np.c2.transpose() * &np.c2), &(&b11 * b11.transpose()))?;
+    let a = &np.a - &b12 * &np.c2;
+    let pbh_size = (np.a.norm_squared() + np.b1.norm_squared()).sqrt();
+    let w = uncontrollable_axis_modes(&a, &b11, np.a.norm(), pbh_size)?;
     match w.first() {
-        Some(&omega) => Err(SynthError::P21ZeroOnAxis { omega_rad_s: omega }),
+        Some(&omega) => Err(SynthError::P21ZeroOnAxis {
+            omega_rad_s: omega,
+            unmeasured_mode: unreached_mode(&np.a.transpose(), &np.c2.transpose(), omega),
+        }),
         None => Ok(()),
     }
 }
@@ -313,7 +403,9 @@ mod tests {
         );
         let e = fails(&p);
         match &e {
-            SynthError::P12ZeroOnAxis { omega_rad_s } => assert!(omega_rad_s.abs() < 1e-6, "{e}"),
+            SynthError::P12ZeroOnAxis { omega_rad_s, .. } => {
+                assert!(omega_rad_s.abs() < 1e-6, "{e}")
+            }
             other => panic!("expected P12ZeroOnAxis, got {other}"),
         }
         assert!(e.to_string().contains("P12") && e.to_string().contains("imaginary axis"), "{e}");
@@ -337,7 +429,9 @@ mod tests {
         );
         let e = fails(&p);
         match &e {
-            SynthError::P21ZeroOnAxis { omega_rad_s } => assert!(omega_rad_s.abs() < 1e-6, "{e}"),
+            SynthError::P21ZeroOnAxis { omega_rad_s, .. } => {
+                assert!(omega_rad_s.abs() < 1e-6, "{e}")
+            }
             other => panic!("expected P21ZeroOnAxis, got {other}"),
         }
         assert!(e.to_string().contains("P21") && e.to_string().contains("imaginary axis"), "{e}");

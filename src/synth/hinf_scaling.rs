@@ -183,10 +183,111 @@ pub fn loop_shift_controller(k0: &StateSpace, d22: &Mat) -> Result<StateSpace, S
         .map_err(|e| SynthError::Breakdown { step: "loop shifting".into(), reason: e.to_string() })
 }
 
+/// A continuous plant in normalised units (see [`normalise_units`]).
+#[derive(Debug, Clone)]
+pub struct UnitScaledPlant {
+    /// `P_α(s) = P(α s)` in balanced state coordinates: `(D⁻¹AD/α, D⁻¹B/α, CD, D)`.
+    pub sys: StateSpace,
+    /// The time scale α (a power of 2): one unit of the scaled time is α⁻¹ of the plant's.
+    pub time_scale: f64,
+}
+
+/// The same plant in units in which every verdict of the γ-test is made: time scaled so that
+/// the balanced state matrix has unit size, states balanced (cf. SLICOT TB01ID; SB10AD
+/// leaves both to the user).
+///
+/// # Purpose
+/// `P_α(s) = P(α s)` has the realization `(A/α, B/α, C, D)` and the same H∞ norm (the
+/// frequency axis is only relabelled), and a controller `K_α` of `P_α` gives the controller
+/// `K(s) = K_α(s/α)` of `P` with the same closed-loop norm ([`controller_in_plant_units`]).
+/// A state similarity changes no transfer function. So γ_opt and every verdict (stabilizable,
+/// zeros on the axis, the Hamiltonians' eigenvalues on the axis, semidefiniteness) are
+/// properties of the plant, not of its time unit or state coordinates; decided on the
+/// normalised data, their tolerances, all relative to the data's size, see the same numbers
+/// whatever unit the plant came in.
+///
+/// # Method
+/// 1. α = the power of 2 nearest to `‖D_A⁻¹ A D_A‖_F`, `D_A` the DGEBAL balancing of A
+///    alone ([`crate::lti::norms::balance_states`] with no inputs or outputs), which is
+///    homogeneous: time scaling A scales its balanced norm by the same factor and leaves
+///    `D_A` unchanged, and a state similarity changes it by at most the radix-2 granularity.
+///    α = 1 when A = 0.
+/// 2. `(A/α, B/α, C, D)` (exact: α is a power of 2), then its states balanced with the
+///    inputs and outputs ([`crate::lti::norms::balance_states`]: exact, powers of 2).
+///
+/// # Numerical aspects
+/// O(n²) per balancing sweep; no rounding (every factor is a power of 2).
+pub fn normalise_units(sys: &StateSpace) -> UnitScaledPlant {
+    use crate::lti::norms::balance_states;
+    let n = sys.nstates();
+    let a_only = StateSpace {
+        a: sys.a.clone(),
+        b: Mat::zeros(n, 0),
+        c: Mat::zeros(0, n),
+        d: Mat::zeros(0, 0),
+        time: sys.time,
+    };
+    let size = balance_states(&a_only).a.norm();
+    let time_scale = if size > 0.0 && size.is_finite() {
+        2f64.powi(size.log2().round().clamp(-1000.0, 1000.0) as i32)
+    } else {
+        1.0
+    };
+    let scaled = StateSpace {
+        a: &sys.a / time_scale,
+        b: &sys.b / time_scale,
+        c: sys.c.clone(),
+        d: sys.d.clone(),
+        time: sys.time,
+    };
+    UnitScaledPlant { sys: balance_states(&scaled), time_scale }
+}
+
+/// The controller `K(s) = K_α(s/α)` of the plant from the controller `K_α` of the plant in
+/// normalised units ([`normalise_units`]): `(α A_k, α B_k, C_k, D_k)` (exact for a power of 2).
+pub fn controller_in_plant_units(k: &StateSpace, time_scale: f64) -> StateSpace {
+    StateSpace {
+        a: &k.a * time_scale,
+        b: &k.b * time_scale,
+        c: k.c.clone(),
+        d: k.d.clone(),
+        time: k.time,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::lti::TimeBase;
+
+    #[test]
+    fn unit_normalisation_is_the_same_plant_in_other_units() {
+        // P(s) = 1/(s + 100) with a badly scaled state: α = 128 (the power of 2 nearest 100),
+        // the scaled plant is 1/(α s' + 100) at s' = s/α, and the controller map undoes it.
+        let sys = StateSpace::new(
+            Mat::from_row_slice(1, 1, &[-100.0]),
+            Mat::from_row_slice(1, 1, &[1e-6]),
+            Mat::from_row_slice(1, 1, &[1e6]),
+            Mat::zeros(1, 1),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        let u = normalise_units(&sys);
+        assert_eq!(u.time_scale, 128.0);
+        assert!((u.sys.a[(0, 0)] + 100.0 / 128.0).abs() < 1e-15);
+        assert!((u.sys.b[(0, 0)] * u.sys.c[(0, 0)] - 1.0 / 128.0).abs() < 1e-15);
+        // Balanced: b and c within a factor 2 of each other.
+        let r = u.sys.b[(0, 0)].abs() / u.sys.c[(0, 0)].abs();
+        assert!((0.25..=4.0).contains(&r), "{r}");
+        let back = controller_in_plant_units(&u.sys, u.time_scale);
+        assert!((back.a[(0, 0)] + 100.0).abs() < 1e-12);
+        assert!((back.b[(0, 0)] * back.c[(0, 0)] - 1.0).abs() < 1e-12);
+        // A time unit 1000 times longer: the same normalised plant up to α's power of 2.
+        let slow = StateSpace { a: &sys.a * 1e-3, b: &sys.b * 1e-3, ..sys.clone() };
+        let v = normalise_units(&slow);
+        assert_eq!(v.time_scale, 0.125);
+        assert!((v.sys.a[(0, 0)] + 0.1 / 0.125).abs() < 1e-15);
+    }
 
     #[test]
     fn normalised_feedthrough_is_identity_blocks() {

@@ -14,7 +14,8 @@
 //!
 //! # Numerical aspects
 //! One (n + nk)-state real Schur form for the poles plus the norm computation, O((n + nk)³)
-//! per level-set step.
+//! per level-set step. The closed loop is balanced first (DGEBAL, exact), so that its poles
+//! do not depend on the state coordinates the plant was given in.
 //!
 //! # Errors
 //! `SynthError::VerificationFailed` (unstable loop, norm above the bound, or no norm),
@@ -53,7 +54,11 @@ pub fn verify_closed_loop(
     gamma: f64,
     tol: f64,
 ) -> Result<ClosedLoopCheck, SynthError> {
-    let cl = closed_loop(plant, k)?;
+    // Balanced first (exact, powers of 2): a plant given in badly scaled state coordinates
+    // (states in units 1e8 apart) makes the closed loop's A unbalanced, and its eigenvalues
+    // computed from it are off by ε‖A‖ times their condition, enough to put a stable pole in
+    // the right half plane.
+    let cl = crate::lti::norms::balance_states(&closed_loop(plant, k)?);
     let poles = eigenvalues(&cl.a).map_err(|e| SynthError::Breakdown {
         step: "closed-loop poles".into(),
         reason: e.to_string(),
