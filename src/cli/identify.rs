@@ -78,9 +78,12 @@ pub struct IdentifyArgs {
     /// Detrending of the columns before filtering.
     #[arg(long, value_enum, default_value_t = DetrendArg::Mean)]
     pub detrend: DetrendArg,
-    /// State-space order of the low-order model.
-    #[arg(long, default_value_t = 4)]
-    pub order: usize,
+    /// State-space order of the low-order model, or `auto`: the smallest order up to
+    /// min(10, na) whose model stays within the ARX model's 3σ bound at 95 % of the grid and
+    /// simulates the validation run (else the estimation run) within 2 points of the best
+    /// fit; the candidates are recorded in the model's `order_selection`.
+    #[arg(long, default_value = "4", value_parser = parse_order)]
+    pub order: OrderArg,
     /// Lowest frequency of the log grid, rad/s (the grid ends at the Nyquist frequency).
     #[arg(long, default_value_t = 0.1)]
     pub omega_min: f64,
@@ -93,6 +96,27 @@ pub struct IdentifyArgs {
     /// The model artifact to write.
     #[arg(short = 'o', long = "out", value_name = "JSON")]
     pub out: PathBuf,
+}
+
+/// `--order`: a number or `auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OrderArg {
+    /// A fixed order.
+    Fixed(usize),
+    /// Chosen from the data.
+    Auto,
+}
+
+/// The largest order `--order auto` tries (or na when smaller).
+pub const AUTO_MAX_ORDER: usize = 10;
+
+fn parse_order(s: &str) -> std::result::Result<OrderArg, String> {
+    if s == "auto" {
+        return Ok(OrderArg::Auto);
+    }
+    s.parse::<usize>()
+        .map(OrderArg::Fixed)
+        .map_err(|_| format!("expected a positive integer or `auto`, found `{s}`"))
 }
 
 fn infer_axis(input: &str, output: &str) -> Option<String> {
@@ -254,7 +278,11 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
     }
     let opts = IdentOptions {
         orders: ArxOrders { na: args.na, nb: args.nb, nk: args.nk },
-        order: args.order,
+        order: match args.order {
+            OrderArg::Fixed(n) => n,
+            OrderArg::Auto => AUTO_MAX_ORDER.min(args.na),
+        },
+        auto_order: args.order == OrderArg::Auto,
         decimate: args.decimate,
         detrend: match args.detrend {
             DetrendArg::None => Detrend::None,

@@ -221,8 +221,10 @@ pub struct IoData {
 pub struct IdentOptions {
     /// ARX orders of the high-order model (25, 25, 1).
     pub orders: ArxOrders,
-    /// Order of the low-order model (4).
+    /// Order of the low-order model (4); with `auto_order`, the largest order tried.
     pub order: usize,
+    /// Choose the low order from the data ([`select_order`]) among 1 … `order`.
+    pub auto_order: bool,
     /// Decimation factor (2); 1 = no filter, no decimation.
     pub decimate: usize,
     /// Detrending (mean).
@@ -240,6 +242,7 @@ impl Default for IdentOptions {
         IdentOptions {
             orders: ArxOrders { na: 25, nb: 25, nk: 1 },
             order: 4,
+            auto_order: false,
             decimate: 2,
             detrend: Detrend::Mean,
             actuator_nk: 0,
@@ -307,8 +310,12 @@ pub struct Identified {
     /// Saturation found in the applied force and the ARX rows left out for it (None: no
     /// force given, or it did not saturate).
     pub saturation: Option<SaturationReport>,
+    /// How the low order was chosen (`--order auto`), None for a fixed order.
+    pub order_selection: Option<OrderSelection>,
     /// The high-order ARX model.
     pub arx: ArxModel,
+    /// Its largest |pole| (≥ 1: unstable, with a warning).
+    pub arx_max_pole_modulus: f64,
     /// The low-order output-error model.
     pub low: OeModel,
     /// Its state-space realization (observable canonical form, discrete).
@@ -595,6 +602,194 @@ fn rows_for(
     mask.map(|(m, _)| linear_rows(m, factor, margin, o.first_row(), n_dec))
 }
 
+/// The ARX model's pole of largest modulus, (|z|, ω = |arg z|/dt), when it lies on or
+/// outside the unit circle.
+fn unstable_arx_pole(arx: &ArxModel, dt: f64) -> Option<(f64, f64)> {
+    let z = oe::poly_roots(&arx.a).into_iter().max_by(|a, b| a.norm().total_cmp(&b.norm()))?;
+    (z.norm() >= 1.0).then(|| (z.norm(), z.arg().abs() / dt))
+}
+
+/// A correlation test fails beyond chance when more than this fraction of its lags lie
+/// outside the 99 % band. For a white sequence each lag lies outside with probability
+/// 1 %, so 9 or more of 25 has probability below 1e-12; the pipeline's models have at most
+/// 4 of 25 (whiteness) and 13 of 51 (independence) outside on the estimation data and 6 of 25
+/// on the validation data, which the figures in the artifact show without a warning.
+pub const RESIDUAL_FAIL_FRACTION: f64 = 1.0 / 3.0;
+
+/// The low-order fit is poor when its NRMSE fit is this many percentage points below the
+/// high-order model's on the same data (and its error more than twice as large): the
+/// thesis' order 4 on a lightly damped record (a robot arm: 56.7 % against 97.6 %) or order
+/// 2 on a two-mode one; the pipeline's order-6 models are within 0.3 points.
+pub const POOR_FIT_POINTS: f64 = 20.0;
+
+/// The warnings on the identified model as a whole (issue 17): residual tests failed beyond
+/// chance, a low-order fit far below the high-order one, and data in which the output does
+/// not depend on the input (Δn ≥ |Ĝn| at every grid frequency: no frequency at which the
+/// model is known better than ±100 %).
+fn diagnose(
+    v: &Validation,
+    g_high: &[Complex<f64>],
+    delta_n: &[f64],
+    order: usize,
+    warnings: &mut Vec<String>,
+) {
+    let mut failed = |name: &str, t: &CorrelationTest| {
+        if t.lags_outside as f64 > RESIDUAL_FAIL_FRACTION * t.lags_tested as f64 {
+            warnings.push(format!(
+                "the residual test {name} fails: {} of {} lags lie outside the 99 % band ±{:.3} (largest {:.3} at lag {}): the ARX model has not captured the data (noise that is not white, feedback, a nonlinearity, or orders too low)",
+                t.lags_outside, t.lags_tested, t.band_99, t.max_abs, t.max_lag
+            ));
+        }
+    };
+    failed("whiteness (ARX residuals, estimation data)", &v.whiteness);
+    failed("independence (input vs ARX residuals, estimation data)", &v.independence);
+    if let Some(t) = &v.validation_whiteness {
+        failed("whiteness (ARX prediction errors, validation data)", t);
+    }
+    if let Some(t) = &v.validation_independence {
+        failed("independence (input vs ARX prediction errors, validation data)", t);
+    }
+    let pairs = [
+        ("estimation", Some(v.estimation), v.estimation_high),
+        ("validation", v.validation, v.validation_high),
+    ];
+    for (data, low, high) in pairs {
+        let (Some(low), Some(high)) = (low, high) else { continue };
+        if low.fit_percent < high.fit_percent - POOR_FIT_POINTS && low.rms > 2.0 * high.rms {
+            warnings.push(format!(
+                "the low-order model (order {order}) fits the {data} data far worse than the high-order ARX model: {:.1} % against {:.1} % (NRMSE fit): the order leaves out dynamics the data show (lightly damped modes?); try a higher --order or --order auto",
+                low.fit_percent, high.fit_percent
+            ));
+            break;
+        }
+    }
+    let ratio = g_high
+        .iter()
+        .zip(delta_n)
+        .map(|(g, d)| d / g.norm().max(f64::MIN_POSITIVE))
+        .fold(f64::INFINITY, f64::min);
+    if !delta_n.is_empty() && ratio >= 1.0 {
+        warnings.push(format!(
+            "the data are not informative: the 3σ bound Δn is at least |Ĝn| at every grid frequency (smallest Δn/|Ĝn| = {ratio:.2}), so the model cannot be told from zero anywhere: is the output driven by this input (columns, units, an input too small against the noise)? A design on this bound is not meaningful"
+        ));
+    }
+}
+
+/// The fraction of the grid at which `--order auto` wants the low-order model within the
+/// high-order model's 3σ bound, |Ĝn − Ĝl| ≤ Δn: the thesis' criterion for the order (the
+/// low-order model is then as good as the high-order one within its own uncertainty, and
+/// Δl = Δn + bias at most doubles Δn); 95 % leaves room for the grid's few points at a
+/// sharp resonance peak.
+pub const AUTO_COVERAGE: f64 = 0.95;
+
+/// How far (percentage points of NRMSE fit) below the best candidate's fit the chosen order
+/// may be.
+pub const AUTO_FIT_POINTS: f64 = 2.0;
+
+/// One candidate order of `--order auto`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OrderCandidate {
+    /// The order.
+    pub order: usize,
+    /// NRMSE fit (%) of its simulation on the fit data.
+    pub fit_percent: f64,
+    /// Fraction of the grid with |Ĝn − Ĝl| ≤ Δn.
+    pub bound_coverage: f64,
+    /// Its output-error loss.
+    pub final_loss: f64,
+    /// The reduction stopped at the stability margin.
+    pub at_stability_margin: bool,
+}
+
+/// How `--order auto` chose the low order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OrderSelection {
+    /// The order chosen.
+    pub chosen: usize,
+    /// Which data the fits are on: `validation` when given, else `estimation`.
+    pub fit_data: String,
+    /// Whether the chosen order meets both criteria (else it is the closest).
+    pub meets_criteria: bool,
+    /// Every order tried, 1 … max.
+    pub candidates: Vec<OrderCandidate>,
+}
+
+/// `--order auto`: the low-order models of orders 1 … `max_order` (each the output-error
+/// reduction of [`oe::reduce_min_variance`]) and the smallest order whose model
+/// (1) stays within the high-order model's 3σ bound, |Ĝn − Ĝl| ≤ Δn, on at least
+/// [`AUTO_COVERAGE`] of the grid, (2) simulates the fit data (the validation record when
+/// given) within [`AUTO_FIT_POINTS`] of the best candidate's NRMSE fit, and (3) did not stop
+/// at the stability margin. When none does, the order of largest coverage (then best fit)
+/// is returned with `meets_criteria` false. Cost: `max_order` reductions.
+#[allow(clippy::too_many_arguments)]
+pub fn select_order(
+    arx: &ArxModel,
+    u: &[f64],
+    max_order: usize,
+    omega: &[f64],
+    dt: f64,
+    g_high: &[Complex<f64>],
+    delta_n: &[f64],
+    (fu, fy, fit_data): (&[f64], &[f64], &str),
+) -> Result<(oe::OeModel, OrderSelection), IdentError> {
+    let mut models = Vec::new();
+    let mut candidates = Vec::new();
+    for order in 1..=max_order.max(1) {
+        let low = oe::reduce_min_variance(arx, u, order)?;
+        let covered = omega
+            .iter()
+            .zip(g_high)
+            .zip(delta_n)
+            .filter(|((w, gh), dn)| {
+                let gl = arx::poly_qinv(&low.b, *w * dt) / arx::poly_qinv(&low.f, *w * dt);
+                (*gh - gl).norm() <= **dn
+            })
+            .count();
+        let ys = validation::simulate_from_fitted_state(&low.b, &low.f, fu, fy);
+        candidates.push(OrderCandidate {
+            order,
+            fit_percent: validation::simulation_error(fy, &ys).fit_percent,
+            bound_coverage: covered as f64 / omega.len().max(1) as f64,
+            final_loss: low.report.final_loss,
+            at_stability_margin: low.report.at_stability_margin,
+        });
+        models.push(low);
+    }
+    let best_fit = candidates.iter().map(|c| c.fit_percent).fold(f64::NEG_INFINITY, f64::max);
+    let good = |c: &&OrderCandidate| {
+        c.bound_coverage >= AUTO_COVERAGE
+            && c.fit_percent >= best_fit - AUTO_FIT_POINTS
+            && !c.at_stability_margin
+    };
+    let (chosen, meets) = match candidates.iter().find(good) {
+        Some(c) => (c.order, true),
+        None => {
+            let closest = |inside_margin: bool| {
+                candidates.iter().filter(|c| !(inside_margin && c.at_stability_margin)).max_by(
+                    |a, b| {
+                        a.bound_coverage
+                            .total_cmp(&b.bound_coverage)
+                            .then(a.fit_percent.total_cmp(&b.fit_percent))
+                            .then(b.order.cmp(&a.order))
+                    },
+                )
+            };
+            let c = closest(true).or_else(|| closest(false)).expect("at least one candidate");
+            (c.order, false)
+        }
+    };
+    let low = models.swap_remove(chosen - 1);
+    Ok((
+        low,
+        OrderSelection {
+            chosen,
+            fit_data: fit_data.to_string(),
+            meets_criteria: meets,
+            candidates,
+        },
+    ))
+}
+
 /// The simulation error, or None when the simulation is not finite (an unstable model's
 /// response overflowed and has no RMS to report).
 fn finite_error(y: &[f64], ysim: &[f64]) -> Option<SimError> {
@@ -697,8 +892,53 @@ pub fn identify(
         }
         other => (other.map_err(|e| e.with_column(&est.input_name))?, rows, saturation),
     };
-    let low = oe::reduce_min_variance(&arx, &p.u, opts.order)?;
-    if !low.report.converged {
+    let arx_pole = unstable_arx_pole(&arx, dt);
+    if let Some((modulus, omega)) = arx_pole {
+        warnings.push(format!(
+            "the high-order ARX model is unstable: a pole at |z| = {modulus:.4} (ω = {omega:.3} rad/s{}) is outside the unit circle, so its simulation diverges and its fit figures (estimation_high, validation_high: from the initial state that fits the record best) do not validate it; {}",
+            if omega > decimate::ANTI_ALIAS_CUTOFF * std::f64::consts::PI / dt && opts.decimate > 1 { ", above the anti-alias filter's cut-off, where the decimated data carry no excitation" } else { "" },
+            if omega > decimate::ANTI_ALIAS_CUTOFF * std::f64::consts::PI / dt && opts.decimate > 1 { "lower --na/--nb or use --decimate 1" } else { "a record that ends in a resonance it does not resolve, or feedback (closed-loop data of an unstable plant): record longer, or lower --na/--nb" }
+        ));
+    }
+    let omega = log_grid(opts.omega_min, dt, opts.points_per_decade)?;
+    let g_high = arx.freqresp(&omega, dt);
+    let delta_n = spectra::covariance_bound(&arx, &omega, dt);
+    // Simulations from the initial state that fits each record best (validation module), of
+    // the output less the ARX model's response C/A d to the second input, if there is one.
+    let less_second = |q: &Prepared| -> Vec<f64> {
+        let yd = arx.simulate_second_input(q.x.as_deref(), q.y.len());
+        q.y.iter().zip(&yd).map(|(a, b)| a - b).collect()
+    };
+    let y_u = less_second(&p);
+    let val_prepared = val.map(|vd| {
+        let q = prepare(vd, opts);
+        let qy = less_second(&q);
+        (q, qy)
+    });
+    let (low, order_selection) = if opts.auto_order {
+        let fit_data = match &val_prepared {
+            Some((q, qy)) => (q.u.as_slice(), qy.as_slice(), "validation"),
+            None => (p.u.as_slice(), y_u.as_slice(), "estimation"),
+        };
+        let (low, sel) =
+            select_order(&arx, &p.u, opts.order, &omega, dt, &g_high, &delta_n, fit_data)?;
+        if !sel.meets_criteria {
+            warnings.push(format!(
+                "--order auto: no order up to {} keeps the low-order model within the 3σ bound of the ARX model at {:.0} % of the grid with a fit within {AUTO_FIT_POINTS} points of the best; order {} is kept, the one closest to it (the candidates are in the artifact's order_selection)",
+                opts.order, 100.0 * AUTO_COVERAGE, sel.chosen
+            ));
+        }
+        (low, Some(sel))
+    } else {
+        (oe::reduce_min_variance(&arx, &p.u, opts.order)?, None)
+    };
+    let order = low.f.len() - 1;
+    if low.report.at_stability_margin {
+        warnings.push(format!(
+            "the output-error reduction to order {} reached the stability margin: {}; the low-order model keeps a pole at |z| = {:.8} (try another --order, --order auto, or a longer record)",
+            order, low.report.stop_reason, low.report.max_pole_modulus
+        ));
+    } else if !low.report.converged {
         warnings.push(format!(
             "the output-error reduction stopped without convergence: {}",
             low.report.stop_reason
@@ -732,9 +972,7 @@ pub fn identify(
         None => None,
     };
 
-    let omega = log_grid(opts.omega_min, dt, opts.points_per_decade)?;
     let omega_t: Vec<f64> = omega.iter().map(|w| w * dt).collect();
-    let g_high = arx.freqresp(&omega, dt);
     let g_low: Vec<Complex<f64>> =
         omega_t.iter().map(|&w| arx::poly_qinv(&low.b, w) / arx::poly_qinv(&low.f, w)).collect();
     let phi_v = spectra::disturbance_spectrum(&arx, &omega, dt);
@@ -746,19 +984,11 @@ pub fn identify(
     }
     let n_order = opts.orders.na.max(opts.orders.nb);
     let delta_n_asymptotic = spectra::variance_bound(n_order, arx.n_eff, &phi_v, &phi_u);
-    let delta_n = spectra::covariance_bound(&arx, &omega, dt);
     let bias: Vec<f64> = g_high.iter().zip(&g_low).map(|(h, l)| (h - l).norm()).collect();
     let tf_u = actuator.as_ref().map(|m| m.freqresp(&omega, dt));
 
     // Validation.
     let t0 = opts.orders.first_row();
-    // Simulations from the initial state that fits each record best (validation module), of
-    // the output less the ARX model's response C/A d to the second input, if there is one.
-    let less_second = |q: &Prepared| -> Vec<f64> {
-        let yd = arx.simulate_second_input(q.x.as_deref(), q.y.len());
-        q.y.iter().zip(&yd).map(|(a, b)| a - b).collect()
-    };
-    let y_u = less_second(&p);
     let ysim = validation::simulate_from_fitted_state(&low.b, &low.f, &p.u, &y_u);
     let ysim_high = validation::simulate_from_fitted_state(&arx.b, &arx.a, &p.u, &y_u);
     let e_low: Vec<f64> = y_u.iter().zip(&ysim).map(|(a, b)| a - b).collect();
@@ -773,26 +1003,28 @@ pub fn identify(
         validation_whiteness: None,
         validation_independence: None,
     };
-    if v.estimation_high.is_none() {
+    if v.estimation_high.is_none() && arx_pole.is_none() {
         warnings.push(
-            "the high-order ARX model is unstable (its simulation overflows): no simulation error is reported for it; the low-order model's figures stand"
+            "the high-order ARX model's simulation overflows: no simulation error is reported for it; the low-order model's figures stand"
                 .to_string(),
         );
     }
-    if let Some(vd) = val {
-        let q = prepare(vd, opts);
-        let qy = less_second(&q);
-        let ys = validation::simulate_from_fitted_state(&low.b, &low.f, &q.u, &qy);
-        let ys_high = validation::simulate_from_fitted_state(&arx.b, &arx.a, &q.u, &qy);
-        v.validation = Some(validation::simulation_error(&qy, &ys));
-        v.validation_high = finite_error(&qy, &ys_high);
+    if let Some((q, qy)) = &val_prepared {
+        let (q, qy) = (q, qy.as_slice());
+        let ys = validation::simulate_from_fitted_state(&low.b, &low.f, &q.u, qy);
+        let ys_high = validation::simulate_from_fitted_state(&arx.b, &arx.a, &q.u, qy);
+        v.validation = Some(validation::simulation_error(qy, &ys));
+        v.validation_high = finite_error(qy, &ys_high);
         let e = arx.prediction_errors(&q.u, q.x.as_deref(), &q.y);
         v.validation_whiteness = Some(validation::whiteness(&e));
         v.validation_independence = Some(validation::independence(&q.u[t0..], &e));
     }
+    diagnose(&v, &g_high, &delta_n, order, &mut warnings);
     Ok(Identified {
+        order_selection,
         dt,
         n_samples: n,
+        arx_max_pole_modulus: oe::max_root_modulus(&arx.a),
         saturation,
         arx,
         low,

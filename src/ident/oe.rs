@@ -21,11 +21,17 @@
 //!    (cf. AB09AD; [`crate::reduce::balred::balred_schur`]) when it succeeds.
 //!    Step 2 runs from each; the result of least loss is returned.
 //! 2. Levenberg–Marquardt on V: the Jacobian columns are `∂ŷ/∂b_k = q^{−(nk+k−1)}/F u_f` and
-//!    `∂ŷ/∂f_k = −q⁻ᵏ/F ŷ`; the step solves `(JᵀJ + μ diag JᵀJ) δ = Jᵀε` (Cholesky); a step is
-//!    taken only if it lowers V and keeps F stable (Schur–Cohn test), otherwise μ ← 10μ.
-//!    Stops when the relative decrease of V is below 1e-12, the relative gradient
-//!    `‖Jᵀε‖/(‖J‖_F ‖ε‖)` below 1e-10, or μ exceeds 1e12 (no descent direction left: a
-//!    minimum to working precision); at most 100 iterations.
+//!    `∂ŷ/∂f_k = −q⁻ᵏ/F ŷ`; the step solves `(JᵀJ + μ diag JᵀJ) δ = Jᵀε` (Cholesky). F is
+//!    kept strictly inside the unit disk, in `|z| ≤ 1 − 1/(100N)` ([`stability_margin`]:
+//!    a pole closer to the circle decays by less than 1 % over the record): a step that
+//!    leaves it is halved until it stays inside (Schur–Cohn test on F(r z)); a step is taken
+//!    if it lowers V, otherwise μ ← 10μ. Stops when the relative gradient
+//!    `‖Jᵀε‖/(‖J‖_F ‖ε‖)` is below 1e-10, or when the relative decrease of V is below 1e-12
+//!    or μ exceeds 1e12 (no descent direction left); the latter two are a minimum (converged)
+//!    only with the relative gradient below [`STALL_GRADIENT`] and F off the margin,
+//!    otherwise the report says that the steps stalled, or that the fit reached the
+//!    stability margin with the loss still decreasing towards the unit circle; at most 100
+//!    iterations.
 //!
 //! # References
 //! - Y. C. Zhu, T. Backx, *Identification of Multivariable Industrial Processes*, Springer
@@ -65,6 +71,11 @@ pub struct OeReport {
     pub stabilized_initial: bool,
     /// The initial estimate the returned model started from.
     pub start: String,
+    /// True when the fit stopped at the stability margin ([`stability_margin`]) without a
+    /// minimum: the loss still decreases towards the unit circle.
+    pub at_stability_margin: bool,
+    /// The largest |pole| of the model, max |root of F|.
+    pub max_pole_modulus: f64,
 }
 
 /// An output-error model `B/F` with its fit report.
@@ -208,10 +219,37 @@ fn oe_from_starts(
     Ok(best.expect("at least one start"))
 }
 
+/// Relative gradient below which a stop on a negligible decrease is a minimum: at a
+/// minimum the gradient vanishes, and the stops on a relative decrease of 1e-12 of the
+/// pipeline's models come at 1e-11 … 2e-9 (the default plant's 25); a decrease that small
+/// with the gradient still above 1e-6 is a stall (the steps shrank), not a minimum.
+pub const STALL_GRADIENT: f64 = 1e-6;
+
+/// The stability margin of the output-error fit for `n` samples: the poles of F are kept in
+/// `|z| ≤ 1 − 1/(100 n)`. A pole with `1 − |z| < 1/(100 n)` decays by less than 1 % over the
+/// whole record, so the data cannot tell it from one on the unit circle (or outside it); a
+/// fit that wants one has reached the stability boundary, and says so instead of creeping
+/// towards it (a low-order pole at 1 − |z| = 2e-14 reported as converged on main at
+/// 183b145).
+pub fn stability_margin(n: usize) -> f64 {
+    1.0 / (100.0 * n.max(1) as f64)
+}
+
+/// True when all roots of F lie in `|z| ≤ r` (Schur–Cohn on `F(r z)`).
+fn within_radius(f: &[f64], r: f64) -> bool {
+    let scaled: Vec<f64> = f.iter().enumerate().map(|(i, v)| v / r.powi(i as i32)).collect();
+    is_schur_stable(&scaled)
+}
+
 fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Start) -> OeModel {
     let n = u.len();
     let ms_y = y.iter().map(|v| v * v).sum::<f64>() / n as f64;
     let Start { mut b, mut f, stabilized: stabilized_initial, source } = start;
+    let margin = stability_margin(n);
+    let r_max = 1.0 - margin;
+    if !within_radius(&f, r_max) {
+        f = stabilize_to(&f, r_max).0;
+    }
     let initial_loss = oe_loss(&b, &f, u, y);
     let d = 2 * order;
     let mut v = initial_loss;
@@ -219,8 +257,20 @@ fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Sta
     let mut iterations = 0;
     let mut rel_grad = f64::INFINITY;
     let mut converged = false;
+    let mut at_margin = false;
     let mut stop_reason = format!("iteration limit {MAX_ITER} reached");
     let mut yhat = filter_qinv(&b, &f, u);
+    // Why a stop that is not at a minimum came where it did.
+    let stalled = |rel_grad: f64, at_margin: bool, what: &str| -> String {
+        if at_margin {
+            format!(
+                "{what} at the stability margin |z| = 1 − {:.1e} with the relative gradient still {rel_grad:.2e}: the loss decreases towards the unit circle (the data want a pole of F on or outside it), so this is the best stable model of this order only up to that margin, not a minimum",
+                1.0 - r_max
+            )
+        } else {
+            format!("{what} with the relative gradient still {rel_grad:.2e} (above {STALL_GRADIENT:.0e}): the steps stalled before a minimum")
+        }
+    };
     while iterations < MAX_ITER {
         let w = filter_qinv(&[1.0], &f, u);
         let z = filter_qinv(&[1.0], &f, &yhat);
@@ -237,6 +287,9 @@ fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Sta
         }
         iterations += 1;
         let mut stepped = false;
+        let mut decrease = f64::INFINITY;
+        // Whether this iteration's steps ran into the margin.
+        let mut hit_margin = false;
         while mu <= 1e12 {
             let mut lhs = jtj.clone();
             for i in 0..d {
@@ -247,45 +300,80 @@ fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Sta
                 continue;
             };
             let delta = chol.solve(&jte);
-            let mut f_try = f.clone();
-            let mut b_try = b.clone();
-            for i in 0..order {
-                f_try[i + 1] += delta[i];
-                b_try[nk + i] += delta[order + i];
+            let trial = |tau: f64| {
+                let mut f_try = f.clone();
+                let mut b_try = b.clone();
+                for i in 0..order {
+                    f_try[i + 1] += tau * delta[i];
+                    b_try[nk + i] += tau * delta[order + i];
+                }
+                (b_try, f_try)
+            };
+            // A step that leaves |z| ≤ r_max is shortened (halved until it stays inside)
+            // instead of rejected: rejecting it raised μ until the steps were too small to
+            // move, and the stall was reported as convergence.
+            let mut tau = 1.0;
+            let (mut b_try, mut f_try) = trial(tau);
+            let mut shortened = false;
+            while !within_radius(&f_try, r_max) && tau > 1e-6 {
+                tau *= 0.5;
+                shortened = true;
+                (b_try, f_try) = trial(tau);
             }
-            if !is_schur_stable(&f_try) {
+            hit_margin |= shortened;
+            if !within_radius(&f_try, r_max) {
                 mu *= 10.0;
                 continue;
             }
             let yhat_try = filter_qinv(&b_try, &f_try, u);
             let v_try = mean_square_error(y, &yhat_try);
             if v_try < v {
-                let decrease = (v - v_try) / v.max(f64::MIN_POSITIVE);
+                decrease = (v - v_try) / v.max(f64::MIN_POSITIVE);
                 b = b_try;
                 f = f_try;
                 v = v_try;
                 yhat = yhat_try;
-                mu = (mu / 10.0).max(1e-12);
-                stepped = true;
-                if decrease < 1e-12 {
-                    converged = true;
-                    stop_reason =
-                        format!("relative decrease of the loss {decrease:.2e} below 1e-12");
+                if !shortened {
+                    mu = (mu / 10.0).max(1e-12);
                 }
+                stepped = true;
                 break;
             }
             mu *= 10.0;
         }
-        if converged {
+        // At the margin: this iteration's steps were cut by it, or F is within twice the
+        // margin of the unit circle.
+        at_margin = hit_margin || !within_radius(&f, 1.0 - 2.0 * margin);
+        if stepped && decrease < 1e-12 {
+            if rel_grad <= STALL_GRADIENT && !at_margin {
+                converged = true;
+                stop_reason = format!(
+                    "relative decrease of the loss {decrease:.2e} below 1e-12 at relative gradient {rel_grad:.2e}"
+                );
+            } else {
+                stop_reason = stalled(
+                    rel_grad,
+                    at_margin,
+                    &format!("relative decrease of the loss {decrease:.2e} below 1e-12"),
+                );
+            }
             break;
         }
         if !stepped {
-            converged = true;
-            stop_reason =
-                "no step lowers the loss (damping beyond 1e12): a minimum to working precision"
-                    .into();
+            if rel_grad <= STALL_GRADIENT && !at_margin {
+                converged = true;
+                stop_reason = format!(
+                    "no step lowers the loss (damping beyond 1e12) at relative gradient {rel_grad:.2e}: a minimum to working precision"
+                );
+            } else {
+                stop_reason =
+                    stalled(rel_grad, at_margin, "no step lowers the loss (damping beyond 1e12)");
+            }
             break;
         }
+    }
+    if !converged && iterations == MAX_ITER && at_margin {
+        stop_reason = stalled(rel_grad, true, &format!("iteration limit {MAX_ITER} reached"));
     }
     let report = OeReport {
         iterations,
@@ -297,8 +385,15 @@ fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Sta
         stop_reason,
         stabilized_initial,
         start: source.to_string(),
+        at_stability_margin: at_margin && !converged,
+        max_pole_modulus: max_root_modulus(&f),
     };
     OeModel { b, f, report }
+}
+
+/// The largest |root| of `z^n + p₁ z^{n−1} + … + p_n` (0 for a constant).
+pub fn max_root_modulus(p: &[f64]) -> f64 {
+    poly_roots(p).iter().map(|z| z.norm()).fold(0.0, f64::max)
 }
 
 /// Mean square output error of `B/F` on the data.
@@ -415,13 +510,18 @@ fn stabilize(f: &[f64]) -> (Vec<f64>, bool) {
     if is_schur_stable(f) {
         return (f.to_vec(), false);
     }
+    stabilize_to(f, 0.999)
+}
+
+/// Reflects roots of F outside the unit disk to `1/z̄` and caps their radius at `r_cap`.
+fn stabilize_to(f: &[f64], r_cap: f64) -> (Vec<f64>, bool) {
     let roots: Vec<Complex<f64>> = poly_roots(f)
         .into_iter()
         .map(|z| {
             let r = z.norm();
             let z = if r >= 1.0 { 1.0 / z.conj() } else { z };
-            if z.norm() > 0.999 {
-                z * (0.999 / z.norm())
+            if z.norm() > r_cap {
+                z * (r_cap / z.norm())
             } else {
                 z
             }

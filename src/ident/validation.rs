@@ -139,17 +139,26 @@ pub fn simulate_from_fitted_state(num: &[f64], den: &[f64], u: &[f64], y: &[f64]
     ysim
 }
 
-/// RMS error and NRMSE fit of `ysim` against `y`.
+/// RMS error and NRMSE fit of `ysim` against `y`. The sums of squares are taken of the
+/// errors divided by their largest modulus (as LAPACK's DNRM2 scales), so that an unstable
+/// model's simulation that stays finite but whose squares overflow (|e| > 1e154) still
+/// gets its finite RMS instead of an infinite one (written as null, which `bound` refused
+/// on main at 183b145).
 pub fn simulation_error(y: &[f64], ysim: &[f64]) -> SimError {
     let n = y.len().min(ysim.len()).max(1);
     let mean = y[..n.min(y.len())].iter().sum::<f64>() / n as f64;
+    let emax = y.iter().zip(ysim).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    let dmax = y.iter().fold(0.0f64, |m, a| m.max((a - mean).abs()));
+    let (es, ds) = (if emax > 0.0 { emax } else { 1.0 }, if dmax > 0.0 { dmax } else { 1.0 });
     let (mut se, mut sd) = (0.0, 0.0);
     for (a, b) in y.iter().zip(ysim) {
-        se += (a - b) * (a - b);
-        sd += (a - mean) * (a - mean);
+        se += ((a - b) / es) * ((a - b) / es);
+        sd += ((a - mean) / ds) * ((a - mean) / ds);
     }
-    let fit = if sd > 0.0 { 100.0 * (1.0 - (se / sd).sqrt()) } else { f64::NEG_INFINITY };
-    SimError { rms: (se / n as f64).sqrt(), fit_percent: fit.max(-1e6) }
+    let rms = es * (se / n as f64).sqrt();
+    let fit =
+        if sd > 0.0 { 100.0 * (1.0 - (es / ds) * (se / sd).sqrt()) } else { f64::NEG_INFINITY };
+    SimError { rms, fit_percent: if fit.is_nan() { -1e6 } else { fit.max(-1e6) } }
 }
 
 fn corr(x: &[f64], z: &[f64], tau: i64) -> f64 {
@@ -209,6 +218,17 @@ pub fn independence(u: &[f64], e: &[f64]) -> CorrelationTest {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 17 A: an unstable model's finite simulation (here 1e200) whose squared error
+    /// overflows gets a finite RMS, not ∞ (null in the artifact).
+    #[test]
+    fn the_rms_of_a_huge_finite_error_is_finite() {
+        let y = [1.0, -1.0, 1.0, -1.0];
+        let s = simulation_error(&y, &[0.0, 0.0, 1e200, -2e200]);
+        let want = 1e200 * (5.0f64 / 4.0).sqrt();
+        assert!((s.rms - want).abs() <= 1e-15 * want, "{s:?}");
+        assert_eq!(s.fit_percent, -1e6);
+    }
 
     #[test]
     fn fit_and_rms() {

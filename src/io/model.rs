@@ -93,6 +93,9 @@ pub struct ArxWire {
     pub n_eff: usize,
     /// 2-norm condition number of the regressor.
     pub regressor_cond: f64,
+    /// The largest |pole| of B/A (≥ 1: unstable; absent in older files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_pole_modulus: Option<f64>,
 }
 
 impl ArxWire {
@@ -112,6 +115,7 @@ impl ArxWire {
             aic: m.aic,
             n_eff: m.n_eff,
             regressor_cond: m.cond,
+            max_pole_modulus: Some(crate::ident::oe::max_root_modulus(&m.a)),
         }
     }
 }
@@ -181,7 +185,49 @@ pub struct ReductionWire {
     pub stabilized_initial: bool,
     /// The initial estimate the result started from.
     pub start: String,
+    /// The fit stopped at the stability margin |z| ≤ 1 − 1/(100 N) with the loss still
+    /// decreasing towards the unit circle (absent in files written before it was recorded).
+    #[serde(default)]
+    pub at_stability_margin: bool,
+    /// The low-order model's largest |pole| (absent in older files).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_pole_modulus: Option<f64>,
 }
+
+/// One candidate of `--order auto`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrderCandidateWire {
+    /// The order.
+    pub order: usize,
+    /// NRMSE fit (%) of its simulation on `fit_data`.
+    pub fit_percent: f64,
+    /// Fraction of the grid with |Ĝn − Ĝl| ≤ Δn.
+    pub bound_coverage: f64,
+    /// Its output-error loss.
+    pub final_loss: f64,
+    /// The reduction stopped at the stability margin.
+    pub at_stability_margin: bool,
+}
+
+/// How `--order auto` chose the low order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrderSelectionWire {
+    /// The rule.
+    pub method: String,
+    /// The order chosen.
+    pub chosen: usize,
+    /// `validation` or `estimation`: the data the fits are on.
+    pub fit_data: String,
+    /// The chosen order meets the rule (else it is the closest candidate, with a warning).
+    pub meets_criteria: bool,
+    /// Every order tried.
+    pub candidates: Vec<OrderCandidateWire>,
+}
+
+/// How `--order auto` chooses (recorded in the artifact).
+pub const ORDER_SELECTION_METHOD: &str = "the smallest order whose low-order model stays within the ARX model's 3σ bound (|Gn - Gl| <= delta_n) at >= 95 % of the grid, simulates fit_data within 2 points of the best candidate's NRMSE fit, and did not stop at the stability margin";
 
 /// The anti-alias filter used.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -347,6 +393,9 @@ pub struct ModelWire {
     pub low_order_tf: TfWire,
     /// How it was obtained.
     pub reduction: ReductionWire,
+    /// How the low order was chosen (`--order auto`); absent for a fixed order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub order_selection: Option<OrderSelectionWire>,
     /// The actuator model TF_u.
     pub actuator: Option<ActuatorWire>,
     /// Responses, spectra and bounds.
@@ -439,7 +488,26 @@ impl ModelWire {
                 stop_reason: rep.stop_reason.clone(),
                 stabilized_initial: rep.stabilized_initial,
                 start: rep.start.clone(),
+                at_stability_margin: rep.at_stability_margin,
+                max_pole_modulus: Some(rep.max_pole_modulus),
             },
+            order_selection: r.order_selection.as_ref().map(|o| OrderSelectionWire {
+                method: ORDER_SELECTION_METHOD.into(),
+                chosen: o.chosen,
+                fit_data: o.fit_data.clone(),
+                meets_criteria: o.meets_criteria,
+                candidates: o
+                    .candidates
+                    .iter()
+                    .map(|c| OrderCandidateWire {
+                        order: c.order,
+                        fit_percent: c.fit_percent,
+                        bound_coverage: c.bound_coverage,
+                        final_loss: c.final_loss,
+                        at_stability_margin: c.at_stability_margin,
+                    })
+                    .collect(),
+            }),
             actuator: match (&r.actuator, &meta.actuator_output) {
                 (Some(m), Some(name)) => {
                     Some(ActuatorWire { output: name.clone(), arx: ArxWire::from_model(m) })
