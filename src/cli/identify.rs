@@ -186,7 +186,19 @@ fn load(
     axis: Option<&str>,
     warnings: &mut Vec<String>,
 ) -> Result<Loaded> {
-    let (ts, bytes) = TimeSeries::read(path)?;
+    // The columns this run reads; any other column may hold text (labels, dates, status).
+    let sat_default = axis.map(|a| format!("F_{a}"));
+    let needed = |c: &str| {
+        c == "t"
+            || c == args.input
+            || c == args.output
+            || Some(c) == actuator
+            || Some(c) == pd_column
+            || Some(c) == args.actuator_excess.as_deref()
+            || Some(c) == args.saturation_column.as_deref()
+            || Some(c) == sat_default.as_deref()
+    };
+    let (ts, bytes) = TimeSeries::read_keeping(path, &needed)?;
     let in_file = |e: InputError| Error::from(e.in_file(path));
     let dt = ts.uniform_dt().map_err(in_file)?;
     if dt < MIN_DT {

@@ -303,11 +303,15 @@ pub fn compute_bound(models: &[BoundModel], nominal: NominalChoice) -> Result<Bo
     let mut warnings = Vec::new();
     let without: Vec<&str> =
         models.iter().filter(|m| m.actuator_gain.is_none()).map(|m| m.name.as_str()).collect();
-    if !without.is_empty() {
+    if act.is_empty() {
+        // Not an XY-table run (no PD force column): say so once, plainly.
+        warnings.push(
+            "no model has an actuator model TF_u (identified only when the run has a force column, --actuator-output): actuator_gain_max is empty, so `weights` cannot fit Wu from this bound".to_string(),
+        );
+    } else if !without.is_empty() {
         warnings.push(format!(
-            "no actuator model (TF_u) in {}: actuator_gain_max is over the others{}",
-            without.join(", "),
-            if act.is_empty() { " (none: it is empty)" } else { "" }
+            "no actuator model (TF_u) in {}: actuator_gain_max is over the others",
+            without.join(", ")
         ));
     }
     Ok(Bound {

@@ -90,7 +90,7 @@ pub enum IdentError {
         cond: f64,
     },
     /// The input excites fewer directions than the model has B coefficients.
-    #[error("the input is not exciting enough for nb = {order}: it is not persistently exciting of order {order}. The smallest eigenvalue of its {order} × {order} lag covariance (after detrending and decimation, {edge} samples at each end left out for the anti-alias filter's edge transients) is {ratio:.2e} of the largest, below {min:.0e}: the input carries power in fewer than {order} directions (e.g. fewer than {order}/2 sinusoids). Use a richer input (more frequencies) or lower --nb")]
+    #[error("the input is not exciting enough for nb = {order}: it is not persistently exciting of order {order}. The smallest eigenvalue of its {order} × {order} lag covariance (after detrending and decimation, {edge} samples at each end left out for the anti-alias filter's edge transients) is {ratio:.2e} of the largest, below {min:.0e}: the input carries power in fewer than {order} directions (e.g. fewer than {order}/2 sinusoids, or a band-limited input whose power lies in a band well below the Nyquist frequency). Use a richer input (more frequencies), lower --nb and --na, or, for a band-limited input, decimate more (--decimate) so that its band fills more of the Nyquist range")]
     InputNotExciting {
         /// The input column.
         column: String,
@@ -181,9 +181,12 @@ impl From<IdentError> for Error {
             IdentError::SampleTime { .. } => {
                 Error::Input(InputError::new(e.to_string()).field("column t"))
             }
-            IdentError::BadGrid { .. } => {
-                Error::Input(InputError::new(e.to_string()).field("--omega-min"))
-            }
+            IdentError::BadGrid { nyquist, .. } => Error::Input(
+                InputError::new(e.to_string()).field("--omega-min").hint(format!(
+                    "the sample time after decimation is {:.4e} s: if column t is not in seconds (milliseconds would make it 1000 times too long), convert it; else lower --omega-min or --decimate",
+                    std::f64::consts::PI / nyquist
+                )),
+            ),
             _ => Error::Input(InputError::new(e.to_string())),
         }
     }
@@ -1273,6 +1276,167 @@ mod tests {
         d.saturation_force = Some(d.u.iter().map(|v| v.clamp(-0.05, 0.05)).collect());
         let e = identify(&d, None, &opts).unwrap_err();
         assert!(matches!(e, IdentError::TooFewLinearRows { .. }), "{e}");
+    }
+
+    /// `n` samples of `y = B/F u + noise·e` at 100 Hz from white `u` (seeded).
+    fn from_filter(b: &[f64], f: &[f64], n: usize, noise: f64, seed: u64) -> IoData {
+        let u = lcg(seed, n);
+        let y0 = filter_qinv(b, f, &u);
+        let scale = y0.iter().map(|v| v * v).sum::<f64>().sqrt() / (n as f64).sqrt();
+        let e = lcg(seed + 1000, n);
+        let y = y0.iter().zip(&e).map(|(a, b)| a + noise * scale * b).collect();
+        IoData {
+            dt: 0.01,
+            u,
+            y,
+            actuator: None,
+            actuator_excess: None,
+            saturation_force: None,
+            input_name: "u".into(),
+            output_name: "y".into(),
+        }
+    }
+
+    /// Two lightly damped modes (poles at 0.995∠0.3 and 0.99∠0.9 rad/sample) and a zero.
+    fn two_modes() -> (Vec<f64>, Vec<f64>) {
+        let pair = |r: f64, th: f64| [1.0, -2.0 * r * th.cos(), r * r];
+        let (p1, p2) = (pair(0.995, 0.3), pair(0.99, 0.9));
+        let mut f = vec![0.0; 5];
+        for i in 0..3 {
+            for j in 0..3 {
+                f[i + j] += p1[i] * p2[j];
+            }
+        }
+        (vec![0.0, 0.01, 0.004, -0.003], f)
+    }
+
+    /// Issue 17 A and C: closed-loop data of an unstable plant (y = 1.2 y(t−1) + u(t−1),
+    /// u = r − y): the ARX model is unstable (pole 1.2). On main at 183b145 it gave no
+    /// warning unless its simulation overflowed, and here its simulation (≈ 1.2^2500 ≈
+    /// 1e198, finite) had squares that overflow: rms = ∞, written as null, which `bound`
+    /// refused.
+    #[test]
+    fn an_unstable_arx_model_warns_and_its_fit_figures_stay_finite() {
+        let n = 2500;
+        let r = lcg(21, n);
+        let e = lcg(22, n);
+        let (mut u, mut y) = (vec![0.0; n], vec![0.0; n]);
+        for t in 0..n {
+            if t > 0 {
+                y[t] = 1.2 * y[t - 1] + u[t - 1] + 1e-3 * e[t];
+            }
+            u[t] = r[t] - y[t];
+        }
+        let d = IoData { u, y, ..synthetic(1, n, 0.0) };
+        let opts = IdentOptions {
+            orders: ArxOrders { na: 2, nb: 2, nk: 1 },
+            order: 1,
+            decimate: 1,
+            ..IdentOptions::default()
+        };
+        let m = identify(&d, None, &opts).unwrap();
+        assert!(m.arx_max_pole_modulus > 1.1, "{}", m.arx_max_pole_modulus);
+        assert!(
+            m.warnings
+                .iter()
+                .any(|w| w.contains("ARX model is unstable") && w.contains("|z| = 1.2")),
+            "{:?}",
+            m.warnings
+        );
+        if let Some(h) = m.validation.estimation_high {
+            assert!(h.rms.is_finite() && h.fit_percent.is_finite(), "{h:?}");
+        }
+    }
+
+    /// Issue 17 B: an output-error fit whose loss decreases towards the unit circle (data
+    /// from a system with a pole pair just outside it, 1.002∠0.2, over 600 samples). On main
+    /// at 183b145 the fit crept to 1 − |z| ≈ 1e-14 and reported `converged: true` ("relative
+    /// decrease of the loss below 1e-12"); now it stays within the margin 1 − 1/(100 N) and
+    /// says that it stopped there.
+    #[test]
+    fn the_output_error_fit_stops_inside_the_stability_margin_and_says_so() {
+        let n = 600;
+        let u = lcg(31, n);
+        let (r, th) = (1.002f64, 0.2f64);
+        let y = filter_qinv(&[0.0, 0.05, 0.03], &[1.0, -2.0 * r * th.cos(), r * r], &u);
+        let m = oe::oe_fit(&u, &y, 2, 1).unwrap();
+        let pole = oe::max_root_modulus(&m.f);
+        assert!(1.0 - pole >= 0.99 * oe::stability_margin(n), "1 − |z| = {:e}", 1.0 - pole);
+        assert!(!m.report.converged, "{:?}", m.report);
+        assert!(m.report.at_stability_margin, "{:?}", m.report);
+        assert!(m.report.stop_reason.contains("stability margin"), "{}", m.report.stop_reason);
+    }
+
+    /// Issue 17: a low order that leaves out a lightly damped mode (order 2 for two modes)
+    /// is warned about; `--order auto` chooses 4 for these data, records the candidates, and
+    /// fits as well as the ARX model.
+    #[test]
+    fn order_auto_finds_the_two_modes_and_a_poor_low_order_fit_warns() {
+        let (b, f) = two_modes();
+        let est = from_filter(&b, &f, 3000, 0.01, 41);
+        let val = from_filter(&b, &f, 3000, 0.01, 42);
+        let mut opts = IdentOptions {
+            orders: ArxOrders { na: 10, nb: 10, nk: 1 },
+            order: 2,
+            decimate: 1,
+            ..IdentOptions::default()
+        };
+        let r = identify(&est, Some(&val), &opts).unwrap();
+        assert!(
+            r.warnings.iter().any(|w| w.contains("fits the") && w.contains("far worse")),
+            "{:?}",
+            r.warnings
+        );
+        opts.order = 8;
+        opts.auto_order = true;
+        let r = identify(&est, Some(&val), &opts).unwrap();
+        let sel = r.order_selection.clone().unwrap();
+        assert_eq!(sel.chosen, 4, "{sel:?}");
+        assert!(sel.meets_criteria && sel.fit_data == "validation");
+        assert_eq!(sel.candidates.len(), 8);
+        assert_eq!(r.low.f.len(), 5);
+        assert!(r.validation.validation.unwrap().fit_percent > 95.0);
+        assert!(!r.warnings.iter().any(|w| w.contains("far worse")), "{:?}", r.warnings);
+    }
+
+    /// Issue 17: u and y independent noise: Δn ≥ |Ĝn| everywhere, a warning.
+    #[test]
+    fn independent_input_and_output_are_uninformative() {
+        let mut d = synthetic(51, 3000, 0.0);
+        d.y = lcg(52, 3000);
+        let opts = IdentOptions {
+            orders: ArxOrders { na: 4, nb: 4, nk: 1 },
+            order: 2,
+            decimate: 1,
+            ..IdentOptions::default()
+        };
+        let r = identify(&d, None, &opts).unwrap();
+        assert!(r.warnings.iter().any(|w| w.contains("not informative")), "{:?}", r.warnings);
+        // The known system of `synthetic` is informative.
+        let r = identify(&synthetic(53, 3000, 0.01), None, &opts).unwrap();
+        assert!(!r.warnings.iter().any(|w| w.contains("not informative")), "{:?}", r.warnings);
+    }
+
+    /// Issue 17: a nonlinear plant (a cubic output map) fails the residual tests far beyond
+    /// chance: a warning naming the lags.
+    #[test]
+    fn failed_residual_tests_warn() {
+        let (b, f) = two_modes();
+        let mut d = from_filter(&b, &f, 3000, 0.0, 61);
+        let s = d.y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        d.y.iter_mut().for_each(|v| *v = *v + 2.0 * (*v / s).powi(3) * s);
+        let opts = IdentOptions {
+            orders: ArxOrders { na: 4, nb: 4, nk: 1 },
+            order: 4,
+            decimate: 1,
+            ..IdentOptions::default()
+        };
+        let r = identify(&d, None, &opts).unwrap();
+        assert!(
+            r.warnings.iter().any(|w| w.contains("residual test whiteness")),
+            "{:?}",
+            r.warnings
+        );
     }
 
     #[test]

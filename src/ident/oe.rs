@@ -344,8 +344,11 @@ fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Sta
         // At the margin: this iteration's steps were cut by it, or F is within twice the
         // margin of the unit circle.
         at_margin = hit_margin || !within_radius(&f, 1.0 - 2.0 * margin);
+        // A loss at the rounding level of the fitted output (an exact fit) is a minimum
+        // whatever its relative gradient, which then measures rounding.
+        let exact = v <= (100.0 * f64::EPSILON).powi(2) * ms_y;
         if stepped && decrease < 1e-12 {
-            if rel_grad <= STALL_GRADIENT && !at_margin {
+            if (rel_grad <= STALL_GRADIENT || exact) && !at_margin {
                 converged = true;
                 stop_reason = format!(
                     "relative decrease of the loss {decrease:.2e} below 1e-12 at relative gradient {rel_grad:.2e}"
@@ -360,7 +363,7 @@ fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Sta
             break;
         }
         if !stepped {
-            if rel_grad <= STALL_GRADIENT && !at_margin {
+            if (rel_grad <= STALL_GRADIENT || exact) && !at_margin {
                 converged = true;
                 stop_reason = format!(
                     "no step lowers the loss (damping beyond 1e12) at relative gradient {rel_grad:.2e}: a minimum to working precision"

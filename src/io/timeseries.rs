@@ -82,6 +82,14 @@ impl TimeSeries {
 
     /// Parses CSV text (errors carry no file name; [`TimeSeries::read`] adds it).
     pub fn parse(text: &str) -> Result<Self, InputError> {
+        Self::parse_keeping(text, &|_| true)
+    }
+
+    /// [`TimeSeries::parse`], except that a column for which `needed` is false and that holds
+    /// an entry that is not a finite number is left out of the series instead of refusing
+    /// the file (a rig's record often carries a label, a date or a status column that the
+    /// command does not use). Columns that are needed are read strictly.
+    pub fn parse_keeping(text: &str, needed: &dyn Fn(&str) -> bool) -> Result<Self, InputError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         if text.trim().is_empty() {
             return Err(InputError::new("empty file, expected a CSV header row and samples"));
@@ -108,6 +116,8 @@ impl TimeSeries {
             }
         }
         let mut ts = TimeSeries::with_names(names);
+        // Columns not needed that turned out not to be numeric: left out at the end.
+        let mut dropped = vec![false; ts.names.len()];
         for (i, record) in reader.records().enumerate() {
             let row = i + 2;
             let record = record.map_err(|e| InputError::new(format!("row {row}: {e}")))?;
@@ -119,18 +129,37 @@ impl TimeSeries {
                 )));
             }
             for (j, field) in record.iter().enumerate() {
-                let v: f64 = field.parse().map_err(|_| {
-                    InputError::new(format!("row {row}: expected a number, found `{field}`"))
-                        .field(format!("column {}", ts.names[j]))
-                })?;
-                if !v.is_finite() {
-                    return Err(InputError::new(format!(
-                        "row {row}: expected a finite number, found `{field}`"
-                    ))
-                    .field(format!("column {}", ts.names[j])));
+                if dropped[j] {
+                    continue;
                 }
+                let v = match field.parse::<f64>() {
+                    Ok(v) if v.is_finite() => v,
+                    _ if !needed(&ts.names[j]) => {
+                        dropped[j] = true;
+                        continue;
+                    }
+                    Ok(_) => {
+                        return Err(InputError::new(format!(
+                            "row {row}: expected a finite number, found `{field}`"
+                        ))
+                        .field(format!("column {}", ts.names[j])))
+                    }
+                    Err(_) => {
+                        return Err(InputError::new(format!(
+                            "row {row}: expected a number, found `{field}`"
+                        ))
+                        .field(format!("column {}", ts.names[j])))
+                    }
+                };
                 ts.columns[j].push(v);
             }
+        }
+        if dropped.iter().any(|d| *d) {
+            let keep: Vec<usize> = (0..dropped.len()).filter(|&j| !dropped[j]).collect();
+            ts = TimeSeries {
+                names: keep.iter().map(|&j| ts.names[j].clone()).collect(),
+                columns: keep.iter().map(|&j| std::mem::take(&mut ts.columns[j])).collect(),
+            };
         }
         if ts.is_empty() {
             return Err(InputError::new("no samples after the header row"));
@@ -140,17 +169,29 @@ impl TimeSeries {
 
     /// Reads a CSV file; returns the series and the file's bytes (for provenance hashes).
     pub fn read(path: &Path) -> Result<(Self, Vec<u8>)> {
+        Self::read_keeping(path, &|_| true)
+    }
+
+    /// [`TimeSeries::read`] with [`TimeSeries::parse_keeping`]'s rule for the columns not
+    /// `needed`.
+    pub fn read_keeping(path: &Path, needed: &dyn Fn(&str) -> bool) -> Result<(Self, Vec<u8>)> {
         let bytes = read_bytes(path)?;
         let text = std::str::from_utf8(&bytes).map_err(|e| {
             Error::from(InputError::new(format!("not UTF-8 text: {e}")).in_file(path))
         })?;
-        let ts = TimeSeries::parse(text).map_err(|e| Error::from(e.in_file(path)))?;
+        let ts =
+            TimeSeries::parse_keeping(text, needed).map_err(|e| Error::from(e.in_file(path)))?;
         Ok((ts, bytes))
     }
 
     /// The uniform sample time of column `t`: checks it is strictly increasing with equal
-    /// steps (relative spread ≤ 1e-6 of the step, which covers decimal rounding of printed
-    /// times), returning the mean step.
+    /// steps, returning the mean step. Each step is compared with the median step (so that a
+    /// gap is reported at its own row, not at the first row a mean inflated by it moves away
+    /// from), to within the rounding of the stamps: 1e-6 of the step (decimal printing), or
+    /// the resolution of stamps stored as 32-bit floats, 2⁻²² max|t| (two roundings of 2⁻²⁴
+    /// |t| each, with a factor 2 to spare), which also covers Unix-epoch stamps (t ≈ 1.7e9 s,
+    /// a double's resolution 2.4e-7 s, or microseconds printed), but never more than 1 % of a
+    /// step (a gap or a jitter beyond it is not rounding).
     pub fn uniform_dt(&self) -> Result<f64, InputError> {
         let t = self.column("t")?;
         if t.len() < 2 {
@@ -178,11 +219,16 @@ impl TimeSeries {
                 .field("column t"));
             }
         }
+        let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+        steps.sort_by(f64::total_cmp);
+        let median = steps[steps.len() / 2];
+        let t_max = t.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let tol = (1e-6 * median).max((t_max * 2f64.powi(-22)).min(1e-2 * median));
         for i in 1..t.len() {
             let step = t[i] - t[i - 1];
-            if (step - dt).abs() > 1e-6 * dt {
+            if (step - median).abs() > tol {
                 return Err(InputError::new(format!(
-                    "row {}: step {step} s differs from the mean step {dt} s: samples must be uniform",
+                    "row {}: step {step} s differs from the median step {median} s (by more than {tol:.1e} s): samples must be uniform (a gap, or a time stamp out of place)",
                     i + 2
                 ))
                 .field("column t"));
@@ -221,6 +267,31 @@ mod tests {
         assert!(e.message.contains("t, u"), "{e}");
         let e = TimeSeries::parse("t,u\n0,1\n0.02,1\n0.01,1\n").unwrap().uniform_dt().unwrap_err();
         assert!(e.message.contains("does not increase"), "{e}");
+    }
+
+    /// Issue 17: float32 and Unix-epoch stamps are uniform; a gap is reported at its row;
+    /// an unused text column does not invalidate the file.
+    #[test]
+    fn real_records_time_stamps_and_text_columns() {
+        let f32_stamps: String =
+            (0..2000).map(|i| format!("{},{}\n", (i as f32 * 0.01f32), i % 7)).collect();
+        let ts = TimeSeries::parse(&format!("t,u\n{f32_stamps}")).unwrap();
+        assert!((ts.uniform_dt().unwrap() - 0.01).abs() < 1e-6);
+        let epoch: String =
+            (0..2000).map(|i| format!("{},{}\n", 1.7e9 + i as f64 * 0.01, i % 7)).collect();
+        let ts = TimeSeries::parse(&format!("t,u\n{epoch}")).unwrap();
+        assert!((ts.uniform_dt().unwrap() - 0.01).abs() < 1e-9);
+        // A missing sample (t = 0.05 → 0.07, row 8): reported there, not at row 3.
+        let gap = "t,u\n0,1\n0.01,1\n0.02,1\n0.03,1\n0.04,1\n0.05,1\n0.07,1\n0.08,1\n";
+        let e = TimeSeries::parse(gap).unwrap().uniform_dt().unwrap_err();
+        assert!(e.message.starts_with("row 8:"), "{e}");
+        // A status column of text: left out unless it is needed.
+        let text = "t,u,status\n0,1,ok\n0.01,2,ok\n";
+        let ts = TimeSeries::parse_keeping(text, &|c| c != "status").unwrap();
+        assert_eq!(ts.names, ["t", "u"]);
+        assert_eq!(ts.column("u").unwrap(), &[1.0, 2.0]);
+        let e = TimeSeries::parse_keeping(text, &|_| true).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("column status"));
     }
 
     #[test]

@@ -184,8 +184,8 @@ fn uncontrollable_axis_modes(
         step: "eigenvalues of the zero pencil".into(),
         reason: e.to_string(),
     })?;
-    let size = a.norm().max(size);
-    let scale = (a.norm_squared() + b.norm_squared()).sqrt().max(pbh_size).max(f64::MIN_POSITIVE);
+    let size = frobenius(a).max(size);
+    let scale = frobenius(a).hypot(frobenius(b)).max(pbh_size).max(f64::MIN_POSITIVE);
     let mut w = Vec::new();
     for l in ev.iter().filter(|l| l.im >= 0.0 && on_axis(a, **l, size)) {
         if b.ncols() > 0 && pbh_sigma(a, b, *l) / scale > PBH_TOL {
@@ -226,6 +226,15 @@ fn on_axis(a: &Mat, l: Complex<f64>, size: f64) -> bool {
     re <= 1e2 * n as f64 * EPS * kappa * size
 }
 
+/// ‖M‖_F without overflow (the sum of squares scaled by the largest entry, as DNRM2).
+pub fn frobenius(m: &Mat) -> f64 {
+    let mx = m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if mx == 0.0 || !mx.is_finite() {
+        return mx;
+    }
+    mx * m.iter().map(|v| (v / mx) * (v / mx)).sum::<f64>().sqrt()
+}
+
 /// σmin([A − λI, B]).
 fn pbh_sigma(a: &Mat, b: &Mat, l: Complex<f64>) -> f64 {
     let n = a.nrows();
@@ -245,7 +254,7 @@ fn pbh_sigma(a: &Mat, b: &Mat, l: Complex<f64>) -> f64 {
 /// True when `jω` is (to [`PBH_TOL`]) an eigenvalue of `a` at which `[a − jωI, b]` loses
 /// rank: a mode of A on the axis that `b` does not reach.
 fn unreached_mode(a: &Mat, b: &Mat, omega: f64) -> bool {
-    let scale = (a.norm_squared() + b.norm_squared()).sqrt().max(f64::MIN_POSITIVE);
+    let scale = frobenius(a).hypot(frobenius(b)).max(f64::MIN_POSITIVE);
     pbh_sigma(a, b, Complex::new(0.0, omega)) / scale <= PBH_TOL
 }
 
@@ -264,8 +273,9 @@ pub fn p12_no_zeros_on_axis(np: &NormalisedPlant) -> Result<(), SynthError> {
     let c11 = np.c1.rows(0, p1 - m2).into_owned();
     let c12 = np.c1.rows(p1 - m2, m2).into_owned();
     let a = &np.a - &np.b2 * &c12;
-    let pbh_size = (np.a.norm_squared() + np.c1.norm_squared()).sqrt();
-    let w = uncontrollable_axis_modes(&a.transpose(), &c11.transpose(), np.a.norm(), pbh_size)?;
+    let pbh_size = frobenius(&np.a).hypot(frobenius(&np.c1));
+    let w =
+        uncontrollable_axis_modes(&a.transpose(), &c11.transpose(), frobenius(&np.a), pbh_size)?;
     match w.first() {
         Some(&omega) => Err(SynthError::P12ZeroOnAxis {
             omega_rad_s: omega,
@@ -287,8 +297,8 @@ pub fn p21_no_zeros_on_axis(np: &NormalisedPlant) -> Result<(), SynthError> {
     let b11 = np.b1.columns(0, m1 - p2).into_owned();
     let b12 = np.b1.columns(m1 - p2, p2).into_owned();
     let a = &np.a - &b12 * &np.c2;
-    let pbh_size = (np.a.norm_squared() + np.b1.norm_squared()).sqrt();
-    let w = uncontrollable_axis_modes(&a, &b11, np.a.norm(), pbh_size)?;
+    let pbh_size = frobenius(&np.a).hypot(frobenius(&np.b1));
+    let w = uncontrollable_axis_modes(&a, &b11, frobenius(&np.a), pbh_size)?;
     match w.first() {
         Some(&omega) => Err(SynthError::P21ZeroOnAxis {
             omega_rad_s: omega,

@@ -227,7 +227,7 @@ pub fn normalise_units(sys: &StateSpace) -> UnitScaledPlant {
         d: Mat::zeros(0, 0),
         time: sys.time,
     };
-    let size = balance_states(&a_only).a.norm();
+    let size = crate::synth::hinf_assumptions::frobenius(&balance_states(&a_only).a);
     let time_scale = if size > 0.0 && size.is_finite() {
         2f64.powi(size.log2().round().clamp(-1000.0, 1000.0) as i32)
     } else {

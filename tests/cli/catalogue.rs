@@ -604,9 +604,11 @@ catalogue! {
         synthesize_gp(edit(GP, |v| v["dt"] = json!(-1.0))).fails(2, &["gp.json", ".dt", "-1"]);
     synthesize_generalized_plant_with_a_huge_nmeas:
         synthesize_gp(edit(GP, |v| v["nmeas"] = json!(100000))).fails(2, &["gp.json", ".nmeas", "100000"]);
+    // P21 = 1 − 1e308/(s + 1e308) = s/(s + 1e308): a zero at ω = 0, which the plant in
+    // normalised units (issue 17: A/2^1023, exact) shows instead of an overflow.
     synthesize_generalized_plant_with_1e308_entries:
         synthesize_gp(edit(GP, |v| { v["A"] = json!([[-1e308]]); v["B"] = json!([[1e308, 1e308]]); }))
-            .fails(3, &["gp.json", "numerical breakdown"]);
+            .fails(2, &["gp.json", "P21", "imaginary axis"]);
     synthesize_weights_with_a_1e308_we_scale:
         synthesize_xy(pipeline().bound.clone(), edit(&pipeline().weights, |v| v["We_scale"] = json!(1e308)), &[])
             .fails(3, &["bound.json", "weights.json", "numerical breakdown", "C[1][0]"]);

@@ -476,3 +476,103 @@ fn bad_input_exits_2_with_a_clear_message_and_no_output() {
     let o = run_in(d, &["bound", s(&bad), "-o", s(&bout)]);
     assert_fails(&o, 2, &["notmodel.json", ".kind"], &bout);
 }
+
+/// Issue 17, real records: a text column that is not used, float32 time stamps in
+/// milliseconds' stead… in seconds, and `--order auto`: exit 0, the chosen order and its
+/// candidates recorded, the artifact valid against its schema, and `bound` reads it back.
+#[test]
+fn a_real_record_with_a_text_column_and_float32_stamps_is_read_and_order_auto_chooses() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 3000;
+    let u = lcg(5, n);
+    let e = lcg(6, n);
+    let mut x = vec![0.0; n];
+    for t in 1..n {
+        let (x2, u2) = if t >= 2 { (x[t - 2], u[t - 2]) } else { (0.0, 0.0) };
+        x[t] = 1.9 * x[t - 1] - 0.938 * x2 + 0.02 * u[t - 1] + 0.018 * u2;
+    }
+    let mut text = String::from("t,u,y,status\n");
+    for t in 0..n {
+        let stamp = (t as f32) * 0.01f32;
+        let _ = writeln!(text, "{stamp},{},{},ok", u[t], x[t] + 1e-3 * e[t]);
+    }
+    let run = write(dir.path(), "rec.csv", &text);
+    let out = dir.path().join("m.json");
+    let r = run_in(
+        dir.path(),
+        &[
+            "identify",
+            s(&run),
+            "--input",
+            "u",
+            "--output",
+            "y",
+            "--na",
+            "6",
+            "--nb",
+            "6",
+            "--decimate",
+            "1",
+            "--order",
+            "auto",
+            "-o",
+            s(&out),
+        ],
+    );
+    assert_eq!(code(&r), 0, "{}", stderr(&r));
+    let m = read_json(&out);
+    let sel = &m["order_selection"];
+    assert_eq!(sel["chosen"], 2, "{sel}");
+    assert_eq!(sel["candidates"].as_array().unwrap().len(), 6);
+    assert_eq!(m["low_order_tf"]["den"].as_array().unwrap().len(), 3);
+    assert!(m["arx"]["max_pole_modulus"].as_f64().unwrap() < 1.0);
+    let schema =
+        read_json(&Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas/model.schema.json"));
+    let validator = jsonschema::draft202012::new(&schema).expect("model schema compiles");
+    let errors: Vec<String> = validator.iter_errors(&m).map(|e| e.to_string()).collect();
+    assert!(errors.is_empty(), "model.json against its schema: {errors:?}");
+    let b = dir.path().join("b.json");
+    let r = run_in(dir.path(), &["bound", s(&out), "-o", s(&b)]);
+    assert_eq!(code(&r), 0, "{}", stderr(&r));
+    // The text column is refused when it is the one asked for.
+    let r = run_in(
+        dir.path(),
+        &["identify", s(&run), "--input", "u", "--output", "status", "-o", s(&out)],
+    );
+    assert_eq!(code(&r), 2, "{}", stderr(&r));
+    assert!(stderr(&r).contains("column status"), "{}", stderr(&r));
+}
+
+/// Issue 17: a time column in milliseconds gives a grid error with a hint about units.
+#[test]
+fn a_time_column_in_milliseconds_is_hinted_at() {
+    let dir = tempfile::tempdir().unwrap();
+    let u = lcg(7, 800);
+    let mut text = String::from("t,u,y\n");
+    for (t, v) in u.iter().enumerate() {
+        let _ = writeln!(text, "{},{v},{}", t as f64 * 20.0, 0.5 * v);
+    }
+    let run = write(dir.path(), "ms.csv", &text);
+    let out = dir.path().join("m.json");
+    let r = run_in(
+        dir.path(),
+        &[
+            "identify",
+            s(&run),
+            "--input",
+            "u",
+            "--output",
+            "y",
+            "--na",
+            "2",
+            "--nb",
+            "2",
+            "--order",
+            "2",
+            "-o",
+            s(&out),
+        ],
+    );
+    assert_eq!(code(&r), 2, "{}", stderr(&r));
+    assert!(stderr(&r).contains("not in seconds"), "{}", stderr(&r));
+}
