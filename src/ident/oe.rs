@@ -23,9 +23,8 @@
 //! 2. Levenberg–Marquardt on V: the Jacobian columns are `∂ŷ/∂b_k = q^{−(nk+k−1)}/F u_f` and
 //!    `∂ŷ/∂f_k = −q⁻ᵏ/F ŷ`; the step solves `(JᵀJ + μ diag JᵀJ) δ = Jᵀε` (Cholesky). F is
 //!    kept strictly inside the unit disk, in `|z| ≤ 1 − 1/(100N)` ([`stability_margin`]:
-//!    a pole closer to the circle decays by less than 1 % over the record): a step that
-//!    leaves it is halved until it stays inside (Schur–Cohn test on F(r z)); a step is taken
-//!    if it lowers V, otherwise μ ← 10μ. Stops when the relative gradient
+//!    a pole closer to the circle decays by less than 1 % over the record): a step is taken
+//!    if it stays inside (Schur–Cohn test on F(r z)) and lowers V, otherwise μ ← 10μ. Stops when the relative gradient
 //!    `‖Jᵀε‖/(‖J‖_F ‖ε‖)` is below 1e-10, or when the relative decrease of V is below 1e-12
 //!    or μ exceeds 1e12 (no descent direction left); the latter two are a minimum (converged)
 //!    only with the relative gradient below [`STALL_GRADIENT`] and F off the margin,
@@ -309,19 +308,12 @@ fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Sta
                 }
                 (b_try, f_try)
             };
-            // A step that leaves |z| ≤ r_max is shortened (halved until it stays inside)
-            // instead of rejected: rejecting it raised μ until the steps were too small to
-            // move, and the stall was reported as convergence.
-            let mut tau = 1.0;
-            let (mut b_try, mut f_try) = trial(tau);
-            let mut shortened = false;
-            while !within_radius(&f_try, r_max) && tau > 1e-6 {
-                tau *= 0.5;
-                shortened = true;
-                (b_try, f_try) = trial(tau);
-            }
-            hit_margin |= shortened;
+            // A step that leaves |z| ≤ r_max is rejected (μ ← 10μ, a shorter step closer to
+            // the gradient); that it ran into the margin is recorded, so that a stop there is
+            // reported as the margin and not as convergence.
+            let (b_try, f_try) = trial(1.0);
             if !within_radius(&f_try, r_max) {
+                hit_margin = true;
                 mu *= 10.0;
                 continue;
             }
@@ -333,9 +325,7 @@ fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Sta
                 f = f_try;
                 v = v_try;
                 yhat = yhat_try;
-                if !shortened {
-                    mu = (mu / 10.0).max(1e-12);
-                }
+                mu = (mu / 10.0).max(1e-12);
                 stepped = true;
                 break;
             }
