@@ -873,9 +873,7 @@ fn deliver(
 /// map, with the controller mapped back to the plant's sample time.
 pub fn hinfsyn(plant: &GeneralizedPlant, opts: &HinfOptions) -> Result<HinfDesign, SynthError> {
     let prep = prepare(plant, opts)?;
-<<<<<<< HEAD
-    let (gamma, gamma_lower, mut iterations) =
-        gamma_iteration(&prep.np, &prep.blocks, prep.bound, opts)?;
+    let (gamma, gamma_lower, mut iterations) = gamma_iteration(&prep, opts)?;
     // The central controller at (1 + margin) γ_opt; where it does not verify (near γ_opt
     // the Riccati solutions of a plant with lightly damped modes can be too inaccurate for
     // the controller to reach γ), at doubled margins, up to [`MAX_MARGIN_DOUBLINGS`] times,
@@ -885,12 +883,6 @@ pub fn hinfsyn(plant: &GeneralizedPlant, opts: &HinfOptions) -> Result<HinfDesig
     let (gamma_delivered, controller, rho_over_gamma_sq, check) = loop {
         let gamma_delivered = (1.0 + margin) * gamma;
         let attempt = deliver(plant, &prep, gamma_delivered, opts).map_err(|e| match e {
-=======
-    let (gamma, gamma_lower, mut iterations) = gamma_iteration(&prep, opts)?;
-    let gamma_delivered = (1.0 + opts.suboptimal_margin) * gamma;
-    let (controller, rho_over_gamma_sq, check) = deliver(plant, &prep, gamma_delivered, opts)
-        .map_err(|e| match e {
->>>>>>> records
             SynthError::Infeasible { failure, .. } => breakdown(
                 &format!("delivered controller at γ = {gamma_delivered:.6} (γ_opt = {gamma:.6})"),
                 format!("the γ-test is not monotone here: {failure}"),
@@ -911,17 +903,16 @@ pub fn hinfsyn(plant: &GeneralizedPlant, opts: &HinfOptions) -> Result<HinfDesig
         outcome: GammaOutcome::Feasible { rho_over_gamma_sq },
     });
     let mut warnings = Vec::new();
-<<<<<<< HEAD
     if !retried.is_empty() {
         warnings.push(format!(
             "the central controller did not verify at {} (γ_opt = {gamma:.6}); delivered at γ = {gamma_delivered:.6}, {:.1} % above γ_opt",
             retried.join("; "),
             100.0 * (gamma_delivered / gamma - 1.0)
-=======
+        ));
+    }
     if gamma_lower.is_none() {
         warnings.push(format!(
             "every γ tried is feasible, down to {gamma:.3e} (√ε of the first γ tried): γ_opt is zero to working precision (the controller can make T_zw vanish), so no infeasible γ brackets it (gamma_lower is null)"
->>>>>>> records
         ));
     }
     let (r12, r21) = (prep.np.rcond_d12, prep.np.rcond_d21);
