@@ -7,10 +7,41 @@ fn main() {
     let (mut w, _, _) = xytable::io::weights::read_weights(std::path::Path::new(&a[1])).unwrap();
     let g = nominal_continuous(&bound.nominal).unwrap();
     let opts = HinfOptions { verify_tol_rel: 1e6, ..HinfOptions::default() };
-    let t = tune_we(&g, &w, &opts, 1e-3).unwrap();
+    let p0 = fig54_plant(&g, &w).unwrap();
+    let mut a0: Vec<_> = xytable::lti::poles::poles(&p0.sys)
+        .iter()
+        .map(|z| format!("{:.3e}{:+.3e}j", z.re, z.im))
+        .collect();
+    a0.sort();
+    println!("plant poles {a0:?}");
+    println!(
+        "feasible at spec c: {:?}",
+        xytable::synth::hinf::hinf_feasible(&p0, 1.0, &opts).map(|r| r.is_ok())
+    );
+    for k in -8..4 {
+        let mut w2 = w.clone();
+        w2.we_scale = w.we_scale * 4f64.powi(k);
+        let p2 = fig54_plant(&g, &w2).unwrap();
+        println!(
+            "c = {:.4e}: {:?}",
+            w2.we_scale,
+            xytable::synth::hinf::hinf_feasible(&p2, 1.0, &opts).map(|r| r.is_ok())
+        );
+    }
+    let t = match tune_we(&g, &w, &opts, 1e-3) {
+        Ok(t) => t,
+        Err(e) => {
+            println!("tune: {e:?}");
+            return;
+        }
+    };
     w.we_scale = t.we_scale;
     let p = fig54_plant(&g, &w).unwrap();
     println!("plant order {}, c = {}", p.sys.nstates(), t.we_scale);
+    if let Some(out) = a.get(2) {
+        let wire = xytable::io::statespace::GeneralizedPlantWire::from_plant(&p, None, vec![]);
+        xytable::io::write_json_atomic(std::path::Path::new(out), &wire).unwrap();
+    }
     let d = hinfsyn(&p, &opts).unwrap();
     println!(
         "γ_opt {} delivered {} verified norm {} at {}",

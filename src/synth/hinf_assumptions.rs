@@ -204,7 +204,10 @@ fn uncontrollable_axis_modes(
 /// within ε‖a‖κ(λ) of the exact one (Wilkinson; Stewart & Sun 1990, IV.2): a simple,
 /// well-conditioned zero at −2e-7 of a plant of size 1 is off the axis, a zero on it
 /// is at the rounding level, and a double one (a Jordan block, computed as ±√ε‖a‖) has
-/// κ ≈ 1/√ε, so its error bound covers it.
+/// κ ≈ 1/√ε, so its error bound covers it. The bound is capped at √ε‖a‖, the error of a
+/// double eigenvalue, so that a double pole well off the axis (a weight's (s + 4.6)²)
+/// whose computed eigenvectors are parallel to rounding (κ ≈ 1e9) is not taken for one on
+/// it.
 fn on_axis(a: &Mat, l: Complex<f64>, size: f64) -> bool {
     let n = a.nrows();
     let re = l.re.abs();
@@ -223,7 +226,11 @@ fn on_axis(a: &Mat, l: Complex<f64>, size: f64) -> bool {
     let k = svd.singular_values.imin();
     let yx: Complex<f64> = (0..n).map(|i| u[(i, k)].conj() * vt[(k, i)].conj()).sum();
     let kappa = 1.0 / yx.norm().max(f64::MIN_POSITIVE);
-    re <= 1e2 * n as f64 * EPS * kappa * size
+    // ε κ(λ) is the first-order error of a simple eigenvalue; a (nearly) defective one is
+    // off by at most about √ε (a Jordan block of two), however large κ comes out: a double
+    // pole of a weight at −4.6 rad/s (κ ≈ 1e9 from nearly parallel eigenvectors) is not on
+    // the axis.
+    re <= 1e2 * n as f64 * (EPS * kappa).min(EPS.sqrt()) * size
 }
 
 /// ‖M‖_F without overflow (the sum of squares scaled by the largest entry, as DNRM2).
