@@ -74,20 +74,20 @@ pub struct EvaluateArgs {
 }
 
 /// One axis' bound: the nominal model's response and the cover on the bound's grid.
-struct AxisBound {
+pub(crate) struct AxisBound {
     axis: Axis,
     omega: Vec<f64>,
     g0: Vec<nalgebra::Complex<f64>>,
     cover: Vec<f64>,
 }
 
-struct LoadedController {
-    path: PathBuf,
-    axis: Axis,
-    sys: crate::lti::StateSpace,
-    gamma: f64,
-    iteration: u32,
-    second_loop: SecondLoop,
+pub(crate) struct LoadedController {
+    pub(crate) path: PathBuf,
+    pub(crate) axis: Axis,
+    pub(crate) sys: crate::lti::StateSpace,
+    pub(crate) gamma: f64,
+    pub(crate) iteration: u32,
+    pub(crate) second_loop: SecondLoop,
 }
 
 /// Runs `xytable evaluate`.
@@ -230,6 +230,12 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         .filter(|c| c.two_loop.as_ref().is_some_and(|l| !l.is_stable()))
         .map(|c| c.name.clone())
         .collect();
+    let first_loop_unstable: Vec<String> = cases
+        .iter()
+        .chain(&stability_cases)
+        .filter(|c| !c.first_loop.is_stable())
+        .map(|c| c.name.clone())
+        .collect();
     let robust_failures: Vec<String> =
         robust.iter().filter(|r| !r.closed_loop.stable).map(|r| r.model.clone()).collect();
     let linear_failures: Vec<String> = linear
@@ -262,6 +268,7 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
             && certificates.iter().all(|c| c.failures.is_empty()),
         certificates: certificates.clone(),
         unstable_cases: unstable.clone(),
+        first_loop_unstable_cases: first_loop_unstable,
         robust_failures: robust_failures.clone(),
         linear_failures: linear_failures.clone(),
         summary,
@@ -313,7 +320,7 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
     Ok(())
 }
 
-fn run_cases(
+pub(crate) fn run_cases(
     plant: &Plant,
     experiments: &[Experiment],
     loops: &[(Axis, SecondLoop)],
@@ -329,7 +336,7 @@ fn run_cases(
     )
 }
 
-fn load_controllers(
+pub(crate) fn load_controllers(
     paths: &[PathBuf],
     plant: &Plant,
     provenance: &mut crate::io::Provenance,
@@ -362,7 +369,7 @@ fn load_controllers(
     Ok(out)
 }
 
-fn linear_checks(
+pub(crate) fn linear_checks(
     plant: &Plant,
     controllers: &[LoadedController],
     ys: &[f64],
@@ -516,7 +523,7 @@ fn robust_checks(
     Ok(out)
 }
 
-fn summarise(cases: &[CaseEvaluation]) -> Vec<AxisSummary> {
+pub(crate) fn summarise(cases: &[CaseEvaluation]) -> Vec<AxisSummary> {
     let mut out = Vec::new();
     for axis in ["x", "y"] {
         let mut signals: Vec<SignalSummary> = Vec::new();
@@ -524,36 +531,49 @@ fn summarise(cases: &[CaseEvaluation]) -> Vec<AxisSummary> {
             let Some(two) = &c.two_loop else { continue };
             let (f, t) =
                 if axis == "x" { (&c.first_loop.x, &two.x) } else { (&c.first_loop.y, &two.y) };
-            if f.reference_rms_m == 0.0 {
-                continue;
-            }
-            let ratio = f.rms_m / t.rms_m;
-            let measured_ratio = f.measured_rms_m / t.measured_rms_m;
             let s = match signals.iter_mut().find(|s| s.signal == c.signal) {
                 Some(s) => s,
                 None => {
                     signals.push(SignalSummary {
                         signal: c.signal.clone(),
                         cases: 0,
+                        held_cases: 0,
                         min_improvement: f64::INFINITY,
                         max_improvement: 0.0,
                         min_measured_improvement: f64::INFINITY,
                         worst_case: String::new(),
                         max_two_loop_rms_m: 0.0,
                         max_first_loop_rms_m: 0.0,
+                        max_rest_error_two_loop_m: 0.0,
+                        max_rest_error_first_loop_m: 0.0,
+                        max_rest_error_excess_m: 0.0,
+                        worst_rest_case: String::new(),
                     });
                     signals.last_mut().expect("just pushed")
                 }
             };
             s.cases += 1;
+            s.max_rest_error_two_loop_m = s.max_rest_error_two_loop_m.max(t.rest_error_m);
+            s.max_rest_error_first_loop_m = s.max_rest_error_first_loop_m.max(f.rest_error_m);
+            s.max_two_loop_rms_m = s.max_two_loop_rms_m.max(t.rms_m);
+            s.max_first_loop_rms_m = s.max_first_loop_rms_m.max(f.rms_m);
+            if f.reference_rms_m == 0.0 {
+                let excess = t.rest_error_m - f.rest_error_m;
+                if s.held_cases == 0 || excess > s.max_rest_error_excess_m {
+                    s.max_rest_error_excess_m = excess;
+                    s.worst_rest_case = c.name.clone();
+                }
+                s.held_cases += 1;
+                continue;
+            }
+            let ratio = f.rms_m / t.rms_m;
+            let measured_ratio = f.measured_rms_m / t.measured_rms_m;
             if ratio < s.min_improvement {
                 s.min_improvement = ratio;
                 s.worst_case = c.name.clone();
             }
             s.max_improvement = s.max_improvement.max(ratio);
             s.min_measured_improvement = s.min_measured_improvement.min(measured_ratio);
-            s.max_two_loop_rms_m = s.max_two_loop_rms_m.max(t.rms_m);
-            s.max_first_loop_rms_m = s.max_first_loop_rms_m.max(f.rms_m);
         }
         if !signals.is_empty() {
             out.push(AxisSummary { axis: axis.into(), signals });

@@ -12,6 +12,7 @@ pub mod friction;
 pub mod identify;
 pub mod reduce;
 pub mod report;
+pub mod robustness;
 pub mod simulate;
 pub mod synthesize;
 pub mod weights;
@@ -64,6 +65,8 @@ pub enum Command {
     Friction(friction::FrictionArgs),
     /// One self-contained HTML page comparing the iterations' eval artifacts, with figures.
     Report(report::ReportArgs),
+    /// Monte-Carlo robustness of fixed controllers over perturbed plants (shardable).
+    Robustness(robustness::RobustnessArgs),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -125,6 +128,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
         Command::Bound(args) => bound::run(args, ctx),
         Command::Friction(args) => friction::run(args, ctx),
         Command::Report(args) => report::run(args, ctx),
+        Command::Robustness(args) => robustness::run(args, ctx),
     }
 }
 

@@ -554,13 +554,28 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
                         .field(".xy.axis"),
                 )
             })?;
-            let k = Controller { sys: red.sys.clone(), axis, gamma, iteration: xy.iteration };
-            let out = ControllerWire::from_controller(
-                &k,
-                Some(reduction),
-                provenance,
-                red.warnings.clone(),
-            );
+            // The reduced controller's static gain on the nominal model, set to 1 again
+            // (truncation moves it; a combined design's parts were set by synthesize).
+            let mut warnings = red.warnings.clone();
+            let mut sys = red.sys.clone();
+            if wire.combination.is_none() {
+                let g0 = xy
+                    .nominal_continuous
+                    .to_statespace()
+                    .ok()
+                    .and_then(|g| crate::synth::xy::dc_gain(&g, 0));
+                match g0.and_then(|g0| crate::synth::xy::with_unit_static_gain(&sys, g0)) {
+                    Some((k, _)) => sys = k,
+                    None => warnings.push(
+                        "the reduced controller's static gain could not be set to 1 on the nominal model".into(),
+                    ),
+                }
+            }
+            for w in warnings.iter().skip(red.warnings.len()) {
+                ctx.warn(w);
+            }
+            let k = Controller { sys, axis, gamma, iteration: xy.iteration };
+            let out = ControllerWire::from_controller(&k, Some(reduction), provenance, warnings);
             write_controller(&args.output, &out)
         }
         None => {

@@ -1,7 +1,7 @@
 //! One test case: the experiment with the first loop alone and with the second loop(s).
 
 use crate::eval::metrics::{axis_metrics, AxisMetrics, AxisSignals};
-use crate::eval::verdict::{judge, Verdict, VerdictOptions};
+use crate::eval::verdict::{judge, judge_motion, Verdict, VerdictOptions};
 use crate::sim::experiment::SimError;
 use crate::sim::second_loop::SecondLoop;
 use crate::sim::{simulate, Axis, Experiment, Plant, RunResult, Signal, SimOptions};
@@ -120,10 +120,47 @@ pub fn loop_evaluation(
             startup,
             clips(&run.y.f, force_limits_n[1]),
         ),
-        verdict_x: judge(&run.x.r, &run.x.e, dt, &opts.verdict),
-        verdict_y: judge(&run.y.r, &run.y.e, dt, &opts.verdict),
+        verdict_x: with_motion(
+            judge(&run.x.r, &run.x.e, dt, &opts.verdict),
+            &run.x.f,
+            force_limits_n[0],
+            &run.x.r,
+            &run.x.e,
+            n_test,
+            dt,
+            &opts.verdict,
+        ),
+        verdict_y: with_motion(
+            judge(&run.y.r, &run.y.e, dt, &opts.verdict),
+            &run.y.f,
+            force_limits_n[1],
+            &run.y.r,
+            &run.y.e,
+            n_test,
+            dt,
+            &opts.verdict,
+        ),
         warnings: run.warnings.clone(),
     }
+}
+
+/// The hold's verdict, or the motion's ([`judge_motion`]) when the hold found it stable.
+#[allow(clippy::too_many_arguments)]
+fn with_motion(
+    hold: Verdict,
+    f: &[f64],
+    limit: f64,
+    r: &[f64],
+    a_e: &[f64],
+    n_test: usize,
+    dt: f64,
+    opts: &VerdictOptions,
+) -> Verdict {
+    if !hold.is_stable() {
+        return hold;
+    }
+    let e: Vec<f64> = r.iter().zip(a_e).take(n_test).map(|(a, b)| a - b).collect();
+    judge_motion(f, limit, &e, n_test, dt, opts).unwrap_or(hold)
 }
 
 /// The traces of one case, for figures.
@@ -163,6 +200,7 @@ pub fn evaluate_case(
                     reference_rms_m: 0.0,
                     clips: 0,
                     peak_force_n: 0.0,
+                    rest_error_m: f64::NAN,
                 };
                 let diverged = Verdict::Diverged { t_s: t };
                 let (vx, vy) = if axis == "x" {

@@ -38,6 +38,9 @@ pub struct AxisMetrics {
     pub clips: usize,
     /// Largest applied force magnitude (N).
     pub peak_force_n: f64,
+    /// The positioning error at rest: `|r − a_e|` at the end of the run, after the hold
+    /// (m); the test signal alone when the run has no hold.
+    pub rest_error_m: f64,
 }
 
 /// The traces one axis is judged on: the two-loop reference `r`, the camera's position
@@ -69,7 +72,8 @@ fn peak_error(r: &[f64], a: &[f64], n: usize) -> f64 {
 }
 
 /// Computes the metrics over samples `0..n` of the traces with the start-up of
-/// `startup_samples` samples, and `clips` counted by the simulator.
+/// `startup_samples` samples, and `clips` counted by the simulator; the rest error at the
+/// traces' last sample.
 pub fn axis_metrics(
     sig: AxisSignals<'_>,
     n: usize,
@@ -85,6 +89,8 @@ pub fn axis_metrics(
         (r[..n].iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n as f64).sqrt()
     };
     let peak_force_n = force[..n.min(force.len())].iter().map(|f| f.abs()).fold(0.0, f64::max);
+    let last = r.len().min(a_e.len());
+    let rest_error_m = if last == 0 { 0.0 } else { (r[last - 1] - a_e[last - 1]).abs() };
     AxisMetrics {
         rms_m: rms_error(r, a_e, 0, n),
         peak_m: peak_error(r, a_e, n),
@@ -94,6 +100,7 @@ pub fn axis_metrics(
         reference_rms_m,
         clips,
         peak_force_n,
+        rest_error_m,
     }
 }
 

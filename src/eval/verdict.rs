@@ -10,6 +10,9 @@
 //! 2. during the last `window_s` seconds of the hold, the end-effector moved by at most
 //!    `oscillation_m` peak to peak (no sustained or growing oscillation).
 //!
+//! 3. while it moves, the force did not bang between its limits and the error's fast part
+//!    did not build up ([`judge_motion`]: [`Verdict::Saturating`], [`Verdict::Growing`]).
+//!
 //! Why this works on this machine: Coulomb friction makes a stable loop come to rest (it
 //! sticks) within a few time constants of the slowest closed-loop pole — the first loop's
 //! 3 rad/s pair with β = 0.7 settles in ≈ 2 s — while a loop with an unstable linearisation
@@ -63,6 +66,21 @@ pub enum Verdict {
         /// Peak-to-peak motion in the judged window (m).
         final_motion_m: f64,
     },
+    /// While moving, the force banged between its limits: a limit cycle through the
+    /// actuator's saturation (the linear loop may be stable and the hold at rest).
+    Saturating {
+        /// Share of the test signal's samples at a force limit.
+        clipped_share: f64,
+        /// Changes between the two limits (+F_max ↔ −F_max) over the test signal.
+        limit_reversals: usize,
+    },
+    /// While moving, the tracking error's fast part grew: an oscillation building up.
+    Growing {
+        /// RMS of the error's fast part in the last second over its median per-second RMS.
+        ratio: f64,
+        /// Its RMS in the last second of the test signal (m).
+        last_rms_m: f64,
+    },
 }
 
 impl Verdict {
@@ -70,6 +88,86 @@ impl Verdict {
     pub fn is_stable(&self) -> bool {
         matches!(self, Verdict::Stable { .. })
     }
+}
+
+/// The verdict of a run while it moves (before the hold), from the applied force `f` at the
+/// limit `limit` and the tracking error `e = r − a_e` over the test signal's `n` samples:
+/// [`Verdict::Saturating`] when the force sits at a limit in more than
+/// `opts.max_clipped_share` of the samples or changes between the two limits
+/// `opts.max_limit_reversals` times or more (bang-bang, a limit cycle through the
+/// saturation); [`Verdict::Growing`] when the RMS of the error's fast part (the error less
+/// its moving average over `opts.fast_window_s`) in the last second exceeds
+/// `opts.growth_ratio` times its median over the seconds of the test and
+/// `opts.growth_min_m`; None otherwise.
+pub fn judge_motion(
+    f: &[f64],
+    limit: f64,
+    e: &[f64],
+    n: usize,
+    dt: f64,
+    opts: &VerdictOptions,
+) -> Option<Verdict> {
+    let n = n.min(f.len()).min(e.len());
+    if n == 0 {
+        return None;
+    }
+    let at = |v: f64| {
+        if v >= limit * (1.0 - 1e-12) {
+            1
+        } else if v <= -limit * (1.0 - 1e-12) {
+            -1
+        } else {
+            0
+        }
+    };
+    let mut clipped = 0usize;
+    let mut reversals = 0usize;
+    let mut last = 0;
+    for &v in &f[..n] {
+        let a = at(v);
+        if a != 0 {
+            clipped += 1;
+            if last != 0 && a != last {
+                reversals += 1;
+            }
+            last = a;
+        }
+    }
+    let share = clipped as f64 / n as f64;
+    if share > opts.max_clipped_share || reversals >= opts.max_limit_reversals {
+        return Some(Verdict::Saturating { clipped_share: share, limit_reversals: reversals });
+    }
+    // The fast part of the error and its RMS per second.
+    let w = ((opts.fast_window_s / dt).round() as usize).max(1);
+    let sec = ((1.0 / dt).round() as usize).max(1);
+    if n < 3 * sec {
+        return None;
+    }
+    let mut prefix = vec![0.0; n + 1];
+    for k in 0..n {
+        prefix[k + 1] = prefix[k] + e[k];
+    }
+    let fast: Vec<f64> = (0..n)
+        .map(|k| {
+            let (lo, hi) = (k.saturating_sub(w / 2), (k + w / 2 + 1).min(n));
+            e[k] - (prefix[hi] - prefix[lo]) / (hi - lo) as f64
+        })
+        .collect();
+    let mut rms: Vec<f64> = fast
+        .chunks(sec)
+        .filter(|c| c.len() == sec)
+        .map(|c| (c.iter().map(|v| v * v).sum::<f64>() / c.len() as f64).sqrt())
+        .collect();
+    let last_rms = *rms.last()?;
+    rms.sort_by(f64::total_cmp);
+    let median = rms[rms.len() / 2];
+    if last_rms > opts.growth_min_m && last_rms > opts.growth_ratio * median {
+        return Some(Verdict::Growing {
+            ratio: last_rms / median.max(f64::MIN_POSITIVE),
+            last_rms_m: last_rms,
+        });
+    }
+    None
 }
 
 /// Parameters of the verdict (see the module documentation).
@@ -83,11 +181,32 @@ pub struct VerdictOptions {
     pub oscillation_m: f64,
     /// Largest tracking error of a bounded response (m).
     pub bound_m: f64,
+    /// Largest share of the test samples at a force limit ([`judge_motion`]).
+    pub max_clipped_share: f64,
+    /// Changes between the two force limits that make a limit cycle.
+    pub max_limit_reversals: usize,
+    /// Window of the moving average the error's fast part is taken against (s).
+    pub fast_window_s: f64,
+    /// Growth of the fast part's RMS (last second over the median second) that is an
+    /// oscillation building up.
+    pub growth_ratio: f64,
+    /// The least RMS of the fast part in the last second for a growth to count (m).
+    pub growth_min_m: f64,
 }
 
 impl Default for VerdictOptions {
     fn default() -> Self {
-        VerdictOptions { hold_s: 6.0, window_s: 2.0, oscillation_m: 1e-3, bound_m: 1.0 }
+        VerdictOptions {
+            hold_s: 6.0,
+            window_s: 2.0,
+            oscillation_m: 1e-3,
+            bound_m: 1.0,
+            max_clipped_share: 0.1,
+            max_limit_reversals: 6,
+            fast_window_s: 0.5,
+            growth_ratio: 4.0,
+            growth_min_m: 2e-3,
+        }
     }
 }
 

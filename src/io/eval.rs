@@ -31,6 +31,9 @@ pub struct EvalWire {
     pub all_stable: bool,
     /// Names of the runs whose two-loop verdict is not stable.
     pub unstable_cases: Vec<String>,
+    /// Names of the runs whose first-loop-alone verdict is not stable (the machine's own
+    /// loop hunting or saturating: not the second loop's doing, so not in `all_stable`).
+    pub first_loop_unstable_cases: Vec<String>,
     /// Models the controllers are not stable with.
     pub robust_failures: Vec<String>,
     /// Linearised cases that are not stable with the controllers.
@@ -79,8 +82,13 @@ pub struct ControllerSummary {
 pub struct SignalSummary {
     /// The signal (`sine`, `sweep`).
     pub signal: String,
-    /// How many cases.
+    /// How many cases: every test case of the signal (moving and held).
     pub cases: usize,
+    /// Of them, the cases in which this axis' reference is constant (a fixed y while x is
+    /// driven): judged by the error at rest, not by an improvement ratio (the first loop
+    /// alone holds them exactly where it started).
+    #[serde(default)]
+    pub held_cases: usize,
     /// The smallest first-loop / two-loop RMS ratio of the true error `r − a_e`.
     pub min_improvement: f64,
     /// The largest ratio.
@@ -95,6 +103,21 @@ pub struct SignalSummary {
     pub max_two_loop_rms_m: f64,
     /// The largest first-loop RMS error (m).
     pub max_first_loop_rms_m: f64,
+    /// The largest positioning error at rest with both loops, `|r − a_e|` at the end of the
+    /// hold, over every case (m).
+    #[serde(default)]
+    pub max_rest_error_two_loop_m: f64,
+    /// The same with the first loop alone (m).
+    #[serde(default)]
+    pub max_rest_error_first_loop_m: f64,
+    /// Over the held cases (the axis' reference constant): the largest excess of the
+    /// two-loop rest error over the first loop's in one case (m), positive where the second
+    /// loop holds the position worse; 0 without held cases.
+    #[serde(default)]
+    pub max_rest_error_excess_m: f64,
+    /// The held case with that excess (empty without held cases).
+    #[serde(default)]
+    pub worst_rest_case: String,
 }
 
 /// The summary of one axis.

@@ -10,6 +10,7 @@ pub mod bound;
 pub mod design;
 pub mod design_figures;
 pub mod model;
+pub mod perturbations;
 pub mod report;
 pub mod statespace;
 pub mod svg;

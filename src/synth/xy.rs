@@ -510,6 +510,51 @@ pub fn combine_with_previous(
     series(&g1, previous).map_err(|e| XyError::Connect(e.to_string()))
 }
 
+/// The DC gain `H(0)` of a SISO-column system: `C (I − A)⁻¹ B + D` (discrete) or
+/// `−C A⁻¹ B + D` (continuous) for input `col`, output 0; None when A has a pole at DC.
+pub fn dc_gain(sys: &StateSpace, col: usize) -> Option<f64> {
+    let n = sys.nstates();
+    let b = sys.b.column(col).into_owned();
+    let d = sys.d[(0, col)];
+    if n == 0 {
+        return Some(d);
+    }
+    let m = match sys.time {
+        TimeBase::Discrete { .. } => Mat::identity(n, n) - &sys.a,
+        TimeBase::Continuous => -sys.a.clone(),
+    };
+    let x = m.lu().solve(&b)?;
+    let g = (sys.c.row(0) * x)[(0, 0)] + d;
+    g.is_finite().then_some(g)
+}
+
+/// The controller `[K_r, K_a]` with its reference column scaled so that the two-loop
+/// closed loop with a first-loop system of DC gain `g0` has unit static gain from r to the
+/// measurement: `T(0) = g0 K_r(0) / (1 − K_a(0) g0) = 1`, i.e. K_r scaled by
+/// `α = (1 − K_a(0) g0)/(g0 K_r(0))`. The H∞ central controller has no exact integral
+/// action, so its T(0) is near but not at 1 (0.98 on the default XY-table); a position
+/// held at rest then sits off the reference. Returns the controller and α, or None when
+/// K_r(0) or the loop's DC gain is not finite and nonzero, or α is outside [0.5, 2] (a
+/// correction that large would be a different design, not a calibration).
+pub fn with_unit_static_gain(k: &StateSpace, g0: f64) -> Option<(StateSpace, f64)> {
+    let kr = dc_gain(k, 0)?;
+    let ka = dc_gain(k, 1)?;
+    let loop_dc = 1.0 - ka * g0;
+    if !(kr.is_finite() && kr != 0.0 && g0.is_finite() && g0 != 0.0 && loop_dc.is_finite()) {
+        return None;
+    }
+    let alpha = loop_dc / (g0 * kr);
+    if !(0.5..=2.0).contains(&alpha) {
+        return None;
+    }
+    let mut out = k.clone();
+    for i in 0..out.nstates() {
+        out.b[(i, 0)] *= alpha;
+    }
+    out.d[(0, 0)] *= alpha;
+    Some((out, alpha))
+}
+
 /// The result of the XY design.
 #[derive(Debug, Clone, PartialEq)]
 pub struct XyDesign {
@@ -563,6 +608,20 @@ pub fn design_xy(
     let transfers = closed_loop_transfers(&g, &hinf.controller, &w, omega);
     let mut k_new = c2d_tustin(&hinf.controller, CONTROLLER_DT, None)
         .map_err(|source| XyError::Bilinear { what: "Tustin map of the controller", source })?;
+    // Unit static gain on the nominal model (the reference model A has A(0) = 1).
+    match dc_gain(&g, 0).and_then(|g0| with_unit_static_gain(&k_new, g0)) {
+        Some((k, alpha)) => {
+            if (alpha - 1.0).abs() > 0.05 {
+                hinf.warnings.push(format!(
+                    "the prefilter was scaled by {alpha:.4} for a unit static gain on the nominal model"
+                ));
+            }
+            k_new = k;
+        }
+        None => hinf.warnings.push(
+            "the static gain from r to the measurement could not be set to 1 (the nominal model or the controller has no finite DC gain)".into(),
+        ),
+    }
     // Iterations ≥ 2: keep the previous controller (K_new = [1, 0], u_new = r) unless the new
     // one is predicted to track better on this iteration's nominal two-loop model.
     if previous.is_some() {
