@@ -192,8 +192,11 @@ $$(IT$(1))/bound_%.json: $$(IT$(1))/models-%/.done
 
 # Iterations ≥ 2 identify the two-loop system (r → a_m), which records no actuator model
 # TF_u: weights takes iteration 1's |TF_u| through the previous controller instead.
-$$(IT$(1))/weights_%.json: $$(IT$(1))/bound_%.json $(SPECS)/weights-%.json $(IT0)/friction_%.json $$(if $(2),$(2)/controller_%.json $(RUNS)/iteration1/bound_%.json)
-	$(BIN) weights $$< --spec $(SPECS)/weights-$$*.json --svg $$(@:.json=.svg) --reference-delay-from $(IT0)/friction_$$*.json \
+# Both axes take the camera's latency from the x friction estimate (one camera sees both
+# axes; the x records, with the torsion and belt modes moving the end-effector, fix it
+# where the stiff y axis's leave it unsure).
+$$(IT$(1))/weights_%.json: $$(IT$(1))/bound_%.json $(SPECS)/weights-%.json $(IT0)/friction_x.json $$(if $(2),$(2)/controller_%.json $(RUNS)/iteration1/bound_%.json)
+	$(BIN) weights $$< --spec $(SPECS)/weights-$$*.json --svg $$(@:.json=.svg) --reference-delay-from $(IT0)/friction_x.json \
 	  $$(if $(2),--previous $(2)/controller_$$*.json --first-loop-bound $(RUNS)/iteration1/bound_$$*.json) -o $$@ \
 	  || $$(call ON_FAIL,$(1),$$*,4)
 
@@ -232,6 +235,35 @@ $(RUNS)/report.html: $(EVALS) $(BIN)
 	$(BIN) report $(EVALS) -o $@ || { s=$$?; rm -f $@; exit $$s; }
 
 report: $(RUNS)/report.html
+
+# The plant family (examples/plants/*.json, XY-tables perturbed over the ranges a real
+# machine varies in): `make -j2 robustness` re-runs iteration 1 on each plant into
+# runs/family/<plant>/ (a failed plant is a row of the table, not a failed target), and
+# evaluates the default plant's iteration-1 controllers and compensation, kept fixed, on
+# each (runs/family/<plant>/fixed/eval.json); then the two tables runs/family/pipeline.md
+# and runs/family/fixed.md.
+FAMILY_DIR ?= examples/plants
+FAMILY_NAMES := $(notdir $(basename $(wildcard $(FAMILY_DIR)/*.json)))
+FAMILY_RUNS := $(RUNS)/family
+FAMILY_PIPE := $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/.pipeline)
+FAMILY_FIXED := $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/fixed/eval.json)
+.PHONY: robustness
+$(FAMILY_RUNS)/%/.pipeline: $(FAMILY_DIR)/%.json $(BIN) $(SPECS)/weights-x.json $(SPECS)/weights-y.json
+	@mkdir -p $(@D)
+	-@$(MAKE) --no-print-directory iteration1 PLANT=$< RUNS=$(FAMILY_RUNS)/$* > $(@D)/pipeline.log 2>&1; \
+	  echo "$*: iteration 1 exit $$? (log $(@D)/pipeline.log)"
+	@touch $@
+$(FAMILY_RUNS)/%/fixed/eval.json: $(FAMILY_DIR)/%.json $(RUNS)/iteration1/controller_x.json $(RUNS)/iteration1/controller_y.json $(COMP_FILES)
+	@mkdir -p $(@D)
+	-@$(BIN) evaluate --plant $< --campaign $(CAMPAIGNS)/test-grid.json $(COMP) \
+	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
+	  --controller $(RUNS)/iteration1/controller_x.json --controller $(RUNS)/iteration1/controller_y.json \
+	  -o $@ > $(@D)/evaluate.log 2>&1; echo "$*: fixed controllers, evaluate exit $$?"
+robustness: $(FAMILY_PIPE) $(FAMILY_FIXED)
+	@echo "== the pipeline re-run on each plant (runs/family/pipeline.md)"
+	@$(BIN) summary $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/iteration1/eval.json) --up 2 --allow-missing -o $(FAMILY_RUNS)/pipeline.md
+	@echo "== the default plant's controllers kept fixed (runs/family/fixed.md)"
+	@$(BIN) summary $(FAMILY_FIXED) --up 2 --allow-missing -o $(FAMILY_RUNS)/fixed.md
 
 # Everything, then the iterations' verdicts (the report is written even when one fails).
 all: report iteration1 iteration2 iteration3

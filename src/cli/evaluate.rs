@@ -575,6 +575,14 @@ pub(crate) fn summarise(cases: &[CaseEvaluation]) -> Vec<AxisSummary> {
             s.max_improvement = s.max_improvement.max(ratio);
             s.min_measured_improvement = s.min_measured_improvement.min(measured_ratio);
         }
+        for s in &mut signals {
+            // No moving case: the ratios are undefined (null), not ∞ / 0.
+            if s.held_cases == s.cases {
+                s.min_improvement = f64::NAN;
+                s.max_improvement = f64::NAN;
+                s.min_measured_improvement = f64::NAN;
+            }
+        }
         if !signals.is_empty() {
             out.push(AxisSummary { axis: axis.into(), signals });
         }

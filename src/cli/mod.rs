@@ -14,6 +14,7 @@ pub mod reduce;
 pub mod report;
 pub mod robustness;
 pub mod simulate;
+pub mod summary;
 pub mod synthesize;
 pub mod weights;
 
@@ -67,6 +68,8 @@ pub enum Command {
     Report(report::ReportArgs),
     /// Monte-Carlo robustness of fixed controllers over perturbed plants (shardable).
     Robustness(robustness::RobustnessArgs),
+    /// A Markdown table of evaluations: checks, improvements, damping, delay margins.
+    Summary(summary::SummaryArgs),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -129,6 +132,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
         Command::Friction(args) => friction::run(args, ctx),
         Command::Report(args) => report::run(args, ctx),
         Command::Robustness(args) => robustness::run(args, ctx),
+        Command::Summary(args) => summary::run(args, ctx),
     }
 }
 

@@ -305,6 +305,7 @@ fn auto_order(
     k: &StateSpace,
     args: &ReduceArgs,
     ctx: &Context,
+    static_gain: Option<f64>,
 ) -> Result<(Reduction, f64)> {
     let full = closed_loop_norm(plant, k)?.ok_or_else(|| {
         crate::Error::Numerical(format!(
@@ -335,7 +336,32 @@ fn auto_order(
                 }
                 Err(e) => return Err(crate::Error::from(e).in_file(&args.input)),
             };
-            let Some(g) = closed_loop_norm_against(plant, &red.sys, limit)? else { continue };
+            // Each candidate with its static gain on the nominal model set to 1 (truncation
+            // moves it), so that the criterion judges what is delivered; where the corrected
+            // candidate misses the criterion and the plain one meets it, the plain one, with
+            // a warning.
+            let corrected =
+                static_gain.and_then(|g0| crate::synth::xy::with_unit_static_gain(&red.sys, g0));
+            let g = match corrected {
+                Some((k1, alpha)) => match closed_loop_norm_against(plant, &k1, limit)? {
+                    Some(g) if g <= limit => {
+                        red.sys = k1;
+                        Some(g)
+                    }
+                    _ => {
+                        let g = closed_loop_norm_against(plant, &red.sys, limit)?;
+                        if g.is_some_and(|g| g <= limit) {
+                            red.warnings.push(format!(
+                                "the static gain correction (prefilter × {alpha:.4}) would take the closed-loop γ beyond {AUTO_GAMMA_RATIO} × the full order's: delivered without it, T(0) = {:.4} on the nominal model",
+                                1.0 / alpha
+                            ));
+                        }
+                        g
+                    }
+                },
+                None => closed_loop_norm_against(plant, &red.sys, limit)?,
+            };
+            let Some(g) = g else { continue };
             if g <= limit {
                 if !passed_over.is_empty() {
                     red.warnings.push(format!(
@@ -465,7 +491,7 @@ fn auto_order_combined(
         };
         return Ok((red, gamma));
     }
-    let (red_new, gamma) = auto_order(plant, new, args, ctx)?;
+    let (red_new, gamma) = auto_order(plant, new, args, ctx, None)?;
     let sys = crate::synth::xy::combine_with_previous(previous, &red_new.sys)
         .map_err(|e| crate::Error::from(e).in_file(&args.input))?;
     let order = sys.nstates();
@@ -495,6 +521,14 @@ fn method_name(method: Method) -> &'static str {
 const AUTO_GAMMA_RATIO: f64 = 1.05;
 
 /// A `design` in, a `controller` out (XY flow), or a `statespace` (generic designs).
+/// The DC gain of a design's continuous nominal model (XY designs), for the static gain of
+/// the delivered controller.
+fn nominal_dc(wire: &crate::io::design::DesignWire) -> Option<f64> {
+    let xy = wire.xy.as_ref()?;
+    let g = xy.nominal_continuous.to_statespace().ok()?;
+    crate::synth::xy::dc_gain(&g, 0)
+}
+
 fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
     let (wire, k_full, bytes) = crate::io::design::read_design(&args.input)?;
     let in_file = |e: crate::InputError| crate::Error::from(e.in_file(&args.input));
@@ -511,10 +545,10 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
         };
         pw.to_plant().map_err(in_file)
     };
-    let (red, gamma) = if args.auto {
+    let (red, mut gamma) = if args.auto {
         let plant = plant()?;
         match &wire.combination {
-            None => auto_order(&plant, &k_full, args, ctx)?,
+            None => auto_order(&plant, &k_full, args, ctx, nominal_dc(&wire))?,
             Some(c) => {
                 let (previous, new) = c.to_statespaces().map_err(|e| e.in_file(&args.input))?;
                 auto_order_combined(&plant, &previous, &new, &k_full, args, ctx)?
@@ -555,17 +589,23 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
                 )
             })?;
             // The reduced controller's static gain on the nominal model, set to 1 again
-            // (truncation moves it; a combined design's parts were set by synthesize).
+            // (--auto judged its candidates so corrected; --order is corrected here, and its
+            // γ computed again; a combined design's parts were set by synthesize).
             let mut warnings = red.warnings.clone();
             let mut sys = red.sys.clone();
-            if wire.combination.is_none() {
-                let g0 = xy
-                    .nominal_continuous
-                    .to_statespace()
-                    .ok()
-                    .and_then(|g| crate::synth::xy::dc_gain(&g, 0));
-                match g0.and_then(|g0| crate::synth::xy::with_unit_static_gain(&sys, g0)) {
-                    Some((k, _)) => sys = k,
+            if wire.combination.is_none() && !args.auto {
+                match nominal_dc(&wire)
+                    .and_then(|g0| crate::synth::xy::with_unit_static_gain(&sys, g0))
+                {
+                    Some((k, _)) => {
+                        if let Some(pw) = &wire.generalized_plant {
+                            let plant = pw.to_plant().map_err(in_file)?;
+                            if let Some(g) = closed_loop_norm(&plant, &k)? {
+                                gamma = g;
+                            }
+                        }
+                        sys = k;
+                    }
                     None => warnings.push(
                         "the reduced controller's static gain could not be set to 1 on the nominal model".into(),
                     ),

@@ -89,13 +89,16 @@ pub struct SignalSummary {
     /// alone holds them exactly where it started).
     #[serde(default)]
     pub held_cases: usize,
-    /// The smallest first-loop / two-loop RMS ratio of the true error `r − a_e`.
+    /// The smallest first-loop / two-loop RMS ratio of the true error `r − a_e` over the
+    /// moving cases (null when every case is held).
+    #[serde(deserialize_with = "null_as_nan")]
     pub min_improvement: f64,
-    /// The largest ratio.
+    /// The largest ratio (null when every case is held).
+    #[serde(deserialize_with = "null_as_nan")]
     pub max_improvement: f64,
     /// The smallest ratio of the camera figure `r − a_m` (the thesis' measure, which includes
     /// the camera's one-frame latency).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "null_as_nan")]
     pub min_measured_improvement: f64,
     /// The case with the smallest ratio.
     pub worst_case: String,
@@ -118,6 +121,11 @@ pub struct SignalSummary {
     /// The held case with that excess (empty without held cases).
     #[serde(default)]
     pub worst_rest_case: String,
+}
+
+/// A number that is written as `null` when it is not finite, read back as NaN.
+fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 /// The summary of one axis.

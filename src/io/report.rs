@@ -179,13 +179,16 @@ pub fn report_html(iterations: &[ReportIteration]) -> String {
                 let _ = writeln!(
                     h,
                     "<tr><td class=\"l\">{}</td><td class=\"l\">{axis}</td><td class=\"l\">{sig}\
-                     </td><td>{:.2}</td><td>{:.2}</td><td>{:.1} … {:.1}</td>\
+                     </td><td>{:.2}</td><td>{:.2}</td><td>{}</td>\
                      <td class=\"l\">{}</td><td>{vs}</td><td class=\"l\">{} / {}</td></tr>",
                     esc(&it.label),
                     s.max_first_loop_rms_m * 1e3,
                     s.max_two_loop_rms_m * 1e3,
-                    s.min_improvement,
-                    s.max_improvement,
+                    if s.min_improvement.is_finite() {
+                        format!("{:.1} … {:.1}", s.min_improvement, s.max_improvement)
+                    } else {
+                        format!("held: at rest {:.2} mm", s.max_rest_error_two_loop_m * 1e3)
+                    },
                     esc(&s.worst_case),
                     esc(thesis_figure(axis, sig, 0)),
                     esc(thesis_figure(axis, sig, iter_no)),
@@ -276,6 +279,11 @@ mod tests {
             worst_case: "x-k4.6-y0.25-sine".to_string(),
             max_two_loop_rms_m: two_loop_mm * 1e-3,
             max_first_loop_rms_m: 0.085,
+            held_cases: 0,
+            max_rest_error_two_loop_m: 0.0,
+            max_rest_error_first_loop_m: 0.0,
+            max_rest_error_excess_m: 0.0,
+            worst_rest_case: String::new(),
         };
         EvalView {
             controllers: vec![ControllerSummary {

@@ -554,7 +554,26 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
         WeightSource::Fit(d) => positive("Wu.fit.f_rms_n", d.f_rms_n.unwrap_or(spec.f_rms_n))?,
         WeightSource::Given(_) => positive("f_rms_n", spec.f_rms_n)?,
     };
-    let l_u: Vec<f64> = bound.actuator_gain_max.iter().map(|g| g / f_rms).collect();
+    // The growth of the robust-stability margin with the relative cover (see
+    // `WeightsSpec::robust_margin_relative`): it raises both the Wu bound and the cover Wu Vd
+    // must bound, so that Vd — which also weighs the output disturbance in e/d — keeps its
+    // size and only |T_u| must fall where the model's relative error is large.
+    let cap = spec.robust_margin_relative;
+    if !(cap.is_finite() && cap >= 1.0) {
+        return Err(WeightError::BadScale { what: "robust_margin_relative", value: cap });
+    }
+    let relative = cap > 1.0 && bound.nominal_gain.len() == n;
+    let growth: Vec<f64> = (0..n)
+        .map(|i| {
+            if relative && bound.nominal_gain[i] > 0.0 {
+                (bound.cover[i] / bound.nominal_gain[i]).clamp(1.0, cap)
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let l_u: Vec<f64> =
+        bound.actuator_gain_max.iter().zip(&growth).map(|(g, k)| g * k / f_rms).collect();
     let (wu, wu_fit) = match &spec.wu {
         WeightSource::Given(text) => (Weight::parse(WeightName::Wu, text)?, None),
         WeightSource::Fit(d) => {
@@ -587,22 +606,7 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     let wu_mag_dense = wu.magnitude(&dense);
     let sqrt_phi_dense = fit::interp_loglog(omega, &sqrt_phi, &dense);
     // The cover times the robust-stability margin: what |Wu Vd| must bound.
-    let cap = spec.robust_margin_relative;
-    if !(cap.is_finite() && cap >= 1.0) {
-        return Err(WeightError::BadScale { what: "robust_margin_relative", value: cap });
-    }
-    let relative = cap > 1.0 && bound.nominal_gain.len() == n;
-    let cover_m: Vec<f64> = (0..n)
-        .map(|i| {
-            let c = bound.cover[i];
-            let grow = if relative && bound.nominal_gain[i] > 0.0 {
-                (c / bound.nominal_gain[i]).clamp(1.0, cap)
-            } else {
-                1.0
-            };
-            m_rs * c * grow
-        })
-        .collect();
+    let cover_m: Vec<f64> = (0..n).map(|i| m_rs * bound.cover[i] * growth[i]).collect();
     let cover_dense = fit::interp_loglog(omega, &cover_m, &dense);
     let (vd, vd_fit) = match &spec.vd {
         WeightSource::Given(text) => (Weight::parse(WeightName::Vd, text)?, None),

@@ -698,6 +698,8 @@ mod tests {
             we_scale: 1.0,
             wu: weight(WeightName::Wu, "Wu"),
             reference_noise: b["eps_r"].as_f64().unwrap(),
+            reference_delay_samples: 0,
+            reference_delay_dt_s: 1.0,
         };
         (g, w)
     }

@@ -1,0 +1,160 @@
+//! `xytable summary`: one line per evaluation (`eval.json`) — whether every check passed,
+//! the improvement ranges per axis and signal, the least damping, the smallest delay
+//! margin, the positioning at rest — as a Markdown table on stdout and, with `-o`, in a
+//! file. `make robustness` tabulates the plant family with it; every pipeline target ends
+//! with it.
+
+use crate::cli::Context;
+use crate::error::{Error, InputError, Result};
+use crate::io::artifact::read_bytes;
+use crate::io::write_text_atomic;
+use clap::Args;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `xytable summary`.
+#[derive(Debug, Args)]
+pub struct SummaryArgs {
+    /// Evaluations (kind `eval`), e.g. `runs/family/*/iteration1/eval.json`.
+    #[arg(required = true, value_name = "EVAL.json")]
+    pub evals: Vec<PathBuf>,
+    /// Label of each row: the name of the folder `up` levels above the file (1: the
+    /// iteration's folder, 2: the plant's in `runs/family/<plant>/iteration1/eval.json`).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    pub up: usize,
+    /// List an evaluation that does not exist as a failed row (the pipeline stopped before
+    /// `evaluate`) instead of refusing it.
+    #[arg(long)]
+    pub allow_missing: bool,
+    /// Also write the table to this Markdown file.
+    #[arg(short = 'o', long = "output", value_name = "FILE.md")]
+    pub output: Option<PathBuf>,
+}
+
+fn label(p: &Path, up: usize) -> String {
+    let mut q = p.parent();
+    for _ in 1..up {
+        q = q.and_then(Path::parent);
+    }
+    q.and_then(Path::file_name)
+        .map_or_else(|| p.display().to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+fn range(v: &Value, axis: &str, signal: &str) -> String {
+    let s = v["summary"].as_array().and_then(|a| {
+        a.iter().find(|x| x["axis"] == axis).and_then(|x| {
+            x["signals"].as_array().and_then(|ss| ss.iter().find(|s| s["signal"] == signal))
+        })
+    });
+    match s {
+        Some(s) => match (s["min_improvement"].as_f64(), s["max_improvement"].as_f64()) {
+            (Some(a), Some(b)) if a.is_finite() => format!("{a:.1}–{b:.1}×"),
+            _ => "–".into(),
+        },
+        None => "–".into(),
+    }
+}
+
+fn cert(v: &Value, axis: &str, field: &str, digits: usize) -> String {
+    v["certificates"]
+        .as_array()
+        .and_then(|a| a.iter().find(|c| c["axis"] == axis))
+        .and_then(|c| c[field].as_f64())
+        .map_or("–".into(), |x| format!("{x:.digits$}"))
+}
+
+fn rest_excess_mm(v: &Value, axis: &str) -> String {
+    let m = v["summary"]
+        .as_array()
+        .and_then(|a| a.iter().find(|x| x["axis"] == axis))
+        .and_then(|x| x["signals"].as_array())
+        .map(|ss| {
+            ss.iter()
+                .filter(|s| s["held_cases"].as_u64().unwrap_or(0) > 0)
+                .filter_map(|s| s["max_rest_error_excess_m"].as_f64())
+                .fold(f64::NEG_INFINITY, f64::max)
+        });
+    match m {
+        Some(x) if x.is_finite() => format!("{:+.2}", 1e3 * x),
+        _ => "–".into(),
+    }
+}
+
+/// The Markdown table of the evaluations.
+pub fn table(rows: &[(String, Value)]) -> String {
+    let mut t = String::from(
+        "| | checks | x sine | x sweep | y sine | y sweep | ζ min x | ζ min y | delay margin x / y (samples) | y held at rest, excess (mm) | failures |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for (name, v) in rows {
+        if v.is_null() {
+            t.push_str(&format!(
+                "| {name} | FAIL | | | | | | | | | no eval.json: the pipeline stopped before evaluate |\n"
+            ));
+            continue;
+        }
+        let pass = v["all_checks_passed"].as_bool().unwrap_or(false);
+        let mut failures: Vec<String> = Vec::new();
+        for (what, key) in [
+            ("unstable runs", "unstable_cases"),
+            ("linear failures", "linear_failures"),
+            ("robust failures", "robust_failures"),
+        ] {
+            let n = v[key].as_array().map_or(0, Vec::len);
+            if n > 0 {
+                failures.push(format!("{n} {what}"));
+            }
+        }
+        let certs: usize = v["certificates"]
+            .as_array()
+            .map_or(0, |a| a.iter().map(|c| c["failures"].as_array().map_or(0, Vec::len)).sum());
+        if certs > 0 {
+            failures.push(format!("{certs} margins"));
+        }
+        let fl = v["first_loop_unstable_cases"].as_array().map_or(0, Vec::len);
+        if fl > 0 {
+            failures.push(format!("(first loop alone: {fl} unstable runs)"));
+        }
+        t.push_str(&format!(
+            "| {name} | {} | {} | {} | {} | {} | {} | {} | {} / {} | {} | {} |\n",
+            if pass { "pass" } else { "FAIL" },
+            range(v, "x", "sine"),
+            range(v, "x", "sweep"),
+            range(v, "y", "sine"),
+            range(v, "y", "sweep"),
+            cert(v, "x", "min_damping", 4),
+            cert(v, "y", "min_damping", 4),
+            cert(v, "x", "min_delay_margin_samples", 1),
+            cert(v, "y", "min_delay_margin_samples", 1),
+            rest_excess_mm(v, "y"),
+            if failures.is_empty() { "–".to_string() } else { failures.join(", ") },
+        ));
+    }
+    t
+}
+
+/// Runs `xytable summary`.
+pub fn run(args: SummaryArgs, _ctx: &Context) -> Result<()> {
+    let mut rows = Vec::new();
+    for p in &args.evals {
+        if args.allow_missing && !p.exists() {
+            rows.push((label(p, args.up), Value::Null));
+            continue;
+        }
+        let bytes = read_bytes(p)?;
+        let v: Value = serde_json::from_slice(&bytes)
+            .map_err(|e| Error::from(InputError::new(format!("not JSON: {e}")).in_file(p)))?;
+        if v["kind"] != "eval" {
+            return Err(InputError::new(format!("expected kind \"eval\", found {}", v["kind"]))
+                .field(".kind")
+                .in_file(p)
+                .into());
+        }
+        rows.push((label(p, args.up), v));
+    }
+    let t = table(&rows);
+    print!("{t}");
+    if let Some(o) = &args.output {
+        write_text_atomic(o, &t)?;
+    }
+    Ok(())
+}
