@@ -6,7 +6,7 @@
 
 use crate::error::{InputError, Result};
 use crate::io::analysis::{to_json_text, AnalysisWire, ComplexList};
-use crate::io::artifact::write_text_atomic;
+use crate::io::outputs::{write_stdout, Outputs};
 use crate::io::statespace::read_statespace;
 use crate::lti::gram::hankel_singular_values;
 use crate::lti::norms::{h2_norm, hinf_norm};
@@ -18,6 +18,14 @@ use std::path::PathBuf;
 /// Largest entry magnitude accepted: products of two entries (Gramians, Hamiltonians,
 /// `BBᵀ`) must stay finite, and √(f64::MAX) ≈ 1.3e154.
 const MAX_ENTRY: f64 = 1e150;
+
+/// Most states analysed: the kernels cost O(n³) each (the H∞ norm's Hamiltonians are
+/// 2n × 2n, solved at every level-set step), about 13 min and 0.7 GB at 2,000 states on one
+/// core; beyond it a command would take the machine for hours.
+pub const MAX_STATES: usize = 2000;
+
+/// From this many states on, the stages are shown as they run (on a terminal).
+pub const PROGRESS_STATES: usize = 500;
 
 /// Arguments of `xytable analyze`.
 #[derive(Debug, Args)]
@@ -31,8 +39,20 @@ pub struct AnalyzeArgs {
 
 /// Runs `analyze`: read → analyse → write (or print).
 pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
+    let mut out = Outputs::new().input("SYS", &args.sys).output("-o", &args.output).check()?;
     let (sys, _wire, bytes) = read_statespace(&args.sys)?;
     check_range(&sys).map_err(|e| e.in_file(&args.sys))?;
+    let bar =
+        crate::cli::progress_bar(ctx, if sys.nstates() >= PROGRESS_STATES { 4 } else { 0 }, "");
+    if sys.nstates() < PROGRESS_STATES {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar.enable_steady_tick(std::time::Duration::from_millis(500));
+    let stage = |name: &str| {
+        bar.set_prefix(name.to_string());
+        bar.inc(1);
+    };
+    stage("poles");
     let mut provenance = ctx.provenance();
     provenance.add_input(&args.sys, &bytes);
     let mut warnings = Vec::new();
@@ -42,6 +62,7 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
     let key = |l: &nalgebra::Complex<f64>| if discrete { l.norm() } else { l.re };
     poles.sort_by(|x, y| key(y).total_cmp(&key(x)).then(y.im.total_cmp(&x.im)));
 
+    stage("H∞ norm");
     let (stable, hinf_norm, peak_frequency) = match hinf_norm(&sys) {
         Ok(h) => {
             let peak = if h.peak_rad_s.is_finite() {
@@ -61,6 +82,7 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
         }
         Err(e) => return Err(e.into()),
     };
+    stage("H2 norm");
     let h2_norm = match h2_norm(&sys) {
         Ok(Some(v)) => Some(v),
         Ok(None) => {
@@ -73,7 +95,9 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
         Err(e) if e.is_unstable() => None,
         Err(e) => return Err(e.into()),
     };
+    stage("Hankel s.v.");
     let hankel_singular_values = if stable { Some(hankel_singular_values(&sys)?) } else { None };
+    bar.finish_and_clear();
 
     let wire = AnalysisWire {
         kind: "analysis".to_string(),
@@ -100,16 +124,25 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
     }
     let text = to_json_text(&wire)?;
     match &args.output {
-        Some(out) => write_text_atomic(out, &text),
-        None => {
-            print!("{text}");
-            Ok(())
+        Some(path) => {
+            out.text(path, text);
+            out.commit()
         }
+        None => write_stdout(text.as_bytes()),
     }
 }
 
 /// Refuses entries so large that squared quantities overflow (exit 2, naming the entry).
 fn check_range(sys: &StateSpace) -> Result<(), InputError> {
+    if sys.nstates() > MAX_STATES {
+        return Err(InputError::new(format!(
+            "{} states, more than the {MAX_STATES} analyze takes: its kernels cost O(n³) \
+             (about 13 min and 0.7 GB at {MAX_STATES} states)",
+            sys.nstates()
+        ))
+        .field(".A")
+        .hint("reduce the system first (xytable reduce --order N)"));
+    }
     for (what, m) in [("A", &sys.a), ("B", &sys.b), ("C", &sys.c), ("D", &sys.d)] {
         for i in 0..m.nrows() {
             for j in 0..m.ncols() {

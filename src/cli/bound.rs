@@ -6,7 +6,7 @@ use crate::error::{InputError, Result};
 use crate::ident::bound::{compute_bound, NominalChoice};
 use crate::io::bound::BoundWire;
 use crate::io::model::read_bound_model;
-use crate::io::write_json_atomic;
+use crate::io::outputs::Outputs;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -30,6 +30,11 @@ pub struct BoundArgs {
 
 /// Runs `xytable bound`.
 pub fn run(args: BoundArgs, ctx: &Context) -> Result<()> {
+    let mut out = Outputs::new()
+        .input("MODEL_JSON", &args.models)
+        .output("-o", &args.out)
+        .output("--svg", &args.svg)
+        .check()?;
     let mut prov = ctx.provenance();
     let mut models = Vec::with_capacity(args.models.len());
     for p in &args.models {
@@ -70,7 +75,8 @@ pub fn run(args: BoundArgs, ctx: &Context) -> Result<()> {
         BoundWire::from_bound(&b, choice == NominalChoice::Auto, Some(prov), b.warnings.clone());
     if let Some(svg) = &args.svg {
         let text = crate::io::bound::bound_figure(&wire, "bound: nominal model and cover")?;
-        crate::io::write_text_atomic(svg, &text)?;
+        out.text(svg, text);
     }
-    write_json_atomic(&args.out, &wire)
+    out.json(&args.out, &wire)?;
+    out.commit()
 }

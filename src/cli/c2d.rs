@@ -3,7 +3,7 @@
 
 use crate::cli::Context;
 use crate::error::{InputError, Result};
-use crate::io::artifact::write_json_atomic;
+use crate::io::outputs::Outputs;
 use crate::io::statespace::{read_statespace, StateSpaceWire};
 use crate::lti::discretize::{bilinear_step, c2d_tustin, c2d_zoh, d2c_tustin, DiscretizeError};
 use crate::lti::TimeBase;
@@ -66,6 +66,30 @@ fn in_file(e: DiscretizeError, path: &Path) -> crate::Error {
     }
 }
 
+/// Shortest sample time relative to the system's speed: dt·‖A‖_F ≥ √ε ≈ 1.5e-8. A pole λ
+/// maps to z ≈ 1 + dt·λ, and below this product z − 1 keeps fewer than half of λ's digits;
+/// at `--dt 1e-300` Ad is the identity exactly and a stable system becomes marginal.
+const MIN_DT_TIMES_NORM_A: f64 = 1.4901161193847656e-8;
+
+/// Refuses a sample time too short for the system (see [`MIN_DT_TIMES_NORM_A`]).
+fn check_dt_against_a(dt: f64, sys: &crate::lti::StateSpace) -> Result<(), InputError> {
+    let norm_a = sys.a.norm();
+    if norm_a > 0.0 && norm_a.is_finite() && dt * norm_a < MIN_DT_TIMES_NORM_A {
+        return Err(InputError::new(format!(
+            "{dt:e} s is too short for this system: dt·‖A‖_F = {:e} is below √ε = \
+             {MIN_DT_TIMES_NORM_A:e}, where the discrete poles z ≈ 1 + dt·λ keep fewer than \
+             half of the digits of λ (a stable system would turn marginal)",
+            dt * norm_a
+        ))
+        .field("--dt")
+        .hint(format!(
+            "use a sample time of at least {:e} s for ‖A‖_F = {norm_a:e}",
+            MIN_DT_TIMES_NORM_A / norm_a
+        )));
+    }
+    Ok(())
+}
+
 /// Turns a step/prewarp validation error into a bad-input error naming the option.
 fn option_error(e: DiscretizeError) -> crate::Error {
     let field = match e {
@@ -76,6 +100,7 @@ fn option_error(e: DiscretizeError) -> crate::Error {
 }
 
 fn write(
+    mut out: Outputs,
     path: &Path,
     sys: &crate::lti::StateSpace,
     input: &StateSpaceWire,
@@ -88,12 +113,14 @@ fn write(
     let mut wire = StateSpaceWire::from_statespace(sys, Some(prov), Vec::new());
     wire.inputs = input.inputs.clone();
     wire.outputs = input.outputs.clone();
-    write_json_atomic(path, &wire)
+    out.json(path, &wire)?;
+    out.commit()
 }
 
 /// Runs `xytable c2d`: validates `--dt`/`--prewarp`, reads the continuous system, maps it
 /// by [`c2d_tustin`] or [`c2d_zoh`], and writes the discrete system.
 pub fn run(args: C2dArgs, ctx: &Context) -> Result<()> {
+    let out = Outputs::new().input("SYS", &args.sys).output("-o", &args.output).check()?;
     bilinear_step(args.dt_s, None).map_err(option_error)?;
     if let Some(w) = args.prewarp_rad_s {
         if args.method == Method::Zoh {
@@ -116,17 +143,19 @@ pub fn run(args: C2dArgs, ctx: &Context) -> Result<()> {
         .hint("use `xytable d2c` to map a discrete system to continuous time")
         .into());
     }
+    check_dt_against_a(args.dt_s, &sys).map_err(|e| e.in_file(&args.sys))?;
     let d = match args.method {
         Method::Tustin => c2d_tustin(&sys, args.dt_s, args.prewarp_rad_s),
         Method::Zoh => c2d_zoh(&sys, args.dt_s),
     }
     .map_err(|e| in_file(e, &args.sys))?;
-    write(&args.output, &d, &wire, &args.sys, &bytes, ctx)
+    write(out, &args.output, &d, &wire, &args.sys, &bytes, ctx)
 }
 
 /// Runs `xytable d2c`: reads the discrete system, applies the inverse Tustin map
 /// [`d2c_tustin`] (with the optional prewarp) and writes the continuous system.
 pub fn run_d2c(args: D2cArgs, ctx: &Context) -> Result<()> {
+    let out = Outputs::new().input("SYS", &args.sys).output("-o", &args.output).check()?;
     if let Some(w) = args.prewarp_rad_s {
         if !(w.is_finite() && w > 0.0) {
             return Err(InputError::new(format!(
@@ -155,5 +184,5 @@ pub fn run_d2c(args: D2cArgs, ctx: &Context) -> Result<()> {
         })?;
     }
     let c = d2c_tustin(&sys, args.prewarp_rad_s).map_err(|e| in_file(e, &args.sys))?;
-    write(&args.output, &c, &wire, &args.sys, &bytes, ctx)
+    write(out, &args.output, &c, &wire, &args.sys, &bytes, ctx)
 }

@@ -12,14 +12,14 @@ use crate::io::eval::{
     AxisSummary, ControllerSummary, EvalWire, LinearCheck, RobustCheck, SignalSummary,
 };
 use crate::io::model::read_model;
+use crate::io::outputs::Outputs;
 use crate::io::plant::read_plant;
-use crate::io::{write_json_atomic, write_text_atomic};
 use crate::sim::campaign::{default_threads, run_parallel};
 use crate::sim::linearize::{first_loop_x, first_loop_y};
 use crate::sim::second_loop::SecondLoop;
 use crate::sim::{Axis, Experiment, Plant};
 use clap::Args;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `xytable evaluate`.
 #[derive(Debug, Args)]
@@ -68,6 +68,15 @@ struct LoadedController {
 
 /// Runs `xytable evaluate`.
 pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
+    let mut out = Outputs::new()
+        .input("--plant", &args.plant)
+        .input("--controller", &args.controllers)
+        .input("--campaign", &args.campaign)
+        .input("--stability-campaign", &args.stability_campaign)
+        .input("--model", &args.models)
+        .output("-o", &args.output)
+        .folder("--plots", &args.plots, &crate::io::eval_figures::FIGURE_NAMES)
+        .check()?;
     let mut provenance = ctx.provenance();
     let (plant, bytes) = read_plant(&args.plant)?;
     provenance.add_input(&args.plant, &bytes);
@@ -99,6 +108,26 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
                 wire.input
             ))
             .field(".input")
+            .in_file(p)
+            .into());
+        }
+        // Each model is checked with the controller of its axis: one without is refused
+        // rather than skipped.
+        let axis = wire.axis.as_deref().unwrap_or("x");
+        if !controllers.iter().any(|c| c.axis.label() == axis) {
+            return Err(InputError::new(format!(
+                "a model of the {axis} axis, but no --controller is of that axis ({}): its \
+                 robust check would be skipped",
+                match controllers.is_empty() {
+                    true => "none given".to_string(),
+                    false => controllers
+                        .iter()
+                        .map(|c| format!("{} of {}", c.path.display(), c.axis.label()))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                }
+            ))
+            .field(".axis")
             .in_file(p)
             .into());
         }
@@ -202,10 +231,17 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         provenance: Some(provenance),
         warnings,
     };
-    if let Some(dir) = &args.plots {
-        write_plots(dir, &wire, &traces, plant.sample_time_s)?;
+    for c in std::iter::once(&campaign).chain(&stability) {
+        let named: Vec<PathBuf> = c.inputs.iter().map(|f| PathBuf::from(&f.path)).collect();
+        out.add_input("a file a campaign names", &named);
     }
-    write_json_atomic(&args.output, &wire)?;
+    if let Some(dir) = &args.plots {
+        for (name, svg) in crate::io::eval_figures::figures(&wire, &traces, plant.sample_time_s) {
+            out.text(&dir.join(name), svg);
+        }
+    }
+    out.json(&args.output, &wire)?;
+    out.commit()?;
     if !unstable.is_empty() || !robust_failures.is_empty() || !linear_failures.is_empty() {
         let mut what = Vec::new();
         if !unstable.is_empty() {
@@ -394,12 +430,4 @@ fn summarise(cases: &[CaseEvaluation]) -> Vec<AxisSummary> {
         }
     }
     out
-}
-
-fn write_plots(dir: &Path, wire: &EvalWire, traces: &[CaseTraces], dt: f64) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|source| Error::Io { path: dir.to_path_buf(), source })?;
-    for (name, svg) in crate::io::eval_figures::figures(wire, traces, dt) {
-        write_text_atomic(&dir.join(name), &svg)?;
-    }
-    Ok(())
 }

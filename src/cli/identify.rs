@@ -7,8 +7,8 @@ use crate::ident::arx::ArxOrders;
 use crate::ident::decimate::Detrend;
 use crate::ident::{identify, IdentOptions, IoData};
 use crate::io::model::{ModelMeta, ModelWire};
+use crate::io::outputs::Outputs;
 use crate::io::timeseries::TimeSeries;
-use crate::io::write_json_atomic;
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
 
@@ -252,6 +252,12 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         .field("--omega-min")
         .into());
     }
+    let mut out = Outputs::new()
+        .input("RUN", &args.run)
+        .input("--validate", &args.validate)
+        .output("-o", &args.out)
+        .output("--svg", &args.svg)
+        .check()?;
     let opts = IdentOptions {
         orders: ArxOrders { na: args.na, nb: args.nb, nk: args.nk },
         order: args.order,
@@ -265,6 +271,20 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         omega_min: args.omega_min,
         points_per_decade: args.points_per_decade,
     };
+    if let Some(given) = args.axis.as_deref() {
+        for (flag, col) in [("--input", &args.input), ("--output", &args.output)] {
+            if let Some(a) = crate::io::consistency::column_axis(col).filter(|a| *a != given) {
+                return Err(InputError::new(format!(
+                    "{given}, but {flag} {col} is a column of the {a} axis: the model would be \
+                     recorded as a {given} model of {a} data"
+                ))
+                .field("--axis")
+                .in_file(&args.run)
+                .hint(format!("drop --axis (the columns give {a}), or name the {given} columns"))
+                .into());
+            }
+        }
+    }
     let axis = args.axis.clone().or_else(|| infer_axis(&args.input, &args.output));
     let actuator = args
         .actuator_output
@@ -334,7 +354,8 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
     if let Some(svg) = &args.svg {
         let title = format!("identify {}", args.run.display());
         let text = crate::io::model::model_figure(&wire, &title).map_err(Error::from)?;
-        crate::io::write_text_atomic(svg, &text)?;
+        out.text(svg, text);
     }
-    write_json_atomic(&args.out, &wire)
+    out.json(&args.out, &wire)?;
+    out.commit()
 }

@@ -80,27 +80,89 @@ impl Context {
 
     /// Prints a warning to stderr (warnings are also recorded in the artifact).
     pub fn warn(&self, message: &str) {
-        eprintln!("xytable: warning: {message}");
+        eprint_line(&format!("xytable: warning: {message}"));
     }
+}
+
+/// Writes one line to stderr; a closed or full stderr is ignored (there is nowhere left to
+/// report it, and `eprintln!` would panic).
+pub fn eprint_line(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}
+
+/// The command line as UTF-8 text (artifacts record it in their provenance), or a bad-input
+/// error naming the first argument that is not valid UTF-8.
+fn utf8_args(args: Vec<std::ffi::OsString>) -> Result<Vec<String>, crate::error::InputError> {
+    args.into_iter()
+        .enumerate()
+        .map(|(i, a)| {
+            a.into_string().map_err(|a| {
+                crate::error::InputError::new(format!(
+                    "argument {i} ({}) is not valid UTF-8: artifacts record the command line \
+                     and file names as UTF-8 text",
+                    a.to_string_lossy()
+                ))
+                .hint("rename the file to a UTF-8 name")
+            })
+        })
+        .collect()
+}
+
+/// True for the error of a closed stdout pipe (`xytable analyze sys.json | head`): the
+/// reader has what it wanted, and the command ends quietly with 0, as ripgrep does.
+fn is_closed_pipe(e: &Error) -> bool {
+    matches!(e, Error::Io { path, source }
+        if path.as_os_str() == "stdout" && source.kind() == std::io::ErrorKind::BrokenPipe)
 }
 
 /// Runs the command line and returns the process exit code.
 pub fn main() -> i32 {
-    let argv: Vec<String> = std::env::args().collect();
+    crate::io::outputs::install_signal_cleanup();
+    let argv = match utf8_args(std::env::args_os().collect()) {
+        Ok(argv) => argv,
+        Err(e) => {
+            eprint_line(&format!("xytable: error: {e}"));
+            return 2;
+        }
+    };
     let cli = match Cli::try_parse_from(&argv) {
         Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            use std::io::IsTerminal;
+            let text = if std::io::stderr().is_terminal() {
+                e.render().ansi().to_string()
+            } else {
+                e.render().to_string()
+            };
+            eprint_line(text.trim_end());
+            return 2;
+        }
+        // --help and --version: to stdout, whose failure is an error like any other.
         Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return code;
+            use std::io::IsTerminal;
+            let text = if std::io::stdout().is_terminal() {
+                e.render().ansi().to_string()
+            } else {
+                e.render().to_string()
+            };
+            return match crate::io::outputs::write_stdout(text.as_bytes()) {
+                Ok(()) => 0,
+                Err(e) if is_closed_pipe(&e) => 0,
+                Err(e) => {
+                    eprint_line(&format!("xytable: error: {e}"));
+                    e.exit_code()
+                }
+            };
         }
     };
     use std::io::IsTerminal;
     let ctx = Context { argv, progress: std::io::stderr().is_terminal() };
     match run(cli.command, &ctx) {
         Ok(()) => 0,
+        Err(e) if is_closed_pipe(&e) => 0,
         Err(e) => {
-            eprintln!("xytable: error: {e}");
+            eprint_line(&format!("xytable: error: {e}"));
             e.exit_code()
         }
     }

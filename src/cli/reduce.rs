@@ -108,6 +108,10 @@ impl WeightingArg {
 
 /// Runs `xytable reduce`.
 pub fn run(args: &ReduceArgs, ctx: &Context) -> Result<()> {
+    crate::io::outputs::Outputs::new()
+        .input("INPUT", &args.input)
+        .output("-o", &args.output)
+        .check()?;
     match input_kind(&args.input)?.as_deref() {
         Some("controller") => return run_controller(args, ctx),
         Some("design") => return run_design(args, ctx),
@@ -346,7 +350,7 @@ fn auto_order(
                 for w in &red.warnings {
                     ctx.warn(w);
                 }
-                eprintln!(
+                crate::cli::eprint_line(&format!(
                     "xytable: reduce --auto: {} of {} states by {} ({}, weighting {}), \
                      closed-loop γ = {g:.6} ≤ {AUTO_GAMMA_RATIO} × {full:.6}",
                     red.order,
@@ -354,7 +358,7 @@ fn auto_order(
                     method.label(),
                     method_name(method),
                     weighting.label()
-                );
+                ));
                 return Ok((red, g));
             }
         }

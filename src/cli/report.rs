@@ -5,7 +5,8 @@
 
 use crate::cli::Context;
 use crate::error::{InputError, Result};
-use crate::io::artifact::{read_bytes, sha256_hex, write_text_atomic};
+use crate::io::artifact::{read_bytes, sha256_hex};
+use crate::io::outputs::Outputs;
 use crate::io::report::{read_eval_view, report_html, ReportIteration};
 use std::path::{Path, PathBuf};
 
@@ -54,6 +55,7 @@ fn figures_beside(eval: &Path) -> Result<Vec<(String, String)>> {
 
 /// Runs `xytable report`.
 pub fn run(args: ReportArgs, _ctx: &Context) -> Result<()> {
+    let mut out = Outputs::new().input("EVAL", &args.evals).output("-o", &args.output).check()?;
     let mut iterations = Vec::with_capacity(args.evals.len());
     for (k, path) in args.evals.iter().enumerate() {
         let (eval, bytes) = read_eval_view(path)?;
@@ -66,5 +68,10 @@ pub fn run(args: ReportArgs, _ctx: &Context) -> Result<()> {
             figures: figures_beside(path)?,
         });
     }
-    write_text_atomic(&args.output, &report_html(&iterations))
+    for it in &iterations {
+        let figures: Vec<PathBuf> = it.figures.iter().map(|(p, _)| PathBuf::from(p)).collect();
+        out.add_input("a figure beside EVAL", &figures);
+    }
+    out.text(&args.output, report_html(&iterations));
+    out.commit()
 }

@@ -7,8 +7,9 @@ use crate::error::{Error, InputError, Result};
 use crate::io::artifact::{sha256_hex, InputFile};
 use crate::io::campaign::{read_campaign, read_reference};
 use crate::io::controller::read_controller;
+use crate::io::outputs::Outputs;
 use crate::io::plant::read_plant;
-use crate::io::run::{write_run, ControllerUse, RunContext};
+use crate::io::run::{sidecar_path, stage_run, write_run, ControllerUse, RunContext};
 use crate::sim::campaign::{default_threads, run_parallel};
 use crate::sim::experiment::{simulate, Experiment, Signal, SimOptions, YSetting};
 use crate::sim::second_loop::SecondLoop;
@@ -122,6 +123,16 @@ fn load_controllers(paths: &[PathBuf], plant: &Plant) -> Result<LoadedController
 
 /// Runs `xytable simulate`.
 pub fn run(args: Args, ctx: &Context) -> Result<()> {
+    let sidecar = args.output.as_deref().map(sidecar_path);
+    let mut out = Outputs::new()
+        .input("--plant", &args.plant)
+        .input("--campaign", &args.campaign)
+        .input("--reference", &args.reference)
+        .input("--controller", &args.controller)
+        .output("-o", &args.output)
+        .output("the sidecar of -o", &sidecar)
+        .whole_folder("--out-dir", &args.out_dir)
+        .check()?;
     let (plant, plant_bytes) = read_plant(&args.plant)?;
     let plant_file =
         InputFile { path: args.plant.display().to_string(), sha256: sha256_hex(&plant_bytes) };
@@ -133,14 +144,17 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
     if let Some(campaign_path) = &args.campaign {
         let out_dir = args.out_dir.clone().expect("clap requires --out-dir with --campaign");
         let campaign = read_campaign(campaign_path, &plant)?;
+        let named: Vec<PathBuf> = campaign.inputs.iter().map(|f| PathBuf::from(&f.path)).collect();
+        out.add_input("a file the campaign names", &named);
+        out.add_input("a controller the campaign names", &campaign.controllers);
+        out = out.check()?;
         let mut controller_paths = campaign.controllers.clone();
         controller_paths.extend(args.controller.iter().cloned());
         let (loops, uses) = load_controllers(&controller_paths, &plant)?;
         provenance.inputs.extend(campaign.inputs.iter().cloned());
         provenance.inputs.extend(uses.iter().map(|u| u.file.clone()));
         provenance.seed = campaign.experiments.first().map(|e| e.seed);
-        std::fs::create_dir_all(&out_dir)
-            .map_err(|source| Error::Io { path: out_dir.clone(), source })?;
+        let staging = out.replaced_folder(&out_dir)?;
         let rc = RunContext {
             plant: plant_file,
             flags,
@@ -166,7 +180,7 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
                 let e = &exps[i];
                 let run = simulate(&plant, e, &loops, &SimOptions::default())
                     .map_err(|e| Error::from(e).in_file(&args.plant))?;
-                let csv = out_dir.join(format!("{}.csv", e.name()));
+                let csv = staging.join(format!("{}.csv", e.name()));
                 write_run(&csv, e, &run, &rc)?;
                 Ok(run.warnings.iter().map(|w| format!("{}: {w}", e.name())).collect())
             },
@@ -184,7 +198,7 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
                 ctx.warn(&w);
             }
         }
-        return Ok(());
+        return out.commit();
     }
 
     let output = args
@@ -253,6 +267,6 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
     for w in &run.warnings {
         ctx.warn(w);
     }
-    write_run(&output, &exp, &run, &rc)?;
-    Ok(())
+    stage_run(&mut out, &output, &exp, &run, &rc)?;
+    out.commit()
 }

@@ -4,8 +4,8 @@
 
 use crate::cli::Context;
 use crate::error::{Error, InputError, Result};
-use crate::io::artifact::write_json_atomic;
 use crate::io::design::DesignWire;
+use crate::io::outputs::Outputs;
 use crate::io::statespace::read_generalized_plant;
 use crate::synth::hinf::{hinfsyn, HinfOptions};
 use clap::ArgGroup;
@@ -81,12 +81,20 @@ fn check_flags(args: &Args) -> Result<()> {
 /// Runs `synthesize`: read → `hinfsyn` → write.
 pub fn run(args: Args, ctx: &Context) -> Result<()> {
     check_flags(&args)?;
+    let out = Outputs::new()
+        .input("--generalized-plant", &args.generalized_plant)
+        .input("--bound", &args.bound)
+        .input("--weights", &args.weights)
+        .input("--previous", &args.previous)
+        .output("-o", &args.output)
+        .output("--svg", &args.svg)
+        .check()?;
     if args.bound.is_some() {
         let opts = options(&args);
-        return run_xy(&args, opts, ctx);
+        return run_xy(&args, opts, ctx, out);
     }
     match &args.generalized_plant {
-        Some(path) => run_generalized_plant(path, &args, ctx),
+        Some(path) => run_generalized_plant(path, &args, ctx, out),
         // clap's `source` group makes this unreachable from the command line.
         None => Err(Error::input("one plant source is required: --generalized-plant P.json")),
     }
@@ -102,7 +110,7 @@ fn options(args: &Args) -> HinfOptions {
 }
 
 /// The generic path: any `generalized_plant`, no regularisation added.
-fn run_generalized_plant(path: &Path, args: &Args, ctx: &Context) -> Result<()> {
+fn run_generalized_plant(path: &Path, args: &Args, ctx: &Context, mut out: Outputs) -> Result<()> {
     let opts = options(args);
     let mut provenance = ctx.provenance();
     let (plant, wire, bytes) = read_generalized_plant(path)?;
@@ -114,14 +122,15 @@ fn run_generalized_plant(path: &Path, args: &Args, ctx: &Context) -> Result<()> 
     for w in &design.warnings {
         ctx.warn(w);
     }
-    let mut out = DesignWire::from_design(&design, &opts, None, Some(provenance));
-    out.controller.inputs = wire.outputs.as_ref().map(|o| o[o.len() - plant.nmeas..].to_vec());
-    out.controller.outputs = wire.inputs.as_ref().map(|i| i[i.len() - plant.ncon..].to_vec());
-    write_json_atomic(&args.output, &out)
+    let mut d = DesignWire::from_design(&design, &opts, None, Some(provenance));
+    d.controller.inputs = wire.outputs.as_ref().map(|o| o[o.len() - plant.nmeas..].to_vec());
+    d.controller.outputs = wire.inputs.as_ref().map(|i| i[i.len() - plant.ncon..].to_vec());
+    out.json(&args.output, &d)?;
+    out.commit()
 }
 
 /// The XY flow: bound + weights (+ previous controller) → Fig. 5.4 plant → design.
-fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context) -> Result<()> {
+fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context, mut files: Outputs) -> Result<()> {
     use crate::io::design::RegularisationWire;
     use crate::io::statespace::StateSpaceWire;
     use crate::io::weights::{
@@ -151,6 +160,11 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context) -> Result<()> {
     let previous = match args.previous.as_deref() {
         Some(p) => {
             let (k, _, bytes) = crate::io::controller::read_controller(p)?;
+            crate::io::consistency::same_axis(&[
+                (bound_path, ".axis", bound.axis.as_deref()),
+                (weights_path, ".axis", weights_wire.axis.as_deref()),
+                (p, ".axis", Some(k.axis.label())),
+            ])?;
             provenance.add_input(p, &bytes);
             Some((p, k.sys, k.iteration))
         }
@@ -228,7 +242,7 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context) -> Result<()> {
             design.hinf.gamma
         );
         let text = crate::io::design_figures::transfers_figure(&design.transfers, omega, &title);
-        crate::io::write_text_atomic(svg, &text)?;
+        files.text(svg, text);
     }
     out.xy = Some(XyDesignWire {
         axis,
@@ -256,5 +270,6 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context) -> Result<()> {
             })
             .collect(),
     });
-    write_json_atomic(&args.output, &out)
+    files.json(&args.output, &out)?;
+    files.commit()
 }

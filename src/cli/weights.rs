@@ -4,7 +4,7 @@
 
 use crate::cli::Context;
 use crate::error::{Error, InputError, Result};
-use crate::io::artifact::write_json_atomic;
+use crate::io::outputs::Outputs;
 use crate::io::weights::{read_bound_view, read_weights_spec, WeightsWire};
 use crate::synth::fit::{dense_grid, FitError};
 use crate::synth::weights::{design_weights, WeightError};
@@ -39,9 +39,20 @@ pub struct WeightsArgs {
 
 /// Runs `xytable weights`.
 pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
+    let mut out = Outputs::new()
+        .input("BOUND", &args.bound)
+        .input("--spec", &args.spec)
+        .input("--previous", &args.previous)
+        .input("--first-loop-bound", &args.first_loop_bound)
+        .output("-o", &args.output)
+        .output("--svg", &args.svg)
+        .check()?;
     let (mut bound, bound_bytes) = read_bound_view(&args.bound)?;
     let extra_inputs = match (&args.previous, &args.first_loop_bound) {
-        (Some(kp), Some(bp)) => through_previous(&mut bound.data, &args.bound, kp, bp)?,
+        (Some(kp), Some(bp)) => {
+            let axis = bound.axis.clone();
+            through_previous(&mut bound.data, &args.bound, axis.as_deref(), kp, bp)?
+        }
         _ => Vec::new(),
     };
     let (spec, spec_wire, spec_bytes) = read_weights_spec(&args.spec)?;
@@ -89,10 +100,11 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
     if let Some(svg) = &args.svg {
         let title = format!("weights{} against their bounds", axis_suffix(axis.as_deref()));
         let text = crate::io::design_figures::weights_figure(&design.weights, &data, f_rms, &title);
-        crate::io::write_text_atomic(svg, &text)?;
+        out.text(svg, text);
     }
     let wire = WeightsWire::from_design(&design, axis, f_rms, dense, Some(prov));
-    write_json_atomic(&args.output, &wire)
+    out.json(&args.output, &wire)?;
+    out.commit()
 }
 
 /// `" (x)"` for a known axis, empty otherwise.
@@ -106,11 +118,17 @@ pub(crate) fn axis_suffix(axis: Option<&str>) -> String {
 fn through_previous(
     data: &mut crate::synth::weights::BoundData,
     bound_path: &Path,
+    axis: Option<&str>,
     kp: &Path,
     bp: &Path,
 ) -> Result<Vec<(PathBuf, Vec<u8>)>> {
     let (first, first_bytes) = read_bound_view(bp)?;
     let (k, _, k_bytes) = crate::io::controller::read_controller(kp)?;
+    crate::io::consistency::same_axis(&[
+        (bound_path, ".axis", axis),
+        (bp, ".axis", first.axis.as_deref()),
+        (kp, ".axis", Some(k.axis.label())),
+    ])?;
     let omega = &data.omega_rad_s;
     if first.data.omega_rad_s.len() != omega.len()
         || first.data.omega_rad_s.iter().zip(omega).any(|(a, b)| (a - b).abs() > 1e-9 * b)

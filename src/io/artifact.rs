@@ -11,8 +11,7 @@ use crate::error::{Error, InputError, Result};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Where an artifact came from: the tool, the command line, the input files and the seed.
 /// Deterministic: no wall-clock times, so the same inputs give byte-identical files.
@@ -63,12 +62,68 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// Reads a whole file, refusing directories, with the path in the error.
+/// Largest input file read (4 GiB): a CSV of the simulator's longest run (1e7 samples of
+/// 13 columns) is about 3 GB; anything larger, or a file that grows without end, is refused
+/// before it takes the machine's memory.
+pub const MAX_INPUT_BYTES: u64 = 4 << 30;
+
+/// Largest JSON artifact read (1 GiB): a 2,000-state `statespace` is about 90 MB, and
+/// parsing holds a tree of several times the file's size.
+pub const MAX_ARTIFACT_BYTES: u64 = 1 << 30;
+
+/// Reads a whole regular file of at most [`MAX_INPUT_BYTES`], with the path in the error.
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
-    if path.is_dir() {
-        return Err(InputError::new("is a directory, expected a file").in_file(path).into());
+    read_bytes_limited(path, MAX_INPUT_BYTES)
+}
+
+/// Reads a whole file of at most `limit` bytes. Folders and special files (devices such as
+/// `/dev/zero`, fifos, sockets) are refused before they are opened, and the size is checked
+/// before reading (and again while reading, for a file that grows).
+pub fn read_bytes_limited(path: &Path, limit: u64) -> Result<Vec<u8>> {
+    use std::io::Read;
+    use std::os::unix::fs::FileTypeExt;
+    let io_err = |source| Error::Io { path: path.to_path_buf(), source };
+    let meta = std::fs::metadata(path).map_err(io_err)?;
+    let ft = meta.file_type();
+    let what = if ft.is_dir() {
+        Some("a directory")
+    } else if ft.is_char_device() {
+        Some("a character device")
+    } else if ft.is_block_device() {
+        Some("a block device")
+    } else if ft.is_fifo() {
+        Some("a fifo (named pipe)")
+    } else if ft.is_socket() {
+        Some("a socket")
+    } else if !ft.is_file() {
+        Some("not a regular file")
+    } else {
+        None
+    };
+    if let Some(what) = what {
+        return Err(InputError::new(format!("is {what}, expected a regular file"))
+            .in_file(path)
+            .into());
     }
-    std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })
+    let too_big = |size: u64| -> Error {
+        InputError::new(format!(
+            "{size} bytes, more than the {limit} bytes ({} GiB) an input file may have",
+            limit >> 30
+        ))
+        .in_file(path)
+        .into()
+    };
+    if meta.len() > limit {
+        return Err(too_big(meta.len()));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(limit + 1).read_to_end(&mut bytes))
+        .map_err(io_err)?;
+    if bytes.len() as u64 > limit {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
 }
 
 /// Reads an artifact of `kind` whose `schema_version` is one of `versions`, returning the
@@ -83,7 +138,7 @@ pub fn read_artifact<T: DeserializeOwned>(
     kind: &str,
     versions: &[u32],
 ) -> Result<(T, Vec<u8>)> {
-    let bytes = read_bytes(path)?;
+    let bytes = read_bytes_limited(path, MAX_ARTIFACT_BYTES)?;
     let wire = parse_artifact(&bytes, kind, versions).map_err(|e| e.in_file(path))?;
     Ok((wire, bytes))
 }
@@ -111,8 +166,7 @@ pub fn parse_artifact_value(
     if text.trim().is_empty() {
         return Err(InputError::new(format!("empty file, expected a JSON `{kind}` artifact")));
     }
-    let value: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| InputError::new(format!("invalid JSON: {e}")))?;
+    let value = parse_json_strict(text)?;
     let obj = value
         .as_object()
         .ok_or_else(|| InputError::new(format!("expected a JSON object (a `{kind}` artifact)")))?;
@@ -132,6 +186,19 @@ pub fn parse_artifact_value(
                 .field(".schema_version"))
         }
         Some(v) => {
+            let what = match v {
+                serde_json::Value::Number(n) if n.as_u64().is_none() => {
+                    Some(format!("a whole number (one of {known}), found {n}"))
+                }
+                serde_json::Value::Number(_) => None,
+                serde_json::Value::String(s) => {
+                    Some(format!("the number {known}, found the string \"{s}\" (no quotes)"))
+                }
+                other => Some(format!("a whole number (one of {known}), found {other}")),
+            };
+            if let Some(what) = what {
+                return Err(InputError::new(format!("expected {what}")).field(".schema_version"));
+            }
             let ok = v.as_u64().is_some_and(|n| versions.iter().any(|&k| u64::from(k) == n));
             if !ok {
                 return Err(InputError::new(format!(
@@ -161,13 +228,13 @@ pub fn from_value_with_path<T: DeserializeOwned>(
 /// JSON has no NaN or infinity: serde_json writes a non-finite f64 as `null`. Wire types
 /// therefore hold quantities that can be infinite or undefined as `Option<f64>` (`null`
 /// meaning "none"), and stages check their numbers before writing.
+///
+/// A subcommand writes through [`crate::io::outputs::Outputs`] instead, which also refuses an
+/// output on an input and commits several outputs together; this is the one-file form.
 pub fn write_json_atomic<T: Serialize>(path: &Path, value: &T) -> Result<()> {
     // Serialize directly (not through serde_json::Value, whose map sorts keys): the fields
     // keep their declaration order, so `kind` and `schema_version` come first.
-    let mut text = serde_json::to_string_pretty(value)
-        .map_err(|e| Error::Numerical(format!("{}: cannot serialize: {e}", path.display())))?;
-    text.push('\n');
-    write_text_atomic(path, &text)
+    write_bytes_atomic(path, &crate::io::outputs::json_bytes(path, value)?)
 }
 
 /// Writes `text` to `path` through a temporary file in the same folder and a rename.
@@ -175,44 +242,124 @@ pub fn write_text_atomic(path: &Path, text: &str) -> Result<()> {
     write_bytes_atomic(path, text.as_bytes())
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename (a
+/// device or pipe, `-o /dev/null`, is written in place: a rename would replace it with a
+/// regular file). The temporary is removed on failure and on SIGINT/SIGTERM.
 pub fn write_bytes_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io_err = |source| Error::Io { path: path.to_path_buf(), source };
-    if path.is_dir() {
-        return Err(InputError::new("is a directory, expected a file to write")
-            .in_file(path)
-            .into());
-    }
-    // A device or pipe (`-o /dev/null`, `-o /dev/stdout`, a fifo) is written in place: a
-    // rename over it would replace the special file with a regular one.
-    if let Ok(meta) = std::fs::metadata(path) {
-        if !meta.is_file() {
-            return std::fs::OpenOptions::new()
-                .write(true)
-                .open(path)
-                .and_then(|mut f| f.write_all(bytes))
-                .map_err(io_err);
+    let mut out = crate::io::outputs::Outputs::new().output("", path).check()?;
+    out.bytes(path, bytes.to_vec());
+    out.commit()
+}
+
+/// Where in a JSON document a value is, for the message of a repeated key (built only then).
+#[derive(Clone, Copy)]
+enum JsonPath<'p> {
+    Root,
+    Key(&'p JsonPath<'p>, &'p str),
+    Index(&'p JsonPath<'p>, usize),
+}
+
+impl std::fmt::Display for JsonPath<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            JsonPath::Root => Ok(()),
+            JsonPath::Key(parent, key) => write!(f, "{parent}.{key}"),
+            JsonPath::Index(parent, i) => write!(f, "{parent}[{i}]"),
         }
     }
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| Error::from(InputError::new("not a file name").in_file(path)))?;
-    let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io_err(e));
+}
+
+/// Builds a `serde_json::Value` as serde_json's own does (same numbers, same maps), but
+/// refuses an object that repeats a key (serde_json keeps the last one silently), recording
+/// the key's path in `repeated`.
+struct StrictValue<'a, 'p> {
+    path: JsonPath<'p>,
+    repeated: &'a std::cell::RefCell<Option<String>>,
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for StrictValue<'_, '_> {
+    type Value = serde_json::Value;
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        d.deserialize_any(self)
     }
-    Ok(())
+}
+
+impl<'de> serde::de::Visitor<'de> for StrictValue<'_, '_> {
+    type Value = serde_json::Value;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("any JSON value")
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::Bool(v))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::Number(v.into()))
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::Number(v.into()))
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Self::Value, E> {
+        Ok(serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::String(v.to_string()))
+    }
+    fn visit_string<E>(self, v: String) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::String(v))
+    }
+    fn visit_unit<E>(self) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::Null)
+    }
+    fn visit_none<E>(self) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::Null)
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut out = Vec::new();
+        loop {
+            let path = JsonPath::Index(&self.path, out.len());
+            match seq.next_element_seed(StrictValue { path, repeated: self.repeated })? {
+                Some(v) => out.push(v),
+                None => return Ok(serde_json::Value::Array(out)),
+            }
+        }
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let mut out = serde_json::Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if out.contains_key(&key) {
+                *self.repeated.borrow_mut() = Some(JsonPath::Key(&self.path, &key).to_string());
+                return Err(serde::de::Error::custom(format!("the key \"{key}\" appears twice")));
+            }
+            let v = map.next_value_seed(StrictValue {
+                path: JsonPath::Key(&self.path, &key),
+                repeated: self.repeated,
+            })?;
+            out.insert(key, v);
+        }
+        Ok(serde_json::Value::Object(out))
+    }
+}
+
+/// Parses JSON text like `serde_json::from_str::<Value>`, but refuses an object with a key
+/// given twice, naming the key's path (`.A`) and where the second one is.
+pub fn parse_json_strict(text: &str) -> Result<serde_json::Value, InputError> {
+    use serde::de::DeserializeSeed;
+    let repeated = std::cell::RefCell::new(None);
+    let mut de = serde_json::Deserializer::from_str(text);
+    let parsed = StrictValue { path: JsonPath::Root, repeated: &repeated }
+        .deserialize(&mut de)
+        .and_then(|v| de.end().map(|()| v));
+    parsed.map_err(|e| match repeated.into_inner() {
+        Some(path) => InputError::new(format!(
+            "the key is given twice (the second at line {}, column {}): an artifact names \
+             each field once",
+            e.line(),
+            e.column()
+        ))
+        .field(path),
+        None => InputError::new(format!("invalid JSON: {e}")),
+    })
 }
 
 #[cfg(test)]
@@ -264,6 +411,58 @@ mod tests {
         let bad = dir.path().join("missing-dir").join("a.json");
         assert!(matches!(write_text_atomic(&bad, "x"), Err(Error::Io { .. })));
         assert!(!bad.exists());
+    }
+
+    #[test]
+    fn a_key_given_twice_is_refused_naming_it() {
+        let e = parse_artifact_value(
+            b"{\"kind\":\"statespace\",\"schema_version\":1,\"A\":[[1]],\n\"A\":[[2]]}",
+            "statespace",
+            &[1],
+        )
+        .unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(".A"), "{e}");
+        assert!(e.message.contains("twice") && e.message.contains("line 2"), "{e}");
+        let e = parse_json_strict(r#"{"a":[{"b":1},{"c":1,"c":2}]}"#).unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(".a[1].c"), "{e}");
+        // Everything else parses to the same value as serde_json's own.
+        let text = r#"{"x":[1,-2,3.5,1e-300,0.30000000000000004,null,true,"s"],"y":{"z":{}}}"#;
+        let ours = parse_json_strict(text).unwrap();
+        let theirs: serde_json::Value = serde_json::from_str(text).unwrap();
+        assert_eq!(ours, theirs);
+        assert!(parse_json_strict("{} x").unwrap_err().message.contains("trailing"));
+    }
+
+    #[test]
+    fn a_schema_version_that_is_not_a_whole_number_says_so() {
+        let e = parse_artifact_value(
+            br#"{"kind":"statespace","schema_version":1.0}"#,
+            "statespace",
+            &[1],
+        )
+        .unwrap_err();
+        assert_eq!(e.field.as_deref(), Some(".schema_version"));
+        assert!(e.message.contains("whole number") && e.message.contains("1.0"), "{e}");
+        let e = parse_artifact_value(
+            br#"{"kind":"statespace","schema_version":"1"}"#,
+            "statespace",
+            &[1],
+        )
+        .unwrap_err();
+        assert!(e.message.contains("string"), "{e}");
+    }
+
+    #[test]
+    fn special_files_are_refused_before_they_are_read() {
+        let e = read_bytes(Path::new("/dev/zero")).unwrap_err();
+        assert!(e.to_string().contains("character device"), "{e}");
+        let d = tempfile::tempdir().unwrap();
+        let e = read_bytes(d.path()).unwrap_err();
+        assert!(e.to_string().contains("directory"), "{e}");
+        let p = d.path().join("big");
+        std::fs::write(&p, [b' '; 100]).unwrap();
+        let e = read_bytes_limited(&p, 10).unwrap_err();
+        assert!(e.to_string().contains("100 bytes"), "{e}");
     }
 
     #[test]

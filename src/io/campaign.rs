@@ -20,6 +20,12 @@ use crate::sim::{Axis, Plant};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
+/// Largest |r_x| of a reference file (m). The plant file gives no x travel; the thesis'
+/// x references stay within ±0.3 m (its identification signal, section 5.1.1) and the sine
+/// test has 0.2 m, so 1 m is beyond any experiment on the table, and a step of that size
+/// asks the first loop for m·ω0²·1 m = 360 N, beyond the 246 N force limit.
+pub const MAX_X_REFERENCE_M: f64 = 1.0;
+
 /// Schema versions of `campaign` this build reads.
 pub const CAMPAIGN_VERSIONS: &[u32] = &[1];
 
@@ -128,6 +134,27 @@ pub fn read_reference(path: &Path, plant: &Plant) -> Result<(Signal, Vec<u8>)> {
             ts.names.join(", ")
         ))
         .field("header")));
+    }
+    // The references' range, named with the row (1-based, the header is row 1).
+    let limits = [
+        (
+            "r_x",
+            &r_x,
+            MAX_X_REFERENCE_M,
+            "the x reference range (the plant file has no x \
+          travel; the thesis' x references stay within ±0.3 m)",
+        ),
+        ("r_y", &r_y, plant.y.range_m, "the y travel (.y.range_m of the plant)"),
+    ];
+    for (column, values, limit, what) in limits {
+        let Some(values) = values else { continue };
+        if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| v.abs() > limit) {
+            return Err(err(InputError::new(format!(
+                "row {}: {v} m is outside {what}, ±{limit} m",
+                i + 2
+            ))
+            .field(format!("column {column}"))));
+        }
     }
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     Ok((Signal::Series { name, r_x, r_y }, bytes))

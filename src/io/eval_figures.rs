@@ -9,6 +9,16 @@ use crate::io::svg::{Figure, Panel};
 const FIRST: &str = "#7f7f7f";
 const TWO: &str = "#1f77b4";
 
+/// Every name [`figures`] can give a figure (the files of `evaluate --plots DIR`).
+pub const FIGURE_NAMES: [&str; 6] = [
+    "tracking-x-sine.svg",
+    "tracking-y-sine.svg",
+    "tracking-x-sweep.svg",
+    "tracking-y-sweep.svg",
+    "rms-vs-stiffness.svg",
+    "orbit.svg",
+];
+
 /// The figures as `(file name, SVG text)`.
 pub fn figures(wire: &EvalWire, traces: &[CaseTraces], dt: f64) -> Vec<(String, String)> {
     let mut out = Vec::new();

@@ -7,9 +7,11 @@
 pub mod analysis;
 pub mod artifact;
 pub mod bound;
+pub mod consistency;
 pub mod design;
 pub mod design_figures;
 pub mod model;
+pub mod outputs;
 pub mod report;
 pub mod statespace;
 pub mod svg;

@@ -485,6 +485,24 @@ impl ModelWire {
         if npts == 0 {
             return Err(InputError::new("empty frequency grid").field(".grid.omega_rad_s"));
         }
+        // A grid is positive and strictly increasing: a bound on a descending or repeated
+        // grid would be written, and refused only by the next stage.
+        for (i, &w) in g.omega_rad_s.iter().enumerate() {
+            let field = || format!(".grid.omega_rad_s[{i}]");
+            if !(w.is_finite() && w > 0.0) {
+                return Err(InputError::new(format!(
+                    "expected a positive frequency in rad/s, found {w}"
+                ))
+                .field(field()));
+            }
+            if i > 0 && w <= g.omega_rad_s[i - 1] {
+                return Err(InputError::new(format!(
+                    "{w} rad/s after {} rad/s: the grid must increase strictly",
+                    g.omega_rad_s[i - 1]
+                ))
+                .field(field()));
+            }
+        }
         let check = |field: &str, len: usize| {
             if len != npts {
                 Err(InputError::new(format!("{len} values for {npts} grid frequencies"))

@@ -14,6 +14,11 @@ use crate::sim::plant::{
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// Longest camera latency accepted (s): a frame delayed by a second is beyond any camera
+/// that closes a position loop (the thesis' camera delivers one sample late, 10 ms), and
+/// the first loop, with a bandwidth of a few rad/s, would be unstable long before.
+pub const MAX_LATENCY_S: f64 = 1.0;
+
 /// Schema versions of `plant` this build reads.
 pub const PLANT_VERSIONS: &[u32] = &[1];
 
@@ -377,7 +382,16 @@ impl PlantWire {
         let sensor = Sensor {
             quantisation_m: positive(".sensor.quantisation_m", s.quantisation_m, "step in m")?,
             quantise: s.quantise,
-            latency_samples: s.latency_samples,
+            latency_samples: check(
+                ".sensor.latency_samples",
+                s.latency_samples as f64,
+                s.latency_samples as f64 * sample_time_s <= MAX_LATENCY_S,
+                &format!(
+                    "a frame latency of at most {MAX_LATENCY_S} s ({} samples at the plant's \
+                     {sample_time_s} s): a camera that late cannot close a position loop",
+                    (MAX_LATENCY_S / sample_time_s).floor()
+                ),
+            )? as usize,
             noise_std_m: nonneg(".sensor.noise_std_m", s.noise_std_m, "standard deviation in m")?,
             noise: s.noise,
         };

@@ -4,6 +4,7 @@
 
 use crate::error::Result;
 use crate::io::artifact::{write_json_atomic, InputFile, Provenance};
+use crate::io::outputs::Outputs;
 use crate::io::timeseries::TimeSeries;
 use crate::sim::experiment::{Experiment, RunResult};
 use serde::{Deserialize, Serialize};
@@ -184,4 +185,16 @@ pub fn write_run(
 ) -> Result<()> {
     to_timeseries(run).write(csv)?;
     write_json_atomic(&sidecar_path(csv), &sidecar(csv, exp, run, ctx))
+}
+
+/// Stages the CSV and its sidecar in `out`, to be committed together.
+pub fn stage_run(
+    out: &mut Outputs,
+    csv: &Path,
+    exp: &Experiment,
+    run: &RunResult,
+    ctx: &RunContext<'_>,
+) -> Result<()> {
+    out.text(csv, to_timeseries(run).to_csv());
+    out.json(&sidecar_path(csv), &sidecar(csv, exp, run, ctx))
 }

@@ -95,13 +95,31 @@ impl TimeSeries {
             .map_err(|e| InputError::new(format!("cannot read the CSV header: {e}")))?
             .clone();
         let names: Vec<String> = headers.iter().map(str::to_string).collect();
+        if let [only] = names.as_slice() {
+            // One column whose name holds another separator: not a comma-separated file.
+            let found = [(';', "semicolons"), ('\t', "tabs"), ('|', "vertical bars")]
+                .into_iter()
+                .find(|(c, _)| only.contains(*c));
+            if let Some((c, what)) = found {
+                return Err(InputError::new(format!(
+                    "the header is one column `{only}`: the file looks separated by {what} \
+                     ({c:?}), expected commas"
+                ))
+                .field("header")
+                .hint(
+                    "write the file with ',' between the columns (and '.' as the decimal point)",
+                ));
+            }
+        }
+        // Linear time: a header of 100,000 columns is checked at once.
+        let mut seen = std::collections::HashSet::with_capacity(names.len());
         for (j, name) in names.iter().enumerate() {
             if name.is_empty() {
                 return Err(
                     InputError::new(format!("column {} has an empty name", j + 1)).field("header")
                 );
             }
-            if names[..j].contains(name) {
+            if !seen.insert(name.as_str()) {
                 return Err(
                     InputError::new(format!("column name `{name}` appears twice")).field("header")
                 );

@@ -56,21 +56,27 @@ pub struct HinfNorm {
 pub enum NormError {
     /// A continuous system with a pole in the closed right half plane: the norm is infinite.
     #[error(
-        "the system is unstable (a pole has real part {max_real_pole:e}, not below 0): \
-         its H∞ and H2 norms are infinite"
+        "the system is unstable (a pole has real part {max_real_pole:e}, not below \
+         −{margin:e}, the distance n·ε·‖A‖_F within which a pole counts as on the imaginary \
+         axis): its H∞ and H2 norms are infinite"
     )]
     Unstable {
         /// Largest real part of a pole.
         max_real_pole: f64,
+        /// The distance from the axis within which a pole counts as on it, n·ε·‖A‖_F.
+        margin: f64,
     },
     /// A discrete system with a pole on or outside the unit circle: the norm is infinite.
     #[error(
-        "the discrete system is unstable (a pole has modulus {max_abs_pole}, not below 1): \
-         its H∞ and H2 norms are infinite"
+        "the discrete system is unstable (a pole has modulus {max_abs_pole}, not below \
+         1 − {margin:e}, the distance n·ε·‖A‖_F within which a pole counts as on the unit \
+         circle): its H∞ and H2 norms are infinite"
     )]
     UnstableDiscrete {
         /// Largest modulus of a pole.
         max_abs_pole: f64,
+        /// The distance from the circle within which a pole counts as on it, n·ε·‖A‖_F.
+        margin: f64,
     },
     /// The eigenvalues of A or of the Hamiltonian could not be computed.
     #[error("H∞ norm: {0}")]
@@ -333,13 +339,13 @@ fn stable_poles(sys: &StateSpace) -> Result<Vec<C64>, NormError> {
         TimeBase::Continuous => {
             let max_real_pole = poles.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
             if max_real_pole >= -margin {
-                return Err(NormError::Unstable { max_real_pole });
+                return Err(NormError::Unstable { max_real_pole, margin });
             }
         }
         TimeBase::Discrete { .. } => {
             let max_abs_pole = poles.iter().map(|l| l.norm()).fold(0.0, f64::max);
             if max_abs_pole >= 1.0 - margin {
-                return Err(NormError::UnstableDiscrete { max_abs_pole });
+                return Err(NormError::UnstableDiscrete { max_abs_pole, margin });
             }
         }
     }
@@ -794,7 +800,7 @@ mod tests {
             TimeBase::Continuous,
         );
         assert!(
-            matches!(hinf_norm(&sys), Err(NormError::Unstable { max_real_pole }) if (max_real_pole - 0.1).abs() < 1e-14)
+            matches!(hinf_norm(&sys), Err(NormError::Unstable { max_real_pole, .. }) if (max_real_pole - 0.1).abs() < 1e-14)
         );
         let sys = ss(
             Mat::from_element(1, 1, -1.5),
@@ -804,7 +810,7 @@ mod tests {
             TimeBase::Discrete { dt: 1.0 },
         );
         assert!(
-            matches!(hinf_norm(&sys), Err(NormError::UnstableDiscrete { max_abs_pole }) if max_abs_pole == 1.5)
+            matches!(hinf_norm(&sys), Err(NormError::UnstableDiscrete { max_abs_pole, .. }) if max_abs_pole == 1.5)
         );
         // A static gain: σ_max of [[3, 0], [0, 4]] is 4.
         let g = StateSpace::gain(
