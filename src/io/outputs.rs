@@ -297,19 +297,37 @@ impl Outputs {
                     ));
                 }
             }
-            for i in &self.inputs {
-                if i.at.same(&d.at) || (f.replaced && i.at.inside(&d.at)) {
+            if f.replaced {
+                let cwd = std::env::current_dir().map(|c| resolved_path(&c)).unwrap_or_default();
+                if cwd.starts_with(&d.at.path) {
                     return Err(refuse(
                         &d.path,
                         &d.role,
-                        format!(
-                            "holds the input {} ({}): the command replaces this folder whole",
-                            i.path.display(),
-                            i.role
-                        ),
-                        "choose another output folder",
+                        "is the current folder or holds it: the command replaces this folder \
+                         whole"
+                            .into(),
+                        "give a folder below the current one",
                     ));
                 }
+            }
+            for i in &self.inputs {
+                let what = if i.at.same(&d.at) {
+                    "is"
+                } else if f.replaced && i.at.inside(&d.at) {
+                    "holds"
+                } else {
+                    continue;
+                };
+                return Err(refuse(
+                    &d.path,
+                    &d.role,
+                    format!(
+                        "{what} the input {} ({}): writing this folder would destroy it",
+                        i.path.display(),
+                        i.role
+                    ),
+                    "choose another output folder",
+                ));
             }
             for o in &planned {
                 if o.at.same(&d.at) || (f.replaced && o.at.inside(&d.at)) {
@@ -367,7 +385,9 @@ impl Outputs {
     /// into place (an earlier campaign's folder is replaced whole).
     pub fn replaced_folder(&mut self, dir: &Path) -> Result<PathBuf> {
         let io = |source| Error::Io { path: dir.to_path_buf(), source };
-        let parent = parent_of(dir);
+        // `out/.` and `a/../out` are the folder `out`: its parent holds the staging folder.
+        let target = resolved_path(dir);
+        let parent = parent_of(&target);
         let mut missing = Vec::new();
         let mut p = parent.clone();
         while !p.as_os_str().is_empty() && !p.exists() {
@@ -378,10 +398,10 @@ impl Outputs {
         }
         std::fs::create_dir_all(&parent).map_err(io)?;
         self.created_dirs.extend(missing);
-        let name = dir.file_name().map(OsString::from).unwrap_or_else(|| "out".into());
+        let name = target.file_name().map(OsString::from).unwrap_or_else(|| "out".into());
         let staging = parent.join(temp_name(&name, "", 0));
         create_registered(&staging, true).map_err(io)?;
-        self.building.push((dir.to_path_buf(), staging.clone()));
+        self.building.push((target, staging.clone()));
         Ok(staging)
     }
 
