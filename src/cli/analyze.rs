@@ -24,9 +24,6 @@ const MAX_ENTRY: f64 = 1e150;
 /// core; beyond it a command would take the machine for hours.
 pub const MAX_STATES: usize = 2000;
 
-/// From this many states on, the stages are shown as they run (on a terminal).
-pub const PROGRESS_STATES: usize = 500;
-
 /// Arguments of `xytable analyze`.
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
@@ -42,11 +39,12 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
     let mut out = Outputs::new().input("SYS", &args.sys).output("-o", &args.output).check()?;
     let (sys, _wire, bytes) = read_statespace(&args.sys)?;
     check_range(&sys).map_err(|e| e.in_file(&args.sys))?;
-    let bar =
-        crate::cli::progress_bar(ctx, if sys.nstates() >= PROGRESS_STATES { 4 } else { 0 }, "");
-    if sys.nstates() < PROGRESS_STATES {
-        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    // From PROGRESS_STATES states on (on a terminal), each stage is shown as it runs.
+    let bar = if sys.nstates() >= crate::cli::PROGRESS_STATES {
+        crate::cli::progress_bar(ctx, 4, "")
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
     bar.enable_steady_tick(std::time::Duration::from_millis(500));
     let stage = |name: &str| {
         bar.set_prefix(name.to_string());

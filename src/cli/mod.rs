@@ -185,6 +185,25 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
     }
 }
 
+/// From this many states on, the O(n³) kernels (Schur forms, Lyapunov and Riccati
+/// equations, Hamiltonian level sets) take seconds to minutes: they are shown as they run.
+pub const PROGRESS_STATES: usize = 500;
+
+/// A spinner on stderr naming a long kernel on a system of `n` states, with the time spent,
+/// when stderr is a terminal and `n ≥` [`PROGRESS_STATES`]; hidden otherwise.
+pub fn kernel_spinner(ctx: &Context, n: usize, what: &str) -> indicatif::ProgressBar {
+    if !ctx.progress || n < PROGRESS_STATES {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new_spinner();
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{spinner} {msg} {elapsed}") {
+        bar.set_style(style);
+    }
+    bar.set_message(format!("{what} ({n} states)"));
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    bar
+}
+
 /// A progress bar on stderr for `len` steps when stderr is a terminal, hidden otherwise.
 pub fn progress_bar(ctx: &Context, len: u64, label: &str) -> indicatif::ProgressBar {
     if !ctx.progress {

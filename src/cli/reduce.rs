@@ -200,7 +200,9 @@ fn reduce_to(
     ctx: &Context,
 ) -> Result<Reduction> {
     let method = args.method.map_or(Method::Truncation, MethodArg::method);
+    let spinner = crate::cli::kernel_spinner(ctx, sys.nstates(), "reduce: balancing");
     let red = balred(sys, order, method).map_err(|e| crate::Error::from(e).in_file(&args.input))?;
+    spinner.finish_and_clear();
     for w in &red.warnings {
         ctx.warn(w);
     }

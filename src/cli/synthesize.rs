@@ -115,10 +115,12 @@ fn run_generalized_plant(path: &Path, args: &Args, ctx: &Context, mut out: Outpu
     let mut provenance = ctx.provenance();
     let (plant, wire, bytes) = read_generalized_plant(path)?;
     provenance.add_input(path, &bytes);
+    let spinner = crate::cli::kernel_spinner(ctx, plant.sys.nstates(), "synthesize: γ-iteration");
     let design = hinfsyn(&plant, &opts).map_err(|e| match Error::from(e) {
         Error::Numerical(msg) => Error::Numerical(format!("{}: {msg}", path.display())),
         other => other.in_file(path),
     })?;
+    spinner.finish_and_clear();
     for w in &design.warnings {
         ctx.warn(w);
     }
