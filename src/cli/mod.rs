@@ -80,7 +80,7 @@ impl Context {
 
     /// Prints a warning to stderr (warnings are also recorded in the artifact).
     pub fn warn(&self, message: &str) {
-        eprint_line(&format!("xytable: warning: {message}"));
+        eprint_line(&format!("xytable: warning: {}", crate::error::compact_numbers(message)));
     }
 }
 

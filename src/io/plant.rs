@@ -19,6 +19,13 @@ use std::path::Path;
 /// the first loop, with a bandwidth of a few rad/s, would be unstable long before.
 pub const MAX_LATENCY_S: f64 = 1.0;
 
+/// Largest camera step and noise (m): the designs are judged on tracking errors of a few
+/// millimetres (thesis: 0.14 mm steps), which a camera coarser than a centimetre cannot see.
+pub const MAX_SENSOR_ERROR_M: f64 = 0.01;
+
+const SENSOR_WHY: &str = "a camera coarser than a centimetre cannot measure the tracking \
+                          errors of a few mm the designs are judged on";
+
 /// Schema versions of `plant` this build reads.
 pub const PLANT_VERSIONS: &[u32] = &[1];
 
@@ -208,6 +215,21 @@ fn check(field: &str, v: f64, ok: bool, expected: &str) -> Result<f64, InputErro
     }
 }
 
+/// The camera's latency, at most [`MAX_LATENCY_S`].
+fn latency(samples: usize, dt: f64) -> Result<usize, InputError> {
+    let s = samples as f64 * dt;
+    if s <= MAX_LATENCY_S {
+        return Ok(samples);
+    }
+    Err(InputError::new(format!(
+        "expected a frame latency of at most {MAX_LATENCY_S} s ({} samples at the plant's \
+         sample time {dt} s): a camera that late cannot close a position loop; found \
+         {samples} samples ({s} s)",
+        (MAX_LATENCY_S / dt).floor()
+    ))
+    .field(".sensor.latency_samples"))
+}
+
 fn positive(field: &str, v: f64, what: &str) -> Result<f64, InputError> {
     check(field, v, v > 0.0, &format!("a positive {what}"))
 }
@@ -380,19 +402,20 @@ impl PlantWire {
         }
         let s = &self.sensor;
         let sensor = Sensor {
-            quantisation_m: positive(".sensor.quantisation_m", s.quantisation_m, "step in m")?,
+            quantisation_m: check(
+                ".sensor.quantisation_m",
+                s.quantisation_m,
+                s.quantisation_m > 0.0 && s.quantisation_m <= MAX_SENSOR_ERROR_M,
+                &format!("a positive step in m of at most {MAX_SENSOR_ERROR_M} m ({SENSOR_WHY})"),
+            )?,
             quantise: s.quantise,
-            latency_samples: check(
-                ".sensor.latency_samples",
-                s.latency_samples as f64,
-                s.latency_samples as f64 * sample_time_s <= MAX_LATENCY_S,
-                &format!(
-                    "a frame latency of at most {MAX_LATENCY_S} s ({} samples at the plant's \
-                     {sample_time_s} s): a camera that late cannot close a position loop",
-                    (MAX_LATENCY_S / sample_time_s).floor()
-                ),
-            )? as usize,
-            noise_std_m: nonneg(".sensor.noise_std_m", s.noise_std_m, "standard deviation in m")?,
+            latency_samples: latency(s.latency_samples, sample_time_s)?,
+            noise_std_m: check(
+                ".sensor.noise_std_m",
+                s.noise_std_m,
+                (0.0..=MAX_SENSOR_ERROR_M).contains(&s.noise_std_m),
+                &format!("a standard deviation in m in [0, {MAX_SENSOR_ERROR_M}] ({SENSOR_WHY})"),
+            )?,
             noise: s.noise,
         };
         let integrator = IntegratorSettings {

@@ -973,6 +973,12 @@ catalogue! {
     trust2_simulate_camera_latency_of_100000_samples:
         simulate_with_plant(edit(&plant(), |v| v["sensor"]["latency_samples"] = json!(100_000)), &[])
             .fails(2, &["plant.json", ".sensor.latency_samples", "at most 1 s", "100000"]);
+    trust2_simulate_camera_step_of_1e300_m:
+        simulate_with_plant(edit(&plant(), |v| v["sensor"]["quantisation_m"] = json!(1e300)), &[])
+            .fails(2, &["plant.json", ".sensor.quantisation_m", "at most 0.01 m", "1e300"]);
+    trust2_simulate_camera_noise_of_1e300_m:
+        simulate_with_plant(edit(&plant(), |v| v["sensor"]["noise_std_m"] = json!(1e300)), &[])
+            .fails(2, &["plant.json", ".sensor.noise_std_m", "0.01", "1e300"]);
     trust2_simulate_reference_r_x_step_of_1e6_m:
         simulate_reference(reference("r_x", &["0", "1e6", "1e6"]))
             .fails(2, &["ref.csv", "column r_x", "row 3", "1000000 m", "±1 m"]);
