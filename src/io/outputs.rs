@@ -534,8 +534,19 @@ fn check_writable_file(o: &Declared) -> Result<()> {
             "give a file name",
         ));
     }
-    if o.path.file_name().is_none() {
+    let Some(name) = o.path.file_name() else {
         return Err(refuse(&o.path, &o.role, "is not a file name".into(), "give a file name"));
+    };
+    if name.len() > NAME_MAX {
+        return Err(refuse(
+            &o.path,
+            &o.role,
+            format!(
+                "its name has {} bytes, more than the {NAME_MAX} a file name may have",
+                name.len()
+            ),
+            "give a shorter name",
+        ));
     }
     let parent = parent_of(&o.path);
     match std::fs::metadata(&parent) {

@@ -990,6 +990,9 @@ catalogue! {
     trust2_analyze_output_name_of_250_characters:
         case(&["analyze", "sys.json", "-o", &format!("{}.json", "a".repeat(245))]).file("sys.json", SYS)
             .succeeds(&[&format!("{}.json", "a".repeat(245))], &[]);
+    trust2_analyze_output_name_of_256_characters:
+        case(&["analyze", "sys.json", "-o", &format!("{}.json", "a".repeat(251))]).file("sys.json", SYS)
+            .fails(2, &["aaaa.json", "-o", "256 bytes", "255"]);
     trust2_analyze_dev_zero:
         case(&["analyze", "/dev/zero", "-o", "out.json"]).fails(2, &["/dev/zero", "character device"]);
     trust2_analyze_a_fifo:
