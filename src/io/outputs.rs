@@ -388,16 +388,8 @@ impl Outputs {
         // `out/.` and `a/../out` are the folder `out`: its parent holds the staging folder.
         let target = resolved_path(dir);
         let parent = parent_of(&target);
-        let mut missing = Vec::new();
-        let mut p = parent.clone();
-        while !p.as_os_str().is_empty() && !p.exists() {
-            missing.push(p.clone());
-            if !p.pop() {
-                break;
-            }
-        }
-        std::fs::create_dir_all(&parent).map_err(io)?;
-        self.created_dirs.extend(missing);
+        let created = create_dirs(&parent).map_err(io)?;
+        self.created_dirs.extend(created);
         let name = target.file_name().map(OsString::from).unwrap_or_else(|| "out".into());
         let staging = parent.join(temp_name(&name, "", 0));
         create_registered(&staging, true).map_err(io)?;
@@ -406,41 +398,29 @@ impl Outputs {
     }
 
     /// Writes every staged output and moves every replaced folder into place, all or nothing
-    /// (see the module documentation). Refuses (exit 2) before writing anything when a staged
+    /// (see the module documentation; a command stages files or builds a replaced folder,
+    /// and the files are written first). Refuses (exit 2) before writing anything when a staged
     /// path collides with an input or another output.
     pub fn commit(mut self) -> Result<()> {
         let staged = std::mem::take(&mut self.staged);
         // The final check, on what is really written.
+        let planned = self.planned();
         let decls: Vec<Declared> = staged
             .iter()
             .map(|s| {
-                let role = self
-                    .planned()
-                    .into_iter()
-                    .find(|d| d.path == s.path)
-                    .map_or_else(|| "output".to_string(), |d| d.role);
-                Declared::new(&role, &s.path)
+                let role = planned.iter().find(|d| d.path == s.path).map_or("output", |d| &d.role);
+                Declared::new(role, &s.path)
             })
             .collect();
         for (i, d) in decls.iter().enumerate() {
             check_against(d, &self.inputs, &decls[..i])?;
         }
+        // A figure folder is made even when no figure goes into it (as it always was).
         for f in &self.folders {
-            if !f.replaced && !staged.iter().any(|s| s.path.starts_with(&f.decl.path)) {
-                continue;
-            }
-            if !f.replaced && !f.decl.path.exists() {
-                let mut missing = Vec::new();
-                let mut p = f.decl.path.clone();
-                while !p.as_os_str().is_empty() && !p.exists() {
-                    missing.push(p.clone());
-                    if !p.pop() {
-                        break;
-                    }
-                }
-                std::fs::create_dir_all(&f.decl.path)
+            if !f.replaced {
+                let created = create_dirs(&f.decl.path)
                     .map_err(|source| Error::Io { path: f.decl.path.clone(), source })?;
-                self.created_dirs.extend(missing);
+                self.created_dirs.extend(created);
             }
         }
         for d in &decls {
@@ -468,6 +448,21 @@ impl Drop for Outputs {
             let _ = std::fs::remove_dir(&d);
         }
     }
+}
+
+/// Creates the folder `dir` and its missing parents; returns the folders it created, the
+/// deepest first (the order to remove them in).
+fn create_dirs(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let mut missing = Vec::new();
+    let mut p = dir.to_path_buf();
+    while !p.as_os_str().is_empty() && !p.exists() {
+        missing.push(p.clone());
+        if !p.pop() {
+            break;
+        }
+    }
+    std::fs::create_dir_all(dir)?;
+    Ok(missing)
 }
 
 /// The parent folder of `path` (`.` for a bare name).
