@@ -56,11 +56,22 @@ pub struct Args {
     pub output: PathBuf,
 }
 
+/// Narrowest relative γ bracket asked for: 45 rounding steps of f64 (at 1e-16 the bisection
+/// never ended: its midpoint rounded onto an end).
+const MIN_GAMMA_TOL: f64 = 1e-14;
+
 /// Checks the numeric flags before any file is read, naming the flag.
 fn check_flags(args: &Args) -> Result<()> {
     let bad = |flag: &str, msg: String| Err(InputError::new(msg).field(flag).into());
-    if !(args.gamma_tol > 0.0 && args.gamma_tol < 1.0) {
-        return bad("--gamma-tol", format!("expected 0 < TOL < 1, found {}", args.gamma_tol));
+    if !(args.gamma_tol >= MIN_GAMMA_TOL && args.gamma_tol < 1.0) {
+        return bad(
+            "--gamma-tol",
+            format!(
+                "expected {MIN_GAMMA_TOL:e} ≤ TOL < 1 (below it the bracket's ends are a few \
+                 rounding steps apart and the bisection cannot narrow it), found {}",
+                args.gamma_tol
+            ),
+        );
     }
     if let Some(g) = args.gamma_max {
         if !(g.is_finite() && g > 0.0) {

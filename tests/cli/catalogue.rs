@@ -987,6 +987,9 @@ catalogue! {
             .fails(2, &["ref.csv", "column r_y", "row 2", "0.5 m", "±0.25 m"]).lacks("--r_y").lacks("sample 0");
 
     // Unclear or slow.
+    trust2_synthesize_gamma_tol_1e_minus_300:
+        case(&["synthesize", "--generalized-plant", "gp.json", "--gamma-tol", "1e-300", "-o", "design.json"])
+            .file("gp.json", GP).fails(2, &["--gamma-tol", "1e-300", "1e-14"]);
     trust2_analyze_output_name_of_250_characters:
         case(&["analyze", "sys.json", "-o", &format!("{}.json", "a".repeat(245))]).file("sys.json", SYS)
             .succeeds(&[&format!("{}.json", "a".repeat(245))], &[]);
