@@ -128,6 +128,28 @@ fn column<'a>(ts: &'a TimeSeries, name: &str) -> Result<&'a [f64], InputError> {
     Ok(col)
 }
 
+/// Most points of the frequency grid: the model holds a dozen values per point (~400
+/// bytes), so 100,000 points are a 40 MB model. `--omega-min 1e-300 --points-per-decade
+/// 10000` asked for 3 million: 140 s, 1.7 GB of memory and a 1.1 GB file no reader takes.
+const MAX_GRID_POINTS: f64 = 100_000.0;
+
+/// Refuses a grid from `--omega-min` to the Nyquist frequency of the decimated data with more
+/// than [`MAX_GRID_POINTS`] points.
+fn check_grid_size(args: &IdentifyArgs, dt: f64) -> Result<(), InputError> {
+    let nyquist = std::f64::consts::PI / (dt * args.decimate.max(1) as f64);
+    let points = (nyquist / args.omega_min).log10() * args.points_per_decade as f64;
+    if points > MAX_GRID_POINTS {
+        return Err(InputError::new(format!(
+            "{:e} rad/s to the Nyquist frequency {nyquist} rad/s at {} points per decade is \
+             {points:.3e} grid points, more than the {MAX_GRID_POINTS:e} a model holds",
+            args.omega_min, args.points_per_decade
+        ))
+        .field("--omega-min")
+        .hint("raise --omega-min or lower --points-per-decade"));
+    }
+    Ok(())
+}
+
 struct Loaded {
     data: IoData,
     bytes: Vec<u8>,
@@ -300,6 +322,7 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         &mut warnings,
     )?;
     crate::ident::check_data(&est.data, &opts).map_err(|e| Error::from(e).in_file(&args.run))?;
+    check_grid_size(&args, est.data.dt).map_err(|e| e.in_file(&args.run))?;
     let val = match &args.validate {
         Some(p) => {
             let v = load(p, &args, None, actuator.as_deref(), axis.as_deref(), &mut warnings)?;

@@ -990,6 +990,9 @@ catalogue! {
     trust2_synthesize_gamma_tol_1e_minus_300:
         case(&["synthesize", "--generalized-plant", "gp.json", "--gamma-tol", "1e-300", "-o", "design.json"])
             .file("gp.json", GP).fails(2, &["--gamma-tol", "1e-300", "1e-14"]);
+    trust2_identify_grid_of_millions_of_points:
+        identify_flags(&["--omega-min", "1e-300", "--points-per-decade", "10000"])
+            .fails(2, &["run.csv", "--omega-min", "1e-300", "grid points", "1e5"]);
     trust2_analyze_output_name_of_250_characters:
         case(&["analyze", "sys.json", "-o", &format!("{}.json", "a".repeat(245))]).file("sys.json", SYS)
             .succeeds(&[&format!("{}.json", "a".repeat(245))], &[]);
