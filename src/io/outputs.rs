@@ -794,11 +794,21 @@ fn create_registered(path: &Path, dir: bool) -> std::io::Result<Option<std::fs::
     if g.dying {
         wait_for_the_end(g);
     }
-    let file = if dir {
-        std::fs::create_dir(path)?;
-        None
-    } else {
-        Some(std::fs::OpenOptions::new().write(true).create_new(true).open(path)?)
+    let create = || -> std::io::Result<Option<std::fs::File>> {
+        if dir {
+            std::fs::create_dir(path)?;
+            Ok(None)
+        } else {
+            Ok(Some(std::fs::OpenOptions::new().write(true).create_new(true).open(path)?))
+        }
+    };
+    let file = match create() {
+        // Left by a killed process that had this process id: no live process owns it.
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            remove_tree(path);
+            create()?
+        }
+        other => other?,
     };
     g.paths.push(path.to_path_buf());
     Ok(file)
@@ -931,6 +941,18 @@ mod tests {
         assert!(o.commit().is_err());
         assert_eq!(std::fs::read_to_string(&a).unwrap(), "new a\n");
         assert_eq!(names(d.path()), ["a.json", "b.json", "c.json"]);
+    }
+
+    #[test]
+    fn a_stale_temporary_of_this_process_id_is_replaced() {
+        let d = tempfile::tempdir().unwrap();
+        let a = d.path().join("a.json");
+        let stale = d.path().join(temp_name(a.file_name().unwrap(), "", 0));
+        std::fs::write(&stale, "left by a killed process").unwrap();
+        let mut o = Outputs::new().output("-o", &a).check().unwrap();
+        o.text(&a, "a\n");
+        o.commit().unwrap();
+        assert_eq!(names(d.path()), ["a.json"]);
     }
 
     #[test]
