@@ -111,26 +111,13 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
             .in_file(p)
             .into());
         }
-        // Each model is checked with the controller of its axis: one without is refused
-        // rather than skipped.
-        let axis = wire.axis.as_deref().unwrap_or("x");
-        if !controllers.iter().any(|c| c.axis.label() == axis) {
-            return Err(InputError::new(format!(
-                "a model of the {axis} axis, but no --controller is of that axis ({}): its \
-                 robust check would be skipped",
-                match controllers.is_empty() {
-                    true => "none given".to_string(),
-                    false => controllers
-                        .iter()
-                        .map(|c| format!("{} of {}", c.path.display(), c.axis.label()))
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                }
-            ))
-            .field(".axis")
-            .in_file(p)
-            .into());
-        }
+        // Each model is checked with the controller of its axis: refused when there is none.
+        let axes: Vec<_> = controllers.iter().map(|c| (c.path.as_path(), c.axis.label())).collect();
+        crate::io::consistency::model_has_controller(
+            p,
+            wire.axis.as_deref().unwrap_or("x"),
+            &axes,
+        )?;
         let sys = wire
             .low_order
             .to_statespace()
@@ -232,8 +219,7 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         warnings,
     };
     for c in std::iter::once(&campaign).chain(&stability) {
-        let named: Vec<PathBuf> = c.inputs.iter().map(|f| PathBuf::from(&f.path)).collect();
-        out.add_input("a file a campaign names", &named);
+        out.add_input_files("a file a campaign names", &c.inputs);
     }
     if let Some(dir) = &args.plots {
         for (name, svg) in crate::io::eval_figures::figures(&wire, &traces, plant.sample_time_s) {

@@ -37,6 +37,29 @@ pub fn same_axis(claims: &[AxisClaim<'_>]) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a model (of `axis`) that none of the `controllers` (file, axis) is for: a check
+/// of the model against the controller of its axis would otherwise be skipped silently.
+pub fn model_has_controller(model: &Path, axis: &str, controllers: &[(&Path, &str)]) -> Result<()> {
+    if controllers.iter().any(|(_, a)| *a == axis) {
+        return Ok(());
+    }
+    let given = if controllers.is_empty() {
+        "none given".to_string()
+    } else {
+        let list: Vec<String> =
+            controllers.iter().map(|(p, a)| format!("{} of axis {a}", p.display())).collect();
+        list.join(", ")
+    };
+    Err(InputError::new(format!(
+        "a model of the {axis} axis, but no --controller is of that axis ({given}): its check \
+         would be skipped"
+    ))
+    .field(".axis")
+    .in_file(model)
+    .hint("give the controller of that axis, or leave the model out")
+    .into())
+}
+
 /// The axis a CSV column's name carries: `u_x`, `r_x`, `F_pd_x` (suffix) and `x_m`, `x_e`
 /// (prefix) are of x; likewise for y. None for other names.
 pub fn column_axis(name: &str) -> Option<&'static str> {

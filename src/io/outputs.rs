@@ -219,6 +219,14 @@ impl Outputs {
         }
     }
 
+    /// Declares the files of provenance records as inputs (a campaign's own file and the
+    /// references it names).
+    pub fn add_input_files(&mut self, role: &str, files: &[crate::io::artifact::InputFile]) {
+        for f in files {
+            self.inputs.push(Declared::new(role, Path::new(&f.path)));
+        }
+    }
+
     /// Declares the output file(s) `paths` of `role` (`-o`, `--svg`, "the sidecar of -o").
     pub fn output<P: PathArgs + ?Sized>(mut self, role: &str, paths: &P) -> Self {
         for p in paths.paths() {
