@@ -19,11 +19,6 @@ use std::path::PathBuf;
 /// `BBᵀ`) must stay finite, and √(f64::MAX) ≈ 1.3e154.
 const MAX_ENTRY: f64 = 1e150;
 
-/// Most states analysed: the kernels cost O(n³) each (the H∞ norm's Hamiltonians are
-/// 2n × 2n, solved at every level-set step), about 13 min and 0.7 GB at 2,000 states on one
-/// core; beyond it a command would take the machine for hours.
-pub const MAX_STATES: usize = 2000;
-
 /// Arguments of `xytable analyze`.
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
@@ -132,15 +127,6 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
 
 /// Refuses entries so large that squared quantities overflow (exit 2, naming the entry).
 fn check_range(sys: &StateSpace) -> Result<(), InputError> {
-    if sys.nstates() > MAX_STATES {
-        return Err(InputError::new(format!(
-            "{} states, more than the {MAX_STATES} analyze takes: its kernels cost O(n³) \
-             (about 13 min and 0.7 GB at {MAX_STATES} states)",
-            sys.nstates()
-        ))
-        .field(".A")
-        .hint("reduce the system first (xytable reduce --order N)"));
-    }
     for (what, m) in [("A", &sys.a), ("B", &sys.b), ("C", &sys.c), ("D", &sys.d)] {
         for i in 0..m.nrows() {
             for j in 0..m.ncols() {

@@ -148,6 +148,11 @@ pub struct GeneralizedPlantWire {
     pub warnings: Vec<String>,
 }
 
+/// Most states of a system read from a file (every artifact's systems are read through
+/// [`statespace_from_parts`]): the dense kernels cost O(n³) time and O(n²) memory, and the
+/// pipeline's systems have a few dozen states.
+pub const MAX_STATES: usize = 2000;
+
 /// Converts wire rows to a matrix of `ncols` columns (used when `rows` is empty), checking
 /// that every row has the same length. `what` is the field name for errors.
 pub fn matrix_from_rows(
@@ -202,6 +207,14 @@ pub fn statespace_from_parts(
     };
     let dm = matrix_from_rows("D", d, 0)?;
     let n = a.len();
+    if n > MAX_STATES {
+        return Err(InputError::new(format!(
+            "{n} states, more than the {MAX_STATES} xytable takes: its kernels cost O(n³) \
+             (analyze takes about 13 min and 0.7 GB at {MAX_STATES} states, a γ-iteration hours)"
+        ))
+        .field(".A")
+        .hint("model the system with fewer states"));
+    }
     let am = matrix_from_rows("A", a, 0)?;
     if am.ncols() != n {
         return Err(InputError::new(format!(

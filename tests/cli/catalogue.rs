@@ -1019,6 +1019,8 @@ catalogue! {
             .succeeds(&["out.json"], &["real part -1e-12", "not below −4.44"]).lacks("not below 0");
     trust2_analyze_more_than_2000_states:
         analyze_with(zero_sys(2001)).fails(2, &["sys.json", ".A", "2001 states", "2000"]);
+    trust2_reduce_more_than_2000_states:
+        reduce_with(zero_sys(2001), &["--order", "1"]).fails(2, &["in.json", ".A", "2001 states", "2000"]);
 }
 
 impl Case {
