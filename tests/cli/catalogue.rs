@@ -7,8 +7,14 @@
 //! One table row per case (`catalogue!` below makes each row its own test, so the test
 //! output reads as the catalogue). Every row asserts the exit code (2 bad input, 3 numerical
 //! breakdown), that stderr names the file and the field (JSON path, CSV column or flag), and
-//! that no output exists afterwards. Windows line endings and a UTF-8 BOM are not bad input:
-//! the `accepted_*` tests check that they give the same artifact as the clean file.
+//! that the folder is as it was: every input byte for byte, no output, no temporary. Windows
+//! line endings and a UTF-8 BOM are not bad input: the `accepted_*` tests check that they
+//! give the same artifact as the clean file.
+//!
+//! The `trust2_*` cases (issue 14) are what a hostile user found outside the first table:
+//! outputs on inputs or on each other, partial outputs, signals, closed or full stdout,
+//! non-UTF-8 names, artifacts of the other axis, repeated JSON keys, special files and
+//! values beyond their physical range.
 //!
 //! Fixtures are small and made here: a synthetic first-loop run (1000 samples at 100 Hz),
 //! the model, bound, weights and design the binary makes from it (once per test process),
