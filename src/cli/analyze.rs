@@ -6,7 +6,7 @@
 
 use crate::error::{InputError, Result};
 use crate::io::analysis::{to_json_text, AnalysisWire, ComplexList};
-use crate::io::artifact::write_text_atomic;
+use crate::io::outputs::{write_stdout, Outputs};
 use crate::io::statespace::read_statespace;
 use crate::lti::gram::hankel_singular_values;
 use crate::lti::norms::{h2_norm, hinf_norm};
@@ -31,8 +31,21 @@ pub struct AnalyzeArgs {
 
 /// Runs `analyze`: read → analyse → write (or print).
 pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
+    let mut out = Outputs::new().input("SYS", &args.sys).output("-o", &args.output).check()?;
     let (sys, _wire, bytes) = read_statespace(&args.sys)?;
     check_range(&sys).map_err(|e| e.in_file(&args.sys))?;
+    // From PROGRESS_STATES states on (on a terminal), each stage is shown as it runs.
+    let bar = if sys.nstates() >= crate::cli::PROGRESS_STATES {
+        crate::cli::progress_bar(ctx, 4, "")
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.enable_steady_tick(std::time::Duration::from_millis(500));
+    let stage = |name: &str| {
+        bar.set_prefix(name.to_string());
+        bar.inc(1);
+    };
+    stage("poles");
     let mut provenance = ctx.provenance();
     provenance.add_input(&args.sys, &bytes);
     let mut warnings = Vec::new();
@@ -42,6 +55,7 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
     let key = |l: &nalgebra::Complex<f64>| if discrete { l.norm() } else { l.re };
     poles.sort_by(|x, y| key(y).total_cmp(&key(x)).then(y.im.total_cmp(&x.im)));
 
+    stage("H∞ norm");
     let (stable, hinf_norm, peak_frequency) = match hinf_norm(&sys) {
         Ok(h) => {
             let peak = if h.peak_rad_s.is_finite() {
@@ -61,6 +75,7 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
         }
         Err(e) => return Err(e.into()),
     };
+    stage("H2 norm");
     let h2_norm = match h2_norm(&sys) {
         Ok(Some(v)) => Some(v),
         Ok(None) => {
@@ -73,7 +88,9 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
         Err(e) if e.is_unstable() => None,
         Err(e) => return Err(e.into()),
     };
+    stage("Hankel s.v.");
     let hankel_singular_values = if stable { Some(hankel_singular_values(&sys)?) } else { None };
+    bar.finish_and_clear();
 
     let wire = AnalysisWire {
         kind: "analysis".to_string(),
@@ -100,11 +117,11 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
     }
     let text = to_json_text(&wire)?;
     match &args.output {
-        Some(out) => write_text_atomic(out, &text),
-        None => {
-            print!("{text}");
-            Ok(())
+        Some(path) => {
+            out.text(path, text);
+            out.commit()
         }
+        None => write_stdout(text.as_bytes()),
     }
 }
 

@@ -13,14 +13,14 @@ use crate::io::eval::{
     AxisSummary, Certificate, ControllerSummary, EvalWire, LinearCheck, RobustCheck, SignalSummary,
 };
 use crate::io::model::read_model;
+use crate::io::outputs::Outputs;
 use crate::io::plant::read_plant;
-use crate::io::{write_json_atomic, write_text_atomic};
 use crate::sim::campaign::{default_threads, run_parallel};
 use crate::sim::linearize::{first_loop_x, first_loop_y};
 use crate::sim::second_loop::SecondLoop;
 use crate::sim::{Axis, Experiment, Plant};
 use clap::Args;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Arguments of `xytable evaluate`.
 #[derive(Debug, Args)]
@@ -92,6 +92,17 @@ pub(crate) struct LoadedController {
 
 /// Runs `xytable evaluate`.
 pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
+    let mut out = Outputs::new()
+        .input("--plant", &args.plant)
+        .input("--controller", &args.controllers)
+        .input("--campaign", &args.campaign)
+        .input("--stability-campaign", &args.stability_campaign)
+        .input("--model", &args.models)
+        .input("--bound", &args.bounds)
+        .input("--compensation", &args.compensation)
+        .output("-o", &args.output)
+        .folder("--plots", &args.plots, &crate::io::eval_figures::FIGURE_NAMES)
+        .check()?;
     let mut provenance = ctx.provenance();
     let (mut plant, bytes) = read_plant(&args.plant)?;
     provenance.add_input(&args.plant, &bytes);
@@ -127,6 +138,13 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
             .in_file(p)
             .into());
         }
+        // Each model is checked with the controller of its axis: refused when there is none.
+        let axes: Vec<_> = controllers.iter().map(|c| (c.path.as_path(), c.axis.label())).collect();
+        crate::io::consistency::model_has_controller(
+            p,
+            wire.axis.as_deref().unwrap_or("x"),
+            &axes,
+        )?;
         let sys = wire
             .low_order
             .to_statespace()
@@ -279,10 +297,16 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         provenance: Some(provenance),
         warnings,
     };
-    if let Some(dir) = &args.plots {
-        write_plots(dir, &wire, &traces, plant.sample_time_s)?;
+    for c in std::iter::once(&campaign).chain(&stability) {
+        out.add_input_files("a file a campaign names", &c.inputs);
     }
-    write_json_atomic(&args.output, &wire)?;
+    if let Some(dir) = &args.plots {
+        for (name, svg) in crate::io::eval_figures::figures(&wire, &traces, plant.sample_time_s) {
+            out.text(&dir.join(name), svg);
+        }
+    }
+    out.json(&args.output, &wire)?;
+    out.commit()?;
     let cert_failures: Vec<String> = certificates
         .iter()
         .flat_map(|c| c.failures.iter().map(move |f| format!("{}: {f}", c.axis)))
@@ -588,12 +612,4 @@ pub(crate) fn summarise(cases: &[CaseEvaluation]) -> Vec<AxisSummary> {
         }
     }
     out
-}
-
-fn write_plots(dir: &Path, wire: &EvalWire, traces: &[CaseTraces], dt: f64) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|source| Error::Io { path: dir.to_path_buf(), source })?;
-    for (name, svg) in crate::io::eval_figures::figures(wire, traces, dt) {
-        write_text_atomic(&dir.join(name), &svg)?;
-    }
-    Ok(())
 }

@@ -8,8 +8,8 @@ use crate::ident::friction::{
     estimate_friction, FrictionEstimate, FrictionOptions, FrictionRecord,
 };
 use crate::io::friction::{CompensationWire, FrictionMethodWire, FrictionRecordWire, FrictionWire};
+use crate::io::outputs::Outputs;
 use crate::io::timeseries::TimeSeries;
-use crate::io::write_json_atomic;
 use crate::sim::Axis;
 use clap::Args;
 use std::path::PathBuf;
@@ -73,6 +73,7 @@ fn ripple_determined(e: &FrictionEstimate) -> bool {
 
 /// Runs `xytable friction`.
 pub fn run(args: FrictionArgs, ctx: &Context) -> Result<()> {
+    let mut out = Outputs::new().input("RUN", &args.runs).output("-o", &args.output).check()?;
     let axis = Axis::from_label(&args.axis).expect("clap checks the axis");
     let f_col = args.force_column.clone().unwrap_or_else(|| format!("F_{}", axis.label()));
     let p_col = args.position_column.clone().unwrap_or_else(|| format!("{}_m", axis.label()));
@@ -157,5 +158,6 @@ pub fn run(args: FrictionArgs, ctx: &Context) -> Result<()> {
         Some(prov),
         warnings,
     );
-    write_json_atomic(&args.output, &wire)
+    out.json(&args.output, &wire)?;
+    out.commit()
 }

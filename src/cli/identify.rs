@@ -7,8 +7,8 @@ use crate::ident::arx::ArxOrders;
 use crate::ident::decimate::Detrend;
 use crate::ident::{identify, IdentOptions, IoData};
 use crate::io::model::{ModelMeta, ModelWire};
+use crate::io::outputs::Outputs;
 use crate::io::timeseries::TimeSeries;
-use crate::io::write_json_atomic;
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
 
@@ -161,6 +161,28 @@ fn column<'a>(ts: &'a TimeSeries, name: &str) -> Result<&'a [f64], InputError> {
     Ok(col)
 }
 
+/// Most points of the frequency grid: the model holds a dozen values per point (~400
+/// bytes), so 100,000 points are a 40 MB model. `--omega-min 1e-300 --points-per-decade
+/// 10000` asked for 3 million: 140 s, 1.7 GB of memory and a 1.1 GB file no reader takes.
+const MAX_GRID_POINTS: f64 = 100_000.0;
+
+/// Refuses a grid from `--omega-min` to the Nyquist frequency of the decimated data with more
+/// than [`MAX_GRID_POINTS`] points.
+fn check_grid_size(args: &IdentifyArgs, dt: f64) -> Result<(), InputError> {
+    let nyquist = std::f64::consts::PI / (dt * args.decimate.max(1) as f64);
+    let points = (nyquist / args.omega_min).log10() * args.points_per_decade as f64;
+    if points > MAX_GRID_POINTS {
+        return Err(InputError::new(format!(
+            "{:e} rad/s to the Nyquist frequency {nyquist} rad/s at {} points per decade is \
+             {points:.3e} grid points, more than the {MAX_GRID_POINTS:e} a model holds",
+            args.omega_min, args.points_per_decade
+        ))
+        .field("--omega-min")
+        .hint("raise --omega-min or lower --points-per-decade"));
+    }
+    Ok(())
+}
+
 struct Loaded {
     data: IoData,
     bytes: Vec<u8>,
@@ -304,6 +326,12 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
                 .into());
         }
     }
+    let mut out = Outputs::new()
+        .input("RUN", &args.run)
+        .input("--validate", &args.validate)
+        .output("-o", &args.out)
+        .output("--svg", &args.svg)
+        .check()?;
     let opts = IdentOptions {
         orders: ArxOrders { na: args.na, nb: args.nb, nk: args.nk },
         order: match args.order {
@@ -322,6 +350,20 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         points_per_decade: args.points_per_decade,
         exclude_reversals: args.exclude_reversals,
     };
+    if let Some(given) = args.axis.as_deref() {
+        for (flag, col) in [("--input", &args.input), ("--output", &args.output)] {
+            if let Some(a) = crate::io::consistency::column_axis(col).filter(|a| *a != given) {
+                return Err(InputError::new(format!(
+                    "{given}, but {flag} {col} is a column of the {a} axis: the model would be \
+                     recorded as a {given} model of {a} data"
+                ))
+                .field("--axis")
+                .in_file(&args.run)
+                .hint(format!("drop --axis (the columns give {a}), or name the {given} columns"))
+                .into());
+            }
+        }
+    }
     let axis = args.axis.clone().or_else(|| infer_axis(&args.input, &args.output));
     let actuator = args
         .actuator_output
@@ -337,6 +379,7 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         &mut warnings,
     )?;
     crate::ident::check_data(&est.data, &opts).map_err(|e| Error::from(e).in_file(&args.run))?;
+    check_grid_size(&args, est.data.dt).map_err(|e| e.in_file(&args.run))?;
     let val = match &args.validate {
         Some(p) => {
             let v = load(p, &args, None, actuator.as_deref(), axis.as_deref(), &mut warnings)?;
@@ -391,7 +434,8 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
     if let Some(svg) = &args.svg {
         let title = format!("identify {}", args.run.display());
         let text = crate::io::model::model_figure(&wire, &title).map_err(Error::from)?;
-        crate::io::write_text_atomic(svg, &text)?;
+        out.text(svg, text);
     }
-    write_json_atomic(&args.out, &wire)
+    out.json(&args.out, &wire)?;
+    out.commit()
 }

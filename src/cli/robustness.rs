@@ -15,9 +15,9 @@ use crate::io::artifact::{
     parse_artifact_value, read_artifact, read_bytes, sha256_hex, Provenance,
 };
 use crate::io::campaign::read_campaign;
+use crate::io::outputs::Outputs;
 use crate::io::perturbations::{draw, perturbed_plant, read_perturbations};
 use crate::io::plant::PLANT_VERSIONS;
-use crate::io::{write_json_atomic, write_text_atomic};
 use crate::sim::Axis;
 use clap::Args;
 use serde::{Deserialize, Serialize};
@@ -214,9 +214,19 @@ fn histogram_svg(samples: &[SampleWire]) -> String {
 
 /// Runs `xytable robustness`.
 pub fn run(args: RobustnessArgs, ctx: &Context) -> Result<()> {
+    let out = Outputs::new()
+        .input("--plant", &args.plant)
+        .input("--perturbations", &args.perturbations)
+        .input("--controller", &args.controllers)
+        .input("--compensation", &args.compensation)
+        .input("--campaign", &args.campaign)
+        .input("--merge", &args.merge)
+        .output("-o", &args.output)
+        .output("--svg", &args.svg)
+        .check()?;
     let mut prov = ctx.provenance();
     if !args.merge.is_empty() {
-        return merge(&args, ctx, prov);
+        return merge(&args, ctx, prov, out);
     }
     let plant_path = args.plant.clone().expect("clap requires --plant");
     let spec_path = args.perturbations.clone().expect("clap requires --perturbations");
@@ -350,13 +360,18 @@ pub fn run(args: RobustnessArgs, ctx: &Context) -> Result<()> {
         provenance: Some(prov),
         warnings: Vec::new(),
     };
-    if let Some(svg) = &args.svg {
-        write_text_atomic(svg, &histogram_svg(&wire.samples))?;
-    }
-    write_json_atomic(&args.output, &wire)
+    write(&args, out, &wire)
 }
 
-fn merge(args: &RobustnessArgs, _ctx: &Context, mut prov: Provenance) -> Result<()> {
+fn write(args: &RobustnessArgs, mut out: Outputs, wire: &RobustnessWire) -> Result<()> {
+    if let Some(svg) = &args.svg {
+        out.text(svg, histogram_svg(&wire.samples));
+    }
+    out.json(&args.output, wire)?;
+    out.commit()
+}
+
+fn merge(args: &RobustnessArgs, _ctx: &Context, mut prov: Provenance, out: Outputs) -> Result<()> {
     let mut parts: Vec<RobustnessWire> = Vec::new();
     for p in &args.merge {
         let (w, bytes): (RobustnessWire, _) = read_artifact(p, "robustness", &[1])?;
@@ -408,8 +423,5 @@ fn merge(args: &RobustnessArgs, _ctx: &Context, mut prov: Provenance) -> Result<
         provenance: Some(prov),
         warnings,
     };
-    if let Some(svg) = &args.svg {
-        write_text_atomic(svg, &histogram_svg(&wire.samples))?;
-    }
-    write_json_atomic(&args.output, &wire)
+    write(args, out, &wire)
 }

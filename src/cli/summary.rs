@@ -7,7 +7,7 @@
 use crate::cli::Context;
 use crate::error::{Error, InputError, Result};
 use crate::io::artifact::read_bytes;
-use crate::io::write_text_atomic;
+use crate::io::outputs::{write_stdout, Outputs};
 use clap::Args;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -134,6 +134,7 @@ pub fn table(rows: &[(String, Value)]) -> String {
 
 /// Runs `xytable summary`.
 pub fn run(args: SummaryArgs, _ctx: &Context) -> Result<()> {
+    let mut out = Outputs::new().input("EVAL", &args.evals).output("-o", &args.output).check()?;
     let mut rows = Vec::new();
     for p in &args.evals {
         if args.allow_missing && !p.exists() {
@@ -152,9 +153,9 @@ pub fn run(args: SummaryArgs, _ctx: &Context) -> Result<()> {
         rows.push((label(p, args.up), v));
     }
     let t = table(&rows);
-    print!("{t}");
     if let Some(o) = &args.output {
-        write_text_atomic(o, &t)?;
+        out.text(o, t.clone());
+        out.commit()?;
     }
-    Ok(())
+    write_stdout(t.as_bytes())
 }
