@@ -842,6 +842,26 @@ pub fn select_order(
     ))
 }
 
+/// Prediction errors `e` (rows t₀ … of a record) kept at the rows `kept` only, each less the
+/// mean of its segment `seg` (the leg's offset), zero at the rows left out.
+fn leg_residuals(e: &[f64], t0: usize, kept: &[usize], seg: &[usize]) -> Vec<f64> {
+    let nseg = seg.last().map_or(0, |s| s + 1);
+    let (mut sum, mut count) = (vec![0.0; nseg], vec![0usize; nseg]);
+    for (&t, &s) in kept.iter().zip(seg) {
+        if let Some(v) = e.get(t - t0) {
+            sum[s] += v;
+            count[s] += 1;
+        }
+    }
+    let mut out = vec![0.0; e.len()];
+    for (&t, &s) in kept.iter().zip(seg) {
+        if t - t0 < e.len() {
+            out[t - t0] = e[t - t0] - sum[s] / count[s].max(1) as f64;
+        }
+    }
+    out
+}
+
 /// The simulation error, or None when the simulation is not finite (an unstable model's
 /// response overflowed and has no RMS to report).
 fn finite_error(y: &[f64], ysim: &[f64]) -> Option<SimError> {
@@ -1126,7 +1146,19 @@ pub fn identify(
         let ys_high = validation::simulate_from_fitted_state(&arx.b, &arx.a, &q.u, qy);
         v.validation = Some(validation::simulation_error(qy, &ys));
         v.validation_high = finite_error(qy, &ys_high);
-        let e = arx.prediction_errors(&q.u, q.x.as_deref(), &q.y);
+        let mut e = arx.prediction_errors(&q.u, q.x.as_deref(), &q.y);
+        // With the reversals left out, the validation run's prediction errors are taken as
+        // the estimation's residuals are: over its legs of one direction only, each less its
+        // leg's offset (zero elsewhere, so that the lags keep their meaning).
+        if let (Some(vmin), Some(vd)) = (opts.exclude_reversals, val) {
+            let rev = reversal::reversal_mask(&vd.y, vd.dt, vmin, REVERSAL_WIDEN);
+            let mask = (rev.mask, 0.0);
+            if let Some(rows) = rows_for(Some(&mask), opts.orders, opts.decimate, margin, q.y.len())
+            {
+                let (kept, seg) = reversal::segments(&rows);
+                e = leg_residuals(&e, t0, &kept, &seg);
+            }
+        }
         v.validation_whiteness = Some(validation::whiteness(&e));
         v.validation_independence = Some(validation::independence(&q.u[t0..], &e));
     }
