@@ -639,6 +639,9 @@ mod tests {
             we_scale: 1.0,
             wu: weight(WeightName::Wu, "Wu"),
             reference_noise: b["eps_r"].as_f64().unwrap(),
+            // b_2dof_wuconst has no reference delay (the default of `derive_weights`).
+            reference_delay_samples: 0,
+            reference_delay_dt_s: 1.0,
         };
         (g, w)
     }
