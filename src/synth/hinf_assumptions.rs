@@ -42,6 +42,7 @@
 //! values, the mode λ and its PBH figure, the zero's frequency); `Breakdown` if an
 //! eigenvalue computation fails or the data overflows.
 
+use crate::linalg::eigcond::eigenvalue_condition;
 use crate::linalg::schur::eigenvalues;
 use crate::linalg::{Mat, EPS};
 use crate::synth::hinf::SynthError;
@@ -217,15 +218,7 @@ fn on_axis(a: &Mat, l: Complex<f64>, size: f64) -> bool {
     if re > 1e-4 * size {
         return false;
     }
-    let mut m: DMatrix<Complex<f64>> = a.map(|v| Complex::new(v, 0.0));
-    for i in 0..n {
-        m[(i, i)] -= l;
-    }
-    let svd = m.svd(true, true);
-    let (Some(u), Some(vt)) = (&svd.u, &svd.v_t) else { return true };
-    let k = svd.singular_values.imin();
-    let yx: Complex<f64> = (0..n).map(|i| u[(i, k)].conj() * vt[(k, i)].conj()).sum();
-    let kappa = 1.0 / yx.norm().max(f64::MIN_POSITIVE);
+    let kappa = eigenvalue_condition(a, l);
     // ε κ(λ) is the first-order error of a simple eigenvalue; a (nearly) defective one is
     // off by at most about √ε (a Jordan block of two), however large κ comes out: a double
     // pole of a weight at −4.6 rad/s (κ ≈ 1e9 from nearly parallel eigenvectors) is not on
