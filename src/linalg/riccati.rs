@@ -32,7 +32,10 @@
 //!    `diag(I, I/σ)·H·diag(I, σI)`, so the spectrum is unchanged and `X = σ·Y`); both
 //!    transformations are similarities, so the eigenvalues are those of the original data;
 //! 3. ordered real Schur form `H = U T Uᵀ` with the n eigenvalues in the open left half plane
-//!    (or inside the unit disk) first ([`crate::linalg::schur::ordered_schur`]);
+//!    (or inside the unit disk) first ([`crate::linalg::schur::ordered_schur`]); an
+//!    eigenvalue within `BOUNDARY_TOL` of the boundary means no stabilizing solution, and
+//!    for a general Hamiltonian (H∞) so does one within its own first-order error bound
+//!    `min(2n·ε·κ(λ), 10√ε)·‖H‖` of the axis ([`hamiltonian_stabilizing_solution`]);
 //! 4. with `[U1; U2]` the first n columns, `X = U2 U1⁻¹` (solved by LU with partial pivoting)
 //!    and symmetrised `X ← (X + Xᵀ)/2`;
 //! 5. if the relative residual exceeds `100·ε`, at most two Newton steps `X ← X + Δ` with
@@ -65,8 +68,11 @@
 //! relative to the sizes of the terms that make it up, so it is ~ε for a backward-stable
 //! solution whatever the scaling of the data. The DARE routes lose accuracy with the
 //! condition of the matrix they invert (`Â` or `M + L`), which the choice by rcond and the
-//! Newton refinement mitigate.
+//! Newton refinement mitigate. The boundary test of a general Hamiltonian costs one complex
+//! 2n × 2n SVD per eigenvalue within `10√ε‖H‖` of the axis (none when the spectrum is off
+//! it).
 
+use crate::linalg::eigcond::eigenvalue_condition;
 use crate::linalg::schur::{ordered_schur, schur_eigenvalues, Region, SchurError};
 use crate::linalg::{Mat, EPS};
 use nalgebra::Complex;
@@ -77,6 +83,26 @@ use nalgebra::Complex;
 /// eigenvalue on the axis (an unobservable or uncontrollable boundary mode) splits by about
 /// `sqrt(ε)‖M‖` and is then caught by the count, the `U1` test or the residual check.
 pub const BOUNDARY_TOL: f64 = 1e-10;
+
+/// The part of [`RiccatiError::EigenvaluesOnBoundary`]'s message that names the error bound.
+fn condition_note(condition: Option<f64>) -> String {
+    match condition {
+        Some(k) => format!(
+            ": its own error bound min(2n·ε·κ(λ), 10√ε)·‖H‖ for an eigenvalue of condition \
+             κ(λ) = {k:.2e}"
+        ),
+        None => String::new(),
+    }
+}
+
+/// The error bound of a computed Hamiltonian eigenvalue is capped at `CAP_SQRT_EPS·√ε·‖H‖`
+/// (see [`hamiltonian_stabilizing_solution`]): the first-order bound `2n·ε·κ(λ)·‖H‖` holds
+/// only while it is below the distance to the next eigenvalue, and a (nearly) defective
+/// pair, κ → ∞, is computed to about `√ε‖H‖`.
+const CAP_SQRT_EPS: f64 = 10.0;
+
+/// √ε = 2⁻²⁶.
+const SQRT_EPS: f64 = 1.0 / 67_108_864.0;
 
 /// The stabilizing solution of a CARE or DARE.
 #[derive(Debug, Clone)]
@@ -174,14 +200,19 @@ pub enum RiccatiError {
     /// stabilizing solution (an uncontrollable or unobservable mode on the boundary).
     #[error(
         "no stabilizing solution: an eigenvalue of the {matrix} lies {distance:.3e} from the \
-         {boundary} (threshold {threshold:.3e}); a mode on the boundary is uncontrollable or \
-         unobservable"
+         {boundary} (threshold {threshold:.3e}{}); a mode on the boundary is uncontrollable or \
+         unobservable, or, for an H∞ Hamiltonian, γ is too small",
+        condition_note(*condition)
     )]
     EigenvaluesOnBoundary {
-        /// `min |Re λ|` or `min ||λ| − 1|`.
+        /// `min |Re λ|` or `min ||λ| − 1|`; with `condition`, that eigenvalue's distance.
         distance: f64,
-        /// The threshold `BOUNDARY_TOL·max(1, ‖M‖_F)` it was compared with.
+        /// The threshold it was compared with: `BOUNDARY_TOL·max(1, ‖M‖_F)`, or, with
+        /// `condition`, the eigenvalue's own error bound (see
+        /// [`hamiltonian_stabilizing_solution`]).
         threshold: f64,
+        /// κ(λ) of the eigenvalue when its own error bound decided (Hamiltonians only).
+        condition: Option<f64>,
         /// `"Hamiltonian matrix"` or `"symplectic matrix"`.
         matrix: &'static str,
         /// `"imaginary axis"` or `"unit circle"`.
@@ -425,8 +456,15 @@ struct Subspace {
     distance: f64,
 }
 
-/// Ordered Schur form of the 2n × 2n matrix `m`, boundary test, and `Y = U2 U1⁻¹`.
-fn stable_graph(m: &Mat, region: Region, tol: f64) -> Result<Subspace, RiccatiError> {
+/// Ordered Schur form of the 2n × 2n matrix `m`, boundary test, and `Y = U2 U1⁻¹`. With
+/// `conditioned`, an eigenvalue also counts as on the boundary when it lies within its own
+/// error bound of it ([`within_own_error_bound`]).
+fn stable_graph(
+    m: &Mat,
+    region: Region,
+    tol: f64,
+    conditioned: bool,
+) -> Result<Subspace, RiccatiError> {
     let n2 = m.nrows();
     let n = n2 / 2;
     let (matrix, boundary) = match region {
@@ -444,7 +482,24 @@ fn stable_graph(m: &Mat, region: Region, tol: f64) -> Result<Subspace, RiccatiEr
         .fold(f64::INFINITY, f64::min);
     let threshold = tol * m.norm().max(1.0);
     if n > 0 && distance <= threshold {
-        return Err(RiccatiError::EigenvaluesOnBoundary { distance, threshold, matrix, boundary });
+        return Err(RiccatiError::EigenvaluesOnBoundary {
+            distance,
+            threshold,
+            condition: None,
+            matrix,
+            boundary,
+        });
+    }
+    if conditioned && n > 0 {
+        if let Some((distance, threshold, kappa)) = within_own_error_bound(m, &eigs, region) {
+            return Err(RiccatiError::EigenvaluesOnBoundary {
+                distance,
+                threshold,
+                condition: Some(kappa),
+                matrix,
+                boundary,
+            });
+        }
     }
     if k != n {
         return Err(RiccatiError::StableSubspaceDimension { found: k, expected: n, distance });
@@ -462,6 +517,37 @@ fn stable_graph(m: &Mat, region: Region, tol: f64) -> Result<Subspace, RiccatiEr
     let lut = u1.transpose().lu();
     let yt = lut.solve(&u2.transpose()).ok_or(RiccatiError::SingularU1 { rcond: rcond_u1 })?;
     Ok(Subspace { y: symmetrise(&yt.transpose()), rcond_u1, distance })
+}
+
+/// The eigenvalue of `m` closest to the boundary among those that lie within their own error
+/// bound of it, `min(2n·ε·κ(λ), CAP_SQRT_EPS·√ε)·‖m‖_F` (κ(λ) from
+/// [`eigenvalue_condition`]), as (distance, bound, κ); `None` if there is none. Only
+/// eigenvalues within the cap of the boundary are examined (one complex SVD each), so a
+/// spectrum well off the boundary costs nothing.
+fn within_own_error_bound(
+    m: &Mat,
+    eigs: &[Complex<f64>],
+    region: Region,
+) -> Option<(f64, f64, f64)> {
+    let size = m.norm();
+    let cap = CAP_SQRT_EPS * SQRT_EPS * size;
+    let dim = m.nrows() as f64;
+    let mut found: Option<(f64, f64, f64)> = None;
+    for l in eigs.iter().filter(|l| l.im >= 0.0) {
+        let d = match region {
+            Region::OpenLeftHalfPlane => l.re.abs(),
+            Region::InsideUnitDisk => (l.norm() - 1.0).abs(),
+        };
+        if d > cap {
+            continue;
+        }
+        let kappa = eigenvalue_condition(m, *l);
+        let bound = (dim * EPS * kappa * size).min(cap);
+        if d <= bound && found.is_none_or(|(fd, _, _)| d < fd) {
+            found = Some((d, bound, kappa));
+        }
+    }
+    found
 }
 
 /// Checks that the closed-loop poles are strictly inside the region.
@@ -529,7 +615,7 @@ fn care_schur_steps(
     h.view_mut((0, n), (n, n)).copy_from(&(&red.g * -sigma));
     h.view_mut((n, 0), (n, n)).copy_from(&(&red.q_hat * (-1.0 / sigma)));
     h.view_mut((n, n), (n, n)).copy_from(&(-red.a_hat.transpose()));
-    let sub = stable_graph(&h, Region::OpenLeftHalfPlane, BOUNDARY_TOL)?;
+    let sub = stable_graph(&h, Region::OpenLeftHalfPlane, BOUNDARY_TOL, false)?;
     let lu_r = r.clone().lu();
     let eval = |x: Mat| -> Option<Evaluated> {
         // K = R⁻¹ (BᵀX + Sᵀ); residual AᵀX + XA − (XB + S)K + Q.
@@ -703,18 +789,19 @@ fn dare_schur_steps(
         z.view_mut((0, n), (n, n)).copy_from(&(-(&g * &a_it)));
         z.view_mut((n, 0), (n, n)).copy_from(&(-&a_it_q));
         z.view_mut((n, n), (n, n)).copy_from(&a_it);
-        stable_graph(&z, Region::InsideUnitDisk, BOUNDARY_TOL)?
+        stable_graph(&z, Region::InsideUnitDisk, BOUNDARY_TOL, false)?
     } else {
         if rcond_pl < EPS {
             return Err(RiccatiError::SingularA { rcond: rcond_a.max(rcond_pl) });
         }
         // |λ| < 1 ⇔ Re((λ − 1)/(λ + 1)) < 0: the same invariant subspace [I; X].
         let c = lu_pl.solve(&m_mi).ok_or(RiccatiError::SingularA { rcond: rcond_pl })?;
-        stable_graph(&c, Region::OpenLeftHalfPlane, BOUNDARY_TOL).map_err(|e| match e {
-            RiccatiError::EigenvaluesOnBoundary { distance, threshold, .. } => {
+        stable_graph(&c, Region::OpenLeftHalfPlane, BOUNDARY_TOL, false).map_err(|e| match e {
+            RiccatiError::EigenvaluesOnBoundary { distance, threshold, condition, .. } => {
                 RiccatiError::EigenvaluesOnBoundary {
                     distance,
                     threshold,
+                    condition,
                     matrix: "Cayley-transformed symplectic pencil",
                     boundary: "imaginary axis (the unit circle before the transform)",
                 }
@@ -764,23 +851,35 @@ fn dare_schur_steps(
 /// open-left-half-plane eigenvalues first, `X = σ·U2 U1⁻¹` symmetrised, then the Newton
 /// refinement of the module documentation with `A_c = A − GX`.
 ///
-/// **Numerical aspects**: ~25·(2n)³ flops. The boundary test is relative:
-/// `min |Re λ| ≤ BOUNDARY_TOL·max(1, ‖H_σ‖_F)` (`BOUNDARY_TOL = 1e-10`, `H_σ` the balanced
-/// and scaled Hamiltonian, similar to `H`) is reported as on the axis; `min_abs_real_eig` returns the distance found and
-/// `rcond_u1` the conditioning of `U1`, so a γ-iteration can apply its own margins.
+/// **Numerical aspects**: ~25·(2n)³ flops. The boundary test is relative, and it takes
+/// each eigenvalue's own accuracy into account: an eigenvalue λ of `H_σ` (the balanced and
+/// scaled Hamiltonian, similar to `H`) is reported as on the axis when
+/// `|Re λ| ≤ BOUNDARY_TOL·max(1, ‖H_σ‖_F)` (`BOUNDARY_TOL = 1e-10`) or when
+/// `|Re λ| ≤ min(2n·ε·κ(λ), 10·√ε)·‖H_σ‖_F`, κ(λ) its condition number
+/// ([`crate::linalg::eigcond`]): the first-order error bound of a backward-stable
+/// eigenvalue (Stewart & Sun 1990, IV.2; LAPACK's EERRBD with p(2n) = 2n), capped at the
+/// error of a nearly defective pair. An eigenvalue on the axis is computed off it by up to
+/// that bound, and a Hamiltonian's imaginary eigenvalues can be ill-conditioned: on an H∞
+/// Hamiltonian of a lightly damped 19-state plant (`tests/fixtures/gp_belts08.json`) the
+/// pair ±j·0.0542 on the axis has κ ≈ 5e8 and was computed at |Re λ| ≈ 6e-9·‖H_σ‖, 60
+/// times `BOUNDARY_TOL`, and taken for a stable pair. Only eigenvalues within the cap are
+/// examined (one complex 2n × 2n SVD each), so a spectrum off the axis costs nothing more.
+/// `min_abs_real_eig` returns the distance found and `rcond_u1` the conditioning of `U1`, so
+/// a γ-iteration can apply its own margins.
 ///
 /// # Errors
 /// [`RiccatiError::DimensionMismatch`] (H not square of even order), [`RiccatiError::NonFinite`],
 /// [`RiccatiError::NotHamiltonian`] (structure violated by more than `1e-10` relative);
-/// [`RiccatiError::EigenvaluesOnBoundary`], [`RiccatiError::StableSubspaceDimension`],
-/// [`RiccatiError::SingularU1`] when `H ∉ dom(Ric)`.
+/// [`RiccatiError::EigenvaluesOnBoundary`] (with κ(λ) when the eigenvalue's own error bound
+/// decided), [`RiccatiError::StableSubspaceDimension`], [`RiccatiError::SingularU1`] when
+/// `H ∉ dom(Ric)`.
 pub fn hamiltonian_stabilizing_solution(h: &Mat) -> Result<HamiltonianSolution, RiccatiError> {
     hamiltonian_stabilizing_solution_tol(h, BOUNDARY_TOL)
 }
 
 /// [`hamiltonian_stabilizing_solution`] with the relative boundary tolerance `tol` in place of
 /// [`BOUNDARY_TOL`]: an eigenvalue with `|Re λ| ≤ tol·max(1, ‖H_σ‖_F)` is reported as on the
-/// axis. A γ-iteration near γ_opt may want `tol ≈ sqrt(ε) ≈ 1e-8`, since eigenvalues that
+/// axis (and so is one within its own error bound, as there). A γ-iteration near γ_opt may want `tol ≈ sqrt(ε) ≈ 1e-8`, since eigenvalues that
 /// coalesce on the axis (a Jordan block) are computed off it by about `sqrt(ε)‖H‖`.
 ///
 /// # Errors
@@ -822,7 +921,7 @@ pub fn hamiltonian_stabilizing_solution_tol(
     hs.view_mut((0, n), (n, n)).copy_from(&(&bal.g * -sigma));
     hs.view_mut((n, 0), (n, n)).copy_from(&(&bal.q_hat * (-1.0 / sigma)));
     hs.view_mut((n, n), (n, n)).copy_from(&(-bal.a_hat.transpose()));
-    let sub = stable_graph(&hs, Region::OpenLeftHalfPlane, tol)?;
+    let sub = stable_graph(&hs, Region::OpenLeftHalfPlane, tol, true)?;
     let eval = |x: Mat| -> Option<Evaluated> {
         // Residual AᵀX + XA − XGX + Q; closed loop A − GX.
         let atx = a.transpose() * &x;
@@ -1171,6 +1270,49 @@ mod tests {
 
     /// `H = [−1, 1 − δ²; −1, 1]` (A = −1, G = −(1 − δ²) indefinite, Q = 1) has eigenvalues
     /// ±δ and `X = 1/(1 + δ)` (the root of `−2X + (1 − δ²)X² + 1 = 0` with `A − GX = −δ`).
+    /// An eigenvalue off the axis by less than its own error bound counts as on it: with
+    /// `A = [−a 1; 0 −a−s]`, `G = Q = 0`, `H = diag(A, −Aᵀ)` has the eigenvalues −a, −a − s
+    /// and their mirror images, each of condition κ = √(1 + 1/s²) ≈ 1/s (the eigenvectors of
+    /// the triangular pair are e1 and (1, −s)/√(1 + s²); Stewart & Sun IV.2). With s = 1e-7,
+    /// κ ≈ 1e7 and the first-order bound 2n·ε·κ·‖H‖_F ≈ 1.3e-8 (n = 2, ‖H‖_F ≈ √2): a = 5e-9,
+    /// fifty times `BOUNDARY_TOL·‖H‖`, is within it (a backward error of ε‖H‖ can put that
+    /// eigenvalue on the axis), a = 1e-6 is not, and X = 0 is the stabilizing solution.
+    #[test]
+    fn ill_conditioned_eigenvalue_within_its_error_bound_is_on_the_axis() {
+        let h = |a: f64, s: f64| {
+            let mut h = Mat::zeros(4, 4);
+            h[(0, 0)] = -a;
+            h[(0, 1)] = 1.0;
+            h[(1, 1)] = -a - s;
+            h[(2, 2)] = a;
+            h[(3, 2)] = -1.0;
+            h[(3, 3)] = a + s;
+            h
+        };
+        let s: f64 = 1e-7;
+        let kappa = (1.0 + 1.0 / (s * s)).sqrt();
+        match hamiltonian_stabilizing_solution(&h(5e-9, s)).unwrap_err() {
+            RiccatiError::EigenvaluesOnBoundary { distance, threshold, condition, .. } => {
+                let k = condition.expect("decided by the eigenvalue's own error bound");
+                assert!((k - kappa).abs() <= 1e-6 * kappa, "κ = {k:.6e}, want {kappa:.6e}");
+                assert!((distance - 5e-9).abs() <= 1e-15, "{distance}");
+                let want = 4.0 * EPS * kappa * h(5e-9, s).norm();
+                assert!((threshold - want).abs() <= 1e-6 * want, "{threshold} vs {want}");
+                assert!(
+                    distance > 10.0 * BOUNDARY_TOL * 2f64.sqrt(),
+                    "the fixed test alone passes it"
+                );
+            }
+            other => panic!("{other}"),
+        }
+        let sol = hamiltonian_stabilizing_solution(&h(1e-6, s)).unwrap();
+        assert!(sol.x.norm() <= 1e-12, "{}", sol.x);
+        assert!((sol.min_abs_real_eig - 1e-6).abs() <= 1e-15);
+        // A well-conditioned eigenvalue as close (s = 1: κ ≈ √2) is off the axis.
+        let sol = hamiltonian_stabilizing_solution(&h(5e-9, 1.0)).unwrap();
+        assert!(sol.x.norm() <= 1e-12, "{}", sol.x);
+    }
+
     #[test]
     fn hamiltonian_near_and_on_the_axis() {
         let h = |delta: f64| Mat::from_row_slice(2, 2, &[-1.0, 1.0 - delta * delta, -1.0, 1.0]);

@@ -59,8 +59,14 @@
 //! # Numerical aspects
 //! Each γ costs two 2n × 2n Hamiltonian solves (ordered real Schur, ~25 (2n)³ flops each);
 //! the iteration needs about log2(1/tol) + a few steps (16 on `b_2dof_wuconst`, n = 8,
-//! ≈ 2 ms). Semidefiniteness is tested with the relative tolerance 1e-8 plus the
-//! invariant-subspace error ε‖H‖/min|Re λ| (see `riccati_solution`); the checks after
+//! ≈ 2 ms). A Hamiltonian eigenvalue counts as on the imaginary axis when it is within
+//! 1e-10‖H‖ of it or within its own first-order error bound min(2n·ε·κ(λ), 10√ε)·‖H‖
+//! ([`hamiltonian_stabilizing_solution`]): below γ_opt the eigenvalues on the axis can be
+//! ill-conditioned (κ ≈ 5e8 on `tests/fixtures/gp_belts08.json`, a lightly damped plant
+//! whose Parrott bound sets γ_opt) and are computed off it by more than the fixed tolerance,
+//! one pair on each side, which the fixed test alone took for a stabilizing solution
+//! (γ_opt 0.894 instead of 1.1826). Semidefiniteness is tested with the relative tolerance
+//! 1e-8 plus the invariant-subspace error ε‖H‖/min|Re λ| (see `riccati_solution`); the checks after
 //! normalisation use the scaled data, whose size grows as 1/σmin(D12), 1/σmin(D21). The log records ρ(X∞Y∞)/γ² (how close to the coupling
 //! limit), and the design records the reciprocal conditions of D12 and D21.
 //!
@@ -146,16 +152,19 @@ pub enum GammaFailure {
         bound: f64,
     },
     /// The Hamiltonian has eigenvalues on the imaginary axis.
-    #[error("γ = {gamma:.6}: the Hamiltonian of {which} has eigenvalues on the imaginary axis (min |Re λ| = {distance:.3e}, within the solver's {threshold:.3e}, 1e-10 of the balanced Hamiltonian's norm), so no stabilizing solution exists")]
+    #[error("γ = {gamma:.6}: the Hamiltonian of {which} has eigenvalues on the imaginary axis (|Re λ| = {distance:.3e}, within the solver's {threshold:.3e}, {}), so no stabilizing solution exists", axis_bound_note(*condition))]
     HamiltonianOnAxis {
         /// Which equation.
         which: Riccati,
         /// The γ tried.
         gamma: f64,
-        /// min |Re λ| (in the plant's time unit).
+        /// |Re λ| of the eigenvalue found on the axis (in the plant's time unit).
         distance: f64,
-        /// The distance below which an eigenvalue counts as on the axis (same unit).
+        /// The distance below which it counts as on the axis (same unit).
         threshold: f64,
+        /// Its condition number κ(λ) when its own error bound decided (`None`: the fixed
+        /// relative tolerance did).
+        condition: Option<f64>,
     },
     /// The stable invariant subspace is not a graph: no stabilizing solution.
     #[error("γ = {gamma:.6}: {which} has no stabilizing solution ({reason})")]
@@ -190,6 +199,16 @@ pub enum GammaFailure {
         /// γ².
         gamma_sq: f64,
     },
+}
+
+/// What [`GammaFailure::HamiltonianOnAxis`]'s threshold is.
+fn axis_bound_note(condition: Option<f64>) -> String {
+    match condition {
+        Some(k) => format!(
+            "the eigenvalue's own error bound min(2n·ε·κ(λ), 10√ε) of the balanced Hamiltonian's norm, κ(λ) = {k:.2e}"
+        ),
+        None => "1e-10 of the balanced Hamiltonian's norm".to_string(),
+    }
 }
 
 /// The result of testing one γ.
@@ -501,8 +520,14 @@ fn riccati_solution(
     }
     let sol = match hamiltonian_stabilizing_solution(&h) {
         Ok(s) => s,
-        Err(RiccatiError::EigenvaluesOnBoundary { distance, threshold, .. }) => {
-            return Ok(Err(GammaFailure::HamiltonianOnAxis { which, gamma, distance, threshold }))
+        Err(RiccatiError::EigenvaluesOnBoundary { distance, threshold, condition, .. }) => {
+            return Ok(Err(GammaFailure::HamiltonianOnAxis {
+                which,
+                gamma,
+                distance,
+                threshold,
+                condition,
+            }))
         }
         Err(
             e @ (RiccatiError::SingularU1 { .. }
@@ -829,12 +854,13 @@ fn error_in_plant_units(e: SynthError, alpha: f64) -> SynthError {
 /// A γ-test's failure with the Hamiltonian's eigenvalue distance in the plant's time unit.
 fn failure_in_plant_units(f: GammaFailure, alpha: f64) -> GammaFailure {
     match f {
-        GammaFailure::HamiltonianOnAxis { which, gamma, distance, threshold } => {
+        GammaFailure::HamiltonianOnAxis { which, gamma, distance, threshold, condition } => {
             GammaFailure::HamiltonianOnAxis {
                 which,
                 gamma,
                 distance: distance * alpha,
                 threshold: threshold * alpha,
+                condition,
             }
         }
         other => other,
@@ -1372,6 +1398,79 @@ mod tests {
             let Error::Input(ie) = Error::from(e) else { panic!("bad input") };
             assert!(ie.hint.unwrap().contains("performance (error) weight"));
         }
+    }
+
+    /// σ̄(Π⊥(jω) P11(jω)), Π⊥ = I − P12 (P12ᴴP12)⁻¹ P12ᴴ the projection on the errors that
+    /// the controls cannot reach at ω: for every controller T_zw(jω) = P11 + P12·Q·P21 for
+    /// some Q, and Π⊥ T_zw = Π⊥ P11, so ‖T_zw‖∞ ≥ this at every ω (the Parrott row bound;
+    /// it is also where the Hamiltonian H∞ has the eigenvalue jω: det Φγ(jω) = 0 with
+    /// Φγ = [P11 P12]ᴴ[P11 P12] − diag(γ²I, 0) means γ = σᵢ(Π⊥P11(jω))). From the
+    /// frequency response alone, independent of the Riccati algebra.
+    fn row_parrott_bound(p: &GeneralizedPlant, omega_rad_s: f64) -> f64 {
+        let (p1, m1) = (p.sys.noutputs() - p.nmeas, p.sys.ninputs() - p.ncon);
+        let g = &crate::lti::freq::freqresp(&p.sys, &[omega_rad_s])[0];
+        let p11 = g.view((0, 0), (p1, m1)).into_owned();
+        let p12 = g.view((0, m1), (p1, p.ncon)).into_owned();
+        let gram = (p12.adjoint() * &p12).try_inverse().expect("P12(jω) has full column rank");
+        let proj = nalgebra::DMatrix::<nalgebra::Complex<f64>>::identity(p1, p1)
+            - &p12 * gram * p12.adjoint();
+        (proj * p11).singular_values().max()
+    }
+
+    /// The bug this test is named after: on `tests/fixtures/gp_belts08.json` (the Fig. 5.4
+    /// plant of a lightly damped design, 19 states, handed over in debug/; see
+    /// tests/fixtures/README.md) hinfsyn at 3823d03 reported γ_opt = 0.894096 (bracket
+    /// [0.894020, 0.894096]), and the central controllers at 1.05, 1.1 and 1.2·γ_opt gave
+    /// ‖Fl(P, K)‖∞ = 1.1858, 1.1837, 1.1827, so they were delivered only at 1.4·γ_opt
+    /// with a warning. The Hamiltonian H∞ has a pair of eigenvalues on the axis for every
+    /// γ below 1.18262 (at γ = 1: ±j26.675, ±j29.003 rad/s, Re λ ≈ 1e-34 in 40-digit mpmath,
+    /// κ(λ) ≈ 4e7–5e8 in the balanced Hamiltonian), computed at |Re λ| up to 60 times the
+    /// fixed boundary tolerance 1e-10·‖H‖, with one pair on each side so that the count of
+    /// stable eigenvalues came out right. γ_opt is the Parrott row bound
+    /// max_ω σ̄(Π⊥P11(jω)) = 1.1826228 at 27.8733 rad/s (numpy 2.4.6, bounded scalar search;
+    /// [`row_parrott_bound`] recomputes it here), below which no controller exists, and no
+    /// more than 1.18262285: SB10AD's central controller at γ = 1.1826 (slycot 0.7.1, JOB =
+    /// 4) gives a stable closed loop of norm 1.18262285 (AB13DD, tol 1e-12). So γ_opt must
+    /// come out within the bisection tolerance of 1.182623, and the controller at
+    /// 1.05·γ_opt must verify without the margin retry.
+    #[test]
+    fn gp_belts08_gamma_is_not_below_the_parrott_bound() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/gp_belts08.json");
+        let (p, _, _) = crate::io::statespace::read_generalized_plant(std::path::Path::new(path))
+            .unwrap_or_else(|e| panic!("{path}: {e}"));
+        let bound =
+            (0..=150).map(|i| row_parrott_bound(&p, 27.80 + 1e-3 * i as f64)).fold(0.0, f64::max);
+        assert!((bound - 1.1826228).abs() <= 1e-6, "Parrott bound {bound}");
+        let upper = 1.18262285;
+        let o = HinfOptions::default();
+        let d = hinfsyn(&p, &o).unwrap();
+        let lo = d.gamma_lower.expect("a bracket");
+        assert!(d.gamma >= bound, "γ_opt {} below the lower bound {bound}", d.gamma);
+        assert!(lo <= upper, "γ_lower {lo} above an achieved closed-loop norm {upper}");
+        assert!(d.gamma - lo <= o.gamma_tol_rel * d.gamma, "[{lo}, {}]", d.gamma);
+        assert!(d.warnings.is_empty(), "{:?}", d.warnings);
+        assert!((d.gamma_delivered - 1.05 * d.gamma).abs() <= 1e-12 * d.gamma);
+        assert!(d.closed_loop_max_pole < 0.0);
+        assert!(d.closed_loop_norm <= d.gamma_delivered * (1.0 + o.verify_tol_rel));
+        // No controller beats the bound: a check of the verification's norm as well.
+        assert!(d.closed_loop_norm >= bound * (1.0 - 1e-9), "{}", d.closed_loop_norm);
+        // The steps below γ_opt fail because H∞ has eigenvalues on the axis, and where the
+        // fixed tolerance did not see them, their own error bound did.
+        let below: Vec<_> = d.iterations.iter().filter(|s| s.gamma < bound).collect();
+        assert!(!below.is_empty());
+        for s in &below {
+            match &s.outcome {
+                GammaOutcome::Infeasible(GammaFailure::HamiltonianOnAxis {
+                    which: Riccati::X,
+                    ..
+                }) => {}
+                other => panic!("γ = {}: {other:?}", s.gamma),
+            }
+        }
+        assert!(below.iter().any(|s| matches!(
+            &s.outcome,
+            GammaOutcome::Infeasible(GammaFailure::HamiltonianOnAxis { condition: Some(k), .. }) if *k > 1e6
+        )));
     }
 
     #[test]
