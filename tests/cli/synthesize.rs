@@ -75,6 +75,37 @@ fn b_2dof_wuconst_design_matches_sb10ad_and_is_verified() {
     assert_eq!(a, b);
 }
 
+/// tests/fixtures/gp_belts08.json (see tests/fixtures/README.md): hinfsyn at 3823d03
+/// reported γ_opt = 0.894096 and, its central controllers not verifying at 1.05, 1.1 and
+/// 1.2·γ_opt (‖Fl(P, K)‖∞ ≈ 1.183–1.186), delivered one at 1.4·γ_opt with a warning. No
+/// controller does better than the Parrott row bound max_ω σ̄(Π⊥P11(jω)) = 1.1826228 at
+/// 27.873 rad/s (numpy 2.4.6 from P's frequency response), and SB10AD's controller at
+/// γ = 1.1826 (slycot 0.7.1) achieves 1.18262285 (AB13DD): γ_opt = 1.182623 to 1e-7.
+#[test]
+fn lightly_damped_plant_gamma_opt_is_not_below_the_parrott_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("gp_belts08.json");
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/gp_belts08.json"), &p)
+        .unwrap();
+    let out = dir.path().join("design.json");
+    let r = run_in(
+        dir.path(),
+        &["synthesize", "--generalized-plant", p.to_str().unwrap(), "-o", out.to_str().unwrap()],
+    );
+    assert_eq!(code(&r), 0, "{}", stderr(&r));
+    assert!(!stderr(&r).contains("did not verify"), "{}", stderr(&r));
+    let d = read_json(&out);
+    let (gamma, lower) = (number(&d, "/gamma"), number(&d, "/gamma_lower"));
+    assert!(lower <= 1.18262285 && gamma >= 1.1826228, "[{lower}, {gamma}]");
+    assert!(gamma - lower <= 1e-4 * gamma);
+    assert_eq!(d["warnings"].as_array().unwrap().len(), 0, "{}", d["warnings"]);
+    let delivered = number(&d, "/gamma_delivered");
+    assert!((delivered - 1.05 * gamma).abs() <= 1e-12 * gamma);
+    let norm = number(&d, "/closed_loop/norm");
+    assert!(norm <= delivered * (1.0 + 1e-3) && norm >= 1.1826228 * (1.0 - 1e-9), "{norm}");
+    assert!(number(&d, "/closed_loop/max_pole") < 0.0);
+}
+
 #[test]
 fn partition_that_does_not_fit_is_bad_input() {
     let dir = tempfile::tempdir().unwrap();
