@@ -44,6 +44,7 @@ fn main() {
         ripple,
         period_m: plant.x.friction_ripple_period_m,
         phase_rad: 0.0,
+        ramp_m_per_s: 0.0,
     };
     let dt = plant.sample_time_s;
     let n = signals::sample_count(50.0, dt);
@@ -64,8 +65,8 @@ fn main() {
             let mut v_dir = 1.0;
             let mut out = Vec::with_capacity(n);
             let mut t_since = t_rev;
-            for k in 0..n {
-                out.push(x + e[k]);
+            for &ek in e.iter().take(n) {
+                out.push(x + ek);
                 // velocity profile
                 let v = if t_since < t_rev {
                     let s = t_since / t_rev;

@@ -223,7 +223,7 @@ pub fn robust_margin(
     let nyquist = k.time.dt().map_or(f64::INFINITY, |t| std::f64::consts::PI / t);
     let mut best = (f64::INFINITY, 0.0);
     for ((&w, g), &c) in omega.iter().zip(g0).zip(cover) {
-        if w >= nyquist || !(c > 0.0) {
+        if w >= nyquist || c.is_nan() || c <= 0.0 {
             continue;
         }
         let kv = response(&hk, &ka, w);

@@ -353,6 +353,8 @@ fn ripple_columns(
     let w = 2.0 * PI / period;
     let ncol = 2 + if flex { 4 } else { 0 } + usize::from(deriv.is_some());
     let mut raw = vec![vec![0.0; n]; ncol];
+    // k indexes five inputs and every column of `raw` at once.
+    #[allow(clippy::needless_range_loop)]
     for k in 0..n {
         let (sn, cn) = (w * p.x[k]).sin_cos();
         let s = p.sign[k];
