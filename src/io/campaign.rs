@@ -319,8 +319,8 @@ mod tests {
         let p = plant();
         let x = read_campaign(&dir.join("ident-x.json"), &p).unwrap();
         assert_eq!(x.experiments.len(), 44);
-        assert!(x.experiments.iter().any(|e| e.name() == "x-k4.6-yvar-ident"));
-        assert!(x.experiments.iter().any(|e| e.name() == "x-k2135.5-y-0.25-ident-reversed"));
+        assert!(x.experiments.iter().any(|e| e.name() == "x-k4.6-yvar-legs"));
+        assert!(x.experiments.iter().any(|e| e.name() == "x-k2135.5-y-0.25-legs-reversed"));
         let t = read_campaign(&dir.join("test-grid.json"), &p).unwrap();
         assert_eq!(t.experiments.len(), 24);
         let y = read_campaign(&dir.join("ident-y.json"), &p).unwrap();
