@@ -1471,6 +1471,20 @@ mod tests {
             &s.outcome,
             GammaOutcome::Infeasible(GammaFailure::HamiltonianOnAxis { condition: Some(k), .. }) if *k > 1e6
         )));
+        // The same verdicts in other time units and state coordinates.
+        let n = p.sys.nstates();
+        let mixed: Vec<f64> = (0..n).map(|i| [1.0, 1e4, 1e8, 1e-4][i % 4]).collect();
+        for (alpha, t) in [(1e-3, vec![1.0; n]), (1e3, vec![1.0; n]), (1.0, mixed)] {
+            let e = hinfsyn(&rescaled(&p, alpha, &t), &o)
+                .unwrap_or_else(|e| panic!("α = {alpha}, T = {t:?}: {e}"));
+            assert!(
+                (e.gamma - d.gamma).abs() <= o.gamma_tol_rel * d.gamma,
+                "α = {alpha}, T = {t:?}: γ {} vs {}",
+                e.gamma,
+                d.gamma
+            );
+            assert!(e.warnings.is_empty(), "α = {alpha}: {:?}", e.warnings);
+        }
     }
 
     #[test]
