@@ -1424,7 +1424,7 @@ mod tests {
     /// ‖Fl(P, K)‖∞ = 1.1858, 1.1837, 1.1827, so they were delivered only at 1.4·γ_opt
     /// with a warning. The Hamiltonian H∞ has a pair of eigenvalues on the axis for every
     /// γ below 1.18262 (at γ = 1: ±j26.675, ±j29.003 rad/s, Re λ ≈ 1e-34 in 40-digit mpmath,
-    /// κ(λ) ≈ 4e7–5e8 in the balanced Hamiltonian), computed at |Re λ| up to 60 times the
+    /// κ(λ) ≈ 4e7–5e8 in the balanced Hamiltonian), computed at |Re λ| up to about 90 times the
     /// fixed boundary tolerance 1e-10·‖H‖, with one pair on each side so that the count of
     /// stable eigenvalues came out right. γ_opt is the Parrott row bound
     /// max_ω σ̄(Π⊥P11(jω)) = 1.1826228 at 27.8733 rad/s (numpy 2.4.6, bounded scalar search;
