@@ -879,8 +879,9 @@ pub fn hamiltonian_stabilizing_solution(h: &Mat) -> Result<HamiltonianSolution, 
 
 /// [`hamiltonian_stabilizing_solution`] with the relative boundary tolerance `tol` in place of
 /// [`BOUNDARY_TOL`]: an eigenvalue with `|Re λ| ≤ tol·max(1, ‖H_σ‖_F)` is reported as on the
-/// axis (and so is one within its own error bound, as there). A γ-iteration near γ_opt may want `tol ≈ sqrt(ε) ≈ 1e-8`, since eigenvalues that
-/// coalesce on the axis (a Jordan block) are computed off it by about `sqrt(ε)‖H‖`.
+/// axis (and so is one within its own error bound, as there). A γ-iteration near γ_opt may
+/// want `tol ≈ sqrt(ε) ≈ 1e-8`, since eigenvalues that coalesce on the axis (a Jordan block)
+/// are computed off it by about `sqrt(ε)‖H‖`.
 ///
 /// # Errors
 /// As [`hamiltonian_stabilizing_solution`].
