@@ -29,6 +29,9 @@ DECIMATE_Y ?= 1
 # friction-free at k = 4.6 kN/m, y = +0.25 m).
 IDENT := legs
 REVERSAL_V ?= 0.05
+# The frequency grid of the models, the bound and the weights (identify
+# --points-per-decade).
+POINTS_PER_DECADE ?= 50
 # The first loop's friction compensation: `identified` (iteration 0 estimates each axis'
 # friction from the friction campaigns, `xytable friction`, and every later stage runs the
 # first loop with the compensation law of runs/iteration0/friction_<axis>.json) or `thesis`
@@ -174,7 +177,7 @@ $$(IT$(1))/models-x/.done: $$(IT$(1))/data-x/.done
 	for f in $$(IT$(1))/data-x/*-$(IDENT).csv; do b=$$$$(basename $$$$f -$(IDENT).csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-x/$$$$b-$(IDENT)-reversed.csv --axis x \
 	    --input $$(IN_X$(1)) --output x_m --order $(LOW_ORDER) --decimate $(DECIMATE_X) \
-	    --exclude-reversals $(REVERSAL_V) -o $$(@D)/$$$$b.json \
+	    --exclude-reversals $(REVERSAL_V) --points-per-decade $(POINTS_PER_DECADE) -o $$(@D)/$$$$b.json \
 	    || $$(call ON_FAIL,$(1),x,2); done
 	touch $$@
 
@@ -183,7 +186,7 @@ $$(IT$(1))/models-y/.done: $$(IT$(1))/data-y/.done
 	for f in $$(IT$(1))/data-y/*-$(IDENT).csv; do b=$$$$(basename $$$$f -$(IDENT).csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-y/$$$$b-$(IDENT)-reversed.csv --axis y \
 	    --input $$(IN_Y$(1)) --output y_m --order $(LOW_ORDER) --decimate $(DECIMATE_Y) \
-	    --exclude-reversals $(REVERSAL_V) -o $$(@D)/$$$$b.json \
+	    --exclude-reversals $(REVERSAL_V) --points-per-decade $(POINTS_PER_DECADE) -o $$(@D)/$$$$b.json \
 	    || $$(call ON_FAIL,$(1),y,2); done
 	touch $$@
 

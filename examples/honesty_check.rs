@@ -55,6 +55,14 @@ fn main() {
             .filter(|&&i| (Complex::new(re[i], im[i]) - gt[i]).norm() <= dn[i] + bias[i])
             .count();
         let pct = 100.0 * ok as f64 / idx.len() as f64;
+        if std::env::var("SHOW_FAIL").is_ok() {
+            for &i in &idx {
+                let d = (Complex::new(re[i], im[i]) - gt[i]).norm();
+                if d > dn[i] + bias[i] {
+                    eprintln!("  {name}: {:.2} rad/s |Ĝl − G| {d:.4} > Δ+bias {:.4} (|G| {:.3})", omega[i], dn[i] + bias[i], gt[i].norm());
+                }
+            }
+        }
         worst = worst.min(pct);
         println!("| {name} | {pct:.1} % | {} |", idx.len());
     }
