@@ -59,7 +59,12 @@ fn main() {
             for &i in &idx {
                 let d = (Complex::new(re[i], im[i]) - gt[i]).norm();
                 if d > dn[i] + bias[i] {
-                    eprintln!("  {name}: {:.2} rad/s |Ĝl − G| {d:.4} > Δ+bias {:.4} (|G| {:.3})", omega[i], dn[i] + bias[i], gt[i].norm());
+                    eprintln!(
+                        "  {name}: {:.2} rad/s |Ĝl − G| {d:.4} > Δ+bias {:.4} (|G| {:.3})",
+                        omega[i],
+                        dn[i] + bias[i],
+                        gt[i].norm()
+                    );
                 }
             }
         }

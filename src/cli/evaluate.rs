@@ -261,6 +261,20 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         .filter(|l| l.two_loop.as_ref().is_some_and(|f| !f.stable))
         .map(|l| format!("{} k = {} N/m, y = {} m", l.axis, l.k_n_per_m, l.y_m))
         .collect();
+    let first_loop_linear_failures: Vec<String> = linear
+        .iter()
+        .filter(|l| !l.first_loop.stable)
+        .map(|l| {
+            format!(
+                "{} k = {} N/m, y = {} m (a pole at {:.1} rad/s damped {:.4})",
+                l.axis,
+                l.k_n_per_m,
+                l.y_m,
+                l.first_loop_damping.frequency_rad_s,
+                l.first_loop_damping.zeta
+            )
+        })
+        .collect();
     let wire = EvalWire {
         kind: "eval".into(),
         schema_version: 1,
@@ -289,6 +303,7 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         first_loop_unstable_cases: first_loop_unstable,
         robust_failures: robust_failures.clone(),
         linear_failures: linear_failures.clone(),
+        first_loop_linear_failures: first_loop_linear_failures.clone(),
         summary,
         cases,
         stability_cases,
@@ -317,6 +332,12 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         || !cert_failures.is_empty()
     {
         let mut what = Vec::new();
+        if !first_loop_linear_failures.is_empty() {
+            what.push(format!(
+                "the first loop alone is linearly unstable at {} — outside the method's premise (a second loop added to a stable first loop, designed from models of it): no certificate can hold there; retune the first loop (the plant file's first_loop gains) before designing a second loop",
+                first_loop_linear_failures.join("; ")
+            ));
+        }
         if !cert_failures.is_empty() {
             what.push(format!("margins below the requirements: {}", cert_failures.join("; ")));
         }

@@ -5,7 +5,7 @@
 use crate::cli::Context;
 use crate::error::{Error, InputError, Result};
 use crate::ident::friction::{
-    estimate_friction, FrictionEstimate, FrictionOptions, FrictionRecord,
+    estimate_friction, FrictionError, FrictionEstimate, FrictionOptions, FrictionRecord,
 };
 use crate::io::friction::{CompensationWire, FrictionMethodWire, FrictionRecordWire, FrictionWire};
 use crate::io::outputs::Outputs;
@@ -116,7 +116,14 @@ pub fn run(args: FrictionArgs, ctx: &Context) -> Result<()> {
         v_min: args.v_min,
         ..FrictionOptions::default()
     };
-    let e = estimate_friction(&records, &opts)?;
+    let e = estimate_friction(&records, &opts).map_err(|e| match e {
+        // Errors about the records together name them all (the per-record ones name theirs).
+        FrictionError::NotMoving { .. } | FrictionError::NotInformative { .. } => {
+            let names: Vec<String> = args.runs.iter().map(|p| p.display().to_string()).collect();
+            Error::from(InputError::new(format!("{}: {e}", names.join(", "))))
+        }
+        other => Error::from(other),
+    })?;
     let mut warnings = Vec::new();
     let determined = ripple_determined(&e);
     if !determined {

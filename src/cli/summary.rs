@@ -110,6 +110,10 @@ pub fn table(rows: &[(String, Value)]) -> String {
         if certs > 0 {
             failures.push(format!("{certs} margins"));
         }
+        let fll = v["first_loop_linear_failures"].as_array().map_or(0, Vec::len);
+        if fll > 0 {
+            failures.insert(0, format!("first loop alone linearly unstable at {fll} points"));
+        }
         let fl = v["first_loop_unstable_cases"].as_array().map_or(0, Vec::len);
         if fl > 0 {
             failures.push(format!("(first loop alone: {fl} unstable runs)"));

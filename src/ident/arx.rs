@@ -502,6 +502,45 @@ mod tests {
     }
 
     #[test]
+    fn segment_intercepts_absorb_a_constant_per_leg() {
+        // A y = B u + o_s in each of three segments (a Coulomb force of fixed sign per leg
+        // enters the loop as a constant): the segment fit recovers A, B and every o_s; the
+        // fit without intercepts over the same rows does not recover B/A.
+        let a = [1.0, -1.5, 0.7];
+        let b = [0.0, 1.0, 0.5];
+        let offsets = [0.4, -0.7, 0.25];
+        let n = 600;
+        let u: Vec<f64> = (0..n).map(|t| ((t * 7919) % 13) as f64 - 6.0).collect();
+        // y[t] = 1.5 y[t-1] − 0.7 y[t-2] + u[t-1] + 0.5 u[t-2] + o(t), o piecewise constant.
+        let seg_of = |t: usize| (t * 3 / n).min(2);
+        let mut y = vec![0.0; n];
+        for t in 2..n {
+            y[t] = -a[1] * y[t - 1] - a[2] * y[t - 2]
+                + b[1] * u[t - 1]
+                + b[2] * u[t - 2]
+                + offsets[seg_of(t)];
+        }
+        // Rows of each segment away from its boundary (the reversals left out).
+        let rows: Vec<usize> = (2..n).filter(|&t| t % (n / 3) > 10).collect();
+        let seg: Vec<usize> = rows.iter().map(|&t| seg_of(t)).collect();
+        let o = ArxOrders { na: 2, nb: 2, nk: 1 };
+        let m = arx_fit_segments(&u, None, &y, o, &rows, &seg).unwrap();
+        for (x, e) in m.theta.iter().zip([-1.5, 0.7, 1.0, 0.5]) {
+            assert!((x - e).abs() < 1e-9, "{x} vs {e}");
+        }
+        assert_eq!(m.offsets.len(), 3);
+        for (x, e) in m.offsets.iter().zip(offsets) {
+            assert!((x - e).abs() < 1e-9, "{x} vs {e}");
+        }
+        assert_eq!(m.covariance.nrows(), 4 + 3, "the intercepts are in the covariance");
+        let plain = arx_fit_rows(&u, None, &y, o, Some(&rows)).unwrap();
+        assert!((plain.theta[2] - 1.0).abs() > 1e-3, "{:?}", plain.theta);
+        // One segment number per row is required.
+        let e = arx_fit_segments(&u, None, &y, o, &rows, &seg[1..]).unwrap_err();
+        assert!(matches!(e, IdentError::BadOrder { what: "segment", .. }), "{e}");
+    }
+
+    #[test]
     fn refuses_short_and_unexciting_data() {
         let u = vec![1.0; 30];
         let y: Vec<f64> = (0..30).map(|t| t as f64).collect();

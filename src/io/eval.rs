@@ -38,6 +38,10 @@ pub struct EvalWire {
     pub robust_failures: Vec<String>,
     /// Linearised cases that are not stable with the controllers.
     pub linear_failures: Vec<String>,
+    /// Linearised cases where the first loop alone is not stable (friction-free): the
+    /// method's premise — a second loop added to a stable first loop, designed from models
+    /// of it — does not hold there, and no certificate can; the first loop must be retuned.
+    pub first_loop_linear_failures: Vec<String>,
     /// True when `all_stable` and every certificate holds (damping, delay margin).
     pub all_checks_passed: bool,
     /// Per axis with a controller: the margins against the requirements.

@@ -195,3 +195,73 @@ pub fn perturbed_plant(base: &Value, params: &[Parameter], values: &[Value]) -> 
     let wire: PlantWire = from_value_with_path(v).map_err(Error::from)?;
     wire.to_plant().map_err(Error::from)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plant_value() -> Value {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/xytable.json");
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    }
+
+    fn spec(dir: &Path, parameters: &str) -> std::path::PathBuf {
+        let p = dir.join("p.json");
+        std::fs::write(
+            &p,
+            format!(r#"{{"kind":"perturbations","schema_version":1,"parameters":{parameters}}}"#),
+        )
+        .unwrap();
+        p
+    }
+
+    #[test]
+    fn draws_are_per_sample_in_range_and_applied_to_every_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let base = plant_value();
+        let p = spec(
+            dir.path(),
+            r#"[{"name":"f","paths":["x.friction_mean_n"],"scale_uniform":[0.7,1.3]},
+                {"name":"z","paths":["x.damping_ratio","y.damping_ratio"],"set_uniform":[0.07,0.2]},
+                {"name":"n","paths":["sensor.noise"],"set_choice":[false,true]}]"#,
+        );
+        let (params, _) = read_perturbations(&p, &base).unwrap();
+        let mut noise = [false; 2];
+        for index in 0..40 {
+            let v = draw(&params, 7, index);
+            // A sample's values depend on (seed, index) only: the same in any shard.
+            assert_eq!(v, draw(&params, 7, index));
+            assert_ne!(v, draw(&params, 8, index));
+            let (f, z) = (v[0].as_f64().unwrap(), v[1].as_f64().unwrap());
+            assert!((0.7..=1.3).contains(&f) && (0.07..=0.2).contains(&z), "{v:?}");
+            noise[v[2].as_bool().unwrap() as usize] = true;
+            let plant = perturbed_plant(&base, &params, &v).unwrap();
+            let w0 = base["x"]["friction_mean_n"].as_array().unwrap();
+            for (got, was) in plant.x.friction_mean_n.iter().zip(w0) {
+                assert!((got - f * was.as_f64().unwrap()).abs() <= 1e-12 * got.abs());
+            }
+            assert_eq!((plant.x.damping_ratio, plant.y.damping_ratio), (z, z));
+        }
+        assert_eq!(noise, [true, true], "both choices drawn in 40 samples");
+    }
+
+    #[test]
+    fn refuses_a_path_that_is_not_a_number_and_two_draws() {
+        let dir = tempfile::tempdir().unwrap();
+        let base = plant_value();
+        for (params, needle) in [
+            (r#"[{"name":"a","paths":["x.nope"],"scale_uniform":[0.9,1.1]}]"#, "paths[0]"),
+            (r#"[{"name":"a","paths":["sensor.noise"],"scale_uniform":[0.9,1.1]}]"#, "paths[0]"),
+            (
+                r#"[{"name":"a","paths":["x.damping_ratio"],"scale_uniform":[0.9,1.1],"set_uniform":[0,1]}]"#,
+                "exactly one of",
+            ),
+            (r#"[{"name":"a","paths":["x.damping_ratio"],"set_uniform":[0.3,0.1]}]"#, "a ≤ b"),
+            (r#"[{"name":"a","paths":[],"set_choice":[1]}]"#, "at least one path"),
+        ] {
+            let p = spec(dir.path(), params);
+            let e = read_perturbations(&p, &base).unwrap_err().to_string();
+            assert!(e.contains(needle) && e.contains("p.json"), "{params}: {e}");
+        }
+    }
+}

@@ -164,3 +164,59 @@ fn bad_input_exits_2_and_writes_nothing() {
     );
     assert_fails(&out, 2, &["--linear-y"], &out_path);
 }
+
+#[test]
+fn a_first_loop_unstable_alone_is_named_as_outside_the_premise_and_summarised() {
+    // ω0x = 5: the first loop alone is linearly unstable at k = 4.6 kN/m, y = +0.25 m
+    // (first_loop_verdict_is_stable_at_3_and_unstable_at_5_rad_s); with u = r the two-loop
+    // system is that loop. The verdict names the first loop as the cause, and the summary
+    // table says it; ω0x = 3 passes.
+    let dir = tempfile::tempdir().unwrap();
+    let c = write(dir.path(), "c.json", ONE_CASE);
+    let k = static_controller(dir.path(), "k.json", 1.0, 0.0);
+    for (omega0, sub) in [(3.0, "good"), (5.0, "bad")] {
+        std::fs::create_dir_all(dir.path().join(sub)).unwrap();
+        let p = plant_with_omega0x(dir.path(), omega0);
+        let o = format!("{sub}/eval.json");
+        let out = run_in(
+            dir.path(),
+            &["evaluate", "--plant", &p, "--campaign", &c, "--controller", &k, "-o", &o],
+        );
+        let e = read_json(&dir.path().join(&o));
+        let fl = e["first_loop_linear_failures"].as_array().unwrap();
+        if omega0 == 3.0 {
+            assert_eq!(code(&out), 0, "{}", stderr(&out));
+            assert!(fl.is_empty(), "{fl:?}");
+        } else {
+            assert_eq!(code(&out), 1, "{}", stderr(&out));
+            assert!(
+                stderr(&out).contains("first loop alone is linearly unstable"),
+                "{}",
+                stderr(&out)
+            );
+            // The linearised checks cover every spring and y, not only the campaign's.
+            let names: Vec<&str> = fl.iter().map(|f| f.as_str().unwrap()).collect();
+            assert!(names.iter().any(|f| f.starts_with("x k = 4600 N/m, y = 0.25 m")), "{names:?}");
+            assert!(
+                names.iter().all(|f| f.starts_with("x ")),
+                "y's first loop is stable: {names:?}"
+            );
+        }
+    }
+    let out = run_in(dir.path(), &["summary", "good/eval.json", "bad/eval.json", "-o", "t.md"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let table = std::fs::read_to_string(dir.path().join("t.md")).unwrap();
+    assert_eq!(String::from_utf8_lossy(&out.stdout), table, "stdout is the file's table");
+    let rows: Vec<&str> = table.lines().skip(2).collect();
+    assert_eq!(rows.len(), 2, "{table}");
+    assert!(rows[0].starts_with("| good | pass |"), "{table}");
+    assert!(rows[1].starts_with("| bad | FAIL |"), "{table}");
+    assert!(rows[1].contains("first loop alone linearly unstable at"), "{table}");
+    // A missing evaluation: refused, or listed as failed with --allow-missing.
+    let out = run_in(dir.path(), &["summary", "good/eval.json", "none/eval.json"]);
+    assert_eq!(code(&out), 2, "{}", stderr(&out));
+    assert!(stderr(&out).contains("none/eval.json"), "{}", stderr(&out));
+    let out = run_in(dir.path(), &["summary", "--allow-missing", "none/eval.json"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("| none | FAIL |"));
+}
