@@ -358,11 +358,11 @@ fn kernels(bench: &Bench) -> String {
         });
     }
     // The γ-iteration (bisection to 1e-4, then the controller at 1.05 γ_opt and its
-    // closed-loop check) on the reference problems of ../shared/reference, as
+    // closed-loop check) on the reference problems of tests/fixtures/reference, as
     // `xytable synthesize --generalized-plant` runs it.
     for name in ["a_mixsens", "a_mixsens_wu1", "b_2dof_wuconst"] {
         let Some(plant) = reference_plant(name) else {
-            eprintln!("bench: ../shared/reference/{name}/plant.json not found, skipped");
+            eprintln!("bench: tests/fixtures/reference/{name}/plant.json not found, skipped");
             continue;
         };
         let order = plant.sys.nstates();
@@ -373,10 +373,10 @@ fn kernels(bench: &Bench) -> String {
     table
 }
 
-/// The generalized plant of the reference problem `name` (`../shared/reference/<name>/
+/// The generalized plant of the reference problem `name` (`tests/fixtures/reference/<name>/
 /// plant.json`: A, B, C, D, dt, nmeas, ncon), or `None` when the folder is not there.
 fn reference_plant(name: &str) -> Option<GeneralizedPlant> {
-    let path = manifest(&format!("../shared/reference/{name}/plant.json"));
+    let path = manifest(&format!("tests/fixtures/reference/{name}/plant.json"));
     let text = std::fs::read_to_string(path).ok()?;
     let mut v: serde_json::Value = serde_json::from_str(&text).expect("reference plant is JSON");
     let obj = v.as_object_mut().expect("reference plant is an object");

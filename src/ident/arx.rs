@@ -395,12 +395,14 @@ mod tests {
     use super::*;
     use crate::io::timeseries::TimeSeries;
 
+    /// A file of `tests/fixtures/reference/d_arx` as text, or a panic naming its path.
     fn reference(rel: &str) -> String {
-        format!("{}/../shared/reference/d_arx/{rel}", env!("CARGO_MANIFEST_DIR"))
+        let path = format!("{}/tests/fixtures/reference/d_arx/{rel}", env!("CARGO_MANIFEST_DIR"));
+        std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
     }
 
     fn arx221() -> (Vec<f64>, Vec<f64>) {
-        let text = std::fs::read_to_string(reference("arx221.csv")).unwrap();
+        let text = reference("arx221.csv");
         let ts = TimeSeries::parse(&text).unwrap();
         (ts.column("u").unwrap().to_vec(), ts.column("y").unwrap().to_vec())
     }
@@ -410,14 +412,12 @@ mod tests {
     }
 
     /// Reference: numpy 2.4.6 / scipy 1.17.1 least squares (`out_arx221_*.json`, README of
-    /// `shared/reference`). θ within 1e-9, covariance within 1e-6 (relative to the largest
+    /// `tests/fixtures/reference`). θ within 1e-9, covariance within 1e-6 (relative to the largest
     /// entry), residual variance within 1e-9 (issue 4's acceptance).
     fn check_reference(na: usize, nb: usize) {
         let (u, y) = arx221();
         let m = arx_fit(&u, &y, ArxOrders { na, nb, nk: 1 }).unwrap();
-        let text =
-            std::fs::read_to_string(reference(&format!("out_arx221_na{na}_nb{nb}_nk1.json")))
-                .unwrap();
+        let text = reference(&format!("out_arx221_na{na}_nb{nb}_nk1.json"));
         let r: serde_json::Value = serde_json::from_str(&text).unwrap();
         let theta: Vec<f64> = serde_json::from_value(r["theta"].clone()).unwrap();
         let tscale = theta.iter().fold(0.0f64, |m, v| m.max(v.abs()));

@@ -854,7 +854,8 @@ mod tests {
     use crate::linalg::schur::tests::SplitMix64;
 
     fn reference(name: &str) -> serde_json::Value {
-        let path = format!("{}/../shared/reference/f_riccati/{name}", env!("CARGO_MANIFEST_DIR"));
+        let path =
+            format!("{}/tests/fixtures/reference/f_riccati/{name}", env!("CARGO_MANIFEST_DIR"));
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
         serde_json::from_str(&text).unwrap()
     }

@@ -151,9 +151,12 @@ mod tests {
     use super::*;
 
     fn c_rand20() -> StateSpace {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference/c_rand20/sys.json");
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let path =
+            concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/reference/c_rand20/sys.json");
+        let v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}")),
+        )
+        .unwrap();
         let m = |k: &str| {
             let rows = v[k].as_array().unwrap();
             let cols = rows[0].as_array().unwrap().len();
@@ -163,16 +166,20 @@ mod tests {
     }
 
     fn reference_hsv() -> Vec<f64> {
-        let path =
-            concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference/c_rand20/out_balred8.json");
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/fixtures/reference/c_rand20/out_balred8.json"
+        );
+        let v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}")),
+        )
+        .unwrap();
         v["hsv"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
     }
 
     #[test]
     fn c_rand20_matches_slicot_ab09ad() {
-        // Reference: SLICOT AB09AD via slycot 0.7.1 (shared/reference/README.md).
+        // Reference: SLICOT AB09AD via slycot 0.7.1 (tests/fixtures/reference/PROVENANCE.md).
         let sys = c_rand20();
         let hsv = hankel_singular_values(&sys).unwrap();
         let r = reference_hsv();

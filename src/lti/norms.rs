@@ -639,9 +639,11 @@ mod tests {
 
     /// A system from the reference layout `{"A","B","C","D","dt"}`.
     pub(crate) fn reference_system(rel: &str) -> StateSpace {
-        let path = format!("{}/../shared/reference/{rel}", env!("CARGO_MANIFEST_DIR"));
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let path = format!("{}/tests/fixtures/reference/{rel}", env!("CARGO_MANIFEST_DIR"));
+        let v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}")),
+        )
+        .unwrap();
         let time = match v["dt"].as_f64() {
             None => TimeBase::Continuous,
             Some(dt) => TimeBase::Discrete { dt },
@@ -650,9 +652,11 @@ mod tests {
     }
 
     fn reference_value(rel: &str, key: &str) -> f64 {
-        let path = format!("{}/../shared/reference/{rel}", env!("CARGO_MANIFEST_DIR"));
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let path = format!("{}/tests/fixtures/reference/{rel}", env!("CARGO_MANIFEST_DIR"));
+        let v: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}")),
+        )
+        .unwrap();
         v[key].as_f64().unwrap()
     }
 
@@ -832,7 +836,7 @@ mod tests {
 
     #[test]
     fn matches_slicot_ab13dd_on_the_references() {
-        // shared/reference: AB13DD (slycot 0.7.1, tol 1e-10) values in out_hinfnorm*.json.
+        // tests/fixtures/reference: AB13DD (slycot 0.7.1, tol 1e-10) values in out_hinfnorm*.json.
         for (sys_file, out_file, tol_value) in [
             ("c_rand20/sys.json", "c_rand20/out_hinfnorm.json", 1e-9),
             ("e_c2d/sys.json", "e_c2d/out_hinfnorm.json", 1e-9),

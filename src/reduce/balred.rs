@@ -350,9 +350,13 @@ mod tests {
     type C64 = Complex<f64>;
 
     fn c_rand20() -> (StateSpace, serde_json::Value) {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference/c_rand20/");
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/reference/c_rand20/");
         let read = |f: &str| -> serde_json::Value {
-            serde_json::from_str(&std::fs::read_to_string(format!("{dir}{f}")).unwrap()).unwrap()
+            {
+                let path = format!("{dir}{f}");
+                let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+                serde_json::from_str(&text).unwrap()
+            }
         };
         let v = read("sys.json");
         let m = |k: &str| {
@@ -624,7 +628,7 @@ mod tests {
         let (sys, reference) = c_rand20();
         let red = balred_spa(&sys, 8).unwrap();
         // The same Hankel singular values and bound as truncation (AB09AD's
-        // `error_bound_2sum` = 0.1822401973093883 in shared/reference/c_rand20).
+        // `error_bound_2sum` = 0.1822401973093883 in tests/fixtures/reference/c_rand20).
         let bound_ref = reference["error_bound_2sum"].as_f64().unwrap();
         assert!((red.error_bound - bound_ref).abs() <= 1e-7 * bound_ref);
         let err = hinf_error(&sys, &red.sys);

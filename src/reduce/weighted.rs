@@ -237,13 +237,17 @@ mod tests {
     use super::*;
     use crate::lti::freq::freqresp;
 
-    /// shared/reference/b_2dof_wuconst: its generalized plant (8 states, nmeas 2, ncon 1)
+    /// tests/fixtures/reference/b_2dof_wuconst: its generalized plant (8 states, nmeas 2, ncon 1)
     /// and SB10AD's suboptimal controller at γ = 0.9814 (8 states, closed-loop norm 0.97117
     /// by AB13DD), from out_hinf.json.
     fn plant_and_controller() -> (StateSpace, usize, usize, StateSpace) {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference/b_2dof_wuconst/");
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/reference/b_2dof_wuconst/");
         let read = |f: &str| -> serde_json::Value {
-            serde_json::from_str(&std::fs::read_to_string(format!("{dir}{f}")).unwrap()).unwrap()
+            {
+                let path = format!("{dir}{f}");
+                let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+                serde_json::from_str(&text).unwrap()
+            }
         };
         let m = |v: &serde_json::Value, k: &str| {
             let rows = v[k].as_array().unwrap();

@@ -997,10 +997,11 @@ fn check_options(o: &HinfOptions) -> Result<(), SynthError> {
 mod tests {
     use super::*;
 
-    /// A plant from `../shared/reference/<name>/plant.json` (the reference layout: A, B, C,
+    /// A plant from `tests/fixtures/reference/<name>/plant.json` (the reference layout: A, B, C,
     /// D, dt, nmeas, ncon).
     pub(crate) fn reference_plant(name: &str) -> GeneralizedPlant {
-        let path = format!("{}/../shared/reference/{name}/plant.json", env!("CARGO_MANIFEST_DIR"));
+        let path =
+            format!("{}/tests/fixtures/reference/{name}/plant.json", env!("CARGO_MANIFEST_DIR"));
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
         let m = |k: &str| {
@@ -1016,9 +1017,9 @@ mod tests {
         }
     }
 
-    /// A figure from `../shared/reference/<name>/<file>` at the JSON pointer `ptr`.
+    /// A figure from `tests/fixtures/reference/<name>/<file>` at the JSON pointer `ptr`.
     pub(crate) fn reference_number(name: &str, file: &str, ptr: &str) -> f64 {
-        let path = format!("{}/../shared/reference/{name}/{file}", env!("CARGO_MANIFEST_DIR"));
+        let path = format!("{}/tests/fixtures/reference/{name}/{file}", env!("CARGO_MANIFEST_DIR"));
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
         v.pointer(ptr).and_then(|x| x.as_f64()).unwrap_or_else(|| panic!("{path}: {ptr}"))

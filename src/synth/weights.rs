@@ -345,7 +345,7 @@ pub struct WeightsSpec {
     /// (a fit directive carries its own).
     pub f_rms_n: f64,
     /// Weight of the fictitious noise on the reference measurement (regularisation of the
-    /// singular D21, README of `shared/reference`: 1e-4 by default).
+    /// singular D21, README of `tests/fixtures/reference`: 1e-4 by default).
     pub reference_noise: f64,
     /// The robust-stability margin m: `Vd` is fitted so that `|Wu Vd| ≥ m ΔG,max`, so a
     /// design with γ ≤ 1 tolerates m times the cover (1: the thesis' bound itself).

@@ -5,7 +5,7 @@
 //!
 //! Purpose
 //! -------
-//! Fig. 5.4 (and `shared/reference/b_2dof_wuconst`): with normalised inputs
+//! Fig. 5.4 (and `tests/fixtures/reference/b_2dof_wuconst`): with normalised inputs
 //! `w = [w_r, w_d, w_n, w_nr]` and the control `u`,
 //! ```text
 //!   r = Vr w_r,   y = G u + Vd w_d,   e = r − y,
@@ -662,8 +662,10 @@ mod tests {
     use crate::synth::weights::{Weight, WeightName};
 
     fn reference_blocks() -> serde_json::Value {
-        let path =
-            concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference/b_2dof_wuconst/blocks.json");
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/fixtures/reference/b_2dof_wuconst/blocks.json"
+        );
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
     }
 
@@ -705,8 +707,10 @@ mod tests {
     }
 
     fn reference_plant() -> StateSpace {
-        let path =
-            concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/reference/b_2dof_wuconst/plant.json");
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/fixtures/reference/b_2dof_wuconst/plant.json"
+        );
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
         let m = |k: &str| {
@@ -748,7 +752,7 @@ mod tests {
 
     #[test]
     fn fig54_builder_reproduces_the_reference_gamma() {
-        // shared/reference/README.md: γ_opt = 0.89210834 (SLICOT SB10AD via slycot 0.7.1),
+        // tests/fixtures/reference/PROVENANCE.md: γ_opt = 0.89210834 (SLICOT SB10AD via slycot 0.7.1),
         // match to 2e-4 relative.
         let (g, w) = reference_design();
         let p = fig54_plant(&g, &w).unwrap();

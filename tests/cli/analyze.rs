@@ -35,7 +35,7 @@ fn analyze_c_rand20_matches_ab13dd_and_ab09ad() {
     assert_eq!(a["schema_version"], 1);
     assert_eq!(a["stable"], true);
     assert_eq!(a["poles"]["re"].as_array().unwrap().len(), 20);
-    // shared/reference/c_rand20/out_hinfnorm.json: SLICOT AB13DD (slycot 0.7.1), tol 1e-10.
+    // tests/fixtures/reference/c_rand20/out_hinfnorm.json: SLICOT AB13DD (slycot 0.7.1), tol 1e-10.
     let r = read_json(&reference("c_rand20/out_hinfnorm.json"));
     let (h, w) = (a["hinf_norm"].as_f64().unwrap(), a["peak_frequency"].as_f64().unwrap());
     assert!(rel_err(h, r["hinf_norm"].as_f64().unwrap()) <= 1e-7, "{h}");
@@ -43,7 +43,7 @@ fn analyze_c_rand20_matches_ab13dd_and_ab09ad() {
     // The maximum is flat: AB13DD's own peak is accurate to about sqrt(tol) relative.
     assert!(rel_err(w, r["peak_frequency"].as_f64().unwrap()) <= 1e-4, "{w}");
     assert!((w - 0.13253).abs() <= 1e-5, "{w}");
-    // shared/reference/c_rand20/out_balred8.json: `hsv` from SLICOT AB09AD (slycot 0.7.1).
+    // tests/fixtures/reference/c_rand20/out_balred8.json: `hsv` from SLICOT AB09AD (slycot 0.7.1).
     let hsv_ref = read_json(&reference("c_rand20/out_balred8.json"))["hsv"].clone();
     let hsv = a["hankel_singular_values"].as_array().unwrap();
     assert_eq!(hsv.len(), 20);
@@ -70,7 +70,7 @@ fn analyze_e_c2d_and_its_tustin_model() {
         let a = analyze(dir.path(), &statespace_from_reference(sys));
         let r = read_json(&reference(out));
         let h = a["hinf_norm"].as_f64().unwrap();
-        // AB13DD with tol 1e-10 (shared/reference/README.md): 1e-9 relative.
+        // AB13DD with tol 1e-10 (tests/fixtures/reference/PROVENANCE.md): 1e-9 relative.
         assert!(rel_err(h, r["hinf_norm"].as_f64().unwrap()) <= 1e-9, "{sys}: {h}");
         let w = a["peak_frequency"].as_f64().unwrap();
         assert!(rel_err(w, r["peak_frequency"].as_f64().unwrap()) <= 1e-4, "{sys}: {w}");

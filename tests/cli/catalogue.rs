@@ -165,7 +165,7 @@ pub const SYS_D: &str = r#"{"kind":"statespace","schema_version":1,"dt":0.01,
 pub const GP: &str = r#"{"kind":"generalized_plant","schema_version":1,"dt":null,
  "A":[[-1]],"B":[[1,1]],"C":[[1],[0],[-1]],"D":[[0,0],[0,1],[1,0]],"nmeas":1,"ncon":1}"#;
 
-/// The shared reference problem a_mixsens (shared/reference/README.md) as a
+/// The shared reference problem a_mixsens (tests/fixtures/reference/PROVENANCE.md) as a
 /// `generalized_plant` artifact: a plant synthesize solves.
 pub fn gp_reference() -> String {
     let v = crate::support::read_json(&crate::support::reference("a_mixsens/plant.json"));

@@ -47,7 +47,7 @@ fn s(p: &Path) -> &str {
 
 #[test]
 fn d_arx_reference_through_the_binary() {
-    // Reference: numpy/scipy least squares, shared/reference/d_arx (README there). θ within
+    // Reference: numpy/scipy least squares, tests/fixtures/reference/d_arx (PROVENANCE.md there). θ within
     // 1e-9 relative to max|θ|, covariance within 1e-6 relative to its largest entry, λ 1e-9.
     let dir = tempfile::tempdir().unwrap();
     for (na, file) in [(2, "out_arx221_na2_nb2_nk1.json"), (25, "out_arx221_na25_nb25_nk1.json")] {

@@ -45,7 +45,7 @@ fn reduces_c_rand20_to_order_8() {
     assert_eq!(red["A"].as_array().unwrap().len(), 8);
     let r = &red["reduction"];
     assert_eq!((r["order_from"].as_u64(), r["order"].as_u64()), (Some(20), Some(8)));
-    // Reference: SLICOT AB09AD via slycot 0.7.1 (shared/reference/c_rand20/out_balred8.json).
+    // Reference: SLICOT AB09AD via slycot 0.7.1 (tests/fixtures/reference/c_rand20/out_balred8.json).
     let reference_out = read_json(&reference("c_rand20/out_balred8.json"));
     let bound_ref = reference_out["error_bound_2sum"].as_f64().unwrap();
     let bound = r["error_bound"].as_f64().unwrap();

@@ -24,9 +24,16 @@ pub fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
-/// The shared reference folder (`../shared/reference` beside the repository).
+/// A file of the reference data the tests carry (`tests/fixtures/reference`, with its
+/// provenance in `PROVENANCE.md` there); panics naming the path when it is missing.
 pub fn reference(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference").join(rel)
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/reference").join(rel);
+    assert!(
+        path.is_file(),
+        "reference file {} is missing (see tests/fixtures/reference/PROVENANCE.md)",
+        path.display()
+    );
+    path
 }
 
 /// The repository's examples folder.
