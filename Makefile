@@ -47,12 +47,15 @@ $(BIN): Cargo.toml Cargo.lock $(shell find src -name '*.rs')
 	$(CARGO) build --release
 	@touch $@
 
-# What CI runs (.ci/run): build, formatting, lints, all tests.
+# What CI runs (.ci/run): formatting, lints, then the build and all tests. Everything is in
+# the release profile, the one `make iteration1` builds the binary in: the dependencies
+# (faer's generic code is ~1000x slower unoptimised) are compiled once for both commands.
+# `cargo test --release` builds the library, the binary, the tests and the examples; clippy
+# checks every target, the benchmark included.
 test:
-	$(CARGO) build --all-targets
 	$(CARGO) fmt --all -- --check
-	$(CARGO) clippy --all-targets -- -D warnings
-	$(CARGO) test
+	$(CARGO) clippy --release --all-targets -- -D warnings
+	$(CARGO) test --release
 
 bench:
 	mkdir -p bench
