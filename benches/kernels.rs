@@ -252,8 +252,9 @@ fn run_x(plant: &Plant, signal: Signal, duration_s: Option<f64>) -> RunResult {
 }
 
 /// The x-axis pipeline of `make iteration1` in `dir`, in process: the identification
-/// campaign, 22 models, bound, weights, design (with --tune-we), reduced controller, and a
-/// one-case test campaign. Returns the model files.
+/// campaign (legs records, identified as the Makefile does; without iteration 0's friction
+/// compensation), 22 models, bound, weights, design (with --tune-we), reduced controller, and
+/// a one-case test campaign. Returns the model files.
 fn pipeline_setup(dir: &Path) -> Vec<PathBuf> {
     let plant = manifest("examples/xytable.json");
     let data = dir.join("data-x");
@@ -269,13 +270,13 @@ fn pipeline_setup(dir: &Path) -> Vec<PathBuf> {
     let mut runs: Vec<PathBuf> = std::fs::read_dir(&data)
         .expect("campaign folder")
         .map(|e| e.expect("entry").path())
-        .filter(|p| path_str(p).ends_with("-ident.csv"))
+        .filter(|p| path_str(p).ends_with("-legs.csv"))
         .collect();
     runs.sort();
     let models: Vec<PathBuf> = runs
         .iter()
         .map(|run| {
-            let stem = path_str(run).trim_end_matches("-ident.csv").to_string();
+            let stem = path_str(run).trim_end_matches("-legs.csv").to_string();
             let model = dir.join(format!(
                 "{}.json",
                 Path::new(&stem).file_name().expect("name").to_string_lossy()
@@ -284,13 +285,19 @@ fn pipeline_setup(dir: &Path) -> Vec<PathBuf> {
                 "identify",
                 path_str(run),
                 "--validate",
-                &format!("{stem}-ident-reversed.csv"),
+                &format!("{stem}-legs-reversed.csv"),
                 "--axis",
                 "x",
                 "--input",
                 "u_x",
                 "--output",
                 "x_m",
+                "--order",
+                "6",
+                "--exclude-reversals",
+                "0.05",
+                "--points-per-decade",
+                "50",
                 "-o",
                 path_str(&model),
             ]);
