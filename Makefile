@@ -242,6 +242,19 @@ $(RUNS)/report.html: $(EVALS) $(BIN)
 
 report: $(RUNS)/report.html
 
+# The friction compensation side by side: iteration 1 with the thesis' fixed 30 N / 6 N
+# (FRICTION=thesis, into $(RUNS)/friction-thesis/) and with the identified one (iteration 0,
+# $(RUNS)/), tabulated in $(RUNS)/friction-compare.md and on one page,
+# $(RUNS)/friction-compare.html. Each run's own verdict is in its table row.
+.PHONY: friction-compare
+FRICTION_THESIS := $(RUNS)/friction-thesis
+$(FRICTION_THESIS)/iteration1/eval.json: $(BIN) $(PLANT) $(SPECS)/weights-x.json $(SPECS)/weights-y.json
+	-@$(MAKE) --no-print-directory iteration1 FRICTION=thesis RUNS=$(FRICTION_THESIS) > $(FRICTION_THESIS).log 2>&1; \
+	  test -f $@ || { echo "friction-compare: the thesis-compensation run stopped before evaluate (see $(FRICTION_THESIS).log)" >&2; exit 1; }
+friction-compare: $(FRICTION_THESIS)/iteration1/eval.json $(RUNS)/iteration1/eval.json
+	$(BIN) summary $^ --up 2 -o $(RUNS)/friction-compare.md
+	$(BIN) report $^ -o $(RUNS)/friction-compare.html
+
 # The plant family (examples/plants/*.json, XY-tables perturbed over the ranges a real
 # machine varies in): `make -j2 robustness` re-runs iteration 1 on each plant into
 # runs/family/<plant>/ (a failed plant is a row of the table, not a failed target), and

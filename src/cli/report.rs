@@ -53,6 +53,25 @@ fn figures_beside(eval: &Path) -> Result<Vec<(String, String)>> {
         .collect()
 }
 
+/// Two evaluations of the same iteration (e.g. `make friction-compare`: iteration 1 with
+/// the thesis' and with the identified friction compensation) are told apart by the run
+/// folder above their iteration folder, "Iteration 1 (runs/friction-thesis)", or by their
+/// path when there is none.
+fn disambiguate_labels(iterations: &mut [ReportIteration], paths: &[PathBuf]) {
+    let labels: Vec<String> = iterations.iter().map(|it| it.label.clone()).collect();
+    for (it, path) in iterations.iter_mut().zip(paths) {
+        if labels.iter().filter(|l| **l == it.label).count() > 1 {
+            let runs = path
+                .parent()
+                .and_then(Path::parent)
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(path);
+            let runs = runs.display();
+            it.label = format!("{} ({runs})", it.label);
+        }
+    }
+}
+
 /// Runs `xytable report`.
 pub fn run(args: ReportArgs, _ctx: &Context) -> Result<()> {
     let mut out = Outputs::new().input("EVAL", &args.evals).output("-o", &args.output).check()?;
@@ -68,6 +87,7 @@ pub fn run(args: ReportArgs, _ctx: &Context) -> Result<()> {
             figures: figures_beside(path)?,
         });
     }
+    disambiguate_labels(&mut iterations, &args.evals);
     for it in &iterations {
         let figures: Vec<PathBuf> = it.figures.iter().map(|(p, _)| PathBuf::from(p)).collect();
         out.add_input("a figure beside EVAL", &figures);

@@ -113,6 +113,8 @@ fn pass_through_controller_reproduces_the_first_loop_and_a_destabilising_one_is_
     assert!(page.contains("all stable") && page.contains("not all stable"));
     assert!(page.contains("plots/tracking-x-sine.svg") && page.contains("<svg"));
     assert!(page.contains("worse ×") || page.contains("better ×"), "no comparison");
+    // Both are iteration 1: each is labelled with its file, so the rows can be told apart.
+    assert!(page.contains("Iteration 1 (e.json)") && page.contains("Iteration 1 (bad-e.json)"));
     // A file of another kind is refused with its field, and nothing is written.
     let out = run_in(dir.path(), &["report", "e.json", &c, "-o", "r2.html"]);
     assert_fails(&out, 2, &["c.json", ".kind", "eval"], &dir.path().join("r2.html"));
