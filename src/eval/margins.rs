@@ -91,6 +91,13 @@ pub struct LoopMargins {
     pub gain_margin: Option<f64>,
     /// Where (rad/s).
     pub gain_margin_rad_s: Option<f64>,
+    /// The lower gain margin: the largest `1/|L|` below 1 over the phase crossovers (a
+    /// conditionally stable loop, which a gain *reduction* by that factor — a saturating
+    /// actuator's describing function — takes to −1; None: no phase crossover with
+    /// |L| > 1).
+    pub gain_margin_lower: Option<f64>,
+    /// Where (rad/s).
+    pub gain_margin_lower_rad_s: Option<f64>,
     /// The smallest phase margin over the gain crossovers (degrees; None: |L| never 1).
     pub phase_margin_deg: Option<f64>,
     /// Where (rad/s).
@@ -139,6 +146,7 @@ pub fn margins_of(l: &dyn Fn(f64) -> Complex<f64>, omega_max: f64, dt: Option<f6
     let mut pm: Option<(f64, f64)> = None;
     let mut dm: Option<f64> = None;
     let mut gm: Option<(f64, f64)> = None;
+    let mut gm_lower: Option<(f64, f64)> = None;
     for i in 1..n {
         let (a, b) = (vals[i - 1], vals[i]);
         if (a.norm() - 1.0) * (b.norm() - 1.0) < 0.0 {
@@ -167,12 +175,17 @@ pub fn margins_of(l: &dyn Fn(f64) -> Complex<f64>, omega_max: f64, dt: Option<f6
                 if g > 1.0 && gm.is_none_or(|(m, _)| g < m) {
                     gm = Some((g, w));
                 }
+                if g < 1.0 && gm_lower.is_none_or(|(m, _)| g > m) {
+                    gm_lower = Some((g, w));
+                }
             }
         }
     }
     LoopMargins {
         gain_margin: gm.map(|g| g.0),
         gain_margin_rad_s: gm.map(|g| g.1),
+        gain_margin_lower: gm_lower.map(|g| g.0),
+        gain_margin_lower_rad_s: gm_lower.map(|g| g.1),
         phase_margin_deg: pm.map(|p| p.0.to_degrees()),
         phase_margin_rad_s: pm.map(|p| p.1),
         delay_margin_s: dm,
@@ -267,6 +280,25 @@ mod tests {
         let gm = std::f64::consts::PI / (2.0 * wc * tau);
         assert!((m.gain_margin.unwrap() - gm).abs() < 1e-6 * gm, "{m:?}");
         assert!(m.delay_margin_samples.is_none());
+    }
+
+    #[test]
+    fn a_conditionally_stable_loop_has_a_lower_gain_margin() {
+        // L(s) = k (s + 1)² / s³: arg L = 2 atan ω − 270° passes −180° once, at ω = 1, where
+        // |L| = 2k. k = 2: |L| = 4 there, so a gain reduction to 1/4 reaches −1 (lower
+        // margin 0.25) and no increase does (no upper margin).
+        let l = |w: f64| {
+            let s = Complex::new(0.0, w);
+            (s + 1.0) * (s + 1.0) * 2.0 / (s * s * s)
+        };
+        let m = margins_of(&l, 1e3, None);
+        assert!(m.gain_margin.is_none(), "{m:?}");
+        let (g, w) = (m.gain_margin_lower.unwrap(), m.gain_margin_lower_rad_s.unwrap());
+        assert!((g - 0.25).abs() < 1e-9 && (w - 1.0).abs() < 1e-9, "{m:?}");
+        // k = 1/4: |L| = 1/2 at the crossing, an upper margin of 2 and no lower one.
+        let l = |w: f64| l(w) / 8.0;
+        let m = margins_of(&l, 1e3, None);
+        assert!((m.gain_margin.unwrap() - 2.0).abs() < 1e-9 && m.gain_margin_lower.is_none());
     }
 
     #[test]

@@ -78,6 +78,10 @@ pub struct WeightsSpecWire {
     /// (default 0; `weights --reference-delay` overrides it).
     #[serde(default)]
     pub reference_delay_samples: usize,
+    /// The measurement delay the design must tolerate beyond the models' (samples; default
+    /// 0): the cover |Wu·Vd| also bounds `|Ĝ_nom|·2 sin(min(ωDT, π)/2)`.
+    #[serde(default)]
+    pub delay_uncertainty_samples: f64,
     /// Where it came from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub provenance: Option<Provenance>,
@@ -185,6 +189,7 @@ impl WeightsSpecWire {
             robust_margin: self.robust_margin,
             robust_margin_relative: self.robust_margin_relative,
             reference_delay_samples: self.reference_delay_samples,
+            delay_uncertainty_samples: self.delay_uncertainty_samples,
         })
     }
 }
@@ -339,6 +344,10 @@ pub struct MarginsWire {
     pub wu_over_actuator: MarginWire,
     /// |Wu Vd| / ΔG,max.
     pub wu_vd_over_cover: MarginWire,
+    /// |Wu Vd| / (m(ω)·ΔG,max + the delay's error): at least 1 when the fit holds (absent
+    /// in files written before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wu_vd_over_target: Option<MarginWire>,
     /// Points of the dense grid the margins were checked on.
     pub dense_points: usize,
 }
@@ -388,6 +397,9 @@ pub struct WeightsWire {
     /// Its sample time (s).
     #[serde(default = "one")]
     pub reference_delay_dt_s: f64,
+    /// The measurement delay the cover tolerates beyond the models' (samples; 0: none).
+    #[serde(default)]
+    pub delay_uncertainty_samples: f64,
     /// Margins against the bounds (absent when written without a bound).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margins: Option<MarginsWire>,
@@ -452,10 +464,12 @@ impl WeightsWire {
             robust_margin_relative: robust_margin.1,
             reference_delay_samples: w.reference_delay_samples,
             reference_delay_dt_s: w.reference_delay_dt_s,
+            delay_uncertainty_samples: d.delay_uncertainty_samples,
             margins: Some(MarginsWire {
                 vd_over_sqrt_disturbance: margin_wire(&d.margin_vd),
                 wu_over_actuator: margin_wire(&d.margin_wu),
                 wu_vd_over_cover: margin_wire(&d.margin_cover),
+                wu_vd_over_target: Some(margin_wire(&d.margin_cover_target)),
                 dense_points,
             }),
             violations: d.violations.clone(),

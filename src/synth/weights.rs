@@ -143,6 +143,10 @@ pub enum WeightError {
     /// `Wu` is to be fitted but the bound has no actuator gain |TF_u|.
     #[error("Wu: a fit needs |TF_u| (actuator_gain_max), which the bound does not have (no model has an actuator model); give Wu as text")]
     NoActuatorData,
+    /// `delay_uncertainty_samples` needs the nominal model's response, which the bound does
+    /// not have.
+    #[error("delay_uncertainty_samples: the bound has no nominal_response to scale the delay's error by")]
+    NoNominalResponse,
     /// A fit failed or the bound data are unusable.
     #[error("{0}")]
     Fit(#[from] FitError),
@@ -362,6 +366,12 @@ pub struct WeightsSpec {
     /// by the frames it lags and the true position tracks the reference itself (0: `r − y`,
     /// the thesis').
     pub reference_delay_samples: usize,
+    /// The measurement delay the design must tolerate beyond the one in the models, D
+    /// samples of the models' sample time T: the cover `|Wu Vd|` must bound, besides
+    /// `m ΔG,max`, the additive error `|Ĝ_nom(jω)| · sup_{0≤τ≤DT} |1 − e^{−jωτ}| =
+    /// |Ĝ_nom| · 2 sin(min(ωDT, π)/2)` of that delay, so a design with γ ≤ 1 keeps a delay
+    /// margin of about D samples (0: none, the thesis' bound).
+    pub delay_uncertainty_samples: f64,
 }
 
 /// The bound data the weights are fitted to (from `bound.json`).
@@ -458,6 +468,11 @@ pub struct WeightsDesign {
     pub margin_wu: Margin,
     /// |Wu Vd| / ΔG,max.
     pub margin_cover: Margin,
+    /// |Wu Vd| over all it must bound: `m(ω) ΔG,max` plus the delay's error
+    /// ([`WeightsSpec::delay_uncertainty_samples`]).
+    pub margin_cover_target: Margin,
+    /// The measurement delay the cover tolerates beyond the models' (samples).
+    pub delay_uncertainty_samples: f64,
     /// Violated bounds (margin < 1), in words.
     pub violations: Vec<String>,
     /// Warnings (violations included).
@@ -605,8 +620,28 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     let wu_mag = wu.magnitude(omega);
     let wu_mag_dense = wu.magnitude(&dense);
     let sqrt_phi_dense = fit::interp_loglog(omega, &sqrt_phi, &dense);
-    // The cover times the robust-stability margin: what |Wu Vd| must bound.
-    let cover_m: Vec<f64> = (0..n).map(|i| m_rs * bound.cover[i] * growth[i]).collect();
+    // The cover times the robust-stability margin, plus the error of an unmodelled delay
+    // (`WeightsSpec::delay_uncertainty_samples`): what |Wu Vd| must bound.
+    let delay = spec.delay_uncertainty_samples;
+    if !(delay.is_finite() && delay >= 0.0) {
+        return Err(WeightError::BadScale { what: "delay_uncertainty_samples", value: delay });
+    }
+    if delay > 0.0 {
+        positive("dt", bound.dt)?;
+        if bound.nominal_gain.len() != n {
+            return Err(WeightError::NoNominalResponse);
+        }
+    }
+    let delay_error = |i: usize| {
+        if delay > 0.0 {
+            let theta = (omega[i] * delay * bound.dt).min(std::f64::consts::PI);
+            bound.nominal_gain[i] * 2.0 * (theta / 2.0).sin()
+        } else {
+            0.0
+        }
+    };
+    let cover_m: Vec<f64> =
+        (0..n).map(|i| m_rs * bound.cover[i] * growth[i] + delay_error(i)).collect();
     let cover_dense = fit::interp_loglog(omega, &cover_m, &dense);
     let (vd, vd_fit) = match &spec.vd {
         WeightSource::Given(text) => (Weight::parse(WeightName::Vd, text)?, None),
@@ -633,12 +668,18 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     // Against the cover itself, so that the margin m shows as a ratio ≥ m.
     let cover_plain_dense = fit::interp_loglog(omega, &bound.cover, &dense);
     let margin_cover = min_ratio(&dense, &product, &cover_plain_dense);
+    let margin_cover_target = min_ratio(&dense, &product, &cover_dense);
     let mut violations = Vec::new();
     let need_cover = format!("|Wu·Vd| ≥ {m_rs}·ΔG,max");
     for (what, m, need) in [
         ("|Vd| ≥ sqrt(Φd)", &margin_vd, 1.0),
         ("|Wu| ≥ |TF_u|/F_rms", &margin_wu, 1.0),
         (need_cover.as_str(), &margin_cover, m_rs),
+        (
+            "|Wu·Vd| ≥ m·ΔG,max + |Ĝ_nom|·2 sin(ωDT/2) (delay_uncertainty_samples D)",
+            &margin_cover_target,
+            if delay > 0.0 { 1.0 } else { 0.0 },
+        ),
     ] {
         if m.min_ratio < need {
             violations.push(format!(
@@ -665,6 +706,8 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
         margin_vd,
         margin_wu,
         margin_cover,
+        margin_cover_target,
+        delay_uncertainty_samples: delay,
         violations,
         warnings,
     })
@@ -873,6 +916,7 @@ mod tests {
             robust_margin: 1.0,
             robust_margin_relative: 1.0,
             reference_delay_samples: 0,
+            delay_uncertainty_samples: 0.0,
         };
         let b = synthetic_bound();
         let d = design_weights(&spec, &b).unwrap();
@@ -888,5 +932,80 @@ mod tests {
         eprintln!("Vd order {} {:?}: {}", vd.order, vd.tried, d.weights.vd.text);
         eprintln!("Wu order {} {:?}: {}", wu.order, wu.tried, d.weights.wu.text);
         eprintln!("margins {:?} {:?} {:?}", d.margin_vd, d.margin_wu, d.margin_cover);
+    }
+
+    /// `delay_uncertainty_samples = D`: |Wu Vd| bounds m ΔG,max plus the error of D samples
+    /// of delay on the nominal model, |Ĝ_nom| 2 sin(min(ωDT, π)/2), at every grid point
+    /// (checked directly, not through the design's own margin); D = 0 is the thesis' cover;
+    /// a negative D or a bound without the nominal response is refused.
+    #[test]
+    fn an_unmodelled_delay_raises_the_cover_by_its_error_on_the_nominal_model() {
+        let mut spec = WeightsSpec {
+            vr: "2.1/(s+4.6)^2".into(),
+            vn: "5e-5".into(),
+            we: "(s+20)/(s+1)".into(),
+            we_scale: 29.5,
+            vd: WeightSource::Fit(FitDirective {
+                max_order: 4,
+                tolerance_db: 3.0,
+                margin: 1.01,
+                f_rms_n: None,
+                floor_below_rad_s: None,
+                floor_gain: None,
+            }),
+            wu: WeightSource::Fit(FitDirective {
+                max_order: 2,
+                tolerance_db: 3.0,
+                margin: 1.01,
+                f_rms_n: Some(100.0),
+                floor_below_rad_s: Some(1.0),
+                floor_gain: None,
+            }),
+            f_rms_n: 100.0,
+            reference_noise: 1e-4,
+            robust_margin: 2.0,
+            robust_margin_relative: 1.0,
+            reference_delay_samples: 0,
+            delay_uncertainty_samples: 1.0,
+        };
+        let mut b = synthetic_bound();
+        // A nominal model with a resonance at 25 rad/s (|Ĝ| up to 10), far above the cover.
+        b.nominal_gain = b
+            .omega_rad_s
+            .iter()
+            .map(|&w| {
+                let s = Complex::new(0.0, w);
+                (625.0 / (s * s + s * 2.5 + 625.0)).norm()
+            })
+            .collect();
+        let d = design_weights(&spec, &b).unwrap();
+        assert!(d.violations.is_empty(), "{:?}", d.violations);
+        assert_eq!(d.delay_uncertainty_samples, 1.0);
+        let w = &b.omega_rad_s;
+        let product: Vec<f64> = d
+            .weights
+            .wu
+            .magnitude(w)
+            .iter()
+            .zip(d.weights.vd.magnitude(w))
+            .map(|(a, b)| a * b)
+            .collect();
+        for i in 0..w.len() {
+            let delay =
+                b.nominal_gain[i] * 2.0 * ((w[i] * b.dt).min(std::f64::consts::PI) / 2.0).sin();
+            let need = 2.0 * b.cover[i] + delay;
+            // The fit's margin 1.01 on the grid, less the rounding of exp/ln.
+            assert!(product[i] >= need * (1.01 - 1e-9), "{} rad/s: {} < {need}", w[i], product[i]);
+        }
+        // At the resonance the delay's error (10 · 2 sin(0.25)) dominates the cover (2 · 0.73).
+        assert!(d.margin_cover.min_ratio > 2.0 * 1.01);
+        spec.delay_uncertainty_samples = -1.0;
+        assert!(matches!(
+            design_weights(&spec, &b),
+            Err(WeightError::BadScale { what: "delay_uncertainty_samples", .. })
+        ));
+        spec.delay_uncertainty_samples = 1.0;
+        b.nominal_gain.clear();
+        assert!(matches!(design_weights(&spec, &b), Err(WeightError::NoNominalResponse)));
     }
 }
