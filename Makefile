@@ -284,5 +284,24 @@ robustness: $(FAMILY_PIPE) $(FAMILY_FIXED)
 	@echo "== the default plant's controllers kept fixed (runs/family/fixed.md)"
 	@$(BIN) summary $(FAMILY_FIXED) --up 2 --allow-missing -o $(FAMILY_RUNS)/fixed.md
 
+# Monte-Carlo robustness of the iteration-1 controllers and compensation, kept fixed, over
+# the perturbation set (examples/perturbations.json): MC_SAMPLES samples in MC_SHARDS shards
+# (`make -j2 montecarlo` runs two at once; any batch engine can run the shard commands), then
+# merged into $(RUNS)/montecarlo/robust.json with the histogram robust.svg.
+MC_SAMPLES ?= 1000
+MC_SHARDS ?= 2
+MC_SEED ?= 1
+MC_PERTURBATIONS ?= examples/perturbations.json
+MC_DIR := $(RUNS)/montecarlo
+MC_SHARD_FILES := $(foreach i,$(shell seq 0 $$(($(MC_SHARDS) - 1))),$(MC_DIR)/shard-$(i).json)
+.PHONY: montecarlo
+$(MC_DIR)/shard-%.json: $(BIN) $(PLANT) $(MC_PERTURBATIONS) $(RUNS)/iteration1/controller_x.json $(RUNS)/iteration1/controller_y.json $(COMP_FILES)
+	mkdir -p $(@D)
+	$(BIN) robustness --plant $(PLANT) --perturbations $(MC_PERTURBATIONS) --samples $(MC_SAMPLES) \
+	  --seed $(MC_SEED) --controller $(RUNS)/iteration1/controller_x.json \
+	  --controller $(RUNS)/iteration1/controller_y.json $(COMP) --shard $*/$(MC_SHARDS) -o $@
+montecarlo: $(MC_SHARD_FILES)
+	$(BIN) robustness --merge $^ --svg $(MC_DIR)/robust.svg -o $(MC_DIR)/robust.json
+
 # Everything, then the iterations' verdicts (the report is written even when one fails).
 all: report iteration1 iteration2 iteration3
