@@ -396,8 +396,8 @@ fn reference_plant(name: &str) -> Option<GeneralizedPlant> {
 }
 
 /// The rows of the stage table.
-const STAGES: [&str; 7] =
-    ["simulate", "identify", "bound", "weights", "synthesize", "reduce", "evaluate"];
+const STAGES: [&str; 8] =
+    ["simulate", "identify", "bound", "weights", "synthesize", "reduce", "evaluate", "robustness"];
 
 fn stages(bench: &Bench) -> String {
     if !STAGES.iter().any(|s| bench.wants(s)) {
@@ -486,7 +486,8 @@ fn stages(bench: &Bench) -> String {
     let plant_file = manifest("examples/xytable.json");
     row(
         "evaluate",
-        "one case (spring 4, y following, sine) with the reduced x controller",
+        "one case (spring 4, y following, sine) with the reduced x controller, and the \
+         friction-free linearised checks at every spring and position of the stability grid",
         "`xytable evaluate` in process",
         &mut || {
             cli(&[
@@ -502,6 +503,41 @@ fn stages(bench: &Bench) -> String {
             ])
         },
     );
+    let robust = dir.path().join("robust.json");
+    let mut per_sample = None;
+    row(
+        "robustness",
+        "2 Monte-Carlo samples of examples/perturbations.json, the x controller fixed, each \
+         the test grid (24 runs) and its linearised checks",
+        "`xytable robustness` in process",
+        &mut || {
+            let t = Instant::now();
+            cli(&[
+                "robustness",
+                "--plant",
+                path_str(&plant_file),
+                "--perturbations",
+                path_str(&manifest("examples/perturbations.json")),
+                "--campaign",
+                path_str(&manifest("examples/campaigns/test-grid.json")),
+                "--samples",
+                "2",
+                "--controller",
+                path_str(&controller),
+                "-o",
+                path_str(&robust),
+            ]);
+            per_sample = Some(t.elapsed().as_secs_f64() / 2.0);
+        },
+    );
+    if let Some(t) = per_sample {
+        table.push_str(&format!(
+            "\nrobustness: {:.2} samples per second on one core (the last run; 1000 samples on \
+             2 cores in about {:.0} s with `make -j2 montecarlo`)\n",
+            1.0 / t,
+            1000.0 * t / 2.0
+        ));
+    }
     table
 }
 
