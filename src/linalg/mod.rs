@@ -12,7 +12,8 @@ pub type Mat = DMatrix<f64>;
 /// The dense real vector type used across `linalg` and `lti`.
 pub type Vector = DVector<f64>;
 
-/// Unit roundoff of f64 (2⁻⁵³ ≈ 1.1e-16); tolerances are multiples of it.
+/// Machine epsilon of f64, the gap between 1 and the next larger number (2⁻⁵² ≈ 2.2e-16,
+/// twice the unit roundoff); tolerances are multiples of it.
 pub const EPS: f64 = f64::EPSILON;
 
 pub mod eigcond;

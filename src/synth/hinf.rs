@@ -582,14 +582,12 @@ fn spectral_radius_xy(x: &Mat, y: &Mat) -> f64 {
 /// The γ-test of step 2 (module docs) with the gains F, L of step 3.
 fn gamma_test(
     np: &NormalisedPlant,
-    blocks: &D11Blocks,
     bound: f64,
     gamma: f64,
 ) -> Result<Result<GammaSolution, GammaFailure>, SynthError> {
     if gamma <= bound {
         return Ok(Err(GammaFailure::BelowD11Bound { gamma, bound }));
     }
-    let _ = blocks;
     let (m1, m2, p1, p2) = np.dims();
     let n = np.a.nrows();
     let g2 = gamma * gamma;
@@ -699,11 +697,11 @@ fn gamma_iteration(
     prep: &Prepared,
     opts: &HinfOptions,
 ) -> Result<(f64, Option<f64>, Vec<GammaStep>), SynthError> {
-    let (np, blocks, bound) = (&prep.np, &prep.blocks, prep.bound);
+    let (np, bound) = (&prep.np, prep.bound);
     let gmax = opts.gamma_max.unwrap_or(GAMMA_CEILING);
     let mut log = Vec::new();
     let test = |gamma: f64, log: &mut Vec<GammaStep>| -> Result<Option<GammaFailure>, SynthError> {
-        let r = gamma_test(np, blocks, bound, gamma)?;
+        let r = gamma_test(np, bound, gamma)?;
         let (outcome, failure) = match r {
             Ok(s) => (GammaOutcome::Feasible { rho_over_gamma_sq: s.rho / (gamma * gamma) }, None),
             Err(f) => {
@@ -725,7 +723,8 @@ fn gamma_iteration(
             // Halve until infeasible (or until the D11 bound, which is infeasible).
             let floor = start * GAMMA_FLOOR_REL;
             let mut g = start;
-            while lo.is_none_or_below(g / 2.0) && g / 2.0 > floor {
+            // Halving may continue while `lo` is unknown or lies below g/2.
+            while lo.is_none_or(|l| l < g / 2.0) && g / 2.0 > floor {
                 g /= 2.0;
                 match test(g, &mut log)? {
                     None => hi = Some(g),
@@ -766,19 +765,6 @@ fn gamma_iteration(
         }
     }
     Ok((hi, lo, log))
-}
-
-/// `lo` is unknown or lies below `g`: halving may continue.
-trait BelowOrNone {
-    fn is_none_or_below(&self, g: f64) -> bool;
-}
-impl BelowOrNone for Option<f64> {
-    fn is_none_or_below(&self, g: f64) -> bool {
-        match self {
-            None => true,
-            Some(l) => *l < g,
-        }
-    }
 }
 
 /// A plant made ready for γ-tests: continuous, D22 removed, normalised, assumptions checked.
@@ -874,7 +860,7 @@ fn deliver(
     gamma: f64,
     opts: &HinfOptions,
 ) -> Result<(StateSpace, f64, ClosedLoopCheck), SynthError> {
-    let sol = match gamma_test(&prep.np, &prep.blocks, prep.bound, gamma)? {
+    let sol = match gamma_test(&prep.np, prep.bound, gamma)? {
         Ok(s) => s,
         Err(failure) => {
             let failure = failure_in_plant_units(failure, prep.time_scale);
@@ -992,7 +978,7 @@ pub fn hinf_feasible(
         return Err(SynthError::InvalidOptions { what: format!("γ must be > 0, found {gamma}") });
     }
     let prep = prepare(plant, opts)?;
-    Ok(gamma_test(&prep.np, &prep.blocks, prep.bound, gamma)?
+    Ok(gamma_test(&prep.np, prep.bound, gamma)?
         .map(|s| s.rho / (gamma * gamma))
         .map_err(|f| failure_in_plant_units(f, prep.time_scale)))
 }
