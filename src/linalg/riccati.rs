@@ -606,15 +606,10 @@ fn care_schur_steps(
     newton_steps: usize,
 ) -> Result<RiccatiSolution, RiccatiError> {
     let (red, q, r, s) = reduce(a, b, q, r, s)?;
-    let n = a.nrows();
     let d = balancing(&red.a_hat, &red.g, &red.q_hat);
     let red = red.balanced(&d);
     let sigma = scaling(&red.q_hat, &red.g);
-    let mut h = Mat::zeros(2 * n, 2 * n);
-    h.view_mut((0, 0), (n, n)).copy_from(&red.a_hat);
-    h.view_mut((0, n), (n, n)).copy_from(&(&red.g * -sigma));
-    h.view_mut((n, 0), (n, n)).copy_from(&(&red.q_hat * (-1.0 / sigma)));
-    h.view_mut((n, n), (n, n)).copy_from(&(-red.a_hat.transpose()));
+    let h = hamiltonian(&red.a_hat, &(&red.g * sigma), &(&red.q_hat * (1.0 / sigma)));
     let sub = stable_graph(&h, Region::OpenLeftHalfPlane, BOUNDARY_TOL, false)?;
     let lu_r = r.clone().lu();
     let eval = |x: Mat| -> Option<Evaluated> {
@@ -837,6 +832,18 @@ fn dare_schur_steps(
         crate::linalg::lyapunov::lyap_discrete(&acl.transpose(), res).ok()
     });
     finish(best, sub.rcond_u1, Region::InsideUnitDisk)
+}
+
+/// The Hamiltonian `H = [A −G; −Q −Aᵀ]` (2n × 2n) of `AᵀX + XA − XGX + Q = 0`, for `A`, `G`,
+/// `Q` n × n (ZDG §13.1; step 1 of the method).
+pub fn hamiltonian(a: &Mat, g: &Mat, q: &Mat) -> Mat {
+    let n = a.nrows();
+    let mut h = Mat::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(a);
+    h.view_mut((0, n), (n, n)).copy_from(&(-g));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
+    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    h
 }
 
 /// The stabilizing solution `X = Ric(H)` of a general Hamiltonian matrix (cf. SB02MD's

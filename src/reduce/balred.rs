@@ -15,7 +15,7 @@
 //!    block-diagonalising Sylvester equation).
 //! 2. Gramian factors of G₋, `P = Sᵀ S`, `Q = Rᵀ R` (Hammarling), and the SVD
 //!    `R Sᵀ = U Σ Vᵀ` ([`hankel_svd`]).
-//! 3. Balancing-free projection: orthonormal bases `Qx` of `Sᵀ V₁` and `Qy` of `Rᵀ U₁`
+//! 3. Balancing-free projection ([`project`]): orthonormal bases `Qx` of `Sᵀ V₁` and `Qy` of `Rᵀ U₁`
 //!    (V₁, U₁ the first r₋ singular vectors), `T_l = (Qyᵀ Qx)⁻¹ Qyᵀ`, `T_r = Qx`, and
 //!    `G₋,r = (T_l A₋ T_r, T_l B₋, C₋ T_r, D)`: the same transfer function as the
 //!    truncated balanced realisation, computed without the ill-conditioned balancing
@@ -45,13 +45,14 @@
 //! [`ReduceError::OrderBelowUnstable`] for an order that does not fit (bad input);
 //! numerical breakdowns of the decomposition, the Gramians or the projection otherwise.
 
-use crate::error::{Error, InputError};
-use crate::linalg::{Mat, EPS};
+use crate::linalg::EPS;
 use crate::lti::connect::parallel;
-use crate::lti::gram::{hankel_svd, GramError, HankelSvd};
+use crate::lti::gram::{hankel_svd, HankelSvd};
 use crate::lti::StateSpace;
-use crate::reduce::separate::{stable_unstable, Decomposition, SeparateError};
+pub use crate::reduce::error::ReduceError;
+use crate::reduce::separate::{stable_unstable, Decomposition};
 use crate::reduce::spa::residualise;
+use crate::reduce::truncate::project;
 
 /// How the discarded states of the balanced realisation are removed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -130,68 +131,6 @@ pub struct Reduction {
     pub separation_x_norm: f64,
     /// Warnings (e.g. an order lowered because the system is not minimal).
     pub warnings: Vec<String>,
-}
-
-/// Errors of the reduction.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ReduceError {
-    /// Order 0 requested.
-    #[error("expected an order ≥ 1, found 0")]
-    OrderZero,
-    /// More states requested than the system has.
-    #[error("expected an order ≤ {states} (the system's states), found {order}")]
-    OrderTooLarge {
-        /// The requested order.
-        order: usize,
-        /// States of the system.
-        states: usize,
-    },
-    /// Fewer states requested than there are unstable poles (they are all kept).
-    #[error(
-        "expected an order ≥ {unstable} (the system's unstable poles, which are kept), found \
-         {order}"
-    )]
-    OrderBelowUnstable {
-        /// The requested order.
-        order: usize,
-        /// Unstable poles of the system.
-        unstable: usize,
-    },
-    /// The stable/unstable separation failed.
-    #[error("{0}")]
-    Separate(#[from] SeparateError),
-    /// The Gramians of the stable part failed.
-    #[error("{0}")]
-    Gram(#[from] GramError),
-    /// The projection `Qyᵀ Qx` is singular.
-    #[error("balanced reduction: the projection is singular (reciprocal condition {rcond:.3e})")]
-    SingularProjection {
-        /// Estimate of its reciprocal condition number.
-        rcond: f64,
-    },
-    /// Residualisation: `A₂₂` (continuous) or `I − A₂₂` (discrete) of the discarded
-    /// balanced states is singular (a multiple Hankel singular value at the split).
-    #[error(
-        "singular perturbation approximation: A22 (continuous) / I − A22 (discrete) of the \
-         discarded states is singular (reciprocal condition {rcond:.3e})"
-    )]
-    SingularResidualisation {
-        /// Its reciprocal condition number.
-        rcond: f64,
-    },
-}
-
-impl From<ReduceError> for Error {
-    fn from(e: ReduceError) -> Self {
-        match e {
-            ReduceError::OrderZero
-            | ReduceError::OrderTooLarge { .. }
-            | ReduceError::OrderBelowUnstable { .. } => {
-                Error::Input(InputError::new(e.to_string()).field("--order"))
-            }
-            other => Error::Numerical(other.to_string()),
-        }
-    }
 }
 
 /// Reduces `sys` to `order` states by Schur balanced truncation, keeping its unstable part;
@@ -302,47 +241,13 @@ pub(crate) fn reduce_separated(
     })
 }
 
-/// The static gain `D` of `g` as a system without states (the reduction to order 0 of its
-/// stable part).
-pub(crate) fn static_gain(g: &StateSpace) -> StateSpace {
-    let (p, m) = g.d.shape();
-    StateSpace::new(Mat::zeros(0, 0), Mat::zeros(0, m), Mat::zeros(p, 0), g.d.clone(), g.time)
-        .expect("a static gain is valid")
-}
-
-/// Step 3: the balancing-free square-root projection onto r states.
-pub(crate) fn project(
-    g: &StateSpace,
-    h: &crate::lti::gram::HankelSvd,
-    r: usize,
-) -> Result<StateSpace, ReduceError> {
-    if r == 0 {
-        return Ok(static_gain(g));
-    }
-    let qx = (h.s.transpose() * h.v.columns(0, r)).qr().q();
-    let qy = (h.r.transpose() * h.u.columns(0, r)).qr().q();
-    let m = qy.transpose() * &qx;
-    let svals = m.singular_values();
-    let (smax, smin) =
-        svals.iter().fold((0.0f64, f64::INFINITY), |(a, b), s| (a.max(*s), b.min(*s)));
-    let rcond = if smax > 0.0 { smin / smax } else { 0.0 };
-    if rcond.is_nan() || rcond <= EPS {
-        return Err(ReduceError::SingularProjection { rcond });
-    }
-    let lu = m.lu();
-    let tl = lu.solve(&qy.transpose()).ok_or(ReduceError::SingularProjection { rcond })?;
-    let ar = &tl * &g.a * &qx;
-    let br = &tl * &g.b;
-    let cr = &g.c * &qx;
-    StateSpace::new(ar, br, cr, g.d.clone(), g.time)
-        .map_err(|_| ReduceError::SingularProjection { rcond })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::Error;
     use crate::linalg::lyapunov::complex_schur;
     use crate::linalg::sylvester::tests::Rng;
+    use crate::linalg::Mat;
     use crate::lti::gram::hankel_svd;
     use crate::lti::TimeBase;
     use nalgebra::{Complex, DMatrix};

@@ -6,14 +6,18 @@
 //! - [`balred::balred`] (with [`balred::balred_schur`] for truncation and
 //!   [`balred::balred_spa`] for residualisation): the reduction, its Hankel singular values
 //!   and the error bound `‖G − G_r‖∞ ≤ 2 Σ_{i>r} σᵢ`.
+//! - [`truncate::project`]: the truncation step (the balancing-free projection).
 //! - [`spa::residualise`]: the residualisation step (continuous, or discrete at z = 1).
+//! - [`error::ReduceError`]: the errors of both.
 //! - [`weighted::weighted_balred`]: controller reduction with Enns' closed-loop weighted
 //!   Gramians (truncation or residualisation), for a controller and its generalized plant.
 //! - [`separate::stable_unstable`]: the additive decomposition `G = G₋ + G₊`.
 
 pub mod balred;
+pub mod error;
 pub mod separate;
 pub mod spa;
+pub mod truncate;
 pub mod weighted;
 
 pub use balred::{balred, balred_schur, balred_spa, Method, ReduceError, Reduction, Weighting};

@@ -61,22 +61,8 @@
 use crate::linalg::{Mat, EPS};
 use crate::lti::gram::HankelSvd;
 use crate::lti::{StateSpace, TimeBase};
-use crate::reduce::balred::ReduceError;
-
-/// Reciprocal 2-norm condition number of a square matrix (0 for an empty or singular one
-/// counts as singular; an empty matrix has 1).
-fn rcond(m: &Mat) -> f64 {
-    if m.nrows() == 0 {
-        return 1.0;
-    }
-    let s = m.singular_values();
-    let (smax, smin) = s.iter().fold((0.0f64, f64::INFINITY), |(a, b), x| (a.max(*x), b.min(*x)));
-    if smax > 0.0 {
-        smin / smax
-    } else {
-        0.0
-    }
-}
+use crate::reduce::error::ReduceError;
+use crate::reduce::truncate::{rcond, static_gain};
 
 /// Residualises the stable system `g` (whose square-root factors and Hankel SVD are `h`)
 /// onto `r` states, keeping the `nmin` dominant ones before residualising the last
@@ -90,7 +76,7 @@ pub fn residualise(
     let n = g.nstates();
     debug_assert!(r <= nmin && nmin <= n);
     if nmin == 0 {
-        return Ok(crate::reduce::balred::static_gain(g));
+        return Ok(static_gain(g));
     }
     let m = g.d.ncols();
     let orth = |x: Mat| if x.ncols() == 0 { x } else { x.qr().q() };

@@ -63,9 +63,8 @@ use crate::lti::connect::lft_lower;
 use crate::lti::discretize::c2d_tustin;
 use crate::lti::gram::{hankel_svd_of_factors, GramError, HankelSvd};
 use crate::lti::{StateSpace, TimeBase};
-use crate::reduce::balred::{
-    reduce_separated, separate_for_order, Method, ReduceError, Reduction, Weighting,
-};
+use crate::reduce::balred::{reduce_separated, separate_for_order, Method, Reduction, Weighting};
+use crate::reduce::error::ReduceError;
 
 /// Errors of the closed-loop weighted reduction.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

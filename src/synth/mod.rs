@@ -2,15 +2,12 @@
 //! sections 2.3 and 5.1.2).
 //!
 //! - [`hinf`]: `hinfsyn`, the γ-iteration with the Glover–Doyle central controller for
-//!   general D11 / D22 (cf. SLICOT SB10AD / SB10FD), discrete plants via the bilinear map.
-//! - [`hinf_scaling`]: normalisation of D12, D21 and loop shifting of D22 (cf. SB10PD).
-//! - [`hinf_assumptions`]: the standard problem's assumptions, one function each.
-//! - [`hinf_verify`]: the independent closed-loop check.
+//!   general D11 / D22 (cf. SLICOT SB10AD / SB10FD), discrete plants via the bilinear map;
+//!   inside it [`hinf::scaling`] (normalisation of D12, D21 and loop shifting of D22, cf.
+//!   SB10PD), [`hinf::assumptions`] (the standard problem's assumptions, one function each)
+//!   and [`hinf::verify`] (the independent closed-loop check).
 
 pub mod hinf;
-pub mod hinf_assumptions;
-pub mod hinf_scaling;
-pub mod hinf_verify;
 
 pub mod fit;
 pub mod tfparse;

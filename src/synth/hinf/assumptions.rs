@@ -32,7 +32,7 @@
 //! # Numerical aspects
 //! O(n³) per test (one real Schur form, one complex SVD per unstable eigenvalue). The tests
 //! are made on the plant in normalised units (time scaled to a balanced ‖A‖ of 1, states
-//! balanced: [`crate::synth::hinf_scaling::normalise_units`]), so their tolerances, relative
+//! balanced: [`crate::synth::hinf::scaling::normalise_units`]), so their tolerances, relative
 //! to the data, give the same verdict in every time unit and state coordinates; the axis
 //! test accepts |Re λ| ≤ max([`AXIS_TOL`], 100 n ε κ(λ))·‖A‖, κ(λ) the eigenvalue's
 //! condition number.
@@ -45,8 +45,8 @@
 use crate::linalg::eigcond::eigenvalue_condition;
 use crate::linalg::schur::eigenvalues;
 use crate::linalg::{Mat, EPS};
-use crate::synth::hinf::SynthError;
-use crate::synth::hinf_scaling::NormalisedPlant;
+use crate::synth::hinf::error::SynthError;
+use crate::synth::hinf::normalised::NormalisedPlant;
 use nalgebra::{Complex, DMatrix, SVD};
 
 /// Smallest tolerance of the imaginary-axis test on the zeros of P12 and P21, relative to the
@@ -55,7 +55,7 @@ use nalgebra::{Complex, DMatrix, SVD};
 /// (`linalg::riccati::BOUNDARY_TOL`): a zero closer to the axis puts eigenvalues of the
 /// Hamiltonians within that tolerance for every γ, so it is reported here, as a zero, and
 /// not as an infeasible γ at the largest one tried. The plant is in normalised units
-/// ([`crate::synth::hinf_scaling::normalise_units`]), so the verdict does not depend on its
+/// ([`crate::synth::hinf::scaling::normalise_units`]), so the verdict does not depend on its
 /// time unit.
 pub const AXIS_TOL: f64 = 1e-10;
 

@@ -26,7 +26,7 @@ use crate::linalg::schur::eigenvalues;
 use crate::lti::connect::lft_lower;
 use crate::lti::norms::hinf_norm;
 use crate::lti::{StateSpace, TimeBase};
-use crate::synth::hinf::SynthError;
+use crate::synth::hinf::error::SynthError;
 
 /// The figures of the closed-loop check.
 #[derive(Debug, Clone, Copy, PartialEq)]
