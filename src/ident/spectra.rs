@@ -42,6 +42,7 @@
 //! for the covariance bound (d = na + nb).
 
 use crate::ident::arx::ArxModel;
+use crate::ident::IdentError;
 use crate::linalg::EPS;
 
 /// Welch's estimate of the spectrum of `x` at `omega_t` (rad/sample), Hann window, segments
@@ -138,6 +139,27 @@ pub fn covariance_bound(arx: &ArxModel, omega_rad_s: &[f64], dt: f64) -> Vec<f64
 pub fn variance_bound(n: usize, n_samples: usize, phi_v: &[f64], phi_u: &[f64]) -> Vec<f64> {
     let ratio = n as f64 / n_samples as f64;
     phi_v.iter().zip(phi_u).map(|(v, u)| 3.0 * (ratio * v / u).sqrt()).collect()
+}
+
+/// The log grid from `omega_min` to the Nyquist frequency π/dt (included).
+pub fn log_grid(omega_min: f64, dt: f64, per_decade: usize) -> Result<Vec<f64>, IdentError> {
+    let nyquist = std::f64::consts::PI / dt;
+    if !(omega_min > 0.0 && omega_min < nyquist) {
+        return Err(IdentError::BadGrid { omega_min, nyquist });
+    }
+    let decades = (nyquist / omega_min).log10();
+    let n = ((decades * per_decade as f64).ceil() as usize).max(1);
+    Ok((0..=n)
+        .map(
+            |i| {
+                if i == n {
+                    nyquist
+                } else {
+                    omega_min * 10f64.powf(decades * i as f64 / n as f64)
+                }
+            },
+        )
+        .collect())
 }
 
 #[cfg(test)]
