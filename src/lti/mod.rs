@@ -2,6 +2,7 @@
 //! part of the type), transfer functions, frequency response, discretisation,
 //! interconnections, norms and Hankel singular values. No design decisions live here.
 
+pub mod balance;
 pub mod connect;
 pub mod discretize;
 pub mod freq;

@@ -27,6 +27,7 @@ pub mod prng;
 pub mod second_loop;
 pub mod sensor;
 pub mod signals;
+pub mod spec;
 
 pub use experiment::{simulate, Experiment, RunResult, Signal, SimOptions, YSetting};
 pub use plant::Plant;

@@ -161,17 +161,17 @@ pub struct UnitScaledPlant {
 ///
 /// # Method
 /// 1. α = the power of 2 nearest to `‖D_A⁻¹ A D_A‖_F`, `D_A` the DGEBAL balancing of A
-///    alone ([`crate::lti::norms::balance_states`] with no inputs or outputs), which is
+///    alone ([`crate::lti::balance::balance_states`] with no inputs or outputs), which is
 ///    homogeneous: time scaling A scales its balanced norm by the same factor and leaves
 ///    `D_A` unchanged, and a state similarity changes it by at most the radix-2 granularity.
 ///    α = 1 when A = 0.
 /// 2. `(A/α, B/α, C, D)` (exact: α is a power of 2), then its states balanced with the
-///    inputs and outputs ([`crate::lti::norms::balance_states`]: exact, powers of 2).
+///    inputs and outputs ([`crate::lti::balance::balance_states`]: exact, powers of 2).
 ///
 /// # Numerical aspects
 /// O(n²) per balancing sweep; no rounding (every factor is a power of 2).
 pub fn normalise_units(sys: &StateSpace) -> UnitScaledPlant {
-    use crate::lti::norms::balance_states;
+    use crate::lti::balance::balance_states;
     let n = sys.nstates();
     let a_only = StateSpace {
         a: sys.a.clone(),

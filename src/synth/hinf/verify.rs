@@ -58,7 +58,7 @@ pub fn verify_closed_loop(
     // (states in units 1e8 apart) makes the closed loop's A unbalanced, and its eigenvalues
     // computed from it are off by ε‖A‖ times their condition, enough to put a stable pole in
     // the right half plane.
-    let cl = crate::lti::norms::balance_states(&closed_loop(plant, k)?);
+    let cl = crate::lti::balance::balance_states(&closed_loop(plant, k)?);
     let poles = eigenvalues(&cl.a).map_err(|e| SynthError::Breakdown {
         step: "closed-loop poles".into(),
         reason: e.to_string(),

@@ -1,0 +1,219 @@
+//! Tests of [`crate::sim::experiment`]: determinism, the recorded signals and bad input.
+
+use super::*;
+use crate::linalg::Mat;
+use crate::lti::StateSpace;
+use crate::sim::dynamics::tests::default_plant;
+use crate::sim::linearize;
+use crate::sim::signals;
+use nalgebra::Complex;
+
+fn run(plant: &Plant, spring: usize, y: YSetting, signal: Signal, factor: usize) -> RunResult {
+    let e = Experiment::with_spring(plant, spring, Axis::X, y, signal, 1).unwrap();
+    simulate(plant, &e, &[], &SimOptions { substep_factor: factor, ..SimOptions::default() })
+        .unwrap()
+}
+
+#[test]
+fn first_loop_test_1_rms_errors_are_in_the_bands_of_plant_model_md() {
+    // plant-model.md table: x test 1 RMS 50–100 mm (reference simulation ≈ 80 mm, peak
+    // force 115 N); y test 1 RMS 2–5 mm (reference ≈ 3.5 mm). Error = r − a_m (Fig. 4.3).
+    let p = default_plant();
+    for spring in [7, 1] {
+        let r = run(&p, spring, YSetting::Follow, Signal::Sine, 1);
+        let (ex, ey) = (r.x.rms_tracking_error(), r.y.rms_tracking_error());
+        assert!((0.050..0.100).contains(&ex), "spring {spring}: x {ex}");
+        assert!((0.002..0.005).contains(&ey), "spring {spring}: y {ey}");
+        assert_eq!(r.clips, [0, 0]);
+    }
+}
+
+#[test]
+fn conditioning_against_windup_pays_on_a_saturated_start() {
+    // A sine of 0.3 m at 2.75 rad/s that starts at full velocity (0.83 m/s, no raised
+    // cosine) saturates F_x at the start; a PI second loop u = r + 3(r − a_m) + 6∫(r − a_m)
+    // winds up there without Hanus' conditioning. Measured: RMS 33.5 mm conditioned,
+    // 37.6 mm unconditioned (the H∞ controller of iteration 1: 12.0 against 14.1 mm at
+    // 0.2 m). The test asks for at least 5 % and that both runs clip.
+    let p = default_plant();
+    let t = 0.01;
+    let pi = StateSpace::new(
+        Mat::from_element(1, 1, 1.0),
+        Mat::from_row_slice(1, 2, &[6.0 * t, -6.0 * t]),
+        Mat::from_element(1, 1, 1.0),
+        Mat::from_row_slice(1, 2, &[4.0, -3.0]),
+        crate::lti::TimeBase::Discrete { dt: t },
+    )
+    .unwrap();
+    let k = SecondLoop::new(&pi, p.sample_time_s).unwrap();
+    assert!(k.is_conditioned());
+    let n = 1200;
+    let r_x: Vec<f64> = (0..n).map(|i| 0.3 * (2.75 * i as f64 * t).sin()).collect();
+    let exp = Experiment {
+        axis: Axis::X,
+        k_n_per_m: 4600.0,
+        spring: None,
+        y: YSetting::Fixed(0.0),
+        signal: Signal::Series { name: "step-start".into(), r_x: Some(r_x), r_y: None },
+        seed: 1,
+        duration_s: None,
+    };
+    let with = |anti_windup: bool| {
+        let opts = SimOptions { anti_windup, ..SimOptions::default() };
+        simulate(&p, &exp, &[(Axis::X, k.clone())], &opts).unwrap()
+    };
+    let (on, off) = (with(true), with(false));
+    assert!(on.clips[0] > 0 && off.clips[0] > 0, "{:?} {:?}", on.clips, off.clips);
+    let (e_on, e_off) = (on.x.rms_tracking_error(), off.x.rms_tracking_error());
+    assert!(e_on < 0.95 * e_off, "conditioned {e_on} vs unconditioned {e_off}");
+}
+
+#[test]
+fn halving_the_step_changes_the_rms_errors_by_less_than_one_percent() {
+    // Issue 3, "Convergence": stiffest and softest spring, both test signals' worst case
+    // (sine; y follows); halving h (twice the sub-steps).
+    let p = default_plant();
+    for spring in [1, 7] {
+        let a = run(&p, spring, YSetting::Follow, Signal::Sine, 1);
+        let b = run(&p, spring, YSetting::Follow, Signal::Sine, 2);
+        assert_eq!(b.substeps, a.substeps.map(|n| 2 * n));
+        for (ea, eb) in [
+            (a.x.rms_tracking_error(), b.x.rms_tracking_error()),
+            (a.y.rms_tracking_error(), b.y.rms_tracking_error()),
+            (a.x.rms_true_error(), b.x.rms_true_error()),
+        ] {
+            assert!((ea - eb).abs() < 0.01 * eb, "spring {spring}: {ea} vs {eb}");
+        }
+    }
+}
+
+/// A reference that moves 0 → `to` with a raised cosine over 2 s and then holds.
+fn move_and_hold(p: &Plant, to: f64, seconds: f64) -> Signal {
+    let n = signals::sample_count(seconds, p.sample_time_s);
+    let r = (0..n).map(|k| to * signals::raised_cosine(k as f64 * 0.01, 2.0)).collect();
+    Signal::Series { name: "move".into(), r_x: Some(r), r_y: None }
+}
+
+#[test]
+fn the_end_effector_stops_short_when_the_pd_force_cannot_beat_friction() {
+    // Thesis 5.1.1 (Fig. 5.2): at rest the compensation W_c sign(v_m) is off, the PD must
+    // overcome the full friction (35 N ± 20 %); with P = 360 N/m a static error up to
+    // ≈ 0.1 m remains. Friction off: the error vanishes (to the camera's resolution).
+    let p = default_plant();
+    let e = |plant: &Plant| {
+        let exp = Experiment {
+            axis: Axis::X,
+            k_n_per_m: 4600.0,
+            spring: None,
+            y: YSetting::Fixed(0.0),
+            signal: move_and_hold(plant, 0.2, 12.0),
+            seed: 1,
+            duration_s: None,
+        };
+        simulate(plant, &exp, &[], &SimOptions::default()).unwrap()
+    };
+    let r = e(&p);
+    let n = r.t.len();
+    // At rest over the last 3 s: the true position does not change at all.
+    let last = &r.x.e[n - 300..];
+    assert!(last.iter().all(|&v| v == last[0]), "still moving: {} … {}", last[0], last[299]);
+    // The static error is well above the camera's 0.07 mm and within what friction can
+    // hold against the PD: P |e| ≤ max W_x1 + W_x2 = 35 N × 1.2.
+    let err = (0.2 - last[0]).abs();
+    let w_max = 35.0 * 1.2;
+    assert!(err > 1e-3 && err * p.first_loop.x.p() <= w_max, "static error {err}");
+    let mut free = p.clone();
+    free.friction = false;
+    let r = e(&free);
+    let err_free = (0.2 - r.x.e[n - 1]).abs();
+    assert!(err_free < 1e-3, "{err_free}");
+}
+
+#[test]
+fn same_seed_same_run_different_seed_different_noise() {
+    let mut p = default_plant();
+    p.sensor.noise = true;
+    let mut e = Experiment::with_spring(&p, 4, Axis::X, YSetting::Var, Signal::Ident, 5).unwrap();
+    e.duration_s = Some(3.0);
+    let a = simulate(&p, &e, &[], &SimOptions::default()).unwrap();
+    let b = simulate(&p, &e, &[], &SimOptions::default()).unwrap();
+    assert_eq!(a, b);
+    e.seed = 6;
+    let c = simulate(&p, &e, &[], &SimOptions::default()).unwrap();
+    assert_ne!(a.x.m, c.x.m);
+    assert_ne!(a.x.r, c.x.r);
+}
+
+/// The Fourier coefficient of `v` at ω over the samples `from..` (whole periods).
+fn fourier(v: &[f64], omega: f64, from: usize, dt: f64) -> Complex<f64> {
+    let period = (2.0 * std::f64::consts::PI / omega / dt).round() as usize;
+    let len = (v.len() - from) / period * period;
+    let mut s = Complex::new(0.0, 0.0);
+    for (i, &x) in v[from..from + len].iter().enumerate() {
+        let t = (from + i) as f64 * dt;
+        s += Complex::new(0.0, -omega * t).exp() * x;
+    }
+    s / len as f64
+}
+
+#[test]
+fn simulated_frequency_response_shows_the_torsion_and_belt_peaks() {
+    // plant-model.md table: end-effector / rigid body at k = 4.6 kN/m: torsion peak
+    // +13.5 dB at 24.9 rad/s at y = +0.25, ≥ 6 dB smaller at −0.25; belt peak +13.6 dB at
+    // 69 rad/s at y = −0.25. Here from simulated data (friction and quantiser off, a sine u
+    // through the first loop, X_e(ω)/F(ω) after the transient) against the linearisation.
+    let mut p = default_plant();
+    p.friction = false;
+    p.sensor.quantise = false;
+    let ratio_db = |y: f64, omega: f64| {
+        let n = 800;
+        let u: Vec<f64> = (0..n)
+            .map(|k| {
+                0.002
+                    * signals::raised_cosine(k as f64 * 0.01, 0.5)
+                    * (omega * k as f64 * 0.01).sin()
+            })
+            .collect();
+        let exp = Experiment {
+            axis: Axis::X,
+            k_n_per_m: 4600.0,
+            spring: None,
+            y: YSetting::Fixed(y),
+            signal: Signal::Series { name: "sine".into(), r_x: Some(u), r_y: None },
+            seed: 1,
+            duration_s: None,
+        };
+        let r = simulate(&p, &exp, &[], &SimOptions::default()).unwrap();
+        // Start after 4 s: the slowest closed-loop pole (|z| = 0.978) has decayed 1e-4.
+        let g = fourier(&r.x.e, omega, 400, 0.01) / fourier(&r.x.f, omega, 400, 0.01);
+        // ZOH: the staircase force's fundamental is sinc(ωT/2) e^{−jωT/2} of its samples'.
+        let h = omega * 0.005;
+        let zoh = h.sin() / h;
+        20.0 * (g.norm() / zoh * 39.4 * omega * omega).log10()
+    };
+    let lin_db = |y: f64, omega: f64| {
+        let s = linearize::plant_x(&p, 4600.0, y).unwrap();
+        let n = s.nstates();
+        let m = nalgebra::DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
+            Complex::new(0.0, if i == j { omega } else { 0.0 }) - Complex::new(s.a[(i, j)], 0.0)
+        });
+        let x = m.lu().solve(&s.b.map(|v| Complex::new(v, 0.0))).unwrap();
+        let g: Complex<f64> = (0..n).map(|j| x[(j, 0)] * s.c[(0, j)]).sum();
+        20.0 * (g.norm() * 39.4 * omega * omega).log10()
+    };
+    let torsion_plus = ratio_db(0.25, 24.9);
+    let torsion_minus = ratio_db(-0.25, 24.9);
+    let belt_minus = ratio_db(-0.25, 69.0);
+    assert!(torsion_plus > 10.0, "{torsion_plus}");
+    assert!(torsion_plus - torsion_minus >= 6.0, "{torsion_plus} vs {torsion_minus}");
+    assert!(belt_minus > 10.0, "{belt_minus}");
+    // Simulator and linearisation agree: the integrator's (ωh)²/12 frequency warp at
+    // h = 1 ms is 0.005 % at 25 rad/s; 0.2 dB covers the sampled Fourier estimate.
+    for (sim, lin) in [
+        (torsion_plus, lin_db(0.25, 24.9)),
+        (torsion_minus, lin_db(-0.25, 24.9)),
+        (belt_minus, lin_db(-0.25, 69.0)),
+    ] {
+        assert!((sim - lin).abs() < 0.2, "{sim} vs {lin}");
+    }
+}
