@@ -15,5 +15,7 @@ pub mod lti;
 pub mod reduce;
 pub mod sim;
 pub mod synth;
+#[cfg(test)]
+pub(crate) mod test_support;
 
 pub use error::{Error, InputError};

@@ -397,8 +397,7 @@ mod tests {
 
     /// A file of `tests/fixtures/reference/d_arx` as text, or a panic naming its path.
     fn reference(rel: &str) -> String {
-        let path = format!("{}/tests/fixtures/reference/d_arx/{rel}", env!("CARGO_MANIFEST_DIR"));
-        std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+        crate::test_support::reference_text(&format!("d_arx/{rel}"))
     }
 
     fn arx221() -> (Vec<f64>, Vec<f64>) {

@@ -563,13 +563,7 @@ mod tests {
 
     fn test_input(n: usize) -> Vec<f64> {
         // A deterministic, broadband input (a linear congruential sequence, centred).
-        let mut s: u64 = 12345;
-        (0..n)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
-            })
-            .collect()
+        crate::test_support::lcg(12345, n)
     }
 
     #[test]

@@ -170,13 +170,7 @@ mod tests {
     fn welch_of_a_sine_and_of_white_noise() {
         // White noise of variance σ²: E Φ̂ = σ² at every frequency (normalisation check);
         // a deterministic ±1 sequence of period 2 is a pure line at ω = π.
-        let mut s: u64 = 99;
-        let x: Vec<f64> = (0..8000)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
-            })
-            .collect();
+        let x = crate::test_support::lcg(99, 8000);
         let var = 1.0 / 12.0;
         let p = welch(&x, &[0.3, 1.0, 2.0]);
         // 15 segments of 2000 with 50 % overlap: relative standard error ≈ 1/√(15·0.95) ≈ 0.26
@@ -194,11 +188,8 @@ mod tests {
         use crate::ident::arx::{arx_fit, filter_qinv, poly_qinv, ArxOrders};
         // ARX(2,2,1) data; the gradient of Ĝ = B/A by central differences (step h = 1e-6,
         // truncation O(h²|G'''|) ≈ 1e-12 relative) must give the same 3√(gᴴPg).
-        let mut s: u64 = 7;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
-        };
+        let mut g = crate::test_support::Lcg(7);
+        let mut rnd = || g.next_centred();
         let u: Vec<f64> = (0..2000).map(|_| rnd()).collect();
         let y0 = filter_qinv(&[0.0, 1.0, 0.5], &[1.0, -1.5, 0.7], &u);
         let y: Vec<f64> = y0.iter().map(|v| v + 0.05 * rnd()).collect();

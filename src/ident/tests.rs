@@ -1,17 +1,8 @@
 //! Tests of [`crate::ident::identify`] on synthetic data.
 
 use super::*;
+use crate::test_support::lcg;
 use arx::filter_qinv;
-
-fn lcg(seed: u64, n: usize) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
-        })
-        .collect()
-}
 
 /// Synthetic OE data: G0 = (0.05q⁻¹ + 0.04q⁻²)/(1 − 1.6q⁻¹ + 0.7q⁻²) at 100 Hz with white
 /// output noise.

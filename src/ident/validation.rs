@@ -265,13 +265,7 @@ mod tests {
 
     #[test]
     fn correlated_sequences_fail_and_lags_are_located() {
-        let mut s: u64 = 7;
-        let e: Vec<f64> = (0..5000)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
-            })
-            .collect();
+        let e = crate::test_support::lcg(7, 5000);
         let w = whiteness(&e);
         // A white sequence: at most a few of 25 lags outside a 99 % band (expected 0.25).
         assert!(w.lags_outside <= 3, "{w:?}");

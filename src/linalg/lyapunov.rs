@@ -536,12 +536,12 @@ fn check_shape(what: &'static str, m: &Mat, rows: usize, cols: usize) -> Result<
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linalg::sylvester::tests::Rng;
+    use crate::test_support::SplitMix64 as Rng;
 
     /// A random matrix with its spectrum shifted into Re λ ≤ −margin (continuous) or scaled
     /// into |λ| ≤ radius (discrete), via a bound on the spectral abscissa / radius.
     fn stable_c(rng: &mut Rng, n: usize, margin: f64) -> Mat {
-        let a = rng.mat(n, n);
+        let a = rng.matrix(n, n);
         let abscissa = crate::linalg::schur::real_schur(&a)
             .unwrap()
             .t
@@ -552,7 +552,7 @@ mod tests {
     }
 
     fn stable_d(rng: &mut Rng, n: usize, radius: f64) -> Mat {
-        let a = rng.mat(n, n);
+        let a = rng.matrix(n, n);
         let (t, _) = complex_schur(&a).unwrap();
         let rho = (0..n).map(|i| t[(i, i)].norm()).fold(0.0, f64::max);
         a * (radius / rho)
@@ -567,7 +567,7 @@ mod tests {
     }
 
     fn sym(rng: &mut Rng, n: usize) -> Mat {
-        let m = rng.mat(n, n);
+        let m = rng.matrix(n, n);
         &m + m.transpose()
     }
 
@@ -576,7 +576,7 @@ mod tests {
         let mut rng = Rng(1);
         for &n in &[1, 2, 3, 7, 20, 50, 100] {
             // Not necessarily stable: only λᵢ + λⱼ ≠ 0 is needed.
-            let a = rng.mat(n, n) - Mat::identity(n, n) * 0.5;
+            let a = rng.matrix(n, n) - Mat::identity(n, n) * 0.5;
             let q = sym(&mut rng, n);
             let x = lyap_continuous(&a, &q).unwrap();
             let r = res_c(&a, &q, &x);
@@ -604,7 +604,7 @@ mod tests {
             10f64.powf(-3.0 + 6.0 * i as f64 / (n - 1) as f64)
         }));
         let a = &d * stable_c(&mut rng, n, 0.1) * d.try_inverse().unwrap();
-        let b = rng.mat(n, 2);
+        let b = rng.matrix(n, 2);
         let q = &b * b.transpose();
         let x = lyap_continuous(&a, &q).unwrap();
         assert!(res_c(&a, &q, &x) <= 1e-11, "badly scaled: {:e}", res_c(&a, &q, &x));
@@ -624,9 +624,9 @@ mod tests {
         // residual of 8e-11 for this seed (n = 40, |λ|max = 1 − 1e-8).
         let mut rng = Rng(77 + 40);
         let n = 40;
-        let b = rng.mat(n, 2);
+        let b = rng.matrix(n, 2);
         let q = &b * b.transpose();
-        let a0 = rng.mat(n, n);
+        let a0 = rng.matrix(n, n);
         let rho = crate::linalg::schur::eigenvalues(&a0)
             .unwrap()
             .iter()
@@ -636,7 +636,7 @@ mod tests {
         assert!(res_d(&a, &q, &x) <= 100.0 * n as f64 * EPS, "{:e}", res_d(&a, &q, &x));
         // The continuous analogue: a complex pair −1e-8 ± i (tr T_kk = −2e-8) in an
         // orthogonally similar quasi-triangular matrix.
-        let mut t = rng.mat(n, n).upper_triangle();
+        let mut t = rng.matrix(n, n).upper_triangle();
         for i in 0..n {
             t[(i, i)] = -0.1 - 2.0 * (i as f64) / n as f64;
         }
@@ -644,7 +644,7 @@ mod tests {
         t[(1, 1)] = -1e-8;
         t[(0, 1)] = 1.0;
         t[(1, 0)] = -1.0;
-        let qo = rng.mat(n, n).qr().q();
+        let qo = rng.matrix(n, n).qr().q();
         let ac = &qo * t * qo.transpose();
         let x = lyap_continuous(&ac, &q).unwrap();
         assert!(res_c(&ac, &q, &x) <= 100.0 * n as f64 * EPS, "{:e}", res_c(&ac, &q, &x));
@@ -654,7 +654,7 @@ mod tests {
     fn hammarling_factor_matches_the_direct_solution() {
         let mut rng = Rng(4);
         for &(n, m) in &[(1, 1), (2, 1), (5, 2), (12, 3), (30, 1), (60, 4)] {
-            let b = rng.mat(n, m);
+            let b = rng.matrix(n, m);
             let q = &b * b.transpose();
             let a = stable_c(&mut rng, n, 0.2);
             let u = lyap_chol_continuous(&a, &b).unwrap();

@@ -246,25 +246,7 @@ fn check_shape(
 pub(crate) mod tests {
     use super::*;
 
-    /// A tiny deterministic PRNG (SplitMix64) for seeded test problems.
-    pub(crate) struct Rng(pub u64);
-
-    impl Rng {
-        pub(crate) fn next_u64(&mut self) -> u64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^ (z >> 31)
-        }
-        /// Uniform on [−1, 1).
-        pub(crate) fn uniform(&mut self) -> f64 {
-            (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        }
-        pub(crate) fn mat(&mut self, r: usize, c: usize) -> Mat {
-            Mat::from_fn(r, c, |_, _| self.uniform())
-        }
-    }
+    use crate::test_support::SplitMix64 as Rng;
 
     /// ‖AX + XB − C‖_F / ((‖A‖_F + ‖B‖_F) ‖X‖_F + ‖C‖_F).
     fn residual(a: &Mat, b: &Mat, c: &Mat, x: &Mat) -> f64 {
@@ -275,9 +257,9 @@ pub(crate) mod tests {
     fn random_problems_have_small_residuals() {
         let mut rng = Rng(7);
         for &(m, n) in &[(1, 1), (2, 3), (5, 4), (17, 9), (40, 60), (100, 100)] {
-            let a = rng.mat(m, m);
-            let b = rng.mat(n, n) + Mat::identity(n, n) * 3.0;
-            let c = rng.mat(m, n);
+            let a = rng.matrix(m, m);
+            let b = rng.matrix(n, n) + Mat::identity(n, n) * 3.0;
+            let c = rng.matrix(m, n);
             let x = sylvester(&a, &b, &c).unwrap();
             let res = residual(&a, &b, &c, &x);
             // Backward-stable: a modest multiple of (m + n) ε; acceptance 1e-11.
@@ -292,9 +274,9 @@ pub(crate) mod tests {
         let d = Mat::from_diagonal(&crate::linalg::Vector::from_fn(n, |i, _| {
             10f64.powf(-4.0 + 8.0 * i as f64 / (n - 1) as f64)
         }));
-        let a = &d * rng.mat(n, n) * d.try_inverse().unwrap();
-        let b = rng.mat(20, 20) * 1e3;
-        let c = rng.mat(n, 20);
+        let a = &d * rng.matrix(n, n) * d.try_inverse().unwrap();
+        let b = rng.matrix(20, 20) * 1e3;
+        let c = rng.matrix(n, 20);
         let x = sylvester(&a, &b, &c).unwrap();
         let res = residual(&a, &b, &c, &x);
         assert!(res <= 1e-11, "{res:e}");

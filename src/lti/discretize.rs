@@ -260,9 +260,7 @@ mod tests {
     use serde_json::Value;
 
     fn reference(name: &str) -> Value {
-        let path = format!("{}/tests/fixtures/reference/e_c2d/{name}", env!("CARGO_MANIFEST_DIR"));
-        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-        serde_json::from_str(&text).unwrap()
+        crate::test_support::reference_json(&format!("e_c2d/{name}"))
     }
 
     fn mat(v: &Value) -> Mat {

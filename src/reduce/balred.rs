@@ -246,10 +246,10 @@ mod tests {
     use super::*;
     use crate::error::Error;
     use crate::linalg::lyapunov::complex_schur;
-    use crate::linalg::sylvester::tests::Rng;
     use crate::linalg::Mat;
     use crate::lti::gram::hankel_svd;
     use crate::lti::TimeBase;
+    use crate::test_support::SplitMix64 as Rng;
     use nalgebra::{Complex, DMatrix};
 
     type C64 = Complex<f64>;
@@ -385,9 +385,9 @@ mod tests {
                 TimeBase::Discrete { .. } => 0.9 - 0.08 * (i - 3) as f64,
             };
         }
-        let v = rng.mat(n, n) + Mat::identity(n, n) * 3.0;
+        let v = rng.matrix(n, n) + Mat::identity(n, n) * 3.0;
         let a = &v * d * v.try_inverse().unwrap();
-        StateSpace::new(a, rng.mat(n, 2), rng.mat(2, n), rng.mat(2, 2), time).unwrap()
+        StateSpace::new(a, rng.matrix(n, 2), rng.matrix(2, n), rng.matrix(2, 2), time).unwrap()
     }
 
     #[test]
@@ -421,13 +421,13 @@ mod tests {
     fn discrete_stable_reduction_obeys_the_bound() {
         let mut rng = Rng(5);
         let n = 16;
-        let a0 = rng.mat(n, n);
+        let a0 = rng.matrix(n, n);
         let (t, _) = complex_schur(&a0).unwrap();
         let rho = (0..n).map(|i| t[(i, i)].norm()).fold(0.0, f64::max);
         let sys = StateSpace::new(
             a0 * (0.97 / rho),
-            rng.mat(n, 1),
-            rng.mat(1, n),
+            rng.matrix(n, 1),
+            rng.matrix(1, n),
             Mat::zeros(1, 1),
             TimeBase::Discrete { dt: 0.01 },
         )
@@ -486,13 +486,13 @@ mod tests {
     fn discrete_16() -> StateSpace {
         let mut rng = Rng(5);
         let n = 16;
-        let a0 = rng.mat(n, n);
+        let a0 = rng.matrix(n, n);
         let (t, _) = complex_schur(&a0).unwrap();
         let rho = (0..n).map(|i| t[(i, i)].norm()).fold(0.0, f64::max);
         StateSpace::new(
             a0 * (0.97 / rho),
-            rng.mat(n, 1),
-            rng.mat(1, n),
+            rng.matrix(n, 1),
+            rng.matrix(1, n),
             Mat::zeros(1, 1),
             TimeBase::Discrete { dt: 0.01 },
         )

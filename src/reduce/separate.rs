@@ -102,16 +102,21 @@ pub fn stable_unstable(sys: &StateSpace) -> Result<Decomposition, SeparateError>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linalg::sylvester::tests::Rng;
+    use crate::test_support::SplitMix64 as Rng;
 
     #[test]
     fn decomposition_reproduces_the_system_and_separates_the_spectrum() {
         let mut rng = Rng(21);
         let n = 13;
-        let a = rng.mat(n, n) * 2.0;
-        let sys =
-            StateSpace::new(a, rng.mat(n, 2), rng.mat(3, n), rng.mat(3, 2), TimeBase::Continuous)
-                .unwrap();
+        let a = rng.matrix(n, n) * 2.0;
+        let sys = StateSpace::new(
+            a,
+            rng.matrix(n, 2),
+            rng.matrix(3, n),
+            rng.matrix(3, 2),
+            TimeBase::Continuous,
+        )
+        .unwrap();
         let dec = stable_unstable(&sys).unwrap();
         let ns = dec.stable.nstates();
         assert!(ns > 0 && ns < n, "a random 13 × 13 matrix has eigenvalues on both sides");

@@ -2,15 +2,13 @@
 //! residuals.
 
 use super::*;
-use crate::linalg::schur::tests::SplitMix64;
 use crate::linalg::{Mat, EPS};
+use crate::test_support::{reference_json, SplitMix64};
 use nalgebra::Complex;
 use refine::NEWTON_STEPS;
 
 fn reference(name: &str) -> serde_json::Value {
-    let path = format!("{}/tests/fixtures/reference/f_riccati/{name}", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    serde_json::from_str(&text).unwrap()
+    reference_json(&format!("f_riccati/{name}"))
 }
 
 fn mat(v: &serde_json::Value) -> Mat {

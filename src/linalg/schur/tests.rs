@@ -3,30 +3,7 @@
 
 use super::*;
 use crate::linalg::EPS;
-
-/// SplitMix64 (Steele, Lea, Flood 2014): a small deterministic generator for test data.
-pub(crate) struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    pub(crate) fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [−1, 1).
-    pub(crate) fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-    pub(crate) fn matrix(&mut self, r: usize, c: usize) -> Mat {
-        Mat::from_fn(r, c, |_, _| self.uniform())
-    }
-    /// A random orthogonal matrix (Q factor of a random matrix).
-    pub(crate) fn orthogonal(&mut self, n: usize) -> Mat {
-        self.matrix(n, n).qr().q()
-    }
-}
+use crate::test_support::SplitMix64;
 
 thread_local! {
     /// (case, n, reconstruction, orthogonality) of every checked decomposition, for the

@@ -1,6 +1,7 @@
 //! Tests of [`crate::lti::norms`] against reference norms and by invariants.
 
 use super::*;
+use crate::test_support::reference_json;
 
 fn ss(a: Mat, b: Mat, c: Mat, d: Mat, time: TimeBase) -> StateSpace {
     StateSpace::new(a, b, c, d, time).unwrap()
@@ -14,11 +15,7 @@ fn rows(v: &serde_json::Value) -> Mat {
 
 /// A system from the reference layout `{"A","B","C","D","dt"}`.
 pub(crate) fn reference_system(rel: &str) -> StateSpace {
-    let path = format!("{}/tests/fixtures/reference/{rel}", env!("CARGO_MANIFEST_DIR"));
-    let v: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}")),
-    )
-    .unwrap();
+    let v = reference_json(rel);
     let time = match v["dt"].as_f64() {
         None => TimeBase::Continuous,
         Some(dt) => TimeBase::Discrete { dt },
@@ -27,12 +24,7 @@ pub(crate) fn reference_system(rel: &str) -> StateSpace {
 }
 
 fn reference_value(rel: &str, key: &str) -> f64 {
-    let path = format!("{}/tests/fixtures/reference/{rel}", env!("CARGO_MANIFEST_DIR"));
-    let v: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}")),
-    )
-    .unwrap();
-    v[key].as_f64().unwrap()
+    reference_json(rel)[key].as_f64().unwrap()
 }
 
 /// Checks the defining invariant: `value` is attained at the peak and no grid point

@@ -3,13 +3,12 @@
 use super::*;
 use crate::error::Error;
 use crate::linalg::Mat;
+use crate::test_support::reference_json;
 
 /// A plant from `tests/fixtures/reference/<name>/plant.json` (the reference layout: A, B, C,
 /// D, dt, nmeas, ncon).
 pub(crate) fn reference_plant(name: &str) -> GeneralizedPlant {
-    let path = format!("{}/tests/fixtures/reference/{name}/plant.json", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let v = reference_json(&format!("{name}/plant.json"));
     let m = |k: &str| {
         let rows = v[k].as_array().unwrap();
         let cols = rows[0].as_array().unwrap().len();
@@ -25,10 +24,8 @@ pub(crate) fn reference_plant(name: &str) -> GeneralizedPlant {
 
 /// A figure from `tests/fixtures/reference/<name>/<file>` at the JSON pointer `ptr`.
 pub(crate) fn reference_number(name: &str, file: &str, ptr: &str) -> f64 {
-    let path = format!("{}/tests/fixtures/reference/{name}/{file}", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    v.pointer(ptr).and_then(|x| x.as_f64()).unwrap_or_else(|| panic!("{path}: {ptr}"))
+    let v = reference_json(&format!("{name}/{file}"));
+    v.pointer(ptr).and_then(|x| x.as_f64()).unwrap_or_else(|| panic!("{name}/{file}: {ptr}"))
 }
 
 /// γ_opt within 2e-4 relative of SB10AD's (slycot 0.7.1, bisection to 1e-9:
