@@ -29,16 +29,7 @@ use std::sync::OnceLock;
 // ---------------------------------------------------------------------------------------
 // Fixtures
 
-/// A deterministic broadband sequence in [−0.5, 0.5) (64-bit LCG, Knuth's constants).
-fn lcg(seed: u64, n: usize) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
-        })
-        .collect()
-}
+use crate::support::lcg;
 
 /// A synthetic first-loop run at 100 Hz (as tests/cli/identify.rs): x_m = G u + noise with
 /// a damped second-order G of static gain `g`, and F_pd = 400 (u − x_m). `eol` ends lines.

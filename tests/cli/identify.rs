@@ -6,16 +6,7 @@ use crate::support::{assert_fails, code, read_json, reference, run_in, stderr};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// A deterministic broadband sequence in [−0.5, 0.5) (64-bit LCG, Knuth's constants).
-fn lcg(seed: u64, n: usize) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
-        })
-        .collect()
-}
+use crate::support::lcg;
 
 /// A synthetic first-loop run at 100 Hz: x_m = G u + noise with
 /// G = g (0.02q⁻¹ + 0.018q⁻²)/(1 − 1.9q⁻¹ + 0.938q⁻²) (a damped 2nd-order lag of static gain

@@ -197,15 +197,7 @@ fn shipped_campaigns_and_weight_specs_validate() {
 /// A synthetic first-loop run at 100 Hz (as in tests/cli/identify.rs): x_m = G u + noise,
 /// G = g (0.02q⁻¹ + 0.018q⁻²)/(1 − 1.9q⁻¹ + 0.938q⁻²), F_pd = 400 (u − x_m).
 fn synthetic_run(dir: &Path, name: &str, n: usize, seed: u64, g: f64) -> String {
-    let lcg = |mut s: u64| {
-        (0..n)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
-            })
-            .collect::<Vec<f64>>()
-    };
-    let (u, e) = (lcg(seed), lcg(seed + 77));
+    let (u, e) = (crate::support::lcg(seed, n), crate::support::lcg(seed + 77, n));
     let mut x = vec![0.0; n];
     for t in 2..n {
         x[t] = 1.9 * x[t - 1] - 0.938 * x[t - 2] + g * (0.02 * u[t - 1] + 0.018 * u[t - 2]);

@@ -57,3 +57,14 @@ pub fn assert_fails(out: &Output, expected: i32, needles: &[&str], output: &Path
     }
     assert!(!output.exists(), "{} must not exist after a failure", output.display());
 }
+
+/// A deterministic broadband sequence in [−0.5, 0.5) (64-bit LCG, Knuth's constants).
+pub fn lcg(seed: u64, n: usize) -> Vec<f64> {
+    let mut s = seed;
+    (0..n)
+        .map(|_| {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
+        })
+        .collect()
+}
