@@ -42,6 +42,7 @@
 //! for the covariance bound (d = na + nb).
 
 use crate::ident::arx::ArxModel;
+use crate::ident::IdentError;
 use crate::linalg::EPS;
 
 /// Welch's estimate of the spectrum of `x` at `omega_t` (rad/sample), Hann window, segments
@@ -140,6 +141,27 @@ pub fn variance_bound(n: usize, n_samples: usize, phi_v: &[f64], phi_u: &[f64]) 
     phi_v.iter().zip(phi_u).map(|(v, u)| 3.0 * (ratio * v / u).sqrt()).collect()
 }
 
+/// The log grid from `omega_min` to the Nyquist frequency π/dt (included).
+pub fn log_grid(omega_min: f64, dt: f64, per_decade: usize) -> Result<Vec<f64>, IdentError> {
+    let nyquist = std::f64::consts::PI / dt;
+    if !(omega_min > 0.0 && omega_min < nyquist) {
+        return Err(IdentError::BadGrid { omega_min, nyquist });
+    }
+    let decades = (nyquist / omega_min).log10();
+    let n = ((decades * per_decade as f64).ceil() as usize).max(1);
+    Ok((0..=n)
+        .map(
+            |i| {
+                if i == n {
+                    nyquist
+                } else {
+                    omega_min * 10f64.powf(decades * i as f64 / n as f64)
+                }
+            },
+        )
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -148,13 +170,7 @@ mod tests {
     fn welch_of_a_sine_and_of_white_noise() {
         // White noise of variance σ²: E Φ̂ = σ² at every frequency (normalisation check);
         // a deterministic ±1 sequence of period 2 is a pure line at ω = π.
-        let mut s: u64 = 99;
-        let x: Vec<f64> = (0..8000)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
-            })
-            .collect();
+        let x = crate::test_support::lcg(99, 8000);
         let var = 1.0 / 12.0;
         let p = welch(&x, &[0.3, 1.0, 2.0]);
         // 15 segments of 2000 with 50 % overlap: relative standard error ≈ 1/√(15·0.95) ≈ 0.26
@@ -172,11 +188,8 @@ mod tests {
         use crate::ident::arx::{arx_fit, filter_qinv, poly_qinv, ArxOrders};
         // ARX(2,2,1) data; the gradient of Ĝ = B/A by central differences (step h = 1e-6,
         // truncation O(h²|G'''|) ≈ 1e-12 relative) must give the same 3√(gᴴPg).
-        let mut s: u64 = 7;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((s >> 33) as f64 / (1u64 << 31) as f64) - 0.5
-        };
+        let mut g = crate::test_support::Lcg(7);
+        let mut rnd = || g.next_centred();
         let u: Vec<f64> = (0..2000).map(|_| rnd()).collect();
         let y0 = filter_qinv(&[0.0, 1.0, 0.5], &[1.0, -1.5, 0.7], &u);
         let y: Vec<f64> = y0.iter().map(|v| v + 0.05 * rnd()).collect();
