@@ -1,13 +1,14 @@
 //! `xytable analyze SYS.json [-o out.json]`: poles, stability, H∞ norm with its peak
-//! frequency, H2 norm and Hankel singular values of a `statespace` artifact.
+//! frequency, H2 norm and Hankel singular values of the system of any artifact that holds
+//! one (`io::lti_artifact`: a statespace, generalized plant, controller, design or model).
 //!
 //! Without `-o` the `analysis` JSON goes to stdout; with it, the file is written atomically.
 //! An unstable system is analysed too: its norms are `null` and a warning says so.
 
 use crate::error::{InputError, Result};
 use crate::io::analysis::{to_json_text, AnalysisWire, ComplexList};
+use crate::io::lti_artifact::read_lti;
 use crate::io::outputs::{write_stdout, Outputs};
-use crate::io::statespace::read_statespace;
 use crate::lti::gram::hankel_singular_values;
 use crate::lti::norms::{h2_norm, hinf_norm};
 use crate::lti::poles::poles;
@@ -22,7 +23,9 @@ const MAX_ENTRY: f64 = 1e150;
 /// Arguments of `xytable analyze`.
 #[derive(Debug, Args)]
 pub struct AnalyzeArgs {
-    /// The system: a `statespace` artifact (JSON).
+    /// The system: any artifact that holds one (statespace, generalized_plant, controller,
+    /// design: its controller, model: its low-order model).
+    #[arg(value_name = "SYS.json")]
     pub sys: PathBuf,
     /// Where to write the `analysis` JSON (default: print it to stdout).
     #[arg(short = 'o', long = "output", value_name = "OUT.json")]
@@ -32,7 +35,8 @@ pub struct AnalyzeArgs {
 /// Runs `analyze`: read → analyse → write (or print).
 pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
     let mut out = Outputs::new().input("SYS", &args.sys).output("-o", &args.output).check()?;
-    let (sys, _wire, bytes) = read_statespace(&args.sys)?;
+    let lti = read_lti(&args.sys)?;
+    let (sys, bytes) = (lti.sys, lti.bytes);
     check_range(&sys).map_err(|e| e.in_file(&args.sys))?;
     // From PROGRESS_STATES states on (on a terminal), each stage is shown as it runs.
     let bar = if sys.nstates() >= crate::cli::PROGRESS_STATES {
@@ -96,6 +100,8 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
         kind: "analysis".to_string(),
         schema_version: 1,
         input: args.sys.display().to_string(),
+        input_kind: Some(lti.kind.clone()),
+        system: Some(lti.what.to_string()),
         dt: sys.time.dt(),
         nstates: sys.nstates(),
         ninputs: sys.ninputs(),
@@ -106,6 +112,7 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
         },
         stable,
         hinf_norm,
+        peak_frequency_rad_s: peak_frequency,
         peak_frequency,
         h2_norm,
         hankel_singular_values,

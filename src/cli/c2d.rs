@@ -3,8 +3,9 @@
 
 use crate::cli::Context;
 use crate::error::{InputError, Result};
+use crate::io::lti_artifact::{read_lti, LtiArtifact};
 use crate::io::outputs::Outputs;
-use crate::io::statespace::{read_statespace, StateSpaceWire};
+use crate::io::statespace::StateSpaceWire;
 use crate::lti::discretize::{bilinear_step, c2d_tustin, c2d_zoh, d2c_tustin, DiscretizeError};
 use crate::lti::TimeBase;
 use std::path::{Path, PathBuf};
@@ -22,7 +23,8 @@ pub enum Method {
 #[derive(Debug, clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct C2dArgs {
-    /// The continuous-time `statespace` artifact (dt: null).
+    /// The continuous-time system (dt: null): a `statespace`, or any artifact that holds one
+    /// (generalized_plant, controller, design: its controller, model: its low-order model).
     #[arg(value_name = "SYS.json")]
     pub sys: PathBuf,
     /// Sample time T of the discrete system, in seconds (> 0).
@@ -44,7 +46,8 @@ pub struct C2dArgs {
 #[derive(Debug, clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct D2cArgs {
-    /// The discrete-time `statespace` artifact (dt > 0).
+    /// The discrete-time system (dt > 0): a `statespace`, or any artifact that holds one
+    /// (controller, design: its controller, model: its low-order model, generalized_plant).
     #[arg(value_name = "SYS.json")]
     pub sys: PathBuf,
     /// Prewarp frequency in rad/s (0 < W < π/T) used when the system was discretised.
@@ -103,13 +106,12 @@ fn write(
     mut out: Outputs,
     path: &Path,
     sys: &crate::lti::StateSpace,
-    input: &StateSpaceWire,
+    input: &LtiArtifact,
     input_path: &Path,
-    bytes: &[u8],
     ctx: &Context,
 ) -> Result<()> {
     let mut prov = ctx.provenance();
-    prov.add_input(input_path, bytes);
+    prov.add_input(input_path, &input.bytes);
     let mut wire = StateSpaceWire::from_statespace(sys, Some(prov), Vec::new());
     wire.inputs = input.inputs.clone();
     wire.outputs = input.outputs.clone();
@@ -133,7 +135,8 @@ pub fn run(args: C2dArgs, ctx: &Context) -> Result<()> {
         }
         bilinear_step(args.dt_s, Some(w)).map_err(option_error)?;
     }
-    let (sys, wire, bytes) = read_statespace(&args.sys)?;
+    let lti = read_lti(&args.sys)?;
+    let sys = &lti.sys;
     if let TimeBase::Discrete { dt } = sys.time {
         return Err(InputError::new(format!(
             "expected a continuous-time system (null), found a discrete one with dt = {dt} s"
@@ -143,13 +146,13 @@ pub fn run(args: C2dArgs, ctx: &Context) -> Result<()> {
         .hint("use `xytable d2c` to map a discrete system to continuous time")
         .into());
     }
-    check_dt_against_a(args.dt_s, &sys).map_err(|e| e.in_file(&args.sys))?;
+    check_dt_against_a(args.dt_s, sys).map_err(|e| e.in_file(&args.sys))?;
     let d = match args.method {
-        Method::Tustin => c2d_tustin(&sys, args.dt_s, args.prewarp_rad_s),
-        Method::Zoh => c2d_zoh(&sys, args.dt_s),
+        Method::Tustin => c2d_tustin(sys, args.dt_s, args.prewarp_rad_s),
+        Method::Zoh => c2d_zoh(sys, args.dt_s),
     }
     .map_err(|e| in_file(e, &args.sys))?;
-    write(out, &args.output, &d, &wire, &args.sys, &bytes, ctx)
+    write(out, &args.output, &d, &lti, &args.sys, ctx)
 }
 
 /// Runs `xytable d2c`: reads the discrete system, applies the inverse Tustin map
@@ -165,7 +168,8 @@ pub fn run_d2c(args: D2cArgs, ctx: &Context) -> Result<()> {
             .into());
         }
     }
-    let (sys, wire, bytes) = read_statespace(&args.sys)?;
+    let lti = read_lti(&args.sys)?;
+    let sys = &lti.sys;
     let TimeBase::Discrete { dt } = sys.time else {
         return Err(InputError::new(
             "expected a discrete-time system (a sample time in seconds), found null (continuous)",
@@ -183,6 +187,6 @@ pub fn run_d2c(args: D2cArgs, ctx: &Context) -> Result<()> {
             )
         })?;
     }
-    let c = d2c_tustin(&sys, args.prewarp_rad_s).map_err(|e| in_file(e, &args.sys))?;
-    write(out, &args.output, &c, &wire, &args.sys, &bytes, ctx)
+    let c = d2c_tustin(sys, args.prewarp_rad_s).map_err(|e| in_file(e, &args.sys))?;
+    write(out, &args.output, &c, &lti, &args.sys, ctx)
 }

@@ -5,12 +5,14 @@
 //! {"kind": "analysis", "schema_version": 1, "input": "sys.json", "dt": null,
 //!  "nstates": 4, "ninputs": 1, "noutputs": 1,
 //!  "poles": {"re": [...], "im": [...]}, "stable": true,
-//!  "hinf_norm": 1.0006, "peak_frequency": 0.5559, "h2_norm": 1.2,
+//!  "hinf_norm": 1.0006, "peak_frequency_rad_s": 0.5559, "peak_frequency": 0.5559,
+//!  "h2_norm": 1.2,
 //!  "hankel_singular_values": [...], "provenance": {...}, "warnings": []}
 //! ```
 //! A quantity that is infinite or undefined is `null` (`hinf_norm` and `h2_norm` of an
 //! unstable system, `h2_norm` of a continuous system with D ≠ 0, `peak_frequency` when the
-//! supremum is only approached as ω → ∞) and a warning says why.
+//! supremum is only approached as ω → ∞) and a warning says why. `peak_frequency` is the
+//! older name of `peak_frequency_rad_s` (the same value), kept for readers of version 1.
 
 use crate::error::{Error, Result};
 use crate::io::artifact::Provenance;
@@ -39,6 +41,12 @@ pub struct AnalysisWire {
     pub schema_version: u32,
     /// The analysed file, as given on the command line.
     pub input: String,
+    /// The kind of the analysed file (`statespace`, `controller`, `design`, `model`, …).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input_kind: Option<String>,
+    /// Which system of the file was analysed (e.g. `the controller [Cpf, −Cfb]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub system: Option<String>,
     /// Sample time in seconds, `null` for continuous time.
     pub dt: Option<f64>,
     /// Number of states n.
@@ -55,6 +63,8 @@ pub struct AnalysisWire {
     /// ‖G‖∞; `null` for an unstable system.
     pub hinf_norm: Option<f64>,
     /// Frequency (rad/s) where ‖G‖∞ is attained; `null` when unstable or at ω → ∞.
+    pub peak_frequency_rad_s: Option<f64>,
+    /// The same value under its first name (no unit in it), kept for version-1 readers.
     pub peak_frequency: Option<f64>,
     /// ‖G‖₂; `null` where it is infinite (unstable, or continuous with D ≠ 0).
     pub h2_norm: Option<f64>,

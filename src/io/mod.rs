@@ -10,6 +10,7 @@ pub mod bound;
 pub mod consistency;
 pub mod design;
 pub mod design_figures;
+pub mod lti_artifact;
 pub mod model;
 pub mod outputs;
 pub mod perturbations;

@@ -166,11 +166,25 @@ fn analyze_rejects_a_missing_field() {
 
 #[test]
 fn analyze_rejects_the_wrong_kind() {
+    // A kind that holds no LTI system (analyze takes statespace, generalized_plant,
+    // controller, design and model).
+    fails_with(
+        &format!(
+            r#"{{"kind": "bound", "schema_version": 1, "dt": null, "A": [[-1.0, 0.0], [0.0, -2.0]], {GOOD_TAIL}"#
+        ),
+        &[".kind", "\"bound\"", "no single LTI system", "statespace", "controller"],
+    );
+}
+
+#[test]
+fn analyze_reads_a_kind_that_holds_a_system_with_that_kind_s_own_strictness() {
+    // A controller's fields with a statespace's body: read as a controller, which needs
+    // its axis.
     fails_with(
         &format!(
             r#"{{"kind": "controller", "schema_version": 1, "dt": null, "A": [[-1.0, 0.0], [0.0, -2.0]], {GOOD_TAIL}"#
         ),
-        &[".kind", "\"statespace\"", "\"controller\""],
+        &["sys.json", "axis"],
     );
 }
 
@@ -211,4 +225,49 @@ fn analyze_refuses_an_output_path_that_is_a_directory() {
     // Still the empty directory, nothing written into or beside it.
     assert_eq!(std::fs::read_dir(dir.path().join("out.json")).unwrap().count(), 0);
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+}
+
+#[test]
+fn analyze_and_d2c_take_the_system_of_a_controller_and_of_a_generalized_plant() {
+    // Issue 15: no jq needed to take the matrices out of a pipeline artifact. A static
+    // controller [Cpf, −Cfb] = [2, −0.5] at 0.01 s: no poles, ‖K‖∞ = ‖[2, −0.5]‖₂ at ω = 0
+    // (a constant gain attains its norm at every frequency; the peak is reported where
+    // the search starts).
+    let dir = tempfile::tempdir().unwrap();
+    let k = json!({"kind": "controller", "schema_version": 1, "dt": 0.01, "A": [], "B": [],
+                   "C": [[]], "D": [[2.0, -0.5]], "axis": "x", "gamma": 1.0, "iteration": 1});
+    let a = analyze(dir.path(), &k);
+    assert_eq!(a["input_kind"], "controller");
+    assert_eq!(a["system"], "the controller [Cpf, −Cfb]");
+    assert_eq!(a["nstates"], 0);
+    assert_eq!(a["ninputs"], 2);
+    let h = a["hinf_norm"].as_f64().unwrap();
+    assert!((h - (4.0f64 + 0.25).sqrt()).abs() <= 1e-12, "{h}");
+    // The peak frequency under its unit-carrying name, and the same value under the old one.
+    assert_eq!(a["peak_frequency_rad_s"], a["peak_frequency"]);
+    // A generalized plant's whole system: 1 state, 2 inputs, 3 outputs, pole at −1.
+    let gp = json!({"kind": "generalized_plant", "schema_version": 1, "dt": null,
+                    "A": [[-1.0]], "B": [[1.0, 1.0]], "C": [[1.0], [0.0], [-1.0]],
+                    "D": [[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]], "nmeas": 1, "ncon": 1});
+    let a = analyze(dir.path(), &gp);
+    assert_eq!(a["input_kind"], "generalized_plant");
+    assert_eq!(
+        (a["nstates"].as_u64(), a["ninputs"].as_u64(), a["noutputs"].as_u64()),
+        (Some(1), Some(2), Some(3))
+    );
+    assert_eq!(a["poles"]["re"][0].as_f64().unwrap(), -1.0);
+    // d2c of the controller: a static gain maps to itself, the names kept.
+    let mut k1 = k.clone();
+    k1["A"] = json!([[0.5]]);
+    k1["B"] = json!([[1.0, 0.0]]);
+    k1["C"] = json!([[1.0]]);
+    write(dir.path(), "k.json", &k1);
+    let out = run_in(dir.path(), &["d2c", "k.json", "-o", "kc.json"]);
+    assert_eq!(code(&out), 0, "stderr: {}", stderr(&out));
+    let c = read_json(&dir.path().join("kc.json"));
+    assert_eq!(c["kind"], "statespace");
+    assert_eq!(c["dt"], Value::Null);
+    // Inverse Tustin of the pole z = 0.5: s = (2/T)(z − 1)/(z + 1) = −200/3 rad/s.
+    let pole = c["A"][0][0].as_f64().unwrap();
+    assert!((pole + 200.0 / 3.0).abs() <= 1e-9 * 200.0, "{pole}");
 }

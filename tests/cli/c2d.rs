@@ -170,8 +170,8 @@ fn bad_input_exits_2_names_file_and_field_and_writes_nothing() {
     v.as_object_mut().unwrap().remove("B");
     files.push(("nob.json", v, vec!["nob.json", "`B`"]));
     let mut v = good.clone();
-    v["kind"] = json!("model");
-    files.push(("kind.json", v, vec!["kind.json", ".kind"]));
+    v["kind"] = json!("campaign");
+    files.push(("kind.json", v, vec!["kind.json", ".kind", "no single LTI system"]));
     let mut v = good.clone();
     v["schema_version"] = json!(9);
     files.push(("ver.json", v, vec!["ver.json", ".schema_version", "9"]));

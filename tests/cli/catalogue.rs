@@ -774,7 +774,7 @@ catalogue! {
     // analyze
     analyze_empty_file: analyze_with(String::new()).fails(2, &["sys.json", "empty"]);
     analyze_truncated_file: analyze_with(truncated(SYS, 0.7)).fails(2, &["sys.json", "invalid JSON"]);
-    analyze_wrong_kind: analyze_with(GP.into()).fails(2, &["sys.json", ".kind", "\"statespace\""]);
+    analyze_wrong_kind: analyze_with(edit(SYS, |v| v["kind"] = json!("weights_spec"))).fails(2, &["sys.json", ".kind", "\"weights_spec\"", "statespace"]);
     analyze_unknown_schema_version:
         analyze_with(edit(SYS, |v| v["schema_version"] = json!("1"))).fails(2, &["sys.json", ".schema_version"]);
     analyze_1e308_entry:
@@ -805,7 +805,7 @@ catalogue! {
     d2c_pole_at_minus_one:
         d2c_with(edit(SYS_D, |v| v["A"] = json!([[-1, 0], [0, 0.5]])), &[]).fails(3, &["sys.json", "I + Ad", "z = −1"]);
     d2c_prewarp_nan: d2c_with(SYS_D.into(), &["--prewarp", "NaN"]).fails(2, &["--prewarp", "NaN"]);
-    d2c_wrong_kind: d2c_with(CONTROLLER.into(), &[]).fails(2, &["sys.json", ".kind", "\"statespace\""]);
+    d2c_wrong_kind: d2c_with(edit(SYS_D, |v| v["kind"] = json!("run")), &[]).fails(2, &["sys.json", ".kind", "\"run\"", "statespace"]);
     d2c_1e308_sample_time:
         d2c_with(edit(SYS_D, |v| v["dt"] = json!(1e308)), &["--prewarp", "1"]).fails(2, &["--prewarp", "sys.json"]);
 }
