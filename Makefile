@@ -4,6 +4,11 @@
 # everything, touching a weights spec reruns the design onwards.
 CARGO ?= cargo
 PLANT ?= examples/xytable.json
+# The pipeline's warnings: `brief` prints the warnings that are expected where they arise
+# (residual tests of friction-laden records, loose weight fits, …) once per stage as a
+# note; `make … XYTABLE_WARNINGS=all` prints every one. Artifacts record all of them either way.
+XYTABLE_WARNINGS ?= brief
+export XYTABLE_WARNINGS
 BIN := target/release/xytable
 RUNS := runs
 CAMPAIGNS := examples/campaigns
@@ -38,7 +43,7 @@ FRICTION ?= identified
 # --compensate).
 COMPENSATE ?= 0.9
 
-.PHONY: build test bench fmt clean-runs clean-stale iteration0 iteration1 iteration2 iteration3 all report
+.PHONY: build test bench fmt clean-runs clean-stale iteration0 iteration1 iteration2 iteration3 all report report-check
 .DELETE_ON_ERROR:
 
 build: $(BIN)
@@ -151,6 +156,14 @@ $(IT0)/friction_%.json: $(IT0)/data-%/.done
 	  || { s=$$?; $(CLEAN_FROM0); exit $$s; }
 iteration0: $(IT0)/friction_x.json $(IT0)/friction_y.json
 
+# $(call CLOSE,eval.json): how a pipeline target ends: the closing summary of the iteration
+# (xytable summary --detail: the RMS table, the improvement ranges, the stability and margin
+# verdicts, the controllers), where the figures and the report are, and the verdict (exit
+# 1 when a check fails; evaluate kept eval.json, which records it).
+CLOSE = echo && $(BIN) summary $(1) --detail && \
+  echo "Figures: $(dir $(1))plots/*.svg, $(dir $(1))weights_x.svg … design_y.svg; all iterations on one page: make report → $(RUNS)/report.html" && \
+  { grep -q '"all_checks_passed": true' $(1) || { echo "$(1): the controllers fail the checks listed above (unstable_cases, linear_failures, robust_failures, certificates in $(1))" >&2; exit 1; }; }
+
 # ITERATION(k, previous iteration's folder or empty)
 # The robust check of every iteration closes its controller with the first-loop models of
 # iteration 1 (the system the delivered controller runs around).
@@ -176,7 +189,7 @@ $$(IT$(1))/models-x/.done: $$(IT$(1))/data-x/.done
 	rm -rf $$(@D) && mkdir -p $$(@D)
 	for f in $$(IT$(1))/data-x/*-$(IDENT).csv; do b=$$$$(basename $$$$f -$(IDENT).csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-x/$$$$b-$(IDENT)-reversed.csv --axis x \
-	    --input $$(IN_X$(1)) --output x_m --order $(LOW_ORDER) --decimate $(DECIMATE_X) \
+	    --input-column $$(IN_X$(1)) --output-column x_m --order $(LOW_ORDER) --decimate $(DECIMATE_X) \
 	    --exclude-reversals $(REVERSAL_V) -o $$(@D)/$$$$b.json \
 	    || $$(call ON_FAIL,$(1),x,2); done
 	touch $$@
@@ -185,7 +198,7 @@ $$(IT$(1))/models-y/.done: $$(IT$(1))/data-y/.done
 	rm -rf $$(@D) && mkdir -p $$(@D)
 	for f in $$(IT$(1))/data-y/*-$(IDENT).csv; do b=$$$$(basename $$$$f -$(IDENT).csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-y/$$$$b-$(IDENT)-reversed.csv --axis y \
-	    --input $$(IN_Y$(1)) --output y_m --order $(LOW_ORDER) --decimate $(DECIMATE_Y) \
+	    --input-column $$(IN_Y$(1)) --output-column y_m --order $(LOW_ORDER) --decimate $(DECIMATE_Y) \
 	    --exclude-reversals $(REVERSAL_V) -o $$(@D)/$$$$b.json \
 	    || $$(call ON_FAIL,$(1),y,2); done
 	touch $$@
@@ -222,7 +235,7 @@ $$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json 
 # evaluate exits 1 on a negative stability verdict after writing eval.json, which records it:
 # the file is kept (the report shows it) and the iteration target fails on it here.
 iteration$(1): $$(IT$(1))/eval.json
-	@grep -q '"all_checks_passed": true' $$< || { echo "iteration$(1): the controllers fail the checks (unstable_cases, linear_failures, robust_failures, certificates in $$<)" >&2; exit 1; }
+	@$$(call CLOSE,$$<)
 endef
 
 $(eval $(call ITERATION,1,))
@@ -238,6 +251,12 @@ $(RUNS)/report.html: $(EVALS) $(BIN)
 	$(BIN) report $(EVALS) -o $@ || { s=$$?; rm -f $@; exit $$s; }
 
 report: $(RUNS)/report.html
+	@echo "The report: $(RUNS)/report.html (open it in a browser; make report-check renders it in headless Chromium)"
+
+# The report rendered in headless Chromium (Debian's `chromium`; not part of CI): fails on a
+# console error, a missing or an empty figure; saves a screenshot of the whole page beside it.
+report-check: $(RUNS)/report.html
+	sh scripts/report-check.sh $(RUNS)/report.html $(RUNS)/report.png
 
 # The plant family (examples/plants/*.json, XY-tables perturbed over the ranges a real
 # machine varies in): `make -j2 robustness` re-runs iteration 1 on each plant into
@@ -267,6 +286,11 @@ robustness: $(FAMILY_PIPE) $(FAMILY_FIXED)
 	@$(BIN) summary $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/iteration1/eval.json) --up 2 --allow-missing -o $(FAMILY_RUNS)/pipeline.md
 	@echo "== the default plant's controllers kept fixed (runs/family/fixed.md)"
 	@$(BIN) summary $(FAMILY_FIXED) --up 2 --allow-missing -o $(FAMILY_RUNS)/fixed.md
+	@echo "robustness: $(words $(FAMILY_NAMES)) plants of $(FAMILY_DIR); the tables above are $(FAMILY_RUNS)/pipeline.md and $(FAMILY_RUNS)/fixed.md, each plant's log in $(FAMILY_RUNS)/<plant>/"
 
-# Everything, then the iterations' verdicts (the report is written even when one fails).
-all: report iteration1 iteration2 iteration3
+# Everything, then the iterations' closing summaries and verdicts (the report is written even
+# when one fails).
+all: $(RUNS)/report.html
+	@echo && $(BIN) summary $(EVALS) --detail
+	@echo "Figures: $(RUNS)/iteration*/plots/*.svg …; all iterations on one page: $(RUNS)/report.html (make report-check renders it)"
+	@fail=0; for e in $(EVALS); do grep -q '"all_checks_passed": true' $$e || { echo "$$e: the controllers fail the checks listed above" >&2; fail=1; }; done; exit $$fail

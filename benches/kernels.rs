@@ -212,7 +212,7 @@ fn cli(args: &[&str]) {
     let argv: Vec<String> =
         std::iter::once("xytable").chain(args.iter().copied()).map(str::to_string).collect();
     let parsed = xytable::cli::Cli::try_parse_from(&argv).expect("valid command line");
-    let ctx = xytable::cli::Context { argv, progress: false };
+    let ctx = xytable::cli::Context { argv, progress: false, brief: false };
     // A negative verdict (evaluate finding an unstable case) is a complete run, not a failure.
     match xytable::cli::run(parsed.command, &ctx) {
         Ok(()) | Err(xytable::Error::Verdict(_)) => {}

@@ -5,7 +5,7 @@ use crate::cli::Context;
 use crate::error::{InputError, Result};
 use crate::ident::bound::{compute_bound, NominalChoice};
 use crate::io::bound::BoundWire;
-use crate::io::model::read_bound_model;
+use crate::io::model::read_model;
 use crate::io::outputs::Outputs;
 use clap::Args;
 use std::path::PathBuf;
@@ -23,8 +23,8 @@ pub struct BoundArgs {
     /// Also write the thesis' Fig. 5.5c (nominal model and cover) as SVG.
     #[arg(long, value_name = "SVG")]
     pub svg: Option<PathBuf>,
-    /// The bound artifact to write.
-    #[arg(short = 'o', long = "out", value_name = "JSON")]
+    /// The bound artifact to write (`--out` is the old spelling).
+    #[arg(short = 'o', long = "output", alias = "out", value_name = "JSON")]
     pub out: PathBuf,
 }
 
@@ -37,10 +37,17 @@ pub fn run(args: BoundArgs, ctx: &Context) -> Result<()> {
         .check()?;
     let mut prov = ctx.provenance();
     let mut models = Vec::with_capacity(args.models.len());
+    let mut model_warnings = Vec::with_capacity(args.models.len());
+    let mut input_names = Vec::with_capacity(args.models.len());
     for p in &args.models {
-        let (m, bytes) = read_bound_model(p)?;
+        let (wire, bytes) = read_model(p)?;
+        let m = wire
+            .to_bound_model(&p.display().to_string())
+            .map_err(|e| crate::Error::from(e.in_file(p)))?;
         prov.add_input(p, &bytes);
         models.push(m);
+        input_names.push(wire.input.clone());
+        model_warnings.push(wire.warnings);
     }
     let choice = if args.nominal == "auto" {
         NominalChoice::Auto
@@ -68,8 +75,20 @@ pub fn run(args: BoundArgs, ctx: &Context) -> Result<()> {
         }
     };
     let b = compute_bound(&models, choice)?;
+    // The models' expected warnings (the brief form prints none of them in identify), once
+    // for the campaign.
+    let lists: Vec<&[String]> = model_warnings.iter().map(Vec::as_slice).collect();
+    if let Some(line) = crate::cli::messages::models_summary(&lists) {
+        ctx.note(&format!("bound: {line}"));
+    }
+    // Two-loop models (input r_<axis>, iterations ≥ 2) have no TF_u by design: `weights
+    // --previous --first-loop-bound` takes it from the first loop's bound.
+    let two_loop = input_names.iter().all(|i| i.starts_with("r_"));
     for w in &b.warnings {
-        ctx.warn(w);
+        ctx.warn_unless_expected(
+            w,
+            two_loop && w.starts_with("no model has an actuator model TF_u"),
+        );
     }
     let wire =
         BoundWire::from_bound(&b, choice == NominalChoice::Auto, Some(prov), b.warnings.clone());

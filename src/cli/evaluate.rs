@@ -87,6 +87,7 @@ pub(crate) struct LoadedController {
     pub(crate) sys: crate::lti::StateSpace,
     pub(crate) gamma: f64,
     pub(crate) iteration: u32,
+    pub(crate) kept_from_iteration: Option<u32>,
     pub(crate) second_loop: SecondLoop,
 }
 
@@ -230,16 +231,19 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         certify(&controllers, &linear, &bounds, args.min_damping, args.min_delay_margin);
     let robust = robust_checks(&controllers, &models)?;
     let mut warnings = Vec::new();
+    let mut items: Vec<(String, String)> = Vec::new();
     for c in cases.iter().chain(&stability_cases) {
         for w in c.two_loop.iter().flat_map(|l| &l.warnings).chain(&c.first_loop.warnings) {
-            let w = format!("{}: {w}", c.name);
-            if !warnings.contains(&w) {
-                warnings.push(w);
+            let full = format!("{}: {w}", c.name);
+            if !warnings.contains(&full) {
+                warnings.push(full);
+                items.push((c.name.clone(), w.clone()));
             }
         }
     }
-    for w in &warnings {
-        ctx.warn(w);
+    // Printed once per kind over the runs (eval.json records each run's).
+    for line in crate::cli::messages::grouped(&items, "runs", "eval.json's warnings") {
+        ctx.warn(&line);
     }
     let summary = summarise(&cases);
     let unstable: Vec<String> = cases
@@ -273,6 +277,7 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
                 axis: c.axis.label().into(),
                 gamma: c.gamma,
                 iteration: c.iteration,
+                kept_from_iteration: c.kept_from_iteration,
                 order: c.sys.nstates(),
                 dt: c.sys.time.dt().unwrap_or(0.0),
                 conditioned: c.second_loop.is_conditioned(),
@@ -367,7 +372,7 @@ pub(crate) fn load_controllers(
 ) -> Result<Vec<LoadedController>> {
     let mut out: Vec<LoadedController> = Vec::new();
     for p in paths {
-        let (k, _wire, bytes) = read_controller(p)?;
+        let (k, wire, bytes) = read_controller(p)?;
         provenance.add_input(p, &bytes);
         if let Some(prev) = out.iter().find(|c| c.axis == k.axis) {
             return Err(InputError::new(format!(
@@ -387,6 +392,7 @@ pub(crate) fn load_controllers(
             sys: k.sys,
             gamma: k.gamma,
             iteration: k.iteration,
+            kept_from_iteration: wire.kept_from_iteration,
             second_loop,
         });
     }

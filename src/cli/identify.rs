@@ -31,14 +31,19 @@ pub struct IdentifyArgs {
     /// A validation run (same columns and sample time), e.g. the reversed-signal experiment.
     #[arg(long, value_name = "CSV")]
     pub validate: Option<PathBuf>,
-    /// Input column (the first loop's reference).
-    #[arg(long, default_value = "u_x")]
+    /// Input column (the first loop's reference; the two-loop reference r_<axis> from
+    /// iteration 2 on). `--input` is the old spelling.
+    #[arg(long = "input-column", alias = "input", value_name = "COLUMN", default_value = "u_x")]
     pub input: String,
-    /// Output column (the measured position).
-    #[arg(long, default_value = "x_m")]
+    /// Output column (the measured position). Next to `-o FILE`, `--output COLUMN` is the
+    /// old spelling of this option (pipeline.md's `--input u_x --output x_m -o model.json`
+    /// still works); alone, `--output` names the model file.
+    #[arg(long = "output-column", value_name = "COLUMN", default_value = "x_m")]
     pub output: String,
-    /// Force column for the actuator model TF_u [default: F_pd_<axis> when the input is
-    /// u_<axis>; skipped with a warning when that default column is absent].
+    /// Force column for the actuator model TF_u, which `weights` fits Wu to [default:
+    /// F_pd_<axis> when the input is u_<axis>]. Without one (other column names, or the
+    /// default column absent) TF_u is not identified, with a warning: give Wu in the
+    /// weights spec then, or name the column here.
     #[arg(long, value_name = "COLUMN")]
     pub actuator_output: Option<String>,
     /// Applied-force column F (e.g. F_x): the ARX model gets d = F − F_pd (F_pd the actuator
@@ -91,7 +96,9 @@ pub struct IdentifyArgs {
     /// min(10, na) whose model stays within the ARX model's 3σ bound at 95 % of the grid and
     /// simulates the validation run (else the estimation run) within 2 points of the best
     /// fit; the candidates are recorded in the model's `order_selection`.
-    #[arg(long, default_value = "4", value_parser = parse_order)]
+    /// The thesis used 4; the default 6 is the pipeline's (`LOW_ORDER` in the Makefile),
+    /// which follows the soft springs' torsion mode within the ARX model's bound.
+    #[arg(long, default_value = "6", value_parser = parse_order)]
     pub order: OrderArg,
     /// Lowest frequency of the log grid, rad/s (the grid ends at the Nyquist frequency).
     #[arg(long, default_value_t = 0.1)]
@@ -102,8 +109,8 @@ pub struct IdentifyArgs {
     /// Also write the thesis' Fig. 5.3b (|Ĝn|, |Ĝl|, Δn, Δn + bias) as SVG.
     #[arg(long, value_name = "SVG")]
     pub svg: Option<PathBuf>,
-    /// The model artifact to write.
-    #[arg(short = 'o', long = "out", value_name = "JSON")]
+    /// The model artifact to write (`--out` is the old spelling).
+    #[arg(short = 'o', long = "output", alias = "out", value_name = "JSON")]
     pub out: PathBuf,
 }
 
@@ -186,6 +193,8 @@ fn check_grid_size(args: &IdentifyArgs, dt: f64) -> Result<(), InputError> {
 struct Loaded {
     data: IoData,
     bytes: Vec<u8>,
+    /// The run's column names.
+    columns: Vec<String>,
     /// The applied-force column tested for saturation, if any.
     saturation_column: Option<String>,
 }
@@ -255,7 +264,7 @@ fn load(
             }
             Err(_) => {
                 warnings.push(format!(
-                    "{}: no column `{name}`: the actuator model TF_u is not identified (name a force column with --actuator-output)",
+                    "{}: no column `{name}`: the actuator model TF_u is not identified, and `weights` cannot fit Wu to it (name the PD force column with --actuator-output, or give Wu in the weights spec)",
                     path.display()
                 ));
                 None
@@ -290,7 +299,7 @@ fn load(
         input_name: args.input.clone(),
         output_name: args.output.clone(),
     };
-    Ok(Loaded { data, bytes, saturation_column: sat_name })
+    Ok(Loaded { data, bytes, columns: ts.names.clone(), saturation_column: sat_name })
 }
 
 /// Warns when the validation run's applied force saturated (`ident::saturation_mask`): its
@@ -307,6 +316,25 @@ fn warn_validation_saturation(path: &Path, v: &Loaded, warnings: &mut Vec<String
             f.len()
         ));
     }
+}
+
+/// `identify run.csv --output x_m` without `-o`: `--output` names the model file, as in every
+/// command, but `x_m` is a column of the run, so the old spelling of `--output-column` was
+/// meant (exit 2 before anything is written).
+fn refuse_output_named_like_a_column(args: &IdentifyArgs, est: &Loaded) -> Result<()> {
+    let name = args.out.to_string_lossy();
+    if est.columns.iter().any(|c| *c == name) {
+        return Err(InputError::new(format!(
+            "`{name}` is a column of {}, but --output names the model file to write",
+            args.run.display()
+        ))
+        .field("--output")
+        .hint(format!(
+            "name the output column with --output-column {name} and the model file with -o model.json"
+        ))
+        .into());
+    }
+    Ok(())
 }
 
 /// Runs `xytable identify`.
@@ -370,6 +398,16 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         .clone()
         .or_else(|| args.input.strip_prefix("u_").map(|a| format!("F_pd_{a}")));
     let mut warnings = Vec::new();
+    // Own data (an input that is neither the first loop's u_<axis> nor the two-loop r_<axis>,
+    // whose TF_u `weights --previous --first-loop-bound` takes from the first loop): say that
+    // Wu will have nothing to be fitted to.
+    let two_loop = args.input.strip_prefix("r_").is_some_and(|a| a == "x" || a == "y");
+    if actuator.is_none() && !two_loop {
+        warnings.push(format!(
+            "no actuator output column: the input `{}` is not a first-loop reference u_<axis>, so the actuator model TF_u is not identified and `weights` cannot fit Wu to it: name the PD force column with --actuator-output, or give Wu in the weights spec",
+            args.input
+        ));
+    }
     let est = load(
         &args.run,
         &args,
@@ -378,6 +416,7 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         axis.as_deref(),
         &mut warnings,
     )?;
+    refuse_output_named_like_a_column(&args, &est)?;
     crate::ident::check_data(&est.data, &opts).map_err(|e| Error::from(e).in_file(&args.run))?;
     check_grid_size(&args, est.data.dt).map_err(|e| e.in_file(&args.run))?;
     let val = match &args.validate {
@@ -410,7 +449,8 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         _ => w.clone(),
     }));
     for w in &warnings {
-        ctx.warn(w);
+        // The brief form leaves the expected ones to `bound`'s summary of the campaign.
+        ctx.warn_unless_expected(w, crate::cli::messages::expected_model_warning(w).is_some());
     }
     let mut prov = ctx.provenance();
     prov.add_input(&args.run, &est.bytes);

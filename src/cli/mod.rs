@@ -10,6 +10,7 @@ pub mod c2d;
 pub mod evaluate;
 pub mod friction;
 pub mod identify;
+pub mod messages;
 pub mod reduce;
 pub mod report;
 pub mod robustness;
@@ -21,8 +22,14 @@ pub mod weights;
 use crate::error::Error;
 use clap::{Parser, Subcommand};
 
-const EXIT_CODES: &str = "Exit codes: 0 success; 1 negative verdict (e.g. an unstable case, no γ below the bound); \
-2 bad input (usage, unreadable or invalid file, data too short); 3 numerical breakdown (with its reason).";
+const EXIT_CODES: &str = "The subcommands are listed in pipeline order (iteration 0: friction; then simulate → identify → \
+bound → weights → synthesize → reduce → evaluate; report and summary; robustness), then the utilities.
+
+Exit codes: 0 success; 1 negative verdict (e.g. an unstable case, no γ below the bound); \
+2 bad input (usage, unreadable or invalid file, data too short); 3 numerical breakdown (with its reason).
+
+Warnings go to stderr and into the artifact written. XYTABLE_WARNINGS=brief (what the Makefile sets) prints the \
+warnings that are expected where they arise once per stage, as a summary; every artifact still records all of its own.";
 
 /// xytable: identification for robust control of a flexible XY-table.
 #[derive(Debug, Parser)]
@@ -38,22 +45,10 @@ pub struct Cli {
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run the test campaign on the simulator with the first loop alone and with the given
-    /// controllers: tracking errors, stability verdicts, robust-stability checks, figures.
-    Evaluate(evaluate::EvaluateArgs),
-    /// Reduce a system by balanced truncation or singular perturbation (unstable part kept exactly).
-    Reduce(reduce::ReduceArgs),
-    /// Poles, stability, H∞ norm and peak frequency, H2 norm and Hankel singular values of
-    /// a `statespace` artifact.
-    Analyze(analyze::AnalyzeArgs),
-    /// H∞ design by γ-iteration: `--generalized-plant P.json` (any generalized plant) → design.json.
-    Synthesize(synthesize::Args),
-    /// Weight filters Vr, Vd, Vn, We, Wu for one axis, Vd and Wu fitted to bound.json.
-    Weights(weights::WeightsArgs),
-    /// Discretise a continuous `statespace`: Tustin (optionally prewarped) or zero-order hold.
-    C2d(c2d::C2dArgs),
-    /// Map a discrete `statespace` to continuous time by the inverse Tustin transformation.
-    D2c(c2d::D2cArgs),
+    /// Iteration 0: estimate an axis' Coulomb friction (level, position ripple, period,
+    /// viscous part) from first-loop runs → friction.json, with the first-loop compensation
+    /// chosen from it.
+    Friction(friction::FrictionArgs),
     /// Simulate experiments on the nonlinear XY-table (one run or a campaign).
     Simulate(simulate::Args),
     /// Identify one experiment: high-order ARX, low-order model, spectra, Zhu's error bound,
@@ -61,15 +56,30 @@ pub enum Command {
     Identify(identify::IdentifyArgs),
     /// Combine many models: the nominal model and the cover ΔG,max → bound.json.
     Bound(bound::BoundArgs),
-    /// Estimate an axis' Coulomb friction (level, position ripple, period, viscous part) from
-    /// first-loop runs → friction.json, with the first-loop compensation chosen from it.
-    Friction(friction::FrictionArgs),
+    /// Weight filters Vr, Vd, Vn, We, Wu for one axis, Vd and Wu fitted to bound.json.
+    Weights(weights::WeightsArgs),
+    /// H∞ design by γ-iteration: the XY flow (`--bound`, `--weights`) or any generalized
+    /// plant (`--generalized-plant P.json`) → design.json.
+    Synthesize(synthesize::Args),
+    /// Reduce a system by balanced truncation or singular perturbation (unstable part kept exactly).
+    Reduce(reduce::ReduceArgs),
+    /// Run the test campaign on the simulator with the first loop alone and with the given
+    /// controllers: tracking errors, stability verdicts, robust-stability checks, figures.
+    Evaluate(evaluate::EvaluateArgs),
     /// One self-contained HTML page comparing the iterations' eval artifacts, with figures.
     Report(report::ReportArgs),
-    /// Monte-Carlo robustness of fixed controllers over perturbed plants (shardable).
-    Robustness(robustness::RobustnessArgs),
     /// A Markdown table of evaluations: checks, improvements, damping, delay margins.
     Summary(summary::SummaryArgs),
+    /// Monte-Carlo robustness of fixed controllers over perturbed plants (shardable).
+    Robustness(robustness::RobustnessArgs),
+    /// Poles, stability, H∞ norm and peak frequency, H2 norm and Hankel singular values of
+    /// the system of any artifact that holds one (statespace, generalized_plant, controller,
+    /// design, model).
+    Analyze(analyze::AnalyzeArgs),
+    /// Discretise a continuous system: Tustin (optionally prewarped) or zero-order hold.
+    C2d(c2d::C2dArgs),
+    /// Map a discrete system to continuous time by the inverse Tustin transformation.
+    D2c(c2d::D2cArgs),
 }
 
 /// What a subcommand needs besides its own arguments: the command line for provenance and
@@ -80,6 +90,9 @@ pub struct Context {
     pub argv: Vec<String>,
     /// True when stderr is a terminal: long stages then show progress.
     pub progress: bool,
+    /// `XYTABLE_WARNINGS=brief`: expected warnings are summarised once per stage on stderr
+    /// (artifacts record every warning either way; see [`messages`]).
+    pub brief: bool,
 }
 
 impl Context {
@@ -91,6 +104,20 @@ impl Context {
     /// Prints a warning to stderr (warnings are also recorded in the artifact).
     pub fn warn(&self, message: &str) {
         eprint_line(&format!("xytable: warning: {}", crate::error::compact_numbers(message)));
+    }
+
+    /// Prints a note to stderr: what is expected and needs no action (a summary of expected
+    /// warnings, an old spelling that still works).
+    pub fn note(&self, message: &str) {
+        eprint_line(&format!("xytable: note: {}", crate::error::compact_numbers(message)));
+    }
+
+    /// Prints a warning unless it is expected and the brief form is asked for (it is then
+    /// summarised by the stage that sees them all); it is recorded either way.
+    pub fn warn_unless_expected(&self, message: &str, expected: bool) {
+        if !(self.brief && expected) {
+            self.warn(message);
+        }
     }
 }
 
@@ -136,7 +163,8 @@ pub fn main() -> i32 {
             return 2;
         }
     };
-    let cli = match Cli::try_parse_from(&argv) {
+    let (parse_args, notes) = messages::legacy_spellings(&argv);
+    let cli = match Cli::try_parse_from(&parse_args) {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {
             use std::io::IsTerminal;
@@ -167,7 +195,14 @@ pub fn main() -> i32 {
         }
     };
     use std::io::IsTerminal;
-    let ctx = Context { argv, progress: std::io::stderr().is_terminal() };
+    let ctx = Context {
+        argv,
+        progress: std::io::stderr().is_terminal(),
+        brief: messages::brief_from_env(),
+    };
+    for n in &notes {
+        ctx.note(n);
+    }
     match run(cli.command, &ctx) {
         Ok(()) => 0,
         Err(e) if is_closed_pipe(&e) => 0,

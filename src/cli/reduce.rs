@@ -375,12 +375,21 @@ fn auto_order(
                         passed_over.join("; ")
                     ));
                 }
+                // The weighted Hankel values' note is expected with the weighting: in the
+                // brief form it is part of the result line.
+                let weighted_note = |w: &str| w.starts_with(WEIGHTED_NOTE_START);
                 for w in &red.warnings {
-                    ctx.warn(w);
+                    ctx.warn_unless_expected(w, weighted_note(w));
                 }
+                let note = if ctx.brief && red.warnings.iter().any(|w| weighted_note(w)) {
+                    "; `error_bound` is the weighted Hankel sum, not a bound on ‖K − K_r‖∞"
+                } else {
+                    ""
+                };
                 crate::cli::eprint_line(&format!(
                     "xytable: reduce --auto: {} of {} states by {} ({}, weighting {}), \
-                     closed-loop γ = {g:.6} ≤ {AUTO_GAMMA_RATIO} × {full:.6}",
+                     the reduced controller's closed-loop γ = {g:.6} ≤ {AUTO_GAMMA_RATIO} × \
+                     the full order's {full:.6}{note}",
                     red.order,
                     red.order_from,
                     method.label(),
@@ -523,6 +532,9 @@ fn method_name(method: Method) -> &'static str {
     }
 }
 
+/// How `reduce::weighted`'s note on the weighted Hankel singular values begins.
+const WEIGHTED_NOTE_START: &str = "closed-loop weighted reduction: the Hankel singular values";
+
 /// `--auto` accepts γ up to this multiple of the full-order controller's.
 const AUTO_GAMMA_RATIO: f64 = 1.05;
 
@@ -621,7 +633,18 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
                 ctx.warn(w);
             }
             let k = Controller { sys, axis, gamma, iteration: xy.iteration };
-            let out = ControllerWire::from_controller(&k, Some(reduction), provenance, warnings);
+            let mut out =
+                ControllerWire::from_controller(&k, Some(reduction), provenance, warnings);
+            // synthesize kept the previous controller (K_new = [1, 0], no states of its own).
+            let kept = match &wire.combination {
+                Some(c) => c.to_statespaces().map_err(|e| e.in_file(&args.input))?.1.nstates() == 0,
+                None => false,
+            };
+            if kept {
+                out.kept_from_iteration = xy
+                    .previous_designed_in
+                    .or_else(|| xy.iteration.checked_sub(1).filter(|&i| i >= 1));
+            }
             write_controller(&args.output, &out)
         }
         None => {

@@ -1,7 +1,8 @@
 //! `xytable report runs/iteration1/eval.json runs/iteration2/eval.json … -o runs/report.html`:
 //! one self-contained HTML page comparing the iterations (see `io::report`). The figures of
-//! an iteration are the SVG files beside its eval file: `plots/*.svg` (evaluate's `--plots`),
-//! `weights_{x,y}.svg` and `design_{x,y}.svg`, when present, in name order.
+//! an iteration are the SVG files beside its eval file: `weights_{x,y}.svg` and
+//! `design_{x,y}.svg`, then `plots/*.svg` (evaluate's `--plots`), each captioned with what it
+//! shows; one that should be there and is not is shown as missing (`make report-check`).
 
 use crate::cli::Context;
 use crate::error::{InputError, Result};
@@ -21,14 +22,20 @@ pub struct ReportArgs {
     pub output: PathBuf,
 }
 
-/// The SVG figures beside an eval file, in name order.
-fn figures_beside(eval: &Path) -> Result<Vec<(String, String)>> {
+/// The SVG figures beside an eval file, in name order: `weights_{x,y}.svg` and
+/// `design_{x,y}.svg` (expected where their JSON is there), and `plots/*.svg` (every figure
+/// `evaluate --plots` writes expected when the folder is there). An expected figure that is
+/// not there is `None`.
+fn figures_beside(eval: &Path) -> Result<Vec<(String, Option<String>)>> {
     let dir = eval.parent().unwrap_or(Path::new("."));
-    let mut files: Vec<PathBuf> = Vec::new();
-    for name in ["weights_x.svg", "weights_y.svg", "design_x.svg", "design_y.svg"] {
-        let p = dir.join(name);
-        if p.is_file() {
-            files.push(p);
+    let mut files: Vec<(PathBuf, bool)> = Vec::new();
+    for stage in ["weights", "design"] {
+        for axis in ["x", "y"] {
+            let p = dir.join(format!("{stage}_{axis}.svg"));
+            let expected = dir.join(format!("{stage}_{axis}.json")).is_file();
+            if p.is_file() || expected {
+                files.push((p, expected));
+            }
         }
     }
     let plots = dir.join("plots");
@@ -38,17 +45,26 @@ fn figures_beside(eval: &Path) -> Result<Vec<(String, String)>> {
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "svg"))
             .collect();
+        for name in crate::io::eval_figures::FIGURE_NAMES {
+            let p = plots.join(name);
+            if !found.contains(&p) {
+                found.push(p);
+            }
+        }
         found.sort();
-        files.extend(found);
+        files.extend(found.into_iter().map(|p| (p, true)));
     }
     files
         .into_iter()
-        .map(|p| {
+        .map(|(p, _)| {
+            if !p.is_file() {
+                return Ok((p.display().to_string(), None));
+            }
             let bytes = read_bytes(&p)?;
             let text = String::from_utf8(bytes).map_err(|e| {
                 crate::Error::from(InputError::new(format!("not UTF-8 text: {e}")).in_file(&p))
             })?;
-            Ok((p.display().to_string(), text))
+            Ok((p.display().to_string(), Some(text)))
         })
         .collect()
 }
@@ -69,7 +85,8 @@ pub fn run(args: ReportArgs, _ctx: &Context) -> Result<()> {
         });
     }
     for it in &iterations {
-        let figures: Vec<PathBuf> = it.figures.iter().map(|(p, _)| PathBuf::from(p)).collect();
+        let figures: Vec<PathBuf> =
+            it.figures.iter().filter(|(_, t)| t.is_some()).map(|(p, _)| PathBuf::from(p)).collect();
         out.add_input("a figure beside EVAL", &figures);
     }
     out.text(&args.output, report_html(&iterations));

@@ -20,8 +20,9 @@ use std::path::PathBuf;
 /// Simulate experiments on the nonlinear XY-table (first loop of eq. 4.5, optional second loop).
 #[derive(Debug, Parser)]
 #[command(
-    after_help = "Single run: --spring N (or --k) --signal S -o run.csv. Campaign: --campaign C.json \
---out-dir DIR (one CSV + .json sidecar per run, named like x-k4.6-yvar-ident.csv). \
+    after_help = "Single run: --spring N (or --k KN_PER_M) --signal S -o run.csv. Campaign: --campaign C.json \
+--out-dir DIR (one CSV + .json sidecar per run, named like x-k4.6-yvar-ident.csv, the stiffness in kN/m). \
+A campaign's warnings are printed once per kind, over its runs; each run's sidecar records its own. \
 Exit codes: 0 success; 2 bad input (no output written); 3 numerical breakdown."
 )]
 pub struct Args {
@@ -29,17 +30,26 @@ pub struct Args {
     #[arg(long, value_name = "P.json")]
     pub plant: PathBuf,
     /// A campaign file (kind `campaign`) to run instead of a single experiment.
-    #[arg(long, value_name = "C.json", requires = "out_dir", conflicts_with_all = ["output", "spring", "k", "signal", "reference", "axis", "y", "duration"])]
+    #[arg(long, value_name = "C.json", requires = "out_dir", conflicts_with_all = ["output", "spring", "k", "k_n_per_m", "signal", "reference", "axis", "y", "duration"])]
     pub campaign: Option<PathBuf>,
     /// Output folder of a campaign (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out_dir: Option<PathBuf>,
     /// Torsion spring number of Table 5.1 (1 … 7) [default: 7].
-    #[arg(long, value_name = "N", conflicts_with = "k")]
+    #[arg(long, value_name = "N", conflicts_with_all = ["k", "k_n_per_m"])]
     pub spring: Option<usize>,
-    /// Torsion stiffness in N/m instead of a spring number.
-    #[arg(long, value_name = "N/m")]
+    /// Torsion stiffness in kN/m instead of a spring number: the unit of the plant file's
+    /// `springs_kn_per_m` and of the run names (`--k 4.6` is spring 7, named x-k4.6-…).
+    #[arg(
+        long,
+        visible_alias = "k-kn-per-m",
+        value_name = "KN_PER_M",
+        conflicts_with = "k_n_per_m"
+    )]
     pub k: Option<f64>,
+    /// The same stiffness in N/m (`--k-n-per-m 4600` is `--k 4.6`).
+    #[arg(long = "k-n-per-m", value_name = "N_PER_M")]
+    pub k_n_per_m: Option<f64>,
     /// Reference signal of the driven axis: ident, ident-reversed, legs, legs-reversed, sine,
     /// sweep (legs: the plant's `signals.ident_<axis>_legs`, legs of one direction).
     #[arg(long, value_name = "SIGNAL")]
@@ -93,6 +103,45 @@ fn parse_y(s: &str, plant: &Plant) -> Result<YSetting> {
             Ok(YSetting::Fixed(y))
         }
     }
+}
+
+/// Largest stiffness accepted, kN/m (the simulator's 1e10 N/m).
+const MAX_K_KN_PER_M: f64 = crate::sim::experiment::MAX_STIFFNESS_N_PER_M / 1e3;
+
+/// The stiffness of `--k` (kN/m) or `--k-n-per-m`, in N/m, checked; a `--k` far above the
+/// plant's stiffest spring (a value in N/m given to `--k`, which took N/m before it took the
+/// plant file's kN/m) gets a warning naming both units.
+fn stiffness_n_per_m(
+    args: &Args,
+    plant: &Plant,
+    warnings: &mut Vec<String>,
+) -> Result<Option<f64>> {
+    let check = |v: f64, flag: &str, unit: &str, scale: f64| -> Result<f64> {
+        if !(v.is_finite() && v > 0.0 && v * scale <= crate::sim::experiment::MAX_STIFFNESS_N_PER_M)
+        {
+            return Err(usage(
+                format!(
+                    "expected a positive torsion stiffness of at most 1e10 N/m ({MAX_K_KN_PER_M:e} kN/m), found {v} {unit}"
+                ),
+                flag,
+            ));
+        }
+        Ok(v * scale)
+    };
+    if let Some(v) = args.k_n_per_m {
+        return check(v, "--k-n-per-m", "N/m", 1.0).map(Some);
+    }
+    let Some(v) = args.k else { return Ok(None) };
+    let k = check(v, "--k", "kN/m", 1e3)?;
+    let stiffest = plant.springs_n_per_m.iter().copied().fold(0.0, f64::max);
+    if stiffest > 0.0 && k > 10.0 * stiffest {
+        warnings.push(format!(
+            "--k {v} is in kN/m (the plant file's unit and the run names'): {} times the plant's stiffest spring, {} kN/m; for a stiffness in N/m write --k-n-per-m {v}",
+            (k / stiffest * 10.0).round() / 10.0,
+            stiffest / 1e3
+        ));
+    }
+    Ok(Some(k))
 }
 
 /// The second loops to run and how they are recorded in the sidecars.
@@ -188,7 +237,7 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
                     .map_err(|e| Error::from(e).in_file(&args.plant))?;
                 let csv = staging.join(format!("{}.csv", e.name()));
                 write_run(&csv, e, &run, &rc)?;
-                Ok(run.warnings.iter().map(|w| format!("{}: {w}", e.name())).collect())
+                Ok(run.warnings.clone())
             },
             || {
                 if let Some(b) = &bar {
@@ -199,10 +248,12 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
         if let Some(b) = bar {
             b.finish_and_clear();
         }
-        for r in results {
-            for w in r? {
-                ctx.warn(&w);
-            }
+        let mut items = Vec::new();
+        for (e, r) in exps.iter().zip(results) {
+            items.extend(r?.into_iter().map(|w| (e.name(), w)));
+        }
+        for line in crate::cli::messages::grouped(&items, "runs", "each run's sidecar") {
+            ctx.warn(&line);
         }
         return out.commit();
     }
@@ -230,7 +281,8 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
         Some(s) => parse_y(s, &plant)?,
         None => signal.default_y(),
     };
-    let (k, spring) = match (args.spring, args.k) {
+    let mut k_warnings = Vec::new();
+    let (k, spring) = match (args.spring, stiffness_n_per_m(&args, &plant, &mut k_warnings)?) {
         (_, Some(k)) => (k, None),
         (n, None) => {
             let n = n.unwrap_or(7);
@@ -258,8 +310,9 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
     exp.validate(&plant).map_err(|e| usage(e.to_string(), &format!("--{}", e.field())))?;
     let (loops, uses) = load_controllers(&args.controller, &plant)?;
     provenance.inputs.extend(uses.iter().map(|u| u.file.clone()));
-    let run = simulate(&plant, &exp, &loops, &SimOptions::default())
+    let mut run = simulate(&plant, &exp, &loops, &SimOptions::default())
         .map_err(|e| Error::from(e).in_file(&args.plant))?;
+    run.warnings.splice(0..0, k_warnings);
     let rc = RunContext {
         plant: plant_file,
         flags,

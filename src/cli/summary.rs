@@ -29,6 +29,11 @@ pub struct SummaryArgs {
     /// Also write the table to this Markdown file.
     #[arg(short = 'o', long = "output", value_name = "FILE.md")]
     pub output: Option<PathBuf>,
+    /// The closing summary of a pipeline target instead of the one-line table: per
+    /// evaluation the RMS table per axis and signal, the improvement ranges, the stability
+    /// and margin verdicts and the controllers (what `make iteration1` ends with).
+    #[arg(long)]
+    pub detail: bool,
 }
 
 fn label(p: &Path, up: usize) -> String {
@@ -132,6 +137,124 @@ pub fn table(rows: &[(String, Value)]) -> String {
     t
 }
 
+fn f(v: &Value, key: &str) -> Option<f64> {
+    v[key].as_f64()
+}
+
+fn len(v: &Value, key: &str) -> usize {
+    v[key].as_array().map_or(0, Vec::len)
+}
+
+/// The closing summary of one evaluation (Markdown): what a pipeline target ends with.
+pub fn closing(name: &str, path: &Path, v: &Value) -> String {
+    let mut t = String::new();
+    let pass = v["all_checks_passed"].as_bool().unwrap_or(false);
+    t.push_str(&format!(
+        "## {name}: {} ({})\n\n",
+        if pass { "every check passed" } else { "CHECKS FAILED" },
+        path.display()
+    ));
+    t.push_str(
+        "| axis | signal | first loop, max RMS (mm) | two loops, max RMS (mm) | improvement per case | worst case |\n|---|---|---|---|---|---|\n",
+    );
+    for axis in v["summary"].as_array().into_iter().flatten() {
+        let a = axis["axis"].as_str().unwrap_or("?");
+        for s in axis["signals"].as_array().into_iter().flatten() {
+            let held = s["held_cases"].as_u64().unwrap_or(0);
+            let range = match (f(s, "min_improvement"), f(s, "max_improvement")) {
+                (Some(lo), Some(hi)) if lo.is_finite() => format!("{lo:.1}–{hi:.1}×"),
+                _ => "–".into(),
+            };
+            let range = if held > 0 {
+                format!(
+                    "{range} ({held} held cases: at rest ≤ {:.2} mm)",
+                    1e3 * f(s, "max_rest_error_two_loop_m").unwrap_or(f64::NAN)
+                )
+            } else {
+                range
+            };
+            t.push_str(&format!(
+                "| {a} | {} | {:.2} | {:.2} | {range} | {} |\n",
+                s["signal"].as_str().unwrap_or("?"),
+                1e3 * f(s, "max_first_loop_rms_m").unwrap_or(f64::NAN),
+                1e3 * f(s, "max_two_loop_rms_m").unwrap_or(f64::NAN),
+                s["worst_case"].as_str().unwrap_or(""),
+            ));
+        }
+    }
+    let runs = len(v, "cases") + len(v, "stability_cases");
+    let unstable = len(v, "unstable_cases");
+    let linear = len(v, "linear");
+    let models = len(v, "robust");
+    t.push_str(&format!(
+        "\n- stability: {} of {runs} simulated runs stable ({} tests, {} stability runs); {} of {linear} linearised friction-free points stable; {}\n",
+        runs.saturating_sub(unstable),
+        len(v, "cases"),
+        len(v, "stability_cases"),
+        linear.saturating_sub(len(v, "linear_failures")),
+        if models == 0 {
+            "no robust check (no --model)".to_string()
+        } else {
+            format!(
+                "stable with {} of the {models} identified models",
+                models.saturating_sub(len(v, "robust_failures"))
+            )
+        }
+    ));
+    for c in v["certificates"].as_array().into_iter().flatten() {
+        let fails = c["failures"].as_array().map_or(0, Vec::len);
+        t.push_str(&format!(
+            "- margins {}: {} — least damping ζ {:.4} (≥ {}) at {}; delay margin {:.1} samples (≥ {}) at {}; robust margin {:.2}\n",
+            c["axis"].as_str().unwrap_or("?"),
+            if fails == 0 { "pass".to_string() } else { format!("{fails} FAIL") },
+            f(c, "min_damping").unwrap_or(f64::NAN),
+            f(c, "required_damping").unwrap_or(f64::NAN),
+            c["min_damping_at"].as_str().unwrap_or("?"),
+            f(c, "min_delay_margin_samples").unwrap_or(f64::NAN),
+            f(c, "required_delay_margin_samples").unwrap_or(f64::NAN),
+            c["min_delay_margin_at"].as_str().unwrap_or("?"),
+            f(c, "robust_margin").unwrap_or(f64::NAN),
+        ));
+    }
+    let ctrl: Vec<String> = v["controllers"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .map(|c| {
+            let kept = c["kept_from_iteration"]
+                .as_u64()
+                .map_or(String::new(), |k| format!(", kept from iteration {k}"));
+            format!(
+                "{} {} states, closed-loop γ {:.4}{kept}",
+                c["axis"].as_str().unwrap_or("?"),
+                c["order"].as_u64().unwrap_or(0),
+                f(c, "gamma").unwrap_or(f64::NAN)
+            )
+        })
+        .collect();
+    if !ctrl.is_empty() {
+        t.push_str(&format!("- controllers: {}\n", ctrl.join("; ")));
+    }
+    if !pass {
+        let mut what = Vec::new();
+        for (label, key) in [
+            ("unstable runs", "unstable_cases"),
+            ("linearised failures", "linear_failures"),
+            ("robust failures", "robust_failures"),
+        ] {
+            let list: Vec<&str> =
+                v[key].as_array().into_iter().flatten().filter_map(Value::as_str).collect();
+            if !list.is_empty() {
+                what.push(format!("{label}: {}", list.join(", ")));
+            }
+        }
+        if !what.is_empty() {
+            t.push_str(&format!("- failed: {}\n", what.join("; ")));
+        }
+    }
+    t
+}
+
 /// Runs `xytable summary`.
 pub fn run(args: SummaryArgs, _ctx: &Context) -> Result<()> {
     let mut out = Outputs::new().input("EVAL", &args.evals).output("-o", &args.output).check()?;
@@ -152,7 +275,28 @@ pub fn run(args: SummaryArgs, _ctx: &Context) -> Result<()> {
         }
         rows.push((label(p, args.up), v));
     }
-    let t = table(&rows);
+    let t = if args.detail {
+        rows.iter()
+            .zip(&args.evals)
+            .map(|((name, v), p)| {
+                if v.is_null() {
+                    format!(
+                        "## {name}: no eval.json ({}): the pipeline stopped before evaluate\n",
+                        p.display()
+                    )
+                } else {
+                    closing(name, p, v)
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    } else {
+        let mut t = table(&rows);
+        let passed =
+            rows.iter().filter(|(_, v)| v["all_checks_passed"].as_bool() == Some(true)).count();
+        t.push_str(&format!("\n{passed} of {} pass every check.\n", rows.len()));
+        t
+    };
     if let Some(o) = &args.output {
         out.text(o, t.clone());
         out.commit()?;

@@ -19,10 +19,10 @@ pub struct Args {
     /// last `nmeas` outputs are measured, the last `ncon` inputs controlled, u = K y).
     #[arg(long, value_name = "P.json")]
     pub generalized_plant: Option<PathBuf>,
-    /// XY flow: the bound artifact (kind `bound`): the nominal 50 Hz model and the grid.
-    /// The plant of the thesis' Fig. 5.4 is built from it and `--weights`; the design is in s
-    /// (inverse Tustin map of the model) and the controller [Cpf, −Cfb] is delivered at
-    /// 0.01 s (Tustin).
+    /// XY flow: the bound artifact (kind `bound`): the nominal model (discrete, at the models'
+    /// sample time: 100 Hz for both axes in the Makefile) and the grid. The plant of the
+    /// thesis' Fig. 5.4 is built from it and `--weights`; the design is in s (inverse Tustin
+    /// map of the model) and the controller [Cpf, −Cfb] is delivered at 0.01 s (Tustin).
     #[arg(long, value_name = "bound.json", requires = "weights")]
     pub bound: Option<PathBuf>,
     /// XY flow: the weights artifact (kind `weights`, from `xytable weights`).
@@ -38,7 +38,9 @@ pub struct Args {
     pub tune_we: bool,
     /// XY flow: also write the thesis' Fig. 5.6 as SVG: the six closed-loop transfers of M
     /// (u/r, u/d, u/n, e/r, e/d, e/n; new controller with the nominal model, in s) against
-    /// their bounds 1/(|W_out| |V_in|) on the bound's grid.
+    /// their bounds 1/(|W_out| |V_in|), drawn against the models' true frequency; the title
+    /// gives γ_opt, γ delivered (the level the full-order controller is computed at) and its
+    /// closed-loop ‖T_zw‖∞.
     #[arg(long, value_name = "SVG", requires = "bound")]
     pub svg: Option<PathBuf>,
     /// Relative width of the final γ bracket, (γ_hi − γ_lo)/γ_hi.
@@ -47,8 +49,8 @@ pub struct Args {
     /// The largest γ to try: if no controller achieves it, exit 1 with the failing condition.
     #[arg(long, value_name = "G")]
     pub gamma_max: Option<f64>,
-    /// The delivered controller is the central one at (1 + MARGIN)·γ_opt (at γ_opt itself it
-    /// is nearly singular).
+    /// The delivered controller is the central one at γ delivered = (1 + MARGIN)·γ_opt (at
+    /// γ_opt itself it is nearly singular).
     #[arg(long, value_name = "MARGIN", default_value_t = 0.05)]
     pub suboptimal_margin: f64,
     /// The design artifact to write (kind `design`).
@@ -170,15 +172,17 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context, mut files: Outputs) -> 
             .into());
         }
     }
+    let mut previous_designed_in = None;
     let previous = match args.previous.as_deref() {
         Some(p) => {
-            let (k, _, bytes) = crate::io::controller::read_controller(p)?;
+            let (k, kw, bytes) = crate::io::controller::read_controller(p)?;
             crate::io::consistency::same_axis(&[
                 (bound_path, ".axis", bound.axis.as_deref()),
                 (weights_path, ".axis", weights_wire.axis.as_deref()),
                 (p, ".axis", Some(k.axis.label())),
             ])?;
             provenance.add_input(p, &bytes);
+            previous_designed_in = Some(kw.kept_from_iteration.unwrap_or(k.iteration));
             Some((p, k.sys, k.iteration))
         }
         None => None,
@@ -249,12 +253,19 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context, mut files: Outputs) -> 
     });
     let axis = weights_wire.axis.clone().or(bound.axis.clone());
     if let Some(svg) = &args.svg {
+        let h = &design.hinf;
+        let kept = design.combined && design.new_controller.nstates() == 0;
         let title = format!(
-            "closed-loop transfers of M against their bounds{}, γ = {:.4}",
+            "M against its bounds{}: γ_opt {:.4}, γ delivered {:.4} (closed loop {:.4}){}",
             crate::cli::weights::axis_suffix(axis.as_deref()),
-            design.hinf.gamma
+            h.gamma,
+            h.gamma_delivered,
+            h.closed_loop_norm,
+            if kept { ", previous controller kept" } else { "" }
         );
-        let text = crate::io::design_figures::transfers_figure(&design.transfers, omega, &title);
+        let dt = bound.nominal.time.dt().unwrap_or(CONTROLLER_DT);
+        let text =
+            crate::io::design_figures::transfers_figure(&design.transfers, omega, dt, &title);
         files.text(svg, text);
     }
     out.xy = Some(XyDesignWire {
@@ -266,6 +277,7 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context, mut files: Outputs) -> 
         controller_order: design.controller.nstates(),
         controller_dt: CONTROLLER_DT,
         previous: args.previous.as_ref().map(|p| p.display().to_string()),
+        previous_designed_in,
         nominal_continuous: StateSpaceWire::from_statespace(
             &crate::synth::xy::nominal_continuous(&bound.nominal)?,
             None,

@@ -20,7 +20,8 @@ pub struct WeightsArgs {
     #[arg(long)]
     pub spec: PathBuf,
     /// Also write the thesis' Fig. 5.5 as SVG: |Vd| against sqrt(Φd,max), |Wu| against
-    /// |TF_u|/F_rms and |Wu·Vd| against ΔG,max on the bound's grid.
+    /// |TF_u|/F_rms and |Wu·Vd| against ΔG,max on the bound's grid, against the models' true
+    /// frequency (the weights evaluated where the bilinear map puts it).
     #[arg(long, value_name = "SVG")]
     pub svg: Option<PathBuf>,
     /// Iterations ≥ 2: the previous controller (kind `controller`). The bound is then of the
@@ -109,8 +110,32 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
         ) => Error::from(WeightError::Fit(f)).in_file(&args.bound),
         other => Error::from(other).in_file(&args.spec),
     })?;
+    // A fit that no order brings within the spec's tolerance is kept as a conservative
+    // cover (it still overbounds): expected, one note for the stage in the brief form.
+    let loose: Vec<String> = [("Vd", &spec.vd, &design.vd_fit), ("Wu", &spec.wu, &design.wu_fit)]
+        .into_iter()
+        .filter_map(|(name, source, fit)| match (source, fit) {
+            (crate::synth::weights::WeightSource::Fit(d), Some(f)) if !f.tolerance_met => {
+                let db = f.tried.iter().find(|(o, _)| *o == f.order).map_or(f64::NAN, |t| t.1);
+                Some(format!(
+                    "{name} order {} ({db:.1} dB mean overbound, tolerance {} dB)",
+                    f.order, d.tolerance_db
+                ))
+            }
+            _ => None,
+        })
+        .collect();
     for w in &design.warnings {
-        ctx.warn(w);
+        let tolerance = w.starts_with("Vd: no order up to") || w.starts_with("Wu: no order up to");
+        ctx.warn_unless_expected(w, tolerance && !loose.is_empty());
+    }
+    if ctx.brief && !loose.is_empty() {
+        ctx.note(&format!(
+            "weights{}: fits kept looser than the spec's tolerance, as conservative covers: \
+             {}; a higher max_order or tolerance_db in the spec's fit changes it",
+            axis_suffix(spec_wire.axis.as_deref().or(bound.axis.as_deref())),
+            loose.join(", ")
+        ));
     }
     let mut prov = ctx.provenance();
     prov.add_input(&args.bound, &bound_bytes);
@@ -126,7 +151,8 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
     let dense = dense_grid(&data.omega_rad_s).len();
     if let Some(svg) = &args.svg {
         let title = format!("weights{} against their bounds", axis_suffix(axis.as_deref()));
-        let text = crate::io::design_figures::weights_figure(&design.weights, &data, f_rms, &title);
+        let text =
+            crate::io::design_figures::weights_figure(&design.weights, &data, dt, f_rms, &title);
         out.text(svg, text);
     }
     let wire = WeightsWire::from_design(

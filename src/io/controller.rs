@@ -1,6 +1,7 @@
 //! The `controller` artifact (pipeline.md): a discrete `statespace` with inputs `[r, a_m]`
 //! and output `u` (`u = Cpf r − Cfb a_m`, the state space of `[Cpf, −Cfb]`), plus the axis,
-//! the augmented norm γ achieved, the iteration and an optional reduction record.
+//! the closed-loop γ achieved with it, the iteration (and the one it was kept from, when an
+//! iteration kept the previous controller) and an optional reduction record.
 //!
 //! `reduce` writes it, `simulate --controller` and `evaluate` run it. Reading checks the
 //! envelope, the matrices (field paths in errors), that the system is discrete, and that it
@@ -53,10 +54,16 @@ pub struct ControllerWire {
     pub outputs: Option<Vec<String>>,
     /// `"x"` or `"y"`.
     pub axis: String,
-    /// The augmented closed-loop norm achieved with this controller.
+    /// The closed-loop γ of this (reduced) controller: ‖Fl(P, K)‖∞ with the generalized plant
+    /// of the design it was delivered for (for a kept controller, this iteration's plant and
+    /// weights). Not the design's γ_opt, nor its γ delivered (`design.json`).
     pub gamma: f64,
     /// The iteration of the identification/design loop that produced it (1, 2, …).
     pub iteration: u32,
+    /// Set when the iteration kept the previous controller unchanged (its new design was
+    /// predicted to track worse): the iteration it was kept from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kept_from_iteration: Option<u32>,
     /// The reduction, when the controller was reduced.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reduction: Option<ReductionWire>,
@@ -102,6 +109,7 @@ impl ControllerWire {
             axis: k.axis.label().to_string(),
             gamma: k.gamma,
             iteration: k.iteration,
+            kept_from_iteration: None,
             reduction,
             provenance,
             warnings,

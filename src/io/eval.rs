@@ -65,10 +65,14 @@ pub struct ControllerSummary {
     pub file: String,
     /// Its axis.
     pub axis: String,
-    /// The γ recorded in it.
+    /// The γ recorded in it: its closed-loop γ with the generalized plant of the design it
+    /// was delivered for.
     pub gamma: f64,
     /// Its iteration.
     pub iteration: u32,
+    /// The iteration it was kept from, when its iteration kept the previous controller.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kept_from_iteration: Option<u32>,
     /// Its number of states.
     pub order: usize,
     /// Its sample time (s).

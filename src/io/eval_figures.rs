@@ -71,18 +71,22 @@ fn tracking_figure(
         if tr.first_loop.t.is_empty() {
             continue;
         }
-        first = first.line(&case.name, &t, &pick(&tr.first_loop));
+        // The signal is the figure's: the legend names the spring and the y setting.
+        let label = case.name.strip_suffix(&format!("-{signal}")).unwrap_or(&case.name);
+        first = first.line(label, &t, &pick(&tr.first_loop));
         any = true;
         if let Some(run) = &tr.two_loop {
-            two = two.line(&case.name, &t, &pick(run));
+            two = two.line(label, &t, &pick(run));
             any_two = true;
         }
     }
     if !any {
         return None;
     }
-    let mut fig =
-        Figure::new(&format!("{axis} tracking error, test signal: {signal}")).panel(first);
+    // One colour per case (12 distinct), the same in both panels; the legend is outside.
+    let mut fig = Figure::new(&format!("{axis} tracking error, test signal: {signal}"))
+        .size(1000.0, 340.0)
+        .panel(first);
     if any_two {
         fig = fig.panel(two);
     }
@@ -99,7 +103,7 @@ fn rms_vs_stiffness(wire: &EvalWire) -> Option<String> {
             .filter(|c| c.axis == "x" && c.signal == signal && c.y == "follow")
             .map(|c| {
                 (
-                    c.k_n_per_m,
+                    c.k_n_per_m / 1e3,
                     1e3 * c.first_loop.x.rms_m,
                     c.two_loop.as_ref().map(|l| 1e3 * l.x.rms_m),
                 )
@@ -113,12 +117,12 @@ fn rms_vs_stiffness(wire: &EvalWire) -> Option<String> {
         let f: Vec<f64> = pts.iter().map(|p| p.1).collect();
         let mut panel = Panel::new()
             .title(signal)
-            .x_log("k (N/m)")
+            .x_log("k (kN/m)")
             .y_log("RMS r − x_e (mm)")
-            .line_styled("first loop", &k, &f, FIRST, None);
+            .line_points("first loop", &k, &f, FIRST);
         if pts.iter().all(|p| p.2.is_some()) {
             let t: Vec<f64> = pts.iter().map(|p| p.2.unwrap_or(f64::NAN)).collect();
-            panel = panel.line_styled("two loops", &k, &t, TWO, None);
+            panel = panel.line_points("two loops", &k, &t, TWO);
         }
         fig = fig.panel(panel);
         any = true;

@@ -79,8 +79,58 @@ pub struct ReportIteration {
     pub sha256: String,
     /// The evaluation.
     pub eval: EvalView,
-    /// Figures: (title, SVG text).
-    pub figures: Vec<(String, String)>,
+    /// Figures: (file, SVG text), or `None` for a figure that should be there and is not
+    /// (shown as a missing figure, which `make report-check` fails on).
+    pub figures: Vec<(String, Option<String>)>,
+}
+
+/// What a figure shows and how to read it, from its file name (the figures `weights`,
+/// `synthesize` and `evaluate --plots` write).
+pub fn caption(file: &str) -> String {
+    let name = file.rsplit('/').next().unwrap_or(file);
+    let stem = name.strip_suffix(".svg").unwrap_or(name);
+    let axis_of = |s: &str| s.rsplit('_').next().unwrap_or("?").to_string();
+    if stem.starts_with("weights_") {
+        return format!(
+            "Weights of the {} axis against their bounds (thesis Fig. 5.5). Each solid weight \
+             must lie on or above its dashed bound at every frequency: |Vd| ≥ √Φd,max \
+             (disturbance), |Wu| ≥ |TF_u|/F_rms (actuator), |Wu·Vd| ≥ ΔG,max (the model-error \
+             cover). Against the models' true frequency, up to their Nyquist frequency.",
+            axis_of(stem)
+        );
+    }
+    if stem.starts_with("design_") {
+        return format!(
+            "Closed-loop transfers of the {} design (thesis Fig. 5.6): the six entries of M \
+             (solid) against their bounds 1/(|W_out| |V_in|) (dashed). A closed loop with \
+             ‖T_zw‖∞ = γ keeps each transfer within γ times its bound: the panel titles give \
+             each one's peak ratio, the figure title γ_opt, γ delivered and the full-order \
+             closed loop. Against the models' true frequency.",
+            axis_of(stem)
+        );
+    }
+    if let Some(rest) = stem.strip_prefix("tracking-") {
+        let mut parts = rest.splitn(2, '-');
+        let (axis, signal) = (parts.next().unwrap_or("?"), parts.next().unwrap_or("?"));
+        return format!(
+            "Tracking error r − a_e of the {axis} axis on the {signal} test, every test case \
+             in its own colour (the legend names the spring's stiffness in kN/m and the y \
+             setting): above the first loop alone, below with the second loop. Smaller is \
+             better; the axis ends with the test."
+        );
+    }
+    match stem {
+        "rms-vs-stiffness" => "RMS tracking error of x against the torsion stiffness with y \
+             following x, one marker per spring (thesis Fig. 5.15 e, f): grey the first loop \
+             alone, blue with the second loop. On the log axis the gap between them is the \
+             improvement factor."
+            .to_string(),
+        "orbit" => "The end-effector's path in the plane on the sine test with the softest \
+             spring (thesis Fig. 5.16): dashed the reference, grey the first loop alone, blue \
+             the two loops."
+            .to_string(),
+        _ => name.to_string(),
+    }
 }
 
 /// What the thesis reports for a row (axis, signal, iteration), in words: the thesis gives
@@ -138,9 +188,24 @@ pub fn report_html(iterations: &[ReportIteration]) -> String {
          body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222}\
          table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;\
          text-align:right}th{background:#eee}td.l,th.l{text-align:left}.bad{color:#b00}\
-         .ok{color:#070}figure{display:inline-block;margin:0.5em;vertical-align:top}\
-         figure svg{max-width:520px;height:auto}</style></head><body>\n\
-         <h1>xytable: identification for robust control of the XY-table</h1>\n",
+         .ok{color:#070}figure{display:block;margin:1.5em 0}\
+         figure svg{max-width:100%;height:auto}figcaption{max-width:60em;margin-top:0.3em}\
+         figcaption code{color:#666}.missing{border:2px dashed #b00;padding:1em}\
+         </style></head>\n",
+    );
+    let expected = iterations.iter().map(|it| it.figures.len()).sum::<usize>();
+    let _ = writeln!(h, "<body data-figures=\"{expected}\">");
+    h.push_str("<h1>xytable: identification for robust control of the XY-table</h1>\n");
+    h.push_str(
+        "<p><b>γ in this report.</b> A design has three: <i>γ_opt</i>, the smallest norm \
+         ‖T_zw‖∞ of the weighted closed loop that any controller reaches (design.json \
+         <code>gamma</code>); <i>γ delivered</i>, the level the full-order controller is \
+         computed at, (1 + 5 %)·γ_opt (<code>gamma_delivered</code>; the design figure's title \
+         gives both and the full-order closed loop); and the <i>closed-loop γ</i> of the \
+         delivered, reduced controller, ‖T_zw‖∞ with it (controller.json <code>gamma</code>), \
+         which is the γ the tables below give. An iteration that keeps the previous \
+         controllers says so; their closed-loop γ is then taken with that iteration's model \
+         and weights, so it differs from the iteration they come from.</p>\n",
     );
     h.push_str(
         "<p>RMS tracking error r − a_e (reference minus true end-effector position) over the 12 \
@@ -201,7 +266,7 @@ pub fn report_html(iterations: &[ReportIteration]) -> String {
     h.push_str(
         "<table><tr><th class=\"l\">iteration</th><th class=\"l\">verdict</th>\
          <th>runs not stable</th><th>linearised failures</th><th>robust failures</th>\
-         <th>force clips x / y</th><th class=\"l\">controllers (order, γ)</th></tr>\n",
+         <th>force clips x / y</th><th class=\"l\">controllers (states, closed-loop γ)</th></tr>\n",
     );
     for it in iterations {
         let e = &it.eval;
@@ -214,7 +279,12 @@ pub fn report_html(iterations: &[ReportIteration]) -> String {
         let ctrl = e
             .controllers
             .iter()
-            .map(|c| format!("{}: {} states, γ = {:.4}", c.axis, c.order, c.gamma))
+            .map(|c| {
+                let kept = c
+                    .kept_from_iteration
+                    .map_or(String::new(), |k| format!(", kept from iteration {k}"));
+                format!("{}: {} states, closed-loop γ {:.4}{kept}", c.axis, c.order, c.gamma)
+            })
             .collect::<Vec<_>>()
             .join("; ");
         let _ = writeln!(
@@ -252,18 +322,74 @@ pub fn report_html(iterations: &[ReportIteration]) -> String {
                 );
             }
         }
-        for (title, svg) in &it.figures {
+        let kept: Vec<String> = e
+            .controllers
+            .iter()
+            .filter_map(|c| {
+                c.kept_from_iteration.map(|k| format!("{} (from iteration {k})", c.axis))
+            })
+            .collect();
+        if !kept.is_empty() {
             let _ = writeln!(
                 h,
-                "<figure>{}<figcaption>{}</figcaption></figure>",
-                inline_svg(svg),
-                esc(title)
+                "<p>This iteration keeps the previous controllers of {}: its new designs were \
+                 predicted to track worse (design.json's warnings). Their closed-loop γ is \
+                 taken with this iteration's generalized plant, hence not the one of the \
+                 iteration they come from.</p>",
+                esc(&kept.join(", "))
             );
         }
+        for (file, svg) in &it.figures {
+            match svg {
+                Some(svg) => {
+                    let _ = writeln!(
+                        h,
+                        "<figure>{}<figcaption>{}<br><code>{}</code></figcaption></figure>",
+                        inline_svg(svg),
+                        esc(&caption(file)),
+                        esc(file)
+                    );
+                }
+                None => {
+                    let _ = writeln!(
+                        h,
+                        "<figure class=\"missing\" data-missing=\"{0}\"><figcaption>Missing \
+                         figure: <code>{0}</code> is not there (its stage did not write it). {1}\
+                         </figcaption></figure>",
+                        esc(file),
+                        esc(&caption(file))
+                    );
+                }
+            }
+        }
     }
+    h.push_str(SELF_CHECK);
     h.push_str("</body></html>\n");
     h
 }
+
+/// What `make report-check` reads back from the rendered page: every figure has an SVG that
+/// drew something at a visible size, the count is the one the page was written with, and
+/// the page's height (for the screenshot). Problems go to the console as errors.
+const SELF_CHECK: &str = "<script>\n(function () {\n\
+  var figs = document.querySelectorAll('figure'), bad = [];\n\
+  var expected = Number(document.body.getAttribute('data-figures'));\n\
+  figs.forEach(function (f, i) {\n\
+    var cap = (f.querySelector('figcaption') || {}).textContent || '';\n\
+    var svg = f.querySelector('svg');\n\
+    if (!svg) { bad.push('figure ' + (i + 1) + ' is missing: ' + cap.slice(0, 120)); return; }\n\
+    var r = svg.getBoundingClientRect();\n\
+    var marks = svg.querySelectorAll('polyline, circle').length;\n\
+    if (r.width < 100 || r.height < 50 || marks === 0) {\n\
+      bad.push('figure ' + (i + 1) + ' is empty (' + Math.round(r.width) + ' x ' +\n\
+        Math.round(r.height) + ' px, ' + marks + ' marks): ' + cap.slice(0, 120));\n\
+    }\n\
+  });\n\
+  if (figs.length !== expected) { bad.push(figs.length + ' figures, ' + expected + ' expected'); }\n\
+  bad.forEach(function (m) { console.error('report-check: ' + m); });\n\
+  document.body.setAttribute('data-check', bad.length ? 'FAIL ' + bad.length : 'ok ' + figs.length + ' figures');\n\
+  document.body.setAttribute('data-height', String(document.documentElement.scrollHeight));\n\
+})();\n</script>\n";
 
 #[cfg(test)]
 mod tests {
@@ -291,6 +417,7 @@ mod tests {
                 axis: "x".into(),
                 gamma: 1.05,
                 iteration: 1,
+                kept_from_iteration: None,
                 order: 11,
                 dt: 0.01,
                 conditioned: true,
@@ -309,16 +436,23 @@ mod tests {
 
     #[test]
     fn the_page_compares_iterations_and_inlines_figures() {
-        let it = |label: &str, mm: f64, stable: bool| ReportIteration {
+        let it = |label: &str, mm: f64, stable: bool| {
+            ReportIteration {
             label: label.to_string(),
             source: format!("runs/{label}/eval.json"),
             sha256: "ab".repeat(32),
             eval: view(mm, stable),
-            figures: vec![(
-                "tracking <x>".to_string(),
-                "<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\"></svg>"
-                    .to_string(),
-            )],
+            figures: vec![
+                (
+                    "runs/it/plots/tracking-x-sine.svg".to_string(),
+                    Some(
+                        "<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\"><text>a&lt;b</text></svg>"
+                            .to_string(),
+                    ),
+                ),
+                ("runs/it/design_x.svg".to_string(), None),
+            ],
+        }
         };
         let page = report_html(&[it("it1", 10.0, true), it("it2", 8.0, false)]);
         // 10 mm → 8 mm is better by 1.25; 85/8 = 10.6 the top of the range.
@@ -328,9 +462,14 @@ mod tests {
         assert!(page.contains("not all stable"));
         assert!(page.contains("x-k4.6-y0.25-sweep"));
         assert!(page.contains("3 / 0"));
-        // Inlined without the XML declaration, titles escaped.
+        // Inlined without the XML declaration, captioned with what they show.
         assert!(!page.contains("<?xml"));
-        assert!(page.contains("tracking &lt;x&gt;"));
+        assert!(page.contains("Tracking error r − a_e of the x axis on the sine test"));
+        assert!(page.contains("<code>runs/it/plots/tracking-x-sine.svg</code>"));
+        // A missing figure is a placeholder the report check fails on; the count is there.
+        assert!(page.contains("data-missing=\"runs/it/design_x.svg\""));
+        assert!(page.contains("<body data-figures=\"4\">"));
+        assert!(page.contains("console.error"));
         assert_eq!(page, report_html(&[it("it1", 10.0, true), it("it2", 8.0, false)]));
         // An iteration that kept the previous controller is reported as unchanged.
         let same = report_html(&[it("it1", 10.0, true), it("it2", 10.0, true)]);

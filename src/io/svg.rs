@@ -2,6 +2,10 @@
 //! ticks and a grid, named polylines or markers (colour, dash), a legend, titles and axis
 //! labels.
 //!
+//! The horizontal axis ends with the data (no padding to a round number or a whole decade
+//! beyond it); the legend sits to the right of the plot area, outside the data; the palette
+//! has 12 distinct colours (the test grid's 12 cases), after which the colours repeat dashed.
+//!
 //! Used for Bode magnitude plots with their bounds, time traces, and scatters such as RMS
 //! error against stiffness. Text is SVG `<text>` in a generic font family, so no font files
 //! are needed; the output is plain text that depends only on the data (coordinates printed
@@ -19,11 +23,18 @@
 
 use std::fmt::Write as _;
 
-/// The default colours of successive series (Matplotlib's "tab10").
-const PALETTE: [&str; 10] = [
+/// The default colours of successive series: Matplotlib's "tab10" and two dark ones of
+/// "tab20b", 12 distinct colours.
+const PALETTE: [&str; 12] = [
     "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
-    "#bcbd22", "#17becf",
+    "#bcbd22", "#17becf", "#393b79", "#637939",
 ];
+
+/// Dash patterns of the palette's later rounds (series 13 … 24, 25 … 36).
+const ROUND_DASH: [&str; 2] = ["6 3", "2 2"];
+
+/// Gap between the plot area and the legend, and the legend's right margin.
+const LEGEND_GAP: f64 = 12.0;
 
 const MARGIN_LEFT: f64 = 72.0;
 const MARGIN_RIGHT: f64 = 24.0;
@@ -64,6 +75,8 @@ pub enum Mark {
     Line,
     /// A small circle at each point.
     Points,
+    /// A polyline with a small circle at each point (few points, such as one per spring).
+    LinePoints,
 }
 
 /// A named data series.
@@ -165,6 +178,17 @@ impl Panel {
             mark: Mark::Line,
         })
     }
+    /// Adds a line with a marker at each point, in a given colour.
+    pub fn line_points(self, name: &str, x: &[f64], y: &[f64], color: &str) -> Self {
+        self.series(Series {
+            name: name.to_string(),
+            x: x.to_vec(),
+            y: y.to_vec(),
+            color: Some(color.to_string()),
+            dash: None,
+            mark: Mark::LinePoints,
+        })
+    }
     /// Adds a scatter of points in the next palette colour.
     pub fn scatter(self, name: &str, x: &[f64], y: &[f64]) -> Self {
         self.series(Series {
@@ -238,21 +262,24 @@ impl Figure {
                 escape(&self.title)
             );
         }
+        // One legend column for all panels, so that their plot areas line up.
+        let legend_w = self.panels.iter().map(legend_width).fold(0.0, f64::max);
         for (k, panel) in self.panels.iter().enumerate() {
             let top = title_h + self.panel_height * k as f64;
-            self.draw_panel(&mut s, panel, top);
+            self.draw_panel(&mut s, panel, top, legend_w);
         }
         s.push_str("</svg>\n");
         s
     }
 
-    fn draw_panel(&self, s: &mut String, panel: &Panel, top: f64) {
-        let (x0, x1) = (MARGIN_LEFT, self.width - MARGIN_RIGHT);
+    fn draw_panel(&self, s: &mut String, panel: &Panel, top: f64, legend_w: f64) {
+        let reserved = if legend_w > 0.0 { legend_w + LEGEND_GAP } else { 0.0 };
+        let (x0, x1) = (MARGIN_LEFT, self.width - MARGIN_RIGHT - reserved);
         let (y0, y1) = (top + PANEL_TOP, top + self.panel_height - PANEL_BOTTOM);
         let xs: Vec<f64> = panel.series.iter().flat_map(|s| s.x.iter().copied()).collect();
         let ys: Vec<f64> = panel.series.iter().flat_map(|s| s.y.iter().copied()).collect();
-        let (xr, xt) = axis_layout(&panel.x, &xs);
-        let (yr, yt) = axis_layout(&panel.y, &ys);
+        let (xr, xt) = axis_layout(&panel.x, &xs, true);
+        let (yr, yt) = axis_layout(&panel.y, &ys, false);
         let map_x = |v: f64| x0 + (x1 - x0) * frac(panel.x.scale, xr, v);
         let map_y = |v: f64| y1 - (y1 - y0) * frac(panel.y.scale, yr, v);
         s.push_str("<g>\n");
@@ -329,74 +356,73 @@ impl Figure {
         );
         let _ = writeln!(s, r#"<g clip-path="url(#{clip})">"#);
         let mut colors = Vec::new();
+        let mut dashes = Vec::new();
         let mut next = 0;
         for series in &panel.series {
-            let color = match &series.color {
-                Some(c) => c.clone(),
+            let (color, round_dash) = match &series.color {
+                Some(c) => (c.clone(), None),
                 None => {
                     next += 1;
-                    PALETTE[(next - 1) % PALETTE.len()].to_string()
+                    let round = (next - 1) / PALETTE.len();
+                    let dash = round.checked_sub(1).map(|r| ROUND_DASH[r % ROUND_DASH.len()]);
+                    (PALETTE[(next - 1) % PALETTE.len()].to_string(), dash)
                 }
             };
             colors.push(color.clone());
+            let dash_of = series.dash.clone().or(round_dash.map(str::to_string));
+            dashes.push(dash_of.clone());
             let drawable = |x: f64, y: f64| {
                 x.is_finite()
                     && y.is_finite()
                     && (panel.x.scale == Scale::Linear || x > 0.0)
                     && (panel.y.scale == Scale::Linear || y > 0.0)
             };
-            let pts = series.x.iter().zip(&series.y);
-            match series.mark {
-                Mark::Line => {
-                    let dash = series
-                        .dash
-                        .as_ref()
-                        .map(|d| format!(r#" stroke-dasharray="{}""#, escape(d)))
-                        .unwrap_or_default();
-                    let mut run: Vec<String> = Vec::new();
-                    let flush = |run: &mut Vec<String>, s: &mut String| {
-                        if run.len() >= 2 {
-                            let _ = writeln!(
-                                s,
-                                r#"<polyline fill="none" stroke="{}" stroke-width="1.5"{dash} points="{}"/>"#,
-                                escape(&color),
-                                run.join(" ")
-                            );
-                        }
-                        run.clear();
-                    };
-                    for (&x, &y) in pts {
-                        if drawable(x, y) {
-                            run.push(format!("{},{}", num(map_x(x)), num(map_y(y))));
-                        } else {
-                            flush(&mut run, s);
-                        }
-                    }
-                    flush(&mut run, s);
-                }
-                Mark::Points => {
-                    for (&x, &y) in pts.filter(|(&x, &y)| drawable(x, y)) {
+            if matches!(series.mark, Mark::Line | Mark::LinePoints) {
+                let dash = dash_of
+                    .as_ref()
+                    .map(|d| format!(r#" stroke-dasharray="{}""#, escape(d)))
+                    .unwrap_or_default();
+                let mut run: Vec<String> = Vec::new();
+                let flush = |run: &mut Vec<String>, s: &mut String| {
+                    if run.len() >= 2 {
                         let _ = writeln!(
                             s,
-                            r#"<circle cx="{}" cy="{}" r="3" fill="{}"/>"#,
-                            num(map_x(x)),
-                            num(map_y(y)),
-                            escape(&color)
+                            r#"<polyline fill="none" stroke="{}" stroke-width="1.5"{dash} points="{}"/>"#,
+                            escape(&color),
+                            run.join(" ")
                         );
                     }
+                    run.clear();
+                };
+                for (&x, &y) in series.x.iter().zip(&series.y) {
+                    if drawable(x, y) {
+                        run.push(format!("{},{}", num(map_x(x)), num(map_y(y))));
+                    } else {
+                        flush(&mut run, s);
+                    }
+                }
+                flush(&mut run, s);
+            }
+            if matches!(series.mark, Mark::Points | Mark::LinePoints) {
+                for (&x, &y) in series.x.iter().zip(&series.y).filter(|(&x, &y)| drawable(x, y)) {
+                    let _ = writeln!(
+                        s,
+                        r#"<circle cx="{}" cy="{}" r="3" fill="{}"/>"#,
+                        num(map_x(x)),
+                        num(map_y(y)),
+                        escape(&color)
+                    );
                 }
             }
         }
         s.push_str("</g>\n");
-        // Legend, top right inside the plot area.
+        // Legend, to the right of the plot area (outside the data).
         let named: Vec<usize> =
             (0..panel.series.len()).filter(|&i| !panel.series[i].name.is_empty()).collect();
         if !named.is_empty() {
-            let longest =
-                named.iter().map(|&i| panel.series[i].name.chars().count()).max().unwrap_or(0);
-            let w = 40.0 + 7.0 * longest as f64;
+            let w = legend_width(panel);
             let h = 8.0 + 16.0 * named.len() as f64;
-            let (bx, by) = (x1 - w - 8.0, y0 + 8.0);
+            let (bx, by) = (x1 + LEGEND_GAP, y0);
             let _ = writeln!(
                 s,
                 r##"<rect x="{}" y="{}" width="{}" height="{}" fill="white" fill-opacity="0.85" stroke="#999999"/>"##,
@@ -408,31 +434,28 @@ impl Figure {
             for (row, &i) in named.iter().enumerate() {
                 let series = &panel.series[i];
                 let yy = by + 14.0 + 16.0 * row as f64;
-                match series.mark {
-                    Mark::Line => {
-                        let dash = series
-                            .dash
-                            .as_ref()
-                            .map(|d| format!(r#" stroke-dasharray="{}""#, escape(d)))
-                            .unwrap_or_default();
-                        let _ = writeln!(
-                            s,
-                            r#"<line x1="{}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-width="1.5"{dash}/>"#,
-                            num(bx + 6.0),
-                            num(bx + 30.0),
-                            escape(&colors[i]),
-                            y = num(yy - 4.0)
-                        );
-                    }
-                    Mark::Points => {
-                        let _ = writeln!(
-                            s,
-                            r#"<circle cx="{}" cy="{}" r="3" fill="{}"/>"#,
-                            num(bx + 18.0),
-                            num(yy - 4.0),
-                            escape(&colors[i])
-                        );
-                    }
+                if matches!(series.mark, Mark::Line | Mark::LinePoints) {
+                    let dash = dashes[i]
+                        .as_ref()
+                        .map(|d| format!(r#" stroke-dasharray="{}""#, escape(d)))
+                        .unwrap_or_default();
+                    let _ = writeln!(
+                        s,
+                        r#"<line x1="{}" y1="{y}" x2="{}" y2="{y}" stroke="{}" stroke-width="1.5"{dash}/>"#,
+                        num(bx + 6.0),
+                        num(bx + 30.0),
+                        escape(&colors[i]),
+                        y = num(yy - 4.0)
+                    );
+                }
+                if matches!(series.mark, Mark::Points | Mark::LinePoints) {
+                    let _ = writeln!(
+                        s,
+                        r#"<circle cx="{}" cy="{}" r="3" fill="{}"/>"#,
+                        num(bx + 18.0),
+                        num(yy - 4.0),
+                        escape(&colors[i])
+                    );
                 }
                 let _ = writeln!(
                     s,
@@ -447,6 +470,13 @@ impl Figure {
     }
 }
 
+/// Width of a panel's legend in pixels (0 without named series).
+fn legend_width(panel: &Panel) -> f64 {
+    let longest =
+        panel.series.iter().filter(|s| !s.name.is_empty()).map(|s| s.name.chars().count()).max();
+    longest.map_or(0.0, |n| 40.0 + 7.0 * n as f64)
+}
+
 /// Tick positions of an axis: labelled major ticks and unlabelled minor grid lines.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ticks {
@@ -456,8 +486,10 @@ pub struct Ticks {
     pub minor: Vec<f64>,
 }
 
-/// The drawn range and ticks of an axis for the given data.
-fn axis_layout(axis: &Axis, data: &[f64]) -> ((f64, f64), Ticks) {
+/// The drawn range and ticks of an axis for the given data: `tight`, the range is the data's
+/// (the horizontal axes: they end with the data); otherwise it is widened to nice ticks
+/// (linear) or whole decades (log).
+fn axis_layout(axis: &Axis, data: &[f64], tight: bool) -> ((f64, f64), Ticks) {
     let usable: Vec<f64> = data
         .iter()
         .copied()
@@ -473,6 +505,7 @@ fn axis_layout(axis: &Axis, data: &[f64]) -> ((f64, f64), Ticks) {
             let lo = usable.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = usable.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             match axis.scale {
+                _ if tight && hi > lo => (lo, hi),
                 Scale::Log10 => {
                     let a = lo.log10().floor();
                     let mut b = hi.log10().ceil();
@@ -724,7 +757,53 @@ mod tests {
         assert_eq!(log_ticks(1.5, 8.0).major, vec![2.0, 5.0]);
         // Auto range of data in [0.13, 57] is whole decades 0.1 … 100.
         let axis = Axis { label: String::new(), scale: Scale::Log10, range: None };
-        assert_eq!(axis_layout(&axis, &[0.13, 57.0, -1.0, f64::NAN]).0, (0.1, 100.0));
+        assert_eq!(axis_layout(&axis, &[0.13, 57.0, -1.0, f64::NAN], false).0, (0.1, 100.0));
+        // A horizontal axis ends with the data.
+        assert_eq!(axis_layout(&axis, &[0.13, 57.0, -1.0, f64::NAN], true).0, (0.13, 57.0));
+        let time = Axis { label: String::new(), scale: Scale::Linear, range: None };
+        let (range, ticks) = axis_layout(&time, &[0.0, 11.99], true);
+        assert_eq!(range, (0.0, 11.99));
+        assert_eq!(ticks.major, vec![0.0, 5.0, 10.0]);
+    }
+
+    #[test]
+    fn the_legend_is_outside_the_plot_area_and_twelve_series_have_twelve_colours() {
+        let x = [0.0, 1.0, 2.0];
+        let mut p = Panel::new();
+        for k in 0..13 {
+            p = p.line(&format!("case {k}"), &x, &[k as f64; 3]);
+        }
+        let svg = Figure::new("").panel(p).to_svg();
+        let strokes: Vec<&str> = svg
+            .split("<polyline ")
+            .skip(1)
+            .map(|l| l.split("stroke=\"").nth(1).unwrap().split('"').next().unwrap())
+            .collect();
+        let distinct: std::collections::BTreeSet<&str> = strokes[..12].iter().copied().collect();
+        assert_eq!(distinct.len(), 12, "{strokes:?}");
+        // The 13th repeats the first colour, dashed.
+        assert_eq!(strokes[12], strokes[0]);
+        assert!(svg.split("<polyline ").nth(13).unwrap().contains("stroke-dasharray"));
+        // The plot area's frame ends left of the legend box.
+        let frame = svg.split("fill=\"none\" stroke=\"black\"").next().unwrap();
+        let frame_x: f64 =
+            frame.rsplit("<rect x=\"").next().unwrap().split('"').next().unwrap().parse().unwrap();
+        let frame_w: f64 =
+            frame.rsplit("width=\"").next().unwrap().split('"').next().unwrap().parse().unwrap();
+        let legend = svg.split("fill-opacity").next().unwrap();
+        let legend_x: f64 =
+            legend.rsplit("<rect x=\"").next().unwrap().split('"').next().unwrap().parse().unwrap();
+        assert!(frame_x + frame_w < legend_x, "{frame_x} + {frame_w} vs {legend_x}");
+    }
+
+    #[test]
+    fn line_points_draw_a_marker_at_each_point() {
+        let svg = Figure::new("")
+            .panel(Panel::new().line_points("rms", &[1.0, 2.0, 3.0], &[1.0, 4.0, 9.0], "#000000"))
+            .to_svg();
+        assert_eq!(svg.matches("<polyline").count(), 1);
+        // Three points and the legend's.
+        assert_eq!(svg.matches("<circle").count(), 4);
     }
 
     #[test]

@@ -571,6 +571,10 @@ pub struct XyDesignWire {
     /// `Cfb = Cfb_k + Cpf_k·Cfb_new`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub previous: Option<String>,
+    /// The iteration the previous controller was designed in (its own iteration, or the
+    /// one it was kept from): where a kept controller comes from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub previous_designed_in: Option<u32>,
     /// The continuous nominal model designed for (inverse Tustin map of the bound's model).
     pub nominal_continuous: StateSpaceWire,
     /// Frequency grid of the transfers (the bound's, rad/s).

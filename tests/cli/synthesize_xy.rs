@@ -240,7 +240,7 @@ fn weights_and_synthesize_write_their_figures() {
     let m = synth("m1.svg");
     assert_well_formed_svg(&m);
     for name in ["u/r", "u/d", "u/n", "e/r", "e/d", "e/n"] {
-        assert!(m.contains(&format!("{name} (max |M|/bound = ")), "transfers figure lacks {name}");
+        assert!(m.contains(&format!("{name}: peak |M|/bound ")), "transfers figure lacks {name}");
     }
     assert_eq!(m, synth("m2.svg"), "deterministic");
 }
