@@ -34,6 +34,9 @@ DECIMATE_Y ?= 1
 # friction-free at k = 4.6 kN/m, y = +0.25 m).
 IDENT := legs
 REVERSAL_V ?= 0.05
+# The frequency grid of the models, the bound and the weights (identify
+# --points-per-decade).
+POINTS_PER_DECADE ?= 50
 # The first loop's friction compensation: `identified` (iteration 0 estimates each axis'
 # friction from the friction campaigns, `xytable friction`, and every later stage runs the
 # first loop with the compensation law of runs/iteration0/friction_<axis>.json) or `thesis`
@@ -190,7 +193,7 @@ $$(IT$(1))/models-x/.done: $$(IT$(1))/data-x/.done
 	for f in $$(IT$(1))/data-x/*-$(IDENT).csv; do b=$$$$(basename $$$$f -$(IDENT).csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-x/$$$$b-$(IDENT)-reversed.csv --axis x \
 	    --input-column $$(IN_X$(1)) --output-column x_m --order $(LOW_ORDER) --decimate $(DECIMATE_X) \
-	    --exclude-reversals $(REVERSAL_V) -o $$(@D)/$$$$b.json \
+	    --exclude-reversals $(REVERSAL_V) --points-per-decade $(POINTS_PER_DECADE) -o $$(@D)/$$$$b.json \
 	    || $$(call ON_FAIL,$(1),x,2); done
 	touch $$@
 
@@ -199,7 +202,7 @@ $$(IT$(1))/models-y/.done: $$(IT$(1))/data-y/.done
 	for f in $$(IT$(1))/data-y/*-$(IDENT).csv; do b=$$$$(basename $$$$f -$(IDENT).csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-y/$$$$b-$(IDENT)-reversed.csv --axis y \
 	    --input-column $$(IN_Y$(1)) --output-column y_m --order $(LOW_ORDER) --decimate $(DECIMATE_Y) \
-	    --exclude-reversals $(REVERSAL_V) -o $$(@D)/$$$$b.json \
+	    --exclude-reversals $(REVERSAL_V) --points-per-decade $(POINTS_PER_DECADE) -o $$(@D)/$$$$b.json \
 	    || $$(call ON_FAIL,$(1),y,2); done
 	touch $$@
 
@@ -257,6 +260,19 @@ report: $(RUNS)/report.html
 # console error, a missing or an empty figure; saves a screenshot of the whole page beside it.
 report-check: $(RUNS)/report.html
 	sh scripts/report-check.sh $(RUNS)/report.html $(RUNS)/report.png
+
+# The friction compensation side by side: iteration 1 with the thesis' fixed 30 N / 6 N
+# (FRICTION=thesis, into $(RUNS)/friction-thesis/) and with the identified one (iteration 0,
+# $(RUNS)/), tabulated in $(RUNS)/friction-compare.md and on one page,
+# $(RUNS)/friction-compare.html. Each run's own verdict is in its table row.
+.PHONY: friction-compare
+FRICTION_THESIS := $(RUNS)/friction-thesis
+$(FRICTION_THESIS)/iteration1/eval.json: $(BIN) $(PLANT) $(SPECS)/weights-x.json $(SPECS)/weights-y.json
+	-@$(MAKE) --no-print-directory iteration1 FRICTION=thesis RUNS=$(FRICTION_THESIS) > $(FRICTION_THESIS).log 2>&1; \
+	  test -f $@ || { echo "friction-compare: the thesis-compensation run stopped before evaluate (see $(FRICTION_THESIS).log)" >&2; exit 1; }
+friction-compare: $(FRICTION_THESIS)/iteration1/eval.json $(RUNS)/iteration1/eval.json
+	$(BIN) summary $^ --up 2 -o $(RUNS)/friction-compare.md
+	$(BIN) report $^ -o $(RUNS)/friction-compare.html
 
 # The plant family (examples/plants/*.json, XY-tables perturbed over the ranges a real
 # machine varies in): `make -j2 robustness` re-runs iteration 1 on each plant into

@@ -103,6 +103,10 @@ pub fn table(rows: &[(String, Value)]) -> String {
             ("unstable runs", "unstable_cases"),
             ("linear failures", "linear_failures"),
             ("robust failures", "robust_failures"),
+            (
+                "first loop alone linearly unstable (outside the method's premise)",
+                "first_loop_linear_failures",
+            ),
         ] {
             let n = v[key].as_array().map_or(0, Vec::len);
             if n > 0 {
@@ -114,6 +118,10 @@ pub fn table(rows: &[(String, Value)]) -> String {
             .map_or(0, |a| a.iter().map(|c| c["failures"].as_array().map_or(0, Vec::len)).sum());
         if certs > 0 {
             failures.push(format!("{certs} margins"));
+        }
+        let fll = v["first_loop_linear_failures"].as_array().map_or(0, Vec::len);
+        if fll > 0 {
+            failures.insert(0, format!("first loop alone linearly unstable at {fll} points"));
         }
         let fl = v["first_loop_unstable_cases"].as_array().map_or(0, Vec::len);
         if fl > 0 {
@@ -241,6 +249,10 @@ pub fn closing(name: &str, path: &Path, v: &Value) -> String {
             ("unstable runs", "unstable_cases"),
             ("linearised failures", "linear_failures"),
             ("robust failures", "robust_failures"),
+            (
+                "first loop alone linearly unstable (outside the method's premise)",
+                "first_loop_linear_failures",
+            ),
         ] {
             let list: Vec<&str> =
                 v[key].as_array().into_iter().flatten().filter_map(Value::as_str).collect();
@@ -291,15 +303,18 @@ pub fn run(args: SummaryArgs, _ctx: &Context) -> Result<()> {
             .collect::<Vec<_>>()
             .join("\n")
     } else {
-        let mut t = table(&rows);
-        let passed =
-            rows.iter().filter(|(_, v)| v["all_checks_passed"].as_bool() == Some(true)).count();
-        t.push_str(&format!("\n{passed} of {} pass every check.\n", rows.len()));
-        t
+        table(&rows)
     };
     if let Some(o) = &args.output {
         out.text(o, t.clone());
         out.commit()?;
     }
-    write_stdout(t.as_bytes())
+    write_stdout(t.as_bytes())?;
+    if !args.detail {
+        // The verdict over the table, on stderr (stdout is the file's table).
+        let passed =
+            rows.iter().filter(|(_, v)| v["all_checks_passed"].as_bool() == Some(true)).count();
+        crate::cli::eprint_line(&format!("{passed} of {} pass every check", rows.len()));
+    }
+    Ok(())
 }
