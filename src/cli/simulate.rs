@@ -108,7 +108,7 @@ fn parse_y(s: &str, plant: &Plant) -> Result<YSetting> {
 /// Largest stiffness accepted, kN/m (the simulator's 1e10 N/m).
 const MAX_K_KN_PER_M: f64 = crate::sim::experiment::MAX_STIFFNESS_N_PER_M / 1e3;
 
-/// The stiffness of `--k` (kN/m) or `--k-n-per-m`, in N/m, checked; a `--k` far above the
+/// The stiffness of `--k` (kN/m) or `--k-n-per-m`, in N/m, checked; a `--k` above the
 /// plant's stiffest spring (a value in N/m given to `--k`, which took N/m before it took the
 /// plant file's kN/m) gets a warning naming both units.
 fn stiffness_n_per_m(
@@ -134,7 +134,7 @@ fn stiffness_n_per_m(
     let Some(v) = args.k else { return Ok(None) };
     let k = check(v, "--k", "kN/m", 1e3)?;
     let stiffest = plant.springs_n_per_m.iter().copied().fold(0.0, f64::max);
-    if stiffest > 0.0 && k > 10.0 * stiffest {
+    if stiffest > 0.0 && k > stiffest * (1.0 + 1e-9) {
         warnings.push(format!(
             "--k {v} is in kN/m (the plant file's unit and the run names'): {} times the plant's stiffest spring, {} kN/m; for a stiffness in N/m write --k-n-per-m {v}",
             (k / stiffest * 10.0).round() / 10.0,

@@ -318,3 +318,37 @@ pub fn run(args: SummaryArgs, _ctx: &Context) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_closing_summary_gives_the_rms_table_the_verdicts_and_a_kept_controller() {
+        let v = serde_json::json!({
+            "all_checks_passed": false,
+            "summary": [{"axis": "x", "signals": [{
+                "signal": "sine", "held_cases": 0, "min_improvement": 19.2,
+                "max_improvement": 35.6, "max_first_loop_rms_m": 0.0825,
+                "max_two_loop_rms_m": 0.00426, "worst_case": "x-k4.6-y0.25-sine"}]}],
+            "cases": [{}, {}], "stability_cases": [{}], "unstable_cases": ["x-k4.6-y0.25-sine"],
+            "linear": [{}, {}], "linear_failures": [], "robust": [{}], "robust_failures": [],
+            "first_loop_linear_failures": ["x k = 4600 N/m, y = 0.25 m"],
+            "certificates": [{"axis": "x", "failures": [], "min_damping": 0.0208,
+                "required_damping": 0.02, "min_damping_at": "k = 4.6 kN/m",
+                "min_delay_margin_samples": 12.1, "required_delay_margin_samples": 1,
+                "min_delay_margin_at": "k = 4.6 kN/m", "robust_margin": 2.64}],
+            "controllers": [{"axis": "x", "order": 9, "gamma": 1.079, "kept_from_iteration": 1}]
+        });
+        let t = closing("iteration2", Path::new("runs/iteration2/eval.json"), &v);
+        assert!(t.starts_with("## iteration2: CHECKS FAILED (runs/iteration2/eval.json)"), "{t}");
+        assert!(t.contains("| x | sine | 82.50 | 4.26 | 19.2–35.6× | x-k4.6-y0.25-sine |"), "{t}");
+        assert!(t.contains("2 of 3 simulated runs stable"), "{t}");
+        assert!(t.contains("2 of 2 linearised friction-free points stable"), "{t}");
+        assert!(t.contains("stable with 1 of the 1 identified models"), "{t}");
+        assert!(t.contains("margins x: pass — least damping ζ 0.0208 (≥ 0.02)"), "{t}");
+        assert!(t.contains("x 9 states, closed-loop γ 1.0790, kept from iteration 1"), "{t}");
+        assert!(t.contains("unstable runs: x-k4.6-y0.25-sine"), "{t}");
+        assert!(t.contains("first loop alone linearly unstable"), "{t}");
+    }
+}

@@ -576,3 +576,55 @@ fn a_time_column_in_milliseconds_is_hinted_at() {
     assert_eq!(code(&r), 2, "{}", stderr(&r));
     assert!(stderr(&r).contains("not in seconds"), "{}", stderr(&r));
 }
+
+#[test]
+fn output_flags_old_and_new_spellings_give_the_same_model() {
+    // Issue 15: -o/--output names the model file as in every command; the columns are
+    // --input-column/--output-column. The old spellings (pipeline.md's `--input u_x --output
+    // x_m -o model.json`, `--out`) still work, each with a note on stderr.
+    let dir = tempfile::tempdir().unwrap();
+    let run = write_run(dir.path(), "run.csv", 1500, 3, 1.0);
+    let common = ["--order", "2", "--decimate", "1"];
+    let with = |extra: &[&str]| {
+        let mut args = vec!["identify", s(&run)];
+        args.extend_from_slice(&common);
+        args.extend_from_slice(extra);
+        run_in(dir.path(), &args)
+    };
+    let new = with(&["--input-column", "u_x", "--output-column", "x_m", "--output", "new.json"]);
+    assert_eq!(code(&new), 0, "{}", stderr(&new));
+    assert!(!stderr(&new).contains("old spelling"), "{}", stderr(&new));
+    let old = with(&["--input", "u_x", "--output", "x_m", "-o", "old.json"]);
+    assert_eq!(code(&old), 0, "{}", stderr(&old));
+    assert!(stderr(&old).contains("`--output COLUMN` next to `-o FILE` is the old spelling"));
+    assert!(stderr(&old).contains("`--input` is the old spelling of `--input-column`"));
+    let out = with(&["--out", "out.json"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(stderr(&out).contains("`--out` is the old spelling of `-o/--output`"));
+    let strip = |name: &str| {
+        let mut m = read_json(&dir.path().join(name));
+        m.as_object_mut().unwrap().remove("provenance");
+        m
+    };
+    assert_eq!(strip("new.json"), strip("old.json"));
+    assert_eq!(strip("new.json"), strip("out.json"));
+    // `--output x_m` alone: x_m is a column of the run, so the old meaning was likely meant;
+    // refused before anything is written, with the fix.
+    let o = with(&["--output", "x_m"]);
+    assert_fails(
+        &o,
+        2,
+        &["`x_m` is a column of", "--output-column x_m", "-o model.json"],
+        &dir.path().join("x_m"),
+    );
+}
+
+#[test]
+fn the_default_order_is_the_pipeline_s_six() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = write_run(dir.path(), "run.csv", 2000, 5, 1.0);
+    let o = run_in(dir.path(), &["identify", s(&run), "--decimate", "1", "-o", "m.json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let m = read_json(&dir.path().join("m.json"));
+    assert_eq!(m["low_order"]["A"].as_array().unwrap().len(), 6);
+}

@@ -293,3 +293,72 @@ fn examples_and_sidecars_validate_against_their_schemas() {
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     assert_schema_valid("run", &read_json(&dir.path().join("r.csv.json")));
 }
+
+#[test]
+fn k_is_in_kn_per_m_like_the_plant_file_and_k_n_per_m_in_n_per_m() {
+    // Issue 15: `--k 4.6` once simulated 4.6 N/m; it is the plant file's kN/m now.
+    let dir = tempfile::tempdir().unwrap();
+    let p = plant();
+    let sim = |flag: &str, value: &str, out: &str| {
+        run_in(
+            dir.path(),
+            &[
+                "simulate",
+                "--plant",
+                &p,
+                flag,
+                value,
+                "--signal",
+                "sine",
+                "--duration",
+                "1",
+                "-o",
+                out,
+            ],
+        )
+    };
+    let a = sim("--k", "4.6", "a.csv");
+    assert_eq!(code(&a), 0, "{}", stderr(&a));
+    let b = sim("--k-n-per-m", "4600", "b.csv");
+    assert_eq!(code(&b), 0, "{}", stderr(&b));
+    let (sa, sb) =
+        (read_json(&dir.path().join("a.csv.json")), read_json(&dir.path().join("b.csv.json")));
+    assert_eq!(sa["experiment"]["k_n_per_m"], 4600.0);
+    assert_eq!(sa["experiment"]["name"], "x-k4.6-yfollow-sine");
+    assert_eq!(sa["experiment"], sb["experiment"]);
+    assert_eq!(
+        std::fs::read(dir.path().join("a.csv")).unwrap(),
+        std::fs::read(dir.path().join("b.csv")).unwrap()
+    );
+    // A value in N/m given to --k: simulated as kN/m, with a warning naming both units.
+    let c = sim("--k", "4600", "c.csv");
+    assert_eq!(code(&c), 0, "{}", stderr(&c));
+    assert!(stderr(&c).contains("--k-n-per-m 4600"), "{}", stderr(&c));
+    let sc = read_json(&dir.path().join("c.csv.json"));
+    assert!(sc["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("kN/m")));
+    // Out of range or both at once: exit 2 naming the flag.
+    let d = sim("--k", "0", "d.csv");
+    assert_eq!(code(&d), 2, "{}", stderr(&d));
+    assert!(stderr(&d).contains("--k"), "{}", stderr(&d));
+    let e = run_in(
+        dir.path(),
+        &[
+            "simulate",
+            "--plant",
+            &p,
+            "--k",
+            "4.6",
+            "--k-n-per-m",
+            "4600",
+            "--signal",
+            "sine",
+            "-o",
+            "e.csv",
+        ],
+    );
+    assert_eq!(code(&e), 2, "{}", stderr(&e));
+}

@@ -131,6 +131,27 @@ fn synthesize_xy_tune_we_reaches_gamma_one() {
     let full = d2["closed_loop"]["norm"].as_f64().unwrap();
     let g2 = k2["gamma"].as_f64().unwrap();
     assert!(g2 <= 1.05 * full * (1.0 + 1e-6), "γ = {g2}, full order {full}");
+    assert!(k2.get("kept_from_iteration").is_none(), "a new design is not a kept one");
+    assert_eq!(d2["xy"]["previous_designed_in"], 1);
+
+    // A kept controller (issue 15: kept-controller iterations say so). When the new design
+    // is predicted to track worse, synthesize delivers the new part K_new = [1, 0] (no
+    // states), so the combined controller is the previous one; reduce records the iteration
+    // it was kept from (evaluate copies it into eval.json; the summary and the report say it).
+    let mut d3 = d2.clone();
+    d3["combination"]["new"]["A"] = json!([]);
+    d3["combination"]["new"]["B"] = json!([]);
+    d3["combination"]["new"]["C"] = json!([[]]);
+    d3["combination"]["new"]["D"] = json!([[1.0, 0.0]]);
+    for f in ["A", "B", "C", "D"] {
+        d3["controller"][f] = k[f].clone();
+    }
+    std::fs::write(dir.path().join("kept-design.json"), d3.to_string()).unwrap();
+    let out = run_in(dir.path(), &["reduce", "kept-design.json", "--auto", "-o", "kept.json"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let k3 = read_json(&dir.path().join("kept.json"));
+    assert_eq!(k3["kept_from_iteration"], 1, "{k3}");
+    assert_eq!(k3["iteration"], 2);
 
     // A previous controller at another sample time is bad input.
     k["dt"] = json!(0.02);
