@@ -154,11 +154,17 @@ fn esc(s: &str) -> String {
 }
 
 /// The SVG body without an XML declaration, for inlining.
-fn inline_svg(svg: &str) -> &str {
-    match svg.find("<svg") {
+/// A figure's SVG for inlining as the page's figure `k`: without its XML declaration, and
+/// with its element ids (the plot areas' clip paths, `clip<top>`, the same in every figure of
+/// one layout) prefixed by `f<k>-`, so that each figure clips to its own plot areas: ids are
+/// global to the page, and a repeated one made later figures clip to an earlier figure's
+/// narrower area (their data cut off at 9 of 12 s).
+fn inline_svg(svg: &str, k: usize) -> String {
+    let body = match svg.find("<svg") {
         Some(i) => &svg[i..],
         None => svg,
-    }
+    };
+    body.replace("id=\"", &format!("id=\"f{k}-")).replace("url(#", &format!("url(#f{k}-"))
 }
 
 fn signal<'a>(e: &'a EvalView, axis: &str, sig: &str) -> Option<&'a SignalSummary> {
@@ -299,6 +305,7 @@ pub fn report_html(iterations: &[ReportIteration]) -> String {
         );
     }
     h.push_str("</table>\n");
+    let mut n_figure = 0usize;
     for it in iterations {
         let e = &it.eval;
         let _ = writeln!(h, "<h2>{}</h2>", esc(&it.label));
@@ -340,12 +347,13 @@ pub fn report_html(iterations: &[ReportIteration]) -> String {
             );
         }
         for (file, svg) in &it.figures {
+            n_figure += 1;
             match svg {
                 Some(svg) => {
                     let _ = writeln!(
                         h,
                         "<figure>{}<figcaption>{}<br><code>{}</code></figcaption></figure>",
-                        inline_svg(svg),
+                        inline_svg(svg, n_figure),
                         esc(&caption(file)),
                         esc(file)
                     );
@@ -384,6 +392,11 @@ const SELF_CHECK: &str = "<script>\n(function () {\n\
       bad.push('figure ' + (i + 1) + ' is empty (' + Math.round(r.width) + ' x ' +\n\
         Math.round(r.height) + ' px, ' + marks + ' marks): ' + cap.slice(0, 120));\n\
     }\n\
+  });\n\
+  var seen = {};\n\
+  document.querySelectorAll('[id]').forEach(function (e) {\n\
+    if (seen[e.id]) { bad.push('the id ' + e.id +  ' is given twice (a figure would clip to the plot area of another)'); }\n\
+    seen[e.id] = true;\n\
   });\n\
   if (figs.length !== expected) { bad.push(figs.length + ' figures, ' + expected + ' expected'); }\n\
   bad.forEach(function (m) { console.error('report-check: ' + m); });\n\
@@ -470,6 +483,11 @@ mod tests {
         assert!(page.contains("data-missing=\"runs/it/design_x.svg\""));
         assert!(page.contains("<body data-figures=\"4\">"));
         assert!(page.contains("console.error"));
+        // Each inlined figure has ids of its own (a clip path repeated across figures made
+        // the later ones clip to the first one's plot area).
+        let two =
+            inline_svg(r#"<svg><clipPath id="clip28"/><g clip-path="url(#clip28)"/></svg>"#, 2);
+        assert_eq!(two, r#"<svg><clipPath id="f2-clip28"/><g clip-path="url(#f2-clip28)"/></svg>"#);
         assert_eq!(page, report_html(&[it("it1", 10.0, true), it("it2", 8.0, false)]));
         // An iteration that kept the previous controller is reported as unchanged.
         let same = report_html(&[it("it1", 10.0, true), it("it2", 10.0, true)]);
