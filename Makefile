@@ -158,6 +158,8 @@ $(IT0)/friction_%.json: $(IT0)/data-%/.done
 	$(BIN) friction $(IT0)/data-$*/*.csv --axis $* --compensate $(COMPENSATE) -o $@ \
 	  || { s=$$?; $(CLEAN_FROM0); exit $$s; }
 iteration0: $(IT0)/friction_x.json $(IT0)/friction_y.json
+	@for a in x y; do printf 'iteration0: %s axis: Coulomb friction %.2f N identified; iterations ≥ 1 compensate $(COMPENSATE) of it\n' $$a "$$(sed -n 's/^ *"coulomb_n": \([-0-9.e+]*\).*/\1/p' $(IT0)/friction_$$a.json | head -1)"; done
+	@echo "iteration0: the estimates with their 1σ: $(IT0)/friction_x.json, $(IT0)/friction_y.json"
 
 # $(call CLOSE,eval.json): how a pipeline target ends: the closing summary of the iteration
 # (xytable summary --detail: the RMS table, the improvement ranges, the stability and margin
