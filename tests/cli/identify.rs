@@ -628,3 +628,33 @@ fn the_default_order_is_the_pipeline_s_six() {
     let m = read_json(&dir.path().join("m.json"));
     assert_eq!(m["low_order"]["A"].as_array().unwrap().len(), 6);
 }
+
+#[test]
+fn the_brief_form_leaves_the_expected_warnings_to_the_summary_and_records_them_all() {
+    // XYTABLE_WARNINGS=brief (the Makefile's): identify prints no expected warning (bound
+    // sums them up over the campaign), and the model records it all the same.
+    let dir = tempfile::tempdir().unwrap();
+    // Saturation in 10 of 3000 samples (under 1 %: expected, its rows left out).
+    let burst = |t: usize, f: f64| if (1000..1010).contains(&t) { 246.0 } else { f };
+    let run = write_burst_run(dir.path(), "clipped.csv", burst);
+    let args = ["identify", s(&run), "--na", "4", "--nb", "4", "--order", "2"];
+    let all = crate::support::bin()
+        .current_dir(dir.path())
+        .args(args)
+        .args(["-o", "all.json"])
+        .output()
+        .unwrap();
+    let brief = crate::support::bin()
+        .current_dir(dir.path())
+        .env("XYTABLE_WARNINGS", "brief")
+        .args(args)
+        .args(["-o", "brief.json"])
+        .output()
+        .unwrap();
+    assert_eq!((code(&all), code(&brief)), (0, 0), "{}", stderr(&brief));
+    let recorded = |name: &str| read_json(&dir.path().join(name))["warnings"].clone();
+    assert_eq!(recorded("all.json"), recorded("brief.json"));
+    let n_all = stderr(&all).matches("warning:").count();
+    let n_brief = stderr(&brief).matches("warning:").count();
+    assert!(n_brief < n_all, "brief {n_brief}, all {n_all}: {}", stderr(&brief));
+}

@@ -4,9 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The built binary under test.
+/// The built binary under test, with every warning printed where it arises: `make test`
+/// runs under the Makefile's `XYTABLE_WARNINGS=brief`, which the tests must not inherit (it
+/// moves the expected warnings into one summary per stage, and tests read them).
 pub fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_xytable"))
+    let mut c = Command::new(env!("CARGO_BIN_EXE_xytable"));
+    c.env_remove("XYTABLE_WARNINGS");
+    c
 }
 
 /// Runs `xytable args…` in `dir` and returns its output.
