@@ -4,6 +4,7 @@
 //! public interface.
 
 use crate::linalg::Mat;
+use crate::lti::{StateSpace, TimeBase};
 
 /// SplitMix64 (Steele, Lea, Flood 2014): a small deterministic generator for test data.
 pub(crate) struct SplitMix64(pub u64);
@@ -58,4 +59,27 @@ pub(crate) fn reference_text(rel: &str) -> String {
 /// The JSON of `tests/fixtures/reference/<rel>`, or a panic naming its path.
 pub(crate) fn reference_json(rel: &str) -> serde_json::Value {
     serde_json::from_str(&reference_text(rel)).unwrap_or_else(|e| panic!("{rel}: {e}"))
+}
+
+/// A matrix stored by rows in the reference layout (`[[a11, a12, …], …]`; `[]` is 0 × 0).
+pub(crate) fn reference_matrix(v: &serde_json::Value) -> Mat {
+    let rows = v.as_array().unwrap_or_else(|| panic!("expected a matrix by rows, found {v}"));
+    let cols = rows.first().map_or(0, |r| r.as_array().unwrap().len());
+    Mat::from_fn(rows.len(), cols, |i, j| rows[i][j].as_f64().unwrap())
+}
+
+/// The system `{"A", "B", "C", "D", "dt"}` of a reference file's JSON (`dt` null or absent:
+/// continuous time).
+pub(crate) fn reference_system_of(v: &serde_json::Value) -> StateSpace {
+    let time = match v["dt"].as_f64() {
+        None => TimeBase::Continuous,
+        Some(dt) => TimeBase::Discrete { dt },
+    };
+    let m = |k: &str| reference_matrix(&v[k]);
+    StateSpace::new(m("A"), m("B"), m("C"), m("D"), time).unwrap()
+}
+
+/// The system stored in `tests/fixtures/reference/<rel>` (see [`reference_system_of`]).
+pub(crate) fn reference_system(rel: &str) -> StateSpace {
+    reference_system_of(&reference_json(rel))
 }

@@ -256,25 +256,12 @@ mod tests {
     use crate::lti::freq::freqresp;
     use crate::lti::freq::tests::Rng;
     use crate::lti::tf::tf_from_statespace;
+    use crate::test_support::reference_system_of as system;
     use nalgebra::Complex;
     use serde_json::Value;
 
     fn reference(name: &str) -> Value {
         crate::test_support::reference_json(&format!("e_c2d/{name}"))
-    }
-
-    fn mat(v: &Value) -> Mat {
-        let rows = v.as_array().unwrap();
-        let cols = rows[0].as_array().unwrap().len();
-        Mat::from_fn(rows.len(), cols, |i, j| rows[i][j].as_f64().unwrap())
-    }
-
-    fn system(v: &Value) -> StateSpace {
-        let time = match v["dt"].as_f64() {
-            None => TimeBase::Continuous,
-            Some(dt) => TimeBase::Discrete { dt },
-        };
-        StateSpace::new(mat(&v["A"]), mat(&v["B"]), mat(&v["C"]), mat(&v["D"]), time).unwrap()
     }
 
     fn floats(v: &Value) -> Vec<f64> {

@@ -151,29 +151,11 @@ mod tests {
     use super::*;
 
     fn c_rand20() -> StateSpace {
-        let path =
-            concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/reference/c_rand20/sys.json");
-        let v: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}")),
-        )
-        .unwrap();
-        let m = |k: &str| {
-            let rows = v[k].as_array().unwrap();
-            let cols = rows[0].as_array().unwrap().len();
-            Mat::from_fn(rows.len(), cols, |i, j| rows[i][j].as_f64().unwrap())
-        };
-        StateSpace::new(m("A"), m("B"), m("C"), m("D"), TimeBase::Continuous).unwrap()
+        crate::test_support::reference_system("c_rand20/sys.json")
     }
 
     fn reference_hsv() -> Vec<f64> {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/tests/fixtures/reference/c_rand20/out_balred8.json"
-        );
-        let v: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}")),
-        )
-        .unwrap();
+        let v = crate::test_support::reference_json("c_rand20/out_balred8.json");
         v["hsv"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
     }
 

@@ -255,22 +255,8 @@ mod tests {
     type C64 = Complex<f64>;
 
     fn c_rand20() -> (StateSpace, serde_json::Value) {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/reference/c_rand20/");
-        let read = |f: &str| -> serde_json::Value {
-            {
-                let path = format!("{dir}{f}");
-                let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-                serde_json::from_str(&text).unwrap()
-            }
-        };
-        let v = read("sys.json");
-        let m = |k: &str| {
-            let rows = v[k].as_array().unwrap();
-            let cols = rows[0].as_array().unwrap().len();
-            Mat::from_fn(rows.len(), cols, |i, j| rows[i][j].as_f64().unwrap())
-        };
-        let sys = StateSpace::new(m("A"), m("B"), m("C"), m("D"), TimeBase::Continuous).unwrap();
-        (sys, read("out_balred8.json"))
+        use crate::test_support::{reference_json, reference_system};
+        (reference_system("c_rand20/sys.json"), reference_json("c_rand20/out_balred8.json"))
     }
 
     /// σ_max of G(s) − G_r(s) at s = jω (continuous) or z = e^{jωT} (discrete), by a complex

@@ -662,11 +662,7 @@ mod tests {
     use crate::synth::weights::{Weight, WeightName};
 
     fn reference_blocks() -> serde_json::Value {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/tests/fixtures/reference/b_2dof_wuconst/blocks.json"
-        );
-        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+        crate::test_support::reference_json("b_2dof_wuconst/blocks.json")
     }
 
     fn rational(v: &serde_json::Value) -> Rational {
@@ -707,18 +703,7 @@ mod tests {
     }
 
     fn reference_plant() -> StateSpace {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/tests/fixtures/reference/b_2dof_wuconst/plant.json"
-        );
-        let v: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-        let m = |k: &str| {
-            let rows = v[k].as_array().unwrap();
-            let cols = rows[0].as_array().unwrap().len();
-            Mat::from_fn(rows.len(), cols, |i, j| rows[i][j].as_f64().unwrap())
-        };
-        StateSpace::new(m("A"), m("B"), m("C"), m("D"), TimeBase::Continuous).unwrap()
+        crate::test_support::reference_system("b_2dof_wuconst/plant.json")
     }
 
     #[test]

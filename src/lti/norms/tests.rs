@@ -2,25 +2,10 @@
 
 use super::*;
 use crate::test_support::reference_json;
+pub(crate) use crate::test_support::reference_system;
 
 fn ss(a: Mat, b: Mat, c: Mat, d: Mat, time: TimeBase) -> StateSpace {
     StateSpace::new(a, b, c, d, time).unwrap()
-}
-
-fn rows(v: &serde_json::Value) -> Mat {
-    let r = v.as_array().unwrap();
-    let nc = r.first().map_or(0, |x| x.as_array().unwrap().len());
-    Mat::from_fn(r.len(), nc, |i, j| r[i][j].as_f64().unwrap())
-}
-
-/// A system from the reference layout `{"A","B","C","D","dt"}`.
-pub(crate) fn reference_system(rel: &str) -> StateSpace {
-    let v = reference_json(rel);
-    let time = match v["dt"].as_f64() {
-        None => TimeBase::Continuous,
-        Some(dt) => TimeBase::Discrete { dt },
-    };
-    ss(rows(&v["A"]), rows(&v["B"]), rows(&v["C"]), rows(&v["D"]), time)
 }
 
 fn reference_value(rel: &str, key: &str) -> f64 {

@@ -9,12 +9,7 @@ use crate::test_support::reference_json;
 /// D, dt, nmeas, ncon).
 pub(crate) fn reference_plant(name: &str) -> GeneralizedPlant {
     let v = reference_json(&format!("{name}/plant.json"));
-    let m = |k: &str| {
-        let rows = v[k].as_array().unwrap();
-        let cols = rows[0].as_array().unwrap().len();
-        Mat::from_fn(rows.len(), cols, |i, j| rows[i][j].as_f64().unwrap())
-    };
-    let sys = StateSpace::new(m("A"), m("B"), m("C"), m("D"), TimeBase::Continuous).unwrap();
+    let sys = crate::test_support::reference_system_of(&v);
     GeneralizedPlant {
         sys,
         nmeas: v["nmeas"].as_u64().unwrap() as usize,
