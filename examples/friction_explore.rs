@@ -108,7 +108,7 @@ pub fn modes(force: &[f64], pos: &[f64], dt: f64) -> Vec<(f64, f64)> {
     let mean = pos.iter().sum::<f64>() / pos.len() as f64;
     let y: Vec<f64> = pos.iter().map(|p| p - mean).collect();
     let a = arx_fit_segments(force, None, &y, o, &kept, &seg).unwrap();
-    let roots = xytable::lti::tf::poly_roots(&a.a);
+    let roots = xytable::lti::poly::poly_roots(&a.a).unwrap();
     let mut out: Vec<(f64, f64)> = roots
         .iter()
         .filter(|z| z.im > 1e-6)

@@ -50,7 +50,7 @@ pub fn run(args: &AnalyzeArgs, ctx: &super::Context) -> Result<()> {
     provenance.add_input(&args.sys, &bytes);
     let mut warnings = Vec::new();
 
-    let mut poles = poles(&sys);
+    let mut poles = poles(&sys)?;
     let discrete = sys.time.is_discrete();
     let key = |l: &nalgebra::Complex<f64>| if discrete { l.norm() } else { l.re };
     poles.sort_by(|x, y| key(y).total_cmp(&key(x)).then(y.im.total_cmp(&x.im)));

@@ -431,9 +431,9 @@ pub(crate) fn linear_checks(
             axis: axis.label().into(),
             k_n_per_m,
             y_m,
-            first_loop: pole_figure(g),
+            first_loop: pole_figure(g)?,
             two_loop: None,
-            first_loop_damping: least_damped(g),
+            first_loop_damping: least_damped(g)?,
             two_loop_damping: None,
             margins: None,
             robust_margin: None,
@@ -449,8 +449,8 @@ pub(crate) fn linear_checks(
             Error::Numerical(msg) => Error::Numerical(format!("{}: {msg}", c.path.display())),
             other => other.in_file(&c.path),
         })?;
-        lc.two_loop = Some(pole_figure(&cl));
-        lc.two_loop_damping = Some(least_damped(&cl));
+        lc.two_loop = Some(pole_figure(&cl)?);
+        lc.two_loop_damping = Some(least_damped(&cl)?);
         if same {
             lc.margins = Some(loop_margins(g, &c.sys));
         }
@@ -559,9 +559,9 @@ fn robust_checks(
         out.push(RobustCheck {
             model: path.display().to_string(),
             axis: axis.to_string(),
-            closed_loop: pole_figure(&cl),
-            model_damping: least_damped(g),
-            closed_loop_damping: least_damped(&cl),
+            closed_loop: pole_figure(&cl)?,
+            model_damping: least_damped(g)?,
+            closed_loop_damping: least_damped(&cl)?,
             margins: (g.time == c.sys.time).then(|| loop_margins(g, &c.sys)),
         });
     }

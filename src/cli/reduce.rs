@@ -252,7 +252,7 @@ fn closed_loop_norm_against(
         // singular perturbation: 1.048389 against 1.048967 at 7.49 rad/s); every value
         // either returns is attained by σ_max, so the larger is the better lower bound.
         Ok(n) if n.value > limit => Ok(Some(n.value)),
-        Ok(n) => Ok(Some(n.value.max(grid_peak(&cl)))),
+        Ok(n) => Ok(Some(n.value.max(grid_peak(&cl)?))),
         Err(e) if e.is_unstable() => Ok(None),
         Err(e) => Err(e.into()),
     }
@@ -261,7 +261,7 @@ fn closed_loop_norm_against(
 /// max σ_max(G(jω)) of a stable continuous system over ω = 0 and 400 log-spaced points from
 /// 1e-3 × its slowest to 1e3 × its fastest pole, refined by golden section in ln ω around
 /// the largest (to 1e-9 relative in ω): a lower bound of ‖G‖∞ attained by σ_max.
-fn grid_peak(g: &StateSpace) -> f64 {
+fn grid_peak(g: &StateSpace) -> Result<f64> {
     use crate::lti::freq::{frequency_point, HessenbergForm};
     // One Hessenberg reduction, then O(n²) per frequency (cf. TB05AD).
     let hess = HessenbergForm::new(g);
@@ -275,10 +275,10 @@ fn grid_peak(g: &StateSpace) -> f64 {
         }
     };
     let mags: Vec<f64> =
-        crate::lti::poles::poles(g).iter().map(|l| l.norm()).filter(|m| *m > 0.0).collect();
+        crate::lti::poles::poles(g)?.iter().map(|l| l.norm()).filter(|m| *m > 0.0).collect();
     let (lo, hi) = mags.iter().fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(*m), b.max(*m)));
     if !(lo.is_finite() && hi > 0.0) {
-        return sigma(0.0);
+        return Ok(sigma(0.0));
     }
     let (l0, l1) = ((lo * 1e-3).ln(), (hi * 1e3).ln());
     let npts = 400;
@@ -298,7 +298,7 @@ fn grid_peak(g: &StateSpace) -> f64 {
             a = c;
         }
     }
-    best
+    Ok(best)
 }
 
 /// `--auto`: the smallest order whose closed loop with `plant` is stable with

@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::linalg::Mat;
 use crate::lti::connect::lft_lower;
 use crate::lti::discretize::d2c_tustin;
-use crate::lti::poles::poles;
+use crate::lti::poles::{poles, EigenError};
 use crate::lti::{StateSpace, TimeBase};
 use nalgebra::Complex;
 use serde::Serialize;
@@ -61,8 +61,11 @@ pub struct PoleFigure {
 }
 
 /// The stability figure of `sys`'s poles.
-pub fn pole_figure(sys: &StateSpace) -> PoleFigure {
-    let p = poles(sys);
+///
+/// # Errors
+/// [`EigenError`] if the poles cannot be computed.
+pub fn pole_figure(sys: &StateSpace) -> std::result::Result<PoleFigure, EigenError> {
+    let p = poles(sys)?;
     // The pole that sets the figure: the first with the largest key.
     let worst = |key: &dyn Fn(&Complex<f64>) -> f64| {
         p.iter().copied().fold(None, |best: Option<Complex<f64>>, z| match best {
@@ -75,13 +78,13 @@ pub fn pole_figure(sys: &StateSpace) -> PoleFigure {
             let z = worst(&|z| z.norm());
             let figure = z.map_or(0.0, |z| z.norm());
             let frequency_rad_s = z.map_or(0.0, |z| z.im.atan2(z.re).abs() / dt);
-            PoleFigure { time: "discrete", figure, stable: figure < 1.0, frequency_rad_s }
+            Ok(PoleFigure { time: "discrete", figure, stable: figure < 1.0, frequency_rad_s })
         }
         TimeBase::Continuous => {
             let s = worst(&|s| s.re);
             let figure = s.map_or(f64::NEG_INFINITY, |s| s.re);
             let frequency_rad_s = s.map_or(0.0, |s| s.im.abs());
-            PoleFigure { time: "continuous", figure, stable: figure < 0.0, frequency_rad_s }
+            Ok(PoleFigure { time: "continuous", figure, stable: figure < 0.0, frequency_rad_s })
         }
     }
 }
@@ -126,7 +129,7 @@ mod tests {
         for (kp, stable) in [(0.5, true), (0.9, true), (1.5, false)] {
             let k = StateSpace::gain(Mat::from_row_slice(1, 2, &[kp, -kp]), dt).unwrap();
             let cl = two_loop_closed_loop(&g, &k).unwrap();
-            let f = pole_figure(&cl);
+            let f = pole_figure(&cl).unwrap();
             assert!((f.figure - kp).abs() < 1e-14, "{f:?}");
             assert_eq!(f.stable, stable);
         }

@@ -36,7 +36,7 @@
 //! chapter 9; cf. MATLAB `allmargin`, python-control `stability_margins`.
 
 use crate::lti::freq::{frequency_point, HessenbergForm};
-use crate::lti::poles::poles;
+use crate::lti::poles::{poles, EigenError};
 use crate::lti::{StateSpace, TimeBase};
 use nalgebra::Complex;
 use serde::Serialize;
@@ -76,11 +76,14 @@ pub fn pole_damping(p: Complex<f64>, time: TimeBase) -> Damping {
 }
 
 /// The least damped pole of `sys` (ζ = 1 at 0 rad/s for a system without poles).
-pub fn least_damped(sys: &StateSpace) -> Damping {
-    poles(sys).into_iter().map(|p| pole_damping(p, sys.time)).fold(
+///
+/// # Errors
+/// [`EigenError`] if the poles cannot be computed.
+pub fn least_damped(sys: &StateSpace) -> Result<Damping, EigenError> {
+    Ok(poles(sys)?.into_iter().map(|p| pole_damping(p, sys.time)).fold(
         Damping { zeta: 1.0, frequency_rad_s: 0.0 },
         |best, d| if d.zeta < best.zeta { d } else { best },
-    )
+    ))
 }
 
 /// The margins of the loop gain L (see the module documentation).

@@ -2,6 +2,7 @@
 
 use crate::error::{Error, InputError};
 use crate::linalg::lstsq::LstsqError;
+use crate::lti::poles::EigenError;
 
 /// Why identification cannot proceed on these data or options.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -111,6 +112,9 @@ pub enum IdentError {
     /// A least-squares failure that is not a data problem.
     #[error(transparent)]
     Lstsq(#[from] LstsqError),
+    /// The roots of a model polynomial (its poles) could not be computed.
+    #[error(transparent)]
+    Eigen(#[from] EigenError),
 }
 
 impl IdentError {
@@ -134,7 +138,7 @@ impl IdentError {
 impl From<IdentError> for Error {
     fn from(e: IdentError) -> Self {
         match &e {
-            IdentError::Lstsq(_) => Error::Numerical(e.to_string()),
+            IdentError::Lstsq(_) | IdentError::Eigen(_) => Error::Numerical(e.to_string()),
             IdentError::ConstantSignal { column, .. }
             | IdentError::NotExciting { column, .. }
             | IdentError::InputNotExciting { column, .. } => {

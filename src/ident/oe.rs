@@ -46,6 +46,8 @@
 use crate::ident::arx::{arx_fit, dot, filter_qinv, ArxModel, ArxOrders};
 use crate::ident::IdentError;
 use crate::linalg::Mat;
+use crate::lti::poles::EigenError;
+use crate::lti::poly::{poly_from_roots, poly_roots};
 use crate::lti::{StateSpace, TimeBase};
 use nalgebra::Complex;
 
@@ -168,7 +170,7 @@ fn steiglitz_mcbride(u: &[f64], y: &[f64], order: usize, nk: usize) -> Result<St
         let uk = filter_qinv(&[1.0], &f, u);
         let yk = filter_qinv(&[1.0], &f, y);
         let m = arx_fit(&uk, &yk, orders)?;
-        let (f_new, reflected) = stabilize(&m.a);
+        let (f_new, reflected) = stabilize(&m.a)?;
         let v = oe_loss(&m.b, &f_new, u, y);
         let change = f_new.iter().zip(&f).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         if best.as_ref().is_none_or(|(_, vb)| v < *vb) {
@@ -207,7 +209,7 @@ fn oe_from_starts(
     const SAME_MINIMUM: f64 = 1e-8;
     let mut best: Option<OeModel> = None;
     for s in starts {
-        let m = levenberg_marquardt(u, y, order, nk, s);
+        let m = levenberg_marquardt(u, y, order, nk, s)?;
         if best
             .as_ref()
             .is_none_or(|b| m.report.final_loss < b.report.final_loss * (1.0 - SAME_MINIMUM))
@@ -240,14 +242,20 @@ fn within_radius(f: &[f64], r: f64) -> bool {
     is_schur_stable(&scaled)
 }
 
-fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Start) -> OeModel {
+fn levenberg_marquardt(
+    u: &[f64],
+    y: &[f64],
+    order: usize,
+    nk: usize,
+    start: Start,
+) -> Result<OeModel, IdentError> {
     let n = u.len();
     let ms_y = y.iter().map(|v| v * v).sum::<f64>() / n as f64;
     let Start { mut b, mut f, stabilized: stabilized_initial, source } = start;
     let margin = stability_margin(n);
     let r_max = 1.0 - margin;
     if !within_radius(&f, r_max) {
-        f = stabilize_to(&f, r_max).0;
+        f = stabilize_to(&f, r_max)?.0;
     }
     let initial_loss = oe_loss(&b, &f, u, y);
     let d = 2 * order;
@@ -379,14 +387,17 @@ fn levenberg_marquardt(u: &[f64], y: &[f64], order: usize, nk: usize, start: Sta
         stabilized_initial,
         start: source.to_string(),
         at_stability_margin: at_margin && !converged,
-        max_pole_modulus: max_root_modulus(&f),
+        max_pole_modulus: max_root_modulus(&f)?,
     };
-    OeModel { b, f, report }
+    Ok(OeModel { b, f, report })
 }
 
 /// The largest |root| of `z^n + p₁ z^{n−1} + … + p_n` (0 for a constant).
-pub fn max_root_modulus(p: &[f64]) -> f64 {
-    poly_roots(p).iter().map(|z| z.norm()).fold(0.0, f64::max)
+///
+/// # Errors
+/// [`EigenError`] if the roots cannot be computed.
+pub fn max_root_modulus(p: &[f64]) -> Result<f64, EigenError> {
+    Ok(poly_roots(p)?.iter().map(|z| z.norm()).fold(0.0, f64::max))
 }
 
 /// Mean square output error of `B/F` on the data.
@@ -479,36 +490,18 @@ pub fn is_schur_stable(p: &[f64]) -> bool {
     true
 }
 
-/// Roots of `z^n + p₁ z^{n−1} + … + p_n` as eigenvalues of the companion matrix.
-pub fn poly_roots(p: &[f64]) -> Vec<Complex<f64>> {
-    let n = p.len() - 1;
-    if n == 0 {
-        return Vec::new();
-    }
-    let c = Mat::from_fn(n, n, |i, j| {
-        if i == 0 {
-            -p[j + 1] / p[0]
-        } else if i == j + 1 {
-            1.0
-        } else {
-            0.0
-        }
-    });
-    c.complex_eigenvalues().iter().copied().collect()
-}
-
 /// Reflects roots of F outside the unit disk to `1/z̄` (radius capped at 0.999); returns the
 /// polynomial and whether anything changed.
-fn stabilize(f: &[f64]) -> (Vec<f64>, bool) {
+fn stabilize(f: &[f64]) -> Result<(Vec<f64>, bool), EigenError> {
     if is_schur_stable(f) {
-        return (f.to_vec(), false);
+        return Ok((f.to_vec(), false));
     }
     stabilize_to(f, 0.999)
 }
 
 /// Reflects roots of F outside the unit disk to `1/z̄` and caps their radius at `r_cap`.
-fn stabilize_to(f: &[f64], r_cap: f64) -> (Vec<f64>, bool) {
-    let roots: Vec<Complex<f64>> = poly_roots(f)
+fn stabilize_to(f: &[f64], r_cap: f64) -> Result<(Vec<f64>, bool), EigenError> {
+    let roots: Vec<Complex<f64>> = poly_roots(f)?
         .into_iter()
         .map(|z| {
             let r = z.norm();
@@ -520,16 +513,7 @@ fn stabilize_to(f: &[f64], r_cap: f64) -> (Vec<f64>, bool) {
             }
         })
         .collect();
-    let mut c = vec![Complex::new(1.0, 0.0)];
-    for z in roots {
-        let mut next = vec![Complex::new(0.0, 0.0); c.len() + 1];
-        for (i, ci) in c.iter().enumerate() {
-            next[i] += ci;
-            next[i + 1] -= ci * z;
-        }
-        c = next;
-    }
-    (c.iter().map(|v| v.re).collect(), true)
+    Ok((poly_from_roots(&roots), true))
 }
 
 /// A discrete state-space realization (observable canonical form) of `num(q⁻¹)/den(q⁻¹)`,
@@ -654,7 +638,7 @@ mod tests {
         assert!(is_schur_stable(&[1.0, -1.5, 0.7]));
         assert!(!is_schur_stable(&[1.0, -2.5, 1.0])); // roots 2 and 0.5
         assert!(!is_schur_stable(&[1.0, 0.0, 1.0])); // on the circle
-        let (f, changed) = stabilize(&[1.0, -2.5, 1.0]);
+        let (f, changed) = stabilize(&[1.0, -2.5, 1.0]).unwrap();
         assert!(changed && is_schur_stable(&f));
         // Roots 2, 0.5 → 0.5, 0.5: (z − 0.5)².
         assert!((f[1] + 1.0).abs() < 1e-12 && (f[2] - 0.25).abs() < 1e-12, "{f:?}");

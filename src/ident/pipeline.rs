@@ -7,6 +7,8 @@ use crate::ident::spectra::log_grid;
 use crate::ident::REVERSAL_WIDEN;
 use crate::ident::{decimate, oe, reversal, spectra, validation};
 use crate::ident::{FrequencyData, IdentError, IdentOptions, Identified, IoData, Validation};
+use crate::lti::poles::EigenError;
+use crate::lti::poly::poly_roots;
 use nalgebra::Complex;
 use validation::{CorrelationTest, SimError};
 
@@ -79,9 +81,12 @@ fn rows_for(
 
 /// The ARX model's pole of largest modulus, (|z|, ω = |arg z|/dt), when it lies on or
 /// outside the unit circle.
-fn unstable_arx_pole(arx: &ArxModel, dt: f64) -> Option<(f64, f64)> {
-    let z = oe::poly_roots(&arx.a).into_iter().max_by(|a, b| a.norm().total_cmp(&b.norm()))?;
-    (z.norm() >= 1.0).then(|| (z.norm(), z.arg().abs() / dt))
+fn unstable_arx_pole(arx: &ArxModel, dt: f64) -> Result<Option<(f64, f64)>, EigenError> {
+    let roots = poly_roots(&arx.a)?;
+    let Some(z) = roots.into_iter().max_by(|a, b| a.norm().total_cmp(&b.norm())) else {
+        return Ok(None);
+    };
+    Ok((z.norm() >= 1.0).then(|| (z.norm(), z.arg().abs() / dt)))
 }
 
 /// A correlation test fails beyond chance when more than this fraction of its lags lie
@@ -419,7 +424,7 @@ pub fn identify(
         }
         other => (other.map_err(|e| e.with_column(&est.input_name))?, fit_rows, saturation),
     };
-    let arx_pole = unstable_arx_pole(&arx, dt);
+    let arx_pole = unstable_arx_pole(&arx, dt)?;
     if let Some((modulus, omega)) = arx_pole {
         warnings.push(format!(
             "the high-order ARX model is unstable: a pole at |z| = {modulus:.4} (ω = {omega:.3} rad/s{}) is outside the unit circle, so its simulation diverges and its fit figures (estimation_high, validation_high: from the initial state that fits the record best) do not validate it; {}",
@@ -569,7 +574,7 @@ pub fn identify(
         order_selection,
         dt,
         n_samples: n,
-        arx_max_pole_modulus: oe::max_root_modulus(&arx.a),
+        arx_max_pole_modulus: oe::max_root_modulus(&arx.a)?,
         saturation,
         reversals,
         arx,

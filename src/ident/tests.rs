@@ -297,7 +297,7 @@ fn the_output_error_fit_stops_inside_the_stability_margin_and_says_so() {
     let (r, th) = (1.002f64, 0.2f64);
     let y = filter_qinv(&[0.0, 0.05, 0.03], &[1.0, -2.0 * r * th.cos(), r * r], &u);
     let m = oe::oe_fit(&u, &y, 2, 1).unwrap();
-    let pole = oe::max_root_modulus(&m.f);
+    let pole = oe::max_root_modulus(&m.f).unwrap();
     assert!(1.0 - pole >= 0.99 * oe::stability_margin(n), "1 − |z| = {:e}", 1.0 - pole);
     assert!(!m.report.converged, "{:?}", m.report);
     assert!(m.report.at_stability_margin, "{:?}", m.report);

@@ -120,7 +120,7 @@ impl ArxWire {
             aic: m.aic,
             n_eff: m.n_eff,
             regressor_cond: m.cond,
-            max_pole_modulus: Some(crate::ident::oe::max_root_modulus(&m.a)),
+            max_pole_modulus: crate::ident::oe::max_root_modulus(&m.a).ok(),
         }
     }
 }

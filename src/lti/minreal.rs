@@ -203,7 +203,7 @@ mod tests {
         let s = series(&lag, &lead).unwrap();
         let m = minreal(&s, None).unwrap();
         assert_eq!(m.nstates(), 1);
-        assert!((crate::lti::poles::poles(&m)[0].re + 2.0).abs() < 1e-14);
+        assert!((crate::lti::poles::poles(&m).unwrap()[0].re + 2.0).abs() < 1e-14);
         assert!(matches!(minreal(&g, Some(f64::NAN)), Err(MinrealError::BadTolerance(_))));
     }
 }

@@ -10,6 +10,7 @@ pub mod gram;
 pub mod minreal;
 pub mod norms;
 pub mod poles;
+pub mod poly;
 pub mod statespace;
 pub mod tf;
 

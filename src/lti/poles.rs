@@ -32,6 +32,26 @@ pub enum ZerosError {
     NoConvergence,
 }
 
+/// Why the eigenvalues of a matrix (the poles of a system, the roots of a polynomial) could
+/// not be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EigenError {
+    /// Neither eigenvalue iteration converged, or the matrix has a non-finite entry.
+    #[error("eigenvalues of a {n} × {n} matrix: {routine} did not converge")]
+    NoConvergence {
+        /// Order of the matrix.
+        n: usize,
+        /// The iteration that failed last.
+        routine: &'static str,
+    },
+}
+
+impl From<EigenError> for Error {
+    fn from(e: EigenError) -> Self {
+        Error::Numerical(e.to_string())
+    }
+}
+
 impl From<ZerosError> for Error {
     fn from(e: ZerosError) -> Self {
         match e {
@@ -56,25 +76,24 @@ impl From<ZerosError> for Error {
 /// of order ε‖A‖ times its condition number.
 ///
 /// # Errors
-/// None in practice: if both QR iterations fail, the poles are returned as NaN (and
-/// [`is_stable`] then reports false).
-pub fn poles(sys: &StateSpace) -> Vec<Complex<f64>> {
+/// [`EigenError::NoConvergence`] if both QR iterations fail (never observed on finite data).
+pub fn poles(sys: &StateSpace) -> Result<Vec<Complex<f64>>, EigenError> {
     eigenvalues(&sys.a)
 }
 
 /// The eigenvalues of a square matrix (see [`poles`]).
-pub(crate) fn eigenvalues(a: &Mat) -> Vec<Complex<f64>> {
+pub fn eigenvalues(a: &Mat) -> Result<Vec<Complex<f64>>, EigenError> {
     let n = a.nrows();
     if n == 0 {
-        return Vec::new();
+        return Ok(Vec::new());
     }
     match schur_eigenvalues_checked(a) {
-        Ok(ev) => ev,
+        Ok(ev) => Ok(ev),
         Err(_) => {
             let f = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
             match f.eigenvalues() {
-                Ok(ev) => ev.into_iter().map(|z| Complex::new(z.re, z.im)).collect(),
-                Err(_) => vec![Complex::new(f64::NAN, f64::NAN); n],
+                Ok(ev) => Ok(ev.into_iter().map(|z| Complex::new(z.re, z.im)).collect()),
+                Err(_) => Err(EigenError::NoConvergence { n, routine: "faer's eigenvalue solver" }),
             }
         }
     }
@@ -82,12 +101,15 @@ pub(crate) fn eigenvalues(a: &Mat) -> Vec<Complex<f64>> {
 
 /// True if every pole is strictly inside the stability region: Re λ < 0 (continuous) or
 /// |λ| < 1 (discrete). A system without states is stable.
-pub fn is_stable(sys: &StateSpace) -> bool {
-    let p = poles(sys);
-    match sys.time {
+///
+/// # Errors
+/// [`EigenError`] if the poles cannot be computed.
+pub fn is_stable(sys: &StateSpace) -> Result<bool, EigenError> {
+    let p = poles(sys)?;
+    Ok(match sys.time {
         TimeBase::Continuous => p.iter().all(|l| l.re < 0.0),
         TimeBase::Discrete { .. } => p.iter().all(|l| l.norm() < 1.0),
-    }
+    })
 }
 
 /// Transmission (invariant) zeros of a square system.
@@ -240,7 +262,7 @@ mod tests {
             TimeBase::Continuous,
         )
         .unwrap();
-        let got = sort(poles(&sys));
+        let got = sort(poles(&sys).unwrap());
         let w1 = (625.0f64 - 1.5625).sqrt();
         let w2 = (9.0f64 - 4.41).sqrt();
         let expected = sort(vec![
@@ -253,7 +275,7 @@ mod tests {
             // ‖A‖ ≈ 100 and the poles are simple and well separated: 1e3·ε·‖A‖ margin.
             assert!((g - e).norm() < 1e-11, "{g} vs {e}");
         }
-        assert!(is_stable(&sys));
+        assert!(is_stable(&sys).unwrap());
         // No finite zeros: 5625/den has relative degree 4.
         assert!(zeros(&sys).unwrap().is_empty());
     }
@@ -271,15 +293,15 @@ mod tests {
         // QZ backward error ~ε‖M‖ (‖M‖ ≈ 37), zeros well conditioned.
         assert!((z[0] - Complex::new(-3.0, 0.0)).norm() < 1e-12, "{z:?}");
         assert!((z[1] - Complex::new(2.0, 0.0)).norm() < 1e-12, "{z:?}");
-        let p = sort(poles(&sys));
+        let p = sort(poles(&sys).unwrap());
         for (g, e) in p.iter().zip([-5.0, -4.0, -1.0]) {
             assert!((g.re - e).abs() < 1e-12 && g.im == 0.0, "{p:?}");
         }
         // The same A read as discrete is unstable (|λ| > 1); a scaled one is stable.
         let disc = StateSpace { time: TimeBase::Discrete { dt: 1.0 }, ..sys.clone() };
-        assert!(!is_stable(&disc));
+        assert!(!is_stable(&disc).unwrap());
         let small = StateSpace { a: &disc.a / 6.0, ..disc.clone() };
-        assert!(is_stable(&small));
+        assert!(is_stable(&small).unwrap());
         let bad = StateSpace::new(
             Mat::zeros(1, 1),
             Mat::zeros(1, 2),

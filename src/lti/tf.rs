@@ -1,8 +1,10 @@
 //! Transfer functions `G(λ) = num(λ)/den(λ)` (coefficients in descending powers of s or z),
-//! polynomial helpers, and the conversions between transfer functions and state space.
+//! and the conversions between transfer functions and state space.
 
 use crate::error::Error;
 use crate::linalg::{Mat, EPS};
+use crate::lti::poles::EigenError;
+use crate::lti::poly::{poly_eval, strip_leading_zeros};
 use crate::lti::{LtiError, StateSpace, TimeBase};
 use nalgebra::Complex;
 
@@ -48,12 +50,16 @@ pub enum TfError {
     /// The state-space data are invalid.
     #[error(transparent)]
     Lti(#[from] LtiError),
+    /// The poles (which set the interpolation radius) could not be computed.
+    #[error(transparent)]
+    Eigen(#[from] EigenError),
 }
 
 impl From<TfError> for Error {
     fn from(e: TfError) -> Self {
         match e {
             TfError::Lti(e) => e.into(),
+            TfError::Eigen(e) => e.into(),
             other => Error::input(other.to_string()),
         }
     }
@@ -69,15 +75,6 @@ pub struct Tf {
     pub den: Vec<f64>,
     /// Continuous or discrete time.
     pub time: TimeBase,
-}
-
-fn strip_leading_zeros(p: &[f64]) -> Vec<f64> {
-    let first = p.iter().position(|&c| c != 0.0).unwrap_or(p.len().saturating_sub(1));
-    if p.is_empty() {
-        vec![0.0]
-    } else {
-        p[first..].to_vec()
-    }
 }
 
 impl Tf {
@@ -165,75 +162,6 @@ impl Tf {
     }
 }
 
-/// `p(λ)` by Horner's rule (coefficients descending).
-pub fn poly_eval(p: &[f64], lambda: Complex<f64>) -> Complex<f64> {
-    p.iter().fold(Complex::new(0.0, 0.0), |acc, &c| acc * lambda + c)
-}
-
-/// The product of two polynomials (coefficients descending).
-pub fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
-    if a.is_empty() || b.is_empty() {
-        return Vec::new();
-    }
-    let mut out = vec![0.0; a.len() + b.len() - 1];
-    for (i, &x) in a.iter().enumerate() {
-        for (j, &y) in b.iter().enumerate() {
-            out[i + j] += x * y;
-        }
-    }
-    out
-}
-
-/// The sum of two polynomials (coefficients descending, aligned at the constant term).
-pub fn poly_add(a: &[f64], b: &[f64]) -> Vec<f64> {
-    let n = a.len().max(b.len());
-    let mut out = vec![0.0; n];
-    for (k, &x) in a.iter().rev().enumerate() {
-        out[n - 1 - k] += x;
-    }
-    for (k, &x) in b.iter().rev().enumerate() {
-        out[n - 1 - k] += x;
-    }
-    out
-}
-
-/// The roots of a polynomial (coefficients descending; leading zeros ignored), as the
-/// eigenvalues of its companion matrix (cf. MATLAB `roots`).
-///
-/// # Numerical aspects
-/// O(d³) for degree d; the roots are those of a polynomial whose coefficients are within a
-/// small multiple of ε‖p‖ of p (Edelman and Murakami, Math. Comp. 64, 1995).
-pub fn poly_roots(p: &[f64]) -> Vec<Complex<f64>> {
-    let p = strip_leading_zeros(p);
-    let d = p.len() - 1;
-    if d == 0 {
-        return Vec::new();
-    }
-    let mut comp = Mat::zeros(d, d);
-    for j in 0..d {
-        comp[(0, j)] = -p[j + 1] / p[0];
-    }
-    for i in 1..d {
-        comp[(i, i - 1)] = 1.0;
-    }
-    crate::lti::poles::eigenvalues(&comp)
-}
-
-/// The monic real polynomial `∏ (λ − r_k)` (descending). Complex roots must come in
-/// conjugate pairs; the imaginary parts of the product (roundoff) are dropped.
-pub fn poly_from_roots(roots: &[Complex<f64>]) -> Vec<f64> {
-    let mut c = vec![Complex::new(1.0, 0.0)];
-    for &r in roots {
-        let mut next = vec![Complex::new(0.0, 0.0); c.len() + 1];
-        for (i, &ci) in c.iter().enumerate() {
-            next[i] += ci;
-            next[i + 1] -= ci * r;
-        }
-        c = next;
-    }
-    c.into_iter().map(|z| z.re).collect()
-}
-
 /// The transfer function from input `inp` to output `out` of `sys`.
 ///
 /// # Purpose
@@ -267,7 +195,8 @@ pub fn poly_from_roots(roots: &[Complex<f64>]) -> Vec<f64> {
 /// 10⁻³ … 10³: the smallest denominator coefficients to ~1e-9 relative, measured).
 ///
 /// # Errors
-/// [`TfError::IndexOutOfRange`] for an input or output outside the system.
+/// [`TfError::IndexOutOfRange`] for an input or output outside the system;
+/// [`TfError::Eigen`] if the poles of a continuous system cannot be computed.
 pub fn tf_from_statespace(sys: &StateSpace, out: usize, inp: usize) -> Result<Tf, TfError> {
     let (n, m, p) = (sys.nstates(), sys.ninputs(), sys.noutputs());
     if out >= p || inp >= m {
@@ -280,7 +209,7 @@ pub fn tf_from_statespace(sys: &StateSpace, out: usize, inp: usize) -> Result<Tf
     let rho = match sys.time {
         TimeBase::Discrete { .. } => 1.0,
         TimeBase::Continuous => {
-            let moduli: Vec<f64> = crate::lti::poles::poles(sys)
+            let moduli: Vec<f64> = crate::lti::poles::poles(sys)?
                 .iter()
                 .map(|l| l.norm())
                 .filter(|&r| r > 0.0 && r.is_finite())
@@ -399,19 +328,6 @@ mod tests {
     }
 
     #[test]
-    fn polynomial_helpers() {
-        assert_eq!(poly_mul(&[1.0, 2.0], &[1.0, -3.0]), vec![1.0, -1.0, -6.0]);
-        assert_eq!(poly_add(&[1.0, 2.0, 3.0], &[5.0]), vec![1.0, 2.0, 8.0]);
-        let z = poly_eval(&[1.0, 0.0, 1.0], Complex::new(0.0, 1.0));
-        assert_eq!(z, Complex::new(0.0, 0.0));
-        let mut r = poly_roots(&[0.0, 1.0, -1.0, -6.0]);
-        r.sort_by(|a, b| a.re.total_cmp(&b.re));
-        assert!((r[0] + 2.0).norm() < 1e-14 && (r[1] - 3.0).norm() < 1e-14, "{r:?}");
-        let back = poly_from_roots(&r);
-        assert!(coeff_rel(&back, &[1.0, -1.0, -6.0]) < 1e-15);
-    }
-
-    #[test]
     fn tf_to_ss_and_back_on_the_reference_plant() {
         // e_c2d/sys.json "tf": 5625/(s⁴ + 6.7s³ + 644.5s² + 2647.5s + 5625).
         let den = vec![1.0, 6.699999999999999, 644.5, 2647.4999999999995, 5625.0];
@@ -436,7 +352,7 @@ mod tests {
         for time in times.into_iter().cycle().take(12) {
             let sys = rng.system(5, 1, 1, time);
             let tf = tf_from_statespace(&sys, 0, 0).unwrap();
-            let a = poly_roots(&tf.num);
+            let a = crate::lti::poly::poly_roots(&tf.num).unwrap();
             let b = crate::lti::poles::zeros(&sys).unwrap();
             assert_eq!(a.len(), 5);
             assert_eq!(b.len(), 5);

@@ -62,6 +62,7 @@ use crate::linalg::Mat;
 use crate::lti::connect::lft_lower;
 use crate::lti::discretize::c2d_tustin;
 use crate::lti::gram::{hankel_svd_of_factors, GramError, HankelSvd};
+use crate::lti::poles::EigenError;
 use crate::lti::{StateSpace, TimeBase};
 use crate::reduce::balred::{reduce_separated, separate_for_order, Method, Reduction, Weighting};
 use crate::reduce::error::ReduceError;
@@ -83,6 +84,9 @@ pub enum WeightedError {
         /// Imaginary part.
         im: f64,
     },
+    /// The closed-loop poles could not be computed.
+    #[error("closed-loop weighted reduction: {0}")]
+    Poles(#[from] EigenError),
     /// The reduction itself failed.
     #[error("{0}")]
     Reduce(#[from] ReduceError),
@@ -141,7 +145,7 @@ pub fn closed_loop_weights(
     let paug = StateSpace::new(p.a.clone(), b, c, d, p.time)
         .map_err(|e| WeightedError::Plant(e.to_string()))?;
     let cl = lft_lower(&paug, k, nmeas, ncon).map_err(|e| WeightedError::Plant(e.to_string()))?;
-    let poles = crate::lti::poles::poles(&cl);
+    let poles = crate::lti::poles::poles(&cl)?;
     if let Some(l) = poles.iter().find(|l| match cl.time {
         TimeBase::Continuous => l.re >= 0.0,
         TimeBase::Discrete { .. } => l.norm() >= 1.0,
@@ -240,28 +244,12 @@ mod tests {
     /// and SB10AD's suboptimal controller at γ = 0.9814 (8 states, closed-loop norm 0.97117
     /// by AB13DD), from out_hinf.json.
     fn plant_and_controller() -> (StateSpace, usize, usize, StateSpace) {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/reference/b_2dof_wuconst/");
-        let read = |f: &str| -> serde_json::Value {
-            {
-                let path = format!("{dir}{f}");
-                let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-                serde_json::from_str(&text).unwrap()
-            }
-        };
-        let m = |v: &serde_json::Value, k: &str| {
-            let rows = v[k].as_array().unwrap();
-            let cols = rows[0].as_array().unwrap().len();
-            Mat::from_fn(rows.len(), cols, |i, j| rows[i][j].as_f64().unwrap())
-        };
-        let p = read("plant.json");
-        let out = read("out_hinf.json");
+        use crate::test_support::{reference_json, reference_system_of};
+        let p = reference_json("b_2dof_wuconst/plant.json");
+        let out = reference_json("b_2dof_wuconst/out_hinf.json");
         let k = &out["suboptimal"]["controller"];
-        let ss = |v: &serde_json::Value| {
-            StateSpace::new(m(v, "A"), m(v, "B"), m(v, "C"), m(v, "D"), TimeBase::Continuous)
-                .unwrap()
-        };
         let (nmeas, ncon) = (p["nmeas"].as_u64().unwrap(), p["ncon"].as_u64().unwrap());
-        (ss(&p), nmeas as usize, ncon as usize, ss(k))
+        (reference_system_of(&p), nmeas as usize, ncon as usize, reference_system_of(k))
     }
 
     const OMEGA: [f64; 4] = [0.01, 0.5, 3.0, 40.0];

@@ -44,7 +44,8 @@
 //! [`FitError`]: a grid that is not strictly increasing and positive, bound values that are
 //! negative or not finite, or a bound that is zero everywhere.
 
-use crate::synth::tfparse::{poly_mul, Rational};
+use crate::lti::poly::poly_mul;
+use crate::synth::tfparse::Rational;
 
 /// Options of [`fit_upper_envelope`].
 #[derive(Debug, Clone, PartialEq)]

@@ -36,6 +36,7 @@
 //! [`TfParseError`] with the 1-based character column and what was expected there.
 
 use crate::error::{Error, InputError};
+use crate::lti::poly::{poly_add_scaled, poly_eval, poly_mul};
 
 /// Deepest nesting of parentheses and unary signs accepted.
 pub const MAX_DEPTH: usize = 64;
@@ -331,33 +332,6 @@ impl Parser {
     }
 }
 
-/// Polynomial product (descending powers).
-pub(crate) fn poly_mul(a: &[f64], b: &[f64]) -> Vec<f64> {
-    if a.is_empty() || b.is_empty() {
-        return vec![0.0];
-    }
-    let mut out = vec![0.0; a.len() + b.len() - 1];
-    for (i, x) in a.iter().enumerate() {
-        for (j, y) in b.iter().enumerate() {
-            out[i + j] += x * y;
-        }
-    }
-    out
-}
-
-/// Polynomial sum `a + k·b` (descending powers, right-aligned).
-fn poly_add(a: &[f64], b: &[f64], k: f64) -> Vec<f64> {
-    let n = a.len().max(b.len());
-    let mut out = vec![0.0; n];
-    for (i, x) in a.iter().enumerate() {
-        out[n - a.len() + i] += x;
-    }
-    for (i, y) in b.iter().enumerate() {
-        out[n - b.len() + i] += k * y;
-    }
-    out
-}
-
 /// Drops leading zeros (exactly zero, or below 1e-14 of the largest coefficient).
 fn trim(p: &[f64]) -> Vec<f64> {
     let scale = p.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
@@ -394,11 +368,14 @@ impl Frac {
     }
     fn add(&self, o: &Frac, k: f64) -> Frac {
         if self.den == o.den {
-            return Frac { num: trim(&poly_add(&self.num, &o.num, k)), den: self.den.clone() };
+            return Frac {
+                num: trim(&poly_add_scaled(&self.num, &o.num, k)),
+                den: self.den.clone(),
+            };
         }
         let a = poly_mul(&self.num, &o.den);
         let b = poly_mul(&o.num, &self.den);
-        Frac { num: trim(&poly_add(&a, &b, k)), den: trim(&poly_mul(&self.den, &o.den)) }
+        Frac { num: trim(&poly_add_scaled(&a, &b, k)), den: trim(&poly_mul(&self.den, &o.den)) }
     }
     fn check(&self, column: usize) -> Result<(), TfParseError> {
         let degree = self.num.len().max(self.den.len()) - 1;
@@ -453,9 +430,7 @@ impl Rational {
     }
     /// The value at a complex point `s` (Horner).
     pub fn eval(&self, s: nalgebra::Complex<f64>) -> nalgebra::Complex<f64> {
-        let horner =
-            |p: &[f64]| p.iter().fold(nalgebra::Complex::new(0.0, 0.0), |acc, &c| acc * s + c);
-        horner(&self.num) / horner(&self.den)
+        poly_eval(&self.num, s) / poly_eval(&self.den, s)
     }
     /// |W(jω)| at `omega` rad/s.
     pub fn mag(&self, omega: f64) -> f64 {

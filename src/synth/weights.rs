@@ -35,6 +35,8 @@
 
 use crate::error::{Error, InputError};
 use crate::linalg::Mat;
+use crate::lti::poles::EigenError;
+use crate::lti::poly::poly_roots;
 use crate::lti::{StateSpace, TimeBase};
 use crate::synth::fit::{self, FitError, FitOptions};
 use crate::synth::tfparse::{parse_tf, Rational, TfParseError};
@@ -133,12 +135,14 @@ pub enum WeightError {
         value: f64,
     },
     /// The roots of a polynomial could not be computed (QR iteration did not converge).
-    #[error("{name}: the roots of the {which} could not be computed")]
+    #[error("{name}: the roots of the {which} could not be computed: {source}")]
     Roots {
         /// Which weight.
         name: WeightName,
         /// "numerator" or "denominator".
         which: &'static str,
+        /// The eigenvalue failure.
+        source: EigenError,
     },
     /// `Wu` is to be fitted but the bound has no actuator gain |TF_u|.
     #[error("Wu: a fit needs |TF_u| (actuator_gain_max), which the bound does not have (no model has an actuator model); give Wu as text")]
@@ -223,11 +227,19 @@ impl Weight {
                 den_degree: tf.den_degree(),
             });
         }
-        let poles = poly_roots(&tf.den).ok_or(WeightError::Roots { name, which: "denominator" })?;
+        let poles = poly_roots(&tf.den).map_err(|source| WeightError::Roots {
+            name,
+            which: "denominator",
+            source,
+        })?;
         if let Some(p) = poles.iter().find(|p| p.re >= 0.0) {
             return Err(WeightError::Unstable { name, re: p.re, im: p.im });
         }
-        let zeros = poly_roots(&tf.num).ok_or(WeightError::Roots { name, which: "numerator" })?;
+        let zeros = poly_roots(&tf.num).map_err(|source| WeightError::Roots {
+            name,
+            which: "numerator",
+            source,
+        })?;
         if let Some(z) = zeros.iter().find(|z| z.re >= 0.0) {
             return Err(WeightError::NonMinimumPhase { name, re: z.re, im: z.im });
         }
@@ -277,27 +289,6 @@ pub fn rational_statespace(tf: &Rational) -> StateSpace {
     }
     let dm = Mat::from_element(1, 1, d);
     StateSpace { a, b, c, d: dm, time: TimeBase::Continuous }
-}
-
-/// Roots of a polynomial in descending powers (eigenvalues of its companion matrix by
-/// nalgebra's capped real Schur iteration, cf. MATLAB `roots`). `None` if the iteration
-/// does not converge. A polynomial of degree 0 has no roots.
-pub fn poly_roots(p: &[f64]) -> Option<Vec<Complex<f64>>> {
-    let first = p.iter().position(|&x| x != 0.0)?;
-    let p = &p[first..];
-    let n = p.len() - 1;
-    if n == 0 {
-        return Some(Vec::new());
-    }
-    let mut m = Mat::zeros(n, n);
-    for j in 0..n {
-        m[(0, j)] = -p[j + 1] / p[0];
-    }
-    for i in 1..n {
-        m[(i, i - 1)] = 1.0;
-    }
-    let schur = m.try_schur(crate::linalg::EPS, 1000 * n)?;
-    Some(schur.complex_eigenvalues().iter().copied().collect())
 }
 
 /// How `Vd` or `Wu` is obtained.
@@ -806,18 +797,6 @@ mod tests {
             y += x[i] * ss.c[(0, i)];
         }
         y
-    }
-
-    #[test]
-    fn roots_of_known_polynomials() {
-        let r = poly_roots(&[1.0, 9.2, 21.16]).unwrap();
-        // Double root −4.6: perturbation of a double root is O(sqrt(ε)) ≈ 1e-8.
-        assert!(r.iter().all(|z| (z.re + 4.6).abs() < 1e-6 && z.im.abs() < 1e-6), "{r:?}");
-        let r = poly_roots(&[1.0, 10.0, 625.0]).unwrap();
-        assert!(r
-            .iter()
-            .all(|z| (z.re + 5.0).abs() < 1e-12 && (z.im.abs() - 600f64.sqrt()).abs() < 1e-12));
-        assert!(poly_roots(&[5e-5]).unwrap().is_empty());
     }
 
     /// A bound shaped like reference-design.md's x axis: ΔG,max ≈ 0.04 below 3 rad/s, a

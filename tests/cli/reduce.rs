@@ -201,7 +201,7 @@ fn closed_loop_on_grid(design: &Value, k: &Value) -> (f64, bool) {
     let (nmeas, ncon) =
         (gp["nmeas"].as_u64().unwrap() as usize, gp["ncon"].as_u64().unwrap() as usize);
     let cl = xytable::lti::connect::lft_lower(&p, &kc, nmeas, ncon).unwrap();
-    let stable = xytable::lti::poles::poles(&cl).iter().all(|l| l.re < 0.0);
+    let stable = xytable::lti::poles::poles(&cl).unwrap().iter().all(|l| l.re < 0.0);
     let w: Vec<f64> = (0..3000).map(|i| 10f64.powf(-3.0 + 7.0 * i as f64 / 2999.0)).collect();
     let peak = xytable::lti::freq::freqresp(&cl, &w)
         .iter()
