@@ -48,7 +48,7 @@ use crate::ident::IdentError;
 use crate::linalg::Mat;
 use crate::lti::poles::EigenError;
 use crate::lti::poly::{poly_from_roots, poly_roots};
-use crate::lti::{StateSpace, TimeBase};
+use crate::lti::tf::observable_canonical_qinv;
 use nalgebra::Complex;
 
 /// How the output-error iteration went.
@@ -110,7 +110,7 @@ pub fn reduce_min_variance(arx: &ArxModel, u: &[f64], order: usize) -> Result<Oe
 /// `(B, F)` of the balanced truncation of the high-order model B̂n/Ân to `order` (strictly
 /// proper since B̂n has b₀ = 0 at nk = 1), or None when it fails or is unstable.
 fn balanced_truncation_start(arx: &ArxModel, order: usize) -> Option<Start> {
-    let high = qinv_tf_to_statespace(&arx.b, &arx.a, 1.0);
+    let high = observable_canonical_qinv(&arx.b, &arx.a, 1.0);
     let red = crate::reduce::balred::balred_schur(&high, order).ok()?;
     let tf = crate::lti::tf::tf_from_statespace(&red.sys, 0, 0).ok()?;
     let lead = *tf.den.first()?;
@@ -516,31 +516,6 @@ fn stabilize_to(f: &[f64], r_cap: f64) -> Result<(Vec<f64>, bool), EigenError> {
     Ok((poly_from_roots(&roots), true))
 }
 
-/// A discrete state-space realization (observable canonical form) of `num(q⁻¹)/den(q⁻¹)`,
-/// `den[0] ≠ 0`, sample time `dt`; order = max(len) − 1 (cf. MATLAB `tf2ss`).
-pub fn qinv_tf_to_statespace(num: &[f64], den: &[f64], dt: f64) -> StateSpace {
-    let len = num.len().max(den.len());
-    let n = len - 1;
-    let d0 = den[0];
-    let beta = |i: usize| num.get(i).copied().unwrap_or(0.0) / d0;
-    let alpha = |i: usize| den.get(i).copied().unwrap_or(0.0) / d0;
-    let dd = beta(0);
-    let a = Mat::from_fn(n, n, |i, j| {
-        if j == 0 {
-            -alpha(i + 1)
-        } else if j == i + 1 {
-            1.0
-        } else {
-            0.0
-        }
-    });
-    let b = Mat::from_fn(n, 1, |i, _| beta(i + 1) - dd * alpha(i + 1));
-    let c = Mat::from_fn(1, n, |_, j| if j == 0 { 1.0 } else { 0.0 });
-    let d = Mat::from_element(1, 1, dd);
-    StateSpace::new(a, b, c, d, TimeBase::Discrete { dt })
-        .expect("canonical form of finite coefficients has consistent dimensions")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -648,7 +623,7 @@ mod tests {
     fn canonical_realization_has_the_transfer_function() {
         let num = [0.2, 1.0, 0.5];
         let den = [1.0, -1.5, 0.7];
-        let sys = qinv_tf_to_statespace(&num, &den, 0.02);
+        let sys = observable_canonical_qinv(&num, &den, 0.02);
         for w in [0.1, 1.0, 2.5] {
             let z = Complex::from_polar(1.0, w);
             let zi = Mat::identity(2, 2).map(|v| Complex::new(v, 0.0)) * z

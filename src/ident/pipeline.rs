@@ -482,7 +482,7 @@ pub fn identify(
                 .to_string(),
         );
     }
-    let low_sys = oe::qinv_tf_to_statespace(&low.b, &low.f, dt);
+    let low_sys = crate::lti::tf::observable_canonical_qinv(&low.b, &low.f, dt);
     let actuator = match &p.f {
         Some(f) => {
             let o = ArxOrders { na: opts.orders.na, nb: opts.orders.nb, nk: opts.actuator_nk };

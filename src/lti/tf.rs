@@ -141,14 +141,23 @@ impl Tf {
     /// Exact (no rounding beyond the normalisation). Companion matrices can be badly
     /// conditioned for high orders: balance or use a structured realisation downstream.
     pub fn to_statespace(&self) -> Result<StateSpace, TfError> {
-        let tf = Tf::new(self.num.clone(), self.den.clone(), self.time)?.normalized();
-        let n = tf.den.len() - 1;
-        let mut b = vec![0.0; n + 1 - tf.num.len()];
-        b.extend_from_slice(&tf.num);
+        let s =
+            Tf::new(self.num.clone(), self.den.clone(), self.time)?.normalized().companion_form();
+        Ok(StateSpace::new(s.a, s.b, s.c, s.d, s.time)?)
+    }
+
+    /// The realisation of [`Tf::to_statespace`] without its checks: the denominator must be
+    /// monic and nonzero; a numerator longer than the denominator loses its leading
+    /// coefficients.
+    fn companion_form(&self) -> StateSpace {
+        let n = self.den.len() - 1;
+        let num = &self.num[self.num.len().saturating_sub(n + 1)..];
+        let mut b = vec![0.0; n + 1 - num.len()];
+        b.extend_from_slice(num);
         let b0 = b[0];
         let mut a = Mat::zeros(n, n);
         for j in 0..n {
-            a[(0, j)] = -tf.den[j + 1];
+            a[(0, j)] = -self.den[j + 1];
         }
         for i in 1..n {
             a[(i, i - 1)] = 1.0;
@@ -157,9 +166,67 @@ impl Tf {
         if n > 0 {
             bm[(0, 0)] = 1.0;
         }
-        let c = Mat::from_fn(1, n, |_, j| b[j + 1] - b0 * tf.den[j + 1]);
-        Ok(StateSpace::new(a, bm, c, Mat::from_element(1, 1, b0), tf.time)?)
+        let c = Mat::from_fn(1, n, |_, j| b[j + 1] - b0 * self.den[j + 1]);
+        StateSpace { a, b: bm, c, d: Mat::from_element(1, 1, b0), time: self.time }
     }
+
+    /// The dual of [`Tf::to_statespace`], the observable canonical form (a transposition, no
+    /// arithmetic): `A = [−a1 1 0 …; −a2 0 1 …; …; −an 0 … 0]`,
+    /// `B = [b1 − b0 a1; …; bn − b0 an]`, `C = e1ᵀ`, `D = b0`.
+    ///
+    /// # Errors
+    /// Those of [`Tf::to_statespace`].
+    pub fn to_statespace_observable(&self) -> Result<StateSpace, TfError> {
+        let s = self.to_statespace()?;
+        Ok(StateSpace {
+            a: s.a.transpose(),
+            b: s.c.transpose(),
+            c: s.b.transpose(),
+            d: s.d,
+            time: s.time,
+        })
+    }
+}
+
+/// [`Tf::to_statespace`]'s realisation of `num(λ)/den(λ)` with the states in reverse order
+/// (a permutation, no arithmetic): `A = [0 1 … 0; …; 0 … 0 1; −an … −a2 −a1]`, `B = e_n`,
+/// `C = [bn − b0 an, …, b1 − b0 a1]`, `D = b0`; state j is the j-th derivative of the
+/// partial state. The form the weights of the generalized plant are realised in.
+///
+/// Unchecked, like the weights' arithmetic it serves: `den` must be monic; non-finite
+/// coefficients are carried into the matrices (the generalized plant's checks report them);
+/// a numerator longer than the denominator loses its leading coefficients.
+pub fn controllable_canonical_reversed(num: &[f64], den: &[f64], time: TimeBase) -> StateSpace {
+    let s = Tf { num: num.to_vec(), den: den.to_vec(), time }.companion_form();
+    let n = s.nstates();
+    let r = |i: usize| n - 1 - i;
+    StateSpace {
+        a: Mat::from_fn(n, n, |i, j| s.a[(r(i), r(j))]),
+        b: Mat::from_fn(n, 1, |i, _| s.b[(r(i), 0)]),
+        c: Mat::from_fn(1, n, |_, j| s.c[(0, r(j))]),
+        d: s.d,
+        time,
+    }
+}
+
+/// A discrete realisation in observable canonical form ([`Tf::to_statespace_observable`])
+/// of `num(q⁻¹)/den(q⁻¹)`, coefficients in ascending powers of the delay q⁻¹, `den[0] ≠ 0`,
+/// sample time `dt`; order n = max(len) − 1. Both polynomials are padded with zeros to
+/// length n + 1, which makes them the coefficients of `zⁿ num`, `zⁿ den` in descending
+/// powers of z.
+///
+/// # Panics
+/// If a coefficient is not finite, `den[0] = 0` or `dt` is not a valid sample time.
+pub fn observable_canonical_qinv(num: &[f64], den: &[f64], dt: f64) -> StateSpace {
+    let len = num.len().max(den.len());
+    let pad = |p: &[f64]| {
+        let mut v = p.to_vec();
+        v.resize(len, 0.0);
+        v
+    };
+    Tf::new(pad(num), pad(den), TimeBase::Discrete { dt })
+        .and_then(|tf| tf.to_statespace_observable())
+        .expect("a q⁻¹ model of finite coefficients with den[0] ≠ 0 is realisable")
 }
 
 /// The transfer function from input `inp` to output `out` of `sys`.

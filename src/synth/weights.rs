@@ -34,9 +34,9 @@
 //! non-minimum-phase or zero weight, a bad frequency grid or bound.
 
 use crate::error::{Error, InputError};
-use crate::linalg::Mat;
 use crate::lti::poles::EigenError;
 use crate::lti::poly::poly_roots;
+use crate::lti::tf::controllable_canonical_reversed;
 use crate::lti::{StateSpace, TimeBase};
 use crate::synth::fit::{self, FitError, FitOptions};
 use crate::synth::tfparse::{parse_tf, Rational, TfParseError};
@@ -266,29 +266,10 @@ impl Weight {
 }
 
 /// A SISO continuous-time realisation of a proper rational function with monic
-/// denominator (controllable canonical form).
+/// denominator ([`crate::lti::tf::controllable_canonical_reversed`]: companion row last,
+/// `B = e_n`).
 pub fn rational_statespace(tf: &Rational) -> StateSpace {
-    let n = tf.den_degree();
-    let a_coef = &tf.den[1..];
-    let mut b_full = vec![0.0; n + 1 - tf.num.len().min(n + 1)];
-    b_full.extend_from_slice(&tf.num[tf.num.len().saturating_sub(n + 1)..]);
-    let d = b_full[0];
-    let mut a = Mat::zeros(n, n);
-    let mut b = Mat::zeros(n, 1);
-    let mut c = Mat::zeros(1, n);
-    if n > 0 {
-        for i in 0..n - 1 {
-            a[(i, i + 1)] = 1.0;
-        }
-        for j in 0..n {
-            a[(n - 1, j)] = -a_coef[n - 1 - j];
-            // State j is the (j)-th derivative: C_j multiplies s^j of the residual numerator.
-            c[(0, j)] = b_full[n - j] - d * a_coef[n - 1 - j];
-        }
-        b[(n - 1, 0)] = 1.0;
-    }
-    let dm = Mat::from_element(1, 1, d);
-    StateSpace { a, b, c, d: dm, time: TimeBase::Continuous }
+    controllable_canonical_reversed(&tf.num, &tf.den, TimeBase::Continuous)
 }
 
 /// How `Vd` or `Wu` is obtained.
