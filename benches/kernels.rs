@@ -532,10 +532,10 @@ fn stages(bench: &Bench) -> String {
     );
     if let Some(t) = per_sample {
         table.push_str(&format!(
-            "\nrobustness: {:.2} samples per second on one core (the last run; 1000 samples on \
-             2 cores in about {:.0} s with `make -j2 montecarlo`)\n",
-            1.0 / t,
-            1000.0 * t / 2.0
+            "\nrobustness: {:.2} samples per second on one core (the last run, with the bench \
+             pipeline's x controller only; `make -j2 montecarlo` runs both axes' controllers and \
+             compensation)\n",
+            1.0 / t
         ));
     }
     table
