@@ -647,12 +647,14 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
         ("|Vd| ≥ sqrt(Φd)", &margin_vd, 1.0),
         ("|Wu| ≥ |TF_u|/F_rms", &margin_wu, 1.0),
         (need_cover.as_str(), &margin_cover, m_rs),
-        (
-            "|Wu·Vd| ≥ m·ΔG,max + |Ĝ_nom|·2 sin(ωDT/2) (delay_uncertainty_samples D)",
-            &margin_cover_target,
-            if delay > 0.0 { 1.0 } else { 0.0 },
-        ),
-    ] {
+    ]
+    .into_iter()
+    // With a delay demand, also the whole of what the cover was fitted to.
+    .chain((delay > 0.0).then_some((
+        "|Wu·Vd| ≥ m·ΔG,max + |Ĝ_nom|·2 sin(ωDT/2) (delay_uncertainty_samples D)",
+        &margin_cover_target,
+        1.0,
+    ))) {
         if m.min_ratio < need {
             violations.push(format!(
                 "{what} violated: minimum ratio {:.4} at {:.3} rad/s",
@@ -848,9 +850,9 @@ mod tests {
         assert_eq!(w.actuator_gain_max, vec![10.0, 50.0]);
     }
 
-    #[test]
-    fn fits_the_synthetic_bound_without_violations() {
-        let spec = WeightsSpec {
+    /// The spec of the synthetic bound's tests: Vd and Wu fitted, margin 1, no delays.
+    fn synthetic_spec() -> WeightsSpec {
+        WeightsSpec {
             vr: "2.1/(s+4.6)^2".into(),
             vn: "5e-5".into(),
             we: "(s+20)/(s+1)".into(),
@@ -877,7 +879,12 @@ mod tests {
             robust_margin_relative: 1.0,
             reference_delay_samples: 0,
             delay_uncertainty_samples: 0.0,
-        };
+        }
+    }
+
+    #[test]
+    fn fits_the_synthetic_bound_without_violations() {
+        let spec = synthetic_spec();
         let b = synthetic_bound();
         let d = design_weights(&spec, &b).unwrap();
         assert!(d.violations.is_empty(), "{:?}", d.violations);
@@ -896,38 +903,12 @@ mod tests {
 
     /// `delay_uncertainty_samples = D`: |Wu Vd| bounds m ΔG,max plus the error of D samples
     /// of delay on the nominal model, |Ĝ_nom| 2 sin(min(ωDT, π)/2), at every grid point
-    /// (checked directly, not through the design's own margin); D = 0 is the thesis' cover;
-    /// a negative D or a bound without the nominal response is refused.
+    /// (checked directly, not through the design's own margin); a negative D or a bound
+    /// without the nominal response is refused.
     #[test]
     fn an_unmodelled_delay_raises_the_cover_by_its_error_on_the_nominal_model() {
-        let mut spec = WeightsSpec {
-            vr: "2.1/(s+4.6)^2".into(),
-            vn: "5e-5".into(),
-            we: "(s+20)/(s+1)".into(),
-            we_scale: 29.5,
-            vd: WeightSource::Fit(FitDirective {
-                max_order: 4,
-                tolerance_db: 3.0,
-                margin: 1.01,
-                f_rms_n: None,
-                floor_below_rad_s: None,
-                floor_gain: None,
-            }),
-            wu: WeightSource::Fit(FitDirective {
-                max_order: 2,
-                tolerance_db: 3.0,
-                margin: 1.01,
-                f_rms_n: Some(100.0),
-                floor_below_rad_s: Some(1.0),
-                floor_gain: None,
-            }),
-            f_rms_n: 100.0,
-            reference_noise: 1e-4,
-            robust_margin: 2.0,
-            robust_margin_relative: 1.0,
-            reference_delay_samples: 0,
-            delay_uncertainty_samples: 1.0,
-        };
+        let mut spec =
+            WeightsSpec { robust_margin: 2.0, delay_uncertainty_samples: 1.0, ..synthetic_spec() };
         let mut b = synthetic_bound();
         // A nominal model with a resonance at 25 rad/s (|Ĝ| up to 10), far above the cover.
         b.nominal_gain = b

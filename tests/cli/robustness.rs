@@ -24,6 +24,11 @@ fn setup(dir: &Path) {
 }
 
 fn robustness(dir: &Path, extra: &[&str]) -> std::process::Output {
+    robustness_seeded(dir, "3", extra)
+}
+
+/// `xytable robustness` of the set-up with the given seed.
+fn robustness_seeded(dir: &Path, seed: &str, extra: &[&str]) -> std::process::Output {
     let plant = examples("xytable.json");
     let mut args = vec![
         "robustness",
@@ -38,7 +43,7 @@ fn robustness(dir: &Path, extra: &[&str]) -> std::process::Output {
         "--samples",
         "6",
         "--seed",
-        "3",
+        seed,
     ];
     args.extend_from_slice(extra);
     run_in(dir, &args)
@@ -122,29 +127,7 @@ fn bad_input_is_refused_with_the_field_named() {
     setup(dir.path());
     let out = robustness(dir.path(), &["--shard", "0/2", "-o", "a.json"]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
-    let plant = examples("xytable.json");
-    let out = run_in(
-        dir.path(),
-        &[
-            "robustness",
-            "--plant",
-            plant.to_str().unwrap(),
-            "--perturbations",
-            "p.json",
-            "--campaign",
-            "c.json",
-            "--controller",
-            "k.json",
-            "--samples",
-            "6",
-            "--seed",
-            "4",
-            "--shard",
-            "1/2",
-            "-o",
-            "b.json",
-        ],
-    );
+    let out = robustness_seeded(dir.path(), "4", &["--shard", "1/2", "-o", "b.json"]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let out = run_in(dir.path(), &["robustness", "--merge", "a.json", "b.json", "-o", "m.json"]);
     assert_fails(&out, 2, &["b.json", ".seed", "another set-up"], &dir.path().join("m.json"));
