@@ -213,12 +213,15 @@ $$(IT$(1))/bound_%.json: $$(IT$(1))/models-%/.done
 
 # Iterations ≥ 2 identify the two-loop system (r → a_m), which records no actuator model
 # TF_u: weights takes iteration 1's |TF_u| through the previous controller instead.
+# Iteration 1 gives weights the identified models: the spec's damping_search predicts on
+# them what each candidate robust margin does to the resonances' damping (synth::damping)
+# and keeps the first that holds.
 # Both axes take the camera's latency from the x friction estimate (one camera sees both
 # axes; the x records, with the torsion and belt modes moving the end-effector, fix it
 # where the stiff y axis's leave it unsure).
 $$(IT$(1))/weights_%.json: $$(IT$(1))/bound_%.json $(SPECS)/weights-%.json $(IT0)/friction_x.json $$(if $(2),$(2)/controller_%.json $(RUNS)/iteration1/bound_%.json)
 	$(BIN) weights $$< --spec $(SPECS)/weights-$$*.json --svg $$(@:.json=.svg) --reference-delay-from $(IT0)/friction_x.json \
-	  $$(if $(2),--previous $(2)/controller_$$*.json --first-loop-bound $(RUNS)/iteration1/bound_$$*.json) -o $$@ \
+	  $$(if $(2),--previous $(2)/controller_$$*.json --first-loop-bound $(RUNS)/iteration1/bound_$$*.json,$$$$(for f in $$(IT$(1))/models-$$*/*.json; do printf -- '--damping-model %s ' "$$$$f"; done)) -o $$@ \
 	  || $$(call ON_FAIL,$(1),$$*,4)
 
 $$(IT$(1))/design_%.json: $$(IT$(1))/bound_%.json $$(IT$(1))/weights_%.json $$(if $(2),$(2)/controller_%.json)

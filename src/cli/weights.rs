@@ -43,6 +43,13 @@ pub struct WeightsArgs {
     /// sample time as the models).
     #[arg(long, value_name = "FRICTION.json")]
     pub reference_delay_from: Option<PathBuf>,
+    /// The identified first-loop models (kind `model`, the bound's) on which the spec's
+    /// `damping_search` predicts what each candidate design does to the resonances' damping
+    /// (`synth::damping`); without them the spec's `robust_margin_relative` is used as it is.
+    /// Repeatable. Not with `--previous` (the models of later iterations are of the two-loop
+    /// system).
+    #[arg(long = "damping-model", value_name = "MODEL.json", conflicts_with = "previous")]
+    pub damping_models: Vec<PathBuf>,
     /// Output file (kind `weights`).
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
@@ -52,6 +59,7 @@ pub struct WeightsArgs {
 pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
     let mut out = Outputs::new()
         .input("BOUND", &args.bound)
+        .input("--damping-model", &args.damping_models)
         .input("--spec", &args.spec)
         .input("--previous", &args.previous)
         .input("--first-loop-bound", &args.first_loop_bound)
@@ -99,7 +107,7 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
     // bounds are imposed at the frequencies that map carries them to.
     let dt = bound.nominal.time.dt().expect("read_bound_view checks a discrete nominal");
     let data = bound.data.on_bilinear_axis(dt);
-    let design = design_weights(&spec, &data).map_err(|e| match e {
+    let weights_error = |e: WeightError| match e {
         // Grid and bound values come from bound.json; everything else from the spec.
         WeightError::Fit(
             f @ (FitError::BadGrid { .. }
@@ -109,7 +117,96 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
             | FitError::ZeroBound),
         ) => Error::from(WeightError::Fit(f)).in_file(&args.bound),
         other => Error::from(other).in_file(&args.spec),
-    })?;
+    };
+    let mut design = design_weights(&spec, &data).map_err(weights_error)?;
+    let search = match &spec_wire.damping_search {
+        Some(w) => Some(w.to_search().map_err(|e| Error::from(e.in_file(&args.spec)))?),
+        None => None,
+    };
+    let mut model_inputs = Vec::new();
+    let mut search_wire = None;
+    match (&search, args.damping_models.is_empty()) {
+        (Some(search), false) => {
+            let mut models = Vec::new();
+            for p in &args.damping_models {
+                let (wire, bytes) = crate::io::model::read_model(p)?;
+                if wire.input.starts_with("r_") {
+                    return Err(InputError::new(format!(
+                        "input {:?}: a model of the two-loop system; the damping search \
+                         predicts with models of the first loop (input u_x or u_y)",
+                        wire.input
+                    ))
+                    .field(".input")
+                    .in_file(p)
+                    .into());
+                }
+                let sys = wire
+                    .low_order
+                    .to_statespace()
+                    .map_err(|e| Error::from(e.in_file(p).field(".low_order")))?;
+                models.push((p.display().to_string(), sys));
+                model_inputs.push((p.clone(), bytes));
+            }
+            let xy = crate::synth::xy::XyOptions { tune_we: true, ..Default::default() };
+            let report = crate::synth::damping::search_robust_margin(
+                &spec,
+                &data,
+                &bound.nominal,
+                &bound.data.omega_rad_s,
+                &models,
+                search,
+                &xy,
+            )
+            .map_err(|e| match e {
+                crate::synth::damping::DampingError::Weights { source, .. } => {
+                    weights_error(source)
+                }
+                other => Error::Numerical(format!(
+                    "{}, {}: damping search: {other}",
+                    args.bound.display(),
+                    args.spec.display()
+                )),
+            })?;
+            let step = &report.steps[report.chosen];
+            spec.robust_margin_relative = step.robust_margin_relative;
+            let names = models.iter().map(|(n, _)| n.clone()).collect();
+            let wire = crate::io::weights::SearchReportWire::from_report(&report, search, names);
+            design = report.weights;
+            if !wire.passed {
+                let worst = step.worst.as_ref().expect("a failed step has a worst mode");
+                design.warnings.push(format!(
+                    "damping search: no robust_margin_relative of {:?} keeps every resonance's \
+                     predicted damping {:.2}× above min({}, its own); kept {} (worst: {} at \
+                     {:.1} rad/s, ζ {:.4} × retention {:.3} = {:.4} against {:.4})",
+                    search.robust_margin_relative,
+                    search.margin,
+                    search.required_damping,
+                    step.robust_margin_relative,
+                    worst.model,
+                    worst.frequency_rad_s,
+                    worst.model_zeta,
+                    worst.retention,
+                    worst.predicted_zeta,
+                    worst.required_zeta
+                ));
+            }
+            search_wire = Some(wire);
+        }
+        // Iterations ≥ 2 design around the two-loop system: the search is iteration 1's.
+        (Some(_), true) if args.previous.is_some() => {}
+        (Some(_), true) => design.warnings.push(
+            "damping_search: no --damping-model given, the spec's robust_margin_relative is used"
+                .to_string(),
+        ),
+        (None, false) => {
+            return Err(InputError::new(
+                "the spec has no damping_search: nothing to predict on the models",
+            )
+            .field("--damping-model")
+            .into())
+        }
+        (None, true) => {}
+    }
     // A fit that no order brings within the spec's tolerance is kept as a conservative
     // cover (it still overbounds): expected, one note for the stage in the brief form.
     let loose: Vec<String> = [("Vd", &spec.vd, &design.vd_fit), ("Wu", &spec.wu, &design.wu_fit)]
@@ -140,7 +237,7 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
     let mut prov = ctx.provenance();
     prov.add_input(&args.bound, &bound_bytes);
     prov.add_input(&args.spec, &spec_bytes);
-    for (p, b) in extra_inputs.iter().chain(&delay_input) {
+    for (p, b) in extra_inputs.iter().chain(&delay_input).chain(&model_inputs) {
         prov.add_input(p, b);
     }
     let f_rms = match &spec.wu {
@@ -155,7 +252,7 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
             crate::io::design_figures::weights_figure(&design.weights, &data, dt, f_rms, &title);
         out.text(svg, text);
     }
-    let wire = WeightsWire::from_design(
+    let mut wire = WeightsWire::from_design(
         &design,
         axis,
         f_rms,
@@ -163,6 +260,7 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
         dense,
         Some(prov),
     );
+    wire.damping_search = search_wire;
     out.json(&args.output, &wire)?;
     out.commit()
 }

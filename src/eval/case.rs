@@ -159,8 +159,8 @@ fn with_motion(
     if !hold.is_stable() {
         return hold;
     }
-    let e: Vec<f64> = r.iter().zip(a_e).take(n_test).map(|(a, b)| a - b).collect();
-    judge_motion(f, limit, &e, n_test, dt, opts).unwrap_or(hold)
+    let e: Vec<f64> = r.iter().zip(a_e).map(|(a, b)| a - b).collect();
+    judge_motion(f, limit, r, &e, n_test, dt, opts).unwrap_or(hold)
 }
 
 /// The traces of one case, for figures.

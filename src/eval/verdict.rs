@@ -22,6 +22,10 @@
 
 use serde::Serialize;
 
+/// The share of the last second's fast error that its unexplained part must reach to be a
+/// growing oscillation of the loop's own ([`judge_motion`]).
+pub const OWN_SHARE: f64 = 0.25;
+
 /// Peak deceleration (m/s²) of the smooth stop that starts the hold: the 3 m/s² acceleration
 /// bound of the test sweep (plant-model.md, tests).
 pub const STOP_DECELERATION: f64 = 3.0;
@@ -92,22 +96,36 @@ impl Verdict {
 
 /// The verdict of a run while it moves (before the hold), from the applied force `f` at the
 /// limit `limit` and the tracking error `e = r − a_e` over the test signal's `n` samples:
+/// `r` and `e` may run on past the test (the hold): the first `n` samples are judged.
 /// [`Verdict::Saturating`] when the force sits at a limit in more than
 /// `opts.max_clipped_share` of the samples or changes between the two limits
 /// `opts.max_limit_reversals` times or more (bang-bang, a limit cycle through the
-/// saturation); [`Verdict::Growing`] when the RMS of the error's fast part (the error less
-/// its moving average over `opts.fast_window_s`) in the last second exceeds
-/// `opts.growth_ratio` times its median over the seconds of the test and
+/// saturation); [`Verdict::Growing`] when the RMS of the error's own oscillation in the last
+/// second exceeds `opts.growth_ratio` times its median over the seconds of the test and
 /// `opts.growth_min_m`; None otherwise.
+///
+/// The error's own oscillation is what the reference does not explain: the fast part of the
+/// error (the error less its moving average over `opts.fast_window_s`) less, in each second,
+/// its least-squares projection on `[1, r_f, ṙ_f]` (`r_f` the reference's fast part). Over a
+/// second the test signals are close to one sinusoid, and any linear response to a sinusoid
+/// is a combination of it and its derivative: a sweep's tracking error, which grows with its
+/// frequency as the sensitivity does, is the forced response and is taken out, while a loop
+/// oscillating at a frequency of its own (a mode losing its damping) is left in. The growth
+/// counts only when the unexplained part is at least [`OWN_SHARE`] of the last second's fast
+/// error (a non-linear forced response leaves a residue in proportion to itself).
 pub fn judge_motion(
     f: &[f64],
     limit: f64,
+    r: &[f64],
     e: &[f64],
     n: usize,
     dt: f64,
     opts: &VerdictOptions,
 ) -> Option<Verdict> {
-    let n = n.min(f.len()).min(e.len());
+    // The moving averages run over the whole record (the hold included), so that the last
+    // second of the test is filtered like the others and not at the record's edge.
+    let len = e.len().min(r.len());
+    let n = n.min(f.len()).min(len);
     if n == 0 {
         return None;
     }
@@ -143,22 +161,34 @@ pub fn judge_motion(
     if n < 3 * sec {
         return None;
     }
-    let mut prefix = vec![0.0; n + 1];
-    for k in 0..n {
-        prefix[k + 1] = prefix[k] + e[k];
-    }
-    let fast: Vec<f64> = (0..n)
-        .map(|k| {
-            let (lo, hi) = (k.saturating_sub(w / 2), (k + w / 2 + 1).min(n));
-            e[k] - (prefix[hi] - prefix[lo]) / (hi - lo) as f64
+    let fast = |x: &[f64]| -> Vec<f64> {
+        let mut prefix = vec![0.0; len + 1];
+        for k in 0..len {
+            prefix[k + 1] = prefix[k] + x[k];
+        }
+        (0..n)
+            .map(|k| {
+                let (lo, hi) = (k.saturating_sub(w / 2), (k + w / 2 + 1).min(len));
+                x[k] - (prefix[hi] - prefix[lo]) / (hi - lo) as f64
+            })
+            .collect()
+    };
+    let (e_fast, r_fast) = (fast(e), fast(r));
+    let rms_of = |v: &[f64]| (v.iter().map(|a| a * a).sum::<f64>() / v.len() as f64).sqrt();
+    let mut rms: Vec<f64> = (0..n / sec)
+        .map(|c| {
+            let span = c * sec..(c + 1) * sec;
+            rms_of(&unexplained(&e_fast[span.clone()], &r_fast[span], dt))
         })
         .collect();
-    let mut rms: Vec<f64> = fast
-        .chunks(sec)
-        .filter(|c| c.len() == sec)
-        .map(|c| (c.iter().map(|v| v * v).sum::<f64>() / c.len() as f64).sqrt())
-        .collect();
     let last_rms = *rms.last()?;
+    // A forced response that is not quite linear (friction at the reversals, a sweep's
+    // frequency moving within the second) leaves a residue in proportion to it; an
+    // oscillation of the loop's own is judged once it is a fair share of the fast error.
+    let last_fast = rms_of(&e_fast[(n / sec - 1) * sec..(n / sec) * sec]);
+    if last_rms < OWN_SHARE * last_fast {
+        return None;
+    }
     rms.sort_by(f64::total_cmp);
     let median = rms[rms.len() / 2];
     if last_rms > opts.growth_min_m && last_rms > opts.growth_ratio * median {
@@ -168,6 +198,43 @@ pub fn judge_motion(
         });
     }
     None
+}
+
+/// `y` less its least-squares projection on `[1, x, ẋ]` (ẋ by central differences, one-sided
+/// at the ends), by modified Gram–Schmidt; a regressor that the previous ones already span
+/// (a reference at rest) is skipped.
+fn unexplained(y: &[f64], x: &[f64], dt: f64) -> Vec<f64> {
+    let m = y.len();
+    let dx: Vec<f64> = (0..m)
+        .map(|k| {
+            let (lo, hi) = (k.saturating_sub(1), (k + 1).min(m - 1));
+            if hi > lo {
+                (x[hi] - x[lo]) / ((hi - lo) as f64 * dt)
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let mut basis: Vec<Vec<f64>> = Vec::new();
+    for mut v in [vec![1.0; m], x.to_vec(), dx] {
+        let norm0 = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        for q in &basis {
+            let c: f64 = q.iter().zip(&v).map(|(a, b)| a * b).sum();
+            v.iter_mut().zip(q).for_each(|(a, b)| *a -= c * b);
+        }
+        let norm = v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        // Below this the column is the previous ones' up to rounding (m ε of its own norm).
+        if norm > 1e3 * m as f64 * f64::EPSILON * norm0 && norm > 0.0 {
+            v.iter_mut().for_each(|a| *a /= norm);
+            basis.push(v);
+        }
+    }
+    let mut out = y.to_vec();
+    for q in &basis {
+        let c: f64 = q.iter().zip(&out).map(|(a, b)| a * b).sum();
+        out.iter_mut().zip(q).for_each(|(a, b)| *a -= c * b);
+    }
+    out
 }
 
 /// Parameters of the verdict (see the module documentation).
@@ -285,5 +352,38 @@ mod tests {
         );
         runaway[400] = f64::NAN;
         assert!(matches!(judge(&r, &runaway, dt, &o), Verdict::Diverged { .. }));
+    }
+
+    #[test]
+    fn a_sweep_whose_tracking_error_grows_with_frequency_is_not_a_growing_oscillation() {
+        // A 1 → 6 rad/s chirp and an error that is its forced response through a first-order
+        // lag whose gain grows with the frequency (|e/r| = ω/10): the error grows eightfold,
+        // its fast part is all explained by r and ṙ.
+        let dt = 0.01;
+        let n = 1200;
+        let phase = |t: f64| t + 2.5 * t * t / 12.0; // ω(t) = 1 + 5 t / 12
+        let r: Vec<f64> = (0..n).map(|k| 0.2 * phase(k as f64 * dt).sin()).collect();
+        let e: Vec<f64> = (0..n)
+            .map(|k| {
+                let t = k as f64 * dt;
+                let w = 1.0 + 5.0 * t / 12.0;
+                0.2 * w / 10.0 * (phase(t) + 0.3).sin()
+            })
+            .collect();
+        let f = vec![0.0; n];
+        let o = VerdictOptions::default();
+        assert_eq!(judge_motion(&f, 100.0, &r, &e, n, dt, &o), None);
+        // The same error with a 24 rad/s oscillation building up in the last seconds is one.
+        let own: Vec<f64> = (0..n)
+            .map(|k| {
+                let t = k as f64 * dt;
+                e[k] + 2e-4 * (0.6 * t).exp() * (24.0 * t).sin()
+            })
+            .collect();
+        assert!(
+            matches!(judge_motion(&f, 100.0, &r, &own, n, dt, &o), Some(Verdict::Growing { .. })),
+            "{:?}",
+            judge_motion(&f, 100.0, &r, &own, n, dt, &o)
+        );
     }
 }

@@ -340,12 +340,14 @@ mod tests {
 
     #[test]
     fn the_example_campaigns_expand_to_the_thesis_grids() {
-        // Table 5.1: 22 experiments × (estimation, validation) = 44 runs; section 4.3:
-        // 12 combinations × 2 test signals = 24 runs.
+        // Table 5.1's 22 experiments and springs 2, 3, 5, 6 at y = ±0.25 m: 30 ×
+        // (estimation, validation) = 60 runs; section 4.3: 12 combinations × 2 test signals =
+        // 24 runs.
         let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/examples/campaigns"));
         let p = plant();
         let x = read_campaign(&dir.join("ident-x.json"), &p).unwrap();
-        assert_eq!(x.experiments.len(), 44);
+        assert_eq!(x.experiments.len(), 60);
+        assert!(x.experiments.iter().any(|e| e.name() == "x-k25.5-y0.25-legs"));
         assert!(x.experiments.iter().any(|e| e.name() == "x-k4.6-yvar-legs"));
         assert!(x.experiments.iter().any(|e| e.name() == "x-k2135.5-y-0.25-legs-reversed"));
         let t = read_campaign(&dir.join("test-grid.json"), &p).unwrap();

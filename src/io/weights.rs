@@ -82,12 +82,74 @@ pub struct WeightsSpecWire {
     /// 0): the cover |Wu·Vd| also bounds `|Ĝ_nom|·2 sin(min(ωDT, π)/2)`.
     #[serde(default)]
     pub delay_uncertainty_samples: f64,
+    /// The search of `robust_margin_relative` that keeps the resonances' damping, run when
+    /// `weights --damping-model` gives the identified models (absent: the spec's value).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_search: Option<DampingSearchWire>,
     /// Where it came from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub provenance: Option<Provenance>,
     /// Warnings.
     #[serde(default)]
     pub warnings: Vec<String>,
+}
+
+/// The `damping_search` object of a weights spec (`synth::damping::DampingSearch`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DampingSearchWire {
+    /// The candidate caps R, tried in this order (the first that keeps the damping is used).
+    pub robust_margin_relative: Vec<f64>,
+    /// ζ_req: the damping every resonance must keep, or its own if less (default 0.02, the
+    /// certificate's).
+    #[serde(default = "required_damping_default")]
+    pub required_damping: f64,
+    /// The factor by which the predicted damping must exceed the requirement (default 1.1).
+    #[serde(default = "search_margin_default")]
+    pub margin: f64,
+}
+
+fn required_damping_default() -> f64 {
+    0.02
+}
+fn search_margin_default() -> f64 {
+    1.1
+}
+
+impl DampingSearchWire {
+    /// The domain form, checked: candidates positive and finite, at least one; ζ_req in
+    /// (0, 1); margin ≥ 1.
+    pub fn to_search(&self) -> Result<crate::synth::damping::DampingSearch, InputError> {
+        if self.robust_margin_relative.is_empty() {
+            return Err(InputError::new("expected at least one candidate, found none")
+                .field(".damping_search.robust_margin_relative"));
+        }
+        for (i, &r) in self.robust_margin_relative.iter().enumerate() {
+            if !(r.is_finite() && r >= 1.0) {
+                return Err(InputError::new(format!(
+                    "expected a finite cap ≥ 1 (1: no growth of the margin), found {r}"
+                ))
+                .field(format!(".damping_search.robust_margin_relative[{i}]")));
+            }
+        }
+        let z = self.required_damping;
+        if !(z > 0.0 && z < 1.0) {
+            return Err(InputError::new(format!("expected 0 < ζ < 1, found {z}"))
+                .field(".damping_search.required_damping"));
+        }
+        if !(self.margin.is_finite() && self.margin >= 1.0) {
+            return Err(InputError::new(format!(
+                "expected a finite factor ≥ 1, found {}",
+                self.margin
+            ))
+            .field(".damping_search.margin"));
+        }
+        Ok(crate::synth::damping::DampingSearch {
+            robust_margin_relative: self.robust_margin_relative.clone(),
+            required_damping: z,
+            margin: self.margin,
+        })
+    }
 }
 
 fn one() -> f64 {
@@ -400,6 +462,9 @@ pub struct WeightsWire {
     /// The measurement delay the cover tolerates beyond the models' (samples; 0: none).
     #[serde(default)]
     pub delay_uncertainty_samples: f64,
+    /// The search of `robust_margin_relative` (absent: none was run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_search: Option<SearchReportWire>,
     /// Margins against the bounds (absent when written without a bound).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margins: Option<MarginsWire>,
@@ -412,6 +477,100 @@ pub struct WeightsWire {
     /// Warnings (violations included).
     #[serde(default)]
     pub warnings: Vec<String>,
+}
+
+/// A resonance's predicted damping (`synth::damping::ModePrediction`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModePredictionWire {
+    /// The model file.
+    pub model: String,
+    /// The resonance's peak (rad/s).
+    pub frequency_rad_s: f64,
+    /// The model's own damping ratio of the pole.
+    pub model_zeta: f64,
+    /// The damping kept, `1 + Re L(jω_p)`.
+    pub retention: f64,
+    /// `model_zeta · retention`.
+    pub predicted_zeta: f64,
+    /// `min(required_damping, model_zeta)`.
+    pub required_zeta: f64,
+}
+
+impl ModePredictionWire {
+    /// The wire form.
+    pub fn from_prediction(m: &crate::synth::damping::ModePrediction) -> Self {
+        ModePredictionWire {
+            model: m.model.clone(),
+            frequency_rad_s: m.frequency_rad_s,
+            model_zeta: m.model_zeta,
+            retention: m.retention,
+            predicted_zeta: m.predicted_zeta,
+            required_zeta: m.required_zeta,
+        }
+    }
+}
+
+/// One candidate of the search.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchStepWire {
+    /// The candidate R.
+    pub robust_margin_relative: f64,
+    /// The tuned `We` scale of its design.
+    pub we_scale: f64,
+    /// Its γ.
+    pub gamma: f64,
+    /// Its worst resonance (null: none).
+    pub worst: Option<ModePredictionWire>,
+    /// Whether every resonance kept the damping with the margin.
+    pub passed: bool,
+}
+
+/// The search as recorded in `weights.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchReportWire {
+    /// The demand.
+    pub required_damping: f64,
+    /// The factor over the requirement.
+    pub margin: f64,
+    /// The identified models the damping was predicted on.
+    pub models: Vec<String>,
+    /// The candidates tried, in order.
+    pub steps: Vec<SearchStepWire>,
+    /// The R used (the first candidate that passed, else the best).
+    pub chosen_robust_margin_relative: f64,
+    /// Whether a candidate passed.
+    pub passed: bool,
+}
+
+impl SearchReportWire {
+    /// The wire form of a search.
+    pub fn from_report(
+        r: &crate::synth::damping::SearchReport,
+        search: &crate::synth::damping::DampingSearch,
+        models: Vec<String>,
+    ) -> Self {
+        SearchReportWire {
+            required_damping: search.required_damping,
+            margin: search.margin,
+            models,
+            steps: r
+                .steps
+                .iter()
+                .map(|s| SearchStepWire {
+                    robust_margin_relative: s.robust_margin_relative,
+                    we_scale: s.we_scale,
+                    gamma: s.gamma,
+                    worst: s.worst.as_ref().map(ModePredictionWire::from_prediction),
+                    passed: s.passed,
+                })
+                .collect(),
+            chosen_robust_margin_relative: r.steps[r.chosen].robust_margin_relative,
+            passed: r.steps[r.chosen].passed,
+        }
+    }
 }
 
 fn weight_wire(w: &Weight, fit: Option<&FitInfo>) -> WeightWire {
@@ -465,6 +624,7 @@ impl WeightsWire {
             reference_delay_samples: w.reference_delay_samples,
             reference_delay_dt_s: w.reference_delay_dt_s,
             delay_uncertainty_samples: d.delay_uncertainty_samples,
+            damping_search: None,
             margins: Some(MarginsWire {
                 vd_over_sqrt_disturbance: margin_wire(&d.margin_vd),
                 wu_over_actuator: margin_wire(&d.margin_wu),

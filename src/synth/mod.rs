@@ -9,6 +9,7 @@
 
 pub mod hinf;
 
+pub mod damping;
 pub mod fit;
 pub mod tfparse;
 pub mod weights;

@@ -126,3 +126,156 @@ fn weights_axis_mismatch_and_bad_grid_are_refused() {
     b["omega_rad_s"][5] = json!(-1.0);
     run_bad(spec_x(), b, &["bound.json", "omega_rad_s[5]"]);
 }
+
+/// The pipeline fixture's model with a torsion-like resonance as its low-order part:
+/// `G(s) = ω²/(s² + 2ζω s + ω²)` at ω = 24 rad/s, ζ = 0.02 (ZOH at the model's sample time),
+/// and that system.
+fn resonant_model() -> (serde_json::Value, xytable::lti::StateSpace) {
+    use xytable::linalg::Mat;
+    use xytable::lti::{StateSpace, TimeBase};
+    let mut m: serde_json::Value =
+        serde_json::from_str(&crate::catalogue::pipeline().model).unwrap();
+    let dt = m["dt"].as_f64().unwrap();
+    let (w, z) = (24.0, 0.02);
+    let g = StateSpace::new(
+        Mat::from_row_slice(2, 2, &[0.0, 1.0, -w * w, -2.0 * z * w]),
+        Mat::from_row_slice(2, 1, &[0.0, w * w]),
+        Mat::from_row_slice(1, 2, &[1.0, 0.0]),
+        Mat::zeros(1, 1),
+        TimeBase::Continuous,
+    )
+    .unwrap();
+    let g = xytable::lti::discretize::c2d_zoh(&g, dt).unwrap();
+    let rows = |a: &Mat| -> Vec<Vec<f64>> {
+        (0..a.nrows()).map(|i| (0..a.ncols()).map(|j| a[(i, j)]).collect()).collect()
+    };
+    m["low_order"] = json!({"kind": "statespace", "schema_version": 1, "dt": dt,
+        "A": rows(&g.a), "B": rows(&g.b), "C": rows(&g.c), "D": rows(&g.d)});
+    (m, g)
+}
+
+#[test]
+fn weights_damping_search_records_what_the_delivered_controller_does_to_a_resonance() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = crate::catalogue::pipeline();
+    std::fs::write(dir.path().join("b.json"), &p.bound).unwrap();
+    let (model, g) = resonant_model();
+    write(dir.path(), "m.json", &model);
+    // A demand no candidate meets (every resonance must end up above ζ = 0.5): both
+    // are tried, the best is kept with a warning, and the stage still succeeds.
+    let mut spec = spec_x();
+    spec["damping_search"] = json!({"robust_margin_relative": [1.0, 2.0], "required_damping": 0.5});
+    write(dir.path(), "spec.json", &spec);
+    let args = ["weights", "b.json", "--spec", "spec.json", "--damping-model", "m.json"];
+    let out = run_in(dir.path(), &[&args[..], &["-o", "w.json"]].concat());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(stderr(&out).contains("damping search: no robust_margin_relative"), "{}", stderr(&out));
+    let w = read_json(&dir.path().join("w.json"));
+    let ds = &w["damping_search"];
+    assert_eq!(ds["passed"], false);
+    assert_eq!(ds["steps"].as_array().unwrap().len(), 2);
+    assert_eq!(ds["models"], json!(["m.json"]));
+    assert_eq!(w["robust_margin_relative"], ds["chosen_robust_margin_relative"]);
+    // Synthesize delivers the design of the chosen step (same weights, same tuning): the
+    // recorded retention is 1 + Re(Cfb·G) of its controller at the recorded peak.
+    let out = run_in(
+        dir.path(),
+        &["synthesize", "--bound", "b.json", "--weights", "w.json", "--tune-we", "-o", "d.json"],
+    );
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let d = read_json(&dir.path().join("d.json"));
+    let k: xytable::io::statespace::StateSpaceWire =
+        serde_json::from_value(d["controller"].clone()).unwrap();
+    let k = k.to_statespace().unwrap();
+    let chosen = ds["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["robust_margin_relative"] == ds["chosen_robust_margin_relative"])
+        .unwrap();
+    let worst = &chosen["worst"];
+    let omega = worst["frequency_rad_s"].as_f64().unwrap();
+    assert!((omega / 24.0 - 1.0).abs() < 0.05, "the resonance's peak: {worst}");
+    let kj = xytable::lti::freq::freqresp(&k, &[omega])[0][(0, 1)];
+    let gj = xytable::lti::freq::freqresp_siso(&g, &[omega])[0];
+    let expected = 1.0 + (-kj * gj).re;
+    let got = worst["retention"].as_f64().unwrap();
+    assert!(
+        (got - expected).abs() < 1e-9,
+        "recorded {got}, from the delivered controller {expected}"
+    );
+    let zeta = worst["model_zeta"].as_f64().unwrap();
+    assert!((zeta - 0.02).abs() < 1e-6, "{worst}");
+    assert!((worst["predicted_zeta"].as_f64().unwrap() - zeta * got).abs() < 1e-15);
+}
+
+#[test]
+fn weights_damping_search_bad_input_names_the_field_or_flag() {
+    let p = crate::catalogue::pipeline();
+    let (model, _) = resonant_model();
+    let cases: Vec<(serde_json::Value, &[&str], Vec<&str>)> = vec![
+        (
+            json!({"robust_margin_relative": []}),
+            &["--damping-model", "m.json"],
+            vec!["spec.json", ".damping_search.robust_margin_relative", "at least one"],
+        ),
+        (
+            json!({"robust_margin_relative": [0.5]}),
+            &["--damping-model", "m.json"],
+            vec!["spec.json", ".damping_search.robust_margin_relative[0]", "0.5"],
+        ),
+        (
+            json!({"robust_margin_relative": [1.0], "required_damping": 1.5}),
+            &["--damping-model", "m.json"],
+            vec!["spec.json", ".damping_search.required_damping", "1.5"],
+        ),
+        (
+            json!({"robust_margin_relative": [1.0], "margin": 0.9}),
+            &["--damping-model", "m.json"],
+            vec!["spec.json", ".damping_search.margin", "0.9"],
+        ),
+        (
+            serde_json::Value::Null,
+            &["--damping-model", "m.json"],
+            vec!["--damping-model", "no damping_search"],
+        ),
+    ];
+    for (search, flags, needles) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("b.json"), &p.bound).unwrap();
+        write(dir.path(), "m.json", &model);
+        let mut spec = spec_x();
+        match search {
+            serde_json::Value::Null => {
+                spec.as_object_mut().unwrap().remove("damping_search");
+            }
+            s => spec["damping_search"] = s,
+        }
+        write(dir.path(), "spec.json", &spec);
+        let args =
+            [&["weights", "b.json", "--spec", "spec.json"][..], flags, &["-o", "w.json"]].concat();
+        let out = run_in(dir.path(), &args);
+        assert_fails(&out, 2, &needles, &dir.path().join("w.json"));
+    }
+    // A model of the two-loop system (input r_x) is refused.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("b.json"), &p.bound).unwrap();
+    let mut m = model;
+    m["input"] = json!("r_x");
+    write(dir.path(), "m.json", &m);
+    let spec = examples("weights-x.json");
+    let out = run_in(
+        dir.path(),
+        &[
+            "weights",
+            "b.json",
+            "--spec",
+            spec.to_str().unwrap(),
+            "--damping-model",
+            "m.json",
+            "-o",
+            "w.json",
+        ],
+    );
+    assert_fails(&out, 2, &["m.json", ".input", "two-loop"], &dir.path().join("w.json"));
+}

@@ -1,0 +1,375 @@
+//! What a second loop does to the damping of the first loop's resonances, predicted from the
+//! identified models alone, and the search of the weights' robust margin that keeps it.
+//!
+//! Purpose
+//! -------
+//! The linearised check of `evaluate` judges a design by the least damped pole of the
+//! friction-free two-loop system, which a rig does not have. The identified models do not
+//! show that damping either: friction damps their resonances (and lowers their peaks). What
+//! they do show well is the *change* a second loop makes. Near a lightly damped pole p of the
+//! first loop G (residue R), the second loop `u = Cpf r − Cfb a_m` moves the pole to
+//! ```text
+//!     p' ≈ p − Cfb(p) R,      so    ζ' ≈ ζ (1 + Re L(jω_p)),   L = Cfb G,
+//! ```
+//! ω_p the resonance peak: with `G(jω_p) ≈ R / (jω_p − p) = R / (ζ ω_n)` the shift's real
+//! part is `−ζ ω_n Re L(jω_p)`. The factor `ρ = 1 + Re L(jω_p)` is the damping the second
+//! loop keeps: above 1 it damps the mode (L in the right half-plane at the peak), below 1 it
+//! takes damping away (ρ = 0.61 on a plant of the family whose linearised ratio was 0.61).
+//! Measured on the plant family (examples/plants, 438 linearised points against the
+//! model of the same spring and y), the predicted ρ at the torsion modes is within 0.1 of
+//! the friction-free ratio ζ_two-loop / ζ_first-loop.
+//!
+//! [`predict_modes`] applies this to every identified model: for each pole of the model with
+//! ζ ≤ [`MAX_MODE_ZETA`] below half the Nyquist frequency (above it the low-order models'
+//! poles are fit artefacts), the peak of |G| within ±15 % of ω_n, ρ there, and the predicted
+//! damping `ζ_model ρ` against the requirement `min(ζ_req, ζ_model)` — the rule of
+//! `evaluate`'s certificate, with the model standing in for the machine.
+//!
+//! [`search_robust_margin`] fits the weights for each candidate cap R of the relative robust
+//! margin (`WeightsSpec::robust_margin_relative`), designs as `synthesize --tune-we` does and
+//! keeps the first candidate whose predicted damping meets the requirement with the spec's
+//! margin on every model: the least conservative design that keeps the modes' damping.
+//!
+//! References
+//! ----------
+//! Eigenvalue perturbation of a closed loop: K. Zhou, J. C. Doyle, K. Glover, *Robust and
+//! Optimal Control* (1996), section 9.5 (first-order pole sensitivity); the residue form:
+//! Skogestad & Postlethwaite, *Multivariable Feedback Control*, 2nd ed. (2005), section 4.10.
+//!
+//! Errors
+//! ------
+//! [`DampingError`]: a model or controller whose poles cannot be computed, a failed weights
+//! fit or design at a candidate.
+
+use crate::lti::freq::{freqresp, freqresp_siso};
+use crate::lti::poles::{poles, EigenError};
+use crate::lti::StateSpace;
+use crate::synth::weights::{design_weights, BoundData, WeightError, WeightsDesign, WeightsSpec};
+use crate::synth::xy::{design_xy, XyDesign, XyError, XyOptions};
+
+/// Poles damped more than this are not resonances the second loop can take damping from.
+pub const MAX_MODE_ZETA: f64 = 0.3;
+
+/// Points of the scan for a resonance's peak, over ±15 % of its natural frequency.
+const PEAK_SCAN_POINTS: usize = 61;
+
+/// One resonance of one model and what the second loop is predicted to do to it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModePrediction {
+    /// The model (its file name).
+    pub model: String,
+    /// The resonance's peak frequency (rad/s).
+    pub frequency_rad_s: f64,
+    /// The model's own damping ratio of the pole.
+    pub model_zeta: f64,
+    /// The damping kept, `ρ = 1 + Re L(jω_p)`.
+    pub retention: f64,
+    /// `ζ_model ρ`.
+    pub predicted_zeta: f64,
+    /// `min(ζ_req, ζ_model)`.
+    pub required_zeta: f64,
+}
+
+impl ModePrediction {
+    /// `predicted / required` (≥ 1: the requirement holds).
+    pub fn ratio(&self) -> f64 {
+        self.predicted_zeta / self.required_zeta
+    }
+}
+
+/// Why a prediction or the search failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DampingError {
+    /// A model's poles could not be computed.
+    #[error("model {model}: {source}")]
+    Poles {
+        /// The model.
+        model: String,
+        /// The eigenvalue failure.
+        source: EigenError,
+    },
+    /// A model or controller that is not discrete.
+    #[error("{what} is continuous: the prediction takes discrete models and controllers")]
+    Continuous {
+        /// Which system.
+        what: String,
+    },
+    /// The weights could not be fitted at a candidate.
+    #[error("robust_margin_relative {candidate}: {source}")]
+    Weights {
+        /// The candidate.
+        candidate: f64,
+        /// The weights stage's error.
+        source: WeightError,
+    },
+    /// The design failed at a candidate.
+    #[error("robust_margin_relative {candidate}: {source}")]
+    Design {
+        /// The candidate.
+        candidate: f64,
+        /// The design's error.
+        source: XyError,
+    },
+}
+
+/// The resonances of `models` (name, discrete first-loop model u → a_m) and what the
+/// discrete controller `k = [Cpf, −Cfb]` is predicted to do to them, worst first (smallest
+/// `predicted / required`). Frequencies are physical (rad/s): model and controller may have
+/// different sample times (a model identified from decimated data).
+///
+/// # Errors
+/// [`DampingError::Poles`], [`DampingError::Continuous`].
+pub fn predict_modes(
+    models: &[(String, StateSpace)],
+    k: &StateSpace,
+    required_zeta: f64,
+) -> Result<Vec<ModePrediction>, DampingError> {
+    if k.time.dt().is_none() {
+        return Err(DampingError::Continuous { what: "the controller".into() });
+    }
+    let mut out = Vec::new();
+    for (name, g) in models {
+        let Some(dt) = g.time.dt() else {
+            return Err(DampingError::Continuous { what: format!("model {name}") });
+        };
+        let ps = poles(g).map_err(|source| DampingError::Poles { model: name.clone(), source })?;
+        let nyquist = std::f64::consts::PI / dt;
+        for p in ps.into_iter().filter(|p| p.im > 0.0 && p.norm() > 0.0) {
+            let s = p.ln() / dt;
+            let (wn, zeta) = (s.norm(), -s.re / s.norm());
+            if !(zeta > 0.0 && zeta <= MAX_MODE_ZETA && wn < 0.5 * nyquist) {
+                continue;
+            }
+            let scan: Vec<f64> = (0..PEAK_SCAN_POINTS)
+                .map(|i| wn * (0.85 + 0.3 * i as f64 / (PEAK_SCAN_POINTS - 1) as f64))
+                .collect();
+            let gj = freqresp_siso(g, &scan);
+            let i = (0..scan.len()).fold(0, |b, i| if gj[i].norm() > gj[b].norm() { i } else { b });
+            let cfb = -freqresp(k, &scan[i..=i])[0][(0, 1)];
+            let retention = 1.0 + (cfb * gj[i]).re;
+            out.push(ModePrediction {
+                model: name.clone(),
+                frequency_rad_s: scan[i],
+                model_zeta: zeta,
+                retention,
+                predicted_zeta: zeta * retention,
+                required_zeta: required_zeta.min(zeta),
+            });
+        }
+    }
+    out.sort_by(|a, b| a.ratio().total_cmp(&b.ratio()));
+    Ok(out)
+}
+
+/// The search's demand (the `damping_search` object of a weights spec).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DampingSearch {
+    /// The candidate caps R of `robust_margin_relative`, tried in this order.
+    pub robust_margin_relative: Vec<f64>,
+    /// ζ_req: the damping each resonance must keep (or its own, if less).
+    pub required_damping: f64,
+    /// The predicted damping must exceed the requirement by this factor (≥ 1): the
+    /// prediction's error on the family (first order, friction-damped models).
+    pub margin: f64,
+}
+
+/// One candidate of the search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchStep {
+    /// The candidate R.
+    pub robust_margin_relative: f64,
+    /// The tuned `We` scale of its design.
+    pub we_scale: f64,
+    /// Its γ (closed loop of the full-order design at its (1 + margin)·γ_opt).
+    pub gamma: f64,
+    /// Its worst resonance (None: the models have none).
+    pub worst: Option<ModePrediction>,
+    /// Whether every resonance meets the requirement with the margin.
+    pub passed: bool,
+}
+
+/// The search's result: the weights of the chosen candidate and every step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchReport {
+    /// The weights of the chosen candidate.
+    pub weights: WeightsDesign,
+    /// The candidates tried, in order.
+    pub steps: Vec<SearchStep>,
+    /// Index of the chosen step: the first that passed, else the one with the largest
+    /// worst ratio.
+    pub chosen: usize,
+}
+
+/// Fits the weights and designs for each candidate of `search` (see the module
+/// documentation) and keeps the first whose predicted damping holds on every model.
+///
+/// # Errors
+/// [`DampingError`] from the fit, the design or the prediction of a candidate.
+pub fn search_robust_margin(
+    spec: &WeightsSpec,
+    data: &BoundData,
+    nominal: &StateSpace,
+    omega: &[f64],
+    models: &[(String, StateSpace)],
+    search: &DampingSearch,
+    xy: &XyOptions,
+) -> Result<SearchReport, DampingError> {
+    let mut steps = Vec::new();
+    let mut designs = Vec::new();
+    for &candidate in &search.robust_margin_relative {
+        let s = WeightsSpec { robust_margin_relative: candidate, ..spec.clone() };
+        let w = design_weights(&s, data)
+            .map_err(|source| DampingError::Weights { candidate, source })?;
+        let d: XyDesign = design_xy(nominal, &w.weights, omega, None, xy)
+            .map_err(|source| DampingError::Design { candidate, source })?;
+        let modes = predict_modes(models, &d.controller, search.required_damping)?;
+        let worst = modes.into_iter().next();
+        let passed = worst.as_ref().is_none_or(|m| m.ratio() >= search.margin);
+        steps.push(SearchStep {
+            robust_margin_relative: candidate,
+            we_scale: d.weights.we_scale,
+            gamma: d.hinf.gamma,
+            worst,
+            passed,
+        });
+        designs.push(w);
+        if passed {
+            break;
+        }
+    }
+    let ratio = |s: &SearchStep| s.worst.as_ref().map_or(f64::INFINITY, ModePrediction::ratio);
+    let chosen = steps.iter().position(|s| s.passed).unwrap_or_else(|| {
+        (0..steps.len()).fold(0, |b, i| if ratio(&steps[i]) > ratio(&steps[b]) { i } else { b })
+    });
+    Ok(SearchReport { weights: designs.swap_remove(chosen), steps, chosen })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::Mat;
+    use crate::lti::discretize::c2d_zoh;
+    use crate::lti::TimeBase;
+
+    const DT: f64 = 0.01;
+
+    /// A first loop with one resonance: `G(s) = ω² / (s² + 2ζω s + ω²)` at `DT` (ZOH).
+    fn resonance(omega: f64, zeta: f64) -> StateSpace {
+        let a = Mat::from_row_slice(2, 2, &[0.0, 1.0, -omega * omega, -2.0 * zeta * omega]);
+        let b = Mat::from_row_slice(2, 1, &[0.0, omega * omega]);
+        let c = Mat::from_row_slice(1, 2, &[1.0, 0.0]);
+        let d = Mat::zeros(1, 1);
+        let g = StateSpace::new(a, b, c, d, TimeBase::Continuous).unwrap();
+        c2d_zoh(&g, DT).unwrap()
+    }
+
+    /// `[Cpf, −Cfb]` with `Cfb = c z^{−delay}` (delay 0 or 1 sample) and Cpf = 0.
+    fn controller(c: f64, delay: bool) -> StateSpace {
+        let time = TimeBase::Discrete { dt: DT };
+        if delay {
+            // x⁺ = a_m, u = −c x.
+            let a = Mat::zeros(1, 1);
+            let b = Mat::from_row_slice(1, 2, &[0.0, 1.0]);
+            let cm = Mat::from_row_slice(1, 1, &[-c]);
+            StateSpace::new(a, b, cm, Mat::zeros(1, 2), time).unwrap()
+        } else {
+            let d = Mat::from_row_slice(1, 2, &[0.0, -c]);
+            StateSpace::new(Mat::zeros(0, 0), Mat::zeros(0, 2), Mat::zeros(1, 0), d, time).unwrap()
+        }
+    }
+
+    /// The damping of the closed loop's pole nearest the mode, exactly (G in feedback with
+    /// `Cfb`).
+    fn exact_zeta(g: &StateSpace, c: f64, delay: bool, omega: f64) -> f64 {
+        let n = g.nstates();
+        let m = n + usize::from(delay);
+        let mut a = Mat::zeros(m, m);
+        for i in 0..n {
+            for j in 0..n {
+                a[(i, j)] = g.a[(i, j)];
+            }
+        }
+        if delay {
+            // u = −c w, w⁺ = y = C x.
+            for i in 0..n {
+                a[(i, n)] = -c * g.b[(i, 0)];
+                a[(n, i)] = g.c[(0, i)];
+            }
+        } else {
+            for i in 0..n {
+                for j in 0..n {
+                    a[(i, j)] -= c * g.b[(i, 0)] * g.c[(0, j)];
+                }
+            }
+        }
+        let cl = StateSpace::new(
+            a,
+            Mat::zeros(m, 1),
+            Mat::zeros(1, m),
+            Mat::zeros(1, 1),
+            TimeBase::Discrete { dt: DT },
+        )
+        .unwrap();
+        let p = poles(&cl)
+            .unwrap()
+            .into_iter()
+            .filter(|p| p.im > 0.0)
+            .map(|p| p.ln() / DT)
+            .min_by(|x, y| (x.norm() - omega).abs().total_cmp(&(y.norm() - omega).abs()))
+            .unwrap();
+        -p.re / p.norm()
+    }
+
+    #[test]
+    fn the_first_order_damping_change_matches_the_exact_closed_loop_pole() {
+        // ζ = 0.02 at 24 rad/s, the XY-table's torsion mode; loop gains |L| = c·|G_peak|
+        // up to 0.25 at the peak (|G_peak| = 1/(2ζ) = 25).
+        let (omega, zeta) = (24.0, 0.02);
+        let g = resonance(omega, zeta);
+        for delay in [false, true] {
+            for c in [0.002, 0.005, 0.01] {
+                let k = controller(c, delay);
+                let m = predict_modes(&[("g".into(), g.clone())], &k, 0.02).unwrap();
+                assert_eq!(m.len(), 1, "one resonance: {m:?}");
+                let exact = exact_zeta(&g, c, delay, omega);
+                // First order in the loop gain at the peak, |L| = 25 c: the error is of order
+                // ζ |L|² (0.02·0.0625 = 1.3e-3 at c = 0.01), far below the change ζ |L|.
+                let l = 25.0 * c;
+                assert!(
+                    (m[0].predicted_zeta - exact).abs() <= zeta * l * l,
+                    "delay {delay}, c {c}: predicted {} against exact {exact}",
+                    m[0].predicted_zeta
+                );
+                // The prediction has the sign of the change: a proportional feedback of
+                // position barely moves the damping (L real at the peak's phase −90°), a
+                // delayed one takes damping away.
+                if delay {
+                    assert!(exact < zeta && m[0].retention < 1.0, "{exact} {:?}", m[0]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn modes_are_sorted_worst_first_and_well_damped_poles_are_left_out() {
+        let lightly = resonance(24.0, 0.02);
+        let damped = resonance(24.0, 0.5);
+        let k = controller(0.01, true);
+        let m = predict_modes(
+            &[("damped".into(), damped), ("lightly".into(), lightly.clone())],
+            &k,
+            0.02,
+        )
+        .unwrap();
+        assert_eq!(m.len(), 1, "ζ = 0.5 is above MAX_MODE_ZETA: {m:?}");
+        assert_eq!(m[0].model, "lightly");
+        // min(ζ_req, ζ_model): the model's own 0.02 up to the ZOH map's rounding.
+        assert!((m[0].required_zeta - 0.02).abs() < 1e-12, "{:?}", m[0]);
+        // A continuous model is refused.
+        let other = StateSpace { time: TimeBase::Continuous, ..lightly };
+        assert!(matches!(
+            predict_modes(&[("other".into(), other)], &k, 0.02),
+            Err(DampingError::Continuous { .. })
+        ));
+    }
+}
