@@ -1,7 +1,7 @@
 #!/bin/sh
 # make report-check: renders the report in headless Chromium (Debian's `chromium` package,
 # `apt-get install chromium`; not part of CI) and fails on a console error, a missing figure
-# or an empty one (the page's own check, `SELF_CHECK` in src/io/report.rs, reports them as
+# or an empty one (the page's own check, `SELF_CHECK` in src/plot/report.rs, reports them as
 # console errors and in <body data-check>); saves a screenshot of the whole page.
 #
 #   sh scripts/report-check.sh runs/report.html runs/report.png

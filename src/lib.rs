@@ -2,7 +2,8 @@
 //!
 //! The crate follows the thesis' loop (simulate → identify → bound → weights → synthesize →
 //! reduce → evaluate); each stage is a module and a subcommand. Dependencies point one way:
-//! `cli → io → {sim, ident, synth, reduce, eval} → lti → linalg → faer / nalgebra`.
+//! `cli → plot → io → {sim, ident, synth, reduce, eval} → lti → linalg → faer / nalgebra`
+//! (see ARCHITECTURE.md).
 #![warn(missing_docs)]
 
 pub mod cli;
@@ -12,6 +13,7 @@ pub mod ident;
 pub mod io;
 pub mod linalg;
 pub mod lti;
+pub mod plot;
 pub mod reduce;
 pub mod sim;
 pub mod synth;

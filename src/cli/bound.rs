@@ -93,7 +93,7 @@ pub fn run(args: BoundArgs, ctx: &Context) -> Result<()> {
     let wire =
         BoundWire::from_bound(&b, choice == NominalChoice::Auto, Some(prov), b.warnings.clone());
     if let Some(svg) = &args.svg {
-        let text = crate::io::bound::bound_figure(&wire, "bound: nominal model and cover")?;
+        let text = crate::plot::ident::bound_figure(&wire, "bound: nominal model and cover")?;
         out.text(svg, text);
     }
     out.json(&args.out, &wire)?;

@@ -102,7 +102,7 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         .input("--bound", &args.bounds)
         .input("--compensation", &args.compensation)
         .output("-o", &args.output)
-        .folder("--plots", &args.plots, &crate::io::eval_figures::FIGURE_NAMES)
+        .folder("--plots", &args.plots, &crate::plot::eval::FIGURE_NAMES)
         .check()?;
     let mut provenance = ctx.provenance();
     let (mut plant, bytes) = read_plant(&args.plant)?;
@@ -318,10 +318,10 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         warnings,
     };
     for c in std::iter::once(&campaign).chain(&stability) {
-        out.add_input_files("a file a campaign names", &c.inputs);
+        out.add_input("a file a campaign names", &c.input_paths());
     }
     if let Some(dir) = &args.plots {
-        for (name, svg) in crate::io::eval_figures::figures(&wire, &traces, plant.sample_time_s) {
+        for (name, svg) in crate::plot::eval::figures(&wire, &traces, plant.sample_time_s) {
             out.text(&dir.join(name), svg);
         }
     }

@@ -473,7 +473,7 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
     let wire = ModelWire::from_identified(&r, &opts, &meta, Some(prov), warnings);
     if let Some(svg) = &args.svg {
         let title = format!("identify {}", args.run.display());
-        let text = crate::io::model::model_figure(&wire, &title).map_err(Error::from)?;
+        let text = crate::plot::ident::model_figure(&wire, &title).map_err(Error::from)?;
         out.text(svg, text);
     }
     out.json(&args.out, &wire)?;

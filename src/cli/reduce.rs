@@ -217,10 +217,7 @@ fn provenance(args: &ReduceArgs, ctx: &Context, bytes: &[u8]) -> crate::io::Prov
 
 /// The closed-loop norm of the design's generalized plant with a discrete controller mapped
 /// to continuous time (inverse Tustin), or `None` when the loop is unstable.
-fn closed_loop_norm(
-    plant: &crate::io::statespace::GeneralizedPlant,
-    k: &StateSpace,
-) -> Result<Option<f64>> {
+fn closed_loop_norm(plant: &crate::lti::GeneralizedPlant, k: &StateSpace) -> Result<Option<f64>> {
     closed_loop_norm_against(plant, k, f64::INFINITY)
 }
 
@@ -228,7 +225,7 @@ fn closed_loop_norm(
 /// refinement (which can only raise it): the order search needs the exact value only of
 /// the candidates that may meet the criterion.
 fn closed_loop_norm_against(
-    plant: &crate::io::statespace::GeneralizedPlant,
+    plant: &crate::lti::GeneralizedPlant,
     k: &StateSpace,
     limit: f64,
 ) -> Result<Option<f64>> {
@@ -247,58 +244,12 @@ fn closed_loop_norm_against(
     // crossings of a flat peak (a similarity-transformed controller then reported the DC
     // value 1.04688 instead of the peak 1.04824 at 8.9 rad/s).
     let cl = crate::lti::norms::balance_states(&cl);
-    match crate::lti::norms::hinf_norm(&cl) {
-        // Even so, the level-set test can stop below a flat peak (the x design's order-13
-        // singular perturbation: 1.048389 against 1.048967 at 7.49 rad/s); every value
-        // either returns is attained by σ_max, so the larger is the better lower bound.
-        Ok(n) if n.value > limit => Ok(Some(n.value)),
-        Ok(n) => Ok(Some(n.value.max(grid_peak(&cl)?))),
+    // Even so, the level-set test can stop below a flat peak: the grid check catches it.
+    match crate::lti::norms::hinf_norm_grid_checked(&cl, limit) {
+        Ok(n) => Ok(Some(n)),
         Err(e) if e.is_unstable() => Ok(None),
         Err(e) => Err(e.into()),
     }
-}
-
-/// max σ_max(G(jω)) of a stable continuous system over ω = 0 and 400 log-spaced points from
-/// 1e-3 × its slowest to 1e3 × its fastest pole, refined by golden section in ln ω around
-/// the largest (to 1e-9 relative in ω): a lower bound of ‖G‖∞ attained by σ_max.
-fn grid_peak(g: &StateSpace) -> Result<f64> {
-    use crate::lti::freq::{frequency_point, HessenbergForm};
-    // One Hessenberg reduction, then O(n²) per frequency (cf. TB05AD).
-    let hess = HessenbergForm::new(g);
-    let sigma = |w: f64| -> f64 {
-        let m = hess.eval(frequency_point(g.time, w));
-        let s = m.singular_values().max();
-        if s.is_finite() {
-            s
-        } else {
-            0.0
-        }
-    };
-    let mags: Vec<f64> =
-        crate::lti::poles::poles(g)?.iter().map(|l| l.norm()).filter(|m| *m > 0.0).collect();
-    let (lo, hi) = mags.iter().fold((f64::INFINITY, 0.0f64), |(a, b), m| (a.min(*m), b.max(*m)));
-    if !(lo.is_finite() && hi > 0.0) {
-        return Ok(sigma(0.0));
-    }
-    let (l0, l1) = ((lo * 1e-3).ln(), (hi * 1e3).ln());
-    let npts = 400;
-    let t: Vec<f64> = (0..npts).map(|i| l0 + (l1 - l0) * i as f64 / (npts - 1) as f64).collect();
-    let f: Vec<f64> = t.iter().map(|x| sigma(x.exp())).collect();
-    let (imax, &fmax) = f.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("400 points");
-    let mut best = fmax.max(sigma(0.0));
-    let (mut a, mut b) = (t[imax.saturating_sub(1)], t[(imax + 1).min(npts - 1)]);
-    let gr = 0.5 * (5f64.sqrt() - 1.0);
-    while b - a > 1e-9 {
-        let (c, d) = (b - gr * (b - a), a + gr * (b - a));
-        let (fc, fd) = (sigma(c.exp()), sigma(d.exp()));
-        best = best.max(fc).max(fd);
-        if fc > fd {
-            b = d;
-        } else {
-            a = c;
-        }
-    }
-    Ok(best)
 }
 
 /// `--auto`: the smallest order whose closed loop with `plant` is stable with
@@ -307,7 +258,7 @@ fn grid_peak(g: &StateSpace) -> Result<f64> {
 /// then closed-loop weighted singular perturbation and truncation); returns the first
 /// reduction that meets the criterion and its norm.
 fn auto_order(
-    plant: &crate::io::statespace::GeneralizedPlant,
+    plant: &crate::lti::GeneralizedPlant,
     k: &StateSpace,
     args: &ReduceArgs,
     ctx: &Context,
@@ -442,7 +393,7 @@ fn auto_candidates(args: &ReduceArgs) -> Vec<(Weighting, Method)> {
 
 /// One reduction of the design's controller `k` to `order` states.
 fn reduce_candidate(
-    plant: &crate::io::statespace::GeneralizedPlant,
+    plant: &crate::lti::GeneralizedPlant,
     k: &StateSpace,
     order: usize,
     weighting: Weighting,
@@ -469,7 +420,7 @@ fn reduce_candidate(
 /// zeros of `Cpf_prev` — outside the unit circle for the default design — and the first
 /// loop alone is not modelled at iteration ≥ 2.
 fn auto_order_combined(
-    plant: &crate::io::statespace::GeneralizedPlant,
+    plant: &crate::lti::GeneralizedPlant,
     previous: &StateSpace,
     new: &StateSpace,
     k_full: &StateSpace,
@@ -551,7 +502,7 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
     let (wire, k_full, bytes) = crate::io::design::read_design(&args.input)?;
     let in_file = |e: crate::InputError| crate::Error::from(e.in_file(&args.input));
     let weighted = args.weighting.map(WeightingArg::weighting) == Some(Weighting::ClosedLoop);
-    let plant = || -> Result<crate::io::statespace::GeneralizedPlant> {
+    let plant = || -> Result<crate::lti::GeneralizedPlant> {
         let Some(pw) = &wire.generalized_plant else {
             return Err(in_file(
                 crate::InputError::new(

@@ -8,7 +8,8 @@ use crate::cli::Context;
 use crate::error::{InputError, Result};
 use crate::io::artifact::{read_bytes, sha256_hex};
 use crate::io::outputs::Outputs;
-use crate::io::report::{read_eval_view, report_html, ReportIteration};
+use crate::io::report::read_eval_view;
+use crate::plot::report::{report_html, ReportIteration};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `xytable report`.
@@ -45,7 +46,7 @@ fn figures_beside(eval: &Path) -> Result<Vec<(String, Option<String>)>> {
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "svg"))
             .collect();
-        for name in crate::io::eval_figures::FIGURE_NAMES {
+        for name in crate::plot::eval::FIGURE_NAMES {
             let p = plots.join(name);
             if !found.contains(&p) {
                 found.push(p);

@@ -18,9 +18,9 @@ use crate::io::campaign::read_campaign;
 use crate::io::outputs::Outputs;
 use crate::io::perturbations::{draw, perturbed_plant, read_perturbations};
 use crate::io::plant::PLANT_VERSIONS;
+use crate::io::robustness::{RobustSummaryWire, RobustnessWire, SampleWire};
 use crate::sim::Axis;
 use clap::Args;
-use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// Arguments of `xytable robustness`.
@@ -62,83 +62,6 @@ pub struct RobustnessArgs {
     pub output: PathBuf,
 }
 
-/// One sample's outcome.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SampleWire {
-    /// Its index (0 … N−1).
-    pub index: usize,
-    /// The values drawn, by parameter name.
-    pub values: serde_json::Map<String, serde_json::Value>,
-    /// Stable on the simulator (every two-loop run) and linearised (every point).
-    pub stable: bool,
-    /// Two-loop runs that are not stable.
-    pub unstable_runs: usize,
-    /// First-loop-alone runs that are not stable (the machine's own loop).
-    pub first_loop_unstable_runs: usize,
-    /// Linearised points where the two-loop system is unstable.
-    pub linear_failures: usize,
-    /// The least damping ratio of the linearised two-loop poles.
-    pub min_damping: f64,
-    /// Whether the first loop alone is linearly stable at every point.
-    pub first_loop_linear_stable: bool,
-    /// The smallest improvement (first-loop / two-loop RMS of r − a_e) per axis and signal,
-    /// e.g. `"x sine"`.
-    pub min_improvement: serde_json::Map<String, serde_json::Value>,
-    /// Why it failed, if it did (the simulator's breakdown, a diverged run).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub error: Option<String>,
-}
-
-/// The summary over the samples.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RobustSummaryWire {
-    /// Samples evaluated.
-    pub samples: usize,
-    /// Share of them stable (simulator and linearised).
-    pub stable_share: f64,
-    /// Of the samples whose first loop alone is linearly stable, the share stable.
-    pub stable_share_first_loop_stable: f64,
-    /// The smallest x sine improvement over the samples.
-    pub worst_x_sine_improvement: Option<f64>,
-    /// The sample with it.
-    pub worst_sample: Option<usize>,
-    /// Its values.
-    pub worst_values: serde_json::Map<String, serde_json::Value>,
-    /// Indices of the samples that are not stable.
-    pub unstable_samples: Vec<usize>,
-}
-
-/// The `robustness` artifact.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RobustnessWire {
-    /// Always `"robustness"`.
-    pub kind: String,
-    /// Schema version, 1.
-    pub schema_version: u32,
-    /// Samples in all (over every shard).
-    pub samples_total: usize,
-    /// The seed.
-    pub seed: u64,
-    /// The shards merged (`i/n` each), or this run's.
-    pub shards: Vec<String>,
-    /// SHA-256 of the plant, perturbations, campaign, controller and compensation files,
-    /// so that shards of different set-ups are not merged.
-    pub setup_sha256: String,
-    /// The summary.
-    pub summary: RobustSummaryWire,
-    /// The samples, by index.
-    pub samples: Vec<SampleWire>,
-    /// Where it came from.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub provenance: Option<Provenance>,
-    /// Warnings.
-    #[serde(default)]
-    pub warnings: Vec<String>,
-}
-
 fn parse_shard(s: &str) -> Result<(usize, usize)> {
     let bad = || -> Error {
         InputError::new(format!("expected i/n with 0 ≤ i < n ≤ 1e6, found \"{s}\""))
@@ -175,41 +98,6 @@ fn summary_of(samples: &[SampleWire]) -> RobustSummaryWire {
         worst_values: worst.map(|w| w.1.values.clone()).unwrap_or_default(),
         unstable_samples: samples.iter().filter(|s| !s.stable).map(|s| s.index).collect(),
     }
-}
-
-fn histogram_svg(samples: &[SampleWire]) -> String {
-    let v: Vec<f64> = samples
-        .iter()
-        .filter_map(|s| s.min_improvement.get("x sine").and_then(|v| v.as_f64()))
-        .filter(|v| v.is_finite())
-        .collect();
-    let (lo, hi) =
-        v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-    let bins = 20usize;
-    let (lo, hi) = if lo.is_finite() && hi > lo { (lo, hi) } else { (0.0, 1.0) };
-    let width = (hi - lo) / bins as f64;
-    let mut counts = vec![0.0; bins];
-    for x in &v {
-        let k = (((x - lo) / width) as usize).min(bins - 1);
-        counts[k] += 1.0;
-    }
-    // Steps of the histogram as a line.
-    let (mut xs, mut ys) = (Vec::new(), Vec::new());
-    for (k, c) in counts.iter().enumerate() {
-        xs.push(lo + k as f64 * width);
-        ys.push(*c);
-        xs.push(lo + (k + 1) as f64 * width);
-        ys.push(*c);
-    }
-    let panel = crate::io::svg::Panel::new()
-        .title("smallest x sine improvement of each sample")
-        .x_linear("first-loop RMS / two-loop RMS of r − x_e (worst test case)")
-        .y_linear("samples")
-        .x_range(lo, hi)
-        .line("samples per bin", &xs, &ys);
-    crate::io::svg::Figure::new(&format!("robustness: {} samples", samples.len()))
-        .panel(panel)
-        .to_svg()
 }
 
 /// Runs `xytable robustness`.
@@ -365,7 +253,7 @@ pub fn run(args: RobustnessArgs, ctx: &Context) -> Result<()> {
 
 fn write(args: &RobustnessArgs, mut out: Outputs, wire: &RobustnessWire) -> Result<()> {
     if let Some(svg) = &args.svg {
-        out.text(svg, histogram_svg(&wire.samples));
+        out.text(svg, crate::plot::robustness::histogram_svg(&wire.samples));
     }
     out.json(&args.output, wire)?;
     out.commit()

@@ -200,7 +200,7 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
     if let Some(campaign_path) = &args.campaign {
         let out_dir = args.out_dir.clone().expect("clap requires --out-dir with --campaign");
         let campaign = read_campaign(campaign_path, &plant)?;
-        out.add_input_files("a file the campaign names", &campaign.inputs);
+        out.add_input("a file the campaign names", &campaign.input_paths());
         out.add_input("a controller the campaign names", &campaign.controllers);
         out = out.check()?;
         let mut controller_paths = campaign.controllers.clone();

@@ -264,8 +264,7 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context, mut files: Outputs) -> 
             if kept { ", previous controller kept" } else { "" }
         );
         let dt = bound.nominal.time.dt().unwrap_or(CONTROLLER_DT);
-        let text =
-            crate::io::design_figures::transfers_figure(&design.transfers, omega, dt, &title);
+        let text = crate::plot::design::transfers_figure(&design.transfers, omega, dt, &title);
         files.text(svg, text);
     }
     out.xy = Some(XyDesignWire {

@@ -151,8 +151,7 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
     let dense = dense_grid(&data.omega_rad_s).len();
     if let Some(svg) = &args.svg {
         let title = format!("weights{} against their bounds", axis_suffix(axis.as_deref()));
-        let text =
-            crate::io::design_figures::weights_figure(&design.weights, &data, dt, f_rms, &title);
+        let text = crate::plot::design::weights_figure(&design.weights, &data, dt, f_rms, &title);
         out.text(svg, text);
     }
     let wire = WeightsWire::from_design(

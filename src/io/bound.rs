@@ -140,20 +140,3 @@ pub fn read_bound(path: &Path) -> Result<(BoundWire, StateSpace, Vec<u8>)> {
     let sys = wire.nominal_statespace().map_err(|e| Error::from(e.in_file(path)))?;
     Ok((wire, sys, bytes))
 }
-
-/// Fig. 5.5c of the thesis: the nominal model's magnitude and the cover ΔG,max (with and
-/// without the bias parts), log–log (SVG text, deterministic).
-pub fn bound_figure(b: &BoundWire, title: &str) -> Result<String, InputError> {
-    use crate::io::svg::{Figure, Panel};
-    let w = &b.omega_rad_s;
-    let g: Vec<f64> =
-        b.nominal_response.to_values(".nominal_response")?.iter().map(|c| c.norm()).collect();
-    let panel = Panel::new()
-        .title(&format!("nominal model {} and cover", b.nominal_file))
-        .x_log("ω (rad/s)")
-        .y_log("magnitude")
-        .line_styled("|Ĝnom|", w, &g, "#1f77b4", None)
-        .line_styled("ΔG,max", w, &b.cover, "#d62728", None)
-        .line_styled("ΔG,max (variance only)", w, &b.cover_variance_only, "#ff7f0e", Some("6 3"));
-    Ok(Figure::new(title).panel(panel).to_svg())
-}

@@ -113,6 +113,13 @@ pub struct Campaign {
     pub inputs: Vec<InputFile>,
 }
 
+impl Campaign {
+    /// The paths of the files read (the campaign and the references it names), as recorded.
+    pub fn input_paths(&self) -> Vec<PathBuf> {
+        self.inputs.iter().map(|f| PathBuf::from(&f.path)).collect()
+    }
+}
+
 /// Reads a reference CSV (`t` and `r_x` and/or `r_y`, sample time = the plant's) into a
 /// [`Signal::Series`] named after the file stem; `field` names where it was referred to.
 pub fn read_reference(path: &Path, plant: &Plant) -> Result<(Signal, Vec<u8>)> {

@@ -9,14 +9,13 @@ pub mod artifact;
 pub mod bound;
 pub mod consistency;
 pub mod design;
-pub mod design_figures;
 pub mod lti_artifact;
 pub mod model;
 pub mod outputs;
 pub mod perturbations;
 pub mod report;
+pub mod robustness;
 pub mod statespace;
-pub mod svg;
 pub mod timeseries;
 pub mod weights;
 
@@ -24,7 +23,6 @@ pub use artifact::{read_artifact, write_json_atomic, write_text_atomic, Provenan
 pub mod campaign;
 pub mod controller;
 pub mod eval;
-pub mod eval_figures;
 pub mod friction;
 pub mod plant;
 pub mod run;

@@ -694,23 +694,3 @@ pub fn read_bound_model(path: &Path) -> Result<(BoundModel, Vec<u8>)> {
     let m = wire.to_bound_model(&name).map_err(|e| Error::from(e.in_file(path)))?;
     Ok((m, bytes))
 }
-
-/// Fig. 5.3b of the thesis for one model: |Ĝn|, |Ĝl|, the bound Δn and Δl = Δn + bias, on a
-/// log–log Bode magnitude panel (SVG text, deterministic).
-pub fn model_figure(m: &ModelWire, title: &str) -> Result<String, InputError> {
-    use crate::io::svg::{Figure, Panel};
-    let g = &m.grid;
-    let w = &g.omega_rad_s;
-    let mag = |c: &ComplexWire, f: &str| -> Result<Vec<f64>, InputError> {
-        Ok(c.to_values(f)?.iter().map(|v| v.norm()).collect())
-    };
-    let panel = Panel::new()
-        .title("high- and low-order model and error bound")
-        .x_log("ω (rad/s)")
-        .y_log("magnitude")
-        .line_styled("|Ĝn| (ARX)", w, &mag(&g.g_high, ".grid.g_high")?, "#7f7f7f", None)
-        .line_styled("|Ĝl| (low order)", w, &mag(&g.g_low, ".grid.g_low")?, "#1f77b4", None)
-        .line_styled("Δn (3σ)", w, &g.delta_n, "#d62728", Some("6 3"))
-        .line_styled("Δn + |Ĝn − Ĝl|", w, &g.delta_low, "#ff7f0e", Some("2 2"));
-    Ok(Figure::new(title).panel(panel).to_svg())
-}

@@ -12,6 +12,7 @@
 use crate::error::{Error, InputError, Result};
 use crate::io::artifact::{read_artifact, Provenance};
 use crate::linalg::Mat;
+use crate::lti::partitioned::GeneralizedPlant;
 use crate::lti::{StateSpace, TimeBase};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -290,18 +291,6 @@ fn check_names(field: &str, names: Option<&[String]>, count: usize) -> Result<()
         }
         _ => Ok(()),
     }
-}
-
-/// A generalized plant: the system and its partition (last `nmeas` outputs measured, last
-/// `ncon` inputs controlled).
-#[derive(Debug, Clone, PartialEq)]
-pub struct GeneralizedPlant {
-    /// The whole plant.
-    pub sys: StateSpace,
-    /// Number of measurements.
-    pub nmeas: usize,
-    /// Number of controls.
-    pub ncon: usize,
 }
 
 impl GeneralizedPlantWire {

@@ -9,9 +9,11 @@ pub mod freq;
 pub mod gram;
 pub mod minreal;
 pub mod norms;
+pub mod partitioned;
 pub mod poles;
 pub mod poly;
 pub mod statespace;
 pub mod tf;
 
+pub use partitioned::GeneralizedPlant;
 pub use statespace::{LtiError, StateSpace, TimeBase};

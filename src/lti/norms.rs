@@ -28,6 +28,9 @@ use crate::lti::gram::{controllability_gramian_chol, GramError};
 use crate::lti::{StateSpace, TimeBase};
 use nalgebra::Complex;
 
+mod grid;
+pub use grid::{grid_peak, hinf_norm_grid_checked};
+
 type C64 = Complex<f64>;
 
 /// Relative tolerance of the level-set iteration: on return the norm lies in
@@ -92,6 +95,9 @@ pub enum NormError {
     /// The Gramian of the H2 norm could not be computed.
     #[error("H2 norm: {0}")]
     Gramian(#[from] GramError),
+    /// The poles of the system could not be computed (the grid of [`grid_peak`]).
+    #[error("{0}")]
+    Poles(#[from] crate::lti::poles::EigenError),
     /// The level-set iteration did not settle in the allowed number of steps.
     #[error(
         "H∞ norm: level-set iteration did not converge in {steps} steps \

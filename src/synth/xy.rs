@@ -46,12 +46,12 @@
 //! in the search range, a previous controller with another sample time or shape.
 
 use crate::error::{Error, InputError};
-use crate::io::statespace::GeneralizedPlant;
 use crate::linalg::Mat;
 use crate::lti::connect::series;
 use crate::lti::discretize::{c2d_tustin, d2c_tustin, DiscretizeError};
 use crate::lti::freq::freqresp;
 use crate::lti::norms::balance_states;
+use crate::lti::GeneralizedPlant;
 use crate::lti::{StateSpace, TimeBase};
 use crate::synth::hinf::{hinf_feasible, hinfsyn, HinfDesign, HinfOptions, SynthError};
 use crate::synth::tfparse::Rational;

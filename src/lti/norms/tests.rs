@@ -388,3 +388,43 @@ fn diagonal_similarity_leaves_the_norm_unchanged() {
         assert!((h0.value - h1.value).abs() <= 1e-9 * h0.value, "{rel}: {h0:?} vs {h1:?}");
     }
 }
+
+/// The grid check on the second-order resonance `ωn²/(s² + 2ζωn s + ωn²)`: [`grid_peak`]
+/// finds the formula's peak `1/(2ζ√(1−ζ²))` to 1e-11 relative (the golden section stops at
+/// 1e-9 in ln ω; the peak is smooth, so the value's error is of second order, far below the
+/// ~1e-15 of one σ_max evaluation); [`hinf_norm_grid_checked`] is the larger of the two
+/// values, and a `skip_above` below the level-set value returns that value untouched.
+#[test]
+fn grid_check_finds_the_resonance_and_never_lowers_the_norm() {
+    for (wn, zeta) in [(25.0_f64, 0.05_f64), (3.0, 0.3), (1e3, 0.002)] {
+        let a = Mat::from_row_slice(2, 2, &[0.0, 1.0, -wn * wn, -2.0 * zeta * wn]);
+        let b = Mat::from_row_slice(2, 1, &[0.0, wn * wn]);
+        let c = Mat::from_row_slice(1, 2, &[1.0, 0.0]);
+        let sys = ss(a, b, c, Mat::zeros(1, 1), TimeBase::Continuous);
+        let peak = 1.0 / (2.0 * zeta * (1.0 - zeta * zeta).sqrt());
+        let g = grid_peak(&sys).unwrap();
+        assert!((g - peak).abs() <= 1e-11 * peak, "ζ {zeta}: grid {g} vs {peak}");
+        let level_set = hinf_norm(&sys).unwrap().value;
+        let checked = hinf_norm_grid_checked(&sys, f64::INFINITY).unwrap();
+        assert_eq!(checked, level_set.max(g));
+        assert_eq!(hinf_norm_grid_checked(&sys, 0.5 * level_set).unwrap(), level_set);
+    }
+    // A static gain has no poles: its σ_max at ω = 0.
+    let k = ss(
+        Mat::zeros(0, 0),
+        Mat::zeros(0, 2),
+        Mat::zeros(1, 0),
+        Mat::from_row_slice(1, 2, &[3.0, 4.0]),
+        TimeBase::Continuous,
+    );
+    assert!((grid_peak(&k).unwrap() - 5.0).abs() <= 4.0 * EPS * 5.0);
+    // Unstable: the level-set norm's own error, which the caller can tell apart.
+    let u = ss(
+        Mat::from_row_slice(1, 1, &[1.0]),
+        Mat::identity(1, 1),
+        Mat::identity(1, 1),
+        Mat::zeros(1, 1),
+        TimeBase::Continuous,
+    );
+    assert!(hinf_norm_grid_checked(&u, f64::INFINITY).unwrap_err().is_unstable());
+}

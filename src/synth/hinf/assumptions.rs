@@ -310,8 +310,8 @@ pub fn p21_no_zeros_on_axis(np: &NormalisedPlant) -> Result<(), SynthError> {
 
 #[cfg(test)]
 mod tests {
-    use crate::io::statespace::GeneralizedPlant;
     use crate::linalg::Mat;
+    use crate::lti::GeneralizedPlant;
     use crate::lti::{StateSpace, TimeBase};
     use crate::synth::hinf::{hinfsyn, HinfOptions, SynthError};
 

@@ -95,8 +95,8 @@ pub use error::{GammaFailure, Riccati, SynthError};
 pub use gamma::{GammaOutcome, GammaStep, GAMMA_FLOOR_REL};
 pub use options::{HinfOptions, MAX_MARGIN_DOUBLINGS};
 
-use crate::io::statespace::GeneralizedPlant;
 use crate::lti::discretize::c2d_tustin;
+use crate::lti::GeneralizedPlant;
 use crate::lti::{StateSpace, TimeBase};
 use central::central_controller;
 use error::{breakdown, failure_in_plant_units};

@@ -2,9 +2,9 @@
 //! time, normalised units, D22 removed, D12 and D21 normalised, the assumptions checked) and
 //! the lower bound on γ that D11 sets.
 
-use crate::io::statespace::GeneralizedPlant;
 use crate::linalg::Mat;
 use crate::lti::discretize::d2c_tustin;
+use crate::lti::GeneralizedPlant;
 use crate::lti::TimeBase;
 use crate::synth::hinf::assumptions::{
     detectable, p12_no_zeros_on_axis, p21_no_zeros_on_axis, stabilizable,

@@ -21,10 +21,10 @@
 //! `SynthError::VerificationFailed` (unstable loop, norm above the bound, or no norm),
 //! `SynthError::Breakdown` (ill-posed loop, Schur failure).
 
-use crate::io::statespace::GeneralizedPlant;
 use crate::linalg::schur::eigenvalues;
 use crate::lti::connect::lft_lower;
 use crate::lti::norms::hinf_norm;
+use crate::lti::GeneralizedPlant;
 use crate::lti::{StateSpace, TimeBase};
 use crate::synth::hinf::error::SynthError;
 

@@ -4,7 +4,7 @@
 
 use crate::eval::case::CaseTraces;
 use crate::io::eval::EvalWire;
-use crate::io::svg::{Figure, Panel};
+use crate::plot::svg::{Figure, Panel};
 
 const FIRST: &str = "#7f7f7f";
 const TWO: &str = "#1f77b4";

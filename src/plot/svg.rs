@@ -12,7 +12,7 @@
 //! with two decimals), so the same figure gives byte-identical files.
 //!
 //! ```
-//! use xytable::io::svg::{Figure, Panel};
+//! use xytable::plot::svg::{Figure, Panel};
 //! let w: Vec<f64> = (0..50).map(|k| 10f64.powf(-1.0 + 3.0 * k as f64 / 49.0)).collect();
 //! let mag: Vec<f64> = w.iter().map(|w| 1.0 / (1.0 + w * w).sqrt()).collect();
 //! let svg = Figure::new("Bode magnitude")

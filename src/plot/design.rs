@@ -14,7 +14,7 @@
 //!   e/r, e/d, e/n) against their bounds `1/(|W_out| |V_in|)` — with ‖T_zw‖∞ ≤ γ each
 //!   transfer lies below γ times its bound.
 
-use crate::io::svg::{Figure, Panel};
+use crate::plot::svg::{Figure, Panel};
 use crate::synth::weights::{AxisWeights, BoundData};
 use crate::synth::xy::Transfer;
 
