@@ -2,8 +2,9 @@
 //!
 //! Exit codes are part of the interface (pipeline.md): 0 success, 1 a negative verdict,
 //! 2 bad input, 3 numerical breakdown. Library modules return their own typed errors
-//! (carrying the numbers that matter) and convert into [`Error`] with `From`; only `cli`
-//! turns an [`Error`] into a message on stderr and an exit code.
+//! (carrying the numbers that matter); `error_map` converts each into [`Error`] with
+//! `From`, the one place that decides which kind of failure a variant is; only `cli` turns
+//! an [`Error`] into a message on stderr and an exit code.
 
 use std::fmt;
 use std::path::{Path, PathBuf};

@@ -8,6 +8,7 @@
 
 pub mod cli;
 pub mod error;
+mod error_map;
 pub mod eval;
 pub mod ident;
 pub mod io;

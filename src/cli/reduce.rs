@@ -13,9 +13,8 @@ use crate::io::artifact::{read_bytes, write_json_atomic};
 use crate::io::controller::{read_controller, write_controller, Controller, ControllerWire};
 use crate::io::statespace::{read_statespace, ReductionWire, StateSpaceWire};
 use crate::lti::StateSpace;
-use crate::reduce::{
-    balred, weighted_balred, Method, ReduceError, Reduction, WeightedError, Weighting,
-};
+use crate::reduce::auto::{AutoError, AutoOptions, AutoReduction};
+use crate::reduce::{balred, weighted_balred, Method, Reduction, Weighting};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `xytable reduce`.
@@ -215,48 +214,16 @@ fn provenance(args: &ReduceArgs, ctx: &Context, bytes: &[u8]) -> crate::io::Prov
     provenance
 }
 
-/// The closed-loop norm of the design's generalized plant with a discrete controller mapped
-/// to continuous time (inverse Tustin), or `None` when the loop is unstable.
+/// The closed-loop norm of a controller with the design's generalized plant (see
+/// [`crate::reduce::auto::closed_loop_norm`]).
 fn closed_loop_norm(plant: &crate::lti::GeneralizedPlant, k: &StateSpace) -> Result<Option<f64>> {
-    closed_loop_norm_against(plant, k, f64::INFINITY)
+    Ok(crate::reduce::auto::closed_loop_norm(plant, k)?)
 }
 
-/// As [`closed_loop_norm`], but a norm already above `limit` is returned without the grid
-/// refinement (which can only raise it): the order search needs the exact value only of
-/// the candidates that may meet the criterion.
-fn closed_loop_norm_against(
-    plant: &crate::lti::GeneralizedPlant,
-    k: &StateSpace,
-    limit: f64,
-) -> Result<Option<f64>> {
-    let kc = match k.time {
-        crate::lti::TimeBase::Discrete { .. } => crate::lti::discretize::d2c_tustin(k, None)
-            .map_err(|e| {
-                crate::Error::Numerical(format!("inverse Tustin map of the controller: {e}"))
-            })?,
-        crate::lti::TimeBase::Continuous => k.clone(),
-    };
-    let cl = crate::lti::connect::lft_lower(&plant.sys, &kc, plant.nmeas, plant.ncon)
-        .map_err(|e| crate::Error::Numerical(format!("closed loop: {e}")))?;
-    // Balanced state scaling first: the closed loop joins the plant's and the mapped
-    // controller's coordinates, and without it the Hamiltonians of the norm's level-set
-    // test are badly scaled (‖H‖₁ ≈ 3e10 for the default x design), which lost the
-    // crossings of a flat peak (a similarity-transformed controller then reported the DC
-    // value 1.04688 instead of the peak 1.04824 at 8.9 rad/s).
-    let cl = crate::lti::norms::balance_states(&cl);
-    // Even so, the level-set test can stop below a flat peak: the grid check catches it.
-    match crate::lti::norms::hinf_norm_grid_checked(&cl, limit) {
-        Ok(n) => Ok(Some(n)),
-        Err(e) if e.is_unstable() => Ok(None),
-        Err(e) => Err(e.into()),
-    }
-}
-
-/// `--auto`: the smallest order whose closed loop with `plant` is stable with
-/// ‖T_zw‖∞ ≤ 1.05 × that of the full-order `k`. At each order the candidates of
-/// [`auto_candidates`] are tried in turn (unweighted truncation and singular perturbation,
-/// then closed-loop weighted singular perturbation and truncation); returns the first
-/// reduction that meets the criterion and its norm.
+/// `--auto`: the order search of [`crate::reduce::auto::auto_order`] with the candidates
+/// `--weighting` and `--method` leave, each candidate's static gain on the nominal model
+/// (`static_gain`, XY designs) set to 1 before it is judged; prints the result line and the
+/// warnings, and records the search's warnings in the reduction's.
 fn auto_order(
     plant: &crate::lti::GeneralizedPlant,
     k: &StateSpace,
@@ -264,147 +231,60 @@ fn auto_order(
     ctx: &Context,
     static_gain: Option<f64>,
 ) -> Result<(Reduction, f64)> {
-    let full = closed_loop_norm(plant, k)?.ok_or_else(|| {
-        crate::Error::Numerical(format!(
-            "{}: the full-order controller does not stabilise the design's plant",
-            args.input.display()
-        ))
-    })?;
-    let candidates = auto_candidates(args);
-    let limit = AUTO_GAMMA_RATIO * full;
-    // Candidates whose projection or residualisation is singular (a multiple σ at the
-    // split) are passed over; the search goes on with the others and higher orders.
-    let mut passed_over = Vec::new();
-    for order in 1..=k.nstates() {
-        for &(weighting, method) in &candidates {
-            let mut red = match reduce_candidate(plant, k, order, weighting, method) {
-                Ok(r) => r,
-                Err(WeightedError::Reduce(ReduceError::OrderBelowUnstable { .. })) => break,
-                Err(WeightedError::Reduce(
-                    e @ (ReduceError::SingularResidualisation { .. }
-                    | ReduceError::SingularProjection { .. }),
-                )) => {
-                    passed_over.push(format!(
-                        "order {order}, {} ({} weighting): {e}",
-                        method.label(),
-                        weighting.label()
-                    ));
-                    continue;
-                }
-                Err(e) => return Err(crate::Error::from(e).in_file(&args.input)),
-            };
-            // Each candidate with its static gain on the nominal model set to 1 (truncation
-            // moves it), so that the criterion judges what is delivered; where the corrected
-            // candidate misses the criterion and the plain one meets it, the plain one, with
-            // a warning.
-            let corrected =
-                static_gain.and_then(|g0| crate::synth::xy::with_unit_static_gain(&red.sys, g0));
-            let g = match corrected {
-                Some((k1, alpha)) => match closed_loop_norm_against(plant, &k1, limit)? {
-                    Some(g) if g <= limit => {
-                        red.sys = k1;
-                        Some(g)
-                    }
-                    _ => {
-                        let g = closed_loop_norm_against(plant, &red.sys, limit)?;
-                        if g.is_some_and(|g| g <= limit) {
-                            red.warnings.push(format!(
-                                "the static gain correction (prefilter × {alpha:.4}) would take the closed-loop γ beyond {AUTO_GAMMA_RATIO} × the full order's: delivered without it, T(0) = {:.4} on the nominal model",
-                                1.0 / alpha
-                            ));
-                        }
-                        g
-                    }
-                },
-                None => closed_loop_norm_against(plant, &red.sys, limit)?,
-            };
-            let Some(g) = g else { continue };
-            if g <= limit {
-                if !passed_over.is_empty() {
-                    red.warnings.push(format!(
-                        "--auto passed over candidates that could not be computed: {}",
-                        passed_over.join("; ")
-                    ));
-                }
-                // The weighted Hankel values' note is expected with the weighting: in the
-                // brief form it is part of the result line.
-                let weighted_note = |w: &str| w.starts_with(WEIGHTED_NOTE_START);
-                for w in &red.warnings {
-                    ctx.warn_unless_expected(w, weighted_note(w));
-                }
-                let note = if ctx.brief && red.warnings.iter().any(|w| weighted_note(w)) {
-                    "; `error_bound` is the weighted Hankel sum, not a bound on ‖K − K_r‖∞"
-                } else {
-                    ""
-                };
-                crate::cli::eprint_line(&format!(
-                    "xytable: reduce --auto: {} of {} states by {} ({}, weighting {}), \
-                     the reduced controller's closed-loop γ = {g:.6} ≤ {AUTO_GAMMA_RATIO} × \
-                     the full order's {full:.6}{note}",
-                    red.order,
-                    red.order_from,
-                    method.label(),
-                    method_name(method),
-                    weighting.label()
-                ));
-                return Ok((red, g));
-            }
+    let opts = AutoOptions { candidates: auto_candidates(args), ..AutoOptions::default() };
+    let correct =
+        |k: &StateSpace| static_gain.and_then(|g0| crate::synth::xy::with_unit_static_gain(k, g0));
+    let found = crate::reduce::auto::auto_order(plant, k, &opts, correct).map_err(|e| match e {
+        AutoError::Reduce(e) => crate::Error::from(e).in_file(&args.input),
+        AutoError::ClosedLoop(e) => crate::Error::from(e),
+        e @ (AutoError::FullOrderUnstable | AutoError::NoOrder { .. }) => {
+            crate::Error::Numerical(format!("{}: {e}", args.input.display()))
         }
+    })?;
+    let AutoReduction { reduction: mut red, gamma: g, full_gamma: full, warnings, passed_over } =
+        found;
+    red.warnings.extend(warnings.iter().map(ToString::to_string));
+    if !passed_over.is_empty() {
+        red.warnings.push(format!(
+            "--auto passed over candidates that could not be computed: {}",
+            passed_over.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ")
+        ));
     }
-    Err(crate::Error::Numerical(format!(
-        "{}: no order keeps the closed loop stable within 5 % of γ = {full} (tried: {})",
-        args.input.display(),
-        candidates
-            .iter()
-            .map(|(w, m)| format!("{} with {} weighting", m.label(), w.label()))
-            .collect::<Vec<_>>()
-            .join(", ")
-    )))
+    // The weighted Hankel values' note is expected with the weighting: in the brief form it
+    // is part of the result line.
+    let weighted_note = |w: &str| w.starts_with(WEIGHTED_NOTE_START);
+    for w in &red.warnings {
+        ctx.warn_unless_expected(w, weighted_note(w));
+    }
+    let note = if ctx.brief && red.warnings.iter().any(|w| weighted_note(w)) {
+        "; `error_bound` is the weighted Hankel sum, not a bound on ‖K − K_r‖∞"
+    } else {
+        ""
+    };
+    crate::cli::eprint_line(&format!(
+        "xytable: reduce --auto: {} of {} states by {} ({}, weighting {}), the reduced \
+         controller's closed-loop γ = {g:.6} ≤ {} × the full order's {full:.6}{note}",
+        red.order,
+        red.order_from,
+        red.method.label(),
+        method_name(red.method),
+        red.weighting.label(),
+        opts.gamma_ratio
+    ));
+    Ok((red, g))
 }
 
-/// The (weighting, method) pairs `--auto` tries at each order, in this order: truncation,
-/// then singular perturbation, with the controller's own Gramians; then singular
-/// perturbation, then truncation, with the closed-loop weighted Gramians.
-/// `--weighting` keeps only the pair it names and `--method` only the method it names.
-///
-/// The weighted pair reaches much lower orders (6 states instead of 13 for the default x
-/// design, 8 instead of 12 for y), where keeping the controller's steady-state gain (its
-/// near-integral action, where the tracking is decided) matters most: at 6 states both
-/// weighted methods meet the γ criterion on x, but only the residualised controller keeps
-/// the linearised two-loop checks of `evaluate` stable (worst |z| 0.99968, against 1.00012
-/// for the truncated one and 0.99988 at full order); hence singular perturbation first.
-/// With the weighted 6- and 8-state controllers `make iteration1` passes every check of
-/// `evaluate`, with the tracking of the 13- and 12-state ones.
+/// The (weighting, method) pairs `--auto` tries at each order
+/// ([`AutoOptions::all_candidates`]): `--weighting` keeps only the pair it names and
+/// `--method` only the method it names.
 fn auto_candidates(args: &ReduceArgs) -> Vec<(Weighting, Method)> {
-    let pairs = [
-        (Weighting::None, Method::Truncation),
-        (Weighting::None, Method::SingularPerturbation),
-        (Weighting::ClosedLoop, Method::SingularPerturbation),
-        (Weighting::ClosedLoop, Method::Truncation),
-    ];
-    pairs
+    AutoOptions::all_candidates()
         .into_iter()
         .filter(|&(w, m)| {
             args.weighting.is_none_or(|a| a.weighting() == w)
                 && args.method.is_none_or(|a| a.method() == m)
         })
         .collect()
-}
-
-/// One reduction of the design's controller `k` to `order` states.
-fn reduce_candidate(
-    plant: &crate::lti::GeneralizedPlant,
-    k: &StateSpace,
-    order: usize,
-    weighting: Weighting,
-    method: Method,
-) -> std::result::Result<Reduction, WeightedError> {
-    match weighting {
-        Weighting::None => Ok(balred(k, order, method)?),
-        Weighting::ClosedLoop => {
-            weighted_balred(&plant.sys, plant.nmeas, plant.ncon, k, order, method)
-        }
-    }
 }
 
 /// `--auto` for a combined design (iteration ≥ 2), `K = K_prev ∘ [K_new; [0 1]]`. The
@@ -485,9 +365,6 @@ fn method_name(method: Method) -> &'static str {
 
 /// How `reduce::weighted`'s note on the weighted Hankel singular values begins.
 const WEIGHTED_NOTE_START: &str = "closed-loop weighted reduction: the Hankel singular values";
-
-/// `--auto` accepts γ up to this multiple of the full-order controller's.
-const AUTO_GAMMA_RATIO: f64 = 1.05;
 
 /// A `design` in, a `controller` out (XY flow), or a `statespace` (generic designs).
 /// The DC gain of a design's continuous nominal model (XY designs), for the static gain of
@@ -604,35 +481,5 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
             out.reduction = Some(reduction);
             write_json_atomic(&args.output, &out)
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The closed-loop norm is a property of the transfer function: the same controller in
-    /// its Schur coordinates (what `balred` returns at full order) must give the same value.
-    /// Without the balanced state scaling of the closed loop, the norm's level-set test lost
-    /// the crossings of the default x design's flat peak in those coordinates and returned
-    /// the DC value 1.046883 instead of the peak 1.048240 at 8.94 rad/s.
-    #[test]
-    fn closed_loop_norm_does_not_depend_on_the_controller_coordinates() {
-        let path = Path::new(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/tests/fixtures/design_x_iteration1.json"
-        ));
-        let (wire, k, _) = crate::io::design::read_design(path).unwrap();
-        let plant = wire.generalized_plant.as_ref().unwrap().to_plant().unwrap();
-        let full = closed_loop_norm(&plant, &k).unwrap().unwrap();
-        // The design's own closed-loop check (synthesize, continuous controller before its
-        // Tustin map; the map is exact, so the same to the norm's 2e-10 and the rounding
-        // of the map): 1.048240419401924.
-        let design = wire.closed_loop.norm;
-        assert!((full - design).abs() <= 1e-8 * design, "{full} vs {design}");
-        let rotated = balred(&k, k.nstates(), Method::Truncation).unwrap().sys;
-        assert!((rotated.a.clone() - &k.a).norm() > 1e-3, "the coordinates differ");
-        let g = closed_loop_norm(&plant, &rotated).unwrap().unwrap();
-        assert!((g - full).abs() <= 1e-8 * full, "{g} vs {full}");
     }
 }

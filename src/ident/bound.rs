@@ -27,7 +27,6 @@
 //! # Errors
 //! [`BoundError`]: no models, or models at different sample times, axes or grids.
 
-use crate::error::{Error, InputError};
 use crate::lti::StateSpace;
 use nalgebra::Complex;
 
@@ -160,22 +159,6 @@ pub enum BoundError {
         /// The number of models.
         count: usize,
     },
-}
-
-impl From<BoundError> for Error {
-    fn from(e: BoundError) -> Self {
-        let (file, field) = match &e {
-            BoundError::SampleTime { model, .. } => (Some(model.clone()), ".dt"),
-            BoundError::Axis { model, .. } => (Some(model.clone()), ".axis"),
-            BoundError::Grid { model, .. } => (Some(model.clone()), ".grid.omega_rad_s"),
-            _ => (None, ""),
-        };
-        let mut ie = InputError::new(e.to_string());
-        if let Some(f) = file {
-            ie = ie.in_file(f).field(field);
-        }
-        Error::Input(ie)
-    }
 }
 
 fn check_compatible(models: &[BoundModel]) -> Result<(), BoundError> {

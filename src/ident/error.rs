@@ -1,6 +1,5 @@
 //! Why identification cannot proceed: [`IdentError`], with the numbers that decided.
 
-use crate::error::{Error, InputError};
 use crate::linalg::lstsq::LstsqError;
 use crate::lti::poles::EigenError;
 
@@ -131,36 +130,6 @@ impl IdentError {
                 IdentError::InputNotExciting { column: name.to_string(), order, ratio, edge, min }
             }
             other => other,
-        }
-    }
-}
-
-impl From<IdentError> for Error {
-    fn from(e: IdentError) -> Self {
-        match &e {
-            IdentError::Lstsq(_) | IdentError::Eigen(_) => Error::Numerical(e.to_string()),
-            IdentError::ConstantSignal { column, .. }
-            | IdentError::NotExciting { column, .. }
-            | IdentError::InputNotExciting { column, .. } => {
-                let mut ie = InputError::new(e.to_string());
-                if !column.is_empty() {
-                    ie = ie.field(format!("column {column}"));
-                }
-                Error::Input(ie)
-            }
-            IdentError::BadOrder { what, .. } => {
-                Error::Input(InputError::new(e.to_string()).field(format!("--{what}")))
-            }
-            IdentError::SampleTime { .. } => {
-                Error::Input(InputError::new(e.to_string()).field("column t"))
-            }
-            IdentError::BadGrid { nyquist, .. } => Error::Input(
-                InputError::new(e.to_string()).field("--omega-min").hint(format!(
-                    "the sample time after decimation is {:.4e} s: if column t is not in seconds (milliseconds would make it 1000 times too long), convert it; else lower --omega-min or --decimate",
-                    std::f64::consts::PI / nyquist
-                )),
-            ),
-            _ => Error::Input(InputError::new(e.to_string())),
         }
     }
 }

@@ -220,12 +220,6 @@ pub enum FrictionError {
     },
 }
 
-impl From<FrictionError> for crate::Error {
-    fn from(e: FrictionError) -> Self {
-        crate::Error::Input(crate::InputError::new(e.to_string()))
-    }
-}
-
 /// `Σ_j h[j] x[c − half + j]` for every centre c with its support inside `x` (0 elsewhere),
 /// h the normalised Hann kernel of odd length L ([`hann`]), in O(N): with ω = 2π/(L+1),
 /// `h_j ∝ ½(1 − cos ω(j+1))`, so the sum is `½(S₀ − Re S₁)` of the sliding sums

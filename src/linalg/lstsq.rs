@@ -41,7 +41,6 @@
 //! [`LstsqError::Shape`] when `Φ` and `y` disagree or `N ≤ d`; [`LstsqError::NotFinite`] for NaN
 //! or infinite data; [`LstsqError::RankDeficient`] with the condition number.
 
-use crate::error::Error;
 use crate::linalg::{Mat, EPS};
 
 /// The least-squares solution with its statistics.
@@ -88,12 +87,6 @@ pub enum LstsqError {
         /// The smallest singular value of Φ.
         sigma_min: f64,
     },
-}
-
-impl From<LstsqError> for Error {
-    fn from(e: LstsqError) -> Self {
-        Error::Numerical(e.to_string())
-    }
 }
 
 /// Solves `min ‖y − Φθ‖₂` by Householder QR and returns θ̂, the residual, λ̂ and the covariance

@@ -49,7 +49,6 @@
 //! [`LyapunovError::Dimension`] for operands that do not fit; Q must be symmetric
 //! ([`LyapunovError::NotSymmetric`]).
 
-use crate::error::Error;
 use crate::linalg::schur::{real_schur, SchurError};
 use crate::linalg::sylvester::{schur_blocks, solve_small};
 use crate::linalg::{Mat, EPS};
@@ -107,12 +106,6 @@ pub enum LyapunovError {
     /// The Schur form of A could not be computed.
     #[error("Lyapunov equation: {0}")]
     Schur(#[from] SchurError),
-}
-
-impl From<LyapunovError> for Error {
-    fn from(e: LyapunovError) -> Self {
-        Error::Numerical(e.to_string())
-    }
 }
 
 /// Solves the continuous Lyapunov equation `A X + X Aᵀ + Q = 0` (Q symmetric n × n) by

@@ -125,17 +125,6 @@ pub enum SchurError {
     NotQuasiTriangular(usize),
 }
 
-impl From<SchurError> for crate::Error {
-    fn from(e: SchurError) -> Self {
-        match e {
-            SchurError::NotSquare(..) | SchurError::NonFinite { .. } => {
-                crate::Error::input(e.to_string())
-            }
-            _ => crate::Error::Numerical(e.to_string()),
-        }
-    }
-}
-
 fn check_input(a: &Mat) -> Result<(), SchurError> {
     if a.nrows() != a.ncols() {
         return Err(SchurError::NotSquare(a.nrows(), a.ncols()));

@@ -30,7 +30,6 @@
 //! [`SylvesterError::CommonEigenvalues`] when a pivot falls below `10 (m + n) ε ·
 //! max(‖A‖_F, ‖B‖_F)`: A and −B then share an eigenvalue to working precision.
 
-use crate::error::Error;
 use crate::linalg::schur::{real_schur, SchurError};
 use crate::linalg::{Mat, EPS};
 
@@ -62,12 +61,6 @@ pub enum SylvesterError {
     /// The Schur form of A or B could not be computed.
     #[error("Sylvester equation AX + XB = C: {0}")]
     Schur(#[from] SchurError),
-}
-
-impl From<SylvesterError> for Error {
-    fn from(e: SylvesterError) -> Self {
-        Error::Numerical(e.to_string())
-    }
 }
 
 /// Solves `A X + X B = C` (A m × m, B n × n, C m × n) by Bartels–Stewart; cf. SB04MD.

@@ -5,7 +5,6 @@
 //! concatenation of the operands' states (first operand first); no states are removed
 //! (use [`crate::lti::minreal::minreal`] for that).
 
-use crate::error::Error;
 use crate::linalg::{Mat, EPS};
 use crate::lti::{LtiError, StateSpace};
 
@@ -27,16 +26,6 @@ pub enum ConnectError {
     /// The feedback sign is not +1 or −1.
     #[error("feedback sign: expected +1 or −1, found {0}")]
     BadSign(f64),
-}
-
-impl From<ConnectError> for Error {
-    fn from(e: ConnectError) -> Self {
-        match e {
-            ConnectError::Lti(e) => e.into(),
-            ConnectError::BadSign(_) => Error::input(e.to_string()),
-            ConnectError::IllPosedLoop { .. } => Error::Numerical(e.to_string()),
-        }
-    }
 }
 
 fn same_time(g1: &StateSpace, g2: &StateSpace) -> Result<(), ConnectError> {

@@ -1,7 +1,6 @@
 //! Discretisation of continuous-time systems (Tustin with optional prewarping, zero-order
 //! hold) and the inverse bilinear map back to continuous time.
 
-use crate::error::{Error, InputError};
 use crate::linalg::Mat;
 use crate::lti::connect::inverse_rcond;
 use crate::lti::{StateSpace, TimeBase};
@@ -52,20 +51,6 @@ pub enum DiscretizeError {
         /// The entry.
         value: f64,
     },
-}
-
-impl From<DiscretizeError> for Error {
-    fn from(e: DiscretizeError) -> Self {
-        match &e {
-            DiscretizeError::Singular { .. } | DiscretizeError::Overflow { .. } => {
-                Error::Numerical(e.to_string())
-            }
-            DiscretizeError::NotContinuous(_) | DiscretizeError::NotDiscrete => {
-                Error::Input(InputError::new(e.to_string()).field(".dt"))
-            }
-            _ => Error::input(e.to_string()),
-        }
-    }
 }
 
 /// The system (a, b, c, d) of `time`, or [`DiscretizeError::Overflow`] naming the first

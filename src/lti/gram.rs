@@ -30,7 +30,6 @@
 //! [`GramError::Unstable`] with the offending eigenvalue when A is not stable (the Gramians
 //! are then not defined); [`GramError::Lyapunov`] for other breakdowns.
 
-use crate::error::Error;
 use crate::linalg::lyapunov::{lyap_chol_continuous, lyap_chol_discrete, LyapunovError};
 use crate::linalg::Mat;
 use crate::lti::{StateSpace, TimeBase};
@@ -69,12 +68,6 @@ impl From<LyapunovError> for GramError {
             }
             other => GramError::Lyapunov(other),
         }
-    }
-}
-
-impl From<GramError> for Error {
-    fn from(e: GramError) -> Self {
-        Error::Numerical(e.to_string())
     }
 }
 

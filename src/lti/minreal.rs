@@ -1,7 +1,6 @@
 //! Minimal realisation: removal of uncontrollable and unobservable states by orthogonal
 //! staircase reductions (cf. SLICOT TB01PD).
 
-use crate::error::Error;
 use crate::linalg::{Mat, EPS};
 use crate::lti::StateSpace;
 
@@ -19,15 +18,6 @@ pub enum MinrealError {
     /// The tolerance is not a finite number in [0, 1).
     #[error("minimal realisation: tolerance expected in [0, 1), found {0}")]
     BadTolerance(f64),
-}
-
-impl From<MinrealError> for Error {
-    fn from(e: MinrealError) -> Self {
-        match e {
-            MinrealError::BadTolerance(_) => Error::input(e.to_string()),
-            MinrealError::SvdNoConvergence { .. } => Error::Numerical(e.to_string()),
-        }
-    }
 }
 
 /// A minimal realisation of `sys` (same transfer matrix, controllable and observable).

@@ -18,7 +18,6 @@
 //! gives `‖H‖₁ ≈ 2.4e3` and the crossings within 1e-8 of the axis. The "on the axis"
 //! tolerance is relative to `|λ|` and to the balanced `‖H‖₁`, never absolute.
 
-use crate::error::Error;
 use crate::linalg::schur::{eigenvalues, SchurError};
 use crate::linalg::{Mat, EPS};
 use crate::lti::balance::balance_matrix;
@@ -117,12 +116,6 @@ impl NormError {
     /// True for the two instability variants (the norm is infinite, not incomputable).
     pub fn is_unstable(&self) -> bool {
         matches!(self, NormError::Unstable { .. } | NormError::UnstableDiscrete { .. })
-    }
-}
-
-impl From<NormError> for Error {
-    fn from(e: NormError) -> Self {
-        Error::Numerical(e.to_string())
     }
 }
 

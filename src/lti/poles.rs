@@ -1,6 +1,5 @@
 //! Poles (eigenvalues of A), stability, and transmission zeros of a state-space system.
 
-use crate::error::Error;
 use crate::linalg::schur::eigenvalues as schur_eigenvalues_checked;
 use crate::linalg::{Mat, EPS};
 use crate::lti::{StateSpace, TimeBase};
@@ -44,21 +43,6 @@ pub enum EigenError {
         /// The iteration that failed last.
         routine: &'static str,
     },
-}
-
-impl From<EigenError> for Error {
-    fn from(e: EigenError) -> Self {
-        Error::Numerical(e.to_string())
-    }
-}
-
-impl From<ZerosError> for Error {
-    fn from(e: ZerosError) -> Self {
-        match e {
-            ZerosError::NotSquare { .. } => Error::input(e.to_string()),
-            _ => Error::Numerical(e.to_string()),
-        }
-    }
 }
 
 /// Poles of `sys`: the n eigenvalues of A, complex pairs adjacent (positive imaginary part

@@ -1,7 +1,6 @@
 //! State-space systems `ẋ = Ax + Bu, y = Cx + Du` (continuous) or
 //! `x[k+1] = Ax[k] + Bu[k], y[k] = Cx[k] + Du[k]` (discrete, sample time `dt`).
 
-use crate::error::{Error, InputError};
 use crate::linalg::Mat;
 
 /// Continuous time, or discrete time with its sample time in seconds.
@@ -61,19 +60,6 @@ pub enum LtiError {
     /// A sample time that is not a positive finite number.
     #[error("sample time: expected a positive finite number of seconds, found {0}")]
     BadSampleTime(f64),
-}
-
-impl From<LtiError> for Error {
-    fn from(e: LtiError) -> Self {
-        let field = match &e {
-            LtiError::NotFinite { what, row, col, .. } => Some(format!(".{what}[{row}][{col}]")),
-            LtiError::BadSampleTime(_) => Some(".dt".to_string()),
-            _ => None,
-        };
-        let mut ie = InputError::new(e.to_string());
-        ie.field = field;
-        Error::Input(ie)
-    }
 }
 
 /// A state-space system with `n` states, `m` inputs and `p` outputs.

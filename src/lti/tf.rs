@@ -1,7 +1,6 @@
 //! Transfer functions `G(λ) = num(λ)/den(λ)` (coefficients in descending powers of s or z),
 //! and the conversions between transfer functions and state space.
 
-use crate::error::Error;
 use crate::linalg::{Mat, EPS};
 use crate::lti::poles::EigenError;
 use crate::lti::poly::{poly_eval, strip_leading_zeros};
@@ -53,16 +52,6 @@ pub enum TfError {
     /// The poles (which set the interpolation radius) could not be computed.
     #[error(transparent)]
     Eigen(#[from] EigenError),
-}
-
-impl From<TfError> for Error {
-    fn from(e: TfError) -> Self {
-        match e {
-            TfError::Lti(e) => e.into(),
-            TfError::Eigen(e) => e.into(),
-            other => Error::input(other.to_string()),
-        }
-    }
 }
 
 /// A SISO transfer function `num(λ)/den(λ)`, coefficients in descending powers of λ = s

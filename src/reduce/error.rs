@@ -51,18 +51,3 @@ pub enum ReduceError {
         rcond: f64,
     },
 }
-
-use crate::error::{Error, InputError};
-
-impl From<ReduceError> for Error {
-    fn from(e: ReduceError) -> Self {
-        match e {
-            ReduceError::OrderZero
-            | ReduceError::OrderTooLarge { .. }
-            | ReduceError::OrderBelowUnstable { .. } => {
-                Error::Input(InputError::new(e.to_string()).field("--order"))
-            }
-            other => Error::Numerical(other.to_string()),
-        }
-    }
-}

@@ -12,7 +12,10 @@
 //! - [`weighted::weighted_balred`]: controller reduction with Enns' closed-loop weighted
 //!   Gramians (truncation or residualisation), for a controller and its generalized plant.
 //! - [`separate::stable_unstable`]: the additive decomposition `G = G₋ + G₊`.
+//! - [`auto::auto_order`]: the order search of `reduce --auto` (the least order whose closed
+//!   loop with the design's plant keeps γ within a ratio of the full order's).
 
+pub mod auto;
 pub mod balred;
 pub mod error;
 pub mod separate;

@@ -92,15 +92,6 @@ pub enum WeightedError {
     Reduce(#[from] ReduceError),
 }
 
-impl From<WeightedError> for crate::Error {
-    fn from(e: WeightedError) -> Self {
-        match e {
-            WeightedError::Reduce(r) => r.into(),
-            other => crate::Error::Numerical(other.to_string()),
-        }
-    }
-}
-
 /// The weights `W_o` (u → z) and `W_i` (w → y) of the closed loop of `p` and `k`, in k's
 /// time base (see the module documentation, steps 1–2).
 pub fn closed_loop_weights(

@@ -53,12 +53,6 @@ pub enum IntegratorError {
     },
 }
 
-impl From<IntegratorError> for crate::Error {
-    fn from(e: IntegratorError) -> Self {
-        crate::Error::Numerical(e.to_string())
-    }
-}
-
 /// One axis' precomputed trapezoidal step with `N` coordinates.
 #[derive(Debug, Clone)]
 pub struct Stepper<const N: usize> {

@@ -52,12 +52,6 @@ pub enum LinearizeError {
     MassNotPositiveDefinite,
 }
 
-impl From<LinearizeError> for crate::Error {
-    fn from(e: LinearizeError) -> Self {
-        crate::Error::Input(crate::InputError::new(e.to_string()))
-    }
-}
-
 fn x_mech(plant: &Plant, k_n_per_m: f64, y_m: f64) -> Result<Mechanism, LinearizeError> {
     if !(k_n_per_m.is_finite() && k_n_per_m > 0.0) {
         return Err(LinearizeError::BadStiffness(k_n_per_m));

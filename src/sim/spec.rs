@@ -185,12 +185,6 @@ impl ExperimentError {
     }
 }
 
-impl From<ExperimentError> for crate::Error {
-    fn from(e: ExperimentError) -> Self {
-        crate::Error::Input(crate::InputError::new(e.to_string()).field(e.field()))
-    }
-}
-
 /// Failures of a simulation.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
@@ -217,17 +211,6 @@ pub enum SimError {
         /// Axis.
         axis: &'static str,
     },
-}
-
-impl From<SimError> for crate::Error {
-    fn from(e: SimError) -> Self {
-        match e {
-            SimError::Experiment(e) => e.into(),
-            SimError::Integrator(e) => e.into(),
-            SimError::Diverged { .. } => crate::Error::Numerical(e.to_string()),
-            SimError::TooManySubsteps { .. } => crate::Error::input(e.to_string()),
-        }
-    }
 }
 
 impl Experiment {

@@ -35,7 +35,6 @@
 //! ------
 //! [`TfParseError`] with the 1-based character column and what was expected there.
 
-use crate::error::{Error, InputError};
 use crate::lti::poly::{poly_add_scaled, poly_eval, poly_mul};
 
 /// Deepest nesting of parentheses and unary signs accepted.
@@ -104,12 +103,6 @@ pub enum TfParseError {
     /// The whole expression is identically zero over zero or has a zero denominator.
     #[error("the transfer function is zero/zero or has a zero denominator")]
     Degenerate,
-}
-
-impl From<TfParseError> for Error {
-    fn from(e: TfParseError) -> Self {
-        Error::Input(InputError::new(e.to_string()))
-    }
 }
 
 /// Parses a transfer function in `s` (see the module documentation for the grammar).

@@ -33,7 +33,6 @@
 //! [`WeightError`]: a text that does not parse (with its column), an improper, unstable,
 //! non-minimum-phase or zero weight, a bad frequency grid or bound.
 
-use crate::error::{Error, InputError};
 use crate::lti::poles::EigenError;
 use crate::lti::poly::poly_roots;
 use crate::lti::tf::controllable_canonical_reversed;
@@ -154,23 +153,6 @@ pub enum WeightError {
     /// A fit failed or the bound data are unusable.
     #[error("{0}")]
     Fit(#[from] FitError),
-}
-
-impl From<WeightError> for Error {
-    fn from(e: WeightError) -> Self {
-        let field = match &e {
-            WeightError::Parse { name, .. }
-            | WeightError::Improper { name, .. }
-            | WeightError::Unstable { name, .. }
-            | WeightError::NonMinimumPhase { name, .. }
-            | WeightError::Zero { name }
-            | WeightError::Roots { name, .. } => Some(format!(".{name}")),
-            _ => None,
-        };
-        let mut ie = InputError::new(e.to_string());
-        ie.field = field;
-        Error::Input(ie)
-    }
 }
 
 /// One weight: its text (as given, or written by the fit) and its rational function.

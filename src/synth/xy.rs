@@ -45,7 +45,6 @@
 //! bilinear maps, a synthesis failure (with its condition), no scale of `We` reaching γ ≤ 1
 //! in the search range, a previous controller with another sample time or shape.
 
-use crate::error::{Error, InputError};
 use crate::linalg::Mat;
 use crate::lti::connect::series;
 use crate::lti::discretize::{c2d_tustin, d2c_tustin, DiscretizeError};
@@ -120,23 +119,6 @@ pub enum XyError {
     /// An interconnection failed (dimensions: a bug if reached).
     #[error("interconnection: {0}")]
     Connect(String),
-}
-
-impl From<XyError> for Error {
-    fn from(e: XyError) -> Self {
-        match e {
-            XyError::Synth(s) => Error::from(s),
-            XyError::Bilinear { .. } | XyError::Connect(_) => Error::Numerical(e.to_string()),
-            XyError::TuneNoFeasible { .. } => Error::Verdict(e.to_string()),
-            XyError::PreviousSampleTime { .. } => {
-                Error::Input(InputError::new(e.to_string()).field(".dt"))
-            }
-            XyError::NotSiso { .. } | XyError::NominalNotDiscrete => {
-                Error::Input(InputError::new(e.to_string()).field(".nominal"))
-            }
-            XyError::PreviousShape { .. } => Error::Input(InputError::new(e.to_string())),
-        }
-    }
 }
 
 /// One SISO block as (A, B, C, D) with D a scalar.

@@ -175,16 +175,3 @@ pub enum RiccatiError {
     #[error(transparent)]
     Schur(#[from] SchurError),
 }
-
-impl From<RiccatiError> for crate::Error {
-    fn from(e: RiccatiError) -> Self {
-        match e {
-            RiccatiError::DimensionMismatch { .. }
-            | RiccatiError::NonFinite { .. }
-            | RiccatiError::NotSymmetric { .. }
-            | RiccatiError::NotHamiltonian { .. }
-            | RiccatiError::SingularR { .. } => crate::Error::input(e.to_string()),
-            _ => crate::Error::Numerical(e.to_string()),
-        }
-    }
-}

@@ -2,7 +2,6 @@
 //! [`GammaFailure`] (why one γ is infeasible), with the conversions of their frequencies to
 //! the plant's time unit.
 
-use crate::error::{Error, InputError};
 use std::fmt;
 
 /// Which of the two Riccati equations.
@@ -208,49 +207,6 @@ pub enum SynthError {
         /// What failed (stability or the norm bound, with the numbers).
         reason: String,
     },
-}
-
-impl From<SynthError> for Error {
-    fn from(e: SynthError) -> Self {
-        let msg = e.to_string();
-        match &e {
-            SynthError::InvalidOptions { .. } | SynthError::PartitionDoesNotFit { .. } => {
-                Error::Input(InputError::new(msg))
-            }
-            SynthError::D12NotFullColumnRank { .. } => Error::Input(InputError::new(msg).hint(
-                "penalise every control in the errors (a weight Wu with a nonzero feed-through)",
-            )),
-            SynthError::D21NotFullRowRank { .. } => Error::Input(InputError::new(msg).hint(
-                "add a small measurement-noise weight on every measurement (a regularisation)",
-            )),
-            SynthError::NotStabilizable { .. } | SynthError::NotDetectable { .. } => {
-                Error::Input(InputError::new(msg).hint(
-                    "weights with poles on the imaginary axis or in the right half plane must be \
-                     moved slightly into the left half plane (e.g. an integrator 1/s → 1/(s + ε))",
-                ))
-            }
-            SynthError::P12ZeroOnAxis { uncontrolled_mode: true, .. } => {
-                Error::Input(InputError::new(msg).hint(
-                    "a pole on the imaginary axis that the controls cannot move, typically in a weight on a disturbance or reference (e.g. Vd = 1/s): move it slightly into the left half plane (1/s → 1/(s + ε))",
-                ))
-            }
-            SynthError::P12ZeroOnAxis { .. } => Error::Input(InputError::new(msg).hint(
-                "a zero on the imaginary axis from the controls to the errors, typically of the control weight Wu or of the plant: move it slightly into the left half plane",
-            )),
-            SynthError::P21ZeroOnAxis { unmeasured_mode: true, .. } => {
-                Error::Input(InputError::new(msg).hint(
-                    "a pole on the imaginary axis that the measurements do not see, typically in a performance (error) weight (e.g. We = 1/s): move it slightly into the left half plane (1/s → 1/(s + ε))",
-                ))
-            }
-            SynthError::P21ZeroOnAxis { .. } => Error::Input(InputError::new(msg).hint(
-                "a zero on the imaginary axis from the disturbances to the measurements, typically of a noise or disturbance weight or of the plant: move it slightly into the left half plane",
-            )),
-            SynthError::Infeasible { .. } => Error::Verdict(msg),
-            SynthError::IllPosedLoopShift { .. }
-            | SynthError::Breakdown { .. }
-            | SynthError::VerificationFailed { .. } => Error::Numerical(msg),
-        }
-    }
 }
 
 pub(super) fn breakdown(step: &str, reason: impl fmt::Display) -> SynthError {
