@@ -146,11 +146,8 @@ fn run_generalized_plant(path: &Path, args: &Args, ctx: &Context, mut out: Outpu
 
 /// The XY flow: bound + weights (+ previous controller) → Fig. 5.4 plant → design.
 fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context, mut files: Outputs) -> Result<()> {
-    use crate::io::design::RegularisationWire;
-    use crate::io::statespace::StateSpaceWire;
-    use crate::io::weights::{
-        read_bound_view, read_weights, TransferWire, TuneStepWire, WeTuningWire, XyDesignWire,
-    };
+    use crate::io::design::{DesignWire, XyDesignContext};
+    use crate::io::weights::{read_bound_view, read_weights};
     use crate::synth::xy::{design_xy, XyOptions, CONTROLLER_DT};
     let (Some(bound_path), Some(weights_path)) = (args.bound.as_deref(), args.weights.as_deref())
     else {
@@ -211,46 +208,6 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context, mut files: Outputs) -> 
     for w in &design.hinf.warnings {
         ctx.warn(w);
     }
-    let regularisation = RegularisationWire {
-        method: "fictitious noise on the reference measurement (D21 full row rank)".to_string(),
-        weight: Some(design.weights.reference_noise),
-    };
-    let mut out = crate::io::design::DesignWire::from_design(
-        &design.hinf,
-        &opts.hinf,
-        Some(regularisation),
-        Some(provenance),
-    );
-    let mut k = StateSpaceWire::from_statespace(&design.controller, None, Vec::new());
-    k.inputs = Some(vec!["r".to_string(), "a_m".to_string()]);
-    k.outputs = Some(vec!["u".to_string()]);
-    out.controller = k;
-    out.generalized_plant = Some(crate::io::statespace::GeneralizedPlantWire::from_plant(
-        &design.plant,
-        None,
-        Vec::new(),
-    ));
-    if let (true, Some((_, k_prev, _))) = (design.combined, &previous) {
-        let named = |sys, output: &str| {
-            let mut w = StateSpaceWire::from_statespace(sys, None, Vec::new());
-            w.inputs = Some(vec!["r".to_string(), "a_m".to_string()]);
-            w.outputs = Some(vec![output.to_string()]);
-            w
-        };
-        out.combination = Some(crate::io::design::CombinationWire {
-            previous: named(k_prev, "u"),
-            new: named(&design.new_controller, "u_new"),
-        });
-    }
-    let tuning = design.tuning.as_ref().map(|t| WeTuningWire {
-        we_scale: t.we_scale,
-        we_scale_upper: t.we_scale_upper.is_finite().then_some(t.we_scale_upper),
-        steps: t
-            .steps
-            .iter()
-            .map(|s| TuneStepWire { we_scale: s.we_scale, feasible: s.feasible })
-            .collect(),
-    });
     let axis = weights_wire.axis.clone().or(bound.axis.clone());
     if let Some(svg) = &args.svg {
         let h = &design.hinf;
@@ -267,33 +224,16 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context, mut files: Outputs) -> 
         let text = crate::plot::design::transfers_figure(&design.transfers, omega, dt, &title);
         files.text(svg, text);
     }
-    out.xy = Some(XyDesignWire {
-        axis,
+    let nominal_continuous = crate::synth::xy::nominal_continuous(&bound.nominal)?;
+    let at = XyDesignContext {
+        axis: axis.as_deref(),
         iteration: previous.as_ref().map_or(1, |p| p.2 + 1),
-        we_scale: design.weights.we_scale,
-        we_tuning: tuning,
-        plant_order: design.plant_order,
-        controller_order: design.controller.nstates(),
-        controller_dt: CONTROLLER_DT,
-        previous: args.previous.as_ref().map(|p| p.display().to_string()),
+        previous: previous.as_ref().map(|(p, k, _)| (*p, k)),
         previous_designed_in,
-        nominal_continuous: StateSpaceWire::from_statespace(
-            &crate::synth::xy::nominal_continuous(&bound.nominal)?,
-            None,
-            Vec::new(),
-        ),
-        omega_rad_s: omega.clone(),
-        transfers: design
-            .transfers
-            .iter()
-            .map(|t| TransferWire {
-                name: t.name.to_string(),
-                magnitude: t.magnitude.clone(),
-                bound: t.bound.clone(),
-                max_ratio: t.max_ratio,
-            })
-            .collect(),
-    });
+        nominal_continuous: &nominal_continuous,
+        omega_rad_s: omega,
+    };
+    let out = DesignWire::from_xy_design(&design, &opts.hinf, at, Some(provenance));
     files.json(&args.output, &out)?;
     files.commit()
 }

@@ -18,7 +18,7 @@
 //!    `1/F`-prefiltered data, F from the previous fit; unstable roots of F are reflected into
 //!    the unit disk, `z → 1/z̄`, radius capped at 0.999; the iterate of least OE loss is kept),
 //!    and, for the reduction with nk = 1, the balanced truncation of the high-order model
-//!    (cf. AB09AD; [`crate::reduce::balred::balred_schur`]) when it succeeds.
+//!    (cf. AB09AD; [`balred_schur`]) when it succeeds.
 //!    Step 2 runs from each; the result of least loss is returned.
 //! 2. Levenberg–Marquardt on V: the Jacobian columns are `∂ŷ/∂b_k = q^{−(nk+k−1)}/F u_f` and
 //!    `∂ŷ/∂f_k = −q⁻ᵏ/F ŷ`; the step solves `(JᵀJ + μ diag JᵀJ) δ = Jᵀε` (Cholesky). F is
@@ -48,7 +48,10 @@ use crate::ident::IdentError;
 use crate::linalg::Mat;
 use crate::lti::poles::EigenError;
 use crate::lti::poly::{poly_from_roots, poly_roots};
-use crate::lti::tf::observable_canonical_qinv;
+use crate::lti::tf::{observable_canonical_qinv, tf_from_statespace};
+// The one stage this stage uses, one way: a balanced truncation of the ARX model is a start
+// of the output-error search (reduce imports nothing of ident).
+use crate::reduce::balred_schur;
 use nalgebra::Complex;
 
 /// How the output-error iteration went.
@@ -111,8 +114,8 @@ pub fn reduce_min_variance(arx: &ArxModel, u: &[f64], order: usize) -> Result<Oe
 /// proper since B̂n has b₀ = 0 at nk = 1), or None when it fails or is unstable.
 fn balanced_truncation_start(arx: &ArxModel, order: usize) -> Option<Start> {
     let high = observable_canonical_qinv(&arx.b, &arx.a, 1.0);
-    let red = crate::reduce::balred::balred_schur(&high, order).ok()?;
-    let tf = crate::lti::tf::tf_from_statespace(&red.sys, 0, 0).ok()?;
+    let red = balred_schur(&high, order).ok()?;
+    let tf = tf_from_statespace(&red.sys, 0, 0).ok()?;
     let lead = *tf.den.first()?;
     let n = tf.den.len() - 1;
     if n != order || lead == 0.0 || tf.num.len() > n {

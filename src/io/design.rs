@@ -19,9 +19,10 @@
 
 use crate::error::{Error, Result};
 use crate::io::artifact::{read_artifact, Provenance};
-use crate::io::statespace::StateSpaceWire;
+use crate::io::statespace::{GeneralizedPlantWire, StateSpaceWire};
 use crate::lti::StateSpace;
 use crate::synth::hinf::{GammaOutcome, HinfDesign, HinfOptions};
+use crate::synth::xy::{XyDesign, CONTROLLER_DT};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -133,7 +134,7 @@ pub struct DesignWire {
     /// The XY flow's design data (weights, We tuning, closed-loop transfers); absent for the
     /// generic `--generalized-plant` path.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub xy: Option<crate::io::weights::XyDesignWire>,
+    pub xy: Option<XyDesignWire>,
     /// The generalized plant the controller was designed for (continuous time, or the plant
     /// as given): `reduce --auto` closes reduced controllers with it. For a combined design
     /// (iteration ≥ 2) it is the plant of that iteration, whose control input is the
@@ -227,4 +228,167 @@ pub fn read_design(path: &Path) -> Result<(DesignWire, StateSpace, Vec<u8>)> {
     }
     let k = wire.controller_statespace().map_err(|e| e.in_file(path))?;
     Ok((wire, k, bytes))
+}
+
+/// One closed-loop transfer of `M` on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransferWire {
+    /// `"u/r"`, `"u/d"`, `"u/n"`, `"e/r"`, `"e/d"`, `"e/n"`.
+    pub name: String,
+    /// |M_ij(jω)| on the bound's grid.
+    pub magnitude: Vec<f64>,
+    /// Its bound 1/(|W_i| |V_j|).
+    pub bound: Vec<f64>,
+    /// max |M_ij| / bound over the grid.
+    pub max_ratio: f64,
+}
+
+/// One step of the `We` tuning on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneStepWire {
+    /// The scale tried.
+    pub we_scale: f64,
+    /// Whether γ = 1 was achievable.
+    pub feasible: bool,
+}
+
+/// The `We` tuning on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WeTuningWire {
+    /// The largest feasible scale (used).
+    pub we_scale: f64,
+    /// The infeasible end of the final bracket (null: any scale was feasible).
+    pub we_scale_upper: Option<f64>,
+    /// The steps, in order.
+    pub steps: Vec<TuneStepWire>,
+}
+
+/// The XY flow's part of a `design` artifact.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct XyDesignWire {
+    /// `"x"` or `"y"`, when known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis: Option<String>,
+    /// Iteration of the thesis' loop (1, or the previous controller's + 1).
+    pub iteration: u32,
+    /// The scale c of `We` used.
+    #[serde(rename = "We_scale")]
+    pub we_scale: f64,
+    /// The `--tune-we` search, when asked.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub we_tuning: Option<WeTuningWire>,
+    /// Order of the generalized plant of Fig. 5.4 (= of the full-order controller).
+    pub plant_order: usize,
+    /// Order of the delivered controller (after any combination).
+    pub controller_order: usize,
+    /// The delivered controller's sample time (s).
+    pub controller_dt: f64,
+    /// The previous controller's file when combined (`Cpf = Cpf_k·Cpf_new`,
+    /// `Cfb = Cfb_k + Cpf_k·Cfb_new`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub previous: Option<String>,
+    /// The iteration the previous controller was designed in (its own iteration, or the
+    /// one it was kept from): where a kept controller comes from.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub previous_designed_in: Option<u32>,
+    /// The continuous nominal model designed for (inverse Tustin map of the bound's model).
+    pub nominal_continuous: StateSpaceWire,
+    /// Frequency grid of the transfers (the bound's, rad/s).
+    pub omega_rad_s: Vec<f64>,
+    /// The six closed-loop transfers of M against their bounds (new controller, nominal
+    /// model, continuous time).
+    pub transfers: Vec<TransferWire>,
+}
+
+/// What an XY design's wire form records beside the design itself: where it stands in the
+/// thesis' loop and what it was designed for.
+#[derive(Debug, Clone, Copy)]
+pub struct XyDesignContext<'a> {
+    /// `"x"` or `"y"`, when known.
+    pub axis: Option<&'a str>,
+    /// The iteration (1, or the previous controller's + 1).
+    pub iteration: u32,
+    /// The previous controller's file and system, when one was given.
+    pub previous: Option<(&'a Path, &'a StateSpace)>,
+    /// The iteration the previous controller was designed in.
+    pub previous_designed_in: Option<u32>,
+    /// The continuous nominal model designed for.
+    pub nominal_continuous: &'a StateSpace,
+    /// The grid of the transfers (the bound's, rad/s).
+    pub omega_rad_s: &'a [f64],
+}
+
+impl DesignWire {
+    /// The wire form of an XY design (`synthesize --bound --weights`): the H∞ design with
+    /// its regularisation, the delivered controller `[Cpf, −Cfb]` (inputs `[r, a_m]`,
+    /// output `u`), the generalized plant, the combination with the previous controller
+    /// when there is one, and the `xy` part.
+    pub fn from_xy_design(
+        design: &XyDesign,
+        opts: &HinfOptions,
+        at: XyDesignContext<'_>,
+        provenance: Option<Provenance>,
+    ) -> Self {
+        let regularisation = RegularisationWire {
+            method: "fictitious noise on the reference measurement (D21 full row rank)".to_string(),
+            weight: Some(design.weights.reference_noise),
+        };
+        let mut out = DesignWire::from_design(&design.hinf, opts, Some(regularisation), provenance);
+        let named = |sys, output: &str| {
+            let mut w = StateSpaceWire::from_statespace(sys, None, Vec::new());
+            w.inputs = Some(vec!["r".to_string(), "a_m".to_string()]);
+            w.outputs = Some(vec![output.to_string()]);
+            w
+        };
+        out.controller = named(&design.controller, "u");
+        out.generalized_plant =
+            Some(GeneralizedPlantWire::from_plant(&design.plant, None, Vec::new()));
+        if let (true, Some((_, k_prev))) = (design.combined, at.previous) {
+            out.combination = Some(CombinationWire {
+                previous: named(k_prev, "u"),
+                new: named(&design.new_controller, "u_new"),
+            });
+        }
+        let tuning = design.tuning.as_ref().map(|t| WeTuningWire {
+            we_scale: t.we_scale,
+            we_scale_upper: t.we_scale_upper.is_finite().then_some(t.we_scale_upper),
+            steps: t
+                .steps
+                .iter()
+                .map(|s| TuneStepWire { we_scale: s.we_scale, feasible: s.feasible })
+                .collect(),
+        });
+        out.xy = Some(XyDesignWire {
+            axis: at.axis.map(str::to_string),
+            iteration: at.iteration,
+            we_scale: design.weights.we_scale,
+            we_tuning: tuning,
+            plant_order: design.plant_order,
+            controller_order: design.controller.nstates(),
+            controller_dt: CONTROLLER_DT,
+            previous: at.previous.map(|(p, _)| p.display().to_string()),
+            previous_designed_in: at.previous_designed_in,
+            nominal_continuous: StateSpaceWire::from_statespace(
+                at.nominal_continuous,
+                None,
+                Vec::new(),
+            ),
+            omega_rad_s: at.omega_rad_s.to_vec(),
+            transfers: design
+                .transfers
+                .iter()
+                .map(|t| TransferWire {
+                    name: t.name.to_string(),
+                    magnitude: t.magnitude.clone(),
+                    bound: t.bound.clone(),
+                    max_ratio: t.max_ratio,
+                })
+                .collect(),
+        });
+        out
+    }
 }

@@ -188,7 +188,7 @@ pub struct TfWire {
 /// How the output-error reduction went.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ReductionWire {
+pub struct OeFitWire {
     /// The method.
     pub method: String,
     /// Levenberg–Marquardt iterations.
@@ -419,7 +419,7 @@ pub struct ModelWire {
     /// Its transfer function.
     pub low_order_tf: TfWire,
     /// How it was obtained.
-    pub reduction: ReductionWire,
+    pub reduction: OeFitWire,
     /// How the low order was chosen (`--order auto`); absent for a fixed order.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub order_selection: Option<OrderSelectionWire>,
@@ -512,7 +512,7 @@ impl ModelWire {
             arx: ArxWire::from_model(&r.arx),
             low_order,
             low_order_tf: TfWire { num: r.low.b.clone(), den: r.low.f.clone() },
-            reduction: ReductionWire {
+            reduction: OeFitWire {
                 method: "output error on the Ân-filtered input (minimum variance), Levenberg–Marquardt from Steiglitz–McBride and balanced truncation, best kept".into(),
                 iterations: rep.iterations,
                 initial_loss: rep.initial_loss,

@@ -19,7 +19,6 @@
 
 use crate::error::{Error, InputError, Result};
 use crate::io::artifact::{from_value_with_path, read_artifact, Provenance};
-use crate::io::statespace::StateSpaceWire;
 use crate::lti::StateSpace;
 use crate::synth::weights::{
     AxisWeights, BoundData, FitDirective, FitInfo, Margin, Weight, WeightName, WeightSource,
@@ -259,29 +258,24 @@ pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
         ));
     }
     let n = v.omega_rad_s.len();
-    let data = BoundData {
-        omega_rad_s: v.omega_rad_s,
-        cover: v.cover,
-        // bound.json holds Φv in the discrete normalisation of the model's sample time (a white
-        // sequence of variance σ² has Φ ≡ σ²); the weights are continuous filters driven by
-        // unit-intensity white noise, whose output spectrum is |Vd(jω)|². Below Nyquist the two
-        // normalisations differ by the sample time: Φc(ω) = T·Φv(ω).
-        disturbance_spectrum_max: v.disturbance_spectrum_max.iter().map(|p| p * v.dt).collect(),
+    let nominal_gain = v
+        .nominal_response
+        .to_values(".nominal_response")
+        .map_err(|e| Error::from(e.in_file(path)))?
+        .iter()
+        .map(|g| g.norm())
+        .collect();
+    // bound.json holds Φv in the discrete normalisation of the models' sample time; the
+    // stage keeps it in the weights' continuous one (`BoundData::from_discrete_spectrum`).
+    let data = BoundData::from_discrete_spectrum(
+        v.omega_rad_s,
+        v.cover,
+        &v.disturbance_spectrum_max,
         // An empty list: no model had an actuator model (then Wu must be given as text).
-        actuator_gain_max: if v.actuator_gain_max.is_empty() {
-            vec![0.0; n]
-        } else {
-            v.actuator_gain_max
-        },
-        dt: v.dt,
-        nominal_gain: v
-            .nominal_response
-            .to_values(".nominal_response")
-            .map_err(|e| Error::from(e.in_file(path)))?
-            .iter()
-            .map(|g| g.norm())
-            .collect(),
-    };
+        if v.actuator_gain_max.is_empty() { vec![0.0; n] } else { v.actuator_gain_max },
+        v.dt,
+        nominal_gain,
+    );
     Ok((BoundInput { data, nominal, axis: v.axis.clone() }, bytes))
 }
 
@@ -522,80 +516,6 @@ pub fn read_weights(path: &Path) -> Result<(AxisWeights, WeightsWire, Vec<u8>)> 
     let (wire, bytes): (WeightsWire, _) = read_artifact(path, "weights", WEIGHTS_VERSIONS)?;
     let w = wire.to_weights().map_err(|e| Error::from(e.in_file(path)))?;
     Ok((w, wire, bytes))
-}
-
-/// One closed-loop transfer of `M` on the wire.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TransferWire {
-    /// `"u/r"`, `"u/d"`, `"u/n"`, `"e/r"`, `"e/d"`, `"e/n"`.
-    pub name: String,
-    /// |M_ij(jω)| on the bound's grid.
-    pub magnitude: Vec<f64>,
-    /// Its bound 1/(|W_i| |V_j|).
-    pub bound: Vec<f64>,
-    /// max |M_ij| / bound over the grid.
-    pub max_ratio: f64,
-}
-
-/// One step of the `We` tuning on the wire.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TuneStepWire {
-    /// The scale tried.
-    pub we_scale: f64,
-    /// Whether γ = 1 was achievable.
-    pub feasible: bool,
-}
-
-/// The `We` tuning on the wire.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct WeTuningWire {
-    /// The largest feasible scale (used).
-    pub we_scale: f64,
-    /// The infeasible end of the final bracket (null: any scale was feasible).
-    pub we_scale_upper: Option<f64>,
-    /// The steps, in order.
-    pub steps: Vec<TuneStepWire>,
-}
-
-/// The XY flow's part of a `design` artifact.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct XyDesignWire {
-    /// `"x"` or `"y"`, when known.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub axis: Option<String>,
-    /// Iteration of the thesis' loop (1, or the previous controller's + 1).
-    pub iteration: u32,
-    /// The scale c of `We` used.
-    #[serde(rename = "We_scale")]
-    pub we_scale: f64,
-    /// The `--tune-we` search, when asked.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub we_tuning: Option<WeTuningWire>,
-    /// Order of the generalized plant of Fig. 5.4 (= of the full-order controller).
-    pub plant_order: usize,
-    /// Order of the delivered controller (after any combination).
-    pub controller_order: usize,
-    /// The delivered controller's sample time (s).
-    pub controller_dt: f64,
-    /// The previous controller's file when combined (`Cpf = Cpf_k·Cpf_new`,
-    /// `Cfb = Cfb_k + Cpf_k·Cfb_new`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub previous: Option<String>,
-    /// The iteration the previous controller was designed in (its own iteration, or the
-    /// one it was kept from): where a kept controller comes from.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub previous_designed_in: Option<u32>,
-    /// The continuous nominal model designed for (inverse Tustin map of the bound's model).
-    pub nominal_continuous: StateSpaceWire,
-    /// Frequency grid of the transfers (the bound's, rad/s).
-    pub omega_rad_s: Vec<f64>,
-    /// The six closed-loop transfers of M against their bounds (new controller, nominal
-    /// model, continuous time).
-    pub transfers: Vec<TransferWire>,
 }
 
 #[cfg(test)]

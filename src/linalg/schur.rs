@@ -187,15 +187,17 @@ pub(super) fn block_eigen_2x2(t: &Mat, k: usize) -> (Complex<f64>, Complex<f64>)
 /// A matrix that is already quasi-upper-triangular (e.g. [`RealSchur::t`]: zeros below the
 /// subdiagonal, no two consecutive nonzero subdiagonal entries) has its eigenvalues read off
 /// the 1 × 1 and 2 × 2 diagonal blocks (2 × 2 blocks via DLANV2) in O(n); any other matrix
-/// goes through [`real_schur`] first. This convenience form cannot fail: for a non-square
-/// matrix, non-finite entries or a QR iteration that does not converge it returns NaN
-/// values (as many as the smaller dimension) — use [`eigenvalues`] for a typed error.
-pub fn schur_eigenvalues(t: &Mat) -> Vec<Complex<f64>> {
-    let n = t.nrows().min(t.ncols());
-    if t.nrows() == t.ncols() && check_quasi_triangular(t).is_ok() {
-        return quasi_triangular_eigenvalues(t);
+/// goes through [`eigenvalues`].
+///
+/// # Errors
+/// As [`eigenvalues`], for a matrix that is not quasi-upper-triangular: not square, not
+/// finite, or a QR iteration that does not converge.
+pub fn schur_eigenvalues(t: &Mat) -> Result<Vec<Complex<f64>>, SchurError> {
+    check_input(t)?;
+    if check_quasi_triangular(t).is_ok() {
+        return Ok(quasi_triangular_eigenvalues(t));
     }
-    eigenvalues(t).unwrap_or_else(|_| vec![Complex::new(f64::NAN, f64::NAN); n])
+    eigenvalues(t)
 }
 
 /// Eigenvalues read off the diagonal blocks of a quasi-upper-triangular `t`.

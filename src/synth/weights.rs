@@ -442,6 +442,29 @@ fn positive(what: &'static str, value: f64) -> Result<f64, WeightError> {
 }
 
 impl BoundData {
+    /// The bound data from the bound stage's figures: `phi_v` is its disturbance spectrum in
+    /// the discrete normalisation of the models' sample time `dt` (a white sequence of
+    /// variance σ² has Φ ≡ σ²). The weights are continuous filters driven by unit-intensity
+    /// white noise, whose output spectrum is |Vd(jω)|²; below Nyquist the two normalisations
+    /// differ by the sample time, `Φc(ω) = T·Φv(ω)`, which is what is kept.
+    pub fn from_discrete_spectrum(
+        omega_rad_s: Vec<f64>,
+        cover: Vec<f64>,
+        phi_v: &[f64],
+        actuator_gain_max: Vec<f64>,
+        dt: f64,
+        nominal_gain: Vec<f64>,
+    ) -> BoundData {
+        BoundData {
+            omega_rad_s,
+            cover,
+            disturbance_spectrum_max: phi_v.iter().map(|p| p * dt).collect(),
+            actuator_gain_max,
+            dt,
+            nominal_gain,
+        }
+    }
+
     /// The bound moved onto the frequency axis of a continuous design made through the
     /// bilinear map of the model's sample time `dt`.
     ///

@@ -5,22 +5,16 @@ use crate::support::{assert_fails, code, examples, read_json, run_in, stderr};
 use crate::weights::synthetic_bound;
 use serde_json::json;
 use std::path::Path;
+use xytable::io::statespace::matrix_to_rows;
 use xytable::lti::discretize::c2d_tustin;
+use xytable::lti::poly::poly_mul;
 use xytable::lti::tf::Tf;
 use xytable::lti::TimeBase;
 
 /// reference-design.md's nominal x model: poles −2.29 ± 2.14j, −15.6 ± 40.2j, zeros at 84
 /// and 274 rad/s (delay, hold, decimation), D ≈ 0.004, unit DC gain; Tustin at 0.02 s.
 fn nominal_discrete() -> serde_json::Value {
-    let mul = |a: &[f64], b: &[f64]| {
-        let mut o = vec![0.0; a.len() + b.len() - 1];
-        for (i, x) in a.iter().enumerate() {
-            for (j, y) in b.iter().enumerate() {
-                o[i + j] += x * y;
-            }
-        }
-        o
-    };
+    let mul = poly_mul;
     let num = mul(&mul(&[0.004, -0.004 * 84.0], &[1.0, -274.0]), &[1.0, 20.0, 198.3]);
     let den = mul(
         &[1.0, 4.58, 2.29f64.powi(2) + 2.14f64.powi(2)],
@@ -28,9 +22,7 @@ fn nominal_discrete() -> serde_json::Value {
     );
     let g = Tf::new(num, den, TimeBase::Continuous).unwrap().to_statespace().unwrap();
     let gd = c2d_tustin(&g, 0.02, None).unwrap();
-    let rows = |m: &xytable::linalg::Mat| -> Vec<Vec<f64>> {
-        (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
-    };
+    let rows = matrix_to_rows;
     json!({"kind": "statespace", "schema_version": 1, "dt": 0.02,
            "A": rows(&gd.a), "B": rows(&gd.b), "C": rows(&gd.c), "D": rows(&gd.d)})
 }

@@ -5,7 +5,7 @@ use crate::linalg::riccati::hamiltonian::hamiltonian;
 use crate::linalg::riccati::refine::{finish, newton_refine, Evaluated, NEWTON_STEPS};
 use crate::linalg::riccati::solution::{RiccatiError, RiccatiSolution, BOUNDARY_TOL};
 use crate::linalg::riccati::steps::{
-    balancing, reduce, scaling, stable_graph, symmetrise, unbalance,
+    balance_and_scale, reduce, stable_graph, symmetrise, unbalance,
 };
 use crate::linalg::schur::Region;
 use crate::linalg::Mat;
@@ -47,9 +47,7 @@ pub(super) fn care_schur_steps(
     newton_steps: usize,
 ) -> Result<RiccatiSolution, RiccatiError> {
     let (red, q, r, s) = reduce(a, b, q, r, s)?;
-    let d = balancing(&red.a_hat, &red.g, &red.q_hat);
-    let red = red.balanced(&d);
-    let sigma = scaling(&red.q_hat, &red.g);
+    let (d, red, sigma) = balance_and_scale(&red);
     let h = hamiltonian(&red.a_hat, &(&red.g * sigma), &(&red.q_hat * (1.0 / sigma)));
     let sub = stable_graph(&h, Region::OpenLeftHalfPlane, BOUNDARY_TOL, false)?;
     let lu_r = r.clone().lu();

@@ -4,7 +4,7 @@
 use crate::linalg::riccati::refine::{finish, newton_refine, Evaluated, NEWTON_STEPS};
 use crate::linalg::riccati::solution::{RiccatiError, RiccatiSolution, BOUNDARY_TOL};
 use crate::linalg::riccati::steps::{
-    balancing, lu_rcond, reduce, scaling, stable_graph, symmetrise, unbalance,
+    balance_and_scale, lu_rcond, reduce, stable_graph, symmetrise, unbalance,
 };
 use crate::linalg::schur::Region;
 use crate::linalg::{Mat, EPS};
@@ -65,9 +65,7 @@ pub(super) fn dare_schur_steps(
 ) -> Result<RiccatiSolution, RiccatiError> {
     let (red, q, r, s) = reduce(a, b, q, r, s)?;
     let n = a.nrows();
-    let d = balancing(&red.a_hat, &red.g, &red.q_hat);
-    let red = red.balanced(&d);
-    let sigma = scaling(&red.q_hat, &red.g);
+    let (d, red, sigma) = balance_and_scale(&red);
     let g = &red.g * sigma;
     let q_hat = &red.q_hat * (1.0 / sigma);
     let (lu_at, rcond_a) = lu_rcond(&red.a_hat.transpose());

@@ -4,7 +4,7 @@
 use crate::linalg::riccati::refine::{newton_refine, Evaluated, NEWTON_STEPS};
 use crate::linalg::riccati::solution::{HamiltonianSolution, RiccatiError, BOUNDARY_TOL};
 use crate::linalg::riccati::steps::{
-    balancing, check_dims, scaling, stable_graph, symmetrise, unbalance, Reduced,
+    balance_and_scale, check_dims, stable_graph, symmetrise, unbalance, Reduced,
 };
 use crate::linalg::schur::Region;
 use crate::linalg::Mat;
@@ -96,9 +96,8 @@ pub fn hamiltonian_stabilizing_solution_tol(
     }
     let g = symmetrise(&(-&h12));
     let q = symmetrise(&(-&h21));
-    let d = balancing(&a, &g, &q);
-    let bal = Reduced { a_hat: a.clone(), g: g.clone(), q_hat: q.clone() }.balanced(&d);
-    let sigma = scaling(&bal.q_hat, &bal.g);
+    let (d, bal, sigma) =
+        balance_and_scale(&Reduced { a_hat: a.clone(), g: g.clone(), q_hat: q.clone() });
     let mut hs = Mat::zeros(n2, n2);
     hs.view_mut((0, 0), (n, n)).copy_from(&bal.a_hat);
     hs.view_mut((0, n), (n, n)).copy_from(&(&bal.g * -sigma));

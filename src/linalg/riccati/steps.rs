@@ -191,6 +191,17 @@ pub(super) fn balancing(a: &Mat, g: &Mat, q: &Mat) -> Vec<f64> {
     d
 }
 
+/// The preamble every Schur method shares once its data is reduced to `(Â, G, Q̂)`: the
+/// balancing `D` of [`balancing`], the balanced data `(D⁻¹ÂD, D⁻¹GD⁻¹, DQ̂D)` and SB02MD's
+/// scaling `σ` of [`scaling`] on them. The Hamiltonian (or symplectic) matrix is then built
+/// from `Â`, `σ G` and `Q̂ / σ`, and its solution `Y` maps back by [`unbalance`]`(σ Y, D)`.
+pub(super) fn balance_and_scale(red: &Reduced) -> (Vec<f64>, Reduced, f64) {
+    let d = balancing(&red.a_hat, &red.g, &red.q_hat);
+    let bal = red.balanced(&d);
+    let sigma = scaling(&bal.q_hat, &bal.g);
+    (d, bal, sigma)
+}
+
 /// SB02MD's scaling factor `σ = sqrt(‖Q̂‖_F/‖G‖_F)` (1 if either vanishes).
 pub(super) fn scaling(q_hat: &Mat, g: &Mat) -> f64 {
     let (nq, ng) = (q_hat.norm(), g.norm());
@@ -225,7 +236,7 @@ pub(super) fn stable_graph(
         Region::InsideUnitDisk => ("symplectic matrix", "unit circle"),
     };
     let (schur, k) = ordered_schur(m, region)?;
-    let eigs = schur_eigenvalues(&schur.t);
+    let eigs = schur_eigenvalues(&schur.t)?;
     let distance = eigs
         .iter()
         .map(|l| match region {

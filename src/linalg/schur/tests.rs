@@ -377,14 +377,16 @@ fn special_structures() {
 fn schur_eigenvalues_of_general_and_triangular_matrices() {
     let a = Mat::from_row_slice(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, -6.0, -11.0, -6.0]);
     // Companion of (s + 1)(s + 2)(s + 3).
-    let mut ev: Vec<f64> = schur_eigenvalues(&a).iter().map(|l| l.re).collect();
+    let mut ev: Vec<f64> = schur_eigenvalues(&a).unwrap().iter().map(|l| l.re).collect();
     ev.sort_by(f64::total_cmp);
     for (l, e) in ev.iter().zip([-3.0, -2.0, -1.0]) {
         assert!((l - e).abs() < 1e-13, "{l} vs {e}");
     }
     let s = real_schur(&a).unwrap();
-    assert_eq!(schur_eigenvalues(&s.t), s.eigenvalues());
-    assert!(schur_eigenvalues(&Mat::from_element(2, 2, f64::NAN)).iter().all(|l| l.re.is_nan()));
+    assert_eq!(schur_eigenvalues(&s.t).unwrap(), s.eigenvalues());
+    // A matrix that is not finite is a typed failure, not NaN values.
+    assert!(schur_eigenvalues(&Mat::from_element(2, 2, f64::NAN)).is_err());
+    assert!(schur_eigenvalues(&Mat::zeros(2, 3)).is_err());
 }
 
 #[test]
