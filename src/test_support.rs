@@ -1,10 +1,15 @@
 //! Helpers shared by the unit tests: seeded generators for test data and the reader of the
 //! reference data in `tests/fixtures/reference` (provenance in its PROVENANCE.md). The
 //! integration tests have their own, `tests/cli/support.rs`, since they see only the
-//! public interface.
+//! public interface; the synthetic bound of the weights tests is one file both compile.
 
 use crate::linalg::Mat;
 use crate::lti::{StateSpace, TimeBase};
+
+/// The synthetic bound the weights tests fit to, shared with the integration tests (the
+/// one file both suites compile).
+#[path = "../tests/cli/synthetic_bound.rs"]
+pub(crate) mod synthetic_bound;
 
 /// SplitMix64 (Steele, Lea, Flood 2014): a small deterministic generator for test data.
 pub(crate) struct SplitMix64(pub u64);

@@ -5,13 +5,12 @@
 use crate::cli::Context;
 use crate::error::{Error, InputError, Result};
 use crate::eval::case::{evaluate_case, CaseEvaluation, CaseTraces, EvalOptions};
+use crate::eval::checks::{certify, AxisBound, CampaignVerdict, LinearCheck, RobustCheck};
 use crate::eval::linear::{closed_loop_any_rate, pole_figure, two_loop_closed_loop};
 use crate::eval::margins::{least_damped, loop_margins, robust_margin};
 use crate::io::campaign::read_campaign;
 use crate::io::controller::read_controller;
-use crate::io::eval::{
-    AxisSummary, Certificate, ControllerSummary, EvalWire, LinearCheck, RobustCheck, SignalSummary,
-};
+use crate::io::eval::{AxisSummary, ControllerSummary, EvalWire, SignalSummary};
 use crate::io::model::read_model;
 use crate::io::outputs::Outputs;
 use crate::io::plant::read_plant;
@@ -71,14 +70,6 @@ pub struct EvaluateArgs {
     /// A folder for the SVG figures (tracking errors, RMS against stiffness, orbit).
     #[arg(long, value_name = "DIR")]
     pub plots: Option<PathBuf>,
-}
-
-/// One axis' bound: the nominal model's response and the cover on the bound's grid.
-pub(crate) struct AxisBound {
-    axis: Axis,
-    omega: Vec<f64>,
-    g0: Vec<nalgebra::Complex<f64>>,
-    cover: Vec<f64>,
 }
 
 pub(crate) struct LoadedController {
@@ -227,8 +218,8 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
     };
 
     let linear = linear_checks(&plant, &controllers, &args.linear_y, &bounds)?;
-    let certificates =
-        certify(&controllers, &linear, &bounds, args.min_damping, args.min_delay_margin);
+    let axes: Vec<_> = controllers.iter().map(|c| (c.axis, &c.sys)).collect();
+    let certificates = certify(&axes, &linear, &bounds, args.min_damping, args.min_delay_margin);
     let robust = robust_checks(&controllers, &models)?;
     let mut warnings = Vec::new();
     let mut items: Vec<(String, String)> = Vec::new();
@@ -246,39 +237,7 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         ctx.warn(&line);
     }
     let summary = summarise(&cases);
-    let unstable: Vec<String> = cases
-        .iter()
-        .chain(&stability_cases)
-        .filter(|c| c.two_loop.as_ref().is_some_and(|l| !l.is_stable()))
-        .map(|c| c.name.clone())
-        .collect();
-    let first_loop_unstable: Vec<String> = cases
-        .iter()
-        .chain(&stability_cases)
-        .filter(|c| !c.first_loop.is_stable())
-        .map(|c| c.name.clone())
-        .collect();
-    let robust_failures: Vec<String> =
-        robust.iter().filter(|r| !r.closed_loop.stable).map(|r| r.model.clone()).collect();
-    let linear_failures: Vec<String> = linear
-        .iter()
-        .filter(|l| l.two_loop.as_ref().is_some_and(|f| !f.stable))
-        .map(|l| format!("{} k = {} N/m, y = {} m", l.axis, l.k_n_per_m, l.y_m))
-        .collect();
-    let first_loop_linear_failures: Vec<String> = linear
-        .iter()
-        .filter(|l| !l.first_loop.stable)
-        .map(|l| {
-            format!(
-                "{} k = {} N/m, y = {} m (a pole at {:.1} rad/s damped {:.4})",
-                l.axis,
-                l.k_n_per_m,
-                l.y_m,
-                l.first_loop_damping.frequency_rad_s,
-                l.first_loop_damping.zeta
-            )
-        })
-        .collect();
+    let verdict = CampaignVerdict::of(&cases, &stability_cases, &linear, &robust, &certificates);
     let wire = EvalWire {
         kind: "eval".into(),
         schema_version: 1,
@@ -298,17 +257,14 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
             })
             .collect(),
         options: opts.clone(),
-        all_stable: unstable.is_empty() && robust_failures.is_empty() && linear_failures.is_empty(),
-        all_checks_passed: unstable.is_empty()
-            && robust_failures.is_empty()
-            && linear_failures.is_empty()
-            && certificates.iter().all(|c| c.failures.is_empty()),
-        certificates: certificates.clone(),
-        unstable_cases: unstable.clone(),
-        first_loop_unstable_cases: first_loop_unstable,
-        robust_failures: robust_failures.clone(),
-        linear_failures: linear_failures.clone(),
-        first_loop_linear_failures: first_loop_linear_failures.clone(),
+        all_stable: verdict.all_stable(),
+        all_checks_passed: verdict.all_checks_passed(),
+        certificates,
+        unstable_cases: verdict.unstable_cases.clone(),
+        first_loop_unstable_cases: verdict.first_loop_unstable_cases.clone(),
+        robust_failures: verdict.robust_failures.clone(),
+        linear_failures: verdict.linear_failures.clone(),
+        first_loop_linear_failures: verdict.first_loop_linear_failures.clone(),
         summary,
         cases,
         stability_cases,
@@ -327,47 +283,13 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
     }
     out.json(&args.output, &wire)?;
     out.commit()?;
-    let cert_failures: Vec<String> = certificates
-        .iter()
-        .flat_map(|c| c.failures.iter().map(move |f| format!("{}: {f}", c.axis)))
-        .collect();
-    if !unstable.is_empty()
-        || !robust_failures.is_empty()
-        || !linear_failures.is_empty()
-        || !cert_failures.is_empty()
-    {
-        let mut what = Vec::new();
-        if !first_loop_linear_failures.is_empty() {
-            what.push(format!(
-                "the first loop alone is linearly unstable at {} — outside the method's premise (a second loop added to a stable first loop, designed from models of it): no certificate can hold there; retune the first loop (the plant file's first_loop gains) before designing a second loop",
-                first_loop_linear_failures.join("; ")
-            ));
-        }
-        if !cert_failures.is_empty() {
-            what.push(format!("margins below the requirements: {}", cert_failures.join("; ")));
-        }
-        if !unstable.is_empty() {
-            what.push(format!("unstable on the simulator: {}", unstable.join(", ")));
-        }
-        if !linear_failures.is_empty() {
-            what.push(format!(
-                "linearised two-loop system unstable at {}",
-                linear_failures.join("; ")
-            ));
-        }
-        if !robust_failures.is_empty() {
-            what.push(format!(
-                "not stable with the identified models {}",
-                robust_failures.join(", ")
-            ));
-        }
-        return Err(Error::Verdict(format!(
-            "{}: the controllers fail the stability checks: {}",
-            args.output.display(),
-            what.join("; ")
-        )));
+    match verdict.failures() {
+        Some(what) => Err(Error::Verdict(format!(
+            "{}: the controllers fail the stability checks: {what}",
+            args.output.display()
+        ))),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 pub(crate) fn run_cases(
@@ -483,69 +405,6 @@ pub(crate) fn linear_checks(
     let g = first_loop_y(plant).map_err(numerical)?;
     out.push(check(Axis::Y, 0.0, 0.0, &g)?);
     Ok(out)
-}
-
-/// The certificate of each controller's axis (see `io::eval::Certificate`).
-fn certify(
-    controllers: &[LoadedController],
-    linear: &[LinearCheck],
-    bounds: &[AxisBound],
-    min_damping: f64,
-    min_delay: f64,
-) -> Vec<Certificate> {
-    let mut out = Vec::new();
-    for c in controllers {
-        let label = c.axis.label();
-        let mut cert = Certificate {
-            axis: label.into(),
-            min_damping: f64::INFINITY,
-            min_damping_at: String::new(),
-            required_damping: min_damping,
-            min_delay_margin_samples: None,
-            min_delay_margin_at: String::new(),
-            required_delay_margin_samples: min_delay,
-            robust_margin: None,
-            robust_margin_rad_s: None,
-            failures: Vec::new(),
-        };
-        for l in linear.iter().filter(|l| l.axis == label) {
-            let at = if label == "x" {
-                format!("k = {} kN/m, y = {} m", l.k_n_per_m / 1e3, l.y_m)
-            } else {
-                "y".to_string()
-            };
-            if let Some(d) = &l.two_loop_damping {
-                if d.zeta < cert.min_damping {
-                    cert.min_damping = d.zeta;
-                    cert.min_damping_at = format!("{at} ({:.1} rad/s)", d.frequency_rad_s);
-                }
-                let need = min_damping.min(l.first_loop_damping.zeta);
-                if d.zeta < need {
-                    cert.failures.push(format!(
-                        "{at}: a pole at {:.1} rad/s is damped {:.4}, below {need:.4} (the required {min_damping} or the first loop's own {:.4})",
-                        d.frequency_rad_s, d.zeta, l.first_loop_damping.zeta
-                    ));
-                }
-            }
-            if let Some(dm) = l.margins.as_ref().and_then(|m| m.delay_margin_samples) {
-                if cert.min_delay_margin_samples.is_none_or(|m| dm < m) {
-                    cert.min_delay_margin_samples = Some(dm);
-                    cert.min_delay_margin_at = at.clone();
-                }
-                if dm < min_delay {
-                    cert.failures
-                        .push(format!("{at}: delay margin {dm:.2} samples, below {min_delay}"));
-                }
-            }
-        }
-        if let Some(b) = bounds.iter().find(|b| b.axis == c.axis) {
-            let (m, w) = robust_margin(&c.sys, &b.omega, &b.g0, &b.cover);
-            cert.robust_margin = Some(m);
-            cert.robust_margin_rad_s = Some(w);
-        }
-        out.push(cert);
-    }
-    out
 }
 
 fn robust_checks(

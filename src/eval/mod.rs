@@ -8,12 +8,15 @@
 //!   against identified models;
 //! - [`margins`]: the least damped closed-loop pole, the second loop's gain, phase and delay
 //!   margins, and its robust-stability margin against the cover;
-//! - [`case`]: one test case with the first loop alone and with the second loop.
+//! - [`case`]: one test case with the first loop alone and with the second loop;
+//! - [`checks`]: the linearised and robust checks, each axis' certificate of margins, and
+//!   the campaign's verdict over all of them.
 //!
 //! Like `sim`, this module judges designs; it takes nothing from the design code but the
 //! controller itself.
 
 pub mod case;
+pub mod checks;
 pub mod linear;
 pub mod margins;
 pub mod metrics;

@@ -7,8 +7,7 @@
 //! diverged run's RMS) are written as `null`.
 
 use crate::eval::case::{CaseEvaluation, EvalOptions};
-use crate::eval::linear::PoleFigure;
-use crate::eval::margins::{Damping, LoopMargins};
+use crate::eval::checks::{Certificate, LinearCheck, RobustCheck};
 use crate::io::artifact::Provenance;
 use serde::{Deserialize, Serialize};
 
@@ -143,71 +142,4 @@ pub struct AxisSummary {
     pub axis: String,
     /// Per signal.
     pub signals: Vec<SignalSummary>,
-}
-
-/// The linearised check at one spring and fixed y.
-#[derive(Debug, Clone, Serialize)]
-pub struct LinearCheck {
-    /// `x` or `y`.
-    pub axis: String,
-    /// Torsion stiffness (N/m); 0 for y, which does not depend on it.
-    pub k_n_per_m: f64,
-    /// Fixed y (m).
-    pub y_m: f64,
-    /// The first loop alone.
-    pub first_loop: PoleFigure,
-    /// With the axis' controller, if one was given.
-    pub two_loop: Option<PoleFigure>,
-    /// The first loop's least damped pole.
-    pub first_loop_damping: Damping,
-    /// The two-loop system's least damped pole.
-    pub two_loop_damping: Option<Damping>,
-    /// The second loop's margins (loop broken at the measurement, L = Cfb G).
-    pub margins: Option<LoopMargins>,
-    /// `min_ω 1/(|T_u| |G − G_nom|)`: how far this plant's difference from the bound's nominal
-    /// model is inside what the controller tolerates (above 1: stable with that factor to
-    /// spare), when the axis' bound was given.
-    pub robust_margin: Option<f64>,
-}
-
-/// The certificate of one axis' controller: its margins against the requirements.
-#[derive(Debug, Clone, Serialize)]
-pub struct Certificate {
-    /// `x` or `y`.
-    pub axis: String,
-    /// The least damping ratio of the two-loop poles over the linearised points.
-    pub min_damping: f64,
-    /// Where: the point and frequency.
-    pub min_damping_at: String,
-    /// The damping required at a point: `min(required_damping, first loop's own)`.
-    pub required_damping: f64,
-    /// The smallest delay margin over the points (samples).
-    pub min_delay_margin_samples: Option<f64>,
-    /// Where.
-    pub min_delay_margin_at: String,
-    /// The delay margin required (samples).
-    pub required_delay_margin_samples: f64,
-    /// `min_ω 1/(|T_u| ΔG)` with the bound's nominal model and cover (None: no bound given).
-    pub robust_margin: Option<f64>,
-    /// Where (rad/s).
-    pub robust_margin_rad_s: Option<f64>,
-    /// The points that fail a requirement, with the reason.
-    pub failures: Vec<String>,
-}
-
-/// The controller closed with one identified model.
-#[derive(Debug, Clone, Serialize)]
-pub struct RobustCheck {
-    /// The model file.
-    pub model: String,
-    /// Its axis.
-    pub axis: String,
-    /// The closed loop's pole figure.
-    pub closed_loop: PoleFigure,
-    /// The model's own least damped pole (the identified first loop).
-    pub model_damping: Damping,
-    /// The closed loop's least damped pole.
-    pub closed_loop_damping: Damping,
-    /// The second loop's margins with this model (same sample time only).
-    pub margins: Option<LoopMargins>,
 }

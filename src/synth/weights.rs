@@ -791,21 +791,8 @@ mod tests {
     /// torsion peak 0.73 at 25 rad/s, a belt bump ≈ 0.2 at 65 rad/s; sqrt(Φd) 10–100× below;
     /// |TF_u| of a PD first loop, 160 s (s+6)/(s+3) N/m. Grid 0.1 … 157 rad/s (50 Hz Nyquist).
     pub(crate) fn synthetic_bound() -> BoundData {
-        let n = 200;
-        let omega: Vec<f64> =
-            (0..n).map(|i| 10f64.powf(-1.0 + 3.196 * i as f64 / (n - 1) as f64)).collect();
-        let bump = |w: f64, c: f64, width: f64| (-((w / c).ln() / width).powi(2)).exp();
-        let cover: Vec<f64> = omega
-            .iter()
-            .map(|&w| {
-                0.04 + 0.69 * bump(w, 25.0, 0.15)
-                    + 0.16 * bump(w, 65.0, 0.2)
-                    + 0.05 * (w / 100.0).powi(2)
-            })
-            .collect();
-        let phi: Vec<f64> = omega.iter().map(|&w| (0.002 / (1.0 + w / 30.0)).powi(2)).collect();
-        let tfu = Rational { num: vec![160.0, 960.0, 0.0], den: vec![1.0, 3.0] };
-        let gain: Vec<f64> = omega.iter().map(|&w| tfu.mag(w)).collect();
+        let c = crate::test_support::synthetic_bound::synthetic_bound_curves();
+        let (omega, cover, phi, gain) = (c.omega, c.cover, c.phi, c.gain);
         BoundData {
             omega_rad_s: omega,
             cover,

@@ -16,4 +16,5 @@ mod simulate;
 mod support;
 mod synthesize;
 mod synthesize_xy;
+mod synthetic_bound;
 mod weights;

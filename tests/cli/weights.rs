@@ -1,6 +1,7 @@
 //! `xytable weights`: fits on a synthetic bound, and bad input (exit 2, no output).
 
 use crate::support::{assert_fails, code, examples, read_json, run_in, stderr};
+use crate::synthetic_bound::{synthetic_bound_curves, SyntheticBound};
 use serde_json::json;
 use std::path::Path;
 
@@ -8,21 +9,8 @@ use std::path::Path;
 /// 25 rad/s, ≈ 0.2 at 65 rad/s; sqrt(Φd) 10–100× below; |TF_u| = |160 s (s+6)/(s+3)|),
 /// on 0.1 … 157 rad/s, with a one-state discrete nominal model at `nominal_dt`.
 pub fn synthetic_bound(nominal_dt: f64) -> serde_json::Value {
-    let n = 200;
-    let omega: Vec<f64> =
-        (0..n).map(|i| 10f64.powf(-1.0 + 3.196 * i as f64 / (n - 1) as f64)).collect();
-    let bump = |w: f64, c: f64, width: f64| (-((w / c).ln() / width).powi(2)).exp();
-    let cover: Vec<f64> = omega
-        .iter()
-        .map(|&w| {
-            0.04 + 0.69 * bump(w, 25.0, 0.15)
-                + 0.16 * bump(w, 65.0, 0.2)
-                + 0.05 * (w / 100.0).powi(2)
-        })
-        .collect();
-    let phi: Vec<f64> = omega.iter().map(|&w| (0.002 / (1.0 + w / 30.0)).powi(2)).collect();
-    let gain: Vec<f64> =
-        omega.iter().map(|&w| 160.0 * w * (w * w + 36.0).sqrt() / (w * w + 9.0).sqrt()).collect();
+    let SyntheticBound { omega, cover, phi, gain } = synthetic_bound_curves();
+    let n = omega.len();
     json!({
         "kind": "bound", "schema_version": 1, "axis": "x", "dt": 0.02,
         "omega_rad_s": omega, "cover": cover, "cover_variance_only": cover,

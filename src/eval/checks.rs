@@ -1,0 +1,319 @@
+//! The checks of an evaluation beyond the nonlinear runs, and the campaign's verdict over all
+//! of them: the linearised two-loop system at every spring and fixed y, the controllers
+//! closed with identified models, each axis' certificate of margins against the
+//! requirements, and which of them fail.
+
+use crate::eval::case::CaseEvaluation;
+use crate::eval::linear::PoleFigure;
+use crate::eval::margins::{robust_margin, Damping, LoopMargins};
+use crate::lti::StateSpace;
+use crate::sim::Axis;
+use nalgebra::Complex;
+use serde::Serialize;
+
+/// The linearised check at one spring and fixed y.
+#[derive(Debug, Clone, Serialize)]
+pub struct LinearCheck {
+    /// `x` or `y`.
+    pub axis: String,
+    /// Torsion stiffness (N/m); 0 for y, which does not depend on it.
+    pub k_n_per_m: f64,
+    /// Fixed y (m).
+    pub y_m: f64,
+    /// The first loop alone.
+    pub first_loop: PoleFigure,
+    /// With the axis' controller, if one was given.
+    pub two_loop: Option<PoleFigure>,
+    /// The first loop's least damped pole.
+    pub first_loop_damping: Damping,
+    /// The two-loop system's least damped pole.
+    pub two_loop_damping: Option<Damping>,
+    /// The second loop's margins (loop broken at the measurement, L = Cfb G).
+    pub margins: Option<LoopMargins>,
+    /// `min_ω 1/(|T_u| |G − G_nom|)`: how far this plant's difference from the bound's nominal
+    /// model is inside what the controller tolerates (above 1: stable with that factor to
+    /// spare), when the axis' bound was given.
+    pub robust_margin: Option<f64>,
+}
+
+/// The certificate of one axis' controller: its margins against the requirements.
+#[derive(Debug, Clone, Serialize)]
+pub struct Certificate {
+    /// `x` or `y`.
+    pub axis: String,
+    /// The least damping ratio of the two-loop poles over the linearised points.
+    pub min_damping: f64,
+    /// Where: the point and frequency.
+    pub min_damping_at: String,
+    /// The damping required at a point: `min(required_damping, first loop's own)`.
+    pub required_damping: f64,
+    /// The smallest delay margin over the points (samples).
+    pub min_delay_margin_samples: Option<f64>,
+    /// Where.
+    pub min_delay_margin_at: String,
+    /// The delay margin required (samples).
+    pub required_delay_margin_samples: f64,
+    /// `min_ω 1/(|T_u| ΔG)` with the bound's nominal model and cover (None: no bound given).
+    pub robust_margin: Option<f64>,
+    /// Where (rad/s).
+    pub robust_margin_rad_s: Option<f64>,
+    /// The points that fail a requirement, with the reason.
+    pub failures: Vec<String>,
+}
+
+/// The controller closed with one identified model.
+#[derive(Debug, Clone, Serialize)]
+pub struct RobustCheck {
+    /// The model file.
+    pub model: String,
+    /// Its axis.
+    pub axis: String,
+    /// The closed loop's pole figure.
+    pub closed_loop: PoleFigure,
+    /// The model's own least damped pole (the identified first loop).
+    pub model_damping: Damping,
+    /// The closed loop's least damped pole.
+    pub closed_loop_damping: Damping,
+    /// The second loop's margins with this model (same sample time only).
+    pub margins: Option<LoopMargins>,
+}
+
+/// One axis' bound as the checks use it: the nominal model's response and the cover
+/// ΔG,max on the bound's grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxisBound {
+    /// The axis.
+    pub axis: Axis,
+    /// The grid (rad/s).
+    pub omega: Vec<f64>,
+    /// The nominal model's response on the grid.
+    pub g0: Vec<Complex<f64>>,
+    /// ΔG,max on the grid.
+    pub cover: Vec<f64>,
+}
+
+/// The certificate of each controller's axis (see [`Certificate`]): over the linearised
+/// points of its axis, the least two-loop damping against `min_damping` (or the first
+/// loop's own at a point where that is less: the second loop must not take damping away),
+/// the smallest delay margin against `min_delay` samples, and the robust margin with the
+/// axis' bound when one is given.
+pub fn certify(
+    controllers: &[(Axis, &StateSpace)],
+    linear: &[LinearCheck],
+    bounds: &[AxisBound],
+    min_damping: f64,
+    min_delay: f64,
+) -> Vec<Certificate> {
+    let mut out = Vec::new();
+    for &(axis, sys) in controllers {
+        let label = axis.label();
+        let mut cert = Certificate {
+            axis: label.into(),
+            min_damping: f64::INFINITY,
+            min_damping_at: String::new(),
+            required_damping: min_damping,
+            min_delay_margin_samples: None,
+            min_delay_margin_at: String::new(),
+            required_delay_margin_samples: min_delay,
+            robust_margin: None,
+            robust_margin_rad_s: None,
+            failures: Vec::new(),
+        };
+        for l in linear.iter().filter(|l| l.axis == label) {
+            let at = if label == "x" {
+                format!("k = {} kN/m, y = {} m", l.k_n_per_m / 1e3, l.y_m)
+            } else {
+                "y".to_string()
+            };
+            if let Some(d) = &l.two_loop_damping {
+                if d.zeta < cert.min_damping {
+                    cert.min_damping = d.zeta;
+                    cert.min_damping_at = format!("{at} ({:.1} rad/s)", d.frequency_rad_s);
+                }
+                let need = min_damping.min(l.first_loop_damping.zeta);
+                if d.zeta < need {
+                    cert.failures.push(format!(
+                        "{at}: a pole at {:.1} rad/s is damped {:.4}, below {need:.4} (the required {min_damping} or the first loop's own {:.4})",
+                        d.frequency_rad_s, d.zeta, l.first_loop_damping.zeta
+                    ));
+                }
+            }
+            if let Some(dm) = l.margins.as_ref().and_then(|m| m.delay_margin_samples) {
+                if cert.min_delay_margin_samples.is_none_or(|m| dm < m) {
+                    cert.min_delay_margin_samples = Some(dm);
+                    cert.min_delay_margin_at = at.clone();
+                }
+                if dm < min_delay {
+                    cert.failures
+                        .push(format!("{at}: delay margin {dm:.2} samples, below {min_delay}"));
+                }
+            }
+        }
+        if let Some(b) = bounds.iter().find(|b| b.axis == axis) {
+            let (m, w) = robust_margin(sys, &b.omega, &b.g0, &b.cover);
+            cert.robust_margin = Some(m);
+            cert.robust_margin_rad_s = Some(w);
+        }
+        out.push(cert);
+    }
+    out
+}
+
+/// Which checks of an evaluation fail, each as the list of what fails it (empty: passed).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CampaignVerdict {
+    /// Runs (test and stability campaigns) whose two-loop verdict is not stable.
+    pub unstable_cases: Vec<String>,
+    /// Runs whose first loop alone is not stable.
+    pub first_loop_unstable_cases: Vec<String>,
+    /// Identified models the controllers are not stable with.
+    pub robust_failures: Vec<String>,
+    /// Linearised points where the two-loop system is unstable.
+    pub linear_failures: Vec<String>,
+    /// Linearised points where the first loop alone is unstable (with its least damped pole).
+    pub first_loop_linear_failures: Vec<String>,
+    /// The certificates' failures, each prefixed with its axis.
+    pub certificate_failures: Vec<String>,
+}
+
+impl CampaignVerdict {
+    /// The verdict over the runs (`cases` and `stability_cases`), the linearised points, the
+    /// robust checks and the certificates.
+    pub fn of(
+        cases: &[CaseEvaluation],
+        stability_cases: &[CaseEvaluation],
+        linear: &[LinearCheck],
+        robust: &[RobustCheck],
+        certificates: &[Certificate],
+    ) -> Self {
+        let runs = || cases.iter().chain(stability_cases);
+        CampaignVerdict {
+            unstable_cases: runs()
+                .filter(|c| c.two_loop.as_ref().is_some_and(|l| !l.is_stable()))
+                .map(|c| c.name.clone())
+                .collect(),
+            first_loop_unstable_cases: runs()
+                .filter(|c| !c.first_loop.is_stable())
+                .map(|c| c.name.clone())
+                .collect(),
+            robust_failures: robust
+                .iter()
+                .filter(|r| !r.closed_loop.stable)
+                .map(|r| r.model.clone())
+                .collect(),
+            linear_failures: linear
+                .iter()
+                .filter(|l| l.two_loop.as_ref().is_some_and(|f| !f.stable))
+                .map(|l| format!("{} k = {} N/m, y = {} m", l.axis, l.k_n_per_m, l.y_m))
+                .collect(),
+            first_loop_linear_failures: linear
+                .iter()
+                .filter(|l| !l.first_loop.stable)
+                .map(|l| {
+                    format!(
+                        "{} k = {} N/m, y = {} m (a pole at {:.1} rad/s damped {:.4})",
+                        l.axis,
+                        l.k_n_per_m,
+                        l.y_m,
+                        l.first_loop_damping.frequency_rad_s,
+                        l.first_loop_damping.zeta
+                    )
+                })
+                .collect(),
+            certificate_failures: certificates
+                .iter()
+                .flat_map(|c| c.failures.iter().map(move |f| format!("{}: {f}", c.axis)))
+                .collect(),
+        }
+    }
+
+    /// Every two-loop run, linearised point and robust check is stable.
+    pub fn all_stable(&self) -> bool {
+        self.unstable_cases.is_empty()
+            && self.robust_failures.is_empty()
+            && self.linear_failures.is_empty()
+    }
+
+    /// [`CampaignVerdict::all_stable`], and every certificate holds.
+    pub fn all_checks_passed(&self) -> bool {
+        self.all_stable() && self.certificate_failures.is_empty()
+    }
+
+    /// What fails, one clause per failed check (the first loop's own instability first: it is
+    /// outside the method's premise), or `None` when every check passed.
+    pub fn failures(&self) -> Option<String> {
+        if self.all_checks_passed() {
+            return None;
+        }
+        let mut what = Vec::new();
+        if !self.first_loop_linear_failures.is_empty() {
+            what.push(format!(
+                "the first loop alone is linearly unstable at {} — outside the method's premise (a second loop added to a stable first loop, designed from models of it): no certificate can hold there; retune the first loop (the plant file's first_loop gains) before designing a second loop",
+                self.first_loop_linear_failures.join("; ")
+            ));
+        }
+        if !self.certificate_failures.is_empty() {
+            what.push(format!(
+                "margins below the requirements: {}",
+                self.certificate_failures.join("; ")
+            ));
+        }
+        if !self.unstable_cases.is_empty() {
+            what.push(format!("unstable on the simulator: {}", self.unstable_cases.join(", ")));
+        }
+        if !self.linear_failures.is_empty() {
+            what.push(format!(
+                "linearised two-loop system unstable at {}",
+                self.linear_failures.join("; ")
+            ));
+        }
+        if !self.robust_failures.is_empty() {
+            what.push(format!(
+                "not stable with the identified models {}",
+                self.robust_failures.join(", ")
+            ));
+        }
+        Some(what.join("; "))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn certificate(axis: &str, failures: &[&str]) -> Certificate {
+        Certificate {
+            axis: axis.into(),
+            min_damping: 0.05,
+            min_damping_at: String::new(),
+            required_damping: 0.02,
+            min_delay_margin_samples: Some(3.0),
+            min_delay_margin_at: String::new(),
+            required_delay_margin_samples: 1.0,
+            robust_margin: None,
+            robust_margin_rad_s: None,
+            failures: failures.iter().map(|f| f.to_string()).collect(),
+        }
+    }
+
+    /// A certificate that fails makes the checks fail but not the stability; every check
+    /// that passes leaves no failure to report.
+    #[test]
+    fn a_failed_certificate_fails_the_checks_but_not_the_stability() {
+        let ok = CampaignVerdict::of(&[], &[], &[], &[], &[certificate("x", &[])]);
+        assert!(ok.all_stable() && ok.all_checks_passed());
+        assert_eq!(ok.failures(), None);
+        let bad = CampaignVerdict::of(
+            &[],
+            &[],
+            &[],
+            &[],
+            &[certificate("x", &[]), certificate("y", &["y: delay margin 0.50 samples, below 1"])],
+        );
+        assert!(bad.all_stable() && !bad.all_checks_passed());
+        assert_eq!(
+            bad.failures().as_deref(),
+            Some("margins below the requirements: y: y: delay margin 0.50 samples, below 1")
+        );
+    }
+}
