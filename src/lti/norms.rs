@@ -18,7 +18,6 @@
 //! gives `‖H‖₁ ≈ 2.4e3` and the crossings within 1e-8 of the axis. The "on the axis"
 //! tolerance is relative to `|λ|` and to the balanced `‖H‖₁`, never absolute.
 
-use crate::error::Error;
 use crate::linalg::schur::{eigenvalues, SchurError};
 use crate::linalg::{Mat, EPS};
 use crate::lti::balance::balance_matrix;
@@ -27,6 +26,9 @@ use crate::lti::freq::{CMat, HessenbergForm};
 use crate::lti::gram::{controllability_gramian_chol, GramError};
 use crate::lti::{StateSpace, TimeBase};
 use nalgebra::Complex;
+
+mod grid;
+pub use grid::{grid_peak, hinf_norm_grid_checked};
 
 type C64 = Complex<f64>;
 
@@ -92,6 +94,9 @@ pub enum NormError {
     /// The Gramian of the H2 norm could not be computed.
     #[error("H2 norm: {0}")]
     Gramian(#[from] GramError),
+    /// The poles of the system could not be computed (the grid of [`grid_peak`]).
+    #[error("{0}")]
+    Poles(#[from] crate::lti::poles::EigenError),
     /// The level-set iteration did not settle in the allowed number of steps.
     #[error(
         "H∞ norm: level-set iteration did not converge in {steps} steps \
@@ -111,12 +116,6 @@ impl NormError {
     /// True for the two instability variants (the norm is infinite, not incomputable).
     pub fn is_unstable(&self) -> bool {
         matches!(self, NormError::Unstable { .. } | NormError::UnstableDiscrete { .. })
-    }
-}
-
-impl From<NormError> for Error {
-    fn from(e: NormError) -> Self {
-        Error::Numerical(e.to_string())
     }
 }
 

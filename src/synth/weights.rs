@@ -33,7 +33,6 @@
 //! [`WeightError`]: a text that does not parse (with its column), an improper, unstable,
 //! non-minimum-phase or zero weight, a bad frequency grid or bound.
 
-use crate::error::{Error, InputError};
 use crate::lti::poles::EigenError;
 use crate::lti::poly::poly_roots;
 use crate::lti::tf::controllable_canonical_reversed;
@@ -154,23 +153,6 @@ pub enum WeightError {
     /// A fit failed or the bound data are unusable.
     #[error("{0}")]
     Fit(#[from] FitError),
-}
-
-impl From<WeightError> for Error {
-    fn from(e: WeightError) -> Self {
-        let field = match &e {
-            WeightError::Parse { name, .. }
-            | WeightError::Improper { name, .. }
-            | WeightError::Unstable { name, .. }
-            | WeightError::NonMinimumPhase { name, .. }
-            | WeightError::Zero { name }
-            | WeightError::Roots { name, .. } => Some(format!(".{name}")),
-            _ => None,
-        };
-        let mut ie = InputError::new(e.to_string());
-        ie.field = field;
-        Error::Input(ie)
-    }
 }
 
 /// One weight: its text (as given, or written by the fit) and its rational function.
@@ -460,6 +442,29 @@ fn positive(what: &'static str, value: f64) -> Result<f64, WeightError> {
 }
 
 impl BoundData {
+    /// The bound data from the bound stage's figures: `phi_v` is its disturbance spectrum in
+    /// the discrete normalisation of the models' sample time `dt` (a white sequence of
+    /// variance σ² has Φ ≡ σ²). The weights are continuous filters driven by unit-intensity
+    /// white noise, whose output spectrum is |Vd(jω)|²; below Nyquist the two normalisations
+    /// differ by the sample time, `Φc(ω) = T·Φv(ω)`, which is what is kept.
+    pub fn from_discrete_spectrum(
+        omega_rad_s: Vec<f64>,
+        cover: Vec<f64>,
+        phi_v: &[f64],
+        actuator_gain_max: Vec<f64>,
+        dt: f64,
+        nominal_gain: Vec<f64>,
+    ) -> BoundData {
+        BoundData {
+            omega_rad_s,
+            cover,
+            disturbance_spectrum_max: phi_v.iter().map(|p| p * dt).collect(),
+            actuator_gain_max,
+            dt,
+            nominal_gain,
+        }
+    }
+
     /// The bound moved onto the frequency axis of a continuous design made through the
     /// bilinear map of the model's sample time `dt`.
     ///
@@ -786,21 +791,8 @@ mod tests {
     /// torsion peak 0.73 at 25 rad/s, a belt bump ≈ 0.2 at 65 rad/s; sqrt(Φd) 10–100× below;
     /// |TF_u| of a PD first loop, 160 s (s+6)/(s+3) N/m. Grid 0.1 … 157 rad/s (50 Hz Nyquist).
     pub(crate) fn synthetic_bound() -> BoundData {
-        let n = 200;
-        let omega: Vec<f64> =
-            (0..n).map(|i| 10f64.powf(-1.0 + 3.196 * i as f64 / (n - 1) as f64)).collect();
-        let bump = |w: f64, c: f64, width: f64| (-((w / c).ln() / width).powi(2)).exp();
-        let cover: Vec<f64> = omega
-            .iter()
-            .map(|&w| {
-                0.04 + 0.69 * bump(w, 25.0, 0.15)
-                    + 0.16 * bump(w, 65.0, 0.2)
-                    + 0.05 * (w / 100.0).powi(2)
-            })
-            .collect();
-        let phi: Vec<f64> = omega.iter().map(|&w| (0.002 / (1.0 + w / 30.0)).powi(2)).collect();
-        let tfu = Rational { num: vec![160.0, 960.0, 0.0], den: vec![1.0, 3.0] };
-        let gain: Vec<f64> = omega.iter().map(|&w| tfu.mag(w)).collect();
+        let c = crate::test_support::synthetic_bound::synthetic_bound_curves();
+        let (omega, cover, phi, gain) = (c.omega, c.cover, c.phi, c.gain);
         BoundData {
             omega_rad_s: omega,
             cover,
