@@ -2,10 +2,11 @@
 //!
 //! The crate follows the thesis' loop (simulate → identify → bound → weights → synthesize →
 //! reduce → evaluate); each stage is a module and a subcommand. Dependencies point one way:
-//! `cli → io → {sim, ident, synth, reduce, eval} → lti → linalg → faer / nalgebra`.
+//! `cli → io → {sim, ident, synth, reduce, eval} → control → lti → linalg → faer / nalgebra`.
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod control;
 pub mod error;
 pub mod eval;
 pub mod ident;

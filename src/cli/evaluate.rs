@@ -3,6 +3,7 @@
 //! checks, `eval.json` and SVG figures.
 
 use crate::cli::Context;
+use crate::control::SecondLoop;
 use crate::error::{Error, InputError, Result};
 use crate::eval::case::{evaluate_case, CaseEvaluation, CaseTraces, EvalOptions};
 use crate::eval::linear::{closed_loop_any_rate, pole_figure, two_loop_closed_loop};
@@ -17,7 +18,6 @@ use crate::io::outputs::Outputs;
 use crate::io::plant::read_plant;
 use crate::sim::campaign::{default_threads, run_parallel};
 use crate::sim::linearize::{first_loop_x, first_loop_y};
-use crate::sim::second_loop::SecondLoop;
 use crate::sim::{Axis, Experiment, Plant};
 use clap::Args;
 use std::path::PathBuf;

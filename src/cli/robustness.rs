@@ -259,7 +259,7 @@ pub fn run(args: RobustnessArgs, ctx: &Context) -> Result<()> {
     let setup = sha256_hex(
         prov.inputs.iter().map(|f| f.sha256.as_str()).collect::<Vec<_>>().join(",").as_bytes(),
     );
-    let loops: Vec<(Axis, crate::sim::second_loop::SecondLoop)> =
+    let loops: Vec<(Axis, crate::control::SecondLoop)> =
         controllers.iter().map(|c| (c.axis, c.second_loop.clone())).collect();
     let opts = EvalOptions::default();
     let mine: Vec<usize> = (shard..args.samples).step_by(shards).collect();

@@ -3,6 +3,7 @@
 //! controllers; writes CSV time series with `run` sidecars.
 
 use crate::cli::Context;
+use crate::control::SecondLoop;
 use crate::error::{Error, InputError, Result};
 use crate::io::artifact::{sha256_hex, InputFile};
 use crate::io::campaign::{read_campaign, read_reference};
@@ -12,7 +13,6 @@ use crate::io::plant::read_plant;
 use crate::io::run::{sidecar_path, stage_run, write_run, ControllerUse, RunContext};
 use crate::sim::campaign::{default_threads, run_parallel};
 use crate::sim::experiment::{simulate, Experiment, Signal, SimOptions, YSetting};
-use crate::sim::second_loop::SecondLoop;
 use crate::sim::{Axis, Plant};
 use clap::Parser;
 use std::path::PathBuf;

@@ -1,9 +1,9 @@
 //! One test case: the experiment with the first loop alone and with the second loop(s).
 
+use crate::control::SecondLoop;
 use crate::eval::metrics::{axis_metrics, AxisMetrics, AxisSignals};
 use crate::eval::verdict::{judge, judge_motion, Verdict, VerdictOptions};
 use crate::sim::experiment::SimError;
-use crate::sim::second_loop::SecondLoop;
 use crate::sim::{simulate, Axis, Experiment, Plant, RunResult, Signal, SimOptions};
 use serde::Serialize;
 

@@ -6,15 +6,15 @@
 //! `reduce` writes it, `simulate --controller` and `evaluate` run it. Reading checks the
 //! envelope, the matrices (field paths in errors), that the system is discrete, and that it
 //! has 2 inputs and 1 output; whether its sample time fits the first loop is checked where
-//! the plant is known (`sim::second_loop`).
+//! the plant is known (`control::second_loop`), whose errors are given their field here.
 
+use crate::control::second_loop::{ControllerPart, SecondLoopError};
+use crate::control::Axis;
 use crate::error::{Error, InputError, Result};
 use crate::io::artifact::{read_artifact, write_json_atomic, Provenance};
 use crate::io::statespace::{
     matrix_to_rows, statespace_from_parts, WireMatrix, STATESPACE_VERSIONS,
 };
-use crate::lti::StateSpace;
-use crate::sim::Axis;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -75,17 +75,24 @@ pub struct ControllerWire {
     pub warnings: Vec<String>,
 }
 
-/// A controller for the second loop of one axis.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Controller {
-    /// The discrete system, inputs `[r, a_m]`, output `u`.
-    pub sys: StateSpace,
-    /// The axis it controls.
-    pub axis: Axis,
-    /// The augmented norm γ achieved.
-    pub gamma: f64,
-    /// The iteration.
-    pub iteration: u32,
+/// The domain controller (the controller room's).
+pub use crate::control::Controller;
+
+impl SecondLoopError {
+    /// The artifact field the error is about (`.dt`, `.D`, `.inputs`).
+    pub fn field(&self) -> &'static str {
+        match self.part() {
+            ControllerPart::SampleTime => ".dt",
+            ControllerPart::Shape => ".D",
+            ControllerPart::Inputs => ".inputs",
+        }
+    }
+}
+
+impl From<SecondLoopError> for Error {
+    fn from(e: SecondLoopError) -> Self {
+        Error::Input(InputError::new(e.to_string()).field(e.field()))
+    }
 }
 
 impl ControllerWire {

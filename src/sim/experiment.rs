@@ -2,9 +2,10 @@
 //! camera, the first loop, optionally a second loop per axis, at 100 Hz.
 //!
 //! Purpose: simulate `n` samples of period T. At sample k (time kT): the camera delivers
-//! `a_m[k]` (the frame of sample k−1, quantised); the second loop (if any) computes the
-//! first loop's reference `u`; the first loop computes the force (eq. 4.5), clips and holds
-//! it; the plant is integrated over [kT, (k+1)T) in N sub-steps (`sim::integrator`). The
+//! `a_m[k]` (the frame of sample k−1, quantised); each axis' digital controller
+//! ([`crate::control::AxisLaw`]: the second loop, if any, computes the first loop's
+//! reference `u`; the first loop computes the force of eq. 4.5 and clips it) runs one
+//! sample, and the force is held; the plant is integrated over [kT, (k+1)T) in N sub-steps (`sim::integrator`). The
 //! row recorded for sample k holds `t, r, u, a_m, F, F_PD, a_e` per axis, `a_e` the true
 //! end-effector position at kT.
 //!
@@ -14,12 +15,11 @@
 //!
 //! References: plant-model.md; thesis chapters 4–5.
 
+use crate::control::{AxisLaw, ControlLaw, SecondLoop};
 use crate::sim::dynamics::{slide_masses, x_dof, x_mechanism, y_mechanism, Mechanism};
-use crate::sim::first_loop::FirstLoopAxis;
 use crate::sim::integrator::{substeps, AxisState, IntegratorError, Stepper};
 use crate::sim::plant::Plant;
 use crate::sim::prng::derive_seed;
-use crate::sim::second_loop::SecondLoop;
 use crate::sim::sensor::Camera;
 pub use crate::sim::spec::{
     Experiment, ExperimentError, Signal, SimError, YSetting, MAX_SAMPLES, MAX_STIFFNESS_N_PER_M,
@@ -294,26 +294,31 @@ pub fn simulate(
     let mut cams =
         [Camera::new(&plant.sensor, x0, noise_x), Camera::new(&plant.sensor, y0, noise_y)];
     let fl = &plant.first_loop;
-    // Each first loop starts at rest with the camera's frame of the rest position as its
-    // previous measurement, so that sample 0 sees no velocity (and no compensation).
-    let (xm0, ym0) = (cams[0].quantise(x0), cams[1].quantise(y0));
-    let mut loops = [
-        FirstLoopAxis::new(&fl.x, plant.x.force_limit_n, dt, x0, xm0, plant.friction),
-        FirstLoopAxis::new(&fl.y, plant.y.force_limit_n, dt, y0, ym0, plant.friction),
+    let first = [
+        fl.x.law(plant.x.force_limit_n, dt, plant.friction),
+        fl.y.law(plant.y.force_limit_n, dt, plant.friction),
     ];
     let mut outer: [Option<SecondLoop>; 2] = [None, None];
     for (axis, k) in second_loops {
-        let i = axis.index();
-        let mut k = k.clone();
-        let (r0, a0) = if i == 0 { (x0, cams[0].quantise(x0)) } else { (y0, cams[1].quantise(y0)) };
-        k.start_at_rest(r0, a0);
         if !k.is_conditioned() {
             warnings.push(format!(
                 "{} controller has no feed-through from r to u: run without anti-windup conditioning",
                 axis.label()
             ));
         }
-        outer[i] = Some(k);
+        outer[axis.index()] = Some(k.clone());
+    }
+    let [first_x, first_y] = first;
+    let [outer_x, outer_y] = outer;
+    let mut laws = [
+        AxisLaw::new(Axis::X, first_x, outer_x).with_anti_windup(options.anti_windup),
+        AxisLaw::new(Axis::Y, first_y, outer_y).with_anti_windup(options.anti_windup),
+    ];
+    // Each law starts at rest with the camera's frame of the rest position as its previous
+    // measurement, so that sample 0 sees no velocity (and no compensation).
+    let rest = [(x0, cams[0].quantise(x0)), (y0, cams[1].quantise(y0))];
+    for (law, (r0, a0)) in laws.iter_mut().zip(rest) {
+        law.reset(&[r0, a0]);
     }
 
     let refs = [&r_x, &r_y];
@@ -334,28 +339,13 @@ pub fn simulate(
             }
             let a_m = cams[i].measure(a_e);
             let r = refs[i][k];
-            let (u, controller_sample) = match &outer[i] {
-                Some(c) if k % c.ratio() == 0 => (c.output(r, a_m), true),
-                Some(c) => (c.held(), false),
-                None => (r, false),
-            };
-            let out = loops[i].update(u, a_m);
+            let out = laws[i].sample(&[r, a_m]);
             if out.clipped {
                 clips[i] += 1;
             }
-            if let Some(c) = outer[i].as_mut() {
-                if controller_sample {
-                    let realised = if out.clipped && c.is_conditioned() && options.anti_windup {
-                        Some(loops[i].realisable_reference(&out))
-                    } else {
-                        None
-                    };
-                    c.update(r, a_m, u, realised);
-                }
-            }
             let tr = &mut traces[i];
             tr.r.push(r);
-            tr.u.push(u);
+            tr.u.push(out.u);
             tr.m.push(a_m);
             tr.f.push(out.force);
             tr.f_pd.push(out.f_pd);
