@@ -8,6 +8,7 @@ pub mod analyze;
 pub mod bound;
 pub mod c2d;
 pub mod evaluate;
+pub mod export;
 pub mod friction;
 pub mod identify;
 pub mod messages;
@@ -72,6 +73,9 @@ pub enum Command {
     Summary(summary::SummaryArgs),
     /// Monte-Carlo robustness of fixed controllers over perturbed plants (shardable).
     Robustness(robustness::RobustnessArgs),
+    /// One axis' digital controller (first loop, optional second loop) as C99 or `no_std`
+    /// Rust source for a real-time computer: the law simulate runs, operation for operation.
+    Export(export::ExportArgs),
     /// Poles, stability, H∞ norm and peak frequency, H2 norm and Hankel singular values of
     /// the system of any artifact that holds one (statespace, generalized_plant, controller,
     /// design, model).
@@ -230,6 +234,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
         Command::Report(args) => report::run(args, ctx),
         Command::Robustness(args) => robustness::run(args, ctx),
         Command::Summary(args) => summary::run(args, ctx),
+        Command::Export(args) => export::run(args, ctx),
     }
 }
 

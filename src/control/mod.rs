@@ -8,11 +8,13 @@
 //!   compensation, force limit);
 //! - [`second_loop`]: a discrete controller of any number of measured inputs around the
 //!   first loop, with Hanus' conditioning and a bumpless start at rest;
-//! - [`law`]: one axis' whole controller ([`AxisLaw`]), a [`ControlLaw`].
+//! - [`law`]: one axis' whole controller ([`AxisLaw`]), a [`ControlLaw`];
+//! - [`export`]: the law as C99 or `no_std` Rust source (`xytable export`).
 //!
 //! The room sits below `sim`, `eval` and `cli` and above `lti`: the simulator runs a
 //! [`ControlLaw`], `io` only reads and writes the [`Controller`]'s wire form.
 
+pub mod export;
 pub mod first_loop;
 pub mod kernel;
 pub mod law;

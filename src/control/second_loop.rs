@@ -349,35 +349,26 @@ impl SecondLoop {
     }
 
     /// The same controller in the state coordinates `x = T z` (A ← T⁻¹ A T, B ← T⁻¹ B,
-    /// C ← C T, L ← T⁻¹ L, the steady states ← T⁻¹ xs): the same law, the numbers of another
-    /// realisation (for a realisation better conditioned for single precision). `None` when
-    /// T is singular.
-    pub fn transformed(&self, t: &Mat) -> Option<SecondLoop> {
+    /// C ← C T, L ← T⁻¹ L, the steady states ← T⁻¹ xs), given T and T⁻¹: the same law, the
+    /// numbers of another realisation (one better conditioned for single precision).
+    pub fn transformed(&self, t: &Mat, t_inv: &Mat) -> SecondLoop {
         let n = self.n;
-        let t_inv = t.clone().try_inverse()?;
         let mat = |v: &[f64], r: usize, c: usize| Mat::from_row_slice(r, c, v);
         let rows = |x: &Mat| {
             (0..x.nrows())
                 .flat_map(|i| x.row(i).iter().copied().collect::<Vec<_>>())
                 .collect::<Vec<f64>>()
         };
-        let a = &t_inv * mat(&self.a, n, n) * t;
-        let b = &t_inv * mat(&self.b, n, self.m);
+        let a = t_inv * mat(&self.a, n, n) * t;
+        let b = t_inv * mat(&self.b, n, self.m);
         let c = mat(&self.c, 1, n) * t;
-        let l = &t_inv * mat(&self.l, n, 1);
+        let l = t_inv * mat(&self.l, n, 1);
         let rest = self.rest.as_ref().map(|r| Rest {
-            xs: rows(&(&t_inv * mat(&r.xs, n, self.m))),
+            xs: rows(&(t_inv * mat(&r.xs, n, self.m))),
             g: r.g.clone(),
             solve_position: r.solve_position,
         });
-        Some(SecondLoop {
-            a: rows(&a),
-            b: rows(&b),
-            c: rows(&c),
-            l: rows(&l),
-            rest,
-            ..self.clone()
-        })
+        SecondLoop { a: rows(&a), b: rows(&b), c: rows(&c), l: rows(&l), rest, ..self.clone() }
     }
 }
 

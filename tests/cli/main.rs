@@ -6,6 +6,7 @@ mod c2d;
 mod catalogue;
 mod determinism;
 mod evaluate;
+mod export;
 mod friction;
 mod identify;
 mod pipeline;
