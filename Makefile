@@ -46,7 +46,7 @@ FRICTION ?= identified
 # --compensate).
 COMPENSATE ?= 0.9
 
-.PHONY: build test bench fmt clean-runs clean-stale iteration0 iteration1 iteration2 iteration3 all report report-check
+.PHONY: build test bench fmt clean-runs clean-stale iteration0 iteration1 iteration2 iteration3 all report report-check export-check
 .DELETE_ON_ERROR:
 
 build: $(BIN)
@@ -262,6 +262,15 @@ report: $(RUNS)/report.html
 # console error, a missing or an empty figure; saves a screenshot of the whole page beside it.
 report-check: $(RUNS)/report.html
 	sh scripts/report-check.sh $(RUNS)/report.html $(RUNS)/report.png
+
+# The exported controllers against the simulator (xytable export; needs a C compiler, CC,
+# and fails without one): both axes' iteration-1 laws as C, f64 and f32, and their first
+# loops alone, replayed on the test campaign and a clipping step simulated with them
+# ($(RUNS)/export/); fails unless every f64 force is the simulator's to 1e-9 N, prints the
+# largest f32 error per axis.
+export-check: $(BIN) $(RUNS)/iteration1/controller_x.json $(RUNS)/iteration1/controller_y.json $(COMP_FILES)
+	sh scripts/export-check.sh $(BIN) $(PLANT) $(CAMPAIGNS)/test-grid.json $(RUNS)/export \
+	  $(RUNS)/iteration1/controller_x.json $(RUNS)/iteration1/controller_y.json $(COMP)
 
 # The friction compensation side by side: iteration 1 with the thesis' fixed 30 N / 6 N
 # (FRICTION=thesis, into $(RUNS)/friction-thesis/) and with the identified one (iteration 0,

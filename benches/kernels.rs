@@ -23,9 +23,12 @@ use clap::Parser;
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+use xytable::control::{AxisLaw, ControlLaw, SecondLoop};
 use xytable::ident::arx::{arx_fit, ArxOrders};
 use xytable::ident::bound::{compute_bound, NominalChoice};
 use xytable::ident::{identify, IdentOptions, IoData};
+use xytable::io::controller::read_controller;
+use xytable::io::plant::read_plant;
 use xytable::io::statespace::GeneralizedPlant;
 use xytable::linalg::lyapunov::lyap_continuous;
 use xytable::linalg::riccati::care_schur;
@@ -377,7 +380,61 @@ fn kernels(bench: &Bench) -> String {
             black_box(hinfsyn(&plant, &HinfOptions::default()).expect("γ-iteration"));
         });
     }
+    control_law_rows(bench, &mut table);
     table
+}
+
+/// The exported x law of `tests/fixtures/export/` (the iteration-1 controller, 9 states).
+#[rustfmt::skip]
+#[path = "../tests/fixtures/export/kx.rs"]
+mod kx;
+
+/// Samples per timed call of the control-law rows.
+const LAW_STEPS: usize = 10_000;
+
+/// One axis' digital controller per sample, in ns: the law as `simulate` runs it
+/// (`control::AxisLaw`, first loop alone and with the iteration-1 x controller of
+/// `tests/fixtures/export/`) and as `xytable export --lang rust` generates it (`kx.rs`), on a
+/// 0.2 m sine of 10 000 samples.
+fn control_law_rows(bench: &Bench, table: &mut String) {
+    let (plant, _) = read_plant(&manifest("examples/xytable.json")).expect("the default plant");
+    let dt = plant.sample_time_s;
+    let (k, _, _) = read_controller(&manifest("tests/fixtures/export/controller_x.json"))
+        .expect("the fixture controller");
+    let second = SecondLoop::new(&k.sys, dt).expect("fits the plant");
+    let first = plant.first_loop.x.law(plant.x.force_limit_n, dt, plant.friction);
+    let inputs: Vec<[f64; 2]> = (0..LAW_STEPS)
+        .map(|i| {
+            let t = i as f64 * dt;
+            [0.2 * t.sin(), 0.2 * (t - 0.02).sin()]
+        })
+        .collect();
+    let mut push = |name: String, f: &mut dyn FnMut()| {
+        if let Some((t, runs)) = bench.run(&name, f) {
+            let ns = t.as_secs_f64() * 1e9 / LAW_STEPS as f64;
+            table.push_str(&format!("| {name} | {ns:.0} ns per step | {runs} |\n"));
+        }
+    };
+    for (label, second) in
+        [("first loop alone", None), ("with its 9-state second loop", Some(second))]
+    {
+        let mut law = AxisLaw::new(Axis::X, first.clone(), second);
+        push(format!("control law step (AxisLaw, x, {label})"), &mut || {
+            law.reset(&inputs[0]);
+            for i in &inputs {
+                black_box(law.sample(black_box(i)));
+            }
+        });
+    }
+    let mut exported = kx::Kx::new();
+    push("control law step (exported kx.rs, x, with its 9-state second loop)".into(), &mut || {
+        exported.reset(&inputs[0]);
+        let mut out = [0.0];
+        for i in &inputs {
+            exported.step(black_box(i), &mut out);
+            black_box(out);
+        }
+    });
 }
 
 /// The generalized plant of the reference problem `name` (`tests/fixtures/reference/<name>/
