@@ -289,8 +289,8 @@ fn single_precision_stays_within_the_rounding_bound_of_its_inputs() {
     // the state's own): the bound allows 16 times that on the runs that do not clip. After a
     // clip the conditioning feeds u − u_r (as large as the step) into the state through L,
     // whose rounding is then the larger part: 4 times more is allowed on the step run.
-    // Measured here: x 6.0e-3, 7.5e-3 N (sine, sweep), 2.7e-2 N (step); on the 24 runs of
-    // the test campaign (make export-check) 1.0e-2 N for x, 6.5e-4 N for y.
+    // On the 24 runs of the test campaign (make export-check): 7.0e-3 N for x, 7.6e-4 N
+    // for y; on the clipping step 2.4e-2 N and 2.1e-4 N.
     let Some(cc) = cc() else { return };
     let dir = tempfile::tempdir().unwrap();
     let (with, _) = simulate_runs(dir.path());

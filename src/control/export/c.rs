@@ -253,7 +253,12 @@ pub(super) fn generate(spec: &Spec<'_>, f32: bool) -> Vec<(String, String)> {
                 writeln!(c, "            for (j = 1; j < NX; j++) acc += A[i * NX + j] * s->x[j];");
             let _ =
                 writeln!(c, "            for (j = 0; j < NIN; j++) acc += B[i * NIN + j] * in[j];");
-            let _ = writeln!(c, "            next[i] = acc;\n        }}");
+            if f32 {
+                // The delta form: A − I is stored, the state adds its increment.
+                let _ = writeln!(c, "            next[i] = s->x[i] + acc;\n        }}");
+            } else {
+                let _ = writeln!(c, "            next[i] = acc;\n        }}");
+            }
         }
         if k.conditioned && law.anti_windup {
             let _ = writeln!(c, "        if (force != raw) {{");
@@ -292,7 +297,16 @@ fn second_constants(
     let ty = num.ty();
     let _ = writeln!(c, "#define NX {}\n#define NIN {}\n", k.n, k.m);
     if k.n > 0 {
-        array(c, num, "A", k.a);
+        if num.f32 {
+            // A − I in double, then rounded: a pole near z = 1 keeps its distance to 1 to
+            // float's relative precision (the delta operator; Middleton & Goodwin 1990).
+            let n = k.n;
+            let delta: Vec<f64> =
+                (0..n * n).map(|ij| k.a[ij] - if ij / n == ij % n { 1.0 } else { 0.0 }).collect();
+            array(c, num, "A", &delta);
+        } else {
+            array(c, num, "A", k.a);
+        }
         array(c, num, "B", k.b);
         array(c, num, "C", k.c);
         if k.conditioned && anti_windup {

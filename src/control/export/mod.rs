@@ -15,12 +15,15 @@
 //! generation. Single precision (`--precision f32`, C only) runs the second loop in a
 //! well-conditioned realisation ([`Realisation`]): the balanced one of a stable controller
 //! (Gramians `P = Q = Σ`, Moore 1981), else the real Schur form (an orthogonal change of
-//! coordinates, triangular A with the poles on its diagonal).
+//! coordinates, triangular A with the poles on its diagonal); its state update is in delta
+//! form, `x⁺ = x + ((A − I) x + B in)` with `A − I` rounded, which keeps a slow pole's
+//! distance to z = 1 (Middleton & Goodwin 1990).
 //!
 //! References: B. C. Moore, "Principal component analysis in linear systems", IEEE TAC
 //! 26(1), 1981 (balanced realisation); C. T. Mullis, R. A. Roberts, "Synthesis of minimum
 //! roundoff noise fixed point digital filters", IEEE TCS 23(9), 1976 (why balanced
-//! coordinates round least); ISO/IEC 9899:1999 (C99).
+//! coordinates round least); R. H. Middleton, G. C. Goodwin, "Digital control and estimation:
+//! a unified approach", Prentice Hall, 1990 (the delta operator); ISO/IEC 9899:1999 (C99).
 //!
 //! Errors: [`ExportError`] for a name that is not an identifier, f32 for Rust, or a
 //! realisation that cannot be computed.
