@@ -7,6 +7,7 @@
 //! map stands above every stage (it names their errors) and below none: no stage imports
 //! it, `?` finds the conversions by their types.
 
+use crate::control::SecondLoopError;
 use crate::error::{Error, InputError};
 use crate::ident::bound::BoundError;
 use crate::ident::error::IdentError;
@@ -36,6 +37,14 @@ use crate::synth::hinf::error::SynthError;
 use crate::synth::tfparse::TfParseError;
 use crate::synth::weights::WeightError;
 use crate::synth::xy::XyError;
+
+// crate::control: a controller that does not fit the first loop is bad input, named by the
+// controller artifact's field (`io::controller` knows the wire's field names).
+impl From<SecondLoopError> for Error {
+    fn from(e: SecondLoopError) -> Self {
+        Error::Input(InputError::new(e.to_string()).field(e.field()))
+    }
+}
 
 // crate::ident::bound
 impl From<BoundError> for Error {

@@ -2,11 +2,12 @@
 //!
 //! The crate follows the thesis' loop (simulate → identify → bound → weights → synthesize →
 //! reduce → evaluate); each stage is a module and a subcommand. Dependencies point one way:
-//! `cli → plot → io → {sim, ident, synth, reduce, eval} → lti → linalg → faer / nalgebra`
-//! (see ARCHITECTURE.md).
+//! `cli → plot → io → {sim, ident, synth, reduce, eval} → control → lti → linalg → faer /
+//! nalgebra` (see ARCHITECTURE.md).
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod control;
 pub mod error;
 mod error_map;
 pub mod eval;
