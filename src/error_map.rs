@@ -69,14 +69,14 @@ impl From<IdentError> for Error {
                 Error::Input(ie)
             }
             IdentError::BadOrder { what, .. } => {
-                Error::Input(InputError::new(e.to_string()).field(format!("--{what}")))
+                Error::Input(InputError::new(e.to_string()).field(what.to_string()))
             }
             IdentError::SampleTime { .. } => {
                 Error::Input(InputError::new(e.to_string()).field("column t"))
             }
             IdentError::BadGrid { nyquist, .. } => Error::Input(
-                InputError::new(e.to_string()).field("--omega-min").hint(format!(
-                    "the sample time after decimation is {:.4e} s: if column t is not in seconds (milliseconds would make it 1000 times too long), convert it; else lower --omega-min or --decimate",
+                InputError::new(e.to_string()).field("omega_min").hint(format!(
+                    "the sample time after decimation is {:.4e} s: if column t is not in seconds (milliseconds would make it 1000 times too long), convert it; else lower the lowest grid frequency or the decimation",
                     std::f64::consts::PI / nyquist
                 )),
             ),

@@ -5,7 +5,7 @@ use crate::cli::Context;
 use crate::error::{Error, InputError, Result};
 use crate::ident::arx::ArxOrders;
 use crate::ident::decimate::Detrend;
-use crate::ident::{identify, IdentOptions, IoData};
+use crate::ident::{identify, IdentError, IdentOptions, IoData};
 use crate::io::model::{ModelMeta, ModelWire};
 use crate::io::outputs::Outputs;
 use crate::io::timeseries::TimeSeries;
@@ -302,6 +302,45 @@ fn load(
     Ok(Loaded { data, bytes, columns: ts.names.clone(), saturation_column: sat_name })
 }
 
+/// The flag that sets an identification option (`IdentError::BadOrder`'s name of it).
+fn option_flag(what: &str) -> Option<&'static str> {
+    Some(match what {
+        "na" => "--na",
+        "nb" => "--nb",
+        "decimate" => "--decimate",
+        "order" => "--order",
+        "points_per_decade" => "--points-per-decade",
+        _ => return None,
+    })
+}
+
+/// An identification error as the command line reports it: an option out of range, or a
+/// grid that does not fit, is named by the flag that sets it (the library names the
+/// option); every other error as the library's map has it.
+fn ident_error(e: IdentError) -> Error {
+    match e {
+        IdentError::BadOrder { what, value, ref expected } => match option_flag(what) {
+            Some(flag) => InputError::new(format!(
+                "{} = {value}: expected {expected}",
+                flag.trim_start_matches("--")
+            ))
+            .field(flag)
+            .into(),
+            None => Error::from(e),
+        },
+        IdentError::BadGrid { nyquist, .. } => InputError::new(e.to_string())
+            .field("--omega-min")
+            .hint(format!(
+                "the sample time after decimation is {:.4e} s: if column t is not in seconds \
+                 (milliseconds would make it 1000 times too long), convert it; else lower \
+                 --omega-min or --decimate",
+                std::f64::consts::PI / nyquist
+            ))
+            .into(),
+        e => Error::from(e),
+    }
+}
+
 /// Warns when the validation run's applied force saturated (`ident::saturation_mask`): its
 /// figures simulate the linear model over the whole record, saturated samples included.
 fn warn_validation_saturation(path: &Path, v: &Loaded, warnings: &mut Vec<String>) {
@@ -417,13 +456,13 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         &mut warnings,
     )?;
     refuse_output_named_like_a_column(&args, &est)?;
-    crate::ident::check_data(&est.data, &opts).map_err(|e| Error::from(e).in_file(&args.run))?;
+    crate::ident::check_data(&est.data, &opts).map_err(|e| ident_error(e).in_file(&args.run))?;
     check_grid_size(&args, est.data.dt).map_err(|e| e.in_file(&args.run))?;
     let val = match &args.validate {
         Some(p) => {
             let v = load(p, &args, None, actuator.as_deref(), axis.as_deref(), &mut warnings)?;
             warn_validation_saturation(p, &v, &mut warnings);
-            crate::ident::check_data(&v.data, &opts).map_err(|e| Error::from(e).in_file(p))?;
+            crate::ident::check_data(&v.data, &opts).map_err(|e| ident_error(e).in_file(p))?;
             if (v.data.dt - est.data.dt).abs() > 1e-9 * est.data.dt {
                 return Err(InputError::new(format!(
                     "sample time {} s differs from {} s of {}",
@@ -440,7 +479,7 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         None => None,
     };
     let r = identify(&est.data, val.as_ref().map(|v| &v.data), &opts)
-        .map_err(|e| Error::from(e).in_file(&args.run))?;
+        .map_err(|e| ident_error(e).in_file(&args.run))?;
     warnings.extend(r.warnings.iter().map(|w| match (&r.saturation, &est.saturation_column) {
         // The library's saturation warning, with the file and column it is about.
         (Some(_), Some(col)) if w.starts_with("the actuator saturated") => {

@@ -54,7 +54,7 @@ fn check_options(opts: &IdentOptions) -> Result<(), IdentError> {
     }
     if opts.points_per_decade == 0 || opts.points_per_decade > 10_000 {
         return Err(IdentError::BadOrder {
-            what: "points-per-decade",
+            what: "points_per_decade",
             value: opts.points_per_decade,
             expected: "1 … 10000".into(),
         });

@@ -19,7 +19,9 @@ pub enum IdentError {
     /// An order or option out of range.
     #[error("{what} = {value}: expected {expected}")]
     BadOrder {
-        /// Which option.
+        /// Which option: the [`crate::ident::IdentOptions`] or [`crate::ident::arx::ArxOrders`]
+        /// field (`na`, `nb`, `decimate`, `order`, `points_per_decade`), or `segment` (the
+        /// regression rows' segments of `arx_fit_segments`).
         what: &'static str,
         /// The value given.
         value: usize,
