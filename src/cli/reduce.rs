@@ -14,7 +14,7 @@ use crate::io::controller::{read_controller, write_controller, Controller, Contr
 use crate::io::statespace::{read_statespace, ReductionWire, StateSpaceWire};
 use crate::lti::StateSpace;
 use crate::reduce::auto::{AutoError, AutoOptions, AutoReduction};
-use crate::reduce::{balred, weighted_balred, Method, Reduction, Weighting};
+use crate::reduce::{balred, weighted_balred, Method, ReduceWarning, Reduction, Weighting};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `xytable reduce`.
@@ -131,7 +131,7 @@ pub fn run(args: &ReduceArgs, ctx: &Context) -> Result<()> {
     let mut out = StateSpaceWire::from_statespace(
         &red.sys,
         Some(provenance(args, ctx, &bytes)),
-        red.warnings.clone(),
+        texts(&red.warnings),
     );
     out.inputs = wire.inputs.clone();
     out.outputs = wire.outputs.clone();
@@ -164,7 +164,7 @@ fn run_controller(args: &ReduceArgs, ctx: &Context) -> Result<()> {
         &reduced,
         Some(reduction),
         Some(provenance(args, ctx, &bytes)),
-        red.warnings.clone(),
+        texts(&red.warnings),
     );
     write_controller(&args.output, &out)
 }
@@ -203,7 +203,7 @@ fn reduce_to(
     let red = balred(sys, order, method).map_err(|e| crate::Error::from(e).in_file(&args.input))?;
     spinner.finish_and_clear();
     for w in &red.warnings {
-        ctx.warn(w);
+        ctx.warn(&w.to_string());
     }
     Ok(red)
 }
@@ -243,20 +243,20 @@ fn auto_order(
     })?;
     let AutoReduction { reduction: mut red, gamma: g, full_gamma: full, warnings, passed_over } =
         found;
-    red.warnings.extend(warnings.iter().map(ToString::to_string));
+    red.warnings.extend(warnings.iter().map(|w| ReduceWarning::Note(w.to_string())));
     if !passed_over.is_empty() {
-        red.warnings.push(format!(
+        red.warnings.push(ReduceWarning::Note(format!(
             "--auto passed over candidates that could not be computed: {}",
             passed_over.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ")
-        ));
+        )));
     }
     // The weighted Hankel values' note is expected with the weighting: in the brief form it
     // is part of the result line.
-    let weighted_note = |w: &str| w.starts_with(WEIGHTED_NOTE_START);
+    let weighted_note = |w: &ReduceWarning| matches!(w, ReduceWarning::WeightedHankelValues);
     for w in &red.warnings {
-        ctx.warn_unless_expected(w, weighted_note(w));
+        ctx.warn_unless_expected(&w.to_string(), weighted_note(w));
     }
-    let note = if ctx.brief && red.warnings.iter().any(|w| weighted_note(w)) {
+    let note = if ctx.brief && red.warnings.iter().any(weighted_note) {
         "; `error_bound` is the weighted Hankel sum, not a bound on ‖K − K_r‖∞"
     } else {
         ""
@@ -333,7 +333,7 @@ fn auto_order_combined(
             order: k_full.nstates(),
             unstable_states: 0,
             separation_x_norm: 0.0,
-            warnings: vec![note],
+            warnings: vec![ReduceWarning::Note(note)],
         };
         return Ok((red, gamma));
     }
@@ -351,8 +351,13 @@ fn auto_order_combined(
     );
     ctx.warn(&note);
     let mut warnings = red_new.warnings.clone();
-    warnings.push(note);
+    warnings.push(ReduceWarning::Note(note));
     Ok((Reduction { sys, order_from: k_full.nstates(), order, warnings, ..red_new }, gamma))
+}
+
+/// The warnings as they are printed and recorded.
+fn texts(warnings: &[ReduceWarning]) -> Vec<String> {
+    warnings.iter().map(ToString::to_string).collect()
 }
 
 /// The long name of a method, for messages.
@@ -362,9 +367,6 @@ fn method_name(method: Method) -> &'static str {
         Method::SingularPerturbation => "balanced singular perturbation approximation",
     }
 }
-
-/// How `reduce::weighted`'s note on the weighted Hankel singular values begins.
-const WEIGHTED_NOTE_START: &str = "closed-loop weighted reduction: the Hankel singular values";
 
 /// A `design` in, a `controller` out (XY flow), or a `statespace` (generic designs).
 /// The DC gain of a design's continuous nominal model (XY designs), for the static gain of
@@ -417,7 +419,7 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
         let red = weighted_balred(&plant.sys, plant.nmeas, plant.ncon, &k_full, order, method)
             .map_err(|e| crate::Error::from(e).in_file(&args.input))?;
         for w in &red.warnings {
-            ctx.warn(w);
+            ctx.warn(&w.to_string());
         }
         (red, wire.closed_loop.norm)
     } else {
@@ -437,7 +439,7 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
             // The reduced controller's static gain on the nominal model, set to 1 again
             // (--auto judged its candidates so corrected; --order is corrected here, and its
             // γ computed again; a combined design's parts were set by synthesize).
-            let mut warnings = red.warnings.clone();
+            let mut warnings = texts(&red.warnings);
             let mut sys = red.sys.clone();
             if wire.combination.is_none() && !args.auto {
                 match nominal_dc(&wire)
@@ -477,7 +479,7 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
         }
         None => {
             let mut out =
-                StateSpaceWire::from_statespace(&red.sys, provenance, red.warnings.clone());
+                StateSpaceWire::from_statespace(&red.sys, provenance, texts(&red.warnings));
             out.reduction = Some(reduction);
             write_json_atomic(&args.output, &out)
         }

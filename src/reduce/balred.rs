@@ -105,6 +105,62 @@ impl Weighting {
     }
 }
 
+/// A warning of a reduction: printed, and recorded in the artifact's `warnings`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ReduceWarning {
+    /// The order asked for exceeds the stable part's numerically nonzero Hankel singular
+    /// values (`minimal` of them above `n·ε·σ₁ = tol`): the order was lowered to `to`.
+    OrderLowered {
+        /// The order asked for.
+        from: usize,
+        /// The order delivered.
+        to: usize,
+        /// The Hankel singular values above `tol`.
+        minimal: usize,
+        /// `n·ε·σ₁`.
+        tol: f64,
+        /// Whose Hankel singular values.
+        weighting: Weighting,
+    },
+    /// The closed-loop weighted Hankel singular values are recorded, and their `error_bound`
+    /// is not a bound on `‖K − K_r‖∞`.
+    WeightedHankelValues,
+    /// A note of the caller about the reduction it delivers (a combined design's parts, an
+    /// order search's choices).
+    Note(String),
+}
+
+impl std::fmt::Display for ReduceWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ReduceWarning::OrderLowered { from, to, minimal, tol, weighting: Weighting::None } => {
+                write!(
+                    f,
+                    "order lowered from {from} to {to}: the stable part has only {minimal} \
+                     Hankel singular values above n·ε·σ₁ = {tol:.3e} (it is not minimal)"
+                )
+            }
+            ReduceWarning::OrderLowered {
+                from,
+                to,
+                minimal,
+                tol,
+                weighting: Weighting::ClosedLoop,
+            } => write!(
+                f,
+                "order lowered from {from} to {to}: only {minimal} weighted Hankel singular \
+                 values above n·ε·σ₁ = {tol:.3e}"
+            ),
+            ReduceWarning::WeightedHankelValues => write!(
+                f,
+                "closed-loop weighted reduction: the Hankel singular values are the weighted \
+                 ones and `error_bound` (2 Σ of the discarded ones) is not a bound on ‖K − K_r‖∞"
+            ),
+            ReduceWarning::Note(text) => f.write_str(text),
+        }
+    }
+}
+
 /// The result of a reduction.
 #[derive(Debug, Clone)]
 pub struct Reduction {
@@ -130,7 +186,7 @@ pub struct Reduction {
     /// ‖X‖_F of the stable/unstable decomposition (0 without unstable states).
     pub separation_x_norm: f64,
     /// Warnings (e.g. an order lowered because the system is not minimal).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<ReduceWarning>,
 }
 
 /// Reduces `sys` to `order` states by Schur balanced truncation, keeping its unstable part;
@@ -184,7 +240,7 @@ pub(crate) fn reduce_separated(
     method: Method,
     weighting: Weighting,
     h: Option<HankelSvd>,
-    mut warnings: Vec<String>,
+    mut warnings: Vec<ReduceWarning>,
 ) -> Result<Reduction, ReduceError> {
     let nu = dec.unstable.nstates();
     let ns = dec.stable.nstates();
@@ -195,17 +251,12 @@ pub(crate) fn reduce_separated(
             let minimal = h.sigma.iter().filter(|s| **s > tol).count();
             let mut r = order - nu;
             if r > minimal {
-                warnings.push(match weighting {
-                    Weighting::None => format!(
-                        "order lowered from {order} to {}: the stable part has only {minimal} \
-                         Hankel singular values above n·ε·σ₁ = {tol:.3e} (it is not minimal)",
-                        minimal + nu
-                    ),
-                    Weighting::ClosedLoop => format!(
-                        "order lowered from {order} to {}: only {minimal} weighted Hankel \
-                         singular values above n·ε·σ₁ = {tol:.3e}",
-                        minimal + nu
-                    ),
+                warnings.push(ReduceWarning::OrderLowered {
+                    from: order,
+                    to: minimal + nu,
+                    minimal,
+                    tol,
+                    weighting,
                 });
                 r = minimal;
             }

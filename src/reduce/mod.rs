@@ -23,5 +23,7 @@ pub mod spa;
 pub mod truncate;
 pub mod weighted;
 
-pub use balred::{balred, balred_schur, balred_spa, Method, ReduceError, Reduction, Weighting};
+pub use balred::{
+    balred, balred_schur, balred_spa, Method, ReduceError, ReduceWarning, Reduction, Weighting,
+};
 pub use weighted::{closed_loop_weights, weighted_balred, WeightedError};

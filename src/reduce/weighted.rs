@@ -64,7 +64,9 @@ use crate::lti::discretize::c2d_tustin;
 use crate::lti::gram::{hankel_svd_of_factors, GramError, HankelSvd};
 use crate::lti::poles::EigenError;
 use crate::lti::{StateSpace, TimeBase};
-use crate::reduce::balred::{reduce_separated, separate_for_order, Method, Reduction, Weighting};
+use crate::reduce::balred::{
+    reduce_separated, separate_for_order, Method, ReduceWarning, Reduction, Weighting,
+};
 use crate::reduce::error::ReduceError;
 
 /// Errors of the closed-loop weighted reduction.
@@ -216,11 +218,7 @@ pub fn weighted_balred(
 ) -> Result<Reduction, WeightedError> {
     let dec = separate_for_order(k, order)?;
     let (w_o, w_i) = closed_loop_weights(p, nmeas, ncon, k)?;
-    let warnings = vec![
-        "closed-loop weighted reduction: the Hankel singular values are the weighted ones and \
-         `error_bound` (2 Σ of the discarded ones) is not a bound on ‖K − K_r‖∞"
-            .to_string(),
-    ];
+    let warnings = vec![ReduceWarning::WeightedHankelValues];
     let h =
         if dec.stable.nstates() == 0 { None } else { Some(weighted_svd(&dec.stable, &w_o, &w_i)?) };
     Ok(reduce_separated(&dec, order, method, Weighting::ClosedLoop, h, warnings)?)
@@ -289,7 +287,7 @@ mod tests {
         let (k0, r0) = (freqresp(&k, &[0.0]), freqresp(&red.sys, &[0.0]));
         let rel = (&k0[0] - &r0[0]).norm() / k0[0].norm();
         assert!(rel <= 1e-9, "K(0) off by {rel:e}");
-        assert!(red.warnings.iter().any(|w| w.contains("not a bound")));
+        assert!(red.warnings.iter().any(|w| w.to_string().contains("not a bound")));
     }
 
     #[test]
