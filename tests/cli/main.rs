@@ -4,6 +4,7 @@
 mod analyze;
 mod c2d;
 mod catalogue;
+mod catalogue_trust;
 mod determinism;
 mod evaluate;
 mod friction;
