@@ -193,6 +193,10 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context, mut files: Outputs) -> 
                 crate::synth::xy::XyError::PreviousSampleTime { .. }
                     | crate::synth::xy::XyError::PreviousShape { .. }
             );
+            // The library names the search; the command line names its flag.
+            if matches!(e, crate::synth::xy::XyError::TuneNoFeasible { .. }) {
+                return crate::Error::Verdict(format!("--tune-we: {e}"));
+            }
             let err = crate::Error::from(e);
             match (&previous, in_previous, err) {
                 (Some((p, _, _)), true, err) => err.in_file(p),

@@ -91,7 +91,7 @@ pub enum XyError {
     #[error("{0}")]
     Synth(#[from] SynthError),
     /// No scale of `We` in the search range reaches γ ≤ 1.
-    #[error("--tune-we: no scale c of We in [{c_min:e}, {c_max:e}] gives γ ≤ 1 ({reason})")]
+    #[error("no scale c of We in [{c_min:e}, {c_max:e}] gives γ ≤ 1 ({reason})")]
     TuneNoFeasible {
         /// Smallest c tried.
         c_min: f64,
