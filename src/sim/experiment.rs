@@ -317,8 +317,27 @@ pub fn simulate(
     // Each law starts at rest with the camera's frame of the rest position as its previous
     // measurement, so that sample 0 sees no velocity (and no compensation).
     let rest = [(x0, cams[0].quantise(x0)), (y0, cams[1].quantise(y0))];
-    for (law, (r0, a0)) in laws.iter_mut().zip(rest) {
-        law.reset(&[r0, a0]);
+    // Each law's inputs by name from this sample's signals [r, a_m] of its axis.
+    let mut sources: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+    for (law, src) in laws.iter().zip(sources.iter_mut()) {
+        let axis = law.axis();
+        let [r_name, m_name] = axis.law_columns();
+        for column in law.inputs() {
+            src.push(match column {
+                c if *c == r_name => 0,
+                c if *c == m_name => 1,
+                c => {
+                    return Err(SimError::UnmeasuredInput { axis: axis.label(), column: c.clone() })
+                }
+            });
+        }
+    }
+    let mut inputs = [vec![0.0; sources[0].len()], vec![0.0; sources[1].len()]];
+    for (i, (r0, a0)) in rest.into_iter().enumerate() {
+        for (v, &s) in inputs[i].iter_mut().zip(&sources[i]) {
+            *v = [r0, a0][s];
+        }
+        laws[i].reset(&inputs[i]);
     }
 
     let refs = [&r_x, &r_y];
@@ -339,7 +358,10 @@ pub fn simulate(
             }
             let a_m = cams[i].measure(a_e);
             let r = refs[i][k];
-            let out = laws[i].sample(&[r, a_m]);
+            for (v, &s) in inputs[i].iter_mut().zip(&sources[i]) {
+                *v = [r, a_m][s];
+            }
+            let out = laws[i].sample(&inputs[i]);
             if out.clipped {
                 clips[i] += 1;
             }

@@ -209,6 +209,14 @@ pub enum SimError {
         /// The sub-steps needed.
         substeps: usize,
     },
+    /// A controller reads a column the simulator does not produce.
+    #[error("the {axis} axis' controller reads the column {column}, which the simulator does not measure (it gives r_{axis} and {axis}_m)")]
+    UnmeasuredInput {
+        /// Axis.
+        axis: &'static str,
+        /// The column.
+        column: String,
+    },
     /// The simulation left the finite numbers (an unstable loop).
     #[error("the simulation diverged at t = {t} s ({axis} axis): the closed loop is unstable")]
     Diverged {
@@ -225,7 +233,9 @@ impl From<SimError> for crate::Error {
             SimError::Experiment(e) => e.into(),
             SimError::Integrator(e) => e.into(),
             SimError::Diverged { .. } => crate::Error::Numerical(e.to_string()),
-            SimError::TooManySubsteps { .. } => crate::Error::input(e.to_string()),
+            SimError::TooManySubsteps { .. } | SimError::UnmeasuredInput { .. } => {
+                crate::Error::input(e.to_string())
+            }
         }
     }
 }

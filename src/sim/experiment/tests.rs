@@ -217,3 +217,53 @@ fn simulated_frequency_response_shows_the_torsion_and_belt_peaks() {
         assert!((sim - lin).abs() < 0.2, "{sim} vs {lin}");
     }
 }
+
+#[test]
+fn a_controller_reads_its_inputs_by_column_name() {
+    // The PI of the conditioning test with its inputs in the order [x_m, r_x]: the same
+    // forces (to the rounding of the reordered sums) as in the order [r_x, x_m].
+    let p = default_plant();
+    let t = 0.01;
+    let pi = |b: [f64; 2], d: [f64; 2], m: usize| {
+        let mut bb = b.to_vec();
+        let mut dd = d.to_vec();
+        bb.resize(m, 0.0);
+        dd.resize(m, 0.0);
+        StateSpace::new(
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_row_slice(1, m, &bb),
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_row_slice(1, m, &dd),
+            crate::lti::TimeBase::Discrete { dt: t },
+        )
+        .unwrap()
+    };
+    let k = SecondLoop::new(&pi([6.0 * t, -6.0 * t], [4.0, -3.0], 2), t).unwrap();
+    let names = |c: &[&str]| c.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let swapped = SecondLoop::with_inputs(
+        &pi([-6.0 * t, 6.0 * t], [-3.0, 4.0], 2),
+        t,
+        &names(&["x_m", "r_x"]),
+        Axis::X,
+    )
+    .unwrap();
+    let mut e = Experiment::with_spring(&p, 7, Axis::X, YSetting::Follow, Signal::Sine, 1).unwrap();
+    e.duration_s = Some(2.0);
+    let opts = SimOptions::default();
+    let a = simulate(&p, &e, &[(Axis::X, k)], &opts).unwrap();
+    let b = simulate(&p, &e, &[(Axis::X, swapped)], &opts).unwrap();
+    let worst = a.x.f.iter().zip(&b.x.f).map(|(u, v)| (u - v).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-9, "{worst}");
+    // A column the simulator does not measure is refused, naming it.
+    let three = SecondLoop::with_inputs(
+        &pi([6.0 * t, -6.0 * t], [4.0, -3.0], 3),
+        t,
+        &names(&["r_x", "x_m", "enc_r_x"]),
+        Axis::X,
+    )
+    .unwrap();
+    match simulate(&p, &e, &[(Axis::X, three)], &opts) {
+        Err(SimError::UnmeasuredInput { axis: "x", column }) => assert_eq!(column, "enc_r_x"),
+        other => panic!("expected the unmeasured column, got {other:?}"),
+    }
+}
