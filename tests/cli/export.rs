@@ -369,3 +369,90 @@ fn bad_input_is_refused_with_exit_2() {
     );
     crate::support::assert_fails(&out, 2, &["--precision"], &d.join("out"));
 }
+
+#[test]
+fn a_multi_measurement_law_exports_all_its_inputs() {
+    // A 2-state second loop of three inputs [r_x, x_m, enc_r_x] (as issue 18's controllers
+    // will read): the generated C takes all three, in that order, and gives the library
+    // law's force at every sample of a record that clips.
+    use xytable::control::kernel::FirstLoopParams;
+    use xytable::control::{AxisLaw, SecondLoop};
+    use xytable::linalg::Mat;
+    use xytable::lti::{StateSpace, TimeBase};
+    let sys = StateSpace::new(
+        Mat::from_row_slice(2, 2, &[0.95, 0.1, -0.05, 0.8]),
+        Mat::from_row_slice(2, 3, &[0.2, -0.2, 0.05, 0.1, 0.0, -0.1]),
+        Mat::from_row_slice(1, 2, &[0.5, -0.3]),
+        Mat::from_row_slice(1, 3, &[1.2, -0.3, 0.1]),
+        TimeBase::Discrete { dt: 0.01 },
+    )
+    .unwrap();
+    let columns: Vec<String> = ["r_x", "x_m", "enc_r_x"].map(String::from).to_vec();
+    let second = SecondLoop::with_inputs(&sys, 0.01, &columns, xytable::sim::Axis::X).unwrap();
+    let first = FirstLoopParams { p: 360.0, d: 168.0, compensation: None, f_max: 50.0, dt: 0.01 };
+    let law = AxisLaw::new(xytable::sim::Axis::X, first, Some(second));
+    assert_eq!(law.inputs(), &columns[..]);
+    let generated = xytable::control::export::export(
+        &law,
+        Some(&sys),
+        &xytable::control::export::ExportOptions {
+            name: "mm".into(),
+            lang: xytable::control::export::Lang::C,
+            precision: xytable::control::export::Precision::F64,
+            header: vec![],
+        },
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (h, c) = (&generated.files[0], &generated.files[1]);
+    assert!(
+        h.1.contains("#define MM_N_IN 3") && h.1.contains("#define MM_INPUTS \"r_x,x_m,enc_r_x\"")
+    );
+    // A record: reference steps, position and encoder following with noise; the force from
+    // the library's law.
+    let mut lib = law.clone();
+    let mut rows = vec!["r_x,x_m,enc_r_x,F_x".to_string()];
+    let noise = crate::support::lcg(7, 600);
+    for (k, e) in noise.iter().enumerate() {
+        let r = if k >= 100 { 0.05 } else { 0.0 };
+        let x = r * (1.0 - (-(k as f64 - 100.0).max(0.0) / 30.0).exp()) + 1e-4 * e;
+        let inputs = [r, x, x + 2e-4 * e];
+        if k == 0 {
+            lib.reset(&inputs);
+        }
+        let s = lib.sample(&inputs);
+        rows.push(format!("{r},{x},{},{}", inputs[2], s.force));
+    }
+    assert!(rows.iter().skip(1).any(|r| r.ends_with(",50")), "the record clips");
+    std::fs::write(dir.path().join("mm.csv"), rows.join("\n") + "\n").unwrap();
+    let Some(cc) = cc() else { return };
+    let out_dir = dir.path().join("mm");
+    std::fs::create_dir_all(&out_dir).unwrap();
+    std::fs::write(out_dir.join(&h.0), &h.1).unwrap();
+    std::fs::write(out_dir.join(&c.0), &c.1).unwrap();
+    let exe = out_dir.join("replay");
+    let compiled = Command::new(cc)
+        .args([
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-DLAW_HEADER=\"mm.h\"",
+            "-DLAW=mm",
+            "-DLAW_UP=MM",
+            "-I",
+        ])
+        .arg(&out_dir)
+        .arg(fixture("replay.c"))
+        .arg(out_dir.join("mm.c"))
+        .args(["-lm", "-o"])
+        .arg(&exe)
+        .output()
+        .unwrap();
+    assert!(compiled.status.success(), "cc: {}", String::from_utf8_lossy(&compiled.stderr));
+    let ran = Command::new(&exe).arg(dir.path().join("mm.csv")).output().unwrap();
+    let text = String::from_utf8(ran.stdout).unwrap();
+    let worst: f64 = text.split_whitespace().nth(4).unwrap().parse().unwrap();
+    assert!(worst <= 1e-9, "{text}");
+}
