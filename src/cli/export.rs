@@ -36,8 +36,8 @@ pub struct ExportArgs {
     /// The language: c (NAME.h, NAME.c) or rust (NAME.rs).
     #[arg(long, value_enum)]
     pub lang: LangArg,
-    /// The name: file names and the prefix of the C symbols (NAME_step, NAME_N_IN), a
-    /// lower-case identifier.
+    /// The name: file names, the prefix of the C functions and type (NAME_step, NAME_state)
+    /// and, in capitals, of the macros (NAME_N_IN); an identifier ([A-Za-z_][A-Za-z0-9_]*).
     #[arg(long, value_name = "NAME")]
     pub name: String,
     /// The floating-point type: f64 (the simulator's arithmetic) or f32 (C only; the second

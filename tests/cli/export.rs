@@ -337,7 +337,7 @@ fn bad_input_is_refused_with_exit_2() {
         &["k15.json", ".dt", "0.015"],
         &d.join("out"),
     );
-    crate::support::assert_fails(&with(&["--name", "Kx"]), 2, &["--name", "Kx"], &d.join("out"));
+    crate::support::assert_fails(&with(&["--name", "k-x"]), 2, &["--name", "k-x"], &d.join("out"));
     crate::support::assert_fails(
         &with(&["--name", "kx", "--axis", "z"]),
         2,

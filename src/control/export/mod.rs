@@ -134,11 +134,11 @@ const KEYWORDS: &[&str] = &[
     "yield", "core", "std", "kernel", "main",
 ];
 
-/// Checks that `name` is a lower-case identifier of C and Rust that is no keyword.
+/// Checks that `name` is an identifier of C and Rust that is no keyword.
 pub fn check_name(name: &str) -> Result<(), ExportError> {
     let mut chars = name.chars();
-    let ok = matches!(chars.next(), Some(c) if c.is_ascii_lowercase() || c == '_')
-        && chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+    let ok = matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
         && !KEYWORDS.contains(&name)
         && name.len() <= 40;
     if ok {
@@ -253,10 +253,10 @@ mod tests {
 
     #[test]
     fn names_are_identifiers_of_both_languages() {
-        for good in ["kx", "law_y2", "_k"] {
+        for good in ["kx", "law_y2", "_k", "Kx"] {
             assert!(check_name(good).is_ok(), "{good}");
         }
-        for bad in ["Kx", "2k", "k-x", "", "static", "fn", "k x"] {
+        for bad in ["2k", "k-x", "", "static", "fn", "k x", "kx.c"] {
             assert_eq!(check_name(bad), Err(ExportError::Name { name: bad.into() }), "{bad}");
         }
     }
