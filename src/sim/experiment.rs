@@ -314,9 +314,6 @@ pub fn simulate(
         AxisLaw::new(Axis::X, first_x, outer_x).with_anti_windup(options.anti_windup),
         AxisLaw::new(Axis::Y, first_y, outer_y).with_anti_windup(options.anti_windup),
     ];
-    // Each law starts at rest with the camera's frame of the rest position as its previous
-    // measurement, so that sample 0 sees no velocity (and no compensation).
-    let rest = [(x0, cams[0].quantise(x0)), (y0, cams[1].quantise(y0))];
     // Each law's inputs by name from this sample's signals [r, a_m] of its axis.
     let mut sources: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
     for (law, src) in laws.iter().zip(sources.iter_mut()) {
@@ -333,12 +330,6 @@ pub fn simulate(
         }
     }
     let mut inputs = [vec![0.0; sources[0].len()], vec![0.0; sources[1].len()]];
-    for (i, (r0, a0)) in rest.into_iter().enumerate() {
-        for (v, &s) in inputs[i].iter_mut().zip(&sources[i]) {
-            *v = [r0, a0][s];
-        }
-        laws[i].reset(&inputs[i]);
-    }
 
     let refs = [&r_x, &r_y];
     let mut traces = [AxisTrace::with_capacity(n), AxisTrace::with_capacity(n)];
@@ -360,6 +351,13 @@ pub fn simulate(
             let r = refs[i][k];
             for (v, &s) in inputs[i].iter_mut().zip(&sources[i]) {
                 *v = [r, a_m][s];
+            }
+            if k == 0 {
+                // Each law starts at rest at the first sample's inputs: the reference and the
+                // camera's frame of the rest position (with a latency, the quantised start),
+                // so that sample 0 sees no velocity (and no compensation). An exported law
+                // is reset with the same row.
+                laws[i].reset(&inputs[i]);
             }
             let out = laws[i].sample(&inputs[i]);
             if out.clipped {

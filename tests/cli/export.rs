@@ -456,3 +456,29 @@ fn a_multi_measurement_law_exports_all_its_inputs() {
     let worst: f64 = text.split_whitespace().nth(4).unwrap().parse().unwrap();
     assert!(worst <= 1e-9, "{text}");
 }
+
+#[test]
+fn a_camera_without_latency_starts_the_law_at_the_first_sample_too() {
+    // With latency 0 and noise the first measurement is not the quantised rest position: the
+    // simulator starts the law at the first sample's inputs, as an exported law is reset,
+    // so the replay still gives the CSV's force (the first loop's numbers are the default
+    // plant's, so the fixture module applies).
+    let dir = tempfile::tempdir().unwrap();
+    let mut plant: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(plant()).unwrap()).unwrap();
+    plant["sensor"]["latency_samples"] = 0.into();
+    plant["sensor"]["noise"] = true.into();
+    plant["sensor"]["noise_std_m"] = 5e-4.into();
+    std::fs::write(dir.path().join("p0.json"), plant.to_string()).unwrap();
+    let fy = fixture("friction_y.json");
+    let args =
+        ["simulate", "--plant", "p0.json", "--axis", "y", "--signal", "sine", "--duration", "3"];
+    let out = run_in(dir.path(), &[&args[..], &["--compensation", &fy, "-o", "run.csv"]].concat());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let run = dir.path().join("run.csv");
+    let csv = Csv::read(&run);
+    let (r, m) = (csv.column("r_y"), csv.column("y_m"));
+    assert!(csv.rows[0][m] != csv.rows[0][r], "the first frame is noisy: {:?}", csv.rows[0]);
+    let e = replay(&mut first_y::FirstY::new(), &run);
+    assert!(e <= 1e-9, "{e:e} N");
+}
