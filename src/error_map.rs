@@ -292,7 +292,9 @@ impl From<SimError> for Error {
             SimError::Experiment(e) => e.into(),
             SimError::Integrator(e) => e.into(),
             SimError::Diverged { .. } => crate::Error::Numerical(e.to_string()),
-            SimError::TooManySubsteps { .. } => crate::Error::input(e.to_string()),
+            SimError::TooManySubsteps { .. } | SimError::UnmeasuredInput { .. } => {
+                crate::Error::input(e.to_string())
+            }
         }
     }
 }
