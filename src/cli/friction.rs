@@ -120,7 +120,12 @@ pub fn run(args: FrictionArgs, ctx: &Context) -> Result<()> {
         // Errors about the records together name them all (the per-record ones name theirs).
         FrictionError::NotMoving { .. } | FrictionError::NotInformative { .. } => {
             let names: Vec<String> = args.runs.iter().map(|p| p.display().to_string()).collect();
-            Error::from(InputError::new(format!("{}: {e}", names.join(", "))))
+            let ie = InputError::new(format!("{}: {e}", names.join(", ")));
+            // The library names the threshold and the window; the command line their flags.
+            Error::from(match e {
+                FrictionError::NotMoving { .. } => ie.hint("--v-min and --window set them"),
+                _ => ie,
+            })
         }
         other => Error::from(other),
     })?;

@@ -314,10 +314,33 @@ fn option_flag(what: &str) -> Option<&'static str> {
     })
 }
 
+/// The flags that set the options an identification error's advice names (the library
+/// names the ARX orders, the decimation, the saturation column and the reversal threshold).
+fn advice_flags(e: &IdentError) -> Option<&'static str> {
+    Some(match e {
+        IdentError::NotExciting { .. } => "--na/--nb set the ARX orders",
+        IdentError::InputNotExciting { .. } => {
+            "--nb and --na set the ARX orders, --decimate the decimation factor"
+        }
+        IdentError::TooFewLinearRows { .. } => {
+            "--na/--nb set the ARX orders; --saturation-column none fits all rows regardless"
+        }
+        IdentError::TooFewLegRows { .. } => "--exclude-reversals sets the reversal threshold",
+        _ => return None,
+    })
+}
+
 /// An identification error as the command line reports it: an option out of range, or a
 /// grid that does not fit, is named by the flag that sets it (the library names the
-/// option); every other error as the library's map has it.
+/// option), advice on an option names its flag; every other error as the library's map
+/// has it.
 fn ident_error(e: IdentError) -> Error {
+    if let Some(flags) = advice_flags(&e) {
+        return match Error::from(e) {
+            Error::Input(ie) => Error::Input(ie.hint(flags)),
+            other => other,
+        };
+    }
     match e {
         IdentError::BadOrder { what, value, ref expected } => match option_flag(what) {
             Some(flag) => InputError::new(format!(

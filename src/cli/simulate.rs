@@ -13,9 +13,10 @@ use crate::io::plant::read_plant;
 use crate::io::run::{sidecar_path, stage_run, write_run, ControllerUse, RunContext};
 use crate::sim::campaign::{default_threads, run_parallel};
 use crate::sim::experiment::{simulate, Experiment, Signal, SimOptions, YSetting};
+use crate::sim::spec::SimError;
 use crate::sim::{Axis, Plant};
 use clap::Parser;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Simulate experiments on the nonlinear XY-table (first loop of eq. 4.5, optional second loop).
 #[derive(Debug, Parser)]
@@ -84,6 +85,19 @@ pub struct Args {
 
 fn usage(message: impl Into<String>, field: &str) -> Error {
     Error::Input(InputError::new(message).field(field.to_string()))
+}
+
+/// A simulation error as the command line reports it: in the plant file, and a plant too
+/// stiff to integrate names the flags that override the torsion stiffness (the library names
+/// the stiffness).
+fn sim_error(e: SimError, plant: &Path) -> Error {
+    let stiff = matches!(e, SimError::TooManySubsteps { .. });
+    match Error::from(e).in_file(plant) {
+        Error::Input(ie) if stiff => {
+            Error::Input(ie.hint("--k (kN/m) or --k-n-per-m sets the torsion stiffness k"))
+        }
+        other => other,
+    }
 }
 
 fn parse_y(s: &str, plant: &Plant) -> Result<YSetting> {
@@ -234,7 +248,7 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
             |i| -> Result<Vec<String>> {
                 let e = &exps[i];
                 let run = simulate(&plant, e, &loops, &SimOptions::default())
-                    .map_err(|e| Error::from(e).in_file(&args.plant))?;
+                    .map_err(|e| sim_error(e, &args.plant))?;
                 let csv = staging.join(format!("{}.csv", e.name()));
                 write_run(&csv, e, &run, &rc)?;
                 Ok(run.warnings.clone())
@@ -311,7 +325,7 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
     let (loops, uses) = load_controllers(&args.controller, &plant)?;
     provenance.inputs.extend(uses.iter().map(|u| u.file.clone()));
     let mut run = simulate(&plant, &exp, &loops, &SimOptions::default())
-        .map_err(|e| Error::from(e).in_file(&args.plant))?;
+        .map_err(|e| sim_error(e, &args.plant))?;
     run.warnings.splice(0..0, k_warnings);
     let rc = RunContext {
         plant: plant_file,

@@ -37,7 +37,7 @@ pub enum IdentError {
         value: f64,
     },
     /// The regressor is (nearly) singular: the input is not persistently exciting.
-    #[error("the data are not informative enough for the model: the input is not persistently exciting of order {order} (condition number {cond:.3e} of its covariance or of the regressor); use a richer input (more frequencies) or lower --na/--nb")]
+    #[error("the data are not informative enough for the model: the input is not persistently exciting of order {order} (condition number {cond:.3e} of its covariance or of the regressor); use a richer input (more frequencies) or lower the ARX orders na and nb")]
     NotExciting {
         /// The input column.
         column: String,
@@ -47,7 +47,7 @@ pub enum IdentError {
         cond: f64,
     },
     /// The input excites fewer directions than the model has B coefficients.
-    #[error("the input is not exciting enough for nb = {order}: it is not persistently exciting of order {order}. The smallest eigenvalue of its {order} × {order} lag covariance (after detrending and decimation, {edge} samples at each end left out for the anti-alias filter's edge transients) is {ratio:.2e} of the largest, below {min:.0e}: the input carries power in fewer than {order} directions (e.g. fewer than {order}/2 sinusoids, or a band-limited input whose power lies in a band well below the Nyquist frequency). Use a richer input (more frequencies), lower --nb and --na, or, for a band-limited input, decimate more (--decimate) so that its band fills more of the Nyquist range")]
+    #[error("the input is not exciting enough for nb = {order}: it is not persistently exciting of order {order}. The smallest eigenvalue of its {order} × {order} lag covariance (after detrending and decimation, {edge} samples at each end left out for the anti-alias filter's edge transients) is {ratio:.2e} of the largest, below {min:.0e}: the input carries power in fewer than {order} directions (e.g. fewer than {order}/2 sinusoids, or a band-limited input whose power lies in a band well below the Nyquist frequency). Use a richer input (more frequencies), lower the ARX orders nb and na, or, for a band-limited input, decimate more (a larger decimation factor) so that its band fills more of the Nyquist range")]
     InputNotExciting {
         /// The input column.
         column: String,
@@ -61,7 +61,7 @@ pub enum IdentError {
         min: f64,
     },
     /// Too few regression rows are free of actuator saturation.
-    #[error("the actuator saturated at ±{limit} in {saturated} samples, and only {kept} of {rows} regression rows of the ARX model (na = {na}, nb = {nb}) have a window free of saturation (the window widened by {margin} samples on each side for the anti-alias filter): at least {needed} (4 per parameter) are needed. Lower the excitation to stay within the force limit, record longer, or lower --na/--nb (--saturation-column none fits all rows regardless)")]
+    #[error("the actuator saturated at ±{limit} in {saturated} samples, and only {kept} of {rows} regression rows of the ARX model (na = {na}, nb = {nb}) have a window free of saturation (the window widened by {margin} samples on each side for the anti-alias filter): at least {needed} (4 per parameter) are needed. Lower the excitation to stay within the force limit, record longer, or lower the ARX orders na and nb (without a saturation column all rows are fitted regardless)")]
     TooFewLinearRows {
         /// Saturated samples (raw).
         saturated: usize,
@@ -81,7 +81,7 @@ pub enum IdentError {
         margin: usize,
     },
     /// Too few regression rows are left between the velocity reversals.
-    #[error("the output reverses its velocity {reversals} times (or moves slower than {v_min} per second), and only {kept} of {rows} ARX regression rows lie in legs of one direction: at least {needed} (4 per parameter, one intercept per leg) are needed. Use an identification signal with longer legs of one direction (a velocity offset larger than the excitation's), record longer, or lower --exclude-reversals")]
+    #[error("the output reverses its velocity {reversals} times (or moves slower than {v_min} per second), and only {kept} of {rows} ARX regression rows lie in legs of one direction: at least {needed} (4 per parameter, one intercept per leg) are needed. Use an identification signal with longer legs of one direction (a velocity offset larger than the excitation's), record longer, or lower the velocity threshold of the reversal exclusion")]
     TooFewLegRows {
         /// Sign changes of the velocity.
         reversals: usize,

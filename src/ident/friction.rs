@@ -201,7 +201,7 @@ pub enum FrictionError {
         samples: usize,
     },
     /// No record moves long enough in one direction.
-    #[error("the records never move faster than {v_min} m/s for a whole kernel window of {window_s} s in one direction ({rows} rows found, {needed} needed): the friction needs motion; use records in which the axis travels (e.g. the identification signals) or lower --v-min / --window")]
+    #[error("the records never move faster than {v_min} m/s for a whole kernel window of {window_s} s in one direction ({rows} rows found, {needed} needed): the friction needs motion; use records in which the axis travels (e.g. the identification signals) or lower the speed threshold v_min or the kernel window")]
     NotMoving {
         /// Threshold.
         v_min: f64,

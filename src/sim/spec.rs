@@ -196,7 +196,7 @@ pub enum SimError {
     Integrator(#[from] IntegratorError),
     /// The plant is so stiff (or its integrator settings so fine) that one sample needs
     /// more than [`MAX_SUBSTEPS`] sub-steps.
-    #[error("the {axis} axis needs {substeps} sub-steps per sample, more than {MAX_SUBSTEPS}: a stiffness (--k, .springs_kn_per_m, .{axis}.k_belt_n_per_m) is too large, a mass too small, or .integrator.max_omega_h / .integrator.min_substeps out of range")]
+    #[error("the {axis} axis needs {substeps} sub-steps per sample, more than {MAX_SUBSTEPS}: a stiffness (the torsion stiffness k, .springs_kn_per_m, .{axis}.k_belt_n_per_m) is too large, a mass too small, or .integrator.max_omega_h / .integrator.min_substeps out of range")]
     TooManySubsteps {
         /// Axis.
         axis: &'static str,
