@@ -158,7 +158,7 @@ fn main() {
                     &opts,
                     &meta,
                     None,
-                    m.warnings.clone(),
+                    m.warnings.iter().map(ToString::to_string).collect(),
                 );
                 xytable::io::write_json_atomic(&dir.join(format!("{}.json", exp.name())), &w)
                     .expect("model");

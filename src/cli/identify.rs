@@ -5,7 +5,7 @@ use crate::cli::Context;
 use crate::error::{Error, InputError, Result};
 use crate::ident::arx::ArxOrders;
 use crate::ident::decimate::Detrend;
-use crate::ident::{identify, IdentError, IdentOptions, IoData};
+use crate::ident::{identify, IdentError, IdentOptions, IoData, OptionNames};
 use crate::io::model::{ModelMeta, ModelWire};
 use crate::io::outputs::Outputs;
 use crate::io::timeseries::TimeSeries;
@@ -314,6 +314,14 @@ fn option_flag(what: &str) -> Option<&'static str> {
     })
 }
 
+/// The flags that set the options the library's warnings advise on.
+const FLAGS: OptionNames = OptionNames {
+    arx_orders: "--na/--nb",
+    order: "--order",
+    auto_order: "--order auto",
+    no_decimation: "--decimate 1",
+};
+
 /// The flags that set the options an identification error's advice names (the library
 /// names the ARX orders, the decimation, the saturation column and the reversal threshold).
 fn advice_flags(e: &IdentError) -> Option<&'static str> {
@@ -503,12 +511,14 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
     };
     let r = identify(&est.data, val.as_ref().map(|v| &v.data), &opts)
         .map_err(|e| ident_error(e).in_file(&args.run))?;
-    warnings.extend(r.warnings.iter().map(|w| match (&r.saturation, &est.saturation_column) {
-        // The library's saturation warning, with the file and column it is about.
-        (Some(_), Some(col)) if w.starts_with("the actuator saturated") => {
-            format!("{}: {col}: {w}", args.run.display())
+    warnings.extend(r.warnings.iter().map(|w| w.text(&FLAGS)).map(|w| {
+        match (&r.saturation, &est.saturation_column) {
+            // The library's saturation warning, with the file and column it is about.
+            (Some(_), Some(col)) if w.starts_with("the actuator saturated") => {
+                format!("{}: {col}: {w}", args.run.display())
+            }
+            _ => w,
         }
-        _ => w.clone(),
     }));
     for w in &warnings {
         // The brief form leaves the expected ones to `bound`'s summary of the campaign.

@@ -44,12 +44,14 @@ pub mod validation;
 pub mod checks;
 pub mod error;
 pub mod pipeline;
+pub mod warning;
 
 pub use checks::*;
 pub use error::IdentError;
 pub use pipeline::{identify, select_order, OrderCandidate, OrderSelection};
 pub use pipeline::{AUTO_COVERAGE, AUTO_FIT_POINTS, POOR_FIT_POINTS, RESIDUAL_FAIL_FRACTION};
 pub use spectra::log_grid;
+pub use warning::{IdentWarning, OptionNames};
 
 use crate::lti::StateSpace;
 use arx::{ArxModel, ArxOrders};
@@ -207,7 +209,7 @@ pub struct Identified {
     /// Validation figures.
     pub validation: Validation,
     /// Warnings for the artifact.
-    pub warnings: Vec<String>,
+    pub warnings: Vec<IdentWarning>,
 }
 
 #[cfg(test)]

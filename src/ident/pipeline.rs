@@ -4,6 +4,7 @@
 use crate::ident::arx::{self, arx_fit_rows, ArxModel, ArxOrders};
 use crate::ident::checks::*;
 use crate::ident::spectra::log_grid;
+use crate::ident::warning::IdentWarning;
 use crate::ident::REVERSAL_WIDEN;
 use crate::ident::{decimate, oe, reversal, spectra, validation};
 use crate::ident::{FrequencyData, IdentError, IdentOptions, Identified, IoData, Validation};
@@ -43,7 +44,7 @@ fn fit_arx(
     orders: ArxOrders,
     rows: Option<&[usize]>,
     segment: Option<&[usize]>,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<IdentWarning>,
 ) -> Result<ArxModel, IdentError> {
     let fit = |x: Option<&[f64]>| match (rows, segment) {
         (Some(r), Some(s)) => arx::arx_fit_segments(&p.u, x, &p.y, orders, r, s),
@@ -52,16 +53,16 @@ fn fit_arx(
     let single = || fit(None);
     let Some(x) = p.x.as_deref() else { return single() };
     if x.iter().all(|v| *v == 0.0) {
-        warnings.push(
+        warnings.push(IdentWarning::Note(
             "the actuator's excess force is zero throughout (no saturation, no compensation): the single-input ARX model is used".to_string(),
-        );
+        ));
         return single();
     }
     match fit(Some(x)) {
         Err(IdentError::NotExciting { cond, .. }) => {
-            warnings.push(format!(
+            warnings.push(IdentWarning::Note(format!(
                 "the actuator's excess force carries too little information for a second input (regressor condition {cond:.2e}): the single-input ARX model is used"
-            ));
+            )));
             single()
         }
         other => other,
@@ -111,14 +112,14 @@ fn diagnose(
     g_high: &[Complex<f64>],
     delta_n: &[f64],
     order: usize,
-    warnings: &mut Vec<String>,
+    warnings: &mut Vec<IdentWarning>,
 ) {
     let mut failed = |name: &str, t: &CorrelationTest| {
         if t.lags_outside as f64 > RESIDUAL_FAIL_FRACTION * t.lags_tested as f64 {
-            warnings.push(format!(
+            warnings.push(IdentWarning::Note(format!(
                 "the residual test {name} fails: {} of {} lags lie outside the 99 % band ±{:.3} (largest {:.3} at lag {}): the ARX model has not captured the data (noise that is not white, feedback, a nonlinearity, or orders too low)",
                 t.lags_outside, t.lags_tested, t.band_99, t.max_abs, t.max_lag
-            ));
+            )));
         }
     };
     failed("whiteness (ARX residuals, estimation data)", &v.whiteness);
@@ -136,10 +137,12 @@ fn diagnose(
     for (data, low, high) in pairs {
         let (Some(low), Some(high)) = (low, high) else { continue };
         if low.fit_percent < high.fit_percent - POOR_FIT_POINTS && low.rms > 2.0 * high.rms {
-            warnings.push(format!(
-                "the low-order model (order {order}) fits the {data} data far worse than the high-order ARX model: {:.1} % against {:.1} % (NRMSE fit): the order leaves out dynamics the data show (lightly damped modes?); try a higher --order or --order auto",
-                low.fit_percent, high.fit_percent
-            ));
+            warnings.push(IdentWarning::PoorLowOrderFit {
+                order,
+                data,
+                low_fit_percent: low.fit_percent,
+                high_fit_percent: high.fit_percent,
+            });
             break;
         }
     }
@@ -149,9 +152,9 @@ fn diagnose(
         .map(|(g, d)| d / g.norm().max(f64::MIN_POSITIVE))
         .fold(f64::INFINITY, f64::min);
     if !delta_n.is_empty() && ratio >= 1.0 {
-        warnings.push(format!(
+        warnings.push(IdentWarning::Note(format!(
             "the data are not informative: the 3σ bound Δn is at least |Ĝn| at every grid frequency (smallest Δn/|Ĝn| = {ratio:.2}), so the model cannot be told from zero anywhere: is the output driven by this input (columns, units, an input too small against the noise)? A design on this bound is not meaningful"
-        ));
+        )));
     }
 }
 
@@ -388,13 +391,13 @@ pub fn identify(
                     margin,
                 });
             }
-            warnings.push(format!(
+            warnings.push(IdentWarning::Note(format!(
                 "the actuator saturated: the applied force sits at its limit ±{limit} in {} of {} samples; the {} of {total} ARX regression rows whose window (widened by {margin} samples on each side for the anti-alias filter) contains a saturated sample are left out of the fit ({} kept, N in the covariance and Δn)",
                 report.samples,
                 m.len(),
                 report.rows_excluded,
                 report.rows_kept
-            ));
+            )));
             Some(report)
         }
         _ => None,
@@ -409,10 +412,10 @@ pub fn identify(
         // The rows free of saturation do not excite the order (the clips fell where the
         // input was richest): the whole record, saturation and all, with a warning.
         Err(IdentError::NotExciting { cond, .. }) if rows.is_some() && rev.is_none() => {
-            warnings.push(format!(
+            warnings.push(IdentWarning::Note(format!(
                 "the ARX regression rows free of saturation do not excite the model (regressor condition {cond:.2e} > {:.0e}): all rows are used, the saturation is in the fit and the bound may be optimistic",
                 arx::MAX_REGRESSOR_COND
-            ));
+            )));
             let arx = fit_arx(&p, opts.orders, None, None, &mut warnings)
                 .map_err(|e| e.with_column(&est.input_name))?;
             let report = saturation.map(|r| SaturationReport {
@@ -426,11 +429,12 @@ pub fn identify(
     };
     let arx_pole = unstable_arx_pole(&arx, dt)?;
     if let Some((modulus, omega)) = arx_pole {
-        warnings.push(format!(
-            "the high-order ARX model is unstable: a pole at |z| = {modulus:.4} (ω = {omega:.3} rad/s{}) is outside the unit circle, so its simulation diverges and its fit figures (estimation_high, validation_high: from the initial state that fits the record best) do not validate it; {}",
-            if omega > decimate::ANTI_ALIAS_CUTOFF * std::f64::consts::PI / dt && opts.decimate > 1 { ", above the anti-alias filter's cut-off, where the decimated data carry no excitation" } else { "" },
-            if omega > decimate::ANTI_ALIAS_CUTOFF * std::f64::consts::PI / dt && opts.decimate > 1 { "lower --na/--nb or use --decimate 1" } else { "a record that ends in a resonance it does not resolve, or feedback (closed-loop data of an unstable plant): record longer, or lower --na/--nb" }
-        ));
+        warnings.push(IdentWarning::UnstableArx {
+            modulus,
+            omega,
+            above_cutoff: omega > decimate::ANTI_ALIAS_CUTOFF * std::f64::consts::PI / dt
+                && opts.decimate > 1,
+        });
     }
     let omega = log_grid(opts.omega_min, dt, opts.points_per_decade)?;
     let g_high = arx.freqresp(&omega, dt);
@@ -455,10 +459,8 @@ pub fn identify(
         let (low, sel) =
             select_order(&arx, &p.u, opts.order, &omega, dt, &g_high, &delta_n, fit_data)?;
         if !sel.meets_criteria {
-            warnings.push(format!(
-                "--order auto: no order up to {} keeps the low-order model within the 3σ bound of the ARX model at {:.0} % of the grid with a fit within {AUTO_FIT_POINTS} points of the best; order {} is kept, the one closest to it (the candidates are in the artifact's order_selection)",
-                opts.order, 100.0 * AUTO_COVERAGE, sel.chosen
-            ));
+            warnings
+                .push(IdentWarning::AutoOrderUnmet { max_order: opts.order, chosen: sel.chosen });
         }
         (low, Some(sel))
     } else {
@@ -466,21 +468,22 @@ pub fn identify(
     };
     let order = low.f.len() - 1;
     if low.report.at_stability_margin {
-        warnings.push(format!(
-            "the output-error reduction to order {} reached the stability margin: {}; the low-order model keeps a pole at |z| = {:.8} (try another --order, --order auto, or a longer record)",
-            order, low.report.stop_reason, low.report.max_pole_modulus
-        ));
+        warnings.push(IdentWarning::StabilityMargin {
+            order,
+            reason: low.report.stop_reason.clone(),
+            max_pole_modulus: low.report.max_pole_modulus,
+        });
     } else if !low.report.converged {
-        warnings.push(format!(
+        warnings.push(IdentWarning::Note(format!(
             "the output-error reduction stopped without convergence: {}",
             low.report.stop_reason
-        ));
+        )));
     }
     if low.report.stabilized_initial {
-        warnings.push(
+        warnings.push(IdentWarning::Note(
             "the initial low-order estimate was unstable; its poles were reflected into the unit disk"
                 .to_string(),
-        );
+        ));
     }
     let low_sys = crate::lti::tf::observable_canonical_qinv(&low.b, &low.f, dt);
     let actuator = match &p.f {
@@ -498,9 +501,9 @@ pub fn identify(
             };
             let fit = match fit_once(rows.as_deref()) {
                 Err(IdentError::NotExciting { cond, .. }) if rows.is_some() => {
-                    warnings.push(format!(
+                    warnings.push(IdentWarning::Note(format!(
                         "the actuator model's regression rows free of saturation do not excite it (regressor condition {cond:.2e}): all rows are used for TF_u"
-                    ));
+                    )));
                     arx_fit_rows(&p.u, None, f, o, None)
                 }
                 other => other,
@@ -516,9 +519,9 @@ pub fn identify(
     let phi_v = spectra::disturbance_spectrum(&arx, &omega, dt);
     let (phi_u, floored) = spectra::floor_spectrum(&spectra::welch(&p.u, &omega_t));
     if floored > 0 {
-        warnings.push(format!(
+        warnings.push(IdentWarning::Note(format!(
             "the input spectrum is below ε·max at {floored} grid points: the bound is uninformative there"
-        ));
+        )));
     }
     let n_order = opts.orders.na.max(opts.orders.nb);
     let delta_n_asymptotic = spectra::variance_bound(n_order, arx.n_eff, &phi_v, &phi_u);
@@ -542,10 +545,10 @@ pub fn identify(
         validation_independence: None,
     };
     if v.estimation_high.is_none() && arx_pole.is_none() {
-        warnings.push(
+        warnings.push(IdentWarning::Note(
             "the high-order ARX model's simulation overflows: no simulation error is reported for it; the low-order model's figures stand"
                 .to_string(),
-        );
+        ));
     }
     if let Some((q, qy)) = &val_prepared {
         let (q, qy) = (q, qy.as_slice());

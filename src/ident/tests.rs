@@ -67,7 +67,11 @@ fn a_zero_excess_force_falls_back_to_the_single_input_model() {
     d.actuator_excess = Some(vec![0.0; 2000]);
     let r = identify(&d, None, &opts).unwrap();
     assert!(r.arx.c.is_empty() && r.arx.theta.len() == 8);
-    assert!(r.warnings.iter().any(|w| w.contains("zero throughout")), "{:?}", r.warnings);
+    assert!(
+        r.warnings.iter().any(|w| w.to_string().contains("zero throughout")),
+        "{:?}",
+        r.warnings
+    );
 }
 
 #[test]
@@ -198,7 +202,7 @@ fn identify_leaves_saturated_rows_out_and_reports_them() {
     assert!(s.samples > 100 && s.rows_excluded > 0, "{s:?}");
     assert_eq!(s.rows_kept, r.arx.n_eff);
     assert_eq!(s.rows_kept + s.rows_excluded, 6000 - opts.orders.first_row());
-    assert!(r.warnings.iter().any(|w| w.contains(&format!("{} kept", s.rows_kept))));
+    assert!(r.warnings.iter().any(|w| w.to_string().contains(&format!("{} kept", s.rows_kept))));
     // Ĝn at the lowest grid frequency within its 3σ bound of the truth; without the
     // saturation column the clipped input's nonlinearity biases it far beyond that.
     let g0 = |w: f64| {
@@ -276,7 +280,8 @@ fn an_unstable_arx_model_warns_and_its_fit_figures_stay_finite() {
     let m = identify(&d, None, &opts).unwrap();
     assert!(m.arx_max_pole_modulus > 1.1, "{}", m.arx_max_pole_modulus);
     assert!(
-        m.warnings.iter().any(|w| w.contains("ARX model is unstable") && w.contains("|z| = 1.2")),
+        m.warnings.iter().any(|w| w.to_string().contains("ARX model is unstable")
+            && w.to_string().contains("|z| = 1.2")),
         "{:?}",
         m.warnings
     );
@@ -320,7 +325,9 @@ fn order_auto_finds_the_two_modes_and_a_poor_low_order_fit_warns() {
     };
     let r = identify(&est, Some(&val), &opts).unwrap();
     assert!(
-        r.warnings.iter().any(|w| w.contains("fits the") && w.contains("far worse")),
+        r.warnings
+            .iter()
+            .any(|w| w.to_string().contains("fits the") && w.to_string().contains("far worse")),
         "{:?}",
         r.warnings
     );
@@ -333,7 +340,7 @@ fn order_auto_finds_the_two_modes_and_a_poor_low_order_fit_warns() {
     assert_eq!(sel.candidates.len(), 8);
     assert_eq!(r.low.f.len(), 5);
     assert!(r.validation.validation.unwrap().fit_percent > 95.0);
-    assert!(!r.warnings.iter().any(|w| w.contains("far worse")), "{:?}", r.warnings);
+    assert!(!r.warnings.iter().any(|w| w.to_string().contains("far worse")), "{:?}", r.warnings);
 }
 
 /// Issue 17: u and y independent noise: Δn ≥ |Ĝn| everywhere, a warning.
@@ -348,10 +355,18 @@ fn independent_input_and_output_are_uninformative() {
         ..IdentOptions::default()
     };
     let r = identify(&d, None, &opts).unwrap();
-    assert!(r.warnings.iter().any(|w| w.contains("not informative")), "{:?}", r.warnings);
+    assert!(
+        r.warnings.iter().any(|w| w.to_string().contains("not informative")),
+        "{:?}",
+        r.warnings
+    );
     // The known system of `synthetic` is informative.
     let r = identify(&synthetic(53, 3000, 0.01), None, &opts).unwrap();
-    assert!(!r.warnings.iter().any(|w| w.contains("not informative")), "{:?}", r.warnings);
+    assert!(
+        !r.warnings.iter().any(|w| w.to_string().contains("not informative")),
+        "{:?}",
+        r.warnings
+    );
 }
 
 /// Issue 17: a nonlinear plant (a cubic output map) fails the residual tests far beyond
@@ -369,7 +384,11 @@ fn failed_residual_tests_warn() {
         ..IdentOptions::default()
     };
     let r = identify(&d, None, &opts).unwrap();
-    assert!(r.warnings.iter().any(|w| w.contains("residual test whiteness")), "{:?}", r.warnings);
+    assert!(
+        r.warnings.iter().any(|w| w.to_string().contains("residual test whiteness")),
+        "{:?}",
+        r.warnings
+    );
 }
 
 #[test]
