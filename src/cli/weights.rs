@@ -7,7 +7,7 @@ use crate::error::{Error, InputError, Result};
 use crate::io::outputs::Outputs;
 use crate::io::weights::{read_bound_view, read_weights_spec, WeightsWire};
 use crate::synth::fit::{dense_grid, FitError};
-use crate::synth::weights::{design_weights, WeightError};
+use crate::synth::weights::{design_weights, WeightError, WeightWarning};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `xytable weights`.
@@ -174,7 +174,7 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
             design = report.weights;
             if !wire.passed {
                 let worst = step.worst.as_ref().expect("a failed step has a worst mode");
-                design.warnings.push(format!(
+                design.warnings.push(WeightWarning::Note(format!(
                     "damping search: no robust_margin_relative of {:?} keeps every resonance's \
                      predicted damping {:.2}× above min({}, its own); kept {} (worst: {} at \
                      {:.1} rad/s, ζ {:.4} × retention {:.3} = {:.4} against {:.4})",
@@ -188,16 +188,16 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
                     worst.retention,
                     worst.predicted_zeta,
                     worst.required_zeta
-                ));
+                )));
             }
             search_wire = Some(wire);
         }
         // Iterations ≥ 2 design around the two-loop system: the search is iteration 1's.
         (Some(_), true) if args.previous.is_some() => {}
-        (Some(_), true) => design.warnings.push(
+        (Some(_), true) => design.warnings.push(WeightWarning::Note(
             "damping_search: no --damping-model given, the spec's robust_margin_relative is used"
                 .to_string(),
-        ),
+        )),
         (None, false) => {
             return Err(InputError::new(
                 "the spec has no damping_search: nothing to predict on the models",
@@ -223,8 +223,8 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
         })
         .collect();
     for w in &design.warnings {
-        let tolerance = w.starts_with("Vd: no order up to") || w.starts_with("Wu: no order up to");
-        ctx.warn_unless_expected(w, tolerance && !loose.is_empty());
+        let tolerance = matches!(w, WeightWarning::FitTolerance { .. });
+        ctx.warn_unless_expected(&w.to_string(), tolerance && !loose.is_empty());
     }
     if ctx.brief && !loose.is_empty() {
         ctx.note(&format!(

@@ -628,7 +628,7 @@ impl WeightsWire {
             }),
             violations: d.violations.clone(),
             provenance,
-            warnings: d.warnings.clone(),
+            warnings: d.warnings.iter().map(ToString::to_string).collect(),
         }
     }
 

@@ -430,7 +430,58 @@ pub struct WeightsDesign {
     /// Violated bounds (margin < 1), in words.
     pub violations: Vec<String>,
     /// Warnings (violations included).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<WeightWarning>,
+}
+
+/// A warning of the weights stage: printed, and recorded in the artifact's `warnings`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WeightWarning {
+    /// No order up to the fit directive's `max_order` brings the mean overbound within its
+    /// tolerance: the order `order` is kept (it still overbounds, conservatively).
+    FitTolerance {
+        /// The fitted weight (`Wu`, `Vd`).
+        weight: WeightName,
+        /// The directive's highest order.
+        max_order: usize,
+        /// The directive's tolerance, dB.
+        tolerance_db: f64,
+        /// Each order tried with its mean overbound, dB.
+        tried: Vec<(usize, f64)>,
+        /// The order kept.
+        order: usize,
+    },
+    /// A bound the weights must meet is violated on the dense grid (margin below its need).
+    BoundViolated {
+        /// The bound, in words (`|Vd| ≥ sqrt(Φd)`).
+        bound: String,
+        /// The smallest ratio of the weight to what it must bound.
+        min_ratio: f64,
+        /// Where it is smallest, rad/s.
+        at_rad_s: f64,
+    },
+    /// A note of the caller about the weights it delivers (a damping search's outcome).
+    Note(String),
+}
+
+impl std::fmt::Display for WeightWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            WeightWarning::FitTolerance { weight, max_order, tolerance_db, tried, order } => {
+                let list =
+                    tried.iter().map(|(o, db)| format!("{o}: {db:.1} dB")).collect::<Vec<_>>();
+                write!(
+                    f,
+                    "{weight}: no order up to {max_order} overbounds within {tolerance_db} dB \
+                     (mean overbound {}); order {order} kept",
+                    list.join(", ")
+                )
+            }
+            WeightWarning::BoundViolated { bound, min_ratio, at_rad_s } => {
+                write!(f, "{bound} violated: minimum ratio {min_ratio:.4} at {at_rad_s:.3} rad/s")
+            }
+            WeightWarning::Note(text) => f.write_str(text),
+        }
+    }
 }
 
 fn positive(what: &'static str, value: f64) -> Result<f64, WeightError> {
@@ -586,7 +637,7 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
             let f = fit::fit_upper_envelope(omega, &held, &dense, &held_dense, &options(d)?)?;
             let w = Weight::from_coefficients(WeightName::Wu, f.text.clone(), f.tf.num, f.tf.den)?;
             if !f.tolerance_met {
-                warnings.push(tolerance_warning("Wu", d, &f.tried, f.order));
+                warnings.push(tolerance_warning(WeightName::Wu, d, &f.tried, f.order));
             }
             (w, Some(FitInfo { order: f.order, tried: f.tried, tolerance_met: f.tolerance_met }))
         }
@@ -630,7 +681,7 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
             let f = fit::fit_upper_envelope(omega, &l_d, &dense, &l_d_dense, &options(d)?)?;
             let w = Weight::from_coefficients(WeightName::Vd, f.text.clone(), f.tf.num, f.tf.den)?;
             if !f.tolerance_met {
-                warnings.push(tolerance_warning("Vd", d, &f.tried, f.order));
+                warnings.push(tolerance_warning(WeightName::Vd, d, &f.tried, f.order));
             }
             (w, Some(FitInfo { order: f.order, tried: f.tried, tolerance_met: f.tolerance_met }))
         }
@@ -661,13 +712,15 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
         1.0,
     ))) {
         if m.min_ratio < need {
-            violations.push(format!(
-                "{what} violated: minimum ratio {:.4} at {:.3} rad/s",
-                m.min_ratio, m.at_rad_s
-            ));
+            violations.push(WeightWarning::BoundViolated {
+                bound: what.to_string(),
+                min_ratio: m.min_ratio,
+                at_rad_s: m.at_rad_s,
+            });
         }
     }
     warnings.extend(violations.iter().cloned());
+    let violations = violations.iter().map(ToString::to_string).collect();
     Ok(WeightsDesign {
         weights: AxisWeights {
             vr,
@@ -702,14 +755,19 @@ fn options(d: &FitDirective) -> Result<FitOptions, WeightError> {
     Ok(FitOptions { max_order: d.max_order, tolerance_db, margin: d.margin })
 }
 
-fn tolerance_warning(name: &str, d: &FitDirective, tried: &[(usize, f64)], order: usize) -> String {
-    let list = tried.iter().map(|(o, db)| format!("{o}: {db:.1} dB")).collect::<Vec<_>>();
-    format!(
-        "{name}: no order up to {} overbounds within {} dB (mean overbound {}); order {order} kept",
-        d.max_order,
-        d.tolerance_db,
-        list.join(", ")
-    )
+fn tolerance_warning(
+    weight: WeightName,
+    d: &FitDirective,
+    tried: &[(usize, f64)],
+    order: usize,
+) -> WeightWarning {
+    WeightWarning::FitTolerance {
+        weight,
+        max_order: d.max_order,
+        tolerance_db: d.tolerance_db,
+        tried: tried.to_vec(),
+        order,
+    }
 }
 
 /// `L(ω)` held at its value at `omega_floor` (linear interpolation in log–log), or at
@@ -735,6 +793,28 @@ fn min_ratio(omega: &[f64], w: &[f64], l: &[f64]) -> Margin {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The warnings read as the artifacts have always recorded them.
+    #[test]
+    fn weight_warnings_read_as_recorded() {
+        let w = WeightWarning::FitTolerance {
+            weight: WeightName::Wu,
+            max_order: 4,
+            tolerance_db: 0.55,
+            tried: vec![(0, 20.31), (1, 6.4)],
+            order: 1,
+        };
+        assert_eq!(
+            w.to_string(),
+            "Wu: no order up to 4 overbounds within 0.55 dB (mean overbound 0: 20.3 dB, 1: 6.4 dB); order 1 kept"
+        );
+        let w = WeightWarning::BoundViolated {
+            bound: "|Vd| ≥ sqrt(Φd)".to_string(),
+            min_ratio: 0.98765,
+            at_rad_s: 12.3456,
+        };
+        assert_eq!(w.to_string(), "|Vd| ≥ sqrt(Φd) violated: minimum ratio 0.9877 at 12.346 rad/s");
+    }
 
     #[test]
     fn checks_properness_stability_and_phase() {
