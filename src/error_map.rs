@@ -247,7 +247,7 @@ impl From<ReduceError> for Error {
             ReduceError::OrderZero
             | ReduceError::OrderTooLarge { .. }
             | ReduceError::OrderBelowUnstable { .. } => {
-                Error::Input(InputError::new(e.to_string()).field("--order"))
+                Error::Input(InputError::new(e.to_string()).field("order"))
             }
             other => Error::Numerical(other.to_string()),
         }

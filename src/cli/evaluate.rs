@@ -132,11 +132,14 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         }
         // Each model is checked with the controller of its axis: refused when there is none.
         let axes: Vec<_> = controllers.iter().map(|c| (c.path.as_path(), c.axis.label())).collect();
-        crate::io::consistency::model_has_controller(
-            p,
-            wire.axis.as_deref().unwrap_or("x"),
-            &axes,
-        )?;
+        crate::io::consistency::model_has_controller(p, wire.axis.as_deref().unwrap_or("x"), &axes)
+            .map_err(|e| match e {
+                // The library names the controllers; the command line their flag.
+                Error::Input(ie) => Error::Input(ie.hint(
+                    "give the controller of that axis with --controller, or leave the model out",
+                )),
+                other => other,
+            })?;
         let sys = wire
             .low_order
             .to_statespace()

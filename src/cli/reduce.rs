@@ -107,6 +107,23 @@ impl WeightingArg {
 
 /// Runs `xytable reduce`.
 pub fn run(args: &ReduceArgs, ctx: &Context) -> Result<()> {
+    run_input(args, ctx).map_err(order_flag)
+}
+
+/// An order out of range as the command line reports it: the library names the order, the
+/// command line its flag.
+fn order_flag(e: crate::Error) -> crate::Error {
+    match e {
+        crate::Error::Input(mut ie) if ie.field.as_deref() == Some("order") => {
+            ie.field = Some("--order".to_string());
+            crate::Error::Input(ie)
+        }
+        other => other,
+    }
+}
+
+/// `xytable reduce` on a state-space, controller or design input.
+fn run_input(args: &ReduceArgs, ctx: &Context) -> Result<()> {
     crate::io::outputs::Outputs::new()
         .input("INPUT", &args.input)
         .output("-o", &args.output)

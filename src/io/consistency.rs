@@ -51,7 +51,7 @@ pub fn model_has_controller(model: &Path, axis: &str, controllers: &[(&Path, &st
         list.join(", ")
     };
     Err(InputError::new(format!(
-        "a model of the {axis} axis, but no --controller is of that axis ({given}): its check \
+        "a model of the {axis} axis, but no controller given is of that axis ({given}): its check \
          would be skipped"
     ))
     .field(".axis")

@@ -493,7 +493,7 @@ mod tests {
         );
         let e = Error::from(balred_schur(&sys, 2).unwrap_err());
         assert_eq!(e.exit_code(), 2);
-        assert!(e.to_string().contains("--order"), "{e}");
+        assert!(matches!(&e, Error::Input(ie) if ie.field.as_deref() == Some("order")), "{e}");
     }
 
     /// The steady-state gain: G(0) = D − C A⁻¹ B (continuous), G(1) = D + C (I − A)⁻¹ B
