@@ -459,8 +459,12 @@ pub fn identify(
         let (low, sel) =
             select_order(&arx, &p.u, opts.order, &omega, dt, &g_high, &delta_n, fit_data)?;
         if !sel.meets_criteria {
-            warnings
-                .push(IdentWarning::AutoOrderUnmet { max_order: opts.order, chosen: sel.chosen });
+            warnings.push(IdentWarning::AutoOrderUnmet {
+                max_order: opts.order,
+                chosen: sel.chosen,
+                coverage: AUTO_COVERAGE,
+                fit_points: AUTO_FIT_POINTS,
+            });
         }
         (low, Some(sel))
     } else {

@@ -1,8 +1,6 @@
 //! What identification warns of: [`IdentWarning`], with the numbers that decided and advice
 //! that names the options by [`OptionNames`] (the library's words, or a caller's spelling).
 
-use crate::ident::pipeline::{AUTO_COVERAGE, AUTO_FIT_POINTS};
-
 /// How the options a warning's advice names are spelled: the library names the quantity
 /// ([`OptionNames::LIBRARY`]); a command line passes its flags.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -51,13 +49,18 @@ pub enum IdentWarning {
         /// The pole lies above the anti-alias filter's cut-off of decimated data.
         above_cutoff: bool,
     },
-    /// No order up to `max_order` meets the automatic selection's criteria
-    /// ([`AUTO_COVERAGE`], [`AUTO_FIT_POINTS`]): `chosen` is kept, the closest.
+    /// No order up to `max_order` meets the automatic selection's criteria (the share of the
+    /// grid within the bound and the fit's distance to the best, `ident::AUTO_COVERAGE` and
+    /// `ident::AUTO_FIT_POINTS`): `chosen` is kept, the closest.
     AutoOrderUnmet {
         /// The highest order tried.
         max_order: usize,
         /// The order kept.
         chosen: usize,
+        /// The share of the grid the low-order model had to keep within the bound.
+        coverage: f64,
+        /// How far (NRMSE points) its fit could be from the best.
+        fit_points: f64,
     },
     /// The output-error reduction reached the stability margin.
     StabilityMargin {
@@ -97,9 +100,9 @@ impl IdentWarning {
                     format!("a record that ends in a resonance it does not resolve, or feedback (closed-loop data of an unstable plant): record longer, or lower {arx_orders}")
                 }
             ),
-            IdentWarning::AutoOrderUnmet { max_order, chosen } => format!(
-                "{auto_order}: no order up to {max_order} keeps the low-order model within the 3σ bound of the ARX model at {:.0} % of the grid with a fit within {AUTO_FIT_POINTS} points of the best; order {chosen} is kept, the one closest to it (the candidates are in the artifact's order_selection)",
-                100.0 * AUTO_COVERAGE
+            IdentWarning::AutoOrderUnmet { max_order, chosen, coverage, fit_points } => format!(
+                "{auto_order}: no order up to {max_order} keeps the low-order model within the 3σ bound of the ARX model at {:.0} % of the grid with a fit within {fit_points} points of the best; order {chosen} is kept, the one closest to it (the candidates are in the artifact's order_selection)",
+                100.0 * coverage
             ),
             IdentWarning::StabilityMargin { order, reason, max_pole_modulus } => format!(
                 "the output-error reduction to order {order} reached the stability margin: {reason}; the low-order model keeps a pole at |z| = {max_pole_modulus:.8} (try another {order_name}, {auto_order}, or a longer record)"
@@ -133,7 +136,12 @@ mod tests {
         assert!(w
             .to_string()
             .ends_with("lower the ARX orders na/nb or use a decimation factor of 1"));
-        let w = IdentWarning::AutoOrderUnmet { max_order: 8, chosen: 4 };
+        let w = IdentWarning::AutoOrderUnmet {
+            max_order: 8,
+            chosen: 4,
+            coverage: crate::ident::AUTO_COVERAGE,
+            fit_points: crate::ident::AUTO_FIT_POINTS,
+        };
         assert!(w.text(&flags).starts_with("--order auto: no order up to 8"));
         assert!(!w.to_string().contains("--"));
         assert_eq!(IdentWarning::from("a note".to_string()).text(&flags), "a note");
