@@ -289,7 +289,7 @@ pub fn compute_bound(models: &[BoundModel], nominal: NominalChoice) -> Result<Bo
     if act.is_empty() {
         // Not an XY-table run (no PD force column): say so once, plainly.
         warnings.push(
-            "no model has an actuator model TF_u (identified only when the run has a force column, --actuator-output): actuator_gain_max is empty, so `weights` cannot fit Wu from this bound".to_string(),
+            "no model has an actuator model TF_u (identified only when the run has a force column, identify's actuator output): actuator_gain_max is empty, so `weights` cannot fit Wu from this bound".to_string(),
         );
     } else if !without.is_empty() {
         warnings.push(format!(

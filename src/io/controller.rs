@@ -124,7 +124,7 @@ impl ControllerWire {
                 "expected the controller's sample time in seconds, found null (continuous time)",
             )
             .field(".dt")
-            .hint("discretise it first, e.g. `xytable c2d K.json --dt 0.01`"));
+            .hint("discretise it first at the first loop's sample time (the c2d subcommand)"));
         }
         let sys = statespace_from_parts(self.dt, &self.a, &self.b, &self.c, &self.d)?;
         if sys.ninputs() != 2 || sys.noutputs() != 1 {
