@@ -12,7 +12,7 @@ use crate::eval::margins::{least_damped, loop_margins, robust_margin};
 use crate::io::campaign::read_campaign;
 use crate::io::controller::read_controller;
 use crate::io::eval::{AxisSummary, ControllerSummary, EvalWire, SignalSummary};
-use crate::io::model::read_model;
+use crate::io::model::read_first_loop_model;
 use crate::io::outputs::Outputs;
 use crate::io::plant::read_plant;
 use crate::sim::campaign::{default_threads, run_parallel};
@@ -114,22 +114,8 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
     let controllers = load_controllers(&args.controllers, &plant, &mut provenance)?;
     let mut models = Vec::new();
     for p in &args.models {
-        let (wire, bytes) = read_model(p)?;
+        let (wire, sys, bytes) = read_first_loop_model(p, "the robust check")?;
         provenance.add_input(p, &bytes);
-        // The robust check closes the delivered controller [Cpf, −Cfb] with the first loop
-        // (u → a_m). A model of the two-loop system (r → a_m, identified at iterations ≥ 2)
-        // already contains the previous controller, which the delivered one includes again.
-        if wire.input.starts_with("r_") {
-            return Err(InputError::new(format!(
-                "input {:?}: a model of the two-loop system; the robust check closes the \
-                 controller with models of the first loop (input u_x or u_y, as identified \
-                 in iteration 1)",
-                wire.input
-            ))
-            .field(".input")
-            .in_file(p)
-            .into());
-        }
         // Each model is checked with the controller of its axis: refused when there is none.
         let axes: Vec<_> = controllers.iter().map(|c| (c.path.as_path(), c.axis.label())).collect();
         crate::io::consistency::model_has_controller(p, wire.axis.as_deref().unwrap_or("x"), &axes)
@@ -140,10 +126,6 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
                 )),
                 other => other,
             })?;
-        let sys = wire
-            .low_order
-            .to_statespace()
-            .map_err(|e| Error::from(e.in_file(p).field(".low_order")))?;
         models.push((p.clone(), wire.axis.clone(), sys));
     }
     let mut bounds: Vec<AxisBound> = Vec::new();

@@ -129,21 +129,8 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
         (Some(search), false) => {
             let mut models = Vec::new();
             for p in &args.damping_models {
-                let (wire, bytes) = crate::io::model::read_model(p)?;
-                if wire.input.starts_with("r_") {
-                    return Err(InputError::new(format!(
-                        "input {:?}: a model of the two-loop system; the damping search \
-                         predicts with models of the first loop (input u_x or u_y)",
-                        wire.input
-                    ))
-                    .field(".input")
-                    .in_file(p)
-                    .into());
-                }
-                let sys = wire
-                    .low_order
-                    .to_statespace()
-                    .map_err(|e| Error::from(e.in_file(p).field(".low_order")))?;
+                let (_, sys, bytes) =
+                    crate::io::model::read_first_loop_model(p, "the damping search")?;
                 models.push((p.display().to_string(), sys));
                 model_inputs.push((p.clone(), bytes));
             }

@@ -23,7 +23,11 @@
 use serde::Serialize;
 
 /// The share of the last second's fast error that its unexplained part must reach to be a
-/// growing oscillation of the loop's own ([`judge_motion`]).
+/// growing oscillation of the loop's own ([`judge_motion`]). Measured on the sweep at
+/// k = 4.6 kN/m, y = −0.25 m: the forced response's residue was at most 5 % of the fast error
+/// with both loops (masses ×1.25, the default controllers) and 20 % for the default plant's
+/// first loop alone with the record cut at the end of the test (the edge the hold now
+/// removes); an oscillation of the loop's own is judged once it is a quarter.
 pub const OWN_SHARE: f64 = 0.25;
 
 /// Peak deceleration (m/s²) of the smooth stop that starts the hold: the 3 m/s² acceleration

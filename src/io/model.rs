@@ -687,6 +687,33 @@ pub fn read_model(path: &Path) -> Result<(ModelWire, Vec<u8>)> {
     Ok((wire, bytes))
 }
 
+/// Reads a `model` artifact of the first loop (input `u_x` / `u_y`, as identified in
+/// iteration 1) for a check that closes a delivered controller `[Cpf, −Cfb]` around it:
+/// the wire value, its low-order model and the file's bytes. A model of the two-loop system
+/// (input `r_…`, iterations ≥ 2) already contains the previous controller, which the
+/// delivered one includes again, so it is refused; `what` names the check in the message.
+pub fn read_first_loop_model(
+    path: &Path,
+    what: &str,
+) -> Result<(ModelWire, crate::lti::StateSpace, Vec<u8>)> {
+    let (wire, bytes) = read_model(path)?;
+    if wire.input.starts_with("r_") {
+        return Err(InputError::new(format!(
+            "input {:?}: a model of the two-loop system; {what} closes the controller with \
+             models of the first loop (input u_x or u_y, as identified in iteration 1)",
+            wire.input
+        ))
+        .field(".input")
+        .in_file(path)
+        .into());
+    }
+    let sys = wire
+        .low_order
+        .to_statespace()
+        .map_err(|e| Error::from(e.in_file(path).field(".low_order")))?;
+    Ok((wire, sys, bytes))
+}
+
 /// Reads a `model` artifact as `bound` needs it.
 pub fn read_bound_model(path: &Path) -> Result<(BoundModel, Vec<u8>)> {
     let (wire, bytes) = read_model(path)?;

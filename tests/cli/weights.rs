@@ -134,9 +134,7 @@ fn resonant_model() -> (serde_json::Value, xytable::lti::StateSpace) {
     )
     .unwrap();
     let g = xytable::lti::discretize::c2d_zoh(&g, dt).unwrap();
-    let rows = |a: &Mat| -> Vec<Vec<f64>> {
-        (0..a.nrows()).map(|i| (0..a.ncols()).map(|j| a[(i, j)]).collect()).collect()
-    };
+    let rows = xytable::io::statespace::matrix_to_rows;
     m["low_order"] = json!({"kind": "statespace", "schema_version": 1, "dt": dt,
         "A": rows(&g.a), "B": rows(&g.b), "C": rows(&g.c), "D": rows(&g.d)});
     (m, g)
