@@ -128,13 +128,59 @@ pub enum Error {
         source: std::io::Error,
     },
     /// A numerical breakdown with its reason (a Riccati solution that does not exist, a
-    /// singular pencil, an iteration that did not converge). Exit code 3.
-    #[error("numerical breakdown: {}", compact_numbers(.0))]
-    Numerical(String),
+    /// singular pencil, an iteration that did not converge): the kernel's typed error, with
+    /// the files it was met in. Exit code 3.
+    #[error("numerical breakdown: {}", compact_numbers(&.0.to_string()))]
+    Numerical(#[source] Failure),
     /// A negative verdict that is not an error (an unstable case in `evaluate`, no γ below
-    /// the given bound in `synthesize`). Exit code 1.
+    /// the given bound in `synthesize`), with the stage's typed finding. Exit code 1.
     #[error("{0}")]
-    Verdict(String),
+    Verdict(#[source] Failure),
+}
+
+/// What a numerical breakdown or a negative verdict carries to the top: the typed error of
+/// the stage that met it (its numbers intact, [`Failure::downcast_ref`] gets them back) and
+/// where it was met (files, a stage), outermost first. Displayed as
+/// `context: … : cause`.
+#[derive(Debug)]
+pub struct Failure {
+    context: Vec<String>,
+    cause: Box<dyn std::error::Error + Send + Sync + 'static>,
+}
+
+impl Failure {
+    /// A failure caused by a typed error (or, where a stage has no type for it, a message).
+    pub fn new(cause: impl Into<Box<dyn std::error::Error + Send + Sync + 'static>>) -> Self {
+        Failure { context: Vec::new(), cause: cause.into() }
+    }
+    /// Adds where it was met (a file, a stage) in front of the context it has.
+    pub fn context(mut self, context: impl fmt::Display) -> Self {
+        self.context.insert(0, context.to_string());
+        self
+    }
+    /// The error that caused it.
+    pub fn cause(&self) -> &(dyn std::error::Error + Send + Sync + 'static) {
+        &*self.cause
+    }
+    /// The cause as the stage's own error type, if it is one.
+    pub fn downcast_ref<T: std::error::Error + 'static>(&self) -> Option<&T> {
+        self.cause.downcast_ref::<T>()
+    }
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for c in &self.context {
+            write!(f, "{c}: ")?;
+        }
+        write!(f, "{}", self.cause)
+    }
+}
+
+impl std::error::Error for Failure {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&*self.cause)
+    }
 }
 
 impl Error {
@@ -144,6 +190,44 @@ impl Error {
             Error::Verdict(_) => 1,
             Error::Input(_) | Error::Io { .. } => 2,
             Error::Numerical(_) => 3,
+        }
+    }
+
+    /// A numerical breakdown caused by a typed error (or a message).
+    pub fn numerical(cause: impl Into<Box<dyn std::error::Error + Send + Sync + 'static>>) -> Self {
+        Error::Numerical(Failure::new(cause))
+    }
+
+    /// A negative verdict: the stage's typed finding (or a message).
+    pub fn verdict(cause: impl Into<Box<dyn std::error::Error + Send + Sync + 'static>>) -> Self {
+        Error::Verdict(Failure::new(cause))
+    }
+
+    /// The typed error that caused a breakdown or a verdict, as `T` if it is one (a
+    /// library user's way to the numbers: `e.cause_as::<SynthError>()`).
+    pub fn cause_as<T: std::error::Error + 'static>(&self) -> Option<&T> {
+        match self {
+            Error::Numerical(f) | Error::Verdict(f) => f.downcast_ref::<T>(),
+            Error::Input(_) | Error::Io { .. } => None,
+        }
+    }
+
+    /// Attaches where a breakdown or a verdict was met (a file, a stage) in front of its
+    /// message; bad input keeps its own file and field (see [`Error::in_file`]).
+    pub fn context(self, context: impl fmt::Display) -> Self {
+        match self {
+            Error::Numerical(f) => Error::Numerical(f.context(context)),
+            Error::Verdict(f) => Error::Verdict(f.context(context)),
+            other => other,
+        }
+    }
+
+    /// Attaches the file an error came from: bad input gets it as its file (if it has none),
+    /// a breakdown or a verdict as context in front of its message.
+    pub fn at_file(self, file: impl AsRef<Path>) -> Self {
+        match self {
+            e @ (Error::Numerical(_) | Error::Verdict(_)) => e.context(file.as_ref().display()),
+            other => other.in_file(file),
         }
     }
 
@@ -180,7 +264,7 @@ mod tests {
         assert_eq!(compact_numbers(plain), plain);
         let e = InputError::new(format!("expected at most 1e10 N/m, found {}", 1e300)).field("--k");
         assert_eq!(e.to_string(), "--k: expected at most 1e10 N/m, found 1e300");
-        let n = Error::Numerical(format!("dt = {}", 1e308));
+        let n = Error::numerical(format!("dt = {}", 1e308));
         assert_eq!(n.to_string(), "numerical breakdown: dt = 1e308");
     }
 }

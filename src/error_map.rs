@@ -67,7 +67,7 @@ impl From<BoundError> for Error {
 impl From<IdentError> for Error {
     fn from(e: IdentError) -> Self {
         match &e {
-            IdentError::Lstsq(_) | IdentError::Eigen(_) => Error::Numerical(e.to_string()),
+            IdentError::Lstsq(_) | IdentError::Eigen(_) => Error::numerical(e),
             IdentError::ConstantSignal { column, .. }
             | IdentError::NotExciting { column, .. }
             | IdentError::InputNotExciting { column, .. } => {
@@ -104,14 +104,14 @@ impl From<FrictionError> for Error {
 // crate::linalg::lstsq
 impl From<LstsqError> for Error {
     fn from(e: LstsqError) -> Self {
-        Error::Numerical(e.to_string())
+        Error::numerical(e)
     }
 }
 
 // crate::linalg::lyapunov
 impl From<LyapunovError> for Error {
     fn from(e: LyapunovError) -> Self {
-        Error::Numerical(e.to_string())
+        Error::numerical(e)
     }
 }
 
@@ -124,7 +124,7 @@ impl From<RiccatiError> for Error {
             | RiccatiError::NotSymmetric { .. }
             | RiccatiError::NotHamiltonian { .. }
             | RiccatiError::SingularR { .. } => crate::Error::input(e.to_string()),
-            _ => crate::Error::Numerical(e.to_string()),
+            _ => Error::numerical(e),
         }
     }
 }
@@ -136,7 +136,7 @@ impl From<SchurError> for Error {
             SchurError::NotSquare(..) | SchurError::NonFinite { .. } => {
                 crate::Error::input(e.to_string())
             }
-            _ => crate::Error::Numerical(e.to_string()),
+            _ => Error::numerical(e),
         }
     }
 }
@@ -144,7 +144,7 @@ impl From<SchurError> for Error {
 // crate::linalg::sylvester
 impl From<SylvesterError> for Error {
     fn from(e: SylvesterError) -> Self {
-        Error::Numerical(e.to_string())
+        Error::numerical(e)
     }
 }
 
@@ -154,7 +154,7 @@ impl From<ConnectError> for Error {
         match e {
             ConnectError::Lti(e) => e.into(),
             ConnectError::BadSign(_) => Error::input(e.to_string()),
-            ConnectError::IllPosedLoop { .. } => Error::Numerical(e.to_string()),
+            ConnectError::IllPosedLoop { .. } => Error::numerical(e),
         }
     }
 }
@@ -164,7 +164,7 @@ impl From<DiscretizeError> for Error {
     fn from(e: DiscretizeError) -> Self {
         match &e {
             DiscretizeError::Singular { .. } | DiscretizeError::Overflow { .. } => {
-                Error::Numerical(e.to_string())
+                Error::numerical(e)
             }
             DiscretizeError::NotContinuous(_) | DiscretizeError::NotDiscrete => {
                 Error::Input(InputError::new(e.to_string()).field(".dt"))
@@ -177,7 +177,7 @@ impl From<DiscretizeError> for Error {
 // crate::lti::gram
 impl From<GramError> for Error {
     fn from(e: GramError) -> Self {
-        Error::Numerical(e.to_string())
+        Error::numerical(e)
     }
 }
 
@@ -186,7 +186,7 @@ impl From<MinrealError> for Error {
     fn from(e: MinrealError) -> Self {
         match e {
             MinrealError::BadTolerance(_) => Error::input(e.to_string()),
-            MinrealError::SvdNoConvergence { .. } => Error::Numerical(e.to_string()),
+            MinrealError::SvdNoConvergence { .. } => Error::numerical(e),
         }
     }
 }
@@ -194,14 +194,14 @@ impl From<MinrealError> for Error {
 // crate::lti::norms
 impl From<NormError> for Error {
     fn from(e: NormError) -> Self {
-        Error::Numerical(e.to_string())
+        Error::numerical(e)
     }
 }
 
 // crate::lti::poles
 impl From<EigenError> for Error {
     fn from(e: EigenError) -> Self {
-        Error::Numerical(e.to_string())
+        Error::numerical(e)
     }
 }
 
@@ -210,7 +210,7 @@ impl From<ZerosError> for Error {
     fn from(e: ZerosError) -> Self {
         match e {
             ZerosError::NotSquare { .. } => Error::input(e.to_string()),
-            _ => Error::Numerical(e.to_string()),
+            _ => Error::numerical(e),
         }
     }
 }
@@ -249,7 +249,7 @@ impl From<ReduceError> for Error {
             | ReduceError::OrderBelowUnstable { .. } => {
                 Error::Input(InputError::new(e.to_string()).field("order"))
             }
-            other => Error::Numerical(other.to_string()),
+            other => Error::numerical(other),
         }
     }
 }
@@ -259,7 +259,7 @@ impl From<WeightedError> for Error {
     fn from(e: WeightedError) -> Self {
         match e {
             WeightedError::Reduce(r) => r.into(),
-            other => crate::Error::Numerical(other.to_string()),
+            other => Error::numerical(other),
         }
     }
 }
@@ -267,7 +267,7 @@ impl From<WeightedError> for Error {
 // crate::sim::integrator
 impl From<IntegratorError> for Error {
     fn from(e: IntegratorError) -> Self {
-        crate::Error::Numerical(e.to_string())
+        Error::numerical(e)
     }
 }
 
@@ -291,7 +291,7 @@ impl From<SimError> for Error {
         match e {
             SimError::Experiment(e) => e.into(),
             SimError::Integrator(e) => e.into(),
-            SimError::Diverged { .. } => crate::Error::Numerical(e.to_string()),
+            SimError::Diverged { .. } => Error::numerical(e),
             SimError::TooManySubsteps { .. } | SimError::UnmeasuredInput { .. } => {
                 crate::Error::input(e.to_string())
             }
@@ -335,10 +335,10 @@ impl From<SynthError> for Error {
             SynthError::P21ZeroOnAxis { .. } => Error::Input(InputError::new(msg).hint(
                 "a zero on the imaginary axis from the disturbances to the measurements, typically of a noise or disturbance weight or of the plant: move it slightly into the left half plane",
             )),
-            SynthError::Infeasible { .. } => Error::Verdict(msg),
+            SynthError::Infeasible { .. } => Error::verdict(e.clone()),
             SynthError::IllPosedLoopShift { .. }
             | SynthError::Breakdown { .. }
-            | SynthError::VerificationFailed { .. } => Error::Numerical(msg),
+            | SynthError::VerificationFailed { .. } => Error::numerical(e.clone()),
         }
     }
 }
@@ -373,8 +373,8 @@ impl From<XyError> for Error {
     fn from(e: XyError) -> Self {
         match e {
             XyError::Synth(s) => Error::from(s),
-            XyError::Bilinear { .. } | XyError::Connect(_) => Error::Numerical(e.to_string()),
-            XyError::TuneNoFeasible { .. } => Error::Verdict(e.to_string()),
+            XyError::Bilinear { .. } | XyError::Connect(_) => Error::numerical(e),
+            XyError::TuneNoFeasible { .. } => Error::verdict(e),
             XyError::PreviousSampleTime { .. } => {
                 Error::Input(InputError::new(e.to_string()).field(".dt"))
             }
@@ -389,6 +389,6 @@ impl From<XyError> for Error {
 // crate::reduce::auto
 impl From<ClosedLoopError> for Error {
     fn from(e: ClosedLoopError) -> Self {
-        Error::Numerical(e.to_string())
+        Error::numerical(e)
     }
 }

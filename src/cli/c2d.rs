@@ -61,12 +61,7 @@ pub struct D2cArgs {
 
 /// Attaches the input file to an error of the map (bad input or numerical breakdown).
 fn in_file(e: DiscretizeError, path: &Path) -> crate::Error {
-    match crate::Error::from(e) {
-        crate::Error::Numerical(msg) => {
-            crate::Error::Numerical(format!("{}: {msg}", path.display()))
-        }
-        other => other.in_file(path),
-    }
+    crate::Error::from(e).at_file(path)
 }
 
 /// Shortest sample time relative to the system's speed: dt·‖A‖_F ≥ √ε ≈ 1.5e-8. A pole λ

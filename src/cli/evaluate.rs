@@ -268,11 +268,8 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
     }
     out.json(&args.output, &wire)?;
     out.commit()?;
-    match verdict.failures() {
-        Some(what) => Err(Error::Verdict(format!(
-            "{}: the controllers fail the stability checks: {what}",
-            args.output.display()
-        ))),
+    match verdict.failed() {
+        Some(failed) => Err(Error::verdict(failed).context(args.output.display())),
         None => Ok(()),
     }
 }
@@ -334,7 +331,7 @@ pub(crate) fn linear_checks(
     bounds: &[AxisBound],
 ) -> Result<Vec<LinearCheck>> {
     let mut out = Vec::new();
-    let numerical = |e: crate::sim::linearize::LinearizeError| Error::Numerical(e.to_string());
+    let numerical = |e: crate::sim::linearize::LinearizeError| Error::numerical(e);
     let check = |axis: Axis,
                  k_n_per_m: f64,
                  y_m: f64,
@@ -359,7 +356,7 @@ pub(crate) fn linear_checks(
             if same { two_loop_closed_loop(g, &c.sys) } else { closed_loop_any_rate(g, &c.sys) };
         // A breakdown of the closed loop comes from the controller's numbers (e.g. 1e308).
         let cl = cl.map_err(|e| match e {
-            Error::Numerical(msg) => Error::Numerical(format!("{}: {msg}", c.path.display())),
+            e @ Error::Numerical(_) => e.context(c.path.display()),
             other => other.in_file(&c.path),
         })?;
         lc.two_loop = Some(pole_figure(&cl)?);

@@ -170,7 +170,7 @@ pub fn run(args: ExportArgs, ctx: &Context) -> Result<()> {
         &ExportOptions { name: args.name.clone(), lang, precision, header },
     )
     .map_err(|e| match e {
-        crate::control::export::ExportError::Realisation { .. } => Error::Numerical(e.to_string()),
+        crate::control::export::ExportError::Realisation { .. } => Error::numerical(e),
         other => Error::from(InputError::new(other.to_string())),
     })?;
     for (name, text) in generated.files {

@@ -255,7 +255,7 @@ fn auto_order(
         AutoError::Reduce(e) => crate::Error::from(e).in_file(&args.input),
         AutoError::ClosedLoop(e) => crate::Error::from(e),
         e @ (AutoError::FullOrderUnstable | AutoError::NoOrder { .. }) => {
-            crate::Error::Numerical(format!("{}: {e}", args.input.display()))
+            crate::Error::numerical(e).context(args.input.display())
         }
     })?;
     let AutoReduction { reduction: mut red, gamma: g, full_gamma: full, warnings, passed_over } =
@@ -334,11 +334,11 @@ fn auto_order_combined(
         ctx.warn(&note);
         // The γ of the delivered controller: its closed loop with this iteration's plant.
         let gamma = closed_loop_norm(plant, new)?.ok_or_else(|| {
-            crate::Error::Numerical(format!(
-                "{}: the kept previous controller does not stabilise this iteration's \
-                 generalized plant",
-                args.input.display()
-            ))
+            crate::Error::numerical(
+                "the kept previous controller does not stabilise this iteration's generalized \
+                 plant",
+            )
+            .context(args.input.display())
         })?;
         let red = Reduction {
             sys: k_full.clone(),

@@ -129,10 +129,7 @@ fn run_generalized_plant(path: &Path, args: &Args, ctx: &Context, mut out: Outpu
     let (plant, wire, bytes) = read_generalized_plant(path)?;
     provenance.add_input(path, &bytes);
     let spinner = crate::cli::kernel_spinner(ctx, plant.sys.nstates(), "synthesize: γ-iteration");
-    let design = hinfsyn(&plant, &opts).map_err(|e| match Error::from(e) {
-        Error::Numerical(msg) => Error::Numerical(format!("{}: {msg}", path.display())),
-        other => other.in_file(path),
-    })?;
+    let design = hinfsyn(&plant, &opts).map_err(|e| Error::from(e).at_file(path))?;
     spinner.finish_and_clear();
     for w in &design.warnings {
         ctx.warn(w);
@@ -195,17 +192,15 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context, mut files: Outputs) -> 
             );
             // The library names the search; the command line names its flag.
             if matches!(e, crate::synth::xy::XyError::TuneNoFeasible { .. }) {
-                return crate::Error::Verdict(format!("--tune-we: {e}"));
+                return crate::Error::verdict(e).context("--tune-we");
             }
             let err = crate::Error::from(e);
             match (&previous, in_previous, err) {
                 (Some((p, _, _)), true, err) => err.in_file(p),
                 // A breakdown comes from the data of both files (e.g. a huge We_scale).
-                (_, _, crate::Error::Numerical(msg)) => crate::Error::Numerical(format!(
-                    "{}, {}: {msg}",
-                    bound_path.display(),
-                    weights_path.display()
-                )),
+                (_, _, err @ crate::Error::Numerical(_)) => {
+                    err.context(format!("{}, {}", bound_path.display(), weights_path.display()))
+                }
                 (_, _, err) => err.in_file(bound_path),
             }
         })?;

@@ -148,8 +148,8 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
                 crate::synth::damping::DampingError::Weights { source, .. } => {
                     weights_error(source)
                 }
-                other => Error::Numerical(format!(
-                    "{}, {}: damping search: {other}",
+                other => Error::numerical(other).context("damping search").context(format!(
+                    "{}, {}",
                     args.bound.display(),
                     args.spec.display()
                 )),

@@ -275,7 +275,27 @@ impl CampaignVerdict {
         }
         Some(what.join("; "))
     }
+
+    /// The negative verdict as an error (carried to the top: the lists stay typed), or
+    /// `None` when every check passed.
+    pub fn failed(self) -> Option<ChecksFailed> {
+        (!self.all_checks_passed()).then_some(ChecksFailed(self))
+    }
 }
+
+/// The evaluation's negative verdict: the campaign's checks that failed. Displayed as the
+/// clauses of [`CampaignVerdict::failures`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChecksFailed(pub CampaignVerdict);
+
+impl std::fmt::Display for ChecksFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let what = self.0.failures().unwrap_or_default();
+        write!(f, "the controllers fail the stability checks: {what}")
+    }
+}
+
+impl std::error::Error for ChecksFailed {}
 
 #[cfg(test)]
 mod tests {
@@ -314,6 +334,21 @@ mod tests {
         assert_eq!(
             bad.failures().as_deref(),
             Some("margins below the requirements: y: y: delay margin 0.50 samples, below 1")
+        );
+        // As an error the verdict keeps its lists; the top level gets them back typed.
+        assert_eq!(ok.failed(), None);
+        let failed = bad.clone().failed().expect("a certificate failed");
+        assert_eq!(failed.0, bad);
+        let top = crate::Error::verdict(failed).context("eval.json");
+        assert_eq!(top.exit_code(), 1);
+        assert_eq!(
+            top.cause_as::<ChecksFailed>().map(|f| &f.0.certificate_failures),
+            Some(&bad.certificate_failures)
+        );
+        assert_eq!(
+            top.to_string(),
+            "eval.json: the controllers fail the stability checks: margins below the \
+             requirements: y: y: delay margin 0.50 samples, below 1"
         );
     }
 }

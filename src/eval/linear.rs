@@ -42,7 +42,7 @@ pub fn two_loop_closed_loop(g: &StateSpace, k: &StateSpace) -> Result<StateSpace
     let dg = g.d[(0, 0)];
     let d = Mat::from_row_slice(3, 2, &[1.0, -dg, 1.0, 0.0, 0.0, dg]);
     let p = StateSpace::new(g.a.clone(), b, c, d, g.time)?;
-    lft_lower(&p, k, 2, 1).map_err(|e| Error::Numerical(format!("two-loop closed loop: {e}")))
+    lft_lower(&p, k, 2, 1).map_err(|e| Error::numerical(e).context("two-loop closed loop"))
 }
 
 /// The stability figure of a system: max |pole| (discrete) or max Re(pole) (continuous).
@@ -103,7 +103,7 @@ pub fn closed_loop_any_rate(g: &StateSpace, k: &StateSpace) -> Result<StateSpace
         match s.time {
             TimeBase::Continuous => Ok(s.clone()),
             TimeBase::Discrete { .. } => d2c_tustin(s, None)
-                .map_err(|e| Error::Numerical(format!("inverse Tustin map for the check: {e}"))),
+                .map_err(|e| Error::numerical(e).context("inverse Tustin map for the check")),
         }
     };
     two_loop_closed_loop(&to_c(g)?, &to_c(k)?)

@@ -81,7 +81,7 @@ pub struct AnalysisWire {
 /// bytes it writes with it).
 pub fn to_json_text(wire: &AnalysisWire) -> Result<String> {
     let mut text = serde_json::to_string_pretty(wire)
-        .map_err(|e| Error::Numerical(format!("analysis: cannot serialize: {e}")))?;
+        .map_err(|e| Error::numerical(e).context("analysis: cannot serialize"))?;
     text.push('\n');
     Ok(text)
 }

@@ -390,8 +390,9 @@ impl Drop for Outputs {
 /// Serialises `value` the way every artifact is written: pretty JSON, fields in declaration
 /// order, a final newline.
 pub fn json_bytes<T: Serialize>(path: &Path, value: &T) -> Result<Vec<u8>> {
-    let mut text = serde_json::to_string_pretty(value)
-        .map_err(|e| Error::Numerical(format!("{}: cannot serialize: {e}", path.display())))?;
+    let mut text = serde_json::to_string_pretty(value).map_err(|e| {
+        Error::numerical(e).context(format!("{}: cannot serialize", path.display()))
+    })?;
     text.push('\n');
     Ok(text.into_bytes())
 }

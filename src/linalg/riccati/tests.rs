@@ -231,8 +231,14 @@ fn undetectable_mode_on_the_axis_has_no_stabilizing_solution() {
     let a = Mat::from_row_slice(2, 2, &[c, -s, s, c]);
     let e = dare_schur(&a, &b, &Mat::zeros(2, 2), &r, None).unwrap_err();
     assert!(matches!(e, RiccatiError::EigenvaluesOnBoundary { .. }), "{e}");
-    // The error maps to a numerical breakdown (exit 3).
-    assert_eq!(crate::Error::from(e).exit_code(), 3);
+    // The error maps to a numerical breakdown (exit 3) that carries the typed error.
+    let top = crate::Error::from(e.clone()).context("plant.json");
+    assert_eq!(top.exit_code(), 3);
+    assert_eq!(top.cause_as::<RiccatiError>(), Some(&e));
+    assert!(top.cause_as::<crate::lti::norms::NormError>().is_none());
+    assert_eq!(top.to_string(), format!("numerical breakdown: plant.json: {e}"));
+    let source = std::error::Error::source(&top).and_then(std::error::Error::source);
+    assert_eq!(source.map(|s| s.to_string()), Some(e.to_string()));
 }
 
 #[test]

@@ -194,6 +194,11 @@ fn infeasible_up_to_gamma_max_is_a_verdict_with_the_condition() {
     let e = hinfsyn(&p, &o).unwrap_err();
     assert!(matches!(e, SynthError::Infeasible { gamma_max, .. } if gamma_max == 0.8), "{e}");
     assert!(matches!(Error::from(e.clone()), Error::Verdict(_)));
+    // The verdict carries the kernel's typed error to the top, its numbers intact, and a
+    // file attached in front keeps it.
+    let top = Error::from(e.clone()).at_file("design.json");
+    assert_eq!(top.cause_as::<SynthError>(), Some(&e));
+    assert_eq!(top.to_string(), format!("design.json: {e}"));
     assert!(e.to_string().contains("no H∞ controller with γ ≤ 0.8"), "{e}");
 }
 
