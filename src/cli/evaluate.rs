@@ -11,7 +11,10 @@ use crate::eval::linear::{closed_loop_any_rate, pole_figure, two_loop_closed_loo
 use crate::eval::margins::{least_damped, loop_margins, robust_margin};
 use crate::io::campaign::read_campaign;
 use crate::io::controller::read_controller;
-use crate::io::eval::{AxisSummary, ControllerSummary, EvalWire, SignalSummary};
+use crate::io::eval::{
+    AxisSummary, CaseEvaluationWire, CertificateWire, ControllerSummary, EvalWire, LinearCheckWire,
+    RobustCheckWire, SignalSummary,
+};
 use crate::io::model::read_first_loop_model;
 use crate::io::outputs::Outputs;
 use crate::io::plant::read_plant;
@@ -241,20 +244,20 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
                 conditioned: c.second_loop.is_conditioned(),
             })
             .collect(),
-        options: opts.clone(),
+        options: (&opts).into(),
         all_stable: verdict.all_stable(),
         all_checks_passed: verdict.all_checks_passed(),
-        certificates,
+        certificates: certificates.iter().map(CertificateWire::from).collect(),
         unstable_cases: verdict.unstable_cases.clone(),
         first_loop_unstable_cases: verdict.first_loop_unstable_cases.clone(),
         robust_failures: verdict.robust_failures.clone(),
         linear_failures: verdict.linear_failures.clone(),
         first_loop_linear_failures: verdict.first_loop_linear_failures.clone(),
         summary,
-        cases,
-        stability_cases,
-        linear,
-        robust,
+        cases: cases.iter().map(CaseEvaluationWire::from).collect(),
+        stability_cases: stability_cases.iter().map(CaseEvaluationWire::from).collect(),
+        linear: linear.iter().map(LinearCheckWire::from).collect(),
+        robust: robust.iter().map(RobustCheckWire::from).collect(),
         provenance: Some(provenance),
         warnings,
     };

@@ -5,10 +5,9 @@ use crate::eval::metrics::{axis_metrics, AxisMetrics, AxisSignals};
 use crate::eval::verdict::{judge, judge_motion, Verdict, VerdictOptions};
 use crate::sim::experiment::SimError;
 use crate::sim::{simulate, Axis, Experiment, Plant, RunResult, Signal, SimOptions};
-use serde::Serialize;
 
 /// Options of an evaluation.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct EvalOptions {
     /// The start-up excluded from `rms_after_startup_m` (s): the raised-cosine fade-in.
     pub startup_s: f64,
@@ -23,7 +22,7 @@ impl Default for EvalOptions {
 }
 
 /// One loop configuration (first loop alone, or with second loops) on one case.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LoopEvaluation {
     /// x axis figures over the test signal.
     pub x: AxisMetrics,
@@ -49,7 +48,7 @@ impl LoopEvaluation {
 }
 
 /// A test case with and without the second loop.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct CaseEvaluation {
     /// The run name (`x-k4.6-yfollow-sine`).
     pub name: String,

@@ -9,10 +9,9 @@ use crate::eval::margins::{robust_margin, Damping, LoopMargins};
 use crate::lti::StateSpace;
 use crate::sim::Axis;
 use nalgebra::Complex;
-use serde::Serialize;
 
 /// The linearised check at one spring and fixed y.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
 pub struct LinearCheck {
     /// `x` or `y`.
     pub axis: String,
@@ -37,7 +36,7 @@ pub struct LinearCheck {
 }
 
 /// The certificate of one axis' controller: its margins against the requirements.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
 pub struct Certificate {
     /// `x` or `y`.
     pub axis: String,
@@ -62,7 +61,7 @@ pub struct Certificate {
 }
 
 /// The controller closed with one identified model.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone)]
 pub struct RobustCheck {
     /// The model file.
     pub model: String,

@@ -19,7 +19,6 @@ use crate::lti::discretize::d2c_tustin;
 use crate::lti::poles::{poles, EigenError};
 use crate::lti::{StateSpace, TimeBase};
 use nalgebra::Complex;
-use serde::Serialize;
 
 /// The two-loop closed loop from r to `e = r − a_m` of the first-loop system `g` (u → a_m)
 /// and the controller `k` ([r, a_m] → u), both on the same time base.
@@ -46,7 +45,7 @@ pub fn two_loop_closed_loop(g: &StateSpace, k: &StateSpace) -> Result<StateSpace
 }
 
 /// The stability figure of a system: max |pole| (discrete) or max Re(pole) (continuous).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct PoleFigure {
     /// `"discrete"` (figure is the pole radius, stable below 1) or `"continuous"` (figure is
     /// the largest real part, stable below 0).

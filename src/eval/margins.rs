@@ -39,7 +39,6 @@ use crate::lti::freq::{frequency_point, HessenbergForm};
 use crate::lti::poles::{poles, EigenError};
 use crate::lti::{StateSpace, TimeBase};
 use nalgebra::Complex;
-use serde::Serialize;
 
 /// Lowest frequency of the crossing search (rad/s).
 pub const OMEGA_MIN: f64 = 1e-3;
@@ -49,7 +48,7 @@ pub const OMEGA_MAX_CONTINUOUS: f64 = 1e4;
 pub const GRID_POINTS: usize = 4000;
 
 /// The least damped pole of a system.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Damping {
     /// Its damping ratio ζ (1 for a real stable pole, ≤ 0 for an unstable one).
     pub zeta: f64,
@@ -87,7 +86,7 @@ pub fn least_damped(sys: &StateSpace) -> Result<Damping, EigenError> {
 }
 
 /// The margins of the loop gain L (see the module documentation).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LoopMargins {
     /// The smallest gain margin `1/|L|` over the phase crossovers where it exceeds 1 (None:
     /// no phase crossover with |L| < 1).

@@ -17,10 +17,8 @@
 //! The camera figure `r − a_m` is kept beside it (`measured_*`) for comparison with the
 //! thesis.
 
-use serde::Serialize;
-
 /// Tracking figures of one axis.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct AxisMetrics {
     /// RMS of `r − a_e` over the test signal (m).
     pub rms_m: f64,

@@ -20,8 +20,6 @@
 //! not the true one, so the true position `a_e` is used. Default tolerances: a hold of 6 s,
 //! the last 2 s judged, 1 mm peak to peak (7 camera quanta), the bound 1 m.
 
-use serde::Serialize;
-
 /// The share of the last second's fast error that its unexplained part must reach to be a
 /// growing oscillation of the loop's own ([`judge_motion`]). Measured on the sweep at
 /// k = 4.6 kN/m, y = −0.25 m: the forced response's residue was at most 5 % of the fast error
@@ -49,8 +47,7 @@ pub fn extend_with_stop(r: &mut Vec<f64>, n: usize, dt: f64) {
 }
 
 /// The verdict on one axis of one run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(tag = "verdict", rename_all = "snake_case")]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Verdict {
     /// Bounded and at rest at the end of the hold.
     Stable {
@@ -242,7 +239,7 @@ fn unexplained(y: &[f64], x: &[f64], dt: f64) -> Vec<f64> {
 }
 
 /// Parameters of the verdict (see the module documentation).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct VerdictOptions {
     /// Length of the hold appended to the test signal (s).
     pub hold_s: f64,

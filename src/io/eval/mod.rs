@@ -3,11 +3,22 @@
 //! every spring and fixed y, the robust-stability check against identified models, and a
 //! summary of the improvement per axis and signal.
 //!
-//! Output only (the pipeline reads it into the report). Figures that can be undefined (a
-//! diverged run's RMS) are written as `null`.
+//! Output only (the pipeline reads it into the report, through `io::report`'s view). The
+//! evaluation's results are `eval`'s domain types; what is in the file are their mirrors here
+//! ([`cases`], [`checks`]), each converted from its domain type with `From`, field for field.
+//! Figures that can be undefined (a diverged run's RMS) are written as `null`.
 
-use crate::eval::case::{CaseEvaluation, EvalOptions};
-use crate::eval::checks::{Certificate, LinearCheck, RobustCheck};
+pub mod cases;
+pub mod checks;
+
+pub use cases::{
+    AxisMetricsWire, CaseEvaluationWire, EvalOptionsWire, LoopEvaluationWire, VerdictOptionsWire,
+    VerdictWire,
+};
+pub use checks::{
+    CertificateWire, DampingWire, LinearCheckWire, LoopMarginsWire, PoleFigureWire, RobustCheckWire,
+};
+
 use crate::io::artifact::Provenance;
 use serde::{Deserialize, Serialize};
 
@@ -25,7 +36,7 @@ pub struct EvalWire {
     /// The controllers evaluated.
     pub controllers: Vec<ControllerSummary>,
     /// The evaluation's parameters (start-up, verdict tolerances).
-    pub options: EvalOptions,
+    pub options: EvalOptionsWire,
     /// True when every two-loop run, linearised check and robust check is stable.
     pub all_stable: bool,
     /// Names of the runs whose two-loop verdict is not stable.
@@ -44,17 +55,17 @@ pub struct EvalWire {
     /// True when `all_stable` and every certificate holds (damping, delay margin).
     pub all_checks_passed: bool,
     /// Per axis with a controller: the margins against the requirements.
-    pub certificates: Vec<Certificate>,
+    pub certificates: Vec<CertificateWire>,
     /// Improvement (first-loop RMS / two-loop RMS) per axis and signal.
     pub summary: Vec<AxisSummary>,
     /// The test cases.
-    pub cases: Vec<CaseEvaluation>,
+    pub cases: Vec<CaseEvaluationWire>,
     /// The stability campaign's cases (if one was given).
-    pub stability_cases: Vec<CaseEvaluation>,
+    pub stability_cases: Vec<CaseEvaluationWire>,
     /// The linearised (friction-free) first and two-loop systems' pole figures.
-    pub linear: Vec<LinearCheck>,
+    pub linear: Vec<LinearCheckWire>,
     /// The controllers closed with every identified model.
-    pub robust: Vec<RobustCheck>,
+    pub robust: Vec<RobustCheckWire>,
     /// Where it came from.
     pub provenance: Option<Provenance>,
     /// Warnings (clipping, unconditioned controllers, …).
