@@ -249,6 +249,7 @@ fn empty_run() -> RunResult {
         t: Vec::new(),
         x: Default::default(),
         y: Default::default(),
+        encoders: Vec::new(),
         clips: [0, 0],
         substeps: [0, 0],
         h_s: [0.0, 0.0],

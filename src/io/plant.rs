@@ -8,8 +8,8 @@
 use crate::error::{Error, InputError, Result};
 use crate::io::artifact::{read_artifact, Provenance};
 use crate::sim::plant::{
-    FirstLoop, FrictionCompensation, IdentSignal, IntegratorSettings, LegsSignal, PdAxis, Plant,
-    Sensor, SignalSettings, TestSignals, XAxis, YAxis, YVar,
+    Encoders, FirstLoop, FrictionCompensation, IdentSignal, IntegratorSettings, LegsSignal, PdAxis,
+    Plant, Sensor, SignalSettings, TestSignals, XAxis, YAxis, YVar, DEFAULT_ENCODER_QUANTISATION_M,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -25,6 +25,11 @@ pub const MAX_SENSOR_ERROR_M: f64 = 0.01;
 
 const SENSOR_WHY: &str = "a camera coarser than a centimetre cannot measure the tracking \
                           errors of a few mm the designs are judged on";
+
+/// Largest encoder step (m): the encoders are there to see the shaft's torsion and the
+/// belts' stretch, 0.1–5 mm at the forces of the first loop (a few hundred N against
+/// 4.6–25 kN/m); an encoder coarser than a millimetre sees none of it.
+pub const MAX_ENCODER_STEP_M: f64 = 1e-3;
 
 /// Schema versions of `plant` this build reads.
 pub const PLANT_VERSIONS: &[u32] = &[1];
@@ -79,6 +84,48 @@ pub struct SensorWire {
     pub latency_samples: usize,
     pub noise_std_m: f64,
     pub noise: bool,
+}
+
+/// The encoders on the wire (plant-model.md, "Measurement and actuation"); every field may
+/// be left out, and so may the whole object: on, rounding to 1e-5 m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EncodersWire {
+    /// Whether the encoders are read (the columns `enc_r_x`, `enc_l_x`, `enc_y`); default true.
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// Their resolution (m of belt travel); default 1e-5.
+    #[serde(default = "default_encoder_step")]
+    pub quantisation_m: f64,
+    /// Whether the readings are rounded to it; default true.
+    #[serde(default = "yes")]
+    pub quantise: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn default_encoder_step() -> f64 {
+    DEFAULT_ENCODER_QUANTISATION_M
+}
+
+impl EncodersWire {
+    fn to_domain(&self) -> Result<Encoders, InputError> {
+        Ok(Encoders {
+            enabled: self.enabled,
+            quantisation_m: check(
+                ".encoders.quantisation_m",
+                self.quantisation_m,
+                self.quantisation_m > 0.0 && self.quantisation_m <= MAX_ENCODER_STEP_M,
+                &format!(
+                    "a positive step in m of at most {MAX_ENCODER_STEP_M} m (the encoders \
+                     measure the shaft's torsion and the belts' stretch, 0.1–5 mm)"
+                ),
+            )?,
+            quantise: self.quantise,
+        })
+    }
 }
 
 /// One first-loop axis on the wire.
@@ -259,6 +306,9 @@ pub struct PlantWire {
     pub y: YAxisWire,
     /// Camera.
     pub sensor: SensorWire,
+    /// Encoders; absent: on, at the default resolution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub encoders: Option<EncodersWire>,
     /// First-loop controller.
     pub first_loop: FirstLoopWire,
     /// Integration step choice.
@@ -502,6 +552,10 @@ impl PlantWire {
             x: self.x.to_domain()?,
             y: self.y.to_domain()?,
             sensor,
+            encoders: match &self.encoders {
+                Some(w) => w.to_domain()?,
+                None => Encoders::default(),
+            },
             first_loop: FirstLoop {
                 x: self.first_loop.x.to_domain("x")?,
                 y: self.first_loop.y.to_domain("y")?,

@@ -1,4 +1,4 @@
-//! A simulated run on disk: the CSV time series (pipeline.md columns) and its `run`
+//! A simulated run on disk: the CSV time series (pipeline.md columns, the encoders' last) and its `run`
 //! sidecar (`run.csv.json`: plant hash, experiment, seed, sample time, clip counts,
 //! warnings).
 
@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 /// Schema versions of `run` this build reads.
 pub const RUN_VERSIONS: &[u32] = &[1];
 
-/// The CSV column names, in file order (pipeline.md, "Time series").
+/// The CSV column names, in file order (pipeline.md, "Time series"); the encoders'
+/// columns ([`crate::sim::dynamics::ENCODER_COLUMNS`]) follow when the plant has them on.
 pub const COLUMNS: [&str; 13] =
     ["t", "r_x", "u_x", "x_m", "F_x", "F_pd_x", "x_e", "r_y", "u_y", "y_m", "F_y", "F_pd_y", "y_e"];
 
@@ -103,7 +104,7 @@ pub struct RunWire {
 
 /// The run's CSV table.
 pub fn to_timeseries(run: &RunResult) -> TimeSeries {
-    let columns = vec![
+    let mut columns = vec![
         run.t.clone(),
         run.x.r.clone(),
         run.x.u.clone(),
@@ -118,7 +119,12 @@ pub fn to_timeseries(run: &RunResult) -> TimeSeries {
         run.y.f_pd.clone(),
         run.y.e.clone(),
     ];
-    TimeSeries { names: COLUMNS.iter().map(|s| s.to_string()).collect(), columns }
+    let mut names: Vec<String> = COLUMNS.iter().map(|s| s.to_string()).collect();
+    for enc in &run.encoders {
+        names.push(enc.column.to_string());
+        columns.push(enc.values.clone());
+    }
+    TimeSeries { names, columns }
 }
 
 /// What the sidecar needs besides the run.

@@ -11,6 +11,11 @@
 //! - the y axis: `q = [pulley, end-effector]` (n = 2), belt spring between them, `F_y` on the
 //!   pulley, friction and output on the end-effector.
 //!
+//! and the coordinates the encoders read ([`EncoderAt`]): `enc_r_x` = θ_R and `enc_l_x` = θ_L
+//! (x2 and x1 with stiff belts), `enc_y` = the pulley, motor 2's own coordinate (the y axis
+//! has one: the belt spring sits between it and the end-effector, so `enc_y − y_e` is the
+//! belt's stretch).
+//!
 //! The slide block of M is the beam as a uniform bar on two supports plus the end-effector as
 //! a point mass at lever fraction λ: `M[x1,x1] = m_s1 + m_b/3 + m_e (1−λ)²`,
 //! `M[x2,x2] = m_s2 + m_b/3 + m_e λ²`, `M[x1,x2] = m_b/6 + m_e λ(1−λ)`. Every spring has a
@@ -38,6 +43,25 @@ pub struct Mechanism {
     pub contacts: Vec<usize>,
     /// The end-effector position as a combination of the coordinates (n entries).
     pub output: Vec<f64>,
+    /// The coordinates the axis' encoders read, in column order.
+    pub encoders: Vec<EncoderAt>,
+}
+
+/// An encoder: the CSV column it fills and the coordinate it reads (belt travel, m).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EncoderAt {
+    /// The column, `enc_r_x`, `enc_l_x` or `enc_y`.
+    pub column: &'static str,
+    /// The index of the coordinate in q.
+    pub coordinate: usize,
+}
+
+/// The encoder columns of a run, in file order: the x shaft's motor end θ_R, its left end
+/// θ_L, motor 2's pulley.
+pub const ENCODER_COLUMNS: [&str; 3] = ["enc_r_x", "enc_l_x", "enc_y"];
+
+const fn encoder(column: usize, coordinate: usize) -> EncoderAt {
+    EncoderAt { column: ENCODER_COLUMNS[column], coordinate }
 }
 
 /// Adds a spring of stiffness `k` (and its damper `c`) between coordinates `i` and `j`.
@@ -102,6 +126,7 @@ pub fn x_mechanism(plant: &Plant, k_n_per_m: f64, lambda: f64) -> Mechanism {
                 b: vec![1.0, 0.0, 0.0, 0.0],
                 contacts: vec![2, 3],
                 output: vec![0.0, 0.0, 1.0 - lambda, lambda],
+                encoders: vec![encoder(0, 0), encoder(1, 1)],
             }
         }
         None => {
@@ -121,6 +146,8 @@ pub fn x_mechanism(plant: &Plant, k_n_per_m: f64, lambda: f64) -> Mechanism {
                 b: vec![0.0, 1.0],
                 contacts: vec![0, 1],
                 output: vec![1.0 - lambda, lambda],
+                // θ_R = x2, θ_L = x1.
+                encoders: vec![encoder(0, 1), encoder(1, 0)],
             }
         }
     }
@@ -144,7 +171,15 @@ pub fn y_mechanism(plant: &Plant) -> Mechanism {
         y.k_belt_n_per_m,
         damper(y.damping_ratio, y.k_belt_n_per_m, m_c),
     );
-    Mechanism { m, c, k, b: vec![1.0, 0.0], contacts: vec![1], output: vec![0.0, 1.0] }
+    Mechanism {
+        m,
+        c,
+        k,
+        b: vec![1.0, 0.0],
+        contacts: vec![1],
+        output: vec![0.0, 1.0],
+        encoders: vec![encoder(2, 0)],
+    }
 }
 
 impl Mechanism {

@@ -2,12 +2,14 @@
 //! camera, the first loop, optionally a second loop per axis, at 100 Hz.
 //!
 //! Purpose: simulate `n` samples of period T. At sample k (time kT): the camera delivers
-//! `a_m[k]` (the frame of sample k−1, quantised); each axis' digital controller
+//! `a_m[k]` (the frame of sample k−1, quantised), the encoders (when the plant has them on)
+//! read θ_R, θ_L and motor 2's pulley at kT (quantised, no latency); each axis' digital controller
 //! ([`crate::control::AxisLaw`]: the second loop, if any, computes the first loop's
 //! reference `u`; the first loop computes the force of eq. 4.5 and clips it) runs one
 //! sample, and the force is held; the plant is integrated over [kT, (k+1)T) in N sub-steps (`sim::integrator`). The
 //! row recorded for sample k holds `t, r, u, a_m, F, F_PD, a_e` per axis, `a_e` the true
-//! end-effector position at kT.
+//! end-effector position at kT, then `enc_r_x, enc_l_x, enc_y`. A second loop reads its
+//! inputs by column name among its axis' `r`, `a_m` and the encoders of sample k.
 //!
 //! Every run starts at rest with every coordinate of an axis at its reference's initial
 //! position. The x axis' mass matrix follows the end-effector's y (λ(y) refreshed each
@@ -16,11 +18,13 @@
 //! References: plant-model.md; thesis chapters 4–5.
 
 use crate::control::{AxisLaw, ControlLaw, SecondLoop};
-use crate::sim::dynamics::{slide_masses, x_dof, x_mechanism, y_mechanism, Mechanism};
+use crate::sim::dynamics::{
+    slide_masses, x_dof, x_mechanism, y_mechanism, EncoderAt, Mechanism, ENCODER_COLUMNS,
+};
 use crate::sim::integrator::{substeps, AxisState, IntegratorError, Stepper};
 use crate::sim::plant::Plant;
 use crate::sim::prng::derive_seed;
-use crate::sim::sensor::Camera;
+use crate::sim::sensor::{Camera, Encoder};
 pub use crate::sim::spec::{
     Experiment, ExperimentError, Signal, SimError, YSetting, MAX_SAMPLES, MAX_STIFFNESS_N_PER_M,
     MAX_SUBSTEPS,
@@ -76,6 +80,15 @@ fn rms(it: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
+/// The record of one encoder.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EncoderTrace {
+    /// Its CSV column (`enc_r_x`, `enc_l_x`, `enc_y`).
+    pub column: &'static str,
+    /// The reading at each sample (m of belt travel): quantised, no latency.
+    pub values: Vec<f64>,
+}
+
 /// What a simulation returns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunResult {
@@ -85,6 +98,9 @@ pub struct RunResult {
     pub x: AxisTrace,
     /// y axis.
     pub y: AxisTrace,
+    /// The encoders `enc_r_x`, `enc_l_x`, `enc_y` in this order (empty when the plant's
+    /// encoders are off).
+    pub encoders: Vec<EncoderTrace>,
     /// Samples at which the force was clipped, `[x, y]`.
     pub clips: [usize; 2],
     /// Sub-steps per sample `[x, y]`.
@@ -123,6 +139,7 @@ struct AxisSim<const N: usize> {
     /// Indices of the slides (x axis): the slide block of M depends on λ.
     slides: Option<[usize; 2]>,
     output: SVector<f64, N>,
+    encoders: Vec<EncoderAt>,
     stepper: Stepper<N>,
     state: AxisState<N>,
     lambda: f64,
@@ -160,6 +177,7 @@ impl<const N: usize> AxisSim<N> {
             friction,
             slides,
             output,
+            encoders: mech.encoders.clone(),
             stepper,
             state: AxisState::at_rest(initial),
             lambda,
@@ -191,6 +209,11 @@ impl<const N: usize> AxisSim<N> {
         self.output.dot(&self.state.q)
     }
 
+    /// The true coordinates the encoders read, in column order, appended to `out`.
+    fn encoder_positions(&self, out: &mut Vec<f64>) {
+        out.extend(self.encoders.iter().map(|e| self.state.q[e.coordinate]));
+    }
+
     fn advance(&mut self, force: f64, substeps: usize) {
         for _ in 0..substeps {
             let mut w = [0.0; 2];
@@ -214,6 +237,12 @@ impl XSim {
         match self {
             XSim::Four(a) => a.position(),
             XSim::Two(a) => a.position(),
+        }
+    }
+    fn encoder_positions(&self, out: &mut Vec<f64>) {
+        match self {
+            XSim::Four(a) => a.encoder_positions(out),
+            XSim::Two(a) => a.encoder_positions(out),
         }
     }
     fn set_lambda(&mut self, plant: &Plant, lambda: f64) -> Result<(), IntegratorError> {
@@ -314,22 +343,40 @@ pub fn simulate(
         AxisLaw::new(Axis::X, first_x, outer_x).with_anti_windup(options.anti_windup),
         AxisLaw::new(Axis::Y, first_y, outer_y).with_anti_windup(options.anti_windup),
     ];
-    // Each law's inputs by name from this sample's signals [r, a_m] of its axis.
+    // This sample's measured signals: [r_x, x_m, r_y, y_m, enc_r_x, enc_l_x, enc_y] (the
+    // encoders when on). Each law's inputs by name among its axis' r and a_m and the
+    // encoders.
+    let encoder = plant.encoders.enabled.then(|| Encoder::new(&plant.encoders));
+    let n_enc = if encoder.is_some() { ENCODER_COLUMNS.len() } else { 0 };
     let mut sources: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
     for (law, src) in laws.iter().zip(sources.iter_mut()) {
         let axis = law.axis();
-        let [r_name, m_name] = axis.law_columns();
+        let mut readable: Vec<(String, usize)> =
+            axis.law_columns().into_iter().zip([2 * axis.index(), 2 * axis.index() + 1]).collect();
+        readable.extend(
+            ENCODER_COLUMNS[..n_enc].iter().enumerate().map(|(j, c)| (c.to_string(), 4 + j)),
+        );
         for column in law.inputs() {
-            src.push(match column {
-                c if *c == r_name => 0,
-                c if *c == m_name => 1,
-                c => {
-                    return Err(SimError::UnmeasuredInput { axis: axis.label(), column: c.clone() })
+            match readable.iter().find(|(name, _)| name == column) {
+                Some(&(_, index)) => src.push(index),
+                None => {
+                    return Err(SimError::UnmeasuredInput {
+                        axis: axis.label(),
+                        column: column.clone(),
+                        readable: readable.into_iter().map(|(name, _)| name).collect(),
+                        encoders_off: encoder.is_none()
+                            && ENCODER_COLUMNS.contains(&column.as_str()),
+                    })
                 }
-            });
+            }
         }
     }
     let mut inputs = [vec![0.0; sources[0].len()], vec![0.0; sources[1].len()]];
+    let mut signals = Vec::with_capacity(4 + n_enc);
+    let mut encoders: Vec<EncoderTrace> = ENCODER_COLUMNS[..n_enc]
+        .iter()
+        .map(|&column| EncoderTrace { column, values: Vec::with_capacity(n) })
+        .collect();
 
     let refs = [&r_x, &r_y];
     let mut traces = [AxisTrace::with_capacity(n), AxisTrace::with_capacity(n)];
@@ -341,16 +388,33 @@ pub fn simulate(
         let tk = k as f64 * dt;
         t.push(tk);
         let pos = [xsim.position(), ysim.position()];
-        let mut forces = [0.0; 2];
-        for i in 0..2 {
-            let a_e = pos[i];
+        for (i, a_e) in pos.iter().enumerate() {
             if !a_e.is_finite() || a_e.abs() > 1e6 {
                 return Err(SimError::Diverged { t: tk, axis: if i == 0 { "x" } else { "y" } });
             }
-            let a_m = cams[i].measure(a_e);
-            let r = refs[i][k];
+        }
+        // Every measurement of sample k before any law runs (the camera's streams are one
+        // per axis, so the order does not change them).
+        signals.clear();
+        for i in 0..2 {
+            signals.push(refs[i][k]);
+            signals.push(cams[i].measure(pos[i]));
+        }
+        if let Some(enc) = &encoder {
+            xsim.encoder_positions(&mut signals);
+            ysim.encoder_positions(&mut signals);
+            for (j, trace) in encoders.iter_mut().enumerate() {
+                let reading = enc.measure(signals[4 + j]);
+                signals[4 + j] = reading;
+                trace.values.push(reading);
+            }
+        }
+        let mut forces = [0.0; 2];
+        for i in 0..2 {
+            let a_e = pos[i];
+            let (r, a_m) = (signals[2 * i], signals[2 * i + 1]);
             for (v, &s) in inputs[i].iter_mut().zip(&sources[i]) {
-                *v = [r, a_m][s];
+                *v = signals[s];
             }
             if k == 0 {
                 // Each law starts at rest at the first sample's inputs: the reference and the
@@ -393,7 +457,7 @@ pub fn simulate(
         ));
     }
     let [x, y] = traces;
-    Ok(RunResult { t, x, y, clips, substeps: nsub, h_s: [hx, hy], warnings })
+    Ok(RunResult { t, x, y, encoders, clips, substeps: nsub, h_s: [hx, hy], warnings })
 }
 
 #[cfg(test)]

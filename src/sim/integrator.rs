@@ -194,6 +194,7 @@ mod tests {
             b: vec![1.0],
             contacts: vec![0],
             output: vec![1.0],
+            encoders: Vec::new(),
         }
     }
 

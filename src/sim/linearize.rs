@@ -13,6 +13,13 @@
 //! eq. 4.5 `F = P (u − a_m) + (D/T)(u − u[k−1] − a_m + a_m[k−1])`. The continuous plant
 //! (F → a_e) is available too ([`plant_x`], [`plant_y`]).
 //!
+//! With the plant's encoders on, [`first_loop_x_measured`] and [`first_loop_y_measured`]
+//! add their outputs, named by the run's CSV columns: `enc_r_x = θ_R[k]`, `enc_l_x = θ_L[k]`
+//! (x) and `enc_y = pulley[k]` (y), rows of the plant's position states with no delay and no
+//! feed-through (the encoders read the coordinates at the sample, the quantiser taken as
+//! identity), so that a controller reading them can be closed by name
+//! (`eval::linear::two_loop_closed_loop_named`).
+//!
 //! Method: ZOH by the matrix exponential of the augmented matrix,
 //! `exp([[A_c, B_c], [0, 0]] T) = [[A_d, B_d], [0, I]]` (nalgebra's Padé scaling and
 //! squaring); the delay line and the PD are exact difference equations.
@@ -30,7 +37,7 @@
 
 use crate::linalg::Mat;
 use crate::lti::{StateSpace, TimeBase};
-use crate::sim::dynamics::{x_mechanism, y_mechanism, Mechanism};
+use crate::sim::dynamics::{x_mechanism, y_mechanism, EncoderAt, Mechanism};
 use crate::sim::plant::{PdAxis, Plant};
 
 /// Why a linearisation cannot be built.
@@ -159,6 +166,55 @@ pub fn first_loop_y_outputs(plant: &Plant) -> Result<StateSpace, LinearizeError>
     ))
 }
 
+/// A linearised first loop with its outputs named by the run's CSV columns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeasuredFirstLoop {
+    /// Input u; outputs `[a_m, F_pd, a_e]` then the axis' encoders.
+    pub sys: StateSpace,
+    /// The outputs' columns, e.g. `["x_m", "F_pd_x", "x_e", "enc_r_x", "enc_l_x"]`.
+    pub outputs: Vec<String>,
+}
+
+/// `close_first_loop`'s system with rows for the encoders appended: each reads its
+/// coordinate, the `coordinate`-th of the plant's states `[q; q̇]` (first in the state).
+fn with_encoders(sys: StateSpace, encoders: &[EncoderAt], axis: &str) -> MeasuredFirstLoop {
+    let (p, ns) = (sys.noutputs(), sys.nstates());
+    let mut c = Mat::zeros(p + encoders.len(), ns);
+    c.view_mut((0, 0), (p, ns)).copy_from(&sys.c);
+    for (i, e) in encoders.iter().enumerate() {
+        c[(p + i, e.coordinate)] = 1.0;
+    }
+    let mut d = Mat::zeros(p + encoders.len(), 1);
+    d.view_mut((0, 0), (p, 1)).copy_from(&sys.d);
+    let mut outputs: Vec<String> =
+        [format!("{axis}_m"), format!("F_pd_{axis}"), format!("{axis}_e")].into();
+    outputs.extend(encoders.iter().map(|e| e.column.to_string()));
+    let sys = StateSpace::new(sys.a, sys.b, c, d, sys.time).expect("rows of a valid system");
+    MeasuredFirstLoop { sys, outputs }
+}
+
+/// The x first loop at torsion stiffness `k_n_per_m` and fixed `y_m` with its outputs
+/// named: `[x_m, F_pd_x, x_e]`, then `enc_r_x, enc_l_x` when the plant's encoders are on.
+pub fn first_loop_x_measured(
+    plant: &Plant,
+    k_n_per_m: f64,
+    y_m: f64,
+) -> Result<MeasuredFirstLoop, LinearizeError> {
+    let mech = x_mech(plant, k_n_per_m, y_m)?;
+    let sys = first_loop_x_outputs(plant, k_n_per_m, y_m)?;
+    let encoders = if plant.encoders.enabled { &mech.encoders[..] } else { &[] };
+    Ok(with_encoders(sys, encoders, "x"))
+}
+
+/// The y first loop with its outputs named: `[y_m, F_pd_y, y_e]`, then `enc_y` when the
+/// plant's encoders are on.
+pub fn first_loop_y_measured(plant: &Plant) -> Result<MeasuredFirstLoop, LinearizeError> {
+    let mech = y_mechanism(plant);
+    let sys = first_loop_y_outputs(plant)?;
+    let encoders = if plant.encoders.enabled { &mech.encoders[..] } else { &[] };
+    Ok(with_encoders(sys, encoders, "y"))
+}
+
 fn first_output(sys: StateSpace) -> StateSpace {
     let c = sys.c.rows(0, 1).into_owned();
     let d = sys.d.rows(0, 1).into_owned();
@@ -206,6 +262,35 @@ mod tests {
             let x = (Mat::identity(n, n) - &sys.a).lu().solve(&sys.b).unwrap();
             let g = (&sys.c * x + &sys.d)[(0, 0)];
             assert!((g - 1.0).abs() < 1e-9, "{name}: {g}");
+        }
+    }
+
+    #[test]
+    fn the_encoder_outputs_follow_u_at_rest_with_no_feed_through() {
+        // At DC every coordinate sits at u (no friction): each encoder's gain is 1; an
+        // encoder reads the coordinates, so u reaches it through the plant only (D = 0).
+        let p = default_plant();
+        for (m, name) in [
+            (first_loop_x_measured(&p, 4600.0, -0.1).unwrap(), "x"),
+            (first_loop_y_measured(&p).unwrap(), "y"),
+        ] {
+            let sys = &m.sys;
+            let n = sys.nstates();
+            let x = (Mat::identity(n, n) - &sys.a).lu().solve(&sys.b).unwrap();
+            let g = &sys.c * x + &sys.d;
+            for (i, o) in m.outputs.iter().enumerate().skip(3) {
+                assert!(o.starts_with("enc_"), "{name}: {o}");
+                assert!((g[(i, 0)] - 1.0).abs() < 1e-9, "{name}: {o}: {}", g[(i, 0)]);
+                assert_eq!(sys.d[(i, 0)], 0.0);
+            }
+            // The named system's first rows are the unnamed one's.
+            let plain = if name == "x" {
+                first_loop_x_outputs(&p, 4600.0, -0.1).unwrap()
+            } else {
+                first_loop_y_outputs(&p).unwrap()
+            };
+            assert_eq!(sys.c.rows(0, 3), plain.c);
+            assert_eq!(sys.a, plain.a);
         }
     }
 

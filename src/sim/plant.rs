@@ -78,6 +78,34 @@ pub struct Sensor {
     pub noise: bool,
 }
 
+/// The encoders (plant-model.md, "Measurement and actuation"): the two ends of the x shaft,
+/// θ_R (motor 1's end) and θ_L (the left end), and motor 2's pulley, each as belt travel in
+/// m, sampled with the camera's sample time but with no frame latency, rounded to
+/// `quantisation_m`. They add the columns `enc_r_x`, `enc_l_x`, `enc_y` to a run and are
+/// what a multi-measurement second loop reads besides the camera.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Encoders {
+    /// Whether the encoders are read (off: no encoder columns, and a controller that reads
+    /// one is refused).
+    pub enabled: bool,
+    /// Resolution (m of belt travel); the reading is rounded to a multiple of it.
+    pub quantisation_m: f64,
+    /// Whether the rounding is applied (off: the linear theory's identity quantiser).
+    pub quantise: bool,
+}
+
+/// The encoders' resolution when the plant file does not give one (m): 10 µm of belt
+/// travel (plant-model.md).
+pub const DEFAULT_ENCODER_QUANTISATION_M: f64 = 1e-5;
+
+impl Default for Encoders {
+    /// On, rounding to [`DEFAULT_ENCODER_QUANTISATION_M`]: a plant file without an
+    /// `encoders` object measures them.
+    fn default() -> Self {
+        Encoders { enabled: true, quantisation_m: DEFAULT_ENCODER_QUANTISATION_M, quantise: true }
+    }
+}
+
 pub use crate::control::first_loop::{FrictionCompensation, PdAxis};
 
 /// The first-loop controller of both axes.
@@ -228,6 +256,8 @@ pub struct Plant {
     pub y: YAxis,
     /// Camera.
     pub sensor: Sensor,
+    /// Encoders.
+    pub encoders: Encoders,
     /// First-loop controller.
     pub first_loop: FirstLoop,
     /// Integration step choice.

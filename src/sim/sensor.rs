@@ -1,14 +1,17 @@
-//! The camera: rounding to the resolution, frame latency, optional seeded white noise.
+//! The camera: rounding to the resolution, frame latency, optional seeded white noise; and
+//! the encoders: rounding only.
 //!
 //! Purpose: `a_m[k] = Q(a_e[k − L] + n[k − L])`, with `Q(p) = δ · round(p / δ)` (error
 //! ≤ δ/2 = 0.07 mm for δ = 0.14 mm), L the latency in samples (1), `n` white Gaussian noise of
 //! standard deviation σ (when enabled). Before the first frame arrives the camera reports the
-//! initial position (the table was at rest there).
+//! initial position (the table was at rest there). An encoder reads its coordinate q_i (belt
+//! travel, m) at the same instant with no latency and no noise: `enc[k] = Q_e(q_i[k])`, with
+//! the encoders' own step δ_e (default 1e-5 m).
 //!
-//! References: thesis section 4.1 (camera resolution 0.14 mm, error at most half of it);
-//! plant-model.md ("Measurement and actuation").
+//! References: thesis section 4.1 (camera resolution 0.14 mm, error at most half of it; the
+//! shaft ends are measured too); plant-model.md ("Measurement and actuation").
 
-use crate::sim::plant::Sensor;
+use crate::sim::plant::{Encoders, Sensor};
 use crate::sim::prng::Rng;
 use std::collections::VecDeque;
 
@@ -58,6 +61,28 @@ impl Camera {
     }
 }
 
+/// The encoders' quantiser (one for all three: they share the resolution).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Encoder {
+    step_m: Option<f64>,
+}
+
+impl Encoder {
+    /// The quantiser of the plant's encoders.
+    pub fn new(encoders: &Encoders) -> Self {
+        Encoder { step_m: encoders.quantise.then_some(encoders.quantisation_m) }
+    }
+
+    /// The reading of a coordinate at `q_m` (m of belt travel) now: rounded to the
+    /// resolution (identity when quantisation is off), no latency.
+    pub fn measure(&self, q_m: f64) -> f64 {
+        match self.step_m {
+            Some(d) => d * (q_m / d).round(),
+            None => q_m,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -85,6 +110,21 @@ mod tests {
         }
         let mut direct = Camera::new(&sensor(false, false, 0), 0.0, 1);
         assert_eq!(direct.measure(1.234e-3), 1.234e-3);
+    }
+
+    #[test]
+    fn an_encoder_rounds_to_its_resolution_with_no_delay() {
+        let on = Encoders { enabled: true, quantisation_m: 1e-5, quantise: true };
+        let enc = Encoder::new(&on);
+        assert!((enc.measure(1.234_56e-3) - 1.23e-3).abs() < 1e-15);
+        for k in 0..1000 {
+            let p = k as f64 * 1.234e-6 - 0.0006;
+            let q = enc.measure(p);
+            assert!((q - p).abs() <= 0.5e-5 * (1.0 + 1e-9), "{p} → {q}");
+            assert!(((q / 1e-5) - (q / 1e-5).round()).abs() < 1e-6, "{q}");
+        }
+        let off = Encoder::new(&Encoders { quantise: false, ..on });
+        assert_eq!(off.measure(1.234_56e-3), 1.234_56e-3);
     }
 
     #[test]

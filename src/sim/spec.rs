@@ -203,13 +203,17 @@ pub enum SimError {
         /// The sub-steps needed.
         substeps: usize,
     },
-    /// A controller reads a column the simulator does not produce.
-    #[error("the {axis} axis' controller reads the column {column}, which the simulator does not measure (it gives r_{axis} and {axis}_m)")]
+    /// A controller reads a column the simulator does not measure (with this plant).
+    #[error("the {axis} axis' controller reads the column {column}, which the simulator does not measure{}: a controller of the {axis} axis reads {}", unmeasured_why(*.encoders_off), .readable.join(", "))]
     UnmeasuredInput {
         /// Axis.
         axis: &'static str,
         /// The column.
         column: String,
+        /// The columns it may read: `r_<axis>`, `<axis>_m` and the encoders' when they are on.
+        readable: Vec<String>,
+        /// Whether the column is an encoder's and the plant's encoders are switched off.
+        encoders_off: bool,
     },
     /// The simulation left the finite numbers (an unstable loop).
     #[error("the simulation diverged at t = {t} s ({axis} axis): the closed loop is unstable")]
@@ -219,6 +223,14 @@ pub enum SimError {
         /// Axis.
         axis: &'static str,
     },
+}
+
+fn unmeasured_why(encoders_off: bool) -> &'static str {
+    if encoders_off {
+        " with this plant (its encoders are switched off, .encoders.enabled = false)"
+    } else {
+        ""
+    }
 }
 
 impl Experiment {

@@ -22,7 +22,10 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
     p.display().to_string()
 }
 
-const COLUMNS: &str = "t,r_x,u_x,x_m,F_x,F_pd_x,x_e,r_y,u_y,y_m,F_y,F_pd_y,y_e";
+/// The columns without the encoders (a plant with `"encoders": {"enabled": false}`).
+const CAMERA_COLUMNS: &str = "t,r_x,u_x,x_m,F_x,F_pd_x,x_e,r_y,u_y,y_m,F_y,F_pd_y,y_e";
+const COLUMNS: &str =
+    "t,r_x,u_x,x_m,F_x,F_pd_x,x_e,r_y,u_y,y_m,F_y,F_pd_y,y_e,enc_r_x,enc_l_x,enc_y";
 
 #[test]
 fn a_single_run_writes_the_csv_and_its_sidecar() {
@@ -247,6 +250,104 @@ fn bad_input_is_refused_with_exit_2_naming_file_and_field() {
         let o =
             run_in(d, &["simulate", "--plant", &p, "--campaign", c, "--out-dir", "campaign-out"]);
         assert_fails(&o, 2, needles, &out_dir);
+    }
+}
+
+/// The CSV `text` as a header and rows of numbers.
+fn parse_csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    (header, rows)
+}
+
+#[test]
+fn the_encoders_are_columns_of_the_plant_files_resolution_and_can_be_switched_off() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sim = |plant: &str, out: &str| {
+        let args = ["simulate", "--plant", plant, "--spring", "7", "--signal", "sine"];
+        let o = run_in(d, &[&args[..], &["--duration", "3", "-o", out]].concat());
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        std::fs::read_to_string(d.join(out)).unwrap()
+    };
+    // The default (no `encoders` object): on, at 1e-5 m.
+    let on = sim(&plant(), "on.csv");
+    let (header, rows) = parse_csv(&on);
+    assert_eq!(header.join(","), COLUMNS);
+    let grid = |v: f64, step: f64| ((v / step) - (v / step).round()).abs() < 1e-6;
+    for row in &rows {
+        assert!(row[13..].iter().all(|&v| grid(v, 1e-5)), "{row:?}");
+    }
+    // The same object written out, and an object of one field, give the same bytes.
+    let full = edited_plant(d, "full.json", |v| {
+        v["encoders"] =
+            serde_json::json!({"enabled": true, "quantisation_m": 1e-5, "quantise": true})
+    });
+    assert_schema_valid("plant", &read_json(Path::new(&full)));
+    assert_eq!(sim(&full, "full.csv"), on);
+    let partial = edited_plant(d, "partial.json", |v| v["encoders"] = serde_json::json!({}));
+    assert_eq!(sim(&partial, "partial.csv"), on);
+    // A coarser resolution.
+    let coarse = edited_plant(d, "coarse.json", |v| {
+        v["encoders"] = serde_json::json!({"quantisation_m": 1e-3})
+    });
+    let (_, coarse_rows) = parse_csv(&sim(&coarse, "coarse.csv"));
+    let mut off_grid = 0;
+    for (c, f) in coarse_rows.iter().zip(&rows) {
+        assert!(c[13..].iter().all(|&v| grid(v, 1e-3)), "{c:?}");
+        assert!(c[13..]
+            .iter()
+            .zip(&f[13..])
+            .all(|(a, b)| (a - b).abs() <= 0.5e-3 + 0.5e-5 + 1e-12));
+        off_grid += f[13..].iter().filter(|&&v| !grid(v, 1e-3)).count();
+    }
+    assert!(off_grid > 100, "{off_grid}");
+    // Switched off: the columns are absent and the rest of the file is unchanged.
+    let off =
+        edited_plant(d, "off.json", |v| v["encoders"] = serde_json::json!({"enabled": false}));
+    assert_schema_valid("plant", &read_json(Path::new(&off)));
+    let off_csv = sim(&off, "off.csv");
+    assert_eq!(off_csv.lines().next(), Some(CAMERA_COLUMNS));
+    let cut: Vec<String> =
+        on.lines().map(|l| l.split(',').take(13).collect::<Vec<_>>().join(",")).collect();
+    assert_eq!(off_csv.lines().collect::<Vec<_>>(), cut);
+}
+
+#[test]
+fn bad_encoder_fields_are_refused_with_exit_2_naming_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let out = d.join("run.csv");
+    for (name, encoders, needles) in [
+        (
+            "zero.json",
+            serde_json::json!({"quantisation_m": 0.0}),
+            &[".encoders.quantisation_m", "found 0"][..],
+        ),
+        (
+            "neg.json",
+            serde_json::json!({"quantisation_m": -1e-5}),
+            &[".encoders.quantisation_m", "-0.00001"][..],
+        ),
+        (
+            "coarse.json",
+            serde_json::json!({"quantisation_m": 0.01}),
+            &[".encoders.quantisation_m", "at most 0.001 m", "0.01"][..],
+        ),
+        ("type.json", serde_json::json!({"enabled": "yes"}), &[".encoders.enabled"][..]),
+        ("unknown.json", serde_json::json!({"resolution_m": 1e-5}), &["resolution_m"][..]),
+    ] {
+        let p = edited_plant(d, name, |v| v["encoders"] = encoders.clone());
+        let o = run_in(d, &["simulate", "--plant", &p, "--signal", "sine", "-o", "run.csv"]);
+        let mut all = vec![name];
+        all.extend_from_slice(needles);
+        assert_fails(&o, 2, &all, &out);
+        // The schema refuses it too.
+        let schema =
+            read_json(&Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas/plant.schema.json"));
+        let validator = jsonschema::draft202012::new(&schema).unwrap();
+        assert!(!validator.is_valid(&read_json(Path::new(&p))), "{name}");
     }
 }
 

@@ -254,16 +254,195 @@ fn a_controller_reads_its_inputs_by_column_name() {
     let b = simulate(&p, &e, &[(Axis::X, swapped)], &opts).unwrap();
     let worst = a.x.f.iter().zip(&b.x.f).map(|(u, v)| (u - v).abs()).fold(0.0, f64::max);
     assert!(worst < 1e-9, "{worst}");
-    // A column the simulator does not measure is refused, naming it.
-    let three = SecondLoop::with_inputs(
-        &pi([6.0 * t, -6.0 * t], [4.0, -3.0], 3),
-        t,
-        &names(&["r_x", "x_m", "enc_r_x"]),
-        Axis::X,
-    )
-    .unwrap();
-    match simulate(&p, &e, &[(Axis::X, three)], &opts) {
-        Err(SimError::UnmeasuredInput { axis: "x", column }) => assert_eq!(column, "enc_r_x"),
-        other => panic!("expected the unmeasured column, got {other:?}"),
+    // A column the simulator does not measure is refused, naming it and what it measures.
+    for (column, other) in [("x_e", "the true position"), ("y_m", "the other axis' camera")] {
+        let three = SecondLoop::with_inputs(
+            &pi([6.0 * t, -6.0 * t], [4.0, -3.0], 3),
+            t,
+            &names(&["r_x", "x_m", column]),
+            Axis::X,
+        )
+        .unwrap();
+        match simulate(&p, &e, &[(Axis::X, three)], &opts) {
+            Err(err @ SimError::UnmeasuredInput { axis: "x", encoders_off: false, .. }) => {
+                let msg = err.to_string();
+                assert!(msg.contains(column), "{other}: {msg}");
+                assert!(msg.contains("r_x, x_m, enc_r_x, enc_l_x, enc_y"), "{other}: {msg}");
+            }
+            other => panic!("expected the unmeasured column, got {other:?}"),
+        }
+    }
+}
+
+/// A run of spring `spring` on the sine test with x driven and y fixed at `y` (or
+/// following), of `seconds`.
+fn sine_run(p: &Plant, k_n_per_m: f64, y: YSetting, seconds: f64) -> RunResult {
+    let mut e = Experiment::with_spring(p, 7, Axis::X, y, Signal::Sine, 1).unwrap();
+    e.k_n_per_m = k_n_per_m;
+    e.spring = None;
+    e.duration_s = Some(seconds);
+    simulate(p, &e, &[], &SimOptions::default()).unwrap()
+}
+
+fn column<'a>(r: &'a RunResult, name: &str) -> &'a [f64] {
+    &r.encoders.iter().find(|e| e.column == name).unwrap_or_else(|| panic!("{name}")).values
+}
+
+#[test]
+fn the_encoders_are_recorded_quantised_to_their_resolution() {
+    let p = default_plant();
+    assert!(p.encoders.enabled && p.encoders.quantise);
+    assert_eq!(p.encoders.quantisation_m, 1e-5);
+    let r = sine_run(&p, 4600.0, YSetting::Follow, 4.0);
+    let cols: Vec<&str> = r.encoders.iter().map(|e| e.column).collect();
+    assert_eq!(cols, ["enc_r_x", "enc_l_x", "enc_y"]);
+    // The encoders do not act on the plant: the same run with them unquantised is the same
+    // motion, and each reading is the unquantised one rounded to 10 µm.
+    let mut raw_plant = p.clone();
+    raw_plant.encoders.quantise = false;
+    let raw = sine_run(&raw_plant, 4600.0, YSetting::Follow, 4.0);
+    assert_eq!((&r.x, &r.y), (&raw.x, &raw.y));
+    let d = p.encoders.quantisation_m;
+    let mut moved = 0;
+    for (q, v) in r.encoders.iter().zip(&raw.encoders) {
+        assert_eq!(q.values.len(), r.t.len());
+        for (&a, &b) in q.values.iter().zip(&v.values) {
+            assert_eq!(a, d * (b / d).round(), "{}", q.column);
+            assert!((a - b).abs() <= 0.5 * d * (1.0 + 1e-9), "{}: {a} vs {b}", q.column);
+            moved += usize::from(a != b);
+        }
+    }
+    assert!(moved > 1000, "the unquantised readings are off the grid: {moved}");
+    // A coarser resolution rounds coarser.
+    let mut coarse = p.clone();
+    coarse.encoders.quantisation_m = 1e-3;
+    let c = sine_run(&coarse, 4600.0, YSetting::Follow, 4.0);
+    for (q, v) in c.encoders.iter().zip(&raw.encoders) {
+        for (&a, &b) in q.values.iter().zip(&v.values) {
+            assert!(
+                (a - b).abs() <= 0.5e-3 * (1.0 + 1e-9)
+                    && (a / 1e-3 - (a / 1e-3).round()).abs() < 1e-9
+            );
+        }
+    }
+}
+
+#[test]
+fn the_encoders_read_the_shaft_ends_and_the_pulley_with_no_latency() {
+    // Stiff belts: θ_L = x1 and θ_R = x2 (eq. 4.1's three bodies), so the end-effector is
+    // exactly x_e = (1 − λ) enc_l_x + λ enc_r_x at the same sample (unquantised): any
+    // latency of the encoders would break the identity while the table moves.
+    let mut p = default_plant();
+    p.encoders.quantise = false;
+    let mut stiff = p.clone();
+    stiff.x.k_belt_n_per_m = None;
+    for y in [-0.25, 0.1] {
+        let r = sine_run(&stiff, 4600.0, YSetting::Fixed(y), 3.0);
+        let lambda = stiff.lambda(y);
+        let (er, el) = (column(&r, "enc_r_x"), column(&r, "enc_l_x"));
+        let mut worst_late: f64 = 0.0;
+        for k in 0..r.t.len() {
+            let x_e = (1.0 - lambda) * el[k] + lambda * er[k];
+            assert!((x_e - r.x.e[k]).abs() <= 1e-12, "y = {y}, k = {k}: {x_e} vs {}", r.x.e[k]);
+            if k > 0 {
+                let late = (1.0 - lambda) * el[k - 1] + lambda * er[k - 1];
+                worst_late = worst_late.max((late - r.x.e[k]).abs());
+            }
+        }
+        // One sample late would be off by the motion of a sample (≈ 5 mm/s × 10 ms).
+        assert!(worst_late > 1e-4, "{worst_late}");
+        // The torsion spring between the two ends: the motor end leads the left end.
+        let twist = er.iter().zip(el).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(twist > 1e-4, "{twist}");
+    }
+    // With belts and the stiffest spring of Table 5.1 the two ends turn together (the
+    // torsion stretch F/k ≤ 150 N / 2.1e6 N/m ≈ 70 µm), and both follow the end-effector
+    // within the belt stretch (F/k_b ≤ 150 N / 25 kN/m = 6 mm).
+    let r = sine_run(&p, p.springs_n_per_m[0], YSetting::Follow, 6.0);
+    let f_max = r.x.f.iter().map(|f| f.abs()).fold(0.0, f64::max);
+    let (er, el) = (column(&r, "enc_r_x"), column(&r, "enc_l_x"));
+    let twist = er.iter().zip(el).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(twist <= 2.0 * f_max / p.springs_n_per_m[0], "twist {twist}, F {f_max}");
+    let kb = p.x.k_belt_n_per_m.unwrap();
+    let stretch = er.iter().zip(&r.x.e).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(stretch > 1e-4 && stretch <= 2.0 * f_max / kb, "stretch {stretch}, F {f_max}");
+    // The y encoder is the pulley, ahead of the end-effector by the belt's stretch.
+    let ey = column(&r, "enc_y");
+    let fy_max = r.y.f.iter().map(|f| f.abs()).fold(0.0, f64::max);
+    let stretch_y = ey.iter().zip(&r.y.e).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(
+        stretch_y > 1e-6 && stretch_y <= 2.0 * fy_max / p.y.k_belt_n_per_m,
+        "stretch {stretch_y}, F {fy_max}"
+    );
+    // At rest at the start every coordinate is at the reference's initial position.
+    assert_eq!([er[0], el[0], ey[0]], [r.x.e[0], r.x.e[0], r.y.e[0]]);
+}
+
+#[test]
+fn encoders_off_record_nothing_and_leave_the_run_as_it_was() {
+    let p = default_plant();
+    let mut off = p.clone();
+    off.encoders.enabled = false;
+    let a = sine_run(&p, 4600.0, YSetting::Follow, 2.0);
+    let b = sine_run(&off, 4600.0, YSetting::Follow, 2.0);
+    assert!(b.encoders.is_empty());
+    assert_eq!((&a.x, &a.y, a.clips), (&b.x, &b.y, b.clips));
+}
+
+#[test]
+fn a_second_loop_reads_the_encoders_of_the_same_sample() {
+    // u = r − 0.5 x_m + 0.5 enc_r_x (a state that does nothing): the recorded u is that sum
+    // of the sample's own readings, so the law saw the encoder of sample k, not k − 1.
+    let p = default_plant();
+    let t = p.sample_time_s;
+    let names = |c: &[&str]| c.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let law = |columns: &[&str], d: &[f64]| {
+        let m = columns.len();
+        let sys = StateSpace::new(
+            Mat::from_element(1, 1, 0.5),
+            Mat::zeros(1, m),
+            Mat::zeros(1, 1),
+            Mat::from_row_slice(1, m, d),
+            crate::lti::TimeBase::Discrete { dt: t },
+        )
+        .unwrap();
+        let axis = if columns.contains(&"r_y") { Axis::Y } else { Axis::X };
+        SecondLoop::with_inputs(&sys, t, &names(columns), axis).unwrap()
+    };
+    let mut e = Experiment::with_spring(&p, 7, Axis::X, YSetting::Follow, Signal::Sine, 1).unwrap();
+    e.duration_s = Some(3.0);
+    let opts = SimOptions::default();
+    let kx = law(&["r_x", "x_m", "enc_r_x"], &[1.0, -0.5, 0.5]);
+    let ky = law(&["enc_y", "y_m", "r_y"], &[0.3, -0.3, 1.0]);
+    let r = simulate(&p, &e, &[(Axis::X, kx.clone()), (Axis::Y, ky)], &opts).unwrap();
+    assert_eq!(r.clips, [0, 0]);
+    let (er, ey) = (column(&r, "enc_r_x"), column(&r, "enc_y"));
+    let mut late = 0.0_f64;
+    for k in 0..r.t.len() {
+        let ux = r.x.r[k] - 0.5 * r.x.m[k] + 0.5 * er[k];
+        assert!((r.x.u[k] - ux).abs() <= 1e-15, "k = {k}: {} vs {ux}", r.x.u[k]);
+        let uy = 0.3 * ey[k] - 0.3 * r.y.m[k] + r.y.r[k];
+        assert!((r.y.u[k] - uy).abs() <= 1e-15, "k = {k}: {} vs {uy}", r.y.u[k]);
+        if k > 0 {
+            late = late.max((r.x.u[k] - (r.x.r[k] - 0.5 * r.x.m[k] + 0.5 * er[k - 1])).abs());
+        }
+    }
+    assert!(late > 1e-5, "{late}");
+    // The encoder term changes the run (the controller really reads it).
+    let plain = law(&["r_x", "x_m"], &[1.0, -0.5]);
+    let q = simulate(&p, &e, &[(Axis::X, plain)], &opts).unwrap();
+    assert_ne!(q.x.f, r.x.f);
+    // With the encoders switched off the same controller is refused, saying why.
+    let mut off = p.clone();
+    off.encoders.enabled = false;
+    match simulate(&off, &e, &[(Axis::X, kx)], &opts) {
+        Err(err @ SimError::UnmeasuredInput { axis: "x", encoders_off: true, .. }) => {
+            let msg = err.to_string();
+            for needle in ["enc_r_x", "switched off", ".encoders.enabled", "reads r_x, x_m"] {
+                assert!(msg.contains(needle), "{needle}: {msg}");
+            }
+            assert!(!msg.contains("enc_l_x"), "{msg}");
+        }
+        other => panic!("expected the unmeasured encoder, got {other:?}"),
     }
 }
