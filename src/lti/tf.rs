@@ -3,7 +3,7 @@
 
 use crate::linalg::{Mat, EPS};
 use crate::lti::poles::EigenError;
-use crate::lti::poly::{poly_eval, strip_leading_zeros};
+use crate::lti::poly::{poly_eval, poly_mul, strip_leading_zeros};
 use crate::lti::{LtiError, StateSpace, TimeBase};
 use nalgebra::Complex;
 
@@ -94,6 +94,42 @@ impl Tf {
     /// The value `num(λ)/den(λ)` at a point λ of the complex plane.
     pub fn eval(&self, lambda: Complex<f64>) -> Complex<f64> {
         poly_eval(&self.num, lambda) / poly_eval(&self.den, lambda)
+    }
+
+    /// A constant gain `k`.
+    pub fn constant(k: f64, time: TimeBase) -> Tf {
+        Tf { num: vec![k], den: vec![1.0], time }
+    }
+
+    /// Degree of the numerator (0 for a constant).
+    pub fn num_degree(&self) -> usize {
+        self.num.len().saturating_sub(1)
+    }
+
+    /// Degree of the denominator: the order of the filter.
+    pub fn den_degree(&self) -> usize {
+        self.den.len().saturating_sub(1)
+    }
+
+    /// True when the numerator degree does not exceed the denominator degree.
+    pub fn is_proper(&self) -> bool {
+        self.num_degree() <= self.den_degree()
+    }
+
+    /// The product of two transfer functions of one time base (no cancellation).
+    pub fn mul(&self, o: &Tf) -> Tf {
+        debug_assert_eq!(self.time, o.time, "a product of transfer functions of one time base");
+        Tf { num: poly_mul(&self.num, &o.num), den: poly_mul(&self.den, &o.den), time: self.time }
+    }
+
+    /// The transfer function scaled by `k`.
+    pub fn scaled(&self, k: f64) -> Tf {
+        Tf { num: self.num.iter().map(|x| x * k).collect(), den: self.den.clone(), time: self.time }
+    }
+
+    /// The gain |G| at `omega_rad_s` (λ = jω or e^{jωT}).
+    pub fn mag(&self, omega_rad_s: f64) -> f64 {
+        self.eval(crate::lti::freq::frequency_point(self.time, omega_rad_s)).norm()
     }
 
     /// The frequency response on a grid of ω (rad/s): λ = jω or e^{jωT}.

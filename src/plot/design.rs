@@ -43,9 +43,7 @@ pub fn weights_figure(
 ) -> String {
     let omega_c = &bound.omega_rad_s;
     let omega: &Vec<f64> = &omega_c.iter().map(|&x| true_frequency(x, dt)).collect();
-    let mag = |r: &crate::synth::tfparse::Rational| -> Vec<f64> {
-        omega_c.iter().map(|&x| r.mag(x)).collect()
-    };
+    let mag = |r: &crate::lti::tf::Tf| -> Vec<f64> { omega_c.iter().map(|&x| r.mag(x)).collect() };
     let (vd, wu) = (mag(&w.vd.tf), mag(&w.wu.tf));
     let product: Vec<f64> = vd.iter().zip(&wu).map(|(a, b)| a * b).collect();
     let sqrt_phi: Vec<f64> = bound.disturbance_spectrum_max.iter().map(|p| p.sqrt()).collect();

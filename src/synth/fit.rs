@@ -45,7 +45,8 @@
 //! negative or not finite, or a bound that is zero everywhere.
 
 use crate::lti::poly::poly_mul;
-use crate::synth::tfparse::Rational;
+use crate::lti::tf::Tf;
+use crate::lti::TimeBase;
 
 /// Options of [`fit_upper_envelope`].
 #[derive(Debug, Clone, PartialEq)]
@@ -65,7 +66,7 @@ pub const MAX_FIT_ORDER: usize = 8;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fit {
     /// The filter (monic denominator).
-    pub tf: Rational,
+    pub tf: Tf,
     /// The filter as text, factor by factor.
     pub text: String,
     /// Its order.
@@ -239,7 +240,7 @@ impl Shape {
             *o = 0.5 * (num / den).ln();
         }
     }
-    fn rational(&self, x: &[f64], k: f64) -> (Rational, String) {
+    fn rational(&self, x: &[f64], k: f64) -> (Tf, String) {
         let nq = self.order / 2;
         let mut num = vec![k];
         let mut den = vec![1.0];
@@ -265,7 +266,7 @@ impl Shape {
             den = poly_mul(&den, &[1.0, p]);
             text.push_str(&format!("*(s+{})/(s+{})", fmt_num(z), fmt_num(p)));
         }
-        (Rational { num, den }, text)
+        (Tf { num, den, time: TimeBase::Continuous }, text)
     }
 }
 
@@ -615,7 +616,8 @@ mod tests {
     fn recovers_a_first_order_shape_with_its_margin() {
         // L = |2 (s+2.5)/(s/400+1)| sampled on the grid: an order-1 filter fits it exactly.
         let om = logspace(-1.0, 2.2, 120);
-        let truth = Rational { num: vec![800.0, 2000.0], den: vec![1.0, 400.0] };
+        let truth =
+            Tf { num: vec![800.0, 2000.0], den: vec![1.0, 400.0], time: TimeBase::Continuous };
         let l: Vec<f64> = om.iter().map(|&w| truth.mag(w)).collect();
         let d = dense_grid(&om);
         let ld: Vec<f64> = d.iter().map(|&w| truth.mag(w)).collect();
@@ -639,8 +641,12 @@ mod tests {
         // (ζ = 0.05, the torsion-mode shape of ΔG,max) on a falling trend, order 3 exactly.
         // The spread starts alone land in a broad bump; the resonant start must find it.
         let om = logspace(-1.0, 3.0, 200);
-        let first = Rational { num: vec![0.01, 0.03], den: vec![1.0, 1.0] };
-        let quad = Rational { num: vec![1.0, 35.0, 625.0], den: vec![1.0, 2.5, 625.0] };
+        let first = Tf { num: vec![0.01, 0.03], den: vec![1.0, 1.0], time: TimeBase::Continuous };
+        let quad = Tf {
+            num: vec![1.0, 35.0, 625.0],
+            den: vec![1.0, 2.5, 625.0],
+            time: TimeBase::Continuous,
+        };
         let mag = |w: f64| first.mag(w) * quad.mag(w);
         let l: Vec<f64> = om.iter().map(|&w| mag(w)).collect();
         let d = dense_grid(&om);

@@ -1,5 +1,5 @@
 //! Transfer functions in `s` written as text (`"2.1/(s+4.6)^2"`, `"30*(s+10)/(s+1)"`,
-//! `"5e-5"`), parsed to a rational function `num(s)/den(s)`.
+//! `"5e-5"`), parsed to a continuous-time [`Tf`] `num(s)/den(s)`.
 //!
 //! Purpose
 //! -------
@@ -18,7 +18,7 @@
 //! ```
 //! Method
 //! ------
-//! Each rule returns a [`Rational`]; `+ − * /` combine numerators and denominators exactly
+//! Each rule returns a fraction of polynomials; `+ − * /` combine numerators and denominators exactly
 //! (sums over the same denominator keep it; otherwise the product of the denominators is
 //! used, so no cancellation is attempted); `^k` is repeated multiplication (a negative `k`
 //! inverts). The result is normalised: leading zero coefficients dropped, denominator
@@ -35,7 +35,9 @@
 //! ------
 //! [`TfParseError`] with the 1-based character column and what was expected there.
 
-use crate::lti::poly::{poly_add_scaled, poly_eval, poly_mul};
+use crate::lti::poly::{poly_add_scaled, poly_mul};
+use crate::lti::tf::Tf;
+use crate::lti::TimeBase;
 
 /// Deepest nesting of parentheses and unary signs accepted.
 pub const MAX_DEPTH: usize = 64;
@@ -43,15 +45,6 @@ pub const MAX_DEPTH: usize = 64;
 pub const MAX_DEGREE: usize = 40;
 /// Largest |exponent| accepted after `^`.
 pub const MAX_EXPONENT: i64 = 20;
-
-/// A rational function `num(s)/den(s)` in descending powers of `s`, denominator monic.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Rational {
-    /// Numerator coefficients, highest power first.
-    pub num: Vec<f64>,
-    /// Denominator coefficients, highest power first (leading coefficient 1).
-    pub den: Vec<f64>,
-}
 
 /// Why a transfer-function text could not be parsed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -106,7 +99,7 @@ pub enum TfParseError {
 }
 
 /// Parses a transfer function in `s` (see the module documentation for the grammar).
-pub fn parse_tf(text: &str) -> Result<Rational, TfParseError> {
+pub fn parse_tf(text: &str) -> Result<Tf, TfParseError> {
     let chars: Vec<char> = text.chars().collect();
     let mut p = Parser { chars, pos: 0, depth: 0 };
     let r = p.expr()?;
@@ -380,7 +373,7 @@ impl Frac {
         }
         Ok(())
     }
-    fn normalised(self) -> Option<Rational> {
+    fn normalised(self) -> Option<Tf> {
         let num = trim(&self.num);
         let den = trim(&self.den);
         if is_zero(&den) {
@@ -392,42 +385,7 @@ impl Frac {
         if num.iter().chain(&den).any(|x| !x.is_finite()) {
             return None;
         }
-        Some(Rational { num, den })
-    }
-}
-
-impl Rational {
-    /// A constant gain `k`.
-    pub fn constant(k: f64) -> Self {
-        Rational { num: vec![k], den: vec![1.0] }
-    }
-    /// Degree of the numerator (0 for the zero polynomial).
-    pub fn num_degree(&self) -> usize {
-        self.num.len() - 1
-    }
-    /// Degree of the denominator: the order of the filter.
-    pub fn den_degree(&self) -> usize {
-        self.den.len() - 1
-    }
-    /// True when the numerator degree does not exceed the denominator degree.
-    pub fn is_proper(&self) -> bool {
-        self.num_degree() <= self.den_degree()
-    }
-    /// The product of two rational functions (no cancellation).
-    pub fn mul(&self, o: &Rational) -> Rational {
-        Rational { num: poly_mul(&self.num, &o.num), den: poly_mul(&self.den, &o.den) }
-    }
-    /// The rational function scaled by `k`.
-    pub fn scaled(&self, k: f64) -> Rational {
-        Rational { num: self.num.iter().map(|x| x * k).collect(), den: self.den.clone() }
-    }
-    /// The value at a complex point `s` (Horner).
-    pub fn eval(&self, s: nalgebra::Complex<f64>) -> nalgebra::Complex<f64> {
-        poly_eval(&self.num, s) / poly_eval(&self.den, s)
-    }
-    /// |W(jω)| at `omega` rad/s.
-    pub fn mag(&self, omega: f64) -> f64 {
-        self.eval(nalgebra::Complex::new(0.0, omega)).norm()
+        Some(Tf { num, den, time: TimeBase::Continuous })
     }
 }
 

@@ -35,10 +35,10 @@
 
 use crate::lti::poles::EigenError;
 use crate::lti::poly::poly_roots;
-use crate::lti::tf::controllable_canonical_reversed;
+use crate::lti::tf::{controllable_canonical_reversed, Tf};
 use crate::lti::{StateSpace, TimeBase};
 use crate::synth::fit::{self, FitError, FitOptions};
-use crate::synth::tfparse::{parse_tf, Rational, TfParseError};
+use crate::synth::tfparse::{parse_tf, TfParseError};
 use nalgebra::Complex;
 
 /// The five weights of Fig. 5.4.
@@ -163,7 +163,7 @@ pub struct Weight {
     /// The transfer function as text (`"2.1/(s+4.6)^2"`).
     pub text: String,
     /// The rational function in `s`.
-    pub tf: Rational,
+    pub tf: Tf,
 }
 
 impl Weight {
@@ -186,9 +186,10 @@ impl Weight {
             return Err(WeightError::Zero { name });
         }
         let lead = den[0];
-        let tf = Rational {
+        let tf = Tf {
             num: num.iter().map(|x| x / lead).collect(),
             den: den.iter().map(|x| x / lead).collect(),
+            time: TimeBase::Continuous,
         };
         let w = Weight { name, text, tf };
         w.check()?;
@@ -250,7 +251,7 @@ impl Weight {
 /// A SISO continuous-time realisation of a proper rational function with monic
 /// denominator ([`crate::lti::tf::controllable_canonical_reversed`]: companion row last,
 /// `B = e_n`).
-pub fn rational_statespace(tf: &Rational) -> StateSpace {
+pub fn rational_statespace(tf: &Tf) -> StateSpace {
     controllable_canonical_reversed(&tf.num, &tf.den, TimeBase::Continuous)
 }
 
@@ -373,17 +374,18 @@ pub struct AxisWeights {
 
 impl AxisWeights {
     /// `We = c · shape` as a rational function.
-    pub fn we(&self) -> Rational {
+    pub fn we(&self) -> Tf {
         self.we_shape.tf.scaled(self.we_scale)
     }
 
     /// The reference model of the tracking error in s: the inverse Tustin image of
     /// `z^{−L}` at the models' sample time T, `((2/T − s)/(2/T + s))^L` (exact in the design
     /// domain, which is the inverse Tustin image of the discrete model); 1 for L = 0.
-    pub fn reference_model(&self) -> Rational {
+    pub fn reference_model(&self) -> Tf {
         let a = 2.0 / self.reference_delay_dt_s;
-        let one = Rational { num: vec![-1.0, a], den: vec![1.0, a] };
-        (0..self.reference_delay_samples).fold(Rational::constant(1.0), |acc, _| acc.mul(&one))
+        let one = Tf { num: vec![-1.0, a], den: vec![1.0, a], time: TimeBase::Continuous };
+        (0..self.reference_delay_samples)
+            .fold(Tf::constant(1.0, TimeBase::Continuous), |acc, _| acc.mul(&one))
     }
 }
 

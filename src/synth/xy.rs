@@ -50,10 +50,10 @@ use crate::lti::connect::series;
 use crate::lti::discretize::{c2d_tustin, d2c_tustin, DiscretizeError};
 use crate::lti::freq::freqresp;
 use crate::lti::norms::balance_states;
+use crate::lti::tf::Tf;
 use crate::lti::GeneralizedPlant;
 use crate::lti::{StateSpace, TimeBase};
 use crate::synth::hinf::{hinf_feasible, hinfsyn, HinfDesign, HinfOptions, SynthError};
-use crate::synth::tfparse::Rational;
 use crate::synth::weights::{rational_statespace, AxisWeights};
 use nalgebra::Complex;
 
@@ -189,14 +189,23 @@ pub fn fig54_plant(g: &StateSpace, w: &AxisWeights) -> Result<GeneralizedPlant, 
 /// [`fig54_plant`] from the individual rational weights (no reference model: `e = r − y`).
 pub fn fig54_from_blocks(
     g: &StateSpace,
-    vr: &Rational,
-    vd: &Rational,
-    vn: &Rational,
-    we: &Rational,
-    wu: &Rational,
+    vr: &Tf,
+    vd: &Tf,
+    vn: &Tf,
+    we: &Tf,
+    wu: &Tf,
     reference_noise: f64,
 ) -> Result<GeneralizedPlant, XyError> {
-    fig54_with_reference_model(g, vr, vd, vn, we, wu, reference_noise, &Rational::constant(1.0))
+    fig54_with_reference_model(
+        g,
+        vr,
+        vd,
+        vn,
+        we,
+        wu,
+        reference_noise,
+        &Tf::constant(1.0, TimeBase::Continuous),
+    )
 }
 
 /// [`fig54_from_blocks`] with the tracking error taken against the reference through the
@@ -205,13 +214,13 @@ pub fn fig54_from_blocks(
 #[allow(clippy::too_many_arguments)]
 pub fn fig54_with_reference_model(
     g: &StateSpace,
-    vr: &Rational,
-    vd: &Rational,
-    vn: &Rational,
-    we: &Rational,
-    wu: &Rational,
+    vr: &Tf,
+    vd: &Tf,
+    vn: &Tf,
+    we: &Tf,
+    wu: &Tf,
     reference_noise: f64,
-    reference_model: &Rational,
+    reference_model: &Tf,
 ) -> Result<GeneralizedPlant, XyError> {
     let systems = [
         g.clone(),
@@ -413,7 +422,7 @@ pub fn closed_loop_transfers(
 ) -> Vec<Transfer> {
     let gj = freqresp(g, omega);
     let kj = freqresp(k, omega);
-    let mag = |wt: &Rational| -> Vec<f64> { omega.iter().map(|&x| wt.mag(x)).collect() };
+    let mag = |wt: &Tf| -> Vec<f64> { omega.iter().map(|&x| wt.mag(x)).collect() };
     let (vr, vd, vn, we, wu) =
         (mag(&w.vr.tf), mag(&w.vd.tf), mag(&w.vn.tf), mag(&w.we()), mag(&w.wu.tf));
     let a = w.reference_model();
@@ -647,18 +656,19 @@ mod tests {
         crate::test_support::reference_json("b_2dof_wuconst/blocks.json")
     }
 
-    fn rational(v: &serde_json::Value) -> Rational {
+    fn rational(v: &serde_json::Value) -> Tf {
         if let Some(k) = v.as_f64() {
-            return Rational::constant(k);
+            return Tf::constant(k, TimeBase::Continuous);
         }
         let p = |k: &str| -> Vec<f64> {
             v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
         };
         let (num, den) = (p("num"), p("den"));
         let lead = den[0];
-        Rational {
+        Tf {
             num: num.iter().map(|x| x / lead).collect(),
             den: den.iter().map(|x| x / lead).collect(),
+            time: TimeBase::Continuous,
         }
     }
 
