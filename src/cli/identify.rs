@@ -37,8 +37,11 @@ pub struct IdentifyArgs {
     pub input: String,
     /// Output column (the measured position). Next to `-o FILE`, `--output COLUMN` is the
     /// old spelling of this option (pipeline.md's `--input u_x --output x_m -o model.json`
-    /// still works); alone, `--output` names the model file.
-    #[arg(long = "output-column", value_name = "COLUMN", default_value = "x_m")]
+    /// still works); alone, `--output` names the model file. Several columns, comma
+    /// separated (`x_m,enc_r_x,enc_l_x`: the camera and the shaft-end encoders), identify one
+    /// low-order model of all of them with common poles, each output with its own
+    /// high-order model and bound; the first is the one the artifact's own fields describe.
+    #[arg(long = "output-column", value_name = "COLUMN[,COLUMN…]", default_value = "x_m")]
     pub output: String,
     /// Force column for the actuator model TF_u, which `weights` fits Wu to [default:
     /// F_pd_<axis> when the input is u_<axis>]. Without one (other column names, or the
@@ -221,6 +224,7 @@ fn saturation_column(
 fn load(
     path: &Path,
     args: &IdentifyArgs,
+    output: &str,
     actuator: Option<&str>,
     pd_column: Option<&str>,
     axis: Option<&str>,
@@ -231,7 +235,7 @@ fn load(
     let needed = |c: &str| {
         c == "t"
             || c == args.input
-            || c == args.output
+            || c == output
             || Some(c) == actuator
             || Some(c) == pd_column
             || Some(c) == args.actuator_excess.as_deref()
@@ -250,7 +254,7 @@ fn load(
         ));
     }
     let u = column(&ts, &args.input).map_err(in_file)?.to_vec();
-    let y = column(&ts, &args.output).map_err(in_file)?.to_vec();
+    let y = column(&ts, output).map_err(in_file)?.to_vec();
     let sat_name = saturation_column(&ts, args, axis).map_err(in_file)?;
     let saturation_force = match &sat_name {
         Some(name) => Some(column(&ts, name).map_err(in_file)?.to_vec()),
@@ -297,7 +301,7 @@ fn load(
         actuator_excess: excess,
         saturation_force,
         input_name: args.input.clone(),
-        output_name: args.output.clone(),
+        output_name: output.to_string(),
     };
     Ok(Loaded { data, bytes, columns: ts.names.clone(), saturation_column: sat_name })
 }
@@ -407,6 +411,42 @@ fn refuse_output_named_like_a_column(args: &IdentifyArgs, est: &Loaded) -> Resul
     Ok(())
 }
 
+/// The output columns of `--output-column`: one, or several comma separated (each named
+/// once).
+fn output_columns(spec: &str) -> Result<Vec<String>, InputError> {
+    let names: Vec<String> = spec.split(',').map(|s| s.trim().to_string()).collect();
+    if let Some(i) = names.iter().position(|n| n.is_empty()) {
+        return Err(InputError::new(format!(
+            "`{spec}`: output {} of the comma-separated list is empty",
+            i + 1
+        ))
+        .field("--output-column"));
+    }
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(InputError::new(format!("`{spec}`: column {n} is named twice"))
+                .field("--output-column"));
+        }
+    }
+    Ok(names)
+}
+
+/// The identification's warnings as the artifact records them: the library's, with the file
+/// and column the saturation warning is about.
+fn warning_texts(r: &crate::ident::Identified, est: &Loaded, run: &Path) -> Vec<String> {
+    r.warnings
+        .iter()
+        .map(|w| w.text(&FLAGS))
+        .map(|w| match (&r.saturation, &est.saturation_column) {
+            // The library's saturation warning, with the file and column it is about.
+            (Some(_), Some(col)) if w.starts_with("the actuator saturated") => {
+                format!("{}: {col}: {w}", run.display())
+            }
+            _ => w,
+        })
+        .collect()
+}
+
 /// Runs `xytable identify`.
 pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
     if !(args.omega_min.is_finite() && args.omega_min > 0.0) {
@@ -448,8 +488,12 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         points_per_decade: args.points_per_decade,
         exclude_reversals: args.exclude_reversals,
     };
+    let outputs = output_columns(&args.output)?;
+    let output = outputs[0].as_str();
     if let Some(given) = args.axis.as_deref() {
-        for (flag, col) in [("--input", &args.input), ("--output", &args.output)] {
+        let columns = std::iter::once(("--input", args.input.as_str()))
+            .chain(outputs.iter().map(|o| ("--output", o.as_str())));
+        for (flag, col) in columns {
             if let Some(a) = crate::io::consistency::column_axis(col).filter(|a| *a != given) {
                 return Err(InputError::new(format!(
                     "{given}, but {flag} {col} is a column of the {a} axis: the model would be \
@@ -462,7 +506,7 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
             }
         }
     }
-    let axis = args.axis.clone().or_else(|| infer_axis(&args.input, &args.output));
+    let axis = args.axis.clone().or_else(|| infer_axis(&args.input, output));
     let actuator = args
         .actuator_output
         .clone()
@@ -481,6 +525,7 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
     let est = load(
         &args.run,
         &args,
+        output,
         actuator.as_deref(),
         actuator.as_deref(),
         axis.as_deref(),
@@ -491,7 +536,8 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
     check_grid_size(&args, est.data.dt).map_err(|e| e.in_file(&args.run))?;
     let val = match &args.validate {
         Some(p) => {
-            let v = load(p, &args, None, actuator.as_deref(), axis.as_deref(), &mut warnings)?;
+            let v =
+                load(p, &args, output, None, actuator.as_deref(), axis.as_deref(), &mut warnings)?;
             warn_validation_saturation(p, &v, &mut warnings);
             crate::ident::check_data(&v.data, &opts).map_err(|e| ident_error(e).in_file(p))?;
             if (v.data.dt - est.data.dt).abs() > 1e-9 * est.data.dt {
@@ -509,17 +555,13 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         }
         None => None,
     };
+    if outputs.len() > 1 {
+        let first = Multi { est, val, axis, actuator, warnings };
+        return run_multi(&args, ctx, out, &opts, &outputs, first);
+    }
     let r = identify(&est.data, val.as_ref().map(|v| &v.data), &opts)
         .map_err(|e| ident_error(e).in_file(&args.run))?;
-    warnings.extend(r.warnings.iter().map(|w| w.text(&FLAGS)).map(|w| {
-        match (&r.saturation, &est.saturation_column) {
-            // The library's saturation warning, with the file and column it is about.
-            (Some(_), Some(col)) if w.starts_with("the actuator saturated") => {
-                format!("{}: {col}: {w}", args.run.display())
-            }
-            _ => w,
-        }
-    }));
+    warnings.extend(warning_texts(&r, &est, &args.run));
     for w in &warnings {
         // The brief form leaves the expected ones to `bound`'s summary of the campaign.
         ctx.warn_unless_expected(w, crate::cli::messages::expected_model_warning(w).is_some());
@@ -532,7 +574,7 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
     let meta = ModelMeta {
         axis,
         input: args.input.clone(),
-        output: args.output.clone(),
+        output: output.to_string(),
         actuator_output: if r.actuator.is_some() { actuator.clone() } else { None },
         dt_data: est.data.dt,
         validation_file: args.validate.as_ref().map(|p| p.display().to_string()),
@@ -543,6 +585,95 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         saturation_column: est.saturation_column.clone(),
     };
     let wire = ModelWire::from_identified(&r, &opts, &meta, Some(prov), warnings);
+    if let Some(svg) = &args.svg {
+        let title = format!("identify {}", args.run.display());
+        let text = crate::plot::ident::model_figure(&wire, &title).map_err(Error::from)?;
+        out.text(svg, text);
+    }
+    out.json(&args.out, &wire)?;
+    out.commit()
+}
+
+/// What `run` has loaded of the first output when several are identified.
+struct Multi {
+    est: Loaded,
+    val: Option<Loaded>,
+    axis: Option<String>,
+    actuator: Option<String>,
+    warnings: Vec<String>,
+}
+
+/// `identify` with several output columns: every further output loaded and checked as the
+/// first was, one common-pole identification (`ident::multi`), one artifact.
+fn run_multi(
+    args: &IdentifyArgs,
+    ctx: &Context,
+    mut out: Outputs,
+    opts: &IdentOptions,
+    outputs: &[String],
+    first: Multi,
+) -> Result<()> {
+    let Multi { est, val, axis, actuator, mut warnings } = first;
+    let (mut ests, mut vals) = (vec![est], val.map(|v| vec![v]));
+    for o in &outputs[1..] {
+        // The first output's load said what there is to say of the record's other columns.
+        let mut again = Vec::new();
+        let (act, ax) = (actuator.as_deref(), axis.as_deref());
+        let e = load(&args.run, args, o, act, act, ax, &mut again)?;
+        crate::ident::check_data(&e.data, opts).map_err(|e| ident_error(e).in_file(&args.run))?;
+        ests.push(e);
+        if let (Some(p), Some(vs)) = (&args.validate, vals.as_mut()) {
+            let v = load(p, args, o, None, act, ax, &mut again)?;
+            crate::ident::check_data(&v.data, opts).map_err(|e| ident_error(e).in_file(p))?;
+            vs.push(v);
+        }
+    }
+    let data: Vec<IoData> = ests.iter().map(|e| e.data.clone()).collect();
+    let val_data: Option<Vec<IoData>> =
+        vals.as_ref().map(|vs| vs.iter().map(|v| v.data.clone()).collect());
+    let r = crate::ident::multi::identify_outputs(&data, val_data.as_deref(), opts)
+        .map_err(|e| ident_error(e).in_file(&args.run))?;
+    let mut per_output = Vec::with_capacity(outputs.len());
+    for (k, (o, e)) in r.outputs.iter().zip(&ests).enumerate() {
+        let texts = warning_texts(o, e, &args.run);
+        if k == 0 {
+            warnings.extend(texts);
+            per_output.push(std::mem::take(&mut warnings));
+        } else {
+            per_output.push(texts);
+        }
+    }
+    for (k, ws) in per_output.iter().enumerate() {
+        for w in ws {
+            let text = if k == 0 { w.clone() } else { format!("{}: {w}", outputs[k]) };
+            let expected = crate::cli::messages::expected_model_warning(w).is_some();
+            ctx.warn_unless_expected(&text, expected);
+        }
+    }
+    let mut prov = ctx.provenance();
+    prov.add_input(&args.run, &ests[0].bytes);
+    if let (Some(p), Some(vs)) = (&args.validate, &vals) {
+        prov.add_input(p, &vs[0].bytes);
+    }
+    let metas: Vec<ModelMeta> = outputs
+        .iter()
+        .zip(&r.outputs)
+        .zip(&ests)
+        .map(|((o, id), e)| ModelMeta {
+            axis: axis.clone(),
+            input: args.input.clone(),
+            output: o.clone(),
+            actuator_output: if id.actuator.is_some() { actuator.clone() } else { None },
+            dt_data: e.data.dt,
+            validation_file: args.validate.as_ref().map(|p| p.display().to_string()),
+            second_input: match (&args.actuator_excess, &actuator) {
+                (Some(f), Some(pd)) if !id.arx.c.is_empty() => Some(format!("{f} - {pd}")),
+                _ => None,
+            },
+            saturation_column: e.saturation_column.clone(),
+        })
+        .collect();
+    let wire = ModelWire::from_multi(&r, opts, &metas, Some(prov), per_output);
     if let Some(svg) = &args.svg {
         let title = format!("identify {}", args.run.display());
         let text = crate::plot::ident::model_figure(&wire, &title).map_err(Error::from)?;

@@ -94,6 +94,15 @@ pub enum IdentError {
         /// Rows needed.
         needed: usize,
     },
+    /// The outputs of a multi-output identification are not of one record: another input
+    /// or sample time.
+    #[error("outputs {first} and {other} are not measurements of one experiment: their input or sample time differ")]
+    OutputsDiffer {
+        /// The first output's column.
+        first: String,
+        /// The output that differs.
+        other: String,
+    },
     /// Validation data at another sample time.
     #[error("sample time {found} s differs from the estimation data's {expected} s")]
     SampleTime {

@@ -140,6 +140,51 @@ struct Start {
     source: &'static str,
 }
 
+impl Start {
+    /// The start of a fit with one output.
+    fn common(self) -> CommonStart {
+        CommonStart { b: vec![self.b], f: self.f, stabilized: self.stabilized, source: self.source }
+    }
+}
+
+/// An initial estimate of a common-pole fit: one F, a B per output.
+#[derive(Debug, Clone)]
+pub(crate) struct CommonStart {
+    pub(crate) b: Vec<Vec<f64>>,
+    pub(crate) f: Vec<f64>,
+    pub(crate) stabilized: bool,
+    pub(crate) source: &'static str,
+}
+
+/// One output of an output-error fit: the (filtered) input, the output it is fitted to, and
+/// the weight of its squared errors in the loss.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Channel<'a> {
+    pub(crate) u: &'a [f64],
+    pub(crate) y: &'a [f64],
+    pub(crate) weight: f64,
+}
+
+/// Output-error models `B_i/F` of several outputs with common poles, fitted together: the
+/// loss is `Σ_i weight_i · V_i`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CommonPoleModel {
+    /// Per output `[0 × nk, b₁ … b_n]` in powers of q⁻¹.
+    pub b: Vec<Vec<f64>>,
+    /// `[1, f₁ … f_n]` in powers of q⁻¹, common to every output.
+    pub f: Vec<f64>,
+    /// How the fit went (losses are the weighted sums).
+    pub report: OeReport,
+}
+
+impl CommonPoleModel {
+    /// The model of one output (a fit with one channel).
+    fn into_single(mut self) -> OeModel {
+        let b = self.b.swap_remove(0);
+        OeModel { b, f: self.f, report: self.report }
+    }
+}
+
 /// Output-error fit of `y ≈ B/F u` with `n = order` poles and `order` B coefficients from
 /// delay `nk`, from zero initial conditions, started from Steiglitz–McBride. See the module
 /// documentation.
@@ -203,16 +248,10 @@ fn oe_from_starts(
     let n = u.len().min(y.len());
     check_sizes(n, order, nk)?;
     let (u, y) = (&u[..n], &y[..n]);
-    // A later start replaces an earlier one only with a loss lower by more than
-    // SAME_MINIMUM: the iterations stop when a step lowers the loss by less than 1e-12 of it,
-    // so two starts that end in the same minimum can differ by ~1e-10 and by rounding, and
-    // the choice between them must not flip on the last bits (which start wins changes the
-    // low-order model only within that minimum's flat directions, but every later stage
-    // sees it).
-    const SAME_MINIMUM: f64 = 1e-8;
     let mut best: Option<OeModel> = None;
     for s in starts {
-        let m = levenberg_marquardt(u, y, order, nk, s)?;
+        let channel = [Channel { u, y, weight: 1.0 }];
+        let m = levenberg_marquardt(&channel, order, nk, s.common())?.into_single();
         if best
             .as_ref()
             .is_none_or(|b| m.report.final_loss < b.report.final_loss * (1.0 - SAME_MINIMUM))
@@ -222,6 +261,13 @@ fn oe_from_starts(
     }
     Ok(best.expect("at least one start"))
 }
+
+/// A later start replaces an earlier one only with a loss lower by more than this share: the
+/// iterations stop when a step lowers the loss by less than 1e-12 of it, so two starts that
+/// end in the same minimum can differ by ~1e-10 and by rounding, and the choice between them
+/// must not flip on the last bits (which start wins changes the low-order model only within
+/// that minimum's flat directions, but every later stage sees it).
+pub(crate) const SAME_MINIMUM: f64 = 1e-8;
 
 /// Relative gradient below which a stop on a negligible decrease is a minimum: at a
 /// minimum the gradient vanishes, and the stops on a relative decrease of 1e-12 of the
@@ -245,23 +291,33 @@ fn within_radius(f: &[f64], r: f64) -> bool {
     is_schur_stable(&scaled)
 }
 
-fn levenberg_marquardt(
-    u: &[f64],
-    y: &[f64],
+/// The Levenberg–Marquardt iteration of the module documentation, on the weighted sum of
+/// the channels' losses: θ = (f₁ … f_n, B of channel 1, …, B of channel p); JᵀJ is the sum
+/// of the channels' weighted normal equations, whose F block they share and whose B blocks
+/// are each one channel's. With one channel of weight 1 it is the single-output fit,
+/// operation for operation.
+pub(crate) fn levenberg_marquardt(
+    channels: &[Channel],
     order: usize,
     nk: usize,
-    start: Start,
-) -> Result<OeModel, IdentError> {
-    let n = u.len();
-    let ms_y = y.iter().map(|v| v * v).sum::<f64>() / n as f64;
-    let Start { mut b, mut f, stabilized: stabilized_initial, source } = start;
+    start: CommonStart,
+) -> Result<CommonPoleModel, IdentError> {
+    let n = channels[0].u.len();
+    let ms_y = channels
+        .iter()
+        .fold(0.0, |acc, c| acc + c.weight * (c.y.iter().map(|v| v * v).sum::<f64>() / n as f64));
+    let CommonStart { mut b, mut f, stabilized: stabilized_initial, source } = start;
+    let loss = |b: &[Vec<f64>], f: &[f64]| {
+        channels.iter().zip(b).fold(0.0, |acc, (c, b)| acc + c.weight * oe_loss(b, f, c.u, c.y))
+    };
     let margin = stability_margin(n);
     let r_max = 1.0 - margin;
     if !within_radius(&f, r_max) {
         f = stabilize_to(&f, r_max)?.0;
     }
-    let initial_loss = oe_loss(&b, &f, u, y);
-    let d = 2 * order;
+    let initial_loss = loss(&b, &f);
+    let p = channels.len();
+    let d = order * (1 + p);
     let mut v = initial_loss;
     let mut mu = 1e-3;
     let mut iterations = 0;
@@ -269,7 +325,8 @@ fn levenberg_marquardt(
     let mut converged = false;
     let mut at_margin = false;
     let mut stop_reason = format!("iteration limit {MAX_ITER} reached");
-    let mut yhat = filter_qinv(&b, &f, u);
+    let mut yhat: Vec<Vec<f64>> =
+        channels.iter().zip(&b).map(|(c, b)| filter_qinv(b, &f, c.u)).collect();
     // Why a stop that is not at a minimum came where it did.
     let stalled = |rel_grad: f64, at_margin: bool, what: &str| -> String {
         if at_margin {
@@ -282,11 +339,25 @@ fn levenberg_marquardt(
         }
     };
     while iterations < MAX_ITER {
-        let w = filter_qinv(&[1.0], &f, u);
-        let z = filter_qinv(&[1.0], &f, &yhat);
-        let eps: Vec<f64> = y.iter().zip(&yhat).map(|(a, p)| a - p).collect();
-        let (jtj, jte) = normal_equations(&z, &w, &eps, order, nk);
-        let e_norm = eps.iter().map(|e| e * e).sum::<f64>().sqrt();
+        let mut jtj = Mat::zeros(d, d);
+        let mut jte = nalgebra::DVector::zeros(d);
+        let mut e_square = 0.0;
+        for (k, (c, yh)) in channels.iter().zip(&yhat).enumerate() {
+            let w = filter_qinv(&[1.0], &f, c.u);
+            let z = filter_qinv(&[1.0], &f, yh);
+            let eps: Vec<f64> = c.y.iter().zip(yh).map(|(a, p)| a - p).collect();
+            let (jk, ek) = normal_equations(&z, &w, &eps, order, nk);
+            // Channel k's B sits at order·(1 + k); its F block is shared.
+            let at = |i: usize| if i < order { i } else { order * (1 + k) + i - order };
+            for i in 0..2 * order {
+                jte[at(i)] += c.weight * ek[i];
+                for j in 0..2 * order {
+                    jtj[(at(i), at(j))] += c.weight * jk[(i, j)];
+                }
+            }
+            e_square += c.weight * eps.iter().map(|e| e * e).sum::<f64>();
+        }
+        let e_norm = e_square.sqrt();
         // ‖J‖_F = sqrt(trace JᵀJ).
         let j_norm = (0..d).map(|i| jtj[(i, i)]).sum::<f64>().sqrt();
         rel_grad = jte.norm() / (j_norm * e_norm).max(f64::MIN_POSITIVE);
@@ -315,7 +386,9 @@ fn levenberg_marquardt(
                 let mut b_try = b.clone();
                 for i in 0..order {
                     f_try[i + 1] += tau * delta[i];
-                    b_try[nk + i] += tau * delta[order + i];
+                    for (k, bk) in b_try.iter_mut().enumerate() {
+                        bk[nk + i] += tau * delta[order * (1 + k) + i];
+                    }
                 }
                 (b_try, f_try)
             };
@@ -328,8 +401,12 @@ fn levenberg_marquardt(
                 mu *= 10.0;
                 continue;
             }
-            let yhat_try = filter_qinv(&b_try, &f_try, u);
-            let v_try = mean_square_error(y, &yhat_try);
+            let yhat_try: Vec<Vec<f64>> =
+                channels.iter().zip(&b_try).map(|(c, b)| filter_qinv(b, &f_try, c.u)).collect();
+            let v_try = channels
+                .iter()
+                .zip(&yhat_try)
+                .fold(0.0, |acc, (c, yh)| acc + c.weight * mean_square_error(c.y, yh));
             if v_try < v {
                 decrease = (v - v_try) / v.max(f64::MIN_POSITIVE);
                 b = b_try;
@@ -392,7 +469,7 @@ fn levenberg_marquardt(
         at_stability_margin: at_margin && !converged,
         max_pole_modulus: max_root_modulus(&f)?,
     };
-    Ok(OeModel { b, f, report })
+    Ok(CommonPoleModel { b, f, report })
 }
 
 /// The largest |root| of `z^n + p₁ z^{n−1} + … + p_n` (0 for a constant).
@@ -404,7 +481,7 @@ pub fn max_root_modulus(p: &[f64]) -> Result<f64, EigenError> {
 }
 
 /// Mean square output error of `B/F` on the data.
-fn oe_loss(b: &[f64], f: &[f64], u: &[f64], y: &[f64]) -> f64 {
+pub(crate) fn oe_loss(b: &[f64], f: &[f64], u: &[f64], y: &[f64]) -> f64 {
     mean_square_error(y, &filter_qinv(b, f, u))
 }
 
@@ -419,7 +496,7 @@ fn mean_square_error(y: &[f64], yhat: &[f64]) -> f64 {
 /// both zero before the delay. Entry (i, j) of JᵀJ is a lagged product of two of the
 /// signals over the samples where both columns are defined; the entries on one diagonal of a
 /// block share all but their last few samples, summed once.
-fn normal_equations(
+pub(crate) fn normal_equations(
     z: &[f64],
     w: &[f64],
     eps: &[f64],

@@ -305,6 +305,72 @@ pub fn identify(
     val: Option<&IoData>,
     opts: &IdentOptions,
 ) -> Result<Identified, IdentError> {
+    let high = fit_high_order(est, val, opts)?;
+    let (low, order_selection) = if opts.auto_order {
+        let fit_data = match &high.val_prepared {
+            Some((q, qy)) => (q.u.as_slice(), qy.as_slice(), "validation"),
+            None => (high.p.u.as_slice(), high.y_u.as_slice(), "estimation"),
+        };
+        let (low, sel) = select_order(
+            &high.arx,
+            &high.p.u,
+            opts.order,
+            &high.omega,
+            high.dt,
+            &high.g_high,
+            &high.delta_n,
+            fit_data,
+        )?;
+        (low, Some(sel))
+    } else {
+        (oe::reduce_min_variance(&high.arx, &high.p.u, opts.order)?, None)
+    };
+    finish(high, low, order_selection, val, opts)
+}
+
+/// What the identify stage has of one experiment before the low-order model: the prepared
+/// data, the high-order ARX model with its responses and bound, the actuator model, and the
+/// warnings so far. Every low-order model of the experiment (a fixed order, the candidates
+/// of `--order auto`, one row of a common-pole model of several outputs) is finished from it
+/// by [`finish`].
+pub(crate) struct HighOrder {
+    p: Prepared,
+    /// The output less the ARX model's response to the second input.
+    pub(crate) y_u: Vec<f64>,
+    /// The validation record, prepared, and its output less the second input's response.
+    val_prepared: Option<(Prepared, Vec<f64>)>,
+    pub(crate) arx: ArxModel,
+    /// The ARX model's unstable pole (modulus, frequency), if any.
+    arx_pole: Option<(f64, f64)>,
+    pub(crate) dt: f64,
+    n: usize,
+    margin: usize,
+    pub(crate) omega: Vec<f64>,
+    pub(crate) g_high: Vec<Complex<f64>>,
+    pub(crate) delta_n: Vec<f64>,
+    saturation: Option<SaturationReport>,
+    reversals: Option<ReversalReport>,
+    actuator: Option<ArxModel>,
+    /// The warnings of the data and the high-order model.
+    warnings: Vec<IdentWarning>,
+    /// The actuator model's warnings, reported after the low-order model's.
+    actuator_warnings: Vec<IdentWarning>,
+}
+
+impl HighOrder {
+    /// The prepared (detrended, decimated) input.
+    pub(crate) fn u(&self) -> &[f64] {
+        &self.p.u
+    }
+}
+
+/// The data checks, the high-order ARX model, its responses and bound, and the actuator
+/// model of one experiment (steps 1–4 of the module documentation).
+pub(crate) fn fit_high_order(
+    est: &IoData,
+    val: Option<&IoData>,
+    opts: &IdentOptions,
+) -> Result<HighOrder, IdentError> {
     check_data(est, opts)?;
     if let Some(v) = val {
         check_data(v, opts)?;
@@ -451,13 +517,83 @@ pub fn identify(
         let qy = less_second(&q);
         (q, qy)
     });
-    let (low, order_selection) = if opts.auto_order {
-        let fit_data = match &val_prepared {
-            Some((q, qy)) => (q.u.as_slice(), qy.as_slice(), "validation"),
-            None => (p.u.as_slice(), y_u.as_slice(), "estimation"),
-        };
-        let (low, sel) =
-            select_order(&arx, &p.u, opts.order, &omega, dt, &g_high, &delta_n, fit_data)?;
+    let mut actuator_warnings = Vec::new();
+    let actuator = match &p.f {
+        Some(f) => {
+            let o = ArxOrders { na: opts.orders.na, nb: opts.orders.nb, nk: opts.actuator_nk };
+            // F_pd = PD(u − y) carries the loop's saturation like y: the same rows are kept
+            // (none left out when the high-order model had to use them all).
+            let (rows, segment) = match rows.as_ref() {
+                Some(_) => rows_of(o),
+                None => (None, None),
+            };
+            let fit_once = |rows: Option<&[usize]>| match (rows, segment.as_deref()) {
+                (Some(r), Some(s)) => arx::arx_fit_segments(&p.u, None, f, o, r, s),
+                _ => arx_fit_rows(&p.u, None, f, o, rows),
+            };
+            let fit = match fit_once(rows.as_deref()) {
+                Err(IdentError::NotExciting { cond, .. }) if rows.is_some() => {
+                    actuator_warnings.push(IdentWarning::Note(format!(
+                        "the actuator model's regression rows free of saturation do not excite it (regressor condition {cond:.2e}): all rows are used for TF_u"
+                    )));
+                    arx_fit_rows(&p.u, None, f, o, None)
+                }
+                other => other,
+            };
+            Some(fit.map_err(|e| e.with_column(&est.input_name))?)
+        }
+        None => None,
+    };
+
+    Ok(HighOrder {
+        p,
+        y_u,
+        val_prepared,
+        arx,
+        arx_pole,
+        dt,
+        n,
+        margin,
+        omega,
+        g_high,
+        delta_n,
+        saturation,
+        reversals,
+        actuator,
+        warnings,
+        actuator_warnings,
+    })
+}
+
+/// The low-order model's figures of one experiment from its high-order stage: warnings on
+/// how the reduction ended, the responses and the bias, the spectra and the validation
+/// (steps 5–7 of the module documentation).
+pub(crate) fn finish(
+    high: HighOrder,
+    low: oe::OeModel,
+    order_selection: Option<OrderSelection>,
+    val: Option<&IoData>,
+    opts: &IdentOptions,
+) -> Result<Identified, IdentError> {
+    let HighOrder {
+        p,
+        y_u,
+        val_prepared,
+        arx,
+        arx_pole,
+        dt,
+        n,
+        margin,
+        omega,
+        g_high,
+        delta_n,
+        saturation,
+        reversals,
+        actuator,
+        mut warnings,
+        actuator_warnings,
+    } = high;
+    if let Some(sel) = &order_selection {
         if !sel.meets_criteria {
             warnings.push(IdentWarning::AutoOrderUnmet {
                 max_order: opts.order,
@@ -466,10 +602,7 @@ pub fn identify(
                 fit_points: AUTO_FIT_POINTS,
             });
         }
-        (low, Some(sel))
-    } else {
-        (oe::reduce_min_variance(&arx, &p.u, opts.order)?, None)
-    };
+    }
     let order = low.f.len() - 1;
     if low.report.at_stability_margin {
         warnings.push(IdentWarning::StabilityMargin {
@@ -490,33 +623,7 @@ pub fn identify(
         ));
     }
     let low_sys = crate::lti::tf::observable_canonical_qinv(&low.b, &low.f, dt);
-    let actuator = match &p.f {
-        Some(f) => {
-            let o = ArxOrders { na: opts.orders.na, nb: opts.orders.nb, nk: opts.actuator_nk };
-            // F_pd = PD(u − y) carries the loop's saturation like y: the same rows are kept
-            // (none left out when the high-order model had to use them all).
-            let (rows, segment) = match rows.as_ref() {
-                Some(_) => rows_of(o),
-                None => (None, None),
-            };
-            let fit_once = |rows: Option<&[usize]>| match (rows, segment.as_deref()) {
-                (Some(r), Some(s)) => arx::arx_fit_segments(&p.u, None, f, o, r, s),
-                _ => arx_fit_rows(&p.u, None, f, o, rows),
-            };
-            let fit = match fit_once(rows.as_deref()) {
-                Err(IdentError::NotExciting { cond, .. }) if rows.is_some() => {
-                    warnings.push(IdentWarning::Note(format!(
-                        "the actuator model's regression rows free of saturation do not excite it (regressor condition {cond:.2e}): all rows are used for TF_u"
-                    )));
-                    arx_fit_rows(&p.u, None, f, o, None)
-                }
-                other => other,
-            };
-            Some(fit.map_err(|e| e.with_column(&est.input_name))?)
-        }
-        None => None,
-    };
-
+    warnings.extend(actuator_warnings);
     let omega_t: Vec<f64> = omega.iter().map(|w| w * dt).collect();
     let g_low: Vec<Complex<f64>> =
         omega_t.iter().map(|&w| arx::poly_qinv(&low.b, w) / arx::poly_qinv(&low.f, w)).collect();

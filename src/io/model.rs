@@ -435,6 +435,64 @@ pub struct ModelWire {
     /// Warnings.
     #[serde(default)]
     pub warnings: Vec<String>,
+    /// With several outputs identified together (`--output-column x_m,enc_r_x,…`): the
+    /// common-pole model of all of them and the models of the further outputs. This
+    /// artifact's own fields are the first output's, its low-order model that output's row
+    /// of the common-pole model. Absent for a single output.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub outputs: Option<OutputsWire>,
+}
+
+/// The outputs of a multi-output model beyond the first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputsWire {
+    /// Every output column, the first one first.
+    pub columns: Vec<String>,
+    /// The low-order model of all outputs with common poles: n states, one input, a row per
+    /// output in the order of `columns`.
+    pub low_order: StateSpaceWire,
+    /// Per further output (columns 2 … p), its model as a single-output artifact: its own
+    /// high-order ARX model, bound and validation, its row of the common-pole model as its
+    /// low-order model (no provenance: this artifact's is theirs).
+    pub further: Vec<ModelWire>,
+}
+
+/// How the common-pole model of several outputs was fitted.
+pub const COMMON_POLE_METHOD: &str = "common poles: output error of every output on its own Ân-filtered input, weighted by the inverse ARX noise variance (minimum variance), Levenberg–Marquardt from each output's own reduction, best kept";
+
+impl ModelWire {
+    /// The artifact of a multi-output identify result: the first output's model with the
+    /// common-pole model and the further outputs' models. `metas` and `warnings` per output.
+    pub fn from_multi(
+        r: &crate::ident::multi::MultiIdentified,
+        opts: &IdentOptions,
+        metas: &[ModelMeta],
+        provenance: Option<Provenance>,
+        mut warnings: Vec<Vec<String>>,
+    ) -> Self {
+        let columns: Vec<String> = metas.iter().map(|m| m.output.clone()).collect();
+        let mut low_order = StateSpaceWire::from_statespace(&r.common_sys, None, vec![]);
+        low_order.inputs = Some(vec![metas[0].input.clone()]);
+        low_order.outputs = Some(columns.clone());
+        let mut wires: Vec<ModelWire> = r
+            .outputs
+            .iter()
+            .zip(metas)
+            .zip(warnings.drain(..))
+            .enumerate()
+            .map(|(k, ((o, meta), w))| {
+                let prov = if k == 0 { provenance.clone() } else { None };
+                let mut wire = ModelWire::from_identified(o, opts, meta, prov, w);
+                wire.reduction.method = COMMON_POLE_METHOD.into();
+                wire
+            })
+            .collect();
+        let further = wires.split_off(1);
+        let mut first = wires.pop().expect("at least one output");
+        first.outputs = Some(OutputsWire { columns, low_order, further });
+        first
+    }
 }
 
 /// What the command line knows about an identify run besides the result.
@@ -577,6 +635,7 @@ impl ModelWire {
             },
             provenance,
             warnings,
+            outputs: None,
         }
     }
 

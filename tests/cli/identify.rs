@@ -649,3 +649,86 @@ fn the_brief_form_leaves_the_expected_warnings_to_the_summary_and_records_them_a
     let n_brief = stderr(&brief).matches("warning:").count();
     assert!(n_brief < n_all, "brief {n_brief}, all {n_all}: {}", stderr(&brief));
 }
+
+/// Issue 18: one record with the camera and two shaft-end encoders, identified together
+/// (`--output-column x_m,enc_r_x,enc_l_x`): one artifact, its own fields the camera's, the
+/// common-pole model with a row per output, each further output with its own ARX model and
+/// bound; valid against the schema, read back by `bound`; bad lists refused with exit 2.
+#[test]
+fn several_outputs_of_one_record_give_one_model_with_common_poles() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let n = 4000;
+    let u = lcg(11, n);
+    // One denominator 1 − 1.9q⁻¹ + 0.938q⁻², a numerator per output.
+    let nums = [[0.02, 0.018], [0.03, 0.005], [0.01, 0.025]];
+    let mut ys = vec![vec![0.0; n]; 3];
+    for (y, b) in ys.iter_mut().zip(&nums) {
+        for t in 1..n {
+            let (y2, u2) = if t >= 2 { (y[t - 2], u[t - 2]) } else { (0.0, 0.0) };
+            y[t] = 1.9 * y[t - 1] - 0.938 * y2 + b[0] * u[t - 1] + b[1] * u2;
+        }
+    }
+    let noise: Vec<Vec<f64>> = (0..3).map(|k| lcg(20 + k, n)).collect();
+    let mut text = String::from("t,u_x,x_m,enc_r_x,enc_l_x\n");
+    for t in 0..n {
+        let _ = write!(text, "{},{}", t as f64 * 0.01, u[t]);
+        for (k, sigma) in [1e-3, 1e-5, 1e-5].iter().enumerate() {
+            let _ = write!(text, ",{}", ys[k][t] + sigma * noise[k][t]);
+        }
+        text.push('\n');
+    }
+    let run = write(d, "rec.csv", &text);
+    let out = d.join("m.json");
+    let identify = |columns: &str| {
+        let args = ["identify", s(&run), "--input", "u_x", "--output-column", columns];
+        let fixed = ["--na", "6", "--nb", "6", "--order", "2", "--decimate", "1", "-o", s(&out)];
+        run_in(d, &[&args[..], &fixed[..]].concat())
+    };
+    let r = identify("x_m,enc_r_x,enc_l_x");
+    assert_eq!(code(&r), 0, "{}", stderr(&r));
+    let m = read_json(&out);
+    assert_eq!(m["output"], "x_m");
+    let outs = &m["outputs"];
+    assert_eq!(outs["columns"], serde_json::json!(["x_m", "enc_r_x", "enc_l_x"]));
+    let low = &outs["low_order"];
+    assert_eq!(low["outputs"], outs["columns"]);
+    assert_eq!(low["A"].as_array().unwrap().len(), 2);
+    assert_eq!(low["C"].as_array().unwrap().len(), 3);
+    let further = outs["further"].as_array().unwrap();
+    assert_eq!(further.len(), 2);
+    let den = |v: &serde_json::Value| -> Vec<f64> {
+        serde_json::from_value(v["low_order_tf"]["den"].clone()).unwrap()
+    };
+    for (f, column) in further.iter().zip(["enc_r_x", "enc_l_x"]) {
+        assert_eq!(f["output"], column);
+        // One set of poles: every output's low-order denominator is the first's.
+        assert_eq!(den(f), den(&m));
+        assert!(f["grid"]["delta_n"].as_array().unwrap().len() > 10);
+        assert!(f["provenance"].is_null());
+    }
+    // The poles are the record's to the noise level.
+    let f = den(&m);
+    assert!((f[1] + 1.9).abs() < 1e-2 && (f[2] - 0.938).abs() < 1e-2, "{f:?}");
+    let schema =
+        read_json(&Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas/model.schema.json"));
+    let validator = jsonschema::draft202012::new(&schema).expect("model schema compiles");
+    let errors: Vec<String> = validator.iter_errors(&m).map(|e| e.to_string()).collect();
+    assert!(errors.is_empty(), "model.json against its schema: {errors:?}");
+    let b = d.join("b.json");
+    let r = run_in(d, &["bound", s(&out), "-o", s(&b)]);
+    assert_eq!(code(&r), 0, "{}", stderr(&r));
+    // Same inputs, same bytes.
+    let first = std::fs::read(&out).unwrap();
+    assert_eq!(code(&identify("x_m,enc_r_x,enc_l_x")), 0);
+    assert_eq!(std::fs::read(&out).unwrap(), first);
+    // Bad lists: exit 2, naming the option or the column, and no output.
+    std::fs::remove_file(&out).unwrap();
+    for (columns, needles) in [
+        ("x_m,x_m", &["--output-column", "x_m is named twice"][..]),
+        ("x_m,,enc_l_x", &["--output-column", "empty"][..]),
+        ("x_m,enc_nope", &["rec.csv", "enc_nope"][..]),
+    ] {
+        assert_fails(&identify(columns), 2, needles, &out);
+    }
+}
