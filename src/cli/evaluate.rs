@@ -7,8 +7,10 @@ use crate::control::SecondLoop;
 use crate::error::{Error, InputError, Result};
 use crate::eval::case::{evaluate_case, CaseEvaluation, CaseTraces, EvalOptions};
 use crate::eval::checks::{certify, AxisBound, CampaignVerdict, LinearCheck, RobustCheck};
-use crate::eval::linear::{closed_loop_any_rate, pole_figure, two_loop_closed_loop};
-use crate::eval::margins::{least_damped, loop_margins, robust_margin};
+use crate::eval::linear::{
+    closed_loop_any_rate, pole_figure, two_loop_closed_loop, two_loop_closed_loop_named,
+};
+use crate::eval::margins::{least_damped, loop_margins, loop_margins_multi, robust_margin};
 use crate::io::campaign::read_campaign;
 use crate::io::controller::read_controller;
 use crate::io::eval::{
@@ -19,7 +21,9 @@ use crate::io::model::read_first_loop_model;
 use crate::io::outputs::Outputs;
 use crate::io::plant::read_plant;
 use crate::sim::campaign::{default_threads, run_parallel};
-use crate::sim::linearize::{first_loop_x, first_loop_y};
+use crate::sim::linearize::{
+    first_loop_x, first_loop_x_measured, first_loop_y, first_loop_y_measured,
+};
 use crate::sim::{Axis, Experiment, Plant};
 use clap::Args;
 use std::path::PathBuf;
@@ -83,6 +87,29 @@ pub(crate) struct LoadedController {
     pub(crate) iteration: u32,
     pub(crate) kept_from_iteration: Option<u32>,
     pub(crate) second_loop: SecondLoop,
+    /// The CSV columns it reads (`[r_x, x_m]`, or with encoders).
+    pub(crate) inputs: Vec<String>,
+}
+
+impl LoadedController {
+    /// Whether it reads the camera alone (`[r_<axis>, <axis>_m]`).
+    fn camera_only(&self) -> bool {
+        self.inputs[..] == self.axis.law_columns()[..]
+    }
+
+    /// For each input, the output of a system with outputs `outputs` it reads (`None`: the
+    /// reference); the first input missing among them is the error.
+    fn reads(&self, outputs: &[String]) -> std::result::Result<Vec<Option<usize>>, String> {
+        let [r, _] = self.axis.law_columns();
+        self.inputs
+            .iter()
+            .map(|c| match outputs.iter().position(|o| o == c) {
+                _ if *c == r => Ok(None),
+                Some(i) => Ok(Some(i)),
+                None => Err(c.clone()),
+            })
+            .collect()
+    }
 }
 
 /// Runs `xytable evaluate`.
@@ -129,7 +156,16 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
                 )),
                 other => other,
             })?;
-        models.push((p.clone(), wire.axis.clone(), sys));
+        let named = match &wire.outputs {
+            Some(o) => Some((
+                o.low_order
+                    .to_statespace()
+                    .map_err(|e| Error::from(e.in_file(p).field(".outputs.low_order")))?,
+                o.columns.clone(),
+            )),
+            None => None,
+        };
+        models.push(CheckedModel { path: p.clone(), axis: wire.axis.clone(), sys, named });
     }
     let mut bounds: Vec<AxisBound> = Vec::new();
     for p in &args.bounds {
@@ -312,11 +348,15 @@ pub(crate) fn load_controllers(
             .field(".axis")
             .into());
         }
-        let second_loop = SecondLoop::new(&k.sys, plant.sample_time_s)
+        crate::sim::experiment::check_readable(plant, k.axis, &k.inputs)
+            .map_err(|e| Error::from(InputError::new(e.to_string()).field(".inputs").in_file(p)))?;
+        let second_loop = k
+            .second_loop(plant.sample_time_s)
             .map_err(|e| Error::from(InputError::new(e.to_string()).in_file(p).field(e.field())))?;
         out.push(LoadedController {
             path: p.clone(),
             axis: k.axis,
+            inputs: k.inputs.clone(),
             sys: k.sys,
             gamma: k.gamma,
             iteration: k.iteration,
@@ -354,6 +394,9 @@ pub(crate) fn linear_checks(
         let Some(c) = controllers.iter().find(|c| c.axis == axis) else {
             return Ok(lc);
         };
+        if !c.camera_only() {
+            return multi_measurement_check(plant, c, lc, g.time);
+        }
         let same = c.sys.time == g.time;
         let cl =
             if same { two_loop_closed_loop(g, &c.sys) } else { closed_loop_any_rate(g, &c.sys) };
@@ -392,30 +435,145 @@ pub(crate) fn linear_checks(
     Ok(out)
 }
 
+/// The linearised check of a multi-measurement controller at one point: the first-loop
+/// system with its outputs named by the run's columns (`sim::linearize::first_loop_*_measured`)
+/// closed by name, its damping and the margins of the loop broken at u. The controller and
+/// the first loop share the sample time (checked when the controller was read).
+fn multi_measurement_check(
+    plant: &Plant,
+    c: &LoadedController,
+    mut lc: LinearCheck,
+    time: crate::lti::TimeBase,
+) -> Result<LinearCheck> {
+    let numerical = |e: crate::sim::linearize::LinearizeError| Error::numerical(e);
+    let gm = match c.axis {
+        Axis::X => first_loop_x_measured(plant, lc.k_n_per_m, lc.y_m).map_err(numerical)?,
+        Axis::Y => first_loop_y_measured(plant).map_err(numerical)?,
+    };
+    if c.sys.time != time {
+        return Err(InputError::new(format!(
+            "a controller that reads several measurements must run at the first loop's sample \
+             time {:?} s, found {:?}",
+            time.dt(),
+            c.sys.time.dt()
+        ))
+        .in_file(&c.path)
+        .field(".dt")
+        .into());
+    }
+    let reads = c.reads(&gm.outputs).map_err(|missing| {
+        Error::from(
+            InputError::new(format!(
+                "the controller reads {missing}, which the plant does not measure (it gives {})",
+                gm.outputs.join(", ")
+            ))
+            .in_file(&c.path)
+            .field(".inputs"),
+        )
+    })?;
+    let cl =
+        two_loop_closed_loop_named(&gm.sys, &gm.outputs, &c.sys, &c.inputs, &c.axis.law_columns())
+            .map_err(|e| match e {
+                e @ Error::Numerical(_) => e.context(c.path.display()),
+                other => other.in_file(&c.path),
+            })?;
+    lc.two_loop = Some(pole_figure(&cl)?);
+    lc.two_loop_damping = Some(least_damped(&cl)?);
+    lc.margins = Some(loop_margins_multi(&gm.sys, &c.sys, &reads));
+    Ok(lc)
+}
+
+/// An identified model the controllers are closed with.
+struct CheckedModel {
+    path: PathBuf,
+    axis: Option<String>,
+    /// Its (first output's) low-order model.
+    sys: crate::lti::StateSpace,
+    /// With several outputs: the common-pole model and its output columns.
+    named: Option<(crate::lti::StateSpace, Vec<String>)>,
+}
+
 fn robust_checks(
     controllers: &[LoadedController],
-    models: &[(PathBuf, Option<String>, crate::lti::StateSpace)],
+    models: &[CheckedModel],
 ) -> Result<Vec<RobustCheck>> {
     let mut out = Vec::new();
-    for (path, axis, g) in models {
-        let axis = axis.as_deref().unwrap_or("x");
+    for m in models {
+        let (path, g) = (&m.path, &m.sys);
+        let axis = m.axis.as_deref().unwrap_or("x");
         let Some(c) = controllers.iter().find(|c| c.axis.label() == axis) else {
             continue;
         };
-        let cl = closed_loop_any_rate(g, &c.sys).map_err(|e| match e {
+        let in_file = |e: Error| match e {
             Error::Input(ie) => Error::Input(ie.in_file(path)),
             other => other,
-        })?;
+        };
+        let (cl, margins) = if c.camera_only() {
+            let cl = closed_loop_any_rate(g, &c.sys).map_err(in_file)?;
+            (cl, (g.time == c.sys.time).then(|| loop_margins(g, &c.sys)))
+        } else {
+            // A multi-measurement controller is closed with the model of every channel it
+            // reads: the common-pole model of a multi-output identification.
+            let (gm, columns) = multi_output_model(m, c)?;
+            let reads = c.reads(columns).expect("checked by multi_output_model");
+            if gm.time != c.sys.time {
+                return Err(InputError::new(format!(
+                    "the model's sample time {:?} s differs from the controller's {:?} s: a \
+                     multi-measurement controller is checked at its own rate (identify with \
+                     --decimate 1)",
+                    gm.time.dt(),
+                    c.sys.time.dt()
+                ))
+                .in_file(path)
+                .field(".dt")
+                .into());
+            }
+            let cl =
+                two_loop_closed_loop_named(gm, columns, &c.sys, &c.inputs, &c.axis.law_columns())
+                    .map_err(in_file)?;
+            (cl, Some(loop_margins_multi(gm, &c.sys, &reads)))
+        };
         out.push(RobustCheck {
             model: path.display().to_string(),
             axis: axis.to_string(),
             closed_loop: pole_figure(&cl)?,
             model_damping: least_damped(g)?,
             closed_loop_damping: least_damped(&cl)?,
-            margins: (g.time == c.sys.time).then(|| loop_margins(g, &c.sys)),
+            margins,
         });
     }
     Ok(out)
+}
+
+/// The common-pole model of `m` with its output columns, refused (naming the file) when `m`
+/// has one output or lacks a channel the controller `c` reads.
+fn multi_output_model<'a>(
+    m: &'a CheckedModel,
+    c: &LoadedController,
+) -> Result<(&'a crate::lti::StateSpace, &'a [String])> {
+    let Some((gm, columns)) = &m.named else {
+        return Err(InputError::new(format!(
+            "a model of one output, and {} reads {}: the robust check closes it with a model of \
+             every measurement",
+            c.path.display(),
+            c.inputs.join(", ")
+        ))
+        .in_file(&m.path)
+        .field(".outputs")
+        .hint("identify every column the controller reads, --output-column x_m,enc_r_x,enc_l_x")
+        .into());
+    };
+    if let Err(missing) = c.reads(columns) {
+        return Err(InputError::new(format!(
+            "{} reads {missing}, which this model does not describe (its outputs are {})",
+            c.path.display(),
+            columns.join(", ")
+        ))
+        .in_file(&m.path)
+        .field(".outputs.columns")
+        .into());
+    }
+    Ok((gm, columns))
 }
 
 pub(crate) fn summarise(cases: &[CaseEvaluation]) -> Vec<AxisSummary> {

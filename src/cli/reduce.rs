@@ -479,7 +479,13 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
             for w in warnings.iter().skip(red.warnings.len()) {
                 ctx.warn(w);
             }
-            let k = Controller { sys, axis, gamma, iteration: xy.iteration };
+            let k = Controller {
+                sys,
+                axis,
+                gamma,
+                iteration: xy.iteration,
+                inputs: axis.law_columns().to_vec(),
+            };
             let mut out =
                 ControllerWire::from_controller(&k, Some(reduction), provenance, warnings);
             // synthesize kept the previous controller (K_new = [1, 0], no states of its own).

@@ -167,7 +167,10 @@ fn load_controllers(paths: &[PathBuf], plant: &Plant) -> Result<LoadedController
     let mut uses = Vec::new();
     for path in paths {
         let (k, _, bytes) = read_controller(path)?;
-        let sl = SecondLoop::new(&k.sys, plant.sample_time_s).map_err(|e| {
+        crate::sim::experiment::check_readable(plant, k.axis, &k.inputs).map_err(|e| {
+            Error::from(InputError::new(e.to_string()).field(".inputs").in_file(path))
+        })?;
+        let sl = k.second_loop(plant.sample_time_s).map_err(|e| {
             Error::from(InputError::new(e.to_string()).field(e.field()).in_file(path))
         })?;
         if loops.iter().any(|(a, _)| *a == k.axis) {

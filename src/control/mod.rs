@@ -87,7 +87,7 @@ pub trait ControlLaw {
 /// --controller` runs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Controller {
-    /// The discrete system, inputs `[r, a_m]`, output `u`.
+    /// The discrete system: its inputs the CSV columns [`Controller::inputs`], output `u`.
     pub sys: StateSpace,
     /// The axis it controls.
     pub axis: Axis,
@@ -95,11 +95,29 @@ pub struct Controller {
     pub gamma: f64,
     /// The iteration.
     pub iteration: u32,
+    /// The CSV columns its inputs read, in order: `[r_<axis>, <axis>_m]` for the camera-only
+    /// law `[Cpf, −Cfb]`; a multi-measurement law adds encoders (`enc_r_x`, `enc_l_x`, …).
+    pub inputs: Vec<String>,
 }
 
 impl Controller {
-    /// The CSV columns of its inputs: `[r_<axis>, <axis>_m]`.
+    /// The CSV columns of its inputs.
     pub fn input_columns(&self) -> Vec<String> {
-        self.axis.law_columns().to_vec()
+        self.inputs.clone()
+    }
+
+    /// Whether it reads the camera alone: inputs `[r_<axis>, <axis>_m]`, the thesis' law.
+    pub fn is_camera_only(&self) -> bool {
+        self.inputs[..] == self.axis.law_columns()[..]
+    }
+
+    /// Its second loop at the first loop's sample time `first_loop_dt`: by position for the
+    /// camera-only law, by column name for a multi-measurement one.
+    pub fn second_loop(&self, first_loop_dt: f64) -> Result<SecondLoop, SecondLoopError> {
+        if self.is_camera_only() {
+            SecondLoop::new(&self.sys, first_loop_dt)
+        } else {
+            SecondLoop::with_inputs(&self.sys, first_loop_dt, &self.inputs, self.axis)
+        }
     }
 }

@@ -22,6 +22,32 @@
 //!   theorem 9.1 for additive uncertainty). The margin is `min_ω 1/(|T_u| ΔG)`; above 1 the
 //!   cover is certified with that factor to spare.
 //!
+//! A **multi-measurement** controller `u = K_r r + Σ_k K_k y_k` (the camera and the shaft-end
+//! encoders, `K = [K_r, K_1 … K_p]`) around a first-loop system with outputs `y_k = G_k u`:
+//! - the loop broken at `u`: `L = −Σ_k K_k G_k`, and its margins as above
+//!   ([`loop_margins_multi`]; one measurement gives the camera-only `L = −K_a G`);
+//! - the robust-stability margin against the **column of channel errors**
+//!   `G_k = G₀,k + Δ_k` with `|Δ_k(jω)| ≤ ΔG_k(ω)`, each channel's error independent of the
+//!   others ([`robust_margin_multi`]). With `T_k = K_k / (1 − Σ_j K_j G₀,j)` (the transfer from
+//!   an error entering measurement k to u), the loop stays stable for every such Δ scaled by
+//!   m iff `m < 1 / max_ω Σ_k |T_k(jω)| ΔG_k(ω)`:
+//!
+//!   *Proof.* Closing `u = Σ_k K_k (G₀,k + Δ_k) u + K_r r`, the return difference is
+//!   `1 − Σ_k K_k G₀,k − Σ_k K_k Δ_k = (1 − Σ_k K_k G₀,k)(1 − T Δ)`, `T = [T_1 … T_p]`,
+//!   `Δ = [Δ_1 … Δ_p]ᵀ`. The nominal loop is stable, and `|T Δ| ≤ Σ_k |T_k| |Δ_k| ≤
+//!   m Σ_k |T_k| ΔG_k < 1` on the whole axis, so `1 − T Δ` does not encircle the origin for any
+//!   stable Δ in the set (the same argument scaled by t ∈ [0, 1] keeps it from crossing),
+//!   and the perturbed loop is stable (small-gain). Conversely, where
+//!   `m Σ_k |T_k| ΔG_k ≥ 1` the complex errors `Δ_k = m ΔG_k e^{−j arg T_k} · c` with
+//!   `c = 1/(m Σ_k |T_k| ΔG_k) ≤ 1` give `T Δ = 1`: a closed-loop pole on the axis. The
+//!   condition is exact for independent complex channel errors, not conservative; for one
+//!   channel it is the camera-only margin. ∎
+//!
+//!   An H∞ design that bounds the row `[T_1 ΔG_1 … T_p ΔG_p]` by 1 in the Euclidean norm
+//!   certifies only the ball `Σ_k |Δ_k|²/ΔG_k² ≤ 1`; since `Σ_k |T_k| ΔG_k ≤ √p ·
+//!   ‖[T_k ΔG_k]‖₂`, a row norm below `1/√p` certifies the column condition. This margin is
+//!   what `evaluate` checks on the grid.
+//!
 //! Method
 //! ------
 //! Poles by [`crate::lti::poles::poles`]. The crossings are bracketed on a log grid of
@@ -224,6 +250,66 @@ pub fn loop_margins(g: &StateSpace, k: &StateSpace) -> LoopMargins {
     margins_of(&l, omega_max, g.time.dt())
 }
 
+/// The margins of the loop broken at u of a multi-measurement controller `k` (1 × m, inputs
+/// `[r, y_…]` in any order) around the first-loop system `g` (one input u, outputs y_…; same
+/// time base): `L = −Σ_i K_i G_{reads[i]}` over the controller's inputs `i` with
+/// `reads[i] = Some(output of g)`; `None` marks the reference input.
+pub fn loop_margins_multi(g: &StateSpace, k: &StateSpace, reads: &[Option<usize>]) -> LoopMargins {
+    debug_assert_eq!(reads.len(), k.ninputs());
+    let (hg, hk) = (HessenbergForm::new(g), HessenbergForm::new(k));
+    let l = |w: f64| {
+        let (gv, kv) = (hg.eval(frequency_point(g.time, w)), hk.eval(frequency_point(k.time, w)));
+        -reads
+            .iter()
+            .enumerate()
+            .filter_map(|(i, r)| r.map(|o| kv[(0, i)] * gv[(o, 0)]))
+            .sum::<Complex<f64>>()
+    };
+    let omega_max = match g.time {
+        TimeBase::Discrete { dt } => std::f64::consts::PI / dt * (1.0 - 1e-9),
+        TimeBase::Continuous => OMEGA_MAX_CONTINUOUS,
+    };
+    margins_of(&l, omega_max, g.time.dt())
+}
+
+/// `min_ω 1 / Σ_k |T_k(ω)| ΔG_k(ω)` over `omega` (module documentation: the robust margin
+/// against independent errors of the measurement channels), with
+/// `T_k = K_k / (1 − Σ_j K_j G₀,j)`; also where. `k` is the controller (1 × m, any time
+/// base: evaluated at the physical frequency), `reads[i]` the channel controller input `i`
+/// reads (`None`: the reference), `g0[c]` and `cover[c]` channel c's nominal response and
+/// ΔG on the grid. A channel whose cover is not positive at a frequency adds nothing there.
+pub fn robust_margin_multi(
+    k: &StateSpace,
+    reads: &[Option<usize>],
+    omega: &[f64],
+    g0: &[Vec<Complex<f64>>],
+    cover: &[Vec<f64>],
+) -> (f64, f64) {
+    let hk = HessenbergForm::new(k);
+    let nyquist = k.time.dt().map_or(f64::INFINITY, |t| std::f64::consts::PI / t);
+    let mut best = (f64::INFINITY, 0.0);
+    for (j, &w) in omega.iter().enumerate() {
+        if w >= nyquist {
+            continue;
+        }
+        let kv = hk.eval(frequency_point(k.time, w));
+        let channels = || reads.iter().enumerate().filter_map(|(i, r)| r.map(|c| (i, c)));
+        let loop_gain: Complex<f64> = channels().map(|(i, c)| kv[(0, i)] * g0[c][j]).sum();
+        let s = Complex::new(1.0, 0.0) - loop_gain;
+        let sum: f64 = channels()
+            .filter(|&(_, c)| cover[c][j] > 0.0)
+            .map(|(i, c)| (kv[(0, i)] / s).norm() * cover[c][j])
+            .sum();
+        if sum.is_nan() || sum <= 0.0 {
+            continue;
+        }
+        if 1.0 / sum < best.0 {
+            best = (1.0 / sum, w);
+        }
+    }
+    best
+}
+
 /// `min_ω 1 / (|T_u(ω)| ΔG(ω))` over `omega` with `T_u = K_a/(1 − K_a G₀)`, G₀ given by its
 /// response `g0` on the grid and ΔG by `cover`; also where. `k` is the controller
 /// `[K_r, K_a]` (any time base: evaluated at the physical frequency).
@@ -301,6 +387,76 @@ mod tests {
         let l = |w: f64| l(w) / 8.0;
         let m = margins_of(&l, 1e3, None);
         assert!((m.gain_margin.unwrap() - 2.0).abs() < 1e-9 && m.gain_margin_lower.is_none());
+    }
+
+    /// A first-loop system of one state with two outputs and a 1 × 3 controller of gains.
+    fn two_channel_loop(k: [f64; 3]) -> (StateSpace, StateSpace) {
+        let t = TimeBase::Discrete { dt: 0.01 };
+        let g = StateSpace::new(
+            Mat::from_element(1, 1, 0.5),
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_row_slice(2, 1, &[1.0, 0.4]),
+            Mat::zeros(2, 1),
+            t,
+        )
+        .unwrap();
+        (g, StateSpace::gain(Mat::from_row_slice(1, 3, &k), t).unwrap())
+    }
+
+    #[test]
+    fn multi_measurement_margins_reduce_to_the_camera_only_ones() {
+        // Controller inputs [r, y_0, y_1] with zero gain on y_1: the camera-only loop.
+        let (g, k3) = two_channel_loop([0.3, -0.3, 0.0]);
+        let g0 = StateSpace::new(
+            g.a.clone(),
+            g.b.clone(),
+            g.c.rows(0, 1).into_owned(),
+            g.d.rows(0, 1).into_owned(),
+            g.time,
+        )
+        .unwrap();
+        let k2 = StateSpace::gain(Mat::from_row_slice(1, 2, &[0.3, -0.3]), g.time).unwrap();
+        let reads = [None, Some(0), Some(1)];
+        let (a, b) = (loop_margins_multi(&g, &k3, &reads), loop_margins(&g0, &k2));
+        let close = |x: Option<f64>, y: Option<f64>| match (x, y) {
+            (Some(x), Some(y)) => (x - y).abs() <= 1e-9 * y.abs().max(1.0),
+            (None, None) => true,
+            _ => false,
+        };
+        assert!(close(a.gain_margin, b.gain_margin), "{a:?} vs {b:?}");
+        assert!(close(a.phase_margin_deg, b.phase_margin_deg), "{a:?} vs {b:?}");
+        // The robust margin with one channel covered is the camera-only one.
+        let omega: Vec<f64> = (1..200).map(|i| i as f64 * 1.5).collect();
+        let resp = |row: usize| -> Vec<Complex<f64>> {
+            let h = HessenbergForm::new(&g);
+            omega.iter().map(|&w| h.eval(frequency_point(g.time, w))[(row, 0)]).collect()
+        };
+        let (r0, r1) = (resp(0), resp(1));
+        let cover0: Vec<f64> = omega.iter().map(|w| 0.1 + 0.001 * w).collect();
+        let zero = vec![0.0; omega.len()];
+        let multi =
+            robust_margin_multi(&k3, &reads, &omega, &[r0.clone(), r1], &[cover0.clone(), zero]);
+        let single = robust_margin(&k2, &omega, &r0, &cover0);
+        assert!((multi.0 - single.0).abs() <= 1e-12 * single.0, "{multi:?} vs {single:?}");
+        assert_eq!(multi.1, single.1);
+    }
+
+    #[test]
+    fn the_column_condition_is_exact_for_aligned_channel_errors() {
+        // Static loop: G₀ = [1; 0.4] (at DC of a gain system), K = [0, −0.5, −0.5]:
+        // S = 1/(1 + 0.5 + 0.2) = 1/1.7, T = [−0.5, −0.5]/1.7. With covers [a, b] the margin
+        // is 1/((0.5 a + 0.5 b)/1.7); errors Δ_k = −m ΔG_k (phases aligned with −T_k) at that
+        // m put the closed-loop pole at 1: 1 − K(G₀ + Δ) = 0.
+        let t = TimeBase::Discrete { dt: 0.01 };
+        let k = StateSpace::gain(Mat::from_row_slice(1, 3, &[0.0, -0.5, -0.5]), t).unwrap();
+        let (a, b) = (0.3, 0.8);
+        let g0 = [vec![Complex::new(1.0, 0.0)], vec![Complex::new(0.4, 0.0)]];
+        let (m, _) =
+            robust_margin_multi(&k, &[None, Some(0), Some(1)], &[1e-3], &g0, &[vec![a], vec![b]]);
+        let expected = 1.7 / (0.5 * a + 0.5 * b);
+        assert!((m - expected).abs() <= 4.0 * f64::EPSILON * expected, "{m} vs {expected}");
+        let ret = 1.0 + 0.5 * (1.0 - m * a) + 0.5 * (0.4 - m * b);
+        assert!(ret.abs() <= 8.0 * f64::EPSILON * expected, "{ret}");
     }
 
     #[test]

@@ -1,11 +1,15 @@
 //! The `controller` artifact (pipeline.md): a discrete `statespace` with inputs `[r, a_m]`
-//! and output `u` (`u = Cpf r − Cfb a_m`, the state space of `[Cpf, −Cfb]`), plus the axis,
+//! and output `u` (`u = Cpf r − Cfb a_m`, the state space of `[Cpf, −Cfb]`), or with the CSV
+//! columns it reads as its inputs (`["r_x", "x_m", "enc_r_x", "enc_l_x"]`: a
+//! multi-measurement law `u = Cpf r − Σ_k Cfb_k y_k`), plus the axis,
 //! the closed-loop γ achieved with it, the iteration (and the one it was kept from, when an
 //! iteration kept the previous controller) and an optional reduction record.
 //!
 //! `reduce` writes it, `simulate --controller` and `evaluate` run it. Reading checks the
-//! envelope, the matrices (field paths in errors), that the system is discrete, and that it
-//! has 2 inputs and 1 output; whether its sample time fits the first loop is checked where
+//! envelope, the matrices (field paths in errors), that the system is discrete, that it has
+//! 1 output and 2 inputs `[r, a_m]` (or unnamed), or inputs named by distinct CSV columns among
+//! which the axis' `r_<axis>` and `<axis>_m`; whether its sample time fits the first loop is
+//! checked where
 //! the plant is known (`control::second_loop`), whose errors are given their field here.
 
 use crate::control::second_loop::{ControllerPart, SecondLoopError};
@@ -46,7 +50,7 @@ pub struct ControllerWire {
     /// Feed-through rows (`[[Cpf(∞), −Cfb(∞)]]`).
     #[serde(rename = "D")]
     pub d: WireMatrix,
-    /// Input names, `["r", "a_m"]` when written by xytable.
+    /// Input names: `["r", "a_m"]` for the camera-only law, else the CSV columns read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inputs: Option<Vec<String>>,
     /// Output names, `["u"]`.
@@ -74,6 +78,9 @@ pub struct ControllerWire {
     #[serde(default)]
     pub warnings: Vec<String>,
 }
+
+/// The input names of a camera-only controller as xytable writes them.
+pub const GENERIC_INPUTS: [&str; 2] = ["r", "a_m"];
 
 /// The domain controller (the controller room's).
 pub use crate::control::Controller;
@@ -105,7 +112,11 @@ impl ControllerWire {
             b: matrix_to_rows(&k.sys.b),
             c: matrix_to_rows(&k.sys.c),
             d: matrix_to_rows(&k.sys.d),
-            inputs: Some(vec!["r".into(), "a_m".into()]),
+            inputs: Some(if k.is_camera_only() {
+                GENERIC_INPUTS.iter().map(|s| s.to_string()).collect()
+            } else {
+                k.inputs.clone()
+            }),
             outputs: Some(vec!["u".into()]),
             axis: k.axis.label().to_string(),
             gamma: k.gamma,
@@ -127,16 +138,21 @@ impl ControllerWire {
             .hint("discretise it first at the first loop's sample time (the c2d subcommand)"));
         }
         let sys = statespace_from_parts(self.dt, &self.a, &self.b, &self.c, &self.d)?;
-        if sys.ninputs() != 2 || sys.noutputs() != 1 {
+        let generic = match &self.inputs {
+            None => true,
+            Some(n) => n.iter().map(String::as_str).eq(GENERIC_INPUTS),
+        };
+        if sys.noutputs() != 1 || sys.ninputs() < 2 || (generic && sys.ninputs() != 2) {
             return Err(InputError::new(format!(
-                "expected 1 × 2 (output u; inputs r, a_m), found {} × {}",
+                "expected 1 × 2 (output u; inputs r, a_m), or 1 × m with the m inputs named by \
+                 the CSV columns they read, found {} × {}",
                 sys.noutputs(),
                 sys.ninputs()
             ))
             .field(".D"));
         }
         for (field, names, count) in
-            [("inputs", &self.inputs, 2usize), ("outputs", &self.outputs, 1usize)]
+            [("inputs", &self.inputs, sys.ninputs()), ("outputs", &self.outputs, 1usize)]
         {
             if let Some(n) = names {
                 if n.len() != count {
@@ -156,8 +172,37 @@ impl ControllerWire {
             return Err(InputError::new(format!("expected a positive γ, found {}", self.gamma))
                 .field(".gamma"));
         }
-        Ok(Controller { sys, axis, gamma: self.gamma, iteration: self.iteration })
+        let inputs = match &self.inputs {
+            Some(names) if !generic => named_inputs(names, axis)?,
+            _ => axis.law_columns().to_vec(),
+        };
+        Ok(Controller { sys, axis, gamma: self.gamma, iteration: self.iteration, inputs })
     }
+}
+
+/// The CSV columns of a multi-measurement controller's inputs: each named once, the axis'
+/// reference and measured position among them.
+fn named_inputs(names: &[String], axis: Axis) -> Result<Vec<String>, InputError> {
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(
+                InputError::new(format!("column {n} is named twice in {names:?}")).field(".inputs")
+            );
+        }
+    }
+    for needed in axis.law_columns() {
+        if !names.contains(&needed) {
+            return Err(InputError::new(format!(
+                "a controller of the {} axis reads {needed}, found inputs {names:?}",
+                axis.label()
+            ))
+            .field(".inputs")
+            .hint(
+                "name the inputs by the CSV columns they read, [r, a_m] for the camera-only law",
+            ));
+        }
+    }
+    Ok(names.to_vec())
 }
 
 /// Reads a `controller` artifact; returns the controller, the wire value and the bytes.
@@ -194,6 +239,41 @@ mod tests {
         let back: ControllerWire =
             serde_json::from_value(serde_json::to_value(&w).unwrap()).unwrap();
         assert_eq!(back.to_controller().unwrap(), k);
+    }
+
+    #[test]
+    fn inputs_named_by_columns_make_a_multi_measurement_controller() {
+        let four = OK
+            .replace(r#""B":[[1,-1]]"#, r#""B":[[1,-1,0.5,-0.5]]"#)
+            .replace(r#""D":[[2,-0.1]]"#, r#""D":[[2,-0.1,0,0.2]]"#)
+            .replace(r#""axis""#, r#""inputs":["r_x","x_m","enc_r_x","enc_l_x"],"axis""#);
+        let k = parse(&four).unwrap();
+        assert_eq!(k.inputs, ["r_x", "x_m", "enc_r_x", "enc_l_x"]);
+        assert!(!k.is_camera_only());
+        assert_eq!(k.sys.ninputs(), 4);
+        // Written back with its columns; a camera-only one with [r, a_m], as before.
+        let w = ControllerWire::from_controller(&k, None, None, vec![]);
+        assert_eq!(w.inputs.as_deref(), Some(&k.inputs[..]));
+        assert_eq!(w.to_controller().unwrap(), k);
+        let camera = parse(OK).unwrap();
+        assert!(camera.is_camera_only());
+        let w = ControllerWire::from_controller(&camera, None, None, vec![]);
+        assert_eq!(w.inputs, Some(vec!["r".to_string(), "a_m".to_string()]));
+        // Refused: four inputs unnamed or named generically, the position missing, a
+        // column twice, fewer names than inputs.
+        for (text, needle) in [
+            (four.replace(r#""inputs":["r_x","x_m","enc_r_x","enc_l_x"],"#, ""), "1 × 2"),
+            (
+                four.replace(r#"["r_x","x_m","enc_r_x","enc_l_x"]"#, r#"["r","a_m","c","d"]"#),
+                "reads r_x",
+            ),
+            (four.replace(r#""x_m","enc_r_x""#, r#""enc_y","enc_r_x""#), "reads x_m"),
+            (four.replace(r#""enc_l_x"]"#, r#""enc_r_x"]"#), "named twice"),
+            (four.replace(r#","enc_l_x"]"#, "]"), "expected 4 names"),
+        ] {
+            let e = parse(&text).unwrap_err().to_string();
+            assert!(e.contains(needle), "{needle}: {e}");
+        }
     }
 
     #[test]

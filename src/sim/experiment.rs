@@ -89,6 +89,34 @@ pub struct EncoderTrace {
     pub values: Vec<f64>,
 }
 
+/// The signals a second loop of `axis` may read, with their index among a sample's
+/// measurements `[r_x, x_m, r_y, y_m, enc_r_x, enc_l_x, enc_y]`: its axis' reference and
+/// camera, and every encoder when the plant's encoders are on.
+fn readable_signals(plant: &Plant, axis: Axis) -> Vec<(String, usize)> {
+    let mut readable: Vec<(String, usize)> =
+        axis.law_columns().into_iter().zip([2 * axis.index(), 2 * axis.index() + 1]).collect();
+    let n_enc = if plant.encoders.enabled { ENCODER_COLUMNS.len() } else { 0 };
+    readable
+        .extend(ENCODER_COLUMNS[..n_enc].iter().enumerate().map(|(j, c)| (c.to_string(), 4 + j)));
+    readable
+}
+
+/// The CSV columns a controller of `axis` may read with this plant (`r_x, x_m`, and the
+/// encoders `enc_r_x, enc_l_x, enc_y` when they are on), or the first of `inputs` it may not,
+/// with the reason, as [`SimError::UnmeasuredInput`].
+pub fn check_readable(plant: &Plant, axis: Axis, inputs: &[String]) -> Result<(), SimError> {
+    let readable = readable_signals(plant, axis);
+    match inputs.iter().find(|c| !readable.iter().any(|(name, _)| name == *c)) {
+        None => Ok(()),
+        Some(column) => Err(SimError::UnmeasuredInput {
+            axis: axis.label(),
+            column: column.clone(),
+            readable: readable.into_iter().map(|(name, _)| name).collect(),
+            encoders_off: !plant.encoders.enabled && ENCODER_COLUMNS.contains(&column.as_str()),
+        }),
+    }
+}
+
 /// What a simulation returns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunResult {
@@ -351,11 +379,7 @@ pub fn simulate(
     let mut sources: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
     for (law, src) in laws.iter().zip(sources.iter_mut()) {
         let axis = law.axis();
-        let mut readable: Vec<(String, usize)> =
-            axis.law_columns().into_iter().zip([2 * axis.index(), 2 * axis.index() + 1]).collect();
-        readable.extend(
-            ENCODER_COLUMNS[..n_enc].iter().enumerate().map(|(j, c)| (c.to_string(), 4 + j)),
-        );
+        let readable = readable_signals(plant, axis);
         for column in law.inputs() {
             match readable.iter().find(|(name, _)| name == column) {
                 Some(&(_, index)) => src.push(index),

@@ -10,6 +10,7 @@ mod evaluate;
 mod export;
 mod friction;
 mod identify;
+mod multi_measurement;
 mod pipeline;
 mod reduce;
 mod robustness;

@@ -1,0 +1,172 @@
+//! Controllers that read several measurements (issue 18): a `controller` artifact whose
+//! `inputs` name the CSV columns it reads (`r_x, x_m, enc_r_x, enc_l_x`) runs in `simulate`
+//! and `evaluate`, is closed by name in the linearised checks, and is refused, naming the file
+//! and field, where the plant or a model does not give what it reads.
+
+use crate::support::{assert_fails, code, examples, read_json, run_in, stderr};
+use std::path::Path;
+
+/// One case: spring 7 (k = 4.6 kN/m) at y = +0.25 m, the sine test.
+const ONE_CASE: &str = r#"{"kind":"campaign","schema_version":1,"seed":1,
+ "blocks":[{"axis":"x","springs":[7],"y":[0.25],"signals":["sine"]}]}"#;
+
+fn fixture(name: &str) -> serde_json::Value {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/export").join(name);
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+/// The delivered x controller of the export fixtures with the inputs `inputs` (its own two
+/// first, as `r_x, x_m`) and the gains `extra` (per further input, on B's and D's columns:
+/// B gets `extra[j]` times its x_m column, D `extra[j]` times its x_m entry).
+fn padded_controller(dir: &Path, name: &str, inputs: &[&str], extra: &[f64]) -> String {
+    let mut k = fixture("controller_x.json");
+    for (m, col) in [("B", 1), ("D", 1)] {
+        for row in k[m].as_array_mut().unwrap() {
+            let r = row.as_array_mut().unwrap();
+            let base = r[col].as_f64().unwrap();
+            for g in extra {
+                r.push(serde_json::json!(g * base));
+            }
+        }
+    }
+    k["inputs"] = serde_json::json!(inputs);
+    k.as_object_mut().unwrap().remove("provenance");
+    std::fs::write(dir.join(name), serde_json::to_string(&k).unwrap()).unwrap();
+    name.to_string()
+}
+
+fn evaluate(dir: &Path, plant: &str, k: &str, out: &str, more: &[&str]) -> std::process::Output {
+    let args = ["evaluate", "--plant", plant, "--campaign", "c.json", "--controller", k];
+    run_in(dir, &[&args[..], &["--linear-y", "0.25", "-o", out], more].concat())
+}
+
+#[test]
+fn a_controller_reading_the_encoders_runs_and_is_closed_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("c.json"), ONE_CASE).unwrap();
+    let plant = examples("xytable.json").display().to_string();
+    let camera = padded_controller(d, "k2.json", &["r", "a_m"], &[]);
+    let four = ["r_x", "x_m", "enc_r_x", "enc_l_x"];
+    let zero = padded_controller(d, "k4.json", &four, &[0.0, 0.0]);
+    for k in [&camera, &zero] {
+        let o = evaluate(d, &plant, k, &format!("e-{k}"), &[]);
+        assert!(code(&o) <= 1, "{k}: {}", stderr(&o));
+    }
+    let (e2, e4) = (read_json(&d.join("e-k2.json")), read_json(&d.join("e-k4.json")));
+    // Zero gains on the encoders: the same runs, sample for sample.
+    assert_eq!(e2["cases"][0]["two_loop"], e4["cases"][0]["two_loop"]);
+    // The same linearised closed loop, closed by position and by name.
+    let lin = |e: &serde_json::Value| -> Vec<(f64, f64, f64)> {
+        e["linear"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|l| l["axis"] == "x")
+            .map(|l| {
+                (
+                    l["two_loop"]["figure"].as_f64().unwrap(),
+                    l["two_loop_damping"]["zeta"].as_f64().unwrap(),
+                    l["margins"]["delay_margin_samples"].as_f64().unwrap_or(f64::NAN),
+                )
+            })
+            .collect()
+    };
+    let (l2, l4) = (lin(&e2), lin(&e4));
+    assert_eq!(l2.len(), l4.len());
+    assert!(l2.len() >= 7, "{l2:?}");
+    for (a, b) in l2.iter().zip(&l4) {
+        // Pole radii and damping from eigenvalues of the same matrices assembled in another
+        // order: a few ulps of |z| ≈ 1 times the eigenvalues' condition (≤ 1e3 here).
+        assert!((a.0 - b.0).abs() < 1e-10, "{a:?} vs {b:?}");
+        assert!((a.1 - b.1).abs() < 1e-7, "{a:?} vs {b:?}");
+        // The delay margins from the same loop gain evaluated in another order.
+        assert!((a.2 - b.2).abs() <= 1e-6 * a.2.abs() || (a.2.is_nan() && b.2.is_nan()));
+    }
+    assert_eq!(e4["controllers"][0]["file"], "k4.json");
+    // The artifact is valid against the controller schema.
+    let schema =
+        read_json(&Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas/controller.schema.json"));
+    let validator = jsonschema::draft202012::new(&schema).expect("controller schema compiles");
+    let k4 = read_json(&d.join("k4.json"));
+    let errors: Vec<String> = validator.iter_errors(&k4).map(|e| e.to_string()).collect();
+    assert!(errors.is_empty(), "k4.json against its schema: {errors:?}");
+    // A gain on the shaft's twist θ_R − θ_L changes the loop the checks judge.
+    let twist = padded_controller(d, "kt.json", &four, &[-0.5, 0.5]);
+    let o = evaluate(d, &plant, &twist, "e-kt.json", &[]);
+    assert!(code(&o) <= 1, "{}", stderr(&o));
+    let et = read_json(&d.join("e-kt.json"));
+    let moved = lin(&et).iter().zip(&l2).map(|(a, b)| (a.0 - b.0).abs()).fold(0.0, f64::max);
+    assert!(moved > 1e-6, "{moved}");
+    // simulate runs it too.
+    let o = run_in(
+        d,
+        &[
+            "simulate",
+            "--plant",
+            &plant,
+            "--spring",
+            "7",
+            "--y",
+            "0.25",
+            "--signal",
+            "sine",
+            "--duration",
+            "2",
+            "--controller",
+            &twist,
+            "-o",
+            "run.csv",
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let sidecar = read_json(&d.join("run.csv.json"));
+    assert!(sidecar.to_string().contains("kt.json"), "{sidecar}");
+}
+
+#[test]
+fn what_a_controller_reads_must_be_measured_and_modelled() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("c.json"), ONE_CASE).unwrap();
+    let plant = examples("xytable.json").display().to_string();
+    let out = d.join("e.json");
+    let four = ["r_x", "x_m", "enc_r_x", "enc_l_x"];
+    // Inputs: a column named twice, the position missing, a column nobody measures.
+    for (name, inputs, needles) in [
+        ("dup.json", ["r_x", "x_m", "enc_r_x", "enc_r_x"], &["dup.json", ".inputs", "twice"][..]),
+        (
+            "nopos.json",
+            ["r_x", "enc_l_x", "enc_r_x", "enc_y2"],
+            &["nopos.json", ".inputs", "x_m"][..],
+        ),
+        ("nope.json", ["r_x", "x_m", "enc_r_x", "enc_q"], &["nope.json", "enc_q"][..]),
+    ] {
+        let k = padded_controller(d, name, &inputs, &[0.0, 0.0]);
+        assert_fails(&evaluate(d, &plant, &k, "e.json", &[]), 2, needles, &out);
+    }
+    // The plant's encoders switched off.
+    let mut p: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(examples("xytable.json")).unwrap()).unwrap();
+    p["encoders"] = serde_json::json!({"enabled": false});
+    std::fs::write(d.join("off.json"), p.to_string()).unwrap();
+    let k = padded_controller(d, "k4.json", &four, &[0.0, 0.0]);
+    assert_fails(&evaluate(d, "off.json", &k, "e.json", &[]), 2, &["k4.json", "enc_r_x"], &out);
+    // A model of the camera alone cannot check a controller that reads the encoders.
+    let model = d.join("m.json");
+    let o = run_in(
+        d,
+        &[
+            "simulate", "--plant", &plant, "--spring", "7", "--y", "0.25", "--signal", "legs",
+            "-o", "id.csv",
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let o = run_in(
+        d,
+        &["identify", "id.csv", "--input-column", "u_x", "--output-column", "x_m", "-o", "m.json"],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let o = evaluate(d, &plant, &k, "e.json", &["--model", model.to_str().unwrap()]);
+    assert_fails(&o, 2, &["m.json", ".outputs", "--output-column"], &out);
+}
