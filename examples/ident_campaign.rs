@@ -212,6 +212,8 @@ fn main() {
                 phi_v: f.phi_v.clone(),
                 actuator_gain: f.tf_u.as_ref().map(|t| t.iter().map(|c| c.norm()).collect()),
                 low_order: m.low_sys.clone(),
+                output: "x_m".into(),
+                outputs: None,
             });
             models.push(BoundModel {
                 name: exp.name(),
@@ -224,6 +226,8 @@ fn main() {
                 phi_v: f.phi_v.clone(),
                 actuator_gain: f.tf_u.as_ref().map(|t| t.iter().map(|c| c.norm()).collect()),
                 low_order: m.low_sys.clone(),
+                output: "x_m".into(),
+                outputs: None,
             });
         }
         let t0 = Instant::now();

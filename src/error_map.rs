@@ -53,6 +53,11 @@ impl From<BoundError> for Error {
             BoundError::SampleTime { model, .. } => (Some(model.clone()), ".dt"),
             BoundError::Axis { model, .. } => (Some(model.clone()), ".axis"),
             BoundError::Grid { model, .. } => (Some(model.clone()), ".grid.omega_rad_s"),
+            // A single-output model has no `outputs`: its column is `.output`.
+            BoundError::Outputs { model, found, .. } => {
+                (Some(model.clone()), if found.len() == 1 { ".output" } else { ".outputs.columns" })
+            }
+            BoundError::Channel { model, .. } => (Some(model.clone()), ".outputs.further"),
             _ => (None, ""),
         };
         let mut ie = InputError::new(e.to_string());

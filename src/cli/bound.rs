@@ -1,5 +1,6 @@
 //! `xytable bound`: many `model.json` → `bound.json` (the nominal model, the cover ΔG,max with
-//! and without the bias parts, the maxima of Φv and |TF_u|).
+//! and without the bias parts, the maxima of Φv and |TF_u|; for models of several outputs, the
+//! cover per output channel too).
 
 use crate::cli::Context;
 use crate::error::{InputError, Result};
@@ -13,7 +14,7 @@ use std::path::PathBuf;
 /// Arguments of `xytable bound`.
 #[derive(Debug, Args)]
 pub struct BoundArgs {
-    /// Model artifacts written by `identify` (same axis, sample time and grid).
+    /// Model artifacts written by `identify` (same axis, sample time, grid and output columns).
     #[arg(required = true, value_name = "MODEL_JSON")]
     pub models: Vec<PathBuf>,
     /// The nominal model: `auto` (the model whose cover has the least mean ln ΔG,max over the

@@ -13,6 +13,24 @@
 //! ΔG,max` for every G any experiment allows. Also: the per-frequency maxima of the
 //! disturbance spectra Φv,i and of the actuator gains |TF_u,i|, and which experiment sets each.
 //!
+//! # Channels
+//! With models of several measurements of one record (`identify --output-column
+//! x_m,enc_r_x,enc_l_x`: the camera and the shaft-end encoders, one common-pole low-order model
+//! with a row per measurement), each measurement has its own model error: the cover is then
+//! also computed per output channel k,
+//!
+//! ```text
+//! ΔG_k(ω) = max_i ( |Ĝ_i,k − Ĝ_nom,k| + Δn_i,k + |Ĝn_i,k − Ĝl_i,k| )    (and variance only),
+//! ```
+//! around the same nominal experiment (chosen on the first output, as for one output), with
+//! Ĝ_nom,k its channel-k low-order response; channel 0 is the first output again, equal to the
+//! single cover bit for bit. The column ΔG = [ΔG_1 … ΔG_p]ᵀ bounds the additive errors of all
+//! measurements; for a controller that reads every channel, with M_k(jω) the transfer from an
+//! error entering measurement k to u, the loop is robustly stable if
+//! `Σ_k |M_k(jω)| ΔG_k(ω) < 1` at every ω — exact (necessary as well as sufficient) for
+//! independent complex per-channel errors, since their phases can be aligned to make the sum.
+//! The models must all be single-output, or all have the same output columns.
+//!
 //! # Method
 //! `--nominal auto` takes the experiment j whose cover (with bias) has the smallest mean of
 //! `ln ΔG,max^{(j)}(ω)` over the log-spaced grid, i.e. the smallest
@@ -25,7 +43,8 @@
 //! - The thesis, section 5.1.1 (nominal model), appendix A (covers with and without bias).
 //!
 //! # Errors
-//! [`BoundError`]: no models, or models at different sample times, axes or grids.
+//! [`BoundError`]: no models, or models at different sample times, axes, grids or output
+//! columns.
 
 use crate::lti::StateSpace;
 use nalgebra::Complex;
@@ -53,6 +72,61 @@ pub struct BoundModel {
     pub actuator_gain: Option<Vec<f64>>,
     /// The low-order model.
     pub low_order: StateSpace,
+    /// The output column (the first output's, for a model of several outputs).
+    pub output: String,
+    /// With several outputs identified together: the further channels; `None` for one output.
+    pub outputs: Option<BoundOutputs>,
+}
+
+/// The outputs of a model of several measurements of one record, as `bound` needs them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundOutputs {
+    /// Every output column, the first (the model's own, [`BoundModel::output`]) first.
+    pub columns: Vec<String>,
+    /// The input column.
+    pub input: String,
+    /// The low-order model of all outputs with common poles: a row per column.
+    pub low_order: StateSpace,
+    /// Per further output (columns 2 … p), its response, bound and bias on the model's grid.
+    pub further: Vec<BoundChannel>,
+}
+
+/// One further output channel of a model: its low-order response, 3σ bound and bias.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundChannel {
+    /// The low-order model's response Ĝl,k (its row of the common-pole model).
+    pub g: Vec<Complex<f64>>,
+    /// Zhu's 3σ bound Δn,k.
+    pub delta_n: Vec<f64>,
+    /// The bias |Ĝn,k − Ĝl,k|.
+    pub bias: Vec<f64>,
+}
+
+/// One channel of a model, borrowed: what the cover is computed from.
+#[derive(Debug, Clone, Copy)]
+struct ChannelView<'a> {
+    g: &'a [Complex<f64>],
+    delta_n: &'a [f64],
+    bias: &'a [f64],
+}
+
+impl BoundModel {
+    /// The output columns: `outputs.columns`, or the one `output`.
+    pub fn columns(&self) -> Vec<String> {
+        match &self.outputs {
+            Some(o) => o.columns.clone(),
+            None => vec![self.output.clone()],
+        }
+    }
+
+    /// Channel `k`: 0 is the model's own (first-output) fields, k ≥ 1 `outputs.further[k − 1]`.
+    /// `k` must be below the number of columns (checked by `check_compatible`).
+    fn channel(&self, k: usize) -> ChannelView<'_> {
+        match k.checked_sub(1).and_then(|i| self.outputs.as_ref().map(|o| &o.further[i])) {
+            Some(c) => ChannelView { g: &c.g, delta_n: &c.delta_n, bias: &c.bias },
+            None => ChannelView { g: &self.g, delta_n: &self.delta_n, bias: &self.bias },
+        }
+    }
 }
 
 /// How to choose the nominal model.
@@ -107,6 +181,36 @@ pub struct Bound {
     pub nominal_scores: Vec<f64>,
     /// Warnings.
     pub warnings: Vec<String>,
+    /// With models of several outputs: the cover per output channel; `None` for one output.
+    pub channels: Option<ChannelBound>,
+}
+
+/// The cover per output channel of models of several outputs (see the module documentation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelBound {
+    /// The input column of the nominal model.
+    pub input: String,
+    /// The nominal model's common-pole low-order model, a row per channel.
+    pub nominal: StateSpace,
+    /// Per channel, in the order of the output columns (channel 0 is the first output).
+    pub covers: Vec<ChannelCover>,
+}
+
+/// The cover of one output channel k around the nominal model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelCover {
+    /// The output column.
+    pub column: String,
+    /// The nominal model's channel-k low-order response Ĝ_nom,k on the grid.
+    pub nominal_response: Vec<Complex<f64>>,
+    /// ΔG_k(ω) = max_i(|Ĝ_i,k − Ĝ_nom,k| + Δn_i,k + |Ĝn_i,k − Ĝl_i,k|).
+    pub cover: Vec<f64>,
+    /// ΔG_k(ω) = max_i(|Ĝ_i,k − Ĝ_nom,k| + Δn_i,k).
+    pub cover_variance_only: Vec<f64>,
+    /// Which model sets `cover` at each frequency.
+    pub cover_set_by: Vec<usize>,
+    /// Which model sets `cover_variance_only` at each frequency.
+    pub cover_variance_only_set_by: Vec<usize>,
 }
 
 /// Models that cannot be combined.
@@ -151,6 +255,32 @@ pub enum BoundError {
         /// What differs.
         reason: String,
     },
+    /// A model with other output columns than the first model's.
+    #[error(
+        "output columns [{}] differ from [{}] of {first}: models must all be single-output or all have the same output columns",
+        .found.join(", "),
+        .expected.join(", ")
+    )]
+    Outputs {
+        /// The model.
+        model: String,
+        /// The first model's name.
+        first: String,
+        /// The first model's output columns.
+        expected: Vec<String>,
+        /// This model's output columns.
+        found: Vec<String>,
+    },
+    /// A model whose further channels do not fit its columns or grid.
+    #[error("output channel {column}: {reason}")]
+    Channel {
+        /// The model.
+        model: String,
+        /// The channel's column.
+        column: String,
+        /// What does not fit.
+        reason: String,
+    },
     /// A nominal index out of range.
     #[error("nominal model index {index} out of range for {count} models")]
     NominalIndex {
@@ -164,7 +294,19 @@ pub enum BoundError {
 fn check_compatible(models: &[BoundModel]) -> Result<(), BoundError> {
     let first = models.first().ok_or(BoundError::NoModels)?;
     let axis_name = |a: &Option<String>| a.clone().unwrap_or_else(|| "unspecified".into());
+    for m in models {
+        check_channels(m)?;
+    }
+    let first_columns = first.outputs.as_ref().map(|o| &o.columns);
     for m in &models[1..] {
+        if m.outputs.as_ref().map(|o| &o.columns) != first_columns {
+            return Err(BoundError::Outputs {
+                model: m.name.clone(),
+                first: first.name.clone(),
+                expected: first.columns(),
+                found: m.columns(),
+            });
+        }
         if (m.dt - first.dt).abs() > 1e-9 * first.dt {
             return Err(BoundError::SampleTime {
                 model: m.name.clone(),
@@ -209,15 +351,42 @@ fn check_compatible(models: &[BoundModel]) -> Result<(), BoundError> {
     Ok(())
 }
 
-/// The cover around model `j` and the arg max at each frequency.
-fn cover_around(models: &[BoundModel], j: usize, with_bias: bool) -> (Vec<f64>, Vec<usize>) {
-    let npts = models[j].omega_rad_s.len();
+/// A model's further channels fit its columns, and each its grid.
+fn check_channels(m: &BoundModel) -> Result<(), BoundError> {
+    let Some(o) = &m.outputs else { return Ok(()) };
+    let fail = |column: &str, reason: String| BoundError::Channel {
+        model: m.name.clone(),
+        column: column.to_string(),
+        reason,
+    };
+    if o.columns.len() != o.further.len() + 1 {
+        return Err(fail(
+            o.columns.first().map_or("", String::as_str),
+            format!("{} columns for {} further channels", o.columns.len(), o.further.len()),
+        ));
+    }
+    let npts = m.omega_rad_s.len();
+    for (c, column) in o.further.iter().zip(&o.columns[1..]) {
+        for (what, len) in [("g", c.g.len()), ("delta_n", c.delta_n.len()), ("bias", c.bias.len())]
+        {
+            if len != npts {
+                return Err(fail(column, format!("{len} values of {what} for {npts} frequencies")));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The cover of one channel around model `j` (`channels[i]` is model i's) and the arg max at
+/// each frequency.
+fn cover_around(channels: &[ChannelView<'_>], j: usize, with_bias: bool) -> (Vec<f64>, Vec<usize>) {
+    let npts = channels[j].g.len();
     let mut cover = vec![f64::NEG_INFINITY; npts];
     let mut who = vec![0; npts];
-    for (i, m) in models.iter().enumerate() {
+    for (i, m) in channels.iter().enumerate() {
         for k in 0..npts {
             let d = if with_bias { m.delta_n[k] + m.bias[k] } else { m.delta_n[k] };
-            let v = (m.g[k] - models[j].g[k]).norm() + d;
+            let v = (m.g[k] - channels[j].g[k]).norm() + d;
             if v > cover[k] {
                 cover[k] = v;
                 who[k] = i;
@@ -254,9 +423,11 @@ fn max_with_index<'a>(
 pub fn compute_bound(models: &[BoundModel], nominal: NominalChoice) -> Result<Bound, BoundError> {
     check_compatible(models)?;
     let npts = models[0].omega_rad_s.len();
+    let channel = |k: usize| models.iter().map(|m| m.channel(k)).collect::<Vec<_>>();
+    let first = channel(0);
     let scores: Vec<f64> = (0..models.len())
         .map(|j| {
-            let (c, _) = cover_around(models, j, true);
+            let (c, _) = cover_around(&first, j, true);
             c.iter().map(|v| v.max(f64::MIN_POSITIVE).ln()).sum::<f64>() / npts.max(1) as f64
         })
         .collect();
@@ -275,8 +446,31 @@ pub fn compute_bound(models: &[BoundModel], nominal: NominalChoice) -> Result<Bo
             best
         }
     };
-    let (cover, cover_set_by) = cover_around(models, j, true);
-    let (cover_v, cover_v_set_by) = cover_around(models, j, false);
+    let (cover, cover_set_by) = cover_around(&first, j, true);
+    let (cover_v, cover_v_set_by) = cover_around(&first, j, false);
+    // Per channel, around the same nominal model; channel 0 repeats the first output.
+    let channels = models[j].outputs.as_ref().map(|o| ChannelBound {
+        input: o.input.clone(),
+        nominal: o.low_order.clone(),
+        covers: o
+            .columns
+            .iter()
+            .enumerate()
+            .map(|(k, column)| {
+                let views = channel(k);
+                let (cover, cover_set_by) = cover_around(&views, j, true);
+                let (cover_v, cover_v_set_by) = cover_around(&views, j, false);
+                ChannelCover {
+                    column: column.clone(),
+                    nominal_response: views[j].g.to_vec(),
+                    cover,
+                    cover_variance_only: cover_v,
+                    cover_set_by,
+                    cover_variance_only_set_by: cover_v_set_by,
+                }
+            })
+            .collect(),
+    });
     let (dist, dist_by) =
         max_with_index(models.iter().enumerate().map(|(i, m)| (i, m.phi_v.as_slice())), npts);
     let (act, act_by) = max_with_index(
@@ -316,6 +510,7 @@ pub fn compute_bound(models: &[BoundModel], nominal: NominalChoice) -> Result<Bo
         models: models.iter().map(|m| m.name.clone()).collect(),
         nominal_scores: scores,
         warnings,
+        channels,
     })
 }
 
@@ -339,7 +534,132 @@ mod tests {
             phi_v: vec![g, 1.0],
             actuator_gain: Some(vec![2.0 * g, 1.0]),
             low_order: sys,
+            output: "x_m".into(),
+            outputs: None,
         }
+    }
+
+    const COLUMNS: [&str; 3] = ["x_m", "enc_r_x", "enc_l_x"];
+
+    /// A model of three outputs: the first as [`model`], the further ones with the gains
+    /// `g·s` for the scales `s`, their own Δn and biases.
+    fn multi(name: &str, g: f64, delta: f64, bias: f64, scales: [f64; 2]) -> BoundModel {
+        let mut m = model(name, g, delta, bias);
+        let c = Mat::from_fn(3, 1, |r, _| if r == 0 { g } else { g * scales[r - 1] });
+        let further = scales
+            .iter()
+            .enumerate()
+            .map(|(k, s)| BoundChannel {
+                g: vec![Complex::new(g * s, 0.1 * k as f64), Complex::new(-g * s, 0.5 * s)],
+                delta_n: vec![delta * s, 2.0 * delta],
+                bias: vec![bias, bias * s],
+            })
+            .collect();
+        m.outputs = Some(BoundOutputs {
+            columns: COLUMNS.iter().map(|c| c.to_string()).collect(),
+            input: "u_x".into(),
+            low_order: StateSpace::gain(c, TimeBase::Discrete { dt: 0.02 }).unwrap(),
+            further,
+        });
+        m
+    }
+
+    #[test]
+    fn the_cover_per_channel_is_the_max_over_the_models_around_the_nominal() {
+        let ms = [
+            multi("a", 1.0, 0.1, 0.01, [0.5, 2.0]),
+            multi("b", 1.2, 0.1, 0.01, [0.9, 1.0]),
+            multi("c", 1.5, 0.1, 0.01, [0.2, 3.0]),
+        ];
+        let b = compute_bound(&ms, NominalChoice::Auto).unwrap();
+        let single: Vec<BoundModel> =
+            ms.iter().map(|m| BoundModel { outputs: None, ..m.clone() }).collect();
+        let b1 = compute_bound(&single, NominalChoice::Auto).unwrap();
+        // The top level is the first output's, as for single-output models.
+        assert_eq!(Bound { channels: None, ..b.clone() }, b1);
+        let ch = b.channels.as_ref().expect("channels");
+        assert_eq!(ch.input, "u_x");
+        assert_eq!(ch.nominal, ms[b.nominal_index].outputs.as_ref().unwrap().low_order);
+        assert_eq!(ch.covers.len(), 3);
+        // Channel 0 is the top-level cover, bit for bit.
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let c0 = &ch.covers[0];
+        assert_eq!(bits(&c0.cover), bits(&b.cover));
+        assert_eq!(bits(&c0.cover_variance_only), bits(&b.cover_variance_only));
+        assert_eq!(c0.cover_set_by, b.cover_set_by);
+        assert_eq!(c0.cover_variance_only_set_by, b.cover_variance_only_set_by);
+        assert_eq!(c0.nominal_response, b.nominal_response);
+        // Every channel: the direct max over the models of |Ĝ_i,k − Ĝ_nom,k| + Δ_i,k.
+        let j = b.nominal_index;
+        for (k, c) in ch.covers.iter().enumerate() {
+            assert_eq!(c.column, COLUMNS[k]);
+            let data = |m: &BoundModel| -> (Vec<Complex<f64>>, Vec<f64>, Vec<f64>) {
+                match k {
+                    0 => (m.g.clone(), m.delta_n.clone(), m.bias.clone()),
+                    _ => {
+                        let f = &m.outputs.as_ref().unwrap().further[k - 1];
+                        (f.g.clone(), f.delta_n.clone(), f.bias.clone())
+                    }
+                }
+            };
+            let g_nom = data(&ms[j]).0;
+            assert_eq!(c.nominal_response, g_nom);
+            for w in 0..2 {
+                let need = |m: &BoundModel, with_bias: bool| {
+                    let (g, dn, bias) = data(m);
+                    (g[w] - g_nom[w]).norm() + dn[w] + if with_bias { bias[w] } else { 0.0 }
+                };
+                let (who, max) = ms
+                    .iter()
+                    .map(|m| need(m, true))
+                    .enumerate()
+                    .fold((0, f64::NEG_INFINITY), |a, (i, v)| if v > a.1 { (i, v) } else { a });
+                assert!((c.cover[w] - max).abs() <= 1e-15 * max, "channel {k} at {w}");
+                assert_eq!(c.cover_set_by[w], who);
+                let max_v = ms.iter().map(|m| need(m, false)).fold(f64::NEG_INFINITY, f64::max);
+                assert!((c.cover_variance_only[w] - max_v).abs() <= 1e-15 * max_v);
+                assert!(c.cover[w] >= c.cover_variance_only[w]);
+            }
+        }
+        // The covers differ between channels (the further gains differ per model).
+        assert_ne!(ch.covers[1].cover, ch.covers[2].cover);
+        // A given nominal: the channels are around it.
+        let b2 = compute_bound(&ms, NominalChoice::Index(2)).unwrap();
+        let c2 = &b2.channels.unwrap().covers[2];
+        assert_eq!(c2.nominal_response, ms[2].outputs.as_ref().unwrap().further[1].g);
+    }
+
+    #[test]
+    fn refuses_models_with_other_output_columns() {
+        let one = model("one.json", 1.0, 0.1, 0.0);
+        let three = multi("three.json", 1.1, 0.1, 0.0, [1.0, 1.0]);
+        for (a, b, found, expected) in [
+            (&three, &one, "[x_m]", "[x_m, enc_r_x, enc_l_x]"),
+            (&one, &three, "[x_m, enc_r_x, enc_l_x]", "[x_m]"),
+        ] {
+            let e = compute_bound(&[a.clone(), b.clone()], NominalChoice::Auto).unwrap_err();
+            assert!(matches!(&e, BoundError::Outputs { model, .. } if model == &b.name), "{e}");
+            let text = e.to_string();
+            assert!(text.contains(found) && text.contains(expected), "{text}");
+            assert!(text.contains(&a.name), "{text}");
+        }
+        let mut other = multi("other.json", 1.0, 0.1, 0.0, [1.0, 1.0]);
+        other.outputs.as_mut().unwrap().columns[2] = "enc_y".into();
+        let e = compute_bound(&[three.clone(), other], NominalChoice::Auto).unwrap_err();
+        assert!(e.to_string().contains("[x_m, enc_r_x, enc_y] differ from"), "{e}");
+        // Single-output models of different columns are combined, as before.
+        let mut enc = model("enc.json", 1.2, 0.1, 0.0);
+        enc.output = "enc_r_x".into();
+        assert!(compute_bound(&[one, enc], NominalChoice::Auto).unwrap().channels.is_none());
+        // Further channels that do not fit the columns or the grid.
+        let mut short = three.clone();
+        short.outputs.as_mut().unwrap().further[1].bias.pop();
+        let e = compute_bound(&[short], NominalChoice::Auto).unwrap_err();
+        assert!(matches!(e, BoundError::Channel { ref column, .. } if column == "enc_l_x"), "{e}");
+        let mut fewer = three;
+        fewer.outputs.as_mut().unwrap().further.pop();
+        let e = compute_bound(&[fewer], NominalChoice::Auto).unwrap_err();
+        assert!(e.to_string().contains("3 columns for 1 further channels"), "{e}");
     }
 
     #[test]

@@ -11,7 +11,7 @@
 //! ```
 
 use crate::error::{Error, InputError, Result};
-use crate::ident::bound::BoundModel;
+use crate::ident::bound::{BoundChannel, BoundModel, BoundOutputs};
 use crate::ident::validation::{CorrelationTest, SimError};
 use crate::ident::{arx::ArxModel, IdentOptions, Identified};
 use crate::io::artifact::{read_artifact, Provenance};
@@ -736,7 +736,93 @@ impl ModelWire {
             phi_v: g.phi_v.clone(),
             actuator_gain,
             low_order: sys,
+            output: self.output.clone(),
+            outputs: self.to_bound_outputs(name)?,
         })
+    }
+
+    /// The further outputs as `bound` needs them, checked: the columns name this model's
+    /// output and then each further model's, in order; each further model is a valid
+    /// single-output model on this grid at this sample time; the common-pole model is
+    /// discrete at `dt`, one input, a row per column. `None` for a single output.
+    fn to_bound_outputs(&self, name: &str) -> Result<Option<BoundOutputs>, InputError> {
+        let Some(o) = &self.outputs else { return Ok(None) };
+        let under = |prefix: String| {
+            move |mut e: InputError| {
+                e.field = Some(format!("{prefix}{}", e.field.unwrap_or_default()));
+                e
+            }
+        };
+        if o.columns.len() != o.further.len() + 1 {
+            return Err(InputError::new(format!(
+                "{} columns for {} further output models (expected one per column after the first)",
+                o.columns.len(),
+                o.further.len()
+            ))
+            .field(".outputs.further"));
+        }
+        if o.columns[0] != self.output {
+            return Err(InputError::new(format!(
+                "the first column {:?} is not the model's output {:?}",
+                o.columns[0], self.output
+            ))
+            .field(".outputs.columns[0]"));
+        }
+        let mut further = Vec::with_capacity(o.further.len());
+        for (k, (f, column)) in o.further.iter().zip(&o.columns[1..]).enumerate() {
+            let at = format!(".outputs.further[{k}]");
+            if &f.output != column {
+                return Err(InputError::new(format!(
+                    "output {:?} differs from column {:?} of .outputs.columns[{}]",
+                    f.output,
+                    column,
+                    k + 1
+                ))
+                .field(format!("{at}.output")));
+            }
+            if f.outputs.is_some() {
+                return Err(InputError::new("a further output model has outputs of its own")
+                    .field(format!("{at}.outputs")));
+            }
+            if (f.dt - self.dt).abs() > 1e-9 * self.dt {
+                return Err(InputError::new(format!(
+                    "sample time {} s differs from .dt = {} s",
+                    f.dt, self.dt
+                ))
+                .field(format!("{at}.dt")));
+            }
+            let b = f.to_bound_model(name).map_err(under(at.clone()))?;
+            let own = &self.grid.omega_rad_s;
+            if b.omega_rad_s.len() != own.len()
+                || b.omega_rad_s.iter().zip(own).any(|(a, w)| (a - w).abs() > 1e-9 * w)
+            {
+                return Err(InputError::new(
+                    "the further output's frequency grid differs from .grid.omega_rad_s",
+                )
+                .field(format!("{at}.grid.omega_rad_s")));
+            }
+            further.push(BoundChannel { g: b.g, delta_n: b.delta_n, bias: b.bias });
+        }
+        let low_order = o.low_order.to_statespace().map_err(under(".outputs.low_order".into()))?;
+        let fits_dt =
+            matches!(low_order.time.dt(), Some(d) if (d - self.dt).abs() <= 1e-9 * self.dt);
+        if !fits_dt || low_order.ninputs() != 1 || low_order.noutputs() != o.columns.len() {
+            return Err(InputError::new(format!(
+                "expected a discrete model at dt = {} s with 1 input and {} outputs (one per column), found dt {:?}, {} inputs, {} outputs",
+                self.dt,
+                o.columns.len(),
+                low_order.time.dt(),
+                low_order.ninputs(),
+                low_order.noutputs()
+            ))
+            .field(".outputs.low_order"));
+        }
+        Ok(Some(BoundOutputs {
+            columns: o.columns.clone(),
+            input: self.input.clone(),
+            low_order,
+            further,
+        }))
     }
 }
 

@@ -2,6 +2,7 @@
 //! temporary directory and reads back what it writes (one module per subcommand).
 
 mod analyze;
+mod bound_channels;
 mod c2d;
 mod catalogue;
 mod catalogue_trust;
