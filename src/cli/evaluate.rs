@@ -6,7 +6,10 @@ use crate::cli::Context;
 use crate::control::SecondLoop;
 use crate::error::{Error, InputError, Result};
 use crate::eval::case::{evaluate_case, CaseEvaluation, CaseTraces, EvalOptions};
-use crate::eval::checks::{certify, AxisBound, CampaignVerdict, LinearCheck, RobustCheck};
+use crate::eval::checks::{
+    certify, channel_robust_margin, AxisBound, AxisChannel, CampaignVerdict, CertifiedController,
+    LinearCheck, RobustCheck,
+};
 use crate::eval::linear::{
     closed_loop_any_rate, pole_figure, two_loop_closed_loop, two_loop_closed_loop_named,
 };
@@ -188,11 +191,20 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
             .nominal_response
             .to_values(".nominal_response")
             .map_err(|e| Error::from(e.in_file(p)))?;
+        let channels = match wire.channel_bound().map_err(|e| Error::from(e.in_file(p)))? {
+            Some(cb) => cb
+                .covers
+                .into_iter()
+                .map(|c| AxisChannel { column: c.column, g0: c.nominal_response, cover: c.cover })
+                .collect(),
+            None => Vec::new(),
+        };
         bounds.push(AxisBound {
             axis,
             omega: wire.omega_rad_s.clone(),
             g0,
             cover: wire.cover.clone(),
+            channels,
         });
     }
     for (name, v, hi) in [
@@ -242,7 +254,10 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
     };
 
     let linear = linear_checks(&plant, &controllers, &args.linear_y, &bounds)?;
-    let axes: Vec<_> = controllers.iter().map(|c| (c.axis, &c.sys)).collect();
+    let axes: Vec<_> = controllers
+        .iter()
+        .map(|c| CertifiedController { axis: c.axis, sys: &c.sys, inputs: &c.inputs })
+        .collect();
     let certificates = certify(&axes, &linear, &bounds, args.min_damping, args.min_delay_margin);
     let robust = robust_checks(&controllers, &models)?;
     let mut warnings = Vec::new();
@@ -395,7 +410,7 @@ pub(crate) fn linear_checks(
             return Ok(lc);
         };
         if !c.camera_only() {
-            return multi_measurement_check(plant, c, lc, g.time);
+            return multi_measurement_check(plant, c, lc, g.time, bounds);
         }
         let same = c.sys.time == g.time;
         let cl =
@@ -444,6 +459,7 @@ fn multi_measurement_check(
     c: &LoadedController,
     mut lc: LinearCheck,
     time: crate::lti::TimeBase,
+    bounds: &[AxisBound],
 ) -> Result<LinearCheck> {
     let numerical = |e: crate::sim::linearize::LinearizeError| Error::numerical(e);
     let gm = match c.axis {
@@ -480,6 +496,27 @@ fn multi_measurement_check(
     lc.two_loop = Some(pole_figure(&cl)?);
     lc.two_loop_damping = Some(least_damped(&cl)?);
     lc.margins = Some(loop_margins_multi(&gm.sys, &c.sys, &reads));
+    if let Some(b) = bounds.iter().find(|b| b.axis == c.axis && !b.channels.is_empty()) {
+        // This plant's difference from the nominal model, channel by channel, as the cover.
+        let nyq = std::f64::consts::PI / c.sys.time.dt().unwrap_or(f64::INFINITY);
+        let gp = crate::lti::freq::freqresp(&gm.sys, &b.omega);
+        let mut diffs = Vec::with_capacity(b.channels.len());
+        for ch in &b.channels {
+            let Some(row) = gm.outputs.iter().position(|o| *o == ch.column) else {
+                diffs.push(vec![0.0; b.omega.len()]);
+                continue;
+            };
+            diffs.push(
+                gp.iter()
+                    .zip(&ch.g0)
+                    .zip(&b.omega)
+                    .map(|((g, n), &w)| if w < nyq { (g[(row, 0)] - n).norm() } else { 0.0 })
+                    .collect(),
+            );
+        }
+        let cert = CertifiedController { axis: c.axis, sys: &c.sys, inputs: &c.inputs };
+        lc.robust_margin = channel_robust_margin(&cert, b, &diffs).ok().map(|(m, _)| m);
+    }
     Ok(lc)
 }
 

@@ -5,7 +5,7 @@
 
 use crate::eval::case::CaseEvaluation;
 use crate::eval::linear::PoleFigure;
-use crate::eval::margins::{robust_margin, Damping, LoopMargins};
+use crate::eval::margins::{robust_margin, robust_margin_multi, Damping, LoopMargins};
 use crate::lti::StateSpace;
 use crate::sim::Axis;
 use nalgebra::Complex;
@@ -89,6 +89,53 @@ pub struct AxisBound {
     pub g0: Vec<Complex<f64>>,
     /// ΔG,max on the grid.
     pub cover: Vec<f64>,
+    /// With models of several outputs: per measurement channel its column, the nominal
+    /// response and ΔG_k (channel 0 is the camera, `g0` and `cover` again); empty otherwise.
+    pub channels: Vec<AxisChannel>,
+}
+
+/// One measurement channel of a bound.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxisChannel {
+    /// The CSV column it measures (`x_m`, `enc_r_x`, …).
+    pub column: String,
+    /// The nominal model's channel response on the bound's grid.
+    pub g0: Vec<Complex<f64>>,
+    /// ΔG_k on the grid.
+    pub cover: Vec<f64>,
+}
+
+/// A controller as the certificate sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct CertifiedController<'a> {
+    /// Its axis.
+    pub axis: Axis,
+    /// Its system (inputs `inputs`, output u).
+    pub sys: &'a StateSpace,
+    /// The CSV columns it reads; `[r_<axis>, <axis>_m]` for the camera-only law.
+    pub inputs: &'a [String],
+}
+
+/// The robust margin of a multi-measurement controller against the bound's channels
+/// ([`crate::eval::margins::robust_margin_multi`]), or the first column it reads that the bound
+/// has no channel for.
+pub fn channel_robust_margin(
+    c: &CertifiedController,
+    b: &AxisBound,
+    covers: &[Vec<f64>],
+) -> Result<(f64, f64), String> {
+    let [r, _] = c.axis.law_columns();
+    let reads = c
+        .inputs
+        .iter()
+        .map(|name| match b.channels.iter().position(|ch| ch.column == *name) {
+            _ if *name == r => Ok(None),
+            Some(i) => Ok(Some(i)),
+            None => Err(name.clone()),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let g0: Vec<Vec<Complex<f64>>> = b.channels.iter().map(|ch| ch.g0.clone()).collect();
+    Ok(robust_margin_multi(c.sys, &reads, &b.omega, &g0, covers))
 }
 
 /// The certificate of each controller's axis (see [`Certificate`]): over the linearised
@@ -97,14 +144,15 @@ pub struct AxisBound {
 /// the smallest delay margin against `min_delay` samples, and the robust margin with the
 /// axis' bound when one is given.
 pub fn certify(
-    controllers: &[(Axis, &StateSpace)],
+    controllers: &[CertifiedController],
     linear: &[LinearCheck],
     bounds: &[AxisBound],
     min_damping: f64,
     min_delay: f64,
 ) -> Vec<Certificate> {
     let mut out = Vec::new();
-    for &(axis, sys) in controllers {
+    for c in controllers {
+        let (axis, sys) = (c.axis, c.sys);
         let label = axis.label();
         let mut cert = Certificate {
             axis: label.into(),
@@ -149,9 +197,22 @@ pub fn certify(
             }
         }
         if let Some(b) = bounds.iter().find(|b| b.axis == axis) {
-            let (m, w) = robust_margin(sys, &b.omega, &b.g0, &b.cover);
-            cert.robust_margin = Some(m);
-            cert.robust_margin_rad_s = Some(w);
+            let margin = if c.inputs[..] == axis.law_columns()[..] {
+                Ok(robust_margin(sys, &b.omega, &b.g0, &b.cover))
+            } else {
+                let covers: Vec<Vec<f64>> = b.channels.iter().map(|ch| ch.cover.clone()).collect();
+                channel_robust_margin(c, b, &covers)
+            };
+            match margin {
+                Ok((m, w)) => {
+                    cert.robust_margin = Some(m);
+                    cert.robust_margin_rad_s = Some(w);
+                }
+                Err(column) => cert.failures.push(format!(
+                    "the controller reads {column}, for which the bound has no cover (bound the \
+                     models of every measurement it reads)"
+                )),
+            }
         }
         out.push(cert);
     }

@@ -49,8 +49,48 @@ fn a_controller_reading_the_encoders_runs_and_is_closed_by_name() {
     let camera = padded_controller(d, "k2.json", &["r", "a_m"], &[]);
     let four = ["r_x", "x_m", "enc_r_x", "enc_l_x"];
     let zero = padded_controller(d, "k4.json", &four, &[0.0, 0.0]);
+    // A bound of models of every measurement: two experiments, three outputs each.
+    let mut models = Vec::new();
+    for y in ["0.25", "-0.25"] {
+        let (run, val, m) = (format!("id{y}.csv"), format!("val{y}.csv"), format!("m{y}.json"));
+        for (signal, out) in [("legs", &run), ("legs-reversed", &val)] {
+            let o = run_in(
+                d,
+                &[
+                    "simulate", "--plant", &plant, "--spring", "7", "--y", y, "--signal", signal,
+                    "-o", out,
+                ],
+            );
+            assert_eq!(code(&o), 0, "{}", stderr(&o));
+        }
+        let o = run_in(
+            d,
+            &[
+                "identify",
+                &run,
+                "--validate",
+                &val,
+                "--axis",
+                "x",
+                "--input-column",
+                "u_x",
+                "--output-column",
+                "x_m,enc_r_x,enc_l_x",
+                "--decimate",
+                "1",
+                "--exclude-reversals",
+                "0.05",
+                "-o",
+                &m,
+            ],
+        );
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        models.push(m);
+    }
+    let o = run_in(d, &[&["bound"][..], &[&models[0][..], &models[1]], &["-o", "b.json"]].concat());
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
     for k in [&camera, &zero] {
-        let o = evaluate(d, &plant, k, &format!("e-{k}"), &[]);
+        let o = evaluate(d, &plant, k, &format!("e-{k}"), &["--bound", "b.json"]);
         assert!(code(&o) <= 1, "{k}: {}", stderr(&o));
     }
     let (e2, e4) = (read_json(&d.join("e-k2.json")), read_json(&d.join("e-k4.json")));
@@ -84,6 +124,11 @@ fn a_controller_reading_the_encoders_runs_and_is_closed_by_name() {
         assert!((a.2 - b.2).abs() <= 1e-6 * a.2.abs() || (a.2.is_nan() && b.2.is_nan()));
     }
     assert_eq!(e4["controllers"][0]["file"], "k4.json");
+    // Zero gains on the encoders: the channel margin Σ_k |T_k| ΔG_k is the camera's alone,
+    // the same figure by another evaluation order (1e-12 relative).
+    let margin = |e: &serde_json::Value| e["certificates"][0]["robust_margin"].as_f64().unwrap();
+    let (m2, m4) = (margin(&e2), margin(&e4));
+    assert!(m2 > 0.0 && (m2 - m4).abs() <= 1e-12 * m2, "{m2} vs {m4}");
     // The artifact is valid against the controller schema.
     let schema =
         read_json(&Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas/controller.schema.json"));
