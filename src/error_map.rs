@@ -386,6 +386,9 @@ impl From<XyError> for Error {
             XyError::NotSiso { .. } | XyError::NominalNotDiscrete => {
                 Error::Input(InputError::new(e.to_string()).field(".nominal"))
             }
+            XyError::Channels { .. } => {
+                Error::Input(InputError::new(e.to_string()).field(".nominal_channels"))
+            }
             XyError::PreviousShape { .. } => Error::Input(InputError::new(e.to_string())),
         }
     }

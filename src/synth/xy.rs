@@ -116,6 +116,16 @@ pub enum XyError {
         /// Outputs.
         outputs: usize,
     },
+    /// The nominal model of a multi-measurement plant does not fit its channels.
+    #[error("the nominal model must have 1 input and an output per measurement channel ({channels}), found {inputs} inputs and {outputs} outputs")]
+    Channels {
+        /// Inputs.
+        inputs: usize,
+        /// Outputs.
+        outputs: usize,
+        /// Channels.
+        channels: usize,
+    },
     /// An interconnection failed (dimensions: a bug if reached).
     #[error("interconnection: {0}")]
     Connect(String),
@@ -143,11 +153,15 @@ fn axpy(acc: &mut Row, k: f64, x: &Row) {
 impl Block<'_> {
     /// The block's output row for an input signal `input`: C x + D input.
     fn output(&self, input: &Row) -> Row {
+        self.output_k(0, input)
+    }
+    /// The block's `k`-th output row for an input signal `input`: C_k x + D_k input.
+    fn output_k(&self, k: usize, input: &Row) -> Row {
         let mut r = zero_row(input.len());
         for j in 0..self.sys.nstates() {
-            r[self.offset + j] = self.sys.c[(0, j)];
+            r[self.offset + j] = self.sys.c[(k, j)];
         }
-        axpy(&mut r, self.sys.d[(0, 0)], input);
+        axpy(&mut r, self.sys.d[(k, 0)], input);
         r
     }
     /// The block's state-derivative rows: A x + B input.
@@ -222,15 +236,53 @@ pub fn fig54_with_reference_model(
     reference_noise: f64,
     reference_model: &Tf,
 ) -> Result<GeneralizedPlant, XyError> {
-    let systems = [
-        g.clone(),
-        rational_statespace(vr),
-        rational_statespace(vd),
-        rational_statespace(vn),
-        rational_statespace(we),
-        rational_statespace(wu),
-        rational_statespace(reference_model),
-    ];
+    let channels = [Channel { vd: vd.clone(), vn: vn.clone() }];
+    fig54_channels(g, vr, &channels, we, wu, reference_noise, reference_model)
+}
+
+/// The weights of one measurement channel of [`fig54_channels`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel {
+    /// Its model-error / disturbance weight: `y_k = G_k u + Vd_k w_d,k`.
+    pub vd: Tf,
+    /// Its noise weight: the measurement is `y_k + Vn_k w_n,k`.
+    pub vn: Tf,
+}
+
+/// The generalized plant of Fig. 5.4 with several measurements (issue 18: the camera and the
+/// shaft-end encoders): `g` has one input u and an output per channel, the first the tracked
+/// position (the camera, `e = A r − y_0`), and channel k its own model error `Vd_k w_d,k` and
+/// noise `Vn_k w_n,k`:
+/// ```text
+///   r = Vr w_r,   y_k = G_k u + Vd_k w_d,k,   e = A r − y_0,   z = [Wu u; We e],
+///   measurements [r + ε w_nr; y_0 + Vn_0 w_n,0; …; y_{p−1} + Vn_{p−1} w_n,p−1].
+/// ```
+/// States [G, Vr, Vd_0 … Vd_{p−1}, Vn_0 … Vn_{p−1}, We, Wu, A]; inputs [w_r, w_d,0 …,
+/// w_n,0 …, w_nr, u]; outputs [z_u, z_e, r_m, y_m,0 …]; nmeas = 1 + p, ncon = 1. With one
+/// channel it is [`fig54_with_reference_model`]'s plant, operation for operation.
+///
+/// The transfer from `w_d,k` to `z_u` is `Wu T_k Vd_k`, `T_k = K_k/(1 − Σ_j K_j G_j)`: a
+/// closed loop with ‖T_zw‖∞ < γ has `Σ_k |Wu T_k Vd_k|² < γ²`, so `Σ_k |T_k| |Wu Vd_k| < √p γ`
+/// (Cauchy–Schwarz): the column condition of `eval::margins` holds for covers
+/// `ΔG_k ≤ |Wu Vd_k| / (√p γ)`.
+pub fn fig54_channels(
+    g: &StateSpace,
+    vr: &Tf,
+    channels: &[Channel],
+    we: &Tf,
+    wu: &Tf,
+    reference_noise: f64,
+    reference_model: &Tf,
+) -> Result<GeneralizedPlant, XyError> {
+    let p = channels.len();
+    if g.ninputs() != 1 || g.noutputs() != p || p == 0 {
+        return Err(XyError::Channels { inputs: g.ninputs(), outputs: g.noutputs(), channels: p });
+    }
+    let mut systems = vec![g.clone(), rational_statespace(vr)];
+    systems.extend(channels.iter().map(|c| rational_statespace(&c.vd)));
+    systems.extend(channels.iter().map(|c| rational_statespace(&c.vn)));
+    systems.extend([rational_statespace(we), rational_statespace(wu)]);
+    systems.push(rational_statespace(reference_model));
     let mut offset = 0;
     let mut blocks = Vec::new();
     for s in &systems {
@@ -238,21 +290,39 @@ pub fn fig54_with_reference_model(
         offset += s.nstates();
     }
     let n = offset;
-    let len = n + 5;
+    let n_in = 2 * p + 3;
+    let len = n + n_in;
     let input = |k: usize| {
         let mut r = zero_row(len);
         r[n + k] = 1.0;
         r
     };
-    let (wr, wd, wn, wnr, u) = (input(0), input(1), input(2), input(3), input(4));
-    let [bg, br, bd, bn, be, bu, ba] = [0, 1, 2, 3, 4, 5, 6].map(|i| &blocks[i]);
+    let wr = input(0);
+    let wd: Vec<Row> = (0..p).map(|k| input(1 + k)).collect();
+    let wn: Vec<Row> = (0..p).map(|k| input(1 + p + k)).collect();
+    let (wnr, u) = (input(1 + 2 * p), input(2 + 2 * p));
+    let bg = &blocks[0];
+    let br = &blocks[1];
+    let bd = &blocks[2..2 + p];
+    let bn = &blocks[2 + p..2 + 2 * p];
+    let [be, bu, ba] = [2 + 2 * p, 3 + 2 * p, 4 + 2 * p].map(|i| &blocks[i]);
     let r = br.output(&wr);
-    let mut y = bg.output(&u);
-    axpy(&mut y, 1.0, &bd.output(&wd));
+    let y: Vec<Row> = (0..p)
+        .map(|k| {
+            let mut y = bg.output_k(k, &u);
+            axpy(&mut y, 1.0, &bd[k].output(&wd[k]));
+            y
+        })
+        .collect();
     let mut e = ba.output(&r);
-    axpy(&mut e, -1.0, &y);
-    let mut ym = y.clone();
-    axpy(&mut ym, 1.0, &bn.output(&wn));
+    axpy(&mut e, -1.0, &y[0]);
+    let ym: Vec<Row> = (0..p)
+        .map(|k| {
+            let mut ym = y[k].clone();
+            axpy(&mut ym, 1.0, &bn[k].output(&wn[k]));
+            ym
+        })
+        .collect();
     let mut rm = r.clone();
     axpy(&mut rm, reference_noise, &wnr);
     let ze = be.output(&e);
@@ -260,19 +330,25 @@ pub fn fig54_with_reference_model(
     let mut state_rows = Vec::with_capacity(n);
     state_rows.extend(bg.derivatives(&u));
     state_rows.extend(br.derivatives(&wr));
-    state_rows.extend(bd.derivatives(&wd));
-    state_rows.extend(bn.derivatives(&wn));
+    for k in 0..p {
+        state_rows.extend(bd[k].derivatives(&wd[k]));
+    }
+    for k in 0..p {
+        state_rows.extend(bn[k].derivatives(&wn[k]));
+    }
     state_rows.extend(be.derivatives(&e));
     state_rows.extend(bu.derivatives(&u));
     state_rows.extend(ba.derivatives(&r));
-    let out_rows = [zu, ze, rm, ym];
+    let mut out_rows = vec![zu, ze, rm];
+    out_rows.extend(ym);
+    let n_out = out_rows.len();
     let a = Mat::from_fn(n, n, |i, j| state_rows[i][j]);
-    let b = Mat::from_fn(n, 5, |i, j| state_rows[i][n + j]);
-    let c = Mat::from_fn(4, n, |i, j| out_rows[i][j]);
-    let d = Mat::from_fn(4, 5, |i, j| out_rows[i][n + j]);
+    let b = Mat::from_fn(n, n_in, |i, j| state_rows[i][n + j]);
+    let c = Mat::from_fn(n_out, n, |i, j| out_rows[i][j]);
+    let d = Mat::from_fn(n_out, n_in, |i, j| out_rows[i][n + j]);
     let sys = StateSpace::new(a, b, c, d, TimeBase::Continuous)
         .map_err(|e| XyError::Connect(e.to_string()))?;
-    Ok(GeneralizedPlant { sys: balance_states(&sys), nmeas: 2, ncon: 1 })
+    Ok(GeneralizedPlant { sys: balance_states(&sys), nmeas: 1 + p, ncon: 1 })
 }
 
 /// The continuous nominal model: the inverse Tustin map of the discrete one.
@@ -696,6 +772,113 @@ mod tests {
 
     fn reference_plant() -> StateSpace {
         crate::test_support::reference_system("b_2dof_wuconst/plant.json")
+    }
+
+    /// The reference design's G with a second output, `G_1 = (2 + s/10)/(1 + s/20) · G` (an
+    /// "encoder" with its own dynamics), and the channels' weights: the camera's own, and
+    /// for the encoder a Vd of a tenth and a Vn of a hundredth of the camera's.
+    fn two_channel_design() -> (StateSpace, Vec<Channel>, AxisWeights) {
+        let (g, w) = reference_design();
+        let lead = Tf { num: vec![0.1, 2.0], den: vec![0.05, 1.0], time: TimeBase::Continuous };
+        let g1 = series(&g, &rational_statespace(&lead.normalized())).unwrap();
+        let n = g.nstates() + g1.nstates();
+        let mut a = Mat::zeros(n, n);
+        a.view_mut((0, 0), (g.nstates(), g.nstates())).copy_from(&g.a);
+        a.view_mut((g.nstates(), g.nstates()), (g1.nstates(), g1.nstates())).copy_from(&g1.a);
+        let mut b = Mat::zeros(n, 1);
+        b.view_mut((0, 0), (g.nstates(), 1)).copy_from(&g.b);
+        b.view_mut((g.nstates(), 0), (g1.nstates(), 1)).copy_from(&g1.b);
+        let mut c = Mat::zeros(2, n);
+        c.view_mut((0, 0), (1, g.nstates())).copy_from(&g.c);
+        c.view_mut((1, g.nstates()), (1, g1.nstates())).copy_from(&g1.c);
+        let d = Mat::from_row_slice(2, 1, &[g.d[(0, 0)], g1.d[(0, 0)]]);
+        let g2 = StateSpace::new(a, b, c, d, TimeBase::Continuous).unwrap();
+        let camera = Channel { vd: w.vd.tf.clone(), vn: w.vn.tf.clone() };
+        let encoder = Channel { vd: w.vd.tf.scaled(0.1), vn: w.vn.tf.scaled(0.01) };
+        (g2, vec![camera, encoder], w)
+    }
+
+    #[test]
+    fn one_channel_is_the_camera_only_plant_and_each_channel_error_reaches_u_through_t_k() {
+        let (g, w) = reference_design();
+        let one = fig54_plant(&g, &w).unwrap();
+        let ch = [Channel { vd: w.vd.tf.clone(), vn: w.vn.tf.clone() }];
+        let same = fig54_channels(
+            &g,
+            &w.vr.tf,
+            &ch,
+            &w.we(),
+            &w.wu.tf,
+            w.reference_noise,
+            &w.reference_model(),
+        )
+        .unwrap();
+        assert_eq!(one, same);
+        // Two channels, closed with a 1 × 3 controller: the transfer from w_d,k to z_u is
+        // Wu T_k Vd_k with T_k = K_k / (1 − K_1 G_1 − K_2 G_2) (the function's documentation),
+        // evaluated independently from the blocks' rational functions.
+        let (g2, chans, w) = two_channel_design();
+        let p = fig54_channels(
+            &g2,
+            &w.vr.tf,
+            &chans,
+            &w.we(),
+            &w.wu.tf,
+            w.reference_noise,
+            &w.reference_model(),
+        )
+        .unwrap();
+        assert_eq!((p.nmeas, p.ncon, p.sys.ninputs(), p.sys.noutputs()), (3, 1, 7, 5));
+        let k = StateSpace::new(
+            Mat::from_element(1, 1, -2.0),
+            Mat::from_row_slice(1, 3, &[1.0, -1.0, -0.5]),
+            Mat::from_element(1, 1, 0.8),
+            Mat::from_row_slice(1, 3, &[0.5, -0.3, -0.1]),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        let cl = crate::lti::connect::lft_lower(&p.sys, &k, 3, 1).unwrap();
+        let omega = [0.05, 0.7, 3.0, 12.0, 60.0];
+        let (hc, hg, hk) = (freqresp(&cl, &omega), freqresp(&g2, &omega), freqresp(&k, &omega));
+        for (i, &om) in omega.iter().enumerate() {
+            let s = Complex::new(0.0, om);
+            let loop_gain = hk[i][(0, 1)] * hg[i][(0, 0)] + hk[i][(0, 2)] * hg[i][(1, 0)];
+            for (ch, input) in [(0usize, 1usize), (1, 2)] {
+                let t = hk[i][(0, 1 + ch)] / (Complex::new(1.0, 0.0) - loop_gain);
+                let expected = w.wu.tf.eval(s) * t * chans[ch].vd.eval(s);
+                // Backward-stable evaluations of a ~20-state closed loop against the blocks'
+                // polynomials: 1e-8 relative (κ(jωI − A) ≲ 1e6 here).
+                let got = hc[i][(0, input)];
+                assert!(
+                    (got - expected).norm() <= 1e-8 * expected.norm().max(1e-12),
+                    "ω {om} channel {ch}: {got} vs {expected}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_further_measurement_does_not_raise_the_optimal_gamma() {
+        // With the extra channel's gain zero the camera-only controller is admissible for the
+        // two-channel plant (its error and noise then reach no output), so γ_opt can only fall.
+        let (g, w) = reference_design();
+        let single = hinfsyn(&fig54_plant(&g, &w).unwrap(), &HinfOptions::default()).unwrap();
+        let (g2, chans, w) = two_channel_design();
+        let p = fig54_channels(
+            &g2,
+            &w.vr.tf,
+            &chans,
+            &w.we(),
+            &w.wu.tf,
+            w.reference_noise,
+            &w.reference_model(),
+        )
+        .unwrap();
+        let multi = hinfsyn(&p, &HinfOptions::default()).unwrap();
+        // Both brackets are 1e-4 relative wide.
+        assert!(multi.gamma <= single.gamma * (1.0 + 2e-4), "{} vs {}", multi.gamma, single.gamma);
+        assert_eq!((multi.controller.ninputs(), multi.controller.noutputs()), (3, 1));
+        assert!(multi.closed_loop_norm <= multi.gamma_delivered * (1.0 + 1e-6));
     }
 
     #[test]
