@@ -9,6 +9,7 @@
 
 pub mod hinf;
 
+pub mod channels;
 pub mod damping;
 pub mod fit;
 pub mod tfparse;

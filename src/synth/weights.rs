@@ -486,7 +486,7 @@ impl std::fmt::Display for WeightWarning {
     }
 }
 
-fn positive(what: &'static str, value: f64) -> Result<f64, WeightError> {
+pub(crate) fn positive(what: &'static str, value: f64) -> Result<f64, WeightError> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
@@ -747,7 +747,7 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     })
 }
 
-fn options(d: &FitDirective) -> Result<FitOptions, WeightError> {
+pub(crate) fn options(d: &FitDirective) -> Result<FitOptions, WeightError> {
     let tolerance_db = positive("fit.tolerance_db", d.tolerance_db)?;
     // Above 100 (40 dB) the margin is no longer a safety factor but a different bound, and
     // at 1e308 the fitted gains overflow.
@@ -779,7 +779,7 @@ fn hold_below(omega: &[f64], l: &[f64], omega_floor: f64, gain: f64) -> Vec<f64>
     omega.iter().zip(l).map(|(&w, &v)| if w < omega_floor { v.max(at) } else { v }).collect()
 }
 
-fn min_ratio(omega: &[f64], w: &[f64], l: &[f64]) -> Margin {
+pub(crate) fn min_ratio(omega: &[f64], w: &[f64], l: &[f64]) -> Margin {
     let mut best = Margin { min_ratio: f64::INFINITY, at_rad_s: omega[0] };
     for i in 0..omega.len() {
         if l[i] > 0.0 {
