@@ -1,33 +1,18 @@
 //! A multi-measurement x design from a bound of multi-output models (issue 18, the
-//! prototype of what `synthesize` will do): the channel weights
+//! prototype of what `weights` and `synthesize` will do): the channel weights
 //! (`synth::channels::channel_weights`: |Wu Vd_k| ≥ √p m ΔG_k, the camera's at least the axis'
-//! Vd), the generalized plant of Fig. 5.4 with a channel per measurement
-//! (`synth::xy::fig54_channels`), the γ-iteration, Tustin to 0.01 s, the prefilter scaled for
-//! a unit static gain from r to the camera on the nominal model; written as a `controller`
-//! whose inputs are the CSV columns, for `xytable evaluate`.
+//! Vd) and the design (`synth::channels::design_channels`: Fig. 5.4 with a channel per
+//! measurement, We tuned to γ ≤ 1, Tustin to 0.01 s, unit static gain); written as a
+//! `controller` whose inputs are the CSV columns, for `xytable evaluate`.
 //!
 //! Usage: `cargo run --release --example multi_measurement_design -- BOUND.json WEIGHTS.json
 //! SPEC.json VN_ENCODER OUT.json` (VN_ENCODER: the encoders' noise weight, e.g. 3e-6).
 
 use xytable::control::{Axis, Controller};
 use xytable::io::controller::{write_controller, ControllerWire};
-use xytable::lti::discretize::{c2d_tustin, d2c_tustin};
-use xytable::lti::{StateSpace, TimeBase};
-use xytable::synth::channels::{channel_weights, ChannelDemand};
-use xytable::synth::hinf::{hinfsyn, HinfOptions};
+use xytable::synth::channels::{channel_weights, design_channels, ChannelDemand};
 use xytable::synth::weights::WeightSource;
-use xytable::synth::xy::{fig54_channels, CONTROLLER_DT};
-
-/// The DC gain of output `row` from input `col`.
-fn dc(sys: &StateSpace, row: usize, col: usize) -> f64 {
-    let n = sys.nstates();
-    let m = match sys.time {
-        TimeBase::Discrete { .. } => nalgebra::DMatrix::identity(n, n) - &sys.a,
-        TimeBase::Continuous => -sys.a.clone(),
-    };
-    let x = m.lu().solve(&sys.b.column(col).into_owned()).expect("no pole at DC");
-    (sys.c.row(row) * x)[(0, 0)] + sys.d[(row, col)]
-}
+use xytable::synth::xy::XyOptions;
 
 fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();
@@ -64,62 +49,28 @@ fn main() {
             c.column, c.vd.text, c.fit.order, c.vn.text, c.margin_cover.min_ratio
         );
     }
-    let g = d2c_tustin(&channels.nominal, None).unwrap();
-    let chans: Vec<_> = cw.iter().map(|c| c.channel()).collect();
-    let build = |c: f64| {
-        let we = w.we_shape.tf.scaled(c);
-        fig54_channels(&g, &w.vr.tf, &chans, &we, &w.wu.tf, w.reference_noise, &w.reference_model())
-            .unwrap()
-    };
-    // The largest scale of We with γ ≤ 1 (bisection of ln c from the camera-only design's).
-    let feasible = |c: f64| {
-        xytable::synth::hinf::hinf_feasible(&build(c), 1.0, &HinfOptions::default())
-            .unwrap()
-            .is_ok()
-    };
-    let (mut lo, mut hi) = (w.we_scale, w.we_scale);
-    while !feasible(lo) {
-        lo /= 2.0;
-        assert!(lo > w.we_scale * 1e-6, "no We scale reaches γ ≤ 1");
-    }
-    while feasible(hi * 2.0) && hi < w.we_scale * 1e3 {
-        hi *= 2.0;
-    }
-    hi = if hi > lo { hi * 2.0 } else { lo * 2.0 };
-    while hi / lo > 1.001 {
-        let mid = (lo * hi).sqrt();
-        if feasible(mid) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    eprintln!("We scale {lo:.4} (camera-only design: {:.4})", w.we_scale);
-    let plant = build(lo);
-    let design = hinfsyn(&plant, &HinfOptions::default()).unwrap();
+    let opts = XyOptions { tune_we: true, ..XyOptions::default() };
+    let design = design_channels(&channels.nominal, &w, &cw, &opts).unwrap();
     eprintln!(
-        "plant {} states, γ_opt {:.4}, delivered {:.4}, ‖T_zw‖∞ {:.4}",
-        plant.sys.nstates(),
-        design.gamma,
-        design.gamma_delivered,
-        design.closed_loop_norm
+        "plant {} states, We scale {:.4} (the axis weights': {:.4}), γ_opt {:.4}, delivered {:.4}, ‖T_zw‖∞ {:.4}, prefilter ×{:?}",
+        design.plant.sys.nstates(),
+        design.we_scale,
+        w.we_scale,
+        design.hinf.gamma,
+        design.hinf.gamma_delivered,
+        design.hinf.closed_loop_norm,
+        design.prefilter_scale
     );
-    let mut k = c2d_tustin(&design.controller, CONTROLLER_DT, None).unwrap();
-    // Unit static gain from r to the camera on the nominal model:
-    // y_0(0) = G_0 K_r / (1 − Σ_k K_k G_k) at DC.
-    let g0: Vec<f64> = (0..g.noutputs()).map(|row| dc(&g, row, 0)).collect();
-    let kr = dc(&k, 0, 0);
-    let loop_dc = 1.0 - (0..g0.len()).map(|j| dc(&k, 0, 1 + j) * g0[j]).sum::<f64>();
-    let alpha = loop_dc / (g0[0] * kr);
-    eprintln!("prefilter scaled by {alpha:.4} for a unit static gain");
-    for i in 0..k.nstates() {
-        k.b[(i, 0)] *= alpha;
-    }
-    k.d[(0, 0)] *= alpha;
+    let k = design.controller;
     let mut inputs = vec!["r_x".to_string()];
     inputs.extend(channels.covers.iter().map(|c| c.column.clone()));
-    let controller =
-        Controller { sys: k, axis: Axis::X, gamma: design.closed_loop_norm, iteration: 1, inputs };
+    let controller = Controller {
+        sys: k,
+        axis: Axis::X,
+        gamma: design.hinf.closed_loop_norm,
+        iteration: 1,
+        inputs,
+    };
     let wire = ControllerWire::from_controller(&controller, None, None, vec![]);
     write_controller(p(4), &wire).unwrap();
 }

@@ -3,7 +3,7 @@
 //!
 //! Purpose
 //! -------
-//! The generalized plant with several measurements ([`crate::synth::xy::fig54_channels`]) gives
+//! The generalized plant with several measurements ([`crate::synth::fig54::fig54_channels`]) gives
 //! each channel k its own model-error weight `Vd_k` and noise weight `Vn_k`. The bound gives
 //! each channel its cover ΔG_k (`bound --` of multi-output models, the `channels`). A
 //! controller is robustly stable against independent channel errors `|Δ_k| ≤ ΔG_k` iff
@@ -24,15 +24,31 @@
 //! checked on the dense grid; `Vn_k` is given as text (an encoder's noise is its quantisation,
 //! `δ/√12` for a step δ, far below the camera's).
 //!
+//! The design with several measurements ([`design_channels`]) is the XY flow of
+//! `synth::xy::design_xy` on the plant of [`crate::synth::fig54::fig54_channels`]: the nominal
+//! model of every channel mapped to s by the inverse Tustin map, `We`'s scale tuned to the
+//! largest with γ ≤ 1 when asked, the central controller at (1 + margin) γ_opt mapped to the
+//! first loop's 0.01 s by Tustin, its prefilter scaled for a unit static gain from r to the
+//! tracked measurement on the nominal model.
+//!
 //! Errors
 //! ------
 //! [`WeightError`]: a text that does not parse, bad grids or covers, a fit that fails.
+//! [`XyError`]: the design's (a nominal model that does not fit the channels, the bilinear
+//! maps, the synthesis, the tuning).
 
+use crate::lti::discretize::{c2d_tustin, d2c_tustin};
+use crate::lti::{GeneralizedPlant, StateSpace, TimeBase};
+use crate::synth::fig54::{fig54_channels, Channel};
 use crate::synth::fit::{self, fit_upper_envelope};
+use crate::synth::hinf::{hinfsyn, HinfDesign};
+use crate::synth::weights::AxisWeights;
 use crate::synth::weights::{
     min_ratio, options, positive, FitDirective, FitInfo, Margin, Weight, WeightError, WeightName,
 };
-use crate::synth::xy::Channel;
+use crate::synth::xy::{
+    tune_we_with, with_unit_static_gain_channels, WeTuning, XyError, XyOptions, CONTROLLER_DT,
+};
 
 /// What the weights of one channel are fitted to.
 #[derive(Debug, Clone, PartialEq)]
@@ -118,9 +134,187 @@ pub fn channel_weights(
         .collect()
 }
 
+/// The result of a design with several measurements.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelDesign {
+    /// The continuous-time H∞ design.
+    pub hinf: HinfDesign,
+    /// The delivered controller `[Cpf, −Cfb_1 … −Cfb_p]`, discrete at 0.01 s.
+    pub controller: StateSpace,
+    /// The scale of `We` used.
+    pub we_scale: f64,
+    /// The tuning of `We`, when asked.
+    pub tuning: Option<WeTuning>,
+    /// The generalized plant (continuous).
+    pub plant: GeneralizedPlant,
+    /// The prefilter's scale for the unit static gain (None: it could not be set).
+    pub prefilter_scale: Option<f64>,
+}
+
+/// The DC gains of every output of `sys` from input 0, None at a pole at DC.
+fn dc_gains(sys: &StateSpace) -> Option<Vec<f64>> {
+    let n = sys.nstates();
+    let m = match sys.time {
+        TimeBase::Discrete { .. } => crate::linalg::Mat::identity(n, n) - &sys.a,
+        TimeBase::Continuous => -sys.a.clone(),
+    };
+    let x = if n == 0 {
+        crate::linalg::Vector::zeros(0)
+    } else {
+        m.lu().solve(&sys.b.column(0).into_owned())?
+    };
+    Some((0..sys.noutputs()).map(|r| (sys.c.row(r) * &x)[(0, 0)] + sys.d[(r, 0)]).collect())
+}
+
+/// The design with the measurement channels `channels` (module documentation) around the
+/// discrete nominal model `nominal` (one input, an output per channel, the tracked one first)
+/// with the axis' weights `w` (`Vr`, `We`, `Wu`, the reference model and noise; its `Vd` and
+/// `Vn` are replaced by the channels').
+pub fn design_channels(
+    nominal: &StateSpace,
+    w: &AxisWeights,
+    channels: &[ChannelWeights],
+    opts: &XyOptions,
+) -> Result<ChannelDesign, XyError> {
+    if !nominal.time.is_discrete() {
+        return Err(XyError::NominalNotDiscrete);
+    }
+    let g = d2c_tustin(nominal, None).map_err(|source| XyError::Bilinear {
+        what: "inverse Tustin map of the nominal model",
+        source,
+    })?;
+    let chans: Vec<Channel> = channels.iter().map(ChannelWeights::channel).collect();
+    let plant_at = |c: f64| -> Result<GeneralizedPlant, XyError> {
+        let we = w.we_shape.tf.scaled(c);
+        Ok(fig54_channels(
+            &g,
+            &w.vr.tf,
+            &chans,
+            &we,
+            &w.wu.tf,
+            w.reference_noise,
+            &w.reference_model(),
+        )?)
+    };
+    let tuning = if opts.tune_we {
+        Some(tune_we_with(w.we_scale, &plant_at, &opts.hinf, opts.we_tol_rel)?)
+    } else {
+        None
+    };
+    let we_scale = tuning.as_ref().map_or(w.we_scale, |t| t.we_scale);
+    let plant = plant_at(we_scale)?;
+    let hinf = hinfsyn(&plant, &opts.hinf)?;
+    let k = c2d_tustin(&hinf.controller, CONTROLLER_DT, None)
+        .map_err(|source| XyError::Bilinear { what: "Tustin map of the controller", source })?;
+    let (controller, prefilter_scale) =
+        match dc_gains(&g).and_then(|g0| with_unit_static_gain_channels(&k, &g0)) {
+            Some((k, alpha)) => (k, Some(alpha)),
+            None => (k, None),
+        };
+    Ok(ChannelDesign { hinf, controller, we_scale, tuning, plant, prefilter_scale })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A two-output first loop `G_0 = 40/((s+4)(s+10))`, `G_1 = G_0 (s+20)/20` (an encoder
+    /// that sees the motion earlier), the thesis-like weights, at the models' 0.01 s.
+    fn two_output_case() -> (StateSpace, AxisWeights, Vec<ChannelWeights>) {
+        let t = |s: &str| crate::synth::tfparse::parse_tf(s).unwrap();
+        let g0 = crate::synth::weights::rational_statespace(&t("40/((s+4)*(s+10))"));
+        let n = g0.nstates();
+        let c1 = {
+            // (s + 20)/20 · G_0: C_1 = (C A + 20 C)/20 (G_0 strictly proper, D = 0).
+            let ca = &g0.c * &g0.a;
+            (ca + &g0.c * 20.0) / 20.0
+        };
+        let mut c = crate::linalg::Mat::zeros(2, n);
+        c.row_mut(0).copy_from(&g0.c.row(0));
+        c.row_mut(1).copy_from(&c1.row(0));
+        let g = StateSpace::new(
+            g0.a.clone(),
+            g0.b.clone(),
+            c,
+            crate::linalg::Mat::zeros(2, 1),
+            TimeBase::Continuous,
+        )
+        .unwrap();
+        let nominal = c2d_tustin(&g, 0.01, None).unwrap();
+        let weight = |name, text: &str| Weight::parse(name, text).unwrap();
+        let w = AxisWeights {
+            vr: weight(WeightName::Vr, "75.6/((s+4.6)^2*(s+6)^2)"),
+            vd: weight(WeightName::Vd, "0.01*(s+1)/(s+10)"),
+            vn: weight(WeightName::Vn, "5e-5"),
+            we_shape: weight(WeightName::We, "(s+60)/(s+1.5)"),
+            we_scale: 1.0,
+            wu: weight(WeightName::Wu, "0.5*(s+2)/(s+40)"),
+            reference_noise: 1e-4,
+            reference_delay_samples: 0,
+            reference_delay_dt_s: 1.0,
+        };
+        let ch = |column: &str, vd: &str, vn: &str| ChannelWeights {
+            column: column.into(),
+            vd: weight(WeightName::Vd, vd),
+            vn: weight(WeightName::Vn, vn),
+            fit: FitInfo { order: 1, tried: vec![], tolerance_met: true },
+            margin_cover: Margin { min_ratio: 1.0, at_rad_s: 1.0 },
+        };
+        let channels = vec![
+            ch("x_m", "0.01*(s+1)/(s+10)", "5e-5"),
+            ch("enc_r_x", "0.002*(s+1)/(s+10)", "3e-6"),
+        ];
+        (nominal, w, channels)
+    }
+
+    /// Output 0 of a system.
+    fn row0(sys: &StateSpace) -> StateSpace {
+        StateSpace::new(
+            sys.a.clone(),
+            sys.b.clone(),
+            sys.c.rows(0, 1).into_owned(),
+            sys.d.rows(0, 1).into_owned(),
+            sys.time,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn the_design_with_two_measurements_reaches_gamma_one_and_unit_static_gain() {
+        let (nominal, w, channels) = two_output_case();
+        let opts = XyOptions { tune_we: true, ..XyOptions::default() };
+        let d = design_channels(&nominal, &w, &channels, &opts).unwrap();
+        assert_eq!((d.controller.ninputs(), d.controller.noutputs()), (3, 1));
+        assert_eq!(d.controller.time, TimeBase::Discrete { dt: CONTROLLER_DT });
+        assert_eq!((d.plant.nmeas, d.plant.ncon), (3, 1));
+        // Tuned to the edge of γ = 1: γ_opt within the bracket of 1.
+        let t = d.tuning.as_ref().unwrap();
+        assert!(t.we_scale_upper.is_finite() && d.hinf.gamma <= 1.0 + 1e-3, "{}", d.hinf.gamma);
+        // The closed loop with the discrete nominal model: unit static gain from r to y_0,
+        // T(0) = G_0 K_r / (1 − K_1 G_0 − K_2 G_1) at z = 1, to the rounding of the DC solves.
+        let g0 = dc_gains(&nominal).unwrap();
+        let k0 = |col: usize| -> f64 {
+            let k = &d.controller;
+            let x = (crate::linalg::Mat::identity(k.nstates(), k.nstates()) - &k.a)
+                .lu()
+                .solve(&k.b.column(col).into_owned())
+                .unwrap();
+            (k.c.row(0) * x)[(0, 0)] + k.d[(0, col)]
+        };
+        let t0 = g0[0] * k0(0) / (1.0 - k0(1) * g0[0] - k0(2) * g0[1]);
+        assert!((t0 - 1.0).abs() < 1e-9, "{t0}");
+        assert!(d.prefilter_scale.is_some());
+        // One measurement more cannot make γ_opt worse (the camera alone is admissible).
+        let again = XyOptions { tune_we: false, ..opts.clone() };
+        let w1 = AxisWeights { we_scale: d.we_scale, ..w.clone() };
+        let single = design_channels(&row0(&nominal), &w1, &channels[..1], &again).unwrap();
+        assert!(
+            d.hinf.gamma <= single.hinf.gamma * (1.0 + 2e-4),
+            "{} vs {}",
+            d.hinf.gamma,
+            single.hinf.gamma
+        );
+    }
 
     #[test]
     fn every_channel_covers_root_p_times_m_times_its_cover() {

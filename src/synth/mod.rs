@@ -11,6 +11,7 @@ pub mod hinf;
 
 pub mod channels;
 pub mod damping;
+pub mod fig54;
 pub mod fit;
 pub mod tfparse;
 pub mod weights;

@@ -49,12 +49,12 @@ use crate::linalg::Mat;
 use crate::lti::connect::series;
 use crate::lti::discretize::{c2d_tustin, d2c_tustin, DiscretizeError};
 use crate::lti::freq::freqresp;
-use crate::lti::norms::balance_states;
 use crate::lti::tf::Tf;
 use crate::lti::GeneralizedPlant;
 use crate::lti::{StateSpace, TimeBase};
+pub use crate::synth::fig54::{fig54_channels, Channel, Fig54Error};
 use crate::synth::hinf::{hinf_feasible, hinfsyn, HinfDesign, HinfOptions, SynthError};
-use crate::synth::weights::{rational_statespace, AxisWeights};
+use crate::synth::weights::AxisWeights;
 use nalgebra::Complex;
 
 /// The first loop's sample time, at which the controller is delivered (s).
@@ -131,54 +131,6 @@ pub enum XyError {
     Connect(String),
 }
 
-/// One SISO block as (A, B, C, D) with D a scalar.
-struct Block<'a> {
-    sys: &'a StateSpace,
-    offset: usize,
-}
-
-/// A signal: a row over [states | inputs].
-type Row = Vec<f64>;
-
-fn zero_row(len: usize) -> Row {
-    vec![0.0; len]
-}
-
-fn axpy(acc: &mut Row, k: f64, x: &Row) {
-    for (a, b) in acc.iter_mut().zip(x) {
-        *a += k * b;
-    }
-}
-
-impl Block<'_> {
-    /// The block's output row for an input signal `input`: C x + D input.
-    fn output(&self, input: &Row) -> Row {
-        self.output_k(0, input)
-    }
-    /// The block's `k`-th output row for an input signal `input`: C_k x + D_k input.
-    fn output_k(&self, k: usize, input: &Row) -> Row {
-        let mut r = zero_row(input.len());
-        for j in 0..self.sys.nstates() {
-            r[self.offset + j] = self.sys.c[(k, j)];
-        }
-        axpy(&mut r, self.sys.d[(k, 0)], input);
-        r
-    }
-    /// The block's state-derivative rows: A x + B input.
-    fn derivatives(&self, input: &Row) -> Vec<Row> {
-        (0..self.sys.nstates())
-            .map(|i| {
-                let mut r = zero_row(input.len());
-                for j in 0..self.sys.nstates() {
-                    r[self.offset + j] = self.sys.a[(i, j)];
-                }
-                axpy(&mut r, self.sys.b[(i, 0)], input);
-                r
-            })
-            .collect()
-    }
-}
-
 /// The generalized plant of Fig. 5.4 (module documentation) for a continuous SISO nominal
 /// model `g` and the weights `w` (`We = We_scale · shape`, the reference model
 /// [`AxisWeights::reference_model`] in `e = A r − y`). States: [G, Vr, Vd, Vn, We, Wu, A];
@@ -198,6 +150,17 @@ pub fn fig54_plant(g: &StateSpace, w: &AxisWeights) -> Result<GeneralizedPlant, 
         w.reference_noise,
         &w.reference_model(),
     )
+}
+
+impl From<Fig54Error> for XyError {
+    fn from(e: Fig54Error) -> Self {
+        match e {
+            Fig54Error::Channels { inputs, outputs, channels } => {
+                XyError::Channels { inputs, outputs, channels }
+            }
+            Fig54Error::Connect(m) => XyError::Connect(m),
+        }
+    }
 }
 
 /// [`fig54_plant`] from the individual rational weights (no reference model: `e = r − y`).
@@ -237,118 +200,7 @@ pub fn fig54_with_reference_model(
     reference_model: &Tf,
 ) -> Result<GeneralizedPlant, XyError> {
     let channels = [Channel { vd: vd.clone(), vn: vn.clone() }];
-    fig54_channels(g, vr, &channels, we, wu, reference_noise, reference_model)
-}
-
-/// The weights of one measurement channel of [`fig54_channels`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct Channel {
-    /// Its model-error / disturbance weight: `y_k = G_k u + Vd_k w_d,k`.
-    pub vd: Tf,
-    /// Its noise weight: the measurement is `y_k + Vn_k w_n,k`.
-    pub vn: Tf,
-}
-
-/// The generalized plant of Fig. 5.4 with several measurements (issue 18: the camera and the
-/// shaft-end encoders): `g` has one input u and an output per channel, the first the tracked
-/// position (the camera, `e = A r − y_0`), and channel k its own model error `Vd_k w_d,k` and
-/// noise `Vn_k w_n,k`:
-/// ```text
-///   r = Vr w_r,   y_k = G_k u + Vd_k w_d,k,   e = A r − y_0,   z = [Wu u; We e],
-///   measurements [r + ε w_nr; y_0 + Vn_0 w_n,0; …; y_{p−1} + Vn_{p−1} w_n,p−1].
-/// ```
-/// States [G, Vr, Vd_0 … Vd_{p−1}, Vn_0 … Vn_{p−1}, We, Wu, A]; inputs [w_r, w_d,0 …,
-/// w_n,0 …, w_nr, u]; outputs [z_u, z_e, r_m, y_m,0 …]; nmeas = 1 + p, ncon = 1. With one
-/// channel it is [`fig54_with_reference_model`]'s plant, operation for operation.
-///
-/// The transfer from `w_d,k` to `z_u` is `Wu T_k Vd_k`, `T_k = K_k/(1 − Σ_j K_j G_j)`: a
-/// closed loop with ‖T_zw‖∞ < γ has `Σ_k |Wu T_k Vd_k|² < γ²`, so `Σ_k |T_k| |Wu Vd_k| < √p γ`
-/// (Cauchy–Schwarz): the column condition of `eval::margins` holds for covers
-/// `ΔG_k ≤ |Wu Vd_k| / (√p γ)`.
-pub fn fig54_channels(
-    g: &StateSpace,
-    vr: &Tf,
-    channels: &[Channel],
-    we: &Tf,
-    wu: &Tf,
-    reference_noise: f64,
-    reference_model: &Tf,
-) -> Result<GeneralizedPlant, XyError> {
-    let p = channels.len();
-    if g.ninputs() != 1 || g.noutputs() != p || p == 0 {
-        return Err(XyError::Channels { inputs: g.ninputs(), outputs: g.noutputs(), channels: p });
-    }
-    let mut systems = vec![g.clone(), rational_statespace(vr)];
-    systems.extend(channels.iter().map(|c| rational_statespace(&c.vd)));
-    systems.extend(channels.iter().map(|c| rational_statespace(&c.vn)));
-    systems.extend([rational_statespace(we), rational_statespace(wu)]);
-    systems.push(rational_statespace(reference_model));
-    let mut offset = 0;
-    let mut blocks = Vec::new();
-    for s in &systems {
-        blocks.push(Block { sys: s, offset });
-        offset += s.nstates();
-    }
-    let n = offset;
-    let n_in = 2 * p + 3;
-    let len = n + n_in;
-    let input = |k: usize| {
-        let mut r = zero_row(len);
-        r[n + k] = 1.0;
-        r
-    };
-    let wr = input(0);
-    let wd: Vec<Row> = (0..p).map(|k| input(1 + k)).collect();
-    let wn: Vec<Row> = (0..p).map(|k| input(1 + p + k)).collect();
-    let (wnr, u) = (input(1 + 2 * p), input(2 + 2 * p));
-    let bg = &blocks[0];
-    let br = &blocks[1];
-    let bd = &blocks[2..2 + p];
-    let bn = &blocks[2 + p..2 + 2 * p];
-    let [be, bu, ba] = [2 + 2 * p, 3 + 2 * p, 4 + 2 * p].map(|i| &blocks[i]);
-    let r = br.output(&wr);
-    let y: Vec<Row> = (0..p)
-        .map(|k| {
-            let mut y = bg.output_k(k, &u);
-            axpy(&mut y, 1.0, &bd[k].output(&wd[k]));
-            y
-        })
-        .collect();
-    let mut e = ba.output(&r);
-    axpy(&mut e, -1.0, &y[0]);
-    let ym: Vec<Row> = (0..p)
-        .map(|k| {
-            let mut ym = y[k].clone();
-            axpy(&mut ym, 1.0, &bn[k].output(&wn[k]));
-            ym
-        })
-        .collect();
-    let mut rm = r.clone();
-    axpy(&mut rm, reference_noise, &wnr);
-    let ze = be.output(&e);
-    let zu = bu.output(&u);
-    let mut state_rows = Vec::with_capacity(n);
-    state_rows.extend(bg.derivatives(&u));
-    state_rows.extend(br.derivatives(&wr));
-    for k in 0..p {
-        state_rows.extend(bd[k].derivatives(&wd[k]));
-    }
-    for k in 0..p {
-        state_rows.extend(bn[k].derivatives(&wn[k]));
-    }
-    state_rows.extend(be.derivatives(&e));
-    state_rows.extend(bu.derivatives(&u));
-    state_rows.extend(ba.derivatives(&r));
-    let mut out_rows = vec![zu, ze, rm];
-    out_rows.extend(ym);
-    let n_out = out_rows.len();
-    let a = Mat::from_fn(n, n, |i, j| state_rows[i][j]);
-    let b = Mat::from_fn(n, n_in, |i, j| state_rows[i][n + j]);
-    let c = Mat::from_fn(n_out, n, |i, j| out_rows[i][j]);
-    let d = Mat::from_fn(n_out, n_in, |i, j| out_rows[i][n + j]);
-    let sys = StateSpace::new(a, b, c, d, TimeBase::Continuous)
-        .map_err(|e| XyError::Connect(e.to_string()))?;
-    Ok(GeneralizedPlant { sys: balance_states(&sys), nmeas: 1 + p, ncon: 1 })
+    Ok(fig54_channels(g, vr, &channels, we, wu, reference_noise, reference_model)?)
 }
 
 /// The continuous nominal model: the inverse Tustin map of the discrete one.
@@ -402,18 +254,6 @@ impl Default for XyOptions {
     }
 }
 
-fn feasible_at_one(
-    g: &StateSpace,
-    w: &AxisWeights,
-    c: f64,
-    opts: &HinfOptions,
-) -> Result<bool, XyError> {
-    let mut wc = w.clone();
-    wc.we_scale = c;
-    let p = fig54_plant(g, &wc)?;
-    Ok(hinf_feasible(&p, 1.0, opts)?.is_ok())
-}
-
 /// The largest scale c of `We` for which a controller with γ ≤ 1 exists (thesis 5.1.2:
 /// "we can increase We until ‖M_aug‖∞ = 1"), by bracketing (×4 / ÷4 from the spec's c)
 /// and bisection of ln c to `tol_rel`.
@@ -423,14 +263,25 @@ pub fn tune_we(
     opts: &HinfOptions,
     tol_rel: f64,
 ) -> Result<WeTuning, XyError> {
+    let plant_at = |c: f64| fig54_plant(g, &AxisWeights { we_scale: c, ..w.clone() });
+    tune_we_with(w.we_scale, &plant_at, opts, tol_rel)
+}
+
+/// [`tune_we`] for any generalized plant `plant_at(c)` built with `We = c · shape` (the
+/// camera-only plant, or the plant with several measurements), from the scale `c0`.
+pub fn tune_we_with(
+    c0: f64,
+    plant_at: &dyn Fn(f64) -> Result<GeneralizedPlant, XyError>,
+    opts: &HinfOptions,
+    tol_rel: f64,
+) -> Result<WeTuning, XyError> {
     let mut steps = Vec::new();
     let test = |c: f64, steps: &mut Vec<TuneStep>| -> Result<bool, XyError> {
-        let f = feasible_at_one(g, w, c, opts)?;
+        let f = hinf_feasible(&plant_at(c)?, 1.0, opts)?.is_ok();
         steps.push(TuneStep { we_scale: c, feasible: f });
         Ok(f)
     };
-    let (c_min, c_max) = (w.we_scale * 1e-6, w.we_scale * 1e6);
-    let c0 = w.we_scale;
+    let (c_min, c_max) = (c0 * 1e-6, c0 * 1e6);
     let (mut lo, mut hi);
     if test(c0, &mut steps)? {
         lo = c0;
@@ -450,9 +301,7 @@ pub fn tune_we(
             hi = lo;
             lo /= 4.0;
             if lo < c_min {
-                let reason = match fig54_plant(g, &AxisWeights { we_scale: lo, ..w.clone() })
-                    .map(|p| hinf_feasible(&p, 1.0, opts))
-                {
+                let reason = match plant_at(lo).map(|p| hinf_feasible(&p, 1.0, opts)) {
                     Ok(Ok(Err(failure))) => failure.to_string(),
                     Ok(Err(e)) => e.to_string(),
                     _ => "infeasible".to_string(),
@@ -604,9 +453,20 @@ pub fn dc_gain(sys: &StateSpace, col: usize) -> Option<f64> {
 /// K_r(0) or the loop's DC gain is not finite and nonzero, or α is outside [0.5, 2] (a
 /// correction that large would be a different design, not a calibration).
 pub fn with_unit_static_gain(k: &StateSpace, g0: f64) -> Option<(StateSpace, f64)> {
+    with_unit_static_gain_channels(k, &[g0])
+}
+
+/// [`with_unit_static_gain`] for a controller `[K_r, K_1 … K_p]` of several measurements
+/// with DC gains `g0 = [G_1(0) … G_p(0)]`, the first the tracked one:
+/// `T(0) = G_1 K_r / (1 − Σ_k K_k G_k) = 1` at DC.
+pub fn with_unit_static_gain_channels(k: &StateSpace, g0: &[f64]) -> Option<(StateSpace, f64)> {
     let kr = dc_gain(k, 0)?;
-    let ka = dc_gain(k, 1)?;
-    let loop_dc = 1.0 - ka * g0;
+    let mut loop_gain = 0.0;
+    for (j, &g) in g0.iter().enumerate() {
+        loop_gain += dc_gain(k, 1 + j)? * g;
+    }
+    let loop_dc = 1.0 - loop_gain;
+    let g0 = g0[0];
     if !(kr.is_finite() && kr != 0.0 && g0.is_finite() && g0 != 0.0 && loop_dc.is_finite()) {
         return None;
     }
@@ -726,7 +586,7 @@ pub fn design_xy(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::synth::weights::{Weight, WeightName};
+    use crate::synth::weights::{rational_statespace, Weight, WeightName};
 
     fn reference_blocks() -> serde_json::Value {
         crate::test_support::reference_json("b_2dof_wuconst/blocks.json")
