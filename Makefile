@@ -250,6 +250,47 @@ $(eval $(call ITERATION,1,))
 $(eval $(call ITERATION,2,$(RUNS)/iteration1))
 $(eval $(call ITERATION,3,$(RUNS)/iteration2))
 
+# Iteration 1 with several measurements (issue 18): the x loop reads the camera and the
+# shaft-end encoders (MM_OUTPUTS_X), identified together from iteration 1's records (every
+# run carries the encoder columns), bounded per channel, weighted per channel
+# (weights-x-mm.json: the x spec and each encoder's noise weight), designed on Fig. 5.4 with a
+# channel per measurement and reduced; the y loop keeps iteration 1's camera-only controller.
+# The eval is side by side with iteration 1's in the report (make report-mm).
+MM_OUTPUTS_X ?= x_m,enc_r_x,enc_l_x
+IT1MM := $(RUNS)/iteration1-mm
+$(IT1MM)/models-x/.done: $(RUNS)/iteration1/data-x/.done
+	rm -rf $(@D) && mkdir -p $(@D)
+	for f in $(RUNS)/iteration1/data-x/*-$(IDENT).csv; do b=$$(basename $$f -$(IDENT).csv); \
+	  $(BIN) identify $$f --validate $(RUNS)/iteration1/data-x/$$b-$(IDENT)-reversed.csv --axis x \
+	    --input-column u_x --output-column $(MM_OUTPUTS_X) --order $(LOW_ORDER) --decimate $(DECIMATE_X) \
+	    --exclude-reversals $(REVERSAL_V) --points-per-decade $(POINTS_PER_DECADE) -o $(@D)/$$b.json || exit $$?; done
+	touch $@
+$(IT1MM)/bound_x.json: $(IT1MM)/models-x/.done
+	$(BIN) bound $(IT1MM)/models-x/*.json --nominal auto -o $@
+$(IT1MM)/weights_x.json: $(IT1MM)/bound_x.json $(SPECS)/weights-x-mm.json $(IT0)/friction_x.json
+	$(BIN) weights $< --spec $(SPECS)/weights-x-mm.json --reference-delay-from $(IT0)/friction_x.json \
+	  $$(for f in $(IT1MM)/models-x/*.json; do printf -- '--damping-model %s ' "$$f"; done) -o $@
+$(IT1MM)/design_x.json: $(IT1MM)/bound_x.json $(IT1MM)/weights_x.json
+	$(BIN) synthesize --bound $(IT1MM)/bound_x.json --weights $(IT1MM)/weights_x.json --tune-we -o $@
+$(IT1MM)/controller_x.json: $(IT1MM)/design_x.json
+	$(BIN) reduce $< --auto -o $@
+$(IT1MM)/controller_y.json: $(RUNS)/iteration1/controller_y.json
+	mkdir -p $(@D) && cp $< $@
+$(IT1MM)/eval.json: $(IT1MM)/controller_x.json $(IT1MM)/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json $(COMP_FILES) $(RUNS)/iteration1/bound_y.json
+	$(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json $(COMP) \
+	  --bound $(IT1MM)/bound_x.json --bound $(RUNS)/iteration1/bound_y.json \
+	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
+	  --controller $(IT1MM)/controller_x.json --controller $(IT1MM)/controller_y.json \
+	  $$(for f in $(IT1MM)/models-x/*.json $(RUNS)/iteration1/models-y/*.json; do printf -- '--model %s ' "$$f"; done) \
+	  --plots $(IT1MM)/plots -o $@ || { s=$$?; test -f $@ || exit $$s; }
+.PHONY: iteration1-mm report-mm
+iteration1-mm: $(IT1MM)/eval.json
+	@$(call CLOSE,$<)
+$(RUNS)/report-mm.html: $(RUNS)/iteration1/eval.json $(IT1MM)/eval.json $(BIN)
+	$(BIN) report $(RUNS)/iteration1/eval.json $(IT1MM)/eval.json -o $@ || { s=$$?; rm -f $@; exit $$s; }
+report-mm: $(RUNS)/report-mm.html
+	@echo "Camera-only and multi-measurement iteration 1 side by side: $(RUNS)/report-mm.html"
+
 # The per-axis models are intermediate stamps; keep them so reruns do nothing.
 .SECONDARY:
 

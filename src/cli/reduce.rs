@@ -246,11 +246,12 @@ fn auto_order(
     k: &StateSpace,
     args: &ReduceArgs,
     ctx: &Context,
-    static_gain: Option<f64>,
+    static_gain: Option<Vec<f64>>,
 ) -> Result<(Reduction, f64)> {
     let opts = AutoOptions { candidates: auto_candidates(args), ..AutoOptions::default() };
-    let correct =
-        |k: &StateSpace| static_gain.and_then(|g0| crate::synth::xy::with_unit_static_gain(k, g0));
+    let correct = |k: &StateSpace| {
+        static_gain.as_ref().and_then(|g0| crate::synth::xy::with_unit_static_gain_channels(k, g0))
+    };
     let found = crate::reduce::auto::auto_order(plant, k, &opts, correct).map_err(|e| match e {
         AutoError::Reduce(e) => crate::Error::from(e).in_file(&args.input),
         AutoError::ClosedLoop(e) => crate::Error::from(e),
@@ -388,10 +389,23 @@ fn method_name(method: Method) -> &'static str {
 /// A `design` in, a `controller` out (XY flow), or a `statespace` (generic designs).
 /// The DC gain of a design's continuous nominal model (XY designs), for the static gain of
 /// the delivered controller.
-fn nominal_dc(wire: &crate::io::design::DesignWire) -> Option<f64> {
+fn nominal_dc(wire: &crate::io::design::DesignWire) -> Option<Vec<f64>> {
     let xy = wire.xy.as_ref()?;
     let g = xy.nominal_continuous.to_statespace().ok()?;
-    crate::synth::xy::dc_gain(&g, 0)
+    // One output per measurement channel (the camera alone: one).
+    (0..g.noutputs())
+        .map(|row| {
+            let r = crate::lti::StateSpace::new(
+                g.a.clone(),
+                g.b.clone(),
+                g.c.rows(row, 1).into_owned(),
+                g.d.rows(row, 1).into_owned(),
+                g.time,
+            )
+            .ok()?;
+            crate::synth::xy::dc_gain(&r, 0)
+        })
+        .collect()
 }
 
 fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
@@ -460,7 +474,7 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
             let mut sys = red.sys.clone();
             if wire.combination.is_none() && !args.auto {
                 match nominal_dc(&wire)
-                    .and_then(|g0| crate::synth::xy::with_unit_static_gain(&sys, g0))
+                    .and_then(|g0| crate::synth::xy::with_unit_static_gain_channels(&sys, &g0))
                 {
                     Some((k, _)) => {
                         if let Some(pw) = &wire.generalized_plant {
@@ -479,13 +493,12 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
             for w in warnings.iter().skip(red.warnings.len()) {
                 ctx.warn(w);
             }
-            let k = Controller {
-                sys,
-                axis,
-                gamma,
-                iteration: xy.iteration,
-                inputs: axis.law_columns().to_vec(),
+            // The inputs as the design names them (several measurements), else [r, a_m].
+            let inputs = match wire.controller.inputs.as_deref() {
+                Some(names) if names.len() > 2 => names.to_vec(),
+                _ => axis.law_columns().to_vec(),
             };
+            let k = Controller { sys, axis, gamma, iteration: xy.iteration, inputs };
             let mut out =
                 ControllerWire::from_controller(&k, Some(reduction), provenance, warnings);
             // synthesize kept the previous controller (K_new = [1, 0], no states of its own).

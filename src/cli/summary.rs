@@ -212,15 +212,21 @@ pub fn closing(name: &str, path: &Path, v: &Value) -> String {
     for c in v["certificates"].as_array().into_iter().flatten() {
         let fails = c["failures"].as_array().map_or(0, Vec::len);
         t.push_str(&format!(
-            "- margins {}: {} — least damping ζ {:.4} (≥ {}) at {}; delay margin {:.1} samples (≥ {}) at {}; robust margin {:.2}\n",
+            "- margins {}: {} — least damping ζ {:.4} (≥ {}) at {}; {}; robust margin {:.2}\n",
             c["axis"].as_str().unwrap_or("?"),
             if fails == 0 { "pass".to_string() } else { format!("{fails} FAIL") },
             f(c, "min_damping").unwrap_or(f64::NAN),
             f(c, "required_damping").unwrap_or(f64::NAN),
             c["min_damping_at"].as_str().unwrap_or("?"),
-            f(c, "min_delay_margin_samples").unwrap_or(f64::NAN),
-            f(c, "required_delay_margin_samples").unwrap_or(f64::NAN),
-            c["min_delay_margin_at"].as_str().unwrap_or("?"),
+            match f(c, "min_delay_margin_samples") {
+                Some(dm) => format!(
+                    "delay margin {dm:.1} samples (≥ {}) at {}",
+                    f(c, "required_delay_margin_samples").unwrap_or(f64::NAN),
+                    c["min_delay_margin_at"].as_str().unwrap_or("?")
+                ),
+                // No gain crossover at any point: |L| < 1, a delay cannot destabilise it.
+                None => "no gain crossover (|L| < 1 at every point: no delay limit)".to_string(),
+            },
             f(c, "robust_margin").unwrap_or(f64::NAN),
         ));
     }

@@ -166,6 +166,20 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context, mut files: Outputs) -> 
             .into());
         }
     }
+    if let Some(channels) =
+        weights_wire.channel_weights().map_err(|e| Error::from(e.in_file(weights_path)))?
+    {
+        return run_channels(
+            args,
+            hinf,
+            ctx,
+            files,
+            (bound_path, &bound),
+            &weights,
+            channels,
+            provenance,
+        );
+    }
     let mut previous_designed_in = None;
     let previous = match args.previous.as_deref() {
         Some(p) => {
@@ -233,6 +247,81 @@ fn run_xy(args: &Args, hinf: HinfOptions, ctx: &Context, mut files: Outputs) -> 
         omega_rad_s: omega,
     };
     let out = DesignWire::from_xy_design(&design, &opts.hinf, at, Some(provenance));
+    files.json(&args.output, &out)?;
+    files.commit()
+}
+
+/// The XY flow with several measurements: the weights artifact's channels around the bound's
+/// nominal model of every channel (`synth::channels::design_channels`).
+#[allow(clippy::too_many_arguments)]
+fn run_channels(
+    args: &Args,
+    hinf: HinfOptions,
+    ctx: &Context,
+    mut files: Outputs,
+    (bound_path, bound): (&Path, &crate::io::weights::BoundInput),
+    weights: &crate::synth::weights::AxisWeights,
+    channels: Vec<crate::synth::channels::ChannelWeights>,
+    provenance: crate::io::Provenance,
+) -> Result<()> {
+    use crate::synth::xy::XyOptions;
+    for (flag, given) in [("--previous", args.previous.is_some()), ("--svg", args.svg.is_some())] {
+        if given {
+            return Err(InputError::new(
+                "a design with several measurements is iteration 1's and has no Fig. 5.6 \
+                 (those are the camera-only loop's)",
+            )
+            .field(flag)
+            .into());
+        }
+    }
+    let Some(cb) = &bound.channels else {
+        return Err(InputError::new(
+            "the weights have measurement channels, and the bound has one output",
+        )
+        .field(".channels")
+        .in_file(bound_path)
+        .into());
+    };
+    let columns: Vec<&str> = cb.covers.iter().map(|c| c.column.as_str()).collect();
+    let weighted: Vec<&str> = channels.iter().map(|c| c.column.as_str()).collect();
+    if columns != weighted {
+        return Err(InputError::new(format!(
+            "the weights' channels {weighted:?} differ from the bound's {columns:?}"
+        ))
+        .field(".channels")
+        .in_file(args.weights.as_deref().expect("clap requires --weights"))
+        .into());
+    }
+    let opts = XyOptions { hinf, tune_we: args.tune_we, ..XyOptions::default() };
+    let design = crate::synth::channels::design_channels(&cb.nominal, weights, &channels, &opts)
+        .map_err(|e| match e {
+            crate::synth::xy::XyError::TuneNoFeasible { .. } => {
+                crate::Error::verdict(e).context("--tune-we")
+            }
+            other => crate::Error::from(other).context(bound_path.display()),
+        })?;
+    for w in &design.hinf.warnings {
+        ctx.warn(w);
+    }
+    if design.prefilter_scale.is_none() {
+        ctx.warn("the static gain from r to the tracked measurement could not be set to 1");
+    }
+    let axis = bound.axis.clone();
+    let label = axis.as_deref().unwrap_or("x");
+    let mut inputs = vec![format!("r_{label}")];
+    inputs.extend(columns.iter().map(|c| c.to_string()));
+    let nominal_continuous = crate::lti::discretize::d2c_tustin(&cb.nominal, None)
+        .map_err(|e| crate::Error::numerical(e).context(bound_path.display()))?;
+    let out = DesignWire::from_channel_design(
+        &design,
+        &opts.hinf,
+        axis.as_deref(),
+        inputs,
+        &nominal_continuous,
+        &bound.data.omega_rad_s,
+        Some(provenance),
+    );
     files.json(&args.output, &out)?;
     files.commit()
 }

@@ -247,8 +247,97 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
         Some(prov),
     );
     wire.damping_search = search_wire;
+    wire.channels = channel_weights_of(&bound, &spec, &spec_wire, &design, &args)?;
     out.json(&args.output, &wire)?;
     out.commit()
+}
+
+/// The weights of every measurement channel when the bound has several
+/// (`synth::channels::channel_weights`): the camera's noise weight `Vn`, each further
+/// channel's from the spec's `channels`, the model-error weights fitted with the spec's `Vd`
+/// directive and robust margin, the camera's at least the axis' `Vd`.
+fn channel_weights_of(
+    bound: &crate::io::weights::BoundInput,
+    spec: &crate::synth::weights::WeightsSpec,
+    spec_wire: &crate::io::weights::WeightsSpecWire,
+    design: &crate::synth::weights::WeightsDesign,
+    args: &WeightsArgs,
+) -> Result<Option<Vec<crate::io::weights::ChannelWeightsWire>>> {
+    use crate::synth::channels::{channel_weights, ChannelDemand};
+    let Some(cb) = &bound.channels else {
+        if spec_wire.channels.is_some() {
+            return Err(InputError::new(format!(
+                "the spec gives measurement channels, and {} is a bound of one output",
+                args.bound.display()
+            ))
+            .field(".channels")
+            .in_file(&args.spec)
+            .hint("bound models of several outputs (identify --output-column x_m,enc_r_x,…)")
+            .into());
+        }
+        return Ok(None);
+    };
+    let crate::synth::weights::WeightSource::Fit(directive) = &spec.vd else {
+        return Err(InputError::new(
+            "a given Vd with measurement channels: each channel's Vd is fitted to its cover",
+        )
+        .field(".Vd")
+        .in_file(&args.spec)
+        .hint("give Vd as {\"fit\": {…}}")
+        .into());
+    };
+    let dt = bound.nominal.time.dt().expect("read_bound_view checks a discrete nominal");
+    let on_axis = |cover: &[f64]| {
+        let mut data = bound.data.clone();
+        data.cover = cover.to_vec();
+        data.on_bilinear_axis(dt).cover
+    };
+    let omega = bound.data.on_bilinear_axis(dt).omega_rad_s;
+    let mut demands = Vec::with_capacity(cb.covers.len());
+    for (k, c) in cb.covers.iter().enumerate() {
+        let vn = if k == 0 {
+            design.weights.vn.text.clone()
+        } else {
+            match spec_wire.channels.as_ref().and_then(|m| m.get(&c.column)) {
+                Some(ch) => ch.vn.clone(),
+                None => {
+                    return Err(InputError::new(format!(
+                        "no noise weight for the measurement channel {} of {}",
+                        c.column,
+                        args.bound.display()
+                    ))
+                    .field(format!(".channels.{}.Vn", c.column))
+                    .in_file(&args.spec)
+                    .into())
+                }
+            }
+        };
+        demands.push(ChannelDemand {
+            column: c.column.clone(),
+            cover: on_axis(&c.cover),
+            floor: (k == 0).then(|| design.weights.vd.magnitude(&omega)),
+            vn,
+        });
+    }
+    if let Some(extra) = spec_wire
+        .channels
+        .iter()
+        .flat_map(|m| m.keys())
+        .find(|col| !cb.covers.iter().skip(1).any(|c| c.column == **col))
+    {
+        return Err(InputError::new(format!(
+            "channel {extra} is not a further measurement of {} (its channels: {})",
+            args.bound.display(),
+            cb.covers.iter().map(|c| c.column.as_str()).collect::<Vec<_>>().join(", ")
+        ))
+        .field(format!(".channels.{extra}"))
+        .in_file(&args.spec)
+        .into());
+    }
+    let weights =
+        channel_weights(&omega, &demands, &design.weights.wu, directive, spec.robust_margin)
+            .map_err(|e| Error::from(e).in_file(&args.spec))?;
+    Ok(Some(weights.iter().map(crate::io::weights::ChannelWeightsWire::from_weights).collect()))
 }
 
 /// `" (x)"` for a known axis, empty otherwise.

@@ -392,3 +392,60 @@ impl DesignWire {
         out
     }
 }
+
+impl DesignWire {
+    /// The wire form of a design with several measurements (`synth::channels::design_channels`):
+    /// the H∞ design, the delivered controller `[Cpf, −Cfb_1 … −Cfb_p]` with its inputs named by
+    /// the CSV columns it reads (`inputs`: `r_<axis>` and the channels' columns), the generalized
+    /// plant, and the `xy` part with the continuous nominal model of every channel (no Fig. 5.6
+    /// transfers: those are the camera-only loop's).
+    pub fn from_channel_design(
+        design: &crate::synth::channels::ChannelDesign,
+        opts: &HinfOptions,
+        axis: Option<&str>,
+        inputs: Vec<String>,
+        nominal_continuous: &StateSpace,
+        omega_rad_s: &[f64],
+        provenance: Option<Provenance>,
+    ) -> Self {
+        let regularisation = RegularisationWire {
+            method: "fictitious noise on the reference measurement (D21 full row rank)".to_string(),
+            weight: None,
+        };
+        let mut out = DesignWire::from_design(&design.hinf, opts, Some(regularisation), provenance);
+        let mut k = StateSpaceWire::from_statespace(&design.controller, None, Vec::new());
+        k.inputs = Some(inputs);
+        k.outputs = Some(vec!["u".to_string()]);
+        out.controller = k;
+        out.generalized_plant =
+            Some(GeneralizedPlantWire::from_plant(&design.plant, None, Vec::new()));
+        let tuning = design.tuning.as_ref().map(|t| WeTuningWire {
+            we_scale: t.we_scale,
+            we_scale_upper: t.we_scale_upper.is_finite().then_some(t.we_scale_upper),
+            steps: t
+                .steps
+                .iter()
+                .map(|s| TuneStepWire { we_scale: s.we_scale, feasible: s.feasible })
+                .collect(),
+        });
+        out.xy = Some(XyDesignWire {
+            axis: axis.map(str::to_string),
+            iteration: 1,
+            we_scale: design.we_scale,
+            we_tuning: tuning,
+            plant_order: design.plant.sys.nstates(),
+            controller_order: design.controller.nstates(),
+            controller_dt: CONTROLLER_DT,
+            previous: None,
+            previous_designed_in: None,
+            nominal_continuous: StateSpaceWire::from_statespace(
+                nominal_continuous,
+                None,
+                Vec::new(),
+            ),
+            omega_rad_s: omega_rad_s.to_vec(),
+            transfers: Vec::new(),
+        });
+        out
+    }
+}

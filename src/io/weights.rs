@@ -20,6 +20,7 @@
 use crate::error::{Error, InputError, Result};
 use crate::io::artifact::{from_value_with_path, read_artifact, Provenance};
 use crate::lti::StateSpace;
+use crate::synth::channels::ChannelWeights;
 use crate::synth::weights::{
     AxisWeights, BoundData, FitDirective, FitInfo, Margin, Weight, WeightName, WeightSource,
     WeightsDesign, WeightsSpec,
@@ -85,6 +86,10 @@ pub struct WeightsSpecWire {
     /// `weights --damping-model` gives the identified models (absent: the spec's value).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping_search: Option<DampingSearchWire>,
+    /// With a bound of several measurement channels (issue 18): per further channel's column
+    /// (`enc_r_x`, …) its noise weight; the camera's is `Vn`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channels: Option<std::collections::BTreeMap<String, ChannelSpecWire>>,
     /// Where it came from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub provenance: Option<Provenance>,
@@ -280,6 +285,8 @@ pub struct BoundInput {
     pub nominal: StateSpace,
     /// The axis, when given.
     pub axis: Option<String>,
+    /// The covers per measurement channel, for a bound of multi-output models.
+    pub channels: Option<crate::ident::bound::ChannelBound>,
 }
 
 /// Reads a `bound` artifact (strictly, by the bound stage's reader) and keeps what the
@@ -320,6 +327,7 @@ pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
         ));
     }
     let n = v.omega_rad_s.len();
+    let channels = v.channel_bound().map_err(|e| Error::from(e.in_file(path)))?;
     let nominal_gain = v
         .nominal_response
         .to_values(".nominal_response")
@@ -338,7 +346,7 @@ pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
         v.dt,
         nominal_gain,
     );
-    Ok((BoundInput { data, nominal, axis: v.axis.clone() }, bytes))
+    Ok((BoundInput { data, nominal, axis: v.axis.clone(), channels }, bytes))
 }
 
 /// One weight on the wire.
@@ -459,6 +467,10 @@ pub struct WeightsWire {
     /// The search of `robust_margin_relative` (absent: none was run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping_search: Option<SearchReportWire>,
+    /// With a bound of several measurement channels: per channel (the tracked one first) its
+    /// model-error and noise weights (`synth::channels`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channels: Option<Vec<ChannelWeightsWire>>,
     /// Margins against the bounds (absent when written without a bound).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margins: Option<MarginsWire>,
@@ -567,6 +579,78 @@ impl SearchReportWire {
     }
 }
 
+/// A further measurement channel in the weights spec.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelSpecWire {
+    /// Its noise weight as text (an encoder's quantisation δ: about δ/√12).
+    #[serde(rename = "Vn")]
+    pub vn: String,
+}
+
+/// One measurement channel's weights on the wire.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ChannelWeightsWire {
+    /// The CSV column it measures.
+    pub column: String,
+    /// Its model-error weight, fitted to max(floor, √p m ΔG_k/|Wu|).
+    #[serde(rename = "Vd")]
+    pub vd: WeightWire,
+    /// Its noise weight.
+    #[serde(rename = "Vn")]
+    pub vn: WeightWire,
+    /// min over the dense grid of |Wu Vd_k| / (√p ΔG_k).
+    pub wu_vd_over_cover: MarginWire,
+}
+
+impl ChannelWeightsWire {
+    /// The wire form of a channel's weights.
+    pub fn from_weights(c: &ChannelWeights) -> Self {
+        ChannelWeightsWire {
+            column: c.column.clone(),
+            vd: weight_wire(&c.vd, Some(&c.fit)),
+            vn: weight_wire(&c.vn, None),
+            wu_vd_over_cover: margin_wire(&c.margin_cover),
+        }
+    }
+}
+
+impl WeightsWire {
+    /// The channels' weights, re-checked, when the artifact has them (`.channels[i]` in
+    /// errors).
+    pub fn channel_weights(&self) -> Result<Option<Vec<ChannelWeights>>, InputError> {
+        let Some(channels) = &self.channels else { return Ok(None) };
+        channels
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let conv = |name: WeightName, w: &WeightWire, field: &str| {
+                    Weight::from_coefficients(name, w.text.clone(), w.num.clone(), w.den.clone())
+                        .map_err(|e| {
+                            InputError::new(e.to_string()).field(format!(".channels[{i}].{field}"))
+                        })
+                };
+                Ok(ChannelWeights {
+                    column: c.column.clone(),
+                    vd: conv(WeightName::Vd, &c.vd, "Vd")?,
+                    vn: conv(WeightName::Vn, &c.vn, "Vn")?,
+                    fit: FitInfo {
+                        order: c.vd.order,
+                        tried: c.vd.tried.iter().map(|t| (t.order, t.mean_overbound_db)).collect(),
+                        tolerance_met: c.vd.tolerance_met.unwrap_or(true),
+                    },
+                    margin_cover: Margin {
+                        min_ratio: c.wu_vd_over_cover.min_ratio,
+                        at_rad_s: c.wu_vd_over_cover.at_rad_s,
+                    },
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some)
+    }
+}
+
 fn weight_wire(w: &Weight, fit: Option<&FitInfo>) -> WeightWire {
     WeightWire {
         text: w.text.clone(),
@@ -619,6 +703,7 @@ impl WeightsWire {
             reference_delay_dt_s: w.reference_delay_dt_s,
             delay_uncertainty_samples: d.delay_uncertainty_samples,
             damping_search: None,
+            channels: None,
             margins: Some(MarginsWire {
                 vd_over_sqrt_disturbance: margin_wire(&d.margin_vd),
                 wu_over_actuator: margin_wire(&d.margin_wu),

@@ -215,3 +215,105 @@ fn what_a_controller_reads_must_be_measured_and_modelled() {
     let o = evaluate(d, &plant, &k, "e.json", &["--model", model.to_str().unwrap()]);
     assert_fails(&o, 2, &["m.json", ".outputs", "--output-column"], &out);
 }
+
+/// The stages after `bound` with several measurements: `weights` fits a channel weight per
+/// measurement, `synthesize` designs on the plant with a channel each, `reduce` keeps the
+/// controller's columns, `evaluate` runs it; a spec whose channels do not fit is refused.
+#[test]
+fn weights_synthesize_and_reduce_carry_the_channels() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let plant = examples("xytable.json").display().to_string();
+    let mut models = Vec::new();
+    for y in ["0.25", "-0.25"] {
+        let (run, val, m) = (format!("id{y}.csv"), format!("val{y}.csv"), format!("m{y}.json"));
+        for (signal, out) in [("legs", &run), ("legs-reversed", &val)] {
+            let o = run_in(
+                d,
+                &[
+                    "simulate", "--plant", &plant, "--spring", "7", "--y", y, "--signal", signal,
+                    "-o", out,
+                ],
+            );
+            assert_eq!(code(&o), 0, "{}", stderr(&o));
+        }
+        let o = run_in(
+            d,
+            &[
+                "identify",
+                &run,
+                "--validate",
+                &val,
+                "--axis",
+                "x",
+                "--input-column",
+                "u_x",
+                "--output-column",
+                "x_m,enc_r_x,enc_l_x",
+                "--decimate",
+                "1",
+                "--exclude-reversals",
+                "0.05",
+                "-o",
+                &m,
+            ],
+        );
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        models.push(m);
+    }
+    let o = run_in(d, &[&["bound"][..], &[&models[0][..], &models[1]], &["-o", "b.json"]].concat());
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let spec = examples("weights-x-mm.json").display().to_string();
+    let o = run_in(d, &["weights", "b.json", "--spec", &spec, "-o", "w.json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let w = read_json(&d.join("w.json"));
+    let channels = w["channels"].as_array().unwrap();
+    let columns: Vec<&str> = channels.iter().map(|c| c["column"].as_str().unwrap()).collect();
+    assert_eq!(columns, ["x_m", "enc_r_x", "enc_l_x"]);
+    let m = w["robust_margin"].as_f64().unwrap();
+    for c in channels {
+        // |Wu Vd_k| ≥ √p m ΔG_k on the dense grid, to the fit's interpolation between points.
+        assert!(c["wu_vd_over_cover"]["min_ratio"].as_f64().unwrap() >= 0.99 * m, "{c}");
+    }
+    assert_eq!(channels[1]["Vn"]["text"], "3e-6");
+    let schema =
+        read_json(&Path::new(env!("CARGO_MANIFEST_DIR")).join("schemas/weights.schema.json"));
+    let validator = jsonschema::draft202012::new(&schema).expect("weights schema compiles");
+    let errors: Vec<String> = validator.iter_errors(&w).map(|e| e.to_string()).collect();
+    assert!(errors.is_empty(), "w.json against its schema: {errors:?}");
+    let o = run_in(
+        d,
+        &["synthesize", "--bound", "b.json", "--weights", "w.json", "--tune-we", "-o", "d.json"],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let design = read_json(&d.join("d.json"));
+    let four = ["r_x", "x_m", "enc_r_x", "enc_l_x"];
+    assert_eq!(design["controller"]["inputs"], serde_json::json!(four));
+    assert_eq!(design["controller"]["B"][0].as_array().unwrap().len(), 4);
+    let o = run_in(d, &["reduce", "d.json", "--auto", "-o", "k.json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let k = read_json(&d.join("k.json"));
+    assert_eq!(k["inputs"], serde_json::json!(four));
+    assert!(
+        k["A"].as_array().unwrap().len() <= design["controller"]["A"].as_array().unwrap().len()
+    );
+    std::fs::write(d.join("c.json"), ONE_CASE).unwrap();
+    let o = evaluate(d, &plant, "k.json", "e.json", &["--bound", "b.json"]);
+    assert!(code(&o) <= 1, "{}", stderr(&o));
+    let e = read_json(&d.join("e.json"));
+    assert!(e["certificates"][0]["robust_margin"].as_f64().unwrap() > 0.0);
+    assert_eq!(e["cases"][0]["two_loop"]["verdict_x"]["verdict"], "stable");
+    // A spec without an encoder's noise weight, or naming a channel the bound does not have.
+    let mut bad: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&spec).unwrap()).unwrap();
+    bad["channels"].as_object_mut().unwrap().remove("enc_l_x");
+    std::fs::write(d.join("no-vn.json"), bad.to_string()).unwrap();
+    let out = d.join("w2.json");
+    let o = run_in(d, &["weights", "b.json", "--spec", "no-vn.json", "-o", "w2.json"]);
+    assert_fails(&o, 2, &["no-vn.json", ".channels.enc_l_x.Vn"], &out);
+    bad["channels"]["enc_q"] = serde_json::json!({"Vn": "1e-6"});
+    bad["channels"]["enc_l_x"] = serde_json::json!({"Vn": "3e-6"});
+    std::fs::write(d.join("extra.json"), bad.to_string()).unwrap();
+    let o = run_in(d, &["weights", "b.json", "--spec", "extra.json", "-o", "w2.json"]);
+    assert_fails(&o, 2, &["extra.json", ".channels.enc_q"], &out);
+}
