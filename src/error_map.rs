@@ -386,9 +386,10 @@ impl From<XyError> for Error {
             XyError::NotSiso { .. } | XyError::NominalNotDiscrete => {
                 Error::Input(InputError::new(e.to_string()).field(".nominal"))
             }
-            XyError::Channels { .. } => {
+            XyError::Plant(crate::synth::fig54::Fig54Error::Channels { .. }) => {
                 Error::Input(InputError::new(e.to_string()).field(".nominal_channels"))
             }
+            XyError::Plant(crate::synth::fig54::Fig54Error::Connect(_)) => Error::numerical(e),
             XyError::PreviousShape { .. } => Error::Input(InputError::new(e.to_string())),
         }
     }

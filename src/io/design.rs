@@ -353,15 +353,7 @@ impl DesignWire {
                 new: named(&design.new_controller, "u_new"),
             });
         }
-        let tuning = design.tuning.as_ref().map(|t| WeTuningWire {
-            we_scale: t.we_scale,
-            we_scale_upper: t.we_scale_upper.is_finite().then_some(t.we_scale_upper),
-            steps: t
-                .steps
-                .iter()
-                .map(|s| TuneStepWire { we_scale: s.we_scale, feasible: s.feasible })
-                .collect(),
-        });
+        let tuning = design.tuning.as_ref().map(WeTuningWire::from_tuning);
         out.xy = Some(XyDesignWire {
             axis: at.axis.map(str::to_string),
             iteration: at.iteration,
@@ -419,15 +411,7 @@ impl DesignWire {
         out.controller = k;
         out.generalized_plant =
             Some(GeneralizedPlantWire::from_plant(&design.plant, None, Vec::new()));
-        let tuning = design.tuning.as_ref().map(|t| WeTuningWire {
-            we_scale: t.we_scale,
-            we_scale_upper: t.we_scale_upper.is_finite().then_some(t.we_scale_upper),
-            steps: t
-                .steps
-                .iter()
-                .map(|s| TuneStepWire { we_scale: s.we_scale, feasible: s.feasible })
-                .collect(),
-        });
+        let tuning = design.tuning.as_ref().map(WeTuningWire::from_tuning);
         out.xy = Some(XyDesignWire {
             axis: axis.map(str::to_string),
             iteration: 1,
@@ -447,5 +431,20 @@ impl DesignWire {
             transfers: Vec::new(),
         });
         out
+    }
+}
+
+impl WeTuningWire {
+    /// The wire form of a `We` tuning.
+    fn from_tuning(t: &crate::synth::xy::WeTuning) -> Self {
+        WeTuningWire {
+            we_scale: t.we_scale,
+            we_scale_upper: t.we_scale_upper.is_finite().then_some(t.we_scale_upper),
+            steps: t
+                .steps
+                .iter()
+                .map(|s| TuneStepWire { we_scale: s.we_scale, feasible: s.feasible })
+                .collect(),
+        }
     }
 }

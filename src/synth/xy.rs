@@ -116,16 +116,10 @@ pub enum XyError {
         /// Outputs.
         outputs: usize,
     },
-    /// The nominal model of a multi-measurement plant does not fit its channels.
-    #[error("the nominal model must have 1 input and an output per measurement channel ({channels}), found {inputs} inputs and {outputs} outputs")]
-    Channels {
-        /// Inputs.
-        inputs: usize,
-        /// Outputs.
-        outputs: usize,
-        /// Channels.
-        channels: usize,
-    },
+    /// The generalized plant could not be assembled (a nominal model that does not fit the
+    /// channels).
+    #[error("{0}")]
+    Plant(#[from] Fig54Error),
     /// An interconnection failed (dimensions: a bug if reached).
     #[error("interconnection: {0}")]
     Connect(String),
@@ -150,17 +144,6 @@ pub fn fig54_plant(g: &StateSpace, w: &AxisWeights) -> Result<GeneralizedPlant, 
         w.reference_noise,
         &w.reference_model(),
     )
-}
-
-impl From<Fig54Error> for XyError {
-    fn from(e: Fig54Error) -> Self {
-        match e {
-            Fig54Error::Channels { inputs, outputs, channels } => {
-                XyError::Channels { inputs, outputs, channels }
-            }
-            Fig54Error::Connect(m) => XyError::Connect(m),
-        }
-    }
 }
 
 /// [`fig54_plant`] from the individual rational weights (no reference model: `e = r − y`).
@@ -658,6 +641,20 @@ mod tests {
         (g2, vec![camera, encoder], w)
     }
 
+    /// The plant of `fig54_channels` for `g` with the channels and the axis' other weights.
+    fn channel_plant(g: &StateSpace, chans: &[Channel], w: &AxisWeights) -> GeneralizedPlant {
+        fig54_channels(
+            g,
+            &w.vr.tf,
+            chans,
+            &w.we(),
+            &w.wu.tf,
+            w.reference_noise,
+            &w.reference_model(),
+        )
+        .unwrap()
+    }
+
     #[test]
     fn one_channel_is_the_camera_only_plant_and_each_channel_error_reaches_u_through_t_k() {
         let (g, w) = reference_design();
@@ -678,16 +675,7 @@ mod tests {
         // Wu T_k Vd_k with T_k = K_k / (1 − K_1 G_1 − K_2 G_2) (the function's documentation),
         // evaluated independently from the blocks' rational functions.
         let (g2, chans, w) = two_channel_design();
-        let p = fig54_channels(
-            &g2,
-            &w.vr.tf,
-            &chans,
-            &w.we(),
-            &w.wu.tf,
-            w.reference_noise,
-            &w.reference_model(),
-        )
-        .unwrap();
+        let p = channel_plant(&g2, &chans, &w);
         assert_eq!((p.nmeas, p.ncon, p.sys.ninputs(), p.sys.noutputs()), (3, 1, 7, 5));
         let k = StateSpace::new(
             Mat::from_element(1, 1, -2.0),
@@ -724,16 +712,7 @@ mod tests {
         let (g, w) = reference_design();
         let single = hinfsyn(&fig54_plant(&g, &w).unwrap(), &HinfOptions::default()).unwrap();
         let (g2, chans, w) = two_channel_design();
-        let p = fig54_channels(
-            &g2,
-            &w.vr.tf,
-            &chans,
-            &w.we(),
-            &w.wu.tf,
-            w.reference_noise,
-            &w.reference_model(),
-        )
-        .unwrap();
+        let p = channel_plant(&g2, &chans, &w);
         let multi = hinfsyn(&p, &HinfOptions::default()).unwrap();
         // Both brackets are 1e-4 relative wide.
         assert!(multi.gamma <= single.gamma * (1.0 + 2e-4), "{} vs {}", multi.gamma, single.gamma);

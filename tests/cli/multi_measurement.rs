@@ -40,16 +40,9 @@ fn evaluate(dir: &Path, plant: &str, k: &str, out: &str, more: &[&str]) -> std::
     run_in(dir, &[&args[..], &["--linear-y", "0.25", "-o", out], more].concat())
 }
 
-#[test]
-fn a_controller_reading_the_encoders_runs_and_is_closed_by_name() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    std::fs::write(d.join("c.json"), ONE_CASE).unwrap();
-    let plant = examples("xytable.json").display().to_string();
-    let camera = padded_controller(d, "k2.json", &["r", "a_m"], &[]);
-    let four = ["r_x", "x_m", "enc_r_x", "enc_l_x"];
-    let zero = padded_controller(d, "k4.json", &four, &[0.0, 0.0]);
-    // A bound of models of every measurement: two experiments, three outputs each.
+/// Identifies the camera and both encoders together on two experiments (spring 7 at
+/// y = ±0.25 m, legs and reversed legs) and bounds them per channel into `dir/b.json`.
+fn channel_bound(d: &Path, plant: &str) {
     let mut models = Vec::new();
     for y in ["0.25", "-0.25"] {
         let (run, val, m) = (format!("id{y}.csv"), format!("val{y}.csv"), format!("m{y}.json"));
@@ -57,7 +50,7 @@ fn a_controller_reading_the_encoders_runs_and_is_closed_by_name() {
             let o = run_in(
                 d,
                 &[
-                    "simulate", "--plant", &plant, "--spring", "7", "--y", y, "--signal", signal,
+                    "simulate", "--plant", plant, "--spring", "7", "--y", y, "--signal", signal,
                     "-o", out,
                 ],
             );
@@ -89,6 +82,19 @@ fn a_controller_reading_the_encoders_runs_and_is_closed_by_name() {
     }
     let o = run_in(d, &[&["bound"][..], &[&models[0][..], &models[1]], &["-o", "b.json"]].concat());
     assert_eq!(code(&o), 0, "{}", stderr(&o));
+}
+
+#[test]
+fn a_controller_reading_the_encoders_runs_and_is_closed_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("c.json"), ONE_CASE).unwrap();
+    let plant = examples("xytable.json").display().to_string();
+    let camera = padded_controller(d, "k2.json", &["r", "a_m"], &[]);
+    let four = ["r_x", "x_m", "enc_r_x", "enc_l_x"];
+    let zero = padded_controller(d, "k4.json", &four, &[0.0, 0.0]);
+    // A bound of models of every measurement: two experiments, three outputs each.
+    channel_bound(d, &plant);
     for k in [&camera, &zero] {
         let o = evaluate(d, &plant, k, &format!("e-{k}"), &["--bound", "b.json"]);
         assert!(code(&o) <= 1, "{k}: {}", stderr(&o));
@@ -224,45 +230,7 @@ fn weights_synthesize_and_reduce_carry_the_channels() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let plant = examples("xytable.json").display().to_string();
-    let mut models = Vec::new();
-    for y in ["0.25", "-0.25"] {
-        let (run, val, m) = (format!("id{y}.csv"), format!("val{y}.csv"), format!("m{y}.json"));
-        for (signal, out) in [("legs", &run), ("legs-reversed", &val)] {
-            let o = run_in(
-                d,
-                &[
-                    "simulate", "--plant", &plant, "--spring", "7", "--y", y, "--signal", signal,
-                    "-o", out,
-                ],
-            );
-            assert_eq!(code(&o), 0, "{}", stderr(&o));
-        }
-        let o = run_in(
-            d,
-            &[
-                "identify",
-                &run,
-                "--validate",
-                &val,
-                "--axis",
-                "x",
-                "--input-column",
-                "u_x",
-                "--output-column",
-                "x_m,enc_r_x,enc_l_x",
-                "--decimate",
-                "1",
-                "--exclude-reversals",
-                "0.05",
-                "-o",
-                &m,
-            ],
-        );
-        assert_eq!(code(&o), 0, "{}", stderr(&o));
-        models.push(m);
-    }
-    let o = run_in(d, &[&["bound"][..], &[&models[0][..], &models[1]], &["-o", "b.json"]].concat());
-    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    channel_bound(d, &plant);
     let spec = examples("weights-x-mm.json").display().to_string();
     let o = run_in(d, &["weights", "b.json", "--spec", &spec, "-o", "w.json"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
