@@ -73,20 +73,40 @@ fn figures_beside(eval: &Path) -> Result<Vec<(String, Option<String>)>> {
 /// Two evaluations of the same iteration (e.g. `make friction-compare`: iteration 1 with
 /// the thesis' and with the identified friction compensation) are told apart by the run
 /// folder above their iteration folder, "Iteration 1 (runs/friction-thesis)", or by their
-/// path when there is none.
+/// path when there is none; evaluations of one run folder (`make report-mm`: iteration 1 and
+/// iteration 1 with several measurements) by their own folder, "Iteration 1
+/// (runs/iteration1-mm)".
 fn disambiguate_labels(iterations: &mut [ReportIteration], paths: &[PathBuf]) {
     let labels: Vec<String> = iterations.iter().map(|it| it.label.clone()).collect();
-    for (it, path) in iterations.iter_mut().zip(paths) {
-        if labels.iter().filter(|l| **l == it.label).count() > 1 {
-            let runs = path
-                .parent()
-                .and_then(Path::parent)
-                .filter(|p| !p.as_os_str().is_empty())
-                .unwrap_or(path);
-            let runs = runs.display();
-            it.label = format!("{} ({runs})", it.label);
-        }
+    for (it, label) in iterations.iter_mut().zip(disambiguated(&labels, paths)) {
+        it.label = label;
     }
+}
+
+/// The labels of [`disambiguate_labels`].
+fn disambiguated(labels: &[String], paths: &[PathBuf]) -> Vec<String> {
+    let folder = |path: &Path, up: usize| -> String {
+        let mut p = path;
+        for _ in 0..up {
+            match p.parent().filter(|q| !q.as_os_str().is_empty()) {
+                Some(q) => p = q,
+                None => return path.display().to_string(),
+            }
+        }
+        p.display().to_string()
+    };
+    let runs: Vec<String> = paths.iter().map(|p| folder(p, 2)).collect();
+    (0..labels.len())
+        .map(|i| {
+            let same: Vec<usize> = (0..labels.len()).filter(|&j| labels[j] == labels[i]).collect();
+            if same.len() < 2 {
+                return labels[i].clone();
+            }
+            let unique = same.iter().all(|&j| j == i || runs[j] != runs[i]);
+            let at = if unique { runs[i].clone() } else { folder(&paths[i], 1) };
+            format!("{} ({at})", labels[i])
+        })
+        .collect()
 }
 
 /// Runs `xytable report`.
@@ -112,4 +132,35 @@ pub fn run(args: ReportArgs, _ctx: &Context) -> Result<()> {
     }
     out.text(&args.output, report_html(&iterations));
     out.commit()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn evaluations_of_one_iteration_are_told_apart_by_the_folder_that_differs() {
+        let l = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let p = |v: &[&str]| v.iter().map(PathBuf::from).collect::<Vec<_>>();
+        let one = l(&["Iteration 1", "Iteration 1"]);
+        // Two run folders (make friction-compare).
+        let runs = p(&["runs/friction-thesis/iteration1/eval.json", "runs/iteration1/eval.json"]);
+        assert_eq!(
+            disambiguated(&one, &runs),
+            l(&["Iteration 1 (runs/friction-thesis)", "Iteration 1 (runs)"])
+        );
+        // One run folder, two iteration folders (make report-mm).
+        let mm = p(&["runs/iteration1/eval.json", "runs/iteration1-mm/eval.json"]);
+        assert_eq!(
+            disambiguated(&one, &mm),
+            l(&["Iteration 1 (runs/iteration1)", "Iteration 1 (runs/iteration1-mm)"])
+        );
+        // Files side by side: their names; distinct iterations keep their labels.
+        assert_eq!(
+            disambiguated(&one, &p(&["e.json", "bad-e.json"])),
+            l(&["Iteration 1 (e.json)", "Iteration 1 (bad-e.json)"])
+        );
+        let two = l(&["Iteration 1", "Iteration 2"]);
+        assert_eq!(disambiguated(&two, &mm), two);
+    }
 }
