@@ -258,7 +258,7 @@ $(eval $(call ITERATION,3,$(RUNS)/iteration2))
 # The eval is side by side with iteration 1's in the report (make report-mm).
 MM_OUTPUTS_X ?= x_m,enc_r_x,enc_l_x
 IT1MM := $(RUNS)/iteration1-mm
-$(IT1MM)/models-x/.done: $(RUNS)/iteration1/data-x/.done
+$(IT1MM)/models-x/.done: $(BIN) $(RUNS)/iteration1/data-x/.done
 	rm -rf $(@D) && mkdir -p $(@D)
 	for f in $(RUNS)/iteration1/data-x/*-$(IDENT).csv; do b=$$(basename $$f -$(IDENT).csv); \
 	  $(BIN) identify $$f --validate $(RUNS)/iteration1/data-x/$$b-$(IDENT)-reversed.csv --axis x \
