@@ -464,7 +464,7 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
                 .into());
         }
     }
-    let mut out = Outputs::new()
+    let out = Outputs::new()
         .input("RUN", &args.run)
         .input("--validate", &args.validate)
         .output("-o", &args.out)
@@ -571,26 +571,43 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
     if let (Some(p), Some(v)) = (&args.validate, &val) {
         prov.add_input(p, &v.bytes);
     }
-    let meta = ModelMeta {
-        axis,
+    let meta = model_meta(&args, &axis, actuator.as_deref(), output, &r, &est);
+    let wire = ModelWire::from_identified(&r, &opts, &meta, Some(prov), warnings);
+    write_model(&args, out, &wire)
+}
+
+/// What the artifact records of one output's identification besides the result.
+fn model_meta(
+    args: &IdentifyArgs,
+    axis: &Option<String>,
+    actuator: Option<&str>,
+    output: &str,
+    r: &crate::ident::Identified,
+    est: &Loaded,
+) -> ModelMeta {
+    ModelMeta {
+        axis: axis.clone(),
         input: args.input.clone(),
         output: output.to_string(),
-        actuator_output: if r.actuator.is_some() { actuator.clone() } else { None },
+        actuator_output: if r.actuator.is_some() { actuator.map(str::to_string) } else { None },
         dt_data: est.data.dt,
         validation_file: args.validate.as_ref().map(|p| p.display().to_string()),
-        second_input: match (&args.actuator_excess, &actuator) {
+        second_input: match (&args.actuator_excess, actuator) {
             (Some(f), Some(pd)) if !r.arx.c.is_empty() => Some(format!("{f} - {pd}")),
             _ => None,
         },
         saturation_column: est.saturation_column.clone(),
-    };
-    let wire = ModelWire::from_identified(&r, &opts, &meta, Some(prov), warnings);
+    }
+}
+
+/// Writes the model artifact and, with `--svg`, its figure.
+fn write_model(args: &IdentifyArgs, mut out: Outputs, wire: &ModelWire) -> Result<()> {
     if let Some(svg) = &args.svg {
         let title = format!("identify {}", args.run.display());
-        let text = crate::plot::ident::model_figure(&wire, &title).map_err(Error::from)?;
+        let text = crate::plot::ident::model_figure(wire, &title).map_err(Error::from)?;
         out.text(svg, text);
     }
-    out.json(&args.out, &wire)?;
+    out.json(&args.out, wire)?;
     out.commit()
 }
 
@@ -608,7 +625,7 @@ struct Multi {
 fn run_multi(
     args: &IdentifyArgs,
     ctx: &Context,
-    mut out: Outputs,
+    out: Outputs,
     opts: &IdentOptions,
     outputs: &[String],
     first: Multi,
@@ -659,26 +676,8 @@ fn run_multi(
         .iter()
         .zip(&r.outputs)
         .zip(&ests)
-        .map(|((o, id), e)| ModelMeta {
-            axis: axis.clone(),
-            input: args.input.clone(),
-            output: o.clone(),
-            actuator_output: if id.actuator.is_some() { actuator.clone() } else { None },
-            dt_data: e.data.dt,
-            validation_file: args.validate.as_ref().map(|p| p.display().to_string()),
-            second_input: match (&args.actuator_excess, &actuator) {
-                (Some(f), Some(pd)) if !id.arx.c.is_empty() => Some(format!("{f} - {pd}")),
-                _ => None,
-            },
-            saturation_column: e.saturation_column.clone(),
-        })
+        .map(|((o, id), e)| model_meta(args, &axis, actuator.as_deref(), o, id, e))
         .collect();
     let wire = ModelWire::from_multi(&r, opts, &metas, Some(prov), per_output);
-    if let Some(svg) = &args.svg {
-        let title = format!("identify {}", args.run.display());
-        let text = crate::plot::ident::model_figure(&wire, &title).map_err(Error::from)?;
-        out.text(svg, text);
-    }
-    out.json(&args.out, &wire)?;
-    out.commit()
+    write_model(args, out, &wire)
 }

@@ -393,19 +393,7 @@ fn nominal_dc(wire: &crate::io::design::DesignWire) -> Option<Vec<f64>> {
     let xy = wire.xy.as_ref()?;
     let g = xy.nominal_continuous.to_statespace().ok()?;
     // One output per measurement channel (the camera alone: one).
-    (0..g.noutputs())
-        .map(|row| {
-            let r = crate::lti::StateSpace::new(
-                g.a.clone(),
-                g.b.clone(),
-                g.c.rows(row, 1).into_owned(),
-                g.d.rows(row, 1).into_owned(),
-                g.time,
-            )
-            .ok()?;
-            crate::synth::xy::dc_gain(&r, 0)
-        })
-        .collect()
+    crate::synth::xy::dc_gains(&g, 0)
 }
 
 fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {

@@ -38,7 +38,7 @@
 //! maps, the synthesis, the tuning).
 
 use crate::lti::discretize::{c2d_tustin, d2c_tustin};
-use crate::lti::{GeneralizedPlant, StateSpace, TimeBase};
+use crate::lti::{GeneralizedPlant, StateSpace};
 use crate::synth::fig54::{fig54_channels, Channel};
 use crate::synth::fit::{self, fit_upper_envelope};
 use crate::synth::hinf::{hinfsyn, HinfDesign};
@@ -47,7 +47,8 @@ use crate::synth::weights::{
     min_ratio, options, positive, FitDirective, FitInfo, Margin, Weight, WeightError, WeightName,
 };
 use crate::synth::xy::{
-    tune_we_with, with_unit_static_gain_channels, WeTuning, XyError, XyOptions, CONTROLLER_DT,
+    dc_gains, tune_we_with, with_unit_static_gain_channels, WeTuning, XyError, XyOptions,
+    CONTROLLER_DT,
 };
 
 /// What the weights of one channel are fitted to.
@@ -151,21 +152,6 @@ pub struct ChannelDesign {
     pub prefilter_scale: Option<f64>,
 }
 
-/// The DC gains of every output of `sys` from input 0, None at a pole at DC.
-fn dc_gains(sys: &StateSpace) -> Option<Vec<f64>> {
-    let n = sys.nstates();
-    let m = match sys.time {
-        TimeBase::Discrete { .. } => crate::linalg::Mat::identity(n, n) - &sys.a,
-        TimeBase::Continuous => -sys.a.clone(),
-    };
-    let x = if n == 0 {
-        crate::linalg::Vector::zeros(0)
-    } else {
-        m.lu().solve(&sys.b.column(0).into_owned())?
-    };
-    Some((0..sys.noutputs()).map(|r| (sys.c.row(r) * &x)[(0, 0)] + sys.d[(r, 0)]).collect())
-}
-
 /// The design with the measurement channels `channels` (module documentation) around the
 /// discrete nominal model `nominal` (one input, an output per channel, the tracked one first)
 /// with the axis' weights `w` (`Vr`, `We`, `Wu`, the reference model and noise; its `Vd` and
@@ -207,7 +193,7 @@ pub fn design_channels(
     let k = c2d_tustin(&hinf.controller, CONTROLLER_DT, None)
         .map_err(|source| XyError::Bilinear { what: "Tustin map of the controller", source })?;
     let (controller, prefilter_scale) =
-        match dc_gains(&g).and_then(|g0| with_unit_static_gain_channels(&k, &g0)) {
+        match dc_gains(&g, 0).and_then(|g0| with_unit_static_gain_channels(&k, &g0)) {
             Some((k, alpha)) => (k, Some(alpha)),
             None => (k, None),
         };
@@ -217,6 +203,7 @@ pub fn design_channels(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lti::TimeBase;
 
     /// A two-output first loop `G_0 = 40/((s+4)(s+10))`, `G_1 = G_0 (s+20)/20` (an encoder
     /// that sees the motion earlier), the thesis-like weights, at the models' 0.01 s.
@@ -292,7 +279,7 @@ mod tests {
         assert!(t.we_scale_upper.is_finite() && d.hinf.gamma <= 1.0 + 1e-3, "{}", d.hinf.gamma);
         // The closed loop with the discrete nominal model: unit static gain from r to y_0,
         // T(0) = G_0 K_r / (1 − K_1 G_0 − K_2 G_1) at z = 1, to the rounding of the DC solves.
-        let g0 = dc_gains(&nominal).unwrap();
+        let g0 = dc_gains(&nominal, 0).unwrap();
         let k0 = |col: usize| -> f64 {
             let k = &d.controller;
             let x = (crate::linalg::Mat::identity(k.nstates(), k.nstates()) - &k.a)

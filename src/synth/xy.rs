@@ -412,19 +412,26 @@ pub fn combine_with_previous(
 /// The DC gain `H(0)` of a SISO-column system: `C (I − A)⁻¹ B + D` (discrete) or
 /// `−C A⁻¹ B + D` (continuous) for input `col`, output 0; None when A has a pole at DC.
 pub fn dc_gain(sys: &StateSpace, col: usize) -> Option<f64> {
+    dc_gains(sys, col).map(|g| g[0])
+}
+
+/// The DC gains `H_i(0)` of every output i from input `col` ([`dc_gain`] for each row: one
+/// solve); None when A has a pole at DC or a gain is not finite.
+pub fn dc_gains(sys: &StateSpace, col: usize) -> Option<Vec<f64>> {
     let n = sys.nstates();
-    let b = sys.b.column(col).into_owned();
-    let d = sys.d[(0, col)];
+    let d = |row: usize| sys.d[(row, col)];
     if n == 0 {
-        return Some(d);
+        return Some((0..sys.noutputs()).map(d).collect());
     }
+    let b = sys.b.column(col).into_owned();
     let m = match sys.time {
         TimeBase::Discrete { .. } => Mat::identity(n, n) - &sys.a,
         TimeBase::Continuous => -sys.a.clone(),
     };
     let x = m.lu().solve(&b)?;
-    let g = (sys.c.row(0) * x)[(0, 0)] + d;
-    g.is_finite().then_some(g)
+    let g: Vec<f64> =
+        (0..sys.noutputs()).map(|row| (sys.c.row(row) * &x)[(0, 0)] + d(row)).collect();
+    g.iter().all(|v| v.is_finite()).then_some(g)
 }
 
 /// The controller `[K_r, K_a]` with its reference column scaled so that the two-loop

@@ -2,38 +2,15 @@
 //! to the first output's, valid against the schema, the same bytes for the same inputs, and
 //! a mix of single-output and multi-output models refused.
 
-use crate::support::{assert_fails, code, lcg, read_json, run_in, stderr};
+use crate::support::{assert_fails, code, read_json, run_in, stderr, write_three_output_record};
 use serde_json::Value;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 const COLUMNS: [&str; 3] = ["x_m", "enc_r_x", "enc_l_x"];
 
-/// One record with the camera and two shaft-end encoders at 100 Hz: a common denominator
-/// 1 − 1.9q⁻¹ + 0.938q⁻², a numerator per output scaled by `gains`.
+/// One record of [`write_three_output_record`], its noise seeded 100 after its input.
 fn write_record(dir: &Path, name: &str, seed: u64, gains: [f64; 3]) -> PathBuf {
-    let n = 4000;
-    let u = lcg(seed, n);
-    let nums = [[0.02, 0.018], [0.03, 0.005], [0.01, 0.025]];
-    let mut ys = vec![vec![0.0; n]; 3];
-    for ((y, b), g) in ys.iter_mut().zip(&nums).zip(gains) {
-        for t in 1..n {
-            let (y2, u2) = if t >= 2 { (y[t - 2], u[t - 2]) } else { (0.0, 0.0) };
-            y[t] = 1.9 * y[t - 1] - 0.938 * y2 + g * (b[0] * u[t - 1] + b[1] * u2);
-        }
-    }
-    let noise: Vec<Vec<f64>> = (0..3).map(|k| lcg(seed + 100 + k, n)).collect();
-    let mut text = String::from("t,u_x,x_m,enc_r_x,enc_l_x\n");
-    for t in 0..n {
-        let _ = write!(text, "{},{}", t as f64 * 0.01, u[t]);
-        for (k, sigma) in [1e-3, 1e-5, 1e-5].iter().enumerate() {
-            let _ = write!(text, ",{}", ys[k][t] + sigma * noise[k][t]);
-        }
-        text.push('\n');
-    }
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
+    write_three_output_record(dir, name, seed, seed + 100, gains)
 }
 
 fn identify(dir: &Path, run: &Path, columns: &str, out: &str) {

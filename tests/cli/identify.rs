@@ -658,27 +658,8 @@ fn the_brief_form_leaves_the_expected_warnings_to_the_summary_and_records_them_a
 fn several_outputs_of_one_record_give_one_model_with_common_poles() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let n = 4000;
-    let u = lcg(11, n);
     // One denominator 1 − 1.9q⁻¹ + 0.938q⁻², a numerator per output.
-    let nums = [[0.02, 0.018], [0.03, 0.005], [0.01, 0.025]];
-    let mut ys = vec![vec![0.0; n]; 3];
-    for (y, b) in ys.iter_mut().zip(&nums) {
-        for t in 1..n {
-            let (y2, u2) = if t >= 2 { (y[t - 2], u[t - 2]) } else { (0.0, 0.0) };
-            y[t] = 1.9 * y[t - 1] - 0.938 * y2 + b[0] * u[t - 1] + b[1] * u2;
-        }
-    }
-    let noise: Vec<Vec<f64>> = (0..3).map(|k| lcg(20 + k, n)).collect();
-    let mut text = String::from("t,u_x,x_m,enc_r_x,enc_l_x\n");
-    for t in 0..n {
-        let _ = write!(text, "{},{}", t as f64 * 0.01, u[t]);
-        for (k, sigma) in [1e-3, 1e-5, 1e-5].iter().enumerate() {
-            let _ = write!(text, ",{}", ys[k][t] + sigma * noise[k][t]);
-        }
-        text.push('\n');
-    }
-    let run = write(d, "rec.csv", &text);
+    let run = crate::support::write_three_output_record(d, "rec.csv", 11, 20, [1.0; 3]);
     let out = d.join("m.json");
     let identify = |columns: &str| {
         let args = ["identify", s(&run), "--input", "u_x", "--output-column", columns];

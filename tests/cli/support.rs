@@ -72,3 +72,39 @@ pub fn lcg(seed: u64, n: usize) -> Vec<f64> {
         })
         .collect()
 }
+
+/// One record with the camera and two shaft-end encoders at 100 Hz (columns
+/// `t,u_x,x_m,enc_r_x,enc_l_x`): the input `lcg(u_seed)`, a common denominator
+/// 1 − 1.9q⁻¹ + 0.938q⁻², a numerator per output scaled by `gains`, white noise
+/// `lcg(noise_seed + k)` of 1e-3 on the camera and 1e-5 on the encoders.
+pub fn write_three_output_record(
+    dir: &Path,
+    name: &str,
+    u_seed: u64,
+    noise_seed: u64,
+    gains: [f64; 3],
+) -> PathBuf {
+    use std::fmt::Write as _;
+    let n = 4000;
+    let u = lcg(u_seed, n);
+    let nums = [[0.02, 0.018], [0.03, 0.005], [0.01, 0.025]];
+    let mut ys = vec![vec![0.0; n]; 3];
+    for ((y, b), g) in ys.iter_mut().zip(&nums).zip(gains) {
+        for t in 1..n {
+            let (y2, u2) = if t >= 2 { (y[t - 2], u[t - 2]) } else { (0.0, 0.0) };
+            y[t] = 1.9 * y[t - 1] - 0.938 * y2 + g * (b[0] * u[t - 1] + b[1] * u2);
+        }
+    }
+    let noise: Vec<Vec<f64>> = (0..3).map(|k| lcg(noise_seed + k, n)).collect();
+    let mut text = String::from("t,u_x,x_m,enc_r_x,enc_l_x\n");
+    for t in 0..n {
+        let _ = write!(text, "{},{}", t as f64 * 0.01, u[t]);
+        for (k, sigma) in [1e-3, 1e-5, 1e-5].iter().enumerate() {
+            let _ = write!(text, ",{}", ys[k][t] + sigma * noise[k][t]);
+        }
+        text.push('\n');
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
