@@ -663,21 +663,10 @@ mod tests {
     }
 
     #[test]
-    fn one_channel_is_the_camera_only_plant_and_each_channel_error_reaches_u_through_t_k() {
-        let (g, w) = reference_design();
-        let one = fig54_plant(&g, &w).unwrap();
-        let ch = [Channel { vd: w.vd.tf.clone(), vn: w.vn.tf.clone() }];
-        let same = fig54_channels(
-            &g,
-            &w.vr.tf,
-            &ch,
-            &w.we(),
-            &w.wu.tf,
-            w.reference_noise,
-            &w.reference_model(),
-        )
-        .unwrap();
-        assert_eq!(one, same);
+    fn each_channel_error_reaches_u_through_t_k() {
+        // (One channel is the camera-only plant by construction — fig54_plant calls
+        // fig54_channels — and that plant is checked against the reference in
+        // fig54_builder_matches_the_reference_plant_frequency_response.)
         // Two channels, closed with a 1 × 3 controller: the transfer from w_d,k to z_u is
         // Wu T_k Vd_k with T_k = K_k / (1 − K_1 G_1 − K_2 G_2) (the function's documentation),
         // evaluated independently from the blocks' rational functions.
