@@ -365,6 +365,8 @@ impl From<WeightError> for Error {
             | WeightError::NonMinimumPhase { name, .. }
             | WeightError::Zero { name }
             | WeightError::Roots { name, .. } => Some(format!(".{name}")),
+            WeightError::NoNominalResponse { what } => Some(format!(".{what}")),
+            WeightError::LatencyUnbounded { .. } => Some(".latency_uncertainty_samples".into()),
             _ => None,
         };
         let mut ie = InputError::new(e.to_string());

@@ -156,25 +156,57 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
             })?;
             let step = &report.steps[report.chosen];
             spec.robust_margin_relative = step.robust_margin_relative;
+            let mut latency_note = None;
+            if step.latency_uncertainty_samples < spec.latency_uncertainty_samples {
+                let with_latency: Vec<String> = report
+                    .steps
+                    .iter()
+                    .filter(|s| s.latency_uncertainty_samples == spec.latency_uncertainty_samples)
+                    .map(|s| {
+                        format!(
+                            "R {}: tracking {:.2}× the first loop's{}",
+                            s.robust_margin_relative,
+                            s.tracking_improvement,
+                            s.worst.as_ref().map_or(String::new(), |m| format!(
+                                ", damping {:.2}× the demand",
+                                m.ratio() / search.margin
+                            ))
+                        )
+                    })
+                    .collect();
+                latency_note = Some(WeightWarning::Note(format!(
+                    "damping search: with latency_uncertainty_samples = {} no candidate both keeps the resonances' damping and tracks better than the first loop alone on the nominal model ({}); the design tolerates no camera latency beyond the models' (the first loop with that much more would ring beyond what a useful design can cover)",
+                    spec.latency_uncertainty_samples,
+                    with_latency.join("; ")
+                )));
+            }
+            spec.latency_uncertainty_samples = step.latency_uncertainty_samples;
             let names = models.iter().map(|(n, _)| n.clone()).collect();
             let wire = crate::io::weights::SearchReportWire::from_report(&report, search, names);
             design = report.weights;
+            design.warnings.extend(latency_note);
             if !wire.passed {
-                let worst = step.worst.as_ref().expect("a failed step has a worst mode");
+                let worst = step.worst.as_ref().map_or("no resonance".to_string(), |worst| {
+                    format!(
+                        "worst: {} at {:.1} rad/s, ζ {:.4} × retention {:.3} = {:.4} against {:.4}",
+                        worst.model,
+                        worst.frequency_rad_s,
+                        worst.model_zeta,
+                        worst.retention,
+                        worst.predicted_zeta,
+                        worst.required_zeta
+                    )
+                });
                 design.warnings.push(WeightWarning::Note(format!(
                     "damping search: no robust_margin_relative of {:?} keeps every resonance's \
-                     predicted damping {:.2}× above min({}, its own); kept {} (worst: {} at \
-                     {:.1} rad/s, ζ {:.4} × retention {:.3} = {:.4} against {:.4})",
+                     predicted damping {:.2}× above min({}, its own) with a design that tracks \
+                     better than the first loop alone; kept {} (tracking {:.2}× the first \
+                     loop's on the nominal model; {worst})",
                     search.robust_margin_relative,
                     search.margin,
                     search.required_damping,
                     step.robust_margin_relative,
-                    worst.model,
-                    worst.frequency_rad_s,
-                    worst.model_zeta,
-                    worst.retention,
-                    worst.predicted_zeta,
-                    worst.required_zeta
+                    step.tracking_improvement,
                 )));
             }
             search_wire = Some(wire);

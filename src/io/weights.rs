@@ -82,6 +82,11 @@ pub struct WeightsSpecWire {
     /// 0): the cover |Wu·Vd| also bounds `|Ĝ_nom|·2 sin(min(ωDT, π)/2)`.
     #[serde(default)]
     pub delay_uncertainty_samples: f64,
+    /// The camera latency the design must tolerate beyond the models', inside the first
+    /// loop too (samples; default 0): the cover |Wu·Vd| also bounds the change of the
+    /// nominal first loop `sup_τ |G_τ − Ĝ_nom|`.
+    #[serde(default)]
+    pub latency_uncertainty_samples: f64,
     /// The search of `robust_margin_relative` that keeps the resonances' damping, run when
     /// `weights --damping-model` gives the identified models (absent: the spec's value).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -256,6 +261,7 @@ impl WeightsSpecWire {
             robust_margin_relative: self.robust_margin_relative,
             reference_delay_samples: self.reference_delay_samples,
             delay_uncertainty_samples: self.delay_uncertainty_samples,
+            latency_uncertainty_samples: self.latency_uncertainty_samples,
         })
     }
 }
@@ -328,13 +334,10 @@ pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
     }
     let n = v.omega_rad_s.len();
     let channels = v.channel_bound().map_err(|e| Error::from(e.in_file(path)))?;
-    let nominal_gain = v
+    let nominal_response = v
         .nominal_response
         .to_values(".nominal_response")
-        .map_err(|e| Error::from(e.in_file(path)))?
-        .iter()
-        .map(|g| g.norm())
-        .collect();
+        .map_err(|e| Error::from(e.in_file(path)))?;
     // bound.json holds Φv in the discrete normalisation of the models' sample time; the
     // stage keeps it in the weights' continuous one (`BoundData::from_discrete_spectrum`).
     let data = BoundData::from_discrete_spectrum(
@@ -344,7 +347,7 @@ pub fn read_bound_view(path: &Path) -> Result<(BoundInput, Vec<u8>)> {
         // An empty list: no model had an actuator model (then Wu must be given as text).
         if v.actuator_gain_max.is_empty() { vec![0.0; n] } else { v.actuator_gain_max },
         v.dt,
-        nominal_gain,
+        nominal_response,
     );
     Ok((BoundInput { data, nominal, axis: v.axis.clone(), channels }, bytes))
 }
@@ -464,6 +467,10 @@ pub struct WeightsWire {
     /// The measurement delay the cover tolerates beyond the models' (samples; 0: none).
     #[serde(default)]
     pub delay_uncertainty_samples: f64,
+    /// The camera latency inside the first loop the cover tolerates beyond the models'
+    /// (samples; 0: none).
+    #[serde(default)]
+    pub latency_uncertainty_samples: f64,
     /// The search of `robust_margin_relative` (absent: none was run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub damping_search: Option<SearchReportWire>,
@@ -527,9 +534,17 @@ pub struct SearchStepWire {
     pub we_scale: f64,
     /// Its γ.
     pub gamma: f64,
+    /// The latency inside the first loop its cover tolerates (samples).
+    #[serde(default)]
+    pub latency_uncertainty_samples: f64,
     /// Its worst resonance (null: none).
     pub worst: Option<ModePredictionWire>,
-    /// Whether every resonance kept the damping with the margin.
+    /// Its predicted tracking improvement over the first loop alone, on the nominal model
+    /// (`‖(e/r)·Vr‖₂` with `u = r` over that with the design; null: not recorded).
+    #[serde(default)]
+    pub tracking_improvement: Option<f64>,
+    /// Whether every resonance kept the damping with the margin and the design tracks
+    /// better than the first loop alone.
     pub passed: bool,
 }
 
@@ -569,7 +584,9 @@ impl SearchReportWire {
                     robust_margin_relative: s.robust_margin_relative,
                     we_scale: s.we_scale,
                     gamma: s.gamma,
+                    latency_uncertainty_samples: s.latency_uncertainty_samples,
                     worst: s.worst.as_ref().map(ModePredictionWire::from_prediction),
+                    tracking_improvement: Some(s.tracking_improvement),
                     passed: s.passed,
                 })
                 .collect(),
@@ -702,6 +719,7 @@ impl WeightsWire {
             reference_delay_samples: w.reference_delay_samples,
             reference_delay_dt_s: w.reference_delay_dt_s,
             delay_uncertainty_samples: d.delay_uncertainty_samples,
+            latency_uncertainty_samples: d.latency_uncertainty_samples,
             damping_search: None,
             channels: None,
             margins: Some(MarginsWire {

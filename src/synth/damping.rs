@@ -28,7 +28,16 @@
 //! [`search_robust_margin`] fits the weights for each candidate cap R of the relative robust
 //! margin (`WeightsSpec::robust_margin_relative`), designs as `synthesize --tune-we` does and
 //! keeps the first candidate whose predicted damping meets the requirement with the spec's
-//! margin on every model: the least conservative design that keeps the modes' damping.
+//! margin on every model and whose predicted tracking on the nominal model is better than the
+//! first loop's alone (`‖(e/r)·Vr‖₂` against `u = r`,
+//! [`crate::synth::xy::PredictedTracking`]): the least conservative design that keeps the
+//! modes' damping and is worth closing. With a `latency_uncertainty_samples` demand the
+//! candidates are tried with it first and, if none passes, again without it: the first loop
+//! with a frame more may ring so much (a light y slide) that every design covering it tracks
+//! worse than the first loop alone (masses ×0.75 of the family: 0.26–0.28× predicted, 0.1×
+//! on the simulator), and robustness to a latency the machine does not have is not worth
+//! that. When no step passes, the damping alone chooses among the last round's designs, as
+//! it did before the tracking demand: the first that keeps it, else the best.
 //!
 //! References
 //! ----------
@@ -182,9 +191,17 @@ pub struct SearchStep {
     pub we_scale: f64,
     /// Its γ (closed loop of the full-order design at its (1 + margin)·γ_opt).
     pub gamma: f64,
+    /// The latency inside the first loop its cover tolerates
+    /// (`WeightsSpec::latency_uncertainty_samples`: the spec's, or 0 in the search's second
+    /// round).
+    pub latency_uncertainty_samples: f64,
     /// Its worst resonance (None: the models have none).
     pub worst: Option<ModePrediction>,
-    /// Whether every resonance meets the requirement with the margin.
+    /// Its predicted tracking improvement on the nominal model over the first loop alone
+    /// ([`crate::synth::xy::PredictedTracking::improvement`]).
+    pub tracking_improvement: f64,
+    /// Whether every resonance meets the requirement with the margin and the design tracks
+    /// better than the first loop alone (on the nominal model).
     pub passed: bool,
 }
 
@@ -216,30 +233,60 @@ pub fn search_robust_margin(
 ) -> Result<SearchReport, DampingError> {
     let mut steps = Vec::new();
     let mut designs = Vec::new();
-    for &candidate in &search.robust_margin_relative {
-        let s = WeightsSpec { robust_margin_relative: candidate, ..spec.clone() };
-        let w = design_weights(&s, data)
-            .map_err(|source| DampingError::Weights { candidate, source })?;
-        let d: XyDesign = design_xy(nominal, &w.weights, omega, None, xy)
-            .map_err(|source| DampingError::Design { candidate, source })?;
-        let modes = predict_modes(models, &d.controller, search.required_damping)?;
-        let worst = modes.into_iter().next();
-        let passed = worst.as_ref().is_none_or(|m| m.ratio() >= search.margin);
-        steps.push(SearchStep {
-            robust_margin_relative: candidate,
-            we_scale: d.weights.we_scale,
-            gamma: d.hinf.gamma,
-            worst,
-            passed,
-        });
-        designs.push(w);
-        if passed {
-            break;
+    // The latency demand first; where no candidate meets the damping and tracks better
+    // than the first loop with it, the candidates again without it (the module docs).
+    let mut latencies = vec![spec.latency_uncertainty_samples];
+    if spec.latency_uncertainty_samples > 0.0 {
+        latencies.push(0.0);
+    }
+    'rounds: for &latency in &latencies {
+        for &candidate in &search.robust_margin_relative {
+            let s = WeightsSpec {
+                robust_margin_relative: candidate,
+                latency_uncertainty_samples: latency,
+                ..spec.clone()
+            };
+            let w = design_weights(&s, data)
+                .map_err(|source| DampingError::Weights { candidate, source })?;
+            let d: XyDesign = design_xy(nominal, &w.weights, omega, None, xy)
+                .map_err(|source| DampingError::Design { candidate, source })?;
+            let modes = predict_modes(models, &d.controller, search.required_damping)?;
+            let worst = modes.into_iter().next();
+            let tracking_improvement = d.predicted_tracking.improvement();
+            let passed = worst.as_ref().is_none_or(|m| m.ratio() >= search.margin)
+                && tracking_improvement >= 1.0;
+            steps.push(SearchStep {
+                robust_margin_relative: candidate,
+                we_scale: d.weights.we_scale,
+                gamma: d.hinf.gamma,
+                latency_uncertainty_samples: latency,
+                worst,
+                tracking_improvement,
+                passed,
+            });
+            designs.push(w);
+            if passed {
+                break 'rounds;
+            }
         }
     }
+    // None passed: the damping alone decides among the last round's designs (the latency
+    // dropped, if it was asked for), as without the tracking demand: the first that keeps
+    // it, else the best.
     let ratio = |s: &SearchStep| s.worst.as_ref().map_or(f64::INFINITY, ModePrediction::ratio);
+    let last = steps.last().map_or(0.0, |s| s.latency_uncertainty_samples);
+    let round: Vec<usize> =
+        (0..steps.len()).filter(|&i| steps[i].latency_uncertainty_samples == last).collect();
     let chosen = steps.iter().position(|s| s.passed).unwrap_or_else(|| {
-        (0..steps.len()).fold(0, |b, i| if ratio(&steps[i]) > ratio(&steps[b]) { i } else { b })
+        round.iter().copied().find(|&i| ratio(&steps[i]) >= search.margin).unwrap_or_else(|| {
+            round.iter().copied().fold(round[0], |b, i| {
+                if ratio(&steps[i]) > ratio(&steps[b]) {
+                    i
+                } else {
+                    b
+                }
+            })
+        })
     });
     Ok(SearchReport { weights: designs.swap_remove(chosen), steps, chosen })
 }

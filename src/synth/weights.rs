@@ -23,6 +23,29 @@
 //! Finally all three bounds are checked on the dense grid; the minimum ratios are the
 //! margins, and a margin below 1 is a violation (a warning, recorded in the artifact).
 //!
+//! Latency inside the first loop
+//! -----------------------------
+//! The camera closes the first loop as well as the second, so a camera with a frame more
+//! latency than the identification rig had (a plant of the family, a slower frame grabber)
+//! changes the identified system itself, not only the second loop's measurement. The
+//! thesis' PD acts on the error, `F = P (u − p_m) + D (u̇ − v_m)` with `u̇` and `v_m` the same
+//! backward difference, i.e. `F = C(z)(u − p_m)`; with the mechanics `P_m(z)` (force to
+//! position) and the camera `z^{−L}`, the identified `G = H / (1 + H)` with the loop gain
+//! `H = z^{−L} P_m C`. A further delay τ turns H into `e^{−jωτ} H` and, since
+//! `H = G / (1 − G)`,
+//! ```text
+//!   G_τ = e^{−jωτ} G / (1 − (1 − e^{−jωτ}) G)
+//! ```
+//! — the perturbed system from the identified one alone, with no model of the mechanics or
+//! of the PD. `latency_uncertainty_samples` D makes the cover bound
+//! `sup_{0<τ≤DT} |G_τ − Ĝ_nom|` as well ([`latency_in_loop_error`]), so that the additive
+//! robust-stability condition `|T_u| |Wu Vd| < 1` covers that latency. This is the
+//! perturbation a fixed controller meets on a plant with a second camera frame: the output
+//! delay of `delay_uncertainty_samples` (`|Ĝ_nom| 2 sin(ωDT/2)`) overstates it where the first
+//! loop tracks (G ≈ 1: the first loop takes the latency up) and understates it near the first
+//! loop's own resonance, where `1 − (1 − e^{−jωτ}) G` is small. The friction compensation
+//! `W_c sign(v_m)` is not in the linear model: within a leg it is a constant force.
+//!
 //! References
 //! ----------
 //! Thesis section 5.1.2 (Fig. 5.4, 5.5); Skogestad & Postlethwaite, *Multivariable Feedback
@@ -146,10 +169,23 @@ pub enum WeightError {
     /// `Wu` is to be fitted but the bound has no actuator gain |TF_u|.
     #[error("Wu: a fit needs |TF_u| (actuator_gain_max), which the bound does not have (no model has an actuator model); give Wu as text")]
     NoActuatorData,
-    /// `delay_uncertainty_samples` needs the nominal model's response, which the bound does
-    /// not have.
-    #[error("delay_uncertainty_samples: the bound has no nominal_response to scale the delay's error by")]
-    NoNominalResponse,
+    /// `delay_uncertainty_samples` or `latency_uncertainty_samples` (named) needs the
+    /// nominal model's response, which the bound does not have.
+    #[error("{what}: the bound has no nominal_response to scale the delay's error by")]
+    NoNominalResponse {
+        /// The spec field that needs it.
+        what: &'static str,
+    },
+    /// With `latency_uncertainty_samples` the nominal model's first loop reaches its
+    /// stability boundary (1 − (1 − e^{−jωτ}) Ĝ_nom = 0) within the latency: no cover
+    /// can bound that change.
+    #[error("latency_uncertainty_samples = {samples}: with that much more latency the nominal model's first loop is on its stability boundary at {at_rad_s:.3} rad/s (its error is unbounded there); the second loop cannot be made robust to it")]
+    LatencyUnbounded {
+        /// The spec's value.
+        samples: f64,
+        /// Where (design axis, rad/s).
+        at_rad_s: f64,
+    },
     /// A fit failed or the bound data are unusable.
     #[error("{0}")]
     Fit(#[from] FitError),
@@ -327,6 +363,15 @@ pub struct WeightsSpec {
     /// |Ĝ_nom| · 2 sin(min(ωDT, π)/2)` of that delay, so a design with γ ≤ 1 keeps a delay
     /// margin of about D samples (0: none, the thesis' bound).
     pub delay_uncertainty_samples: f64,
+    /// The camera latency the design must tolerate beyond the one in the models, D samples,
+    /// where the camera also closes the first loop: a frame more delays the first loop's
+    /// measurement as well as the second loop's, so it changes the identified system
+    /// itself. With a first loop that acts on the error `u − p_m` (the thesis' PD: P and
+    /// D act on `r − p_m` and `ṙ − v_m` alike), G = H/(1 + H) with the loop gain H, and a
+    /// further delay τ makes it `G_τ = e^{−jωτ} G / (1 − (1 − e^{−jωτ}) G)` — a function
+    /// of G alone (module docs, "Latency inside the first loop"). The cover `|Wu Vd|` must
+    /// bound `sup_{0<τ≤DT} |G_τ − Ĝ_nom|` on the nominal model too (0: none).
+    pub latency_uncertainty_samples: f64,
 }
 
 /// The bound data the weights are fitted to (from `bound.json`).
@@ -344,8 +389,8 @@ pub struct BoundData {
     pub actuator_gain_max: Vec<f64>,
     /// The models' sample time (s).
     pub dt: f64,
-    /// |Ĝ_nom| on the grid (empty: not known; the relative margin is then not applied).
-    pub nominal_gain: Vec<f64>,
+    /// Ĝ_nom on the grid (empty: not known; the relative margin is then not applied).
+    pub nominal_response: Vec<Complex<f64>>,
 }
 
 /// The weights of one axis, ready for the generalized plant.
@@ -429,6 +474,9 @@ pub struct WeightsDesign {
     pub margin_cover_target: Margin,
     /// The measurement delay the cover tolerates beyond the models' (samples).
     pub delay_uncertainty_samples: f64,
+    /// The camera latency inside the first loop the cover tolerates beyond the models'
+    /// (samples; [`WeightsSpec::latency_uncertainty_samples`]).
+    pub latency_uncertainty_samples: f64,
     /// Violated bounds (margin < 1), in words.
     pub violations: Vec<String>,
     /// Warnings (violations included).
@@ -506,7 +554,7 @@ impl BoundData {
         phi_v: &[f64],
         actuator_gain_max: Vec<f64>,
         dt: f64,
-        nominal_gain: Vec<f64>,
+        nominal_response: Vec<Complex<f64>>,
     ) -> BoundData {
         BoundData {
             omega_rad_s,
@@ -514,8 +562,13 @@ impl BoundData {
             disturbance_spectrum_max: phi_v.iter().map(|p| p * dt).collect(),
             actuator_gain_max,
             dt,
-            nominal_gain,
+            nominal_response,
         }
+    }
+
+    /// |Ĝ_nom| on the grid (empty: not known).
+    pub fn nominal_gain(&self) -> Vec<f64> {
+        self.nominal_response.iter().map(|g| g.norm()).collect()
     }
 
     /// The bound moved onto the frequency axis of a continuous design made through the
@@ -544,11 +597,10 @@ impl BoundData {
             disturbance_spectrum_max: pick(&self.disturbance_spectrum_max),
             actuator_gain_max: pick(&self.actuator_gain_max),
             dt: self.dt,
-            nominal_gain: if self.nominal_gain.is_empty() {
-                Vec::new()
-            } else {
-                pick(&self.nominal_gain)
-            },
+            nominal_response: keep
+                .iter()
+                .filter_map(|&i| self.nominal_response.get(i).copied())
+                .collect(),
         }
     }
 }
@@ -607,16 +659,56 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     if !(cap.is_finite() && cap >= 1.0) {
         return Err(WeightError::BadScale { what: "robust_margin_relative", value: cap });
     }
-    let relative = cap > 1.0 && bound.nominal_gain.len() == n;
+    let nominal_gain = bound.nominal_gain();
+    let relative = cap > 1.0 && nominal_gain.len() == n;
     let growth: Vec<f64> = (0..n)
         .map(|i| {
-            if relative && bound.nominal_gain[i] > 0.0 {
-                (bound.cover[i] / bound.nominal_gain[i]).clamp(1.0, cap)
+            if relative && nominal_gain[i] > 0.0 {
+                (bound.cover[i] / nominal_gain[i]).clamp(1.0, cap)
             } else {
                 1.0
             }
         })
         .collect();
+    // The cover times the robust-stability margin, plus the error of an unmodelled delay
+    // (`WeightsSpec::delay_uncertainty_samples`): what |Wu Vd| must bound.
+    let delay = spec.delay_uncertainty_samples;
+    if !(delay.is_finite() && delay >= 0.0) {
+        return Err(WeightError::BadScale { what: "delay_uncertainty_samples", value: delay });
+    }
+    let latency = spec.latency_uncertainty_samples;
+    if !(latency.is_finite() && latency >= 0.0) {
+        return Err(WeightError::BadScale { what: "latency_uncertainty_samples", value: latency });
+    }
+    for (what, d) in
+        [("delay_uncertainty_samples", delay), ("latency_uncertainty_samples", latency)]
+    {
+        if d > 0.0 {
+            positive("dt", bound.dt)?;
+            if bound.nominal_response.len() != n {
+                return Err(WeightError::NoNominalResponse { what });
+            }
+        }
+    }
+    let delay_error = |i: usize| {
+        if delay > 0.0 {
+            let theta = (omega[i] * delay * bound.dt).min(std::f64::consts::PI);
+            nominal_gain[i] * 2.0 * (theta / 2.0).sin()
+        } else {
+            0.0
+        }
+    };
+    let latency_error = (0..n)
+        .map(|i| {
+            if latency > 0.0 {
+                let tau = latency * bound.dt;
+                latency_in_loop_error(bound.nominal_response[i], omega[i], tau, bound.dt)
+                    .ok_or(WeightError::LatencyUnbounded { samples: latency, at_rad_s: omega[i] })
+            } else {
+                Ok(0.0)
+            }
+        })
+        .collect::<Result<Vec<f64>, _>>()?;
     let l_u: Vec<f64> =
         bound.actuator_gain_max.iter().zip(&growth).map(|(g, k)| g * k / f_rms).collect();
     let (wu, wu_fit) = match &spec.wu {
@@ -650,28 +742,9 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     let wu_mag = wu.magnitude(omega);
     let wu_mag_dense = wu.magnitude(&dense);
     let sqrt_phi_dense = fit::interp_loglog(omega, &sqrt_phi, &dense);
-    // The cover times the robust-stability margin, plus the error of an unmodelled delay
-    // (`WeightsSpec::delay_uncertainty_samples`): what |Wu Vd| must bound.
-    let delay = spec.delay_uncertainty_samples;
-    if !(delay.is_finite() && delay >= 0.0) {
-        return Err(WeightError::BadScale { what: "delay_uncertainty_samples", value: delay });
-    }
-    if delay > 0.0 {
-        positive("dt", bound.dt)?;
-        if bound.nominal_gain.len() != n {
-            return Err(WeightError::NoNominalResponse);
-        }
-    }
-    let delay_error = |i: usize| {
-        if delay > 0.0 {
-            let theta = (omega[i] * delay * bound.dt).min(std::f64::consts::PI);
-            bound.nominal_gain[i] * 2.0 * (theta / 2.0).sin()
-        } else {
-            0.0
-        }
-    };
-    let cover_m: Vec<f64> =
-        (0..n).map(|i| m_rs * bound.cover[i] * growth[i] + delay_error(i)).collect();
+    let cover_m: Vec<f64> = (0..n)
+        .map(|i| m_rs * bound.cover[i] * growth[i] + delay_error(i) + latency_error[i])
+        .collect();
     let cover_dense = fit::interp_loglog(omega, &cover_m, &dense);
     let (vd, vd_fit) = match &spec.vd {
         WeightSource::Given(text) => (Weight::parse(WeightName::Vd, text)?, None),
@@ -707,9 +780,9 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
         (need_cover.as_str(), &margin_cover, m_rs),
     ]
     .into_iter()
-    // With a delay demand, also the whole of what the cover was fitted to.
-    .chain((delay > 0.0).then_some((
-        "|Wu·Vd| ≥ m·ΔG,max + |Ĝ_nom|·2 sin(ωDT/2) (delay_uncertainty_samples D)",
+    // With a delay or latency demand, also the whole of what the cover was fitted to.
+    .chain((delay > 0.0 || latency > 0.0).then_some((
+        "|Wu·Vd| ≥ m·ΔG,max + the delay's and the latency's errors (delay_uncertainty_samples, latency_uncertainty_samples)",
         &margin_cover_target,
         1.0,
     ))) {
@@ -742,8 +815,33 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
         margin_cover,
         margin_cover_target,
         delay_uncertainty_samples: delay,
+        latency_uncertainty_samples: latency,
         violations,
         warnings,
+    })
+}
+
+/// Points of the latency interval (0, τ_max] at which [`latency_in_loop_error`] takes its
+/// supremum: the error grows with τ up to the first loop's own resonance, so 16 points of a
+/// frame or two resolve it well beyond the fit's 1 dB tolerance.
+const LATENCY_POINTS: usize = 16;
+
+/// `sup_{0<τ≤τ_max} |G_τ − G|` at the continuous design frequency `omega_c` (the bilinear
+/// axis of [`BoundData::on_bilinear_axis`], mapped back to the discrete ω of `g`), with
+/// `G_τ = e^{−jωτ} G / (1 − (1 − e^{−jωτ}) G)`: the first loop of the nominal model `g`
+/// with its measurement delayed by τ more ([`WeightsSpec::latency_uncertainty_samples`]).
+/// None where `1 − (1 − e^{−jωτ}) G` vanishes (to √ε): the first loop with that latency
+/// is itself on its stability boundary there and the error is unbounded. The cover is a
+/// robust-stability argument for a first loop that stays stable with the latency (the
+/// method's premise, which `evaluate` checks on the plant: `first_loop_linear_failures`).
+pub fn latency_in_loop_error(g: Complex<f64>, omega_c: f64, tau_max: f64, dt: f64) -> Option<f64> {
+    let omega = 2.0 / dt * (omega_c * dt / 2.0).atan();
+    let one = Complex::new(1.0, 0.0);
+    (1..=LATENCY_POINTS).try_fold(0.0f64, |worst, k| {
+        let tau = tau_max * k as f64 / LATENCY_POINTS as f64;
+        let q = Complex::from_polar(1.0, -omega * tau);
+        let den = one - (one - q) * g;
+        (den.norm() > f64::EPSILON.sqrt()).then(|| worst.max((q * g / den - g).norm()))
     })
 }
 

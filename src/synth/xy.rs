@@ -499,6 +499,26 @@ pub struct XyDesign {
     /// built on the nominal model of this iteration (for iterations ≥ 2: the first loop
     /// with the previous controller in it).
     pub plant: GeneralizedPlant,
+    /// The predicted RMS tracking error `‖(e/r)·Vr‖₂` ([`weighted_tracking_error`]) on the
+    /// nominal model with the new controller, and with `u = r` (the first loop alone, or the
+    /// previous controller kept).
+    pub predicted_tracking: PredictedTracking,
+}
+
+/// The design's predicted tracking on the nominal model against not closing it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PredictedTracking {
+    /// `‖(e/r)·Vr‖₂` with the new controller.
+    pub with_design: f64,
+    /// `‖(e/r)·Vr‖₂` with `u = r`.
+    pub without: f64,
+}
+
+impl PredictedTracking {
+    /// The predicted improvement `without / with_design` (> 1: the design tracks better).
+    pub fn improvement(&self) -> f64 {
+        self.without / self.with_design
+    }
 }
 
 /// The XY design flow: nominal model (discrete) → continuous → Fig. 5.4 plant → (tune We) →
@@ -541,11 +561,13 @@ pub fn design_xy(
     }
     // Iterations ≥ 2: keep the previous controller (K_new = [1, 0], u_new = r) unless the new
     // one is predicted to track better on this iteration's nominal two-loop model.
+    let keep = pass_through(TimeBase::Continuous)?;
+    let predicted_tracking = PredictedTracking {
+        with_design: weighted_tracking_error(&transfers, &w, omega),
+        without: weighted_tracking_error(&closed_loop_transfers(&g, &keep, &w, omega), &w, omega),
+    };
     if previous.is_some() {
-        let keep = pass_through(TimeBase::Continuous)?;
-        let j_new = weighted_tracking_error(&transfers, &w, omega);
-        let j_keep =
-            weighted_tracking_error(&closed_loop_transfers(&g, &keep, &w, omega), &w, omega);
+        let (j_new, j_keep) = (predicted_tracking.with_design, predicted_tracking.without);
         if j_new >= j_keep {
             hinf.warnings.push(format!(
                 "the new controller does not improve the predicted tracking on this \
@@ -570,6 +592,7 @@ pub fn design_xy(
         combined,
         new_controller: k_new,
         plant,
+        predicted_tracking,
     })
 }
 

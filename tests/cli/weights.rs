@@ -195,6 +195,133 @@ fn weights_damping_search_records_what_the_delivered_controller_does_to_a_resona
     assert!((worst["predicted_zeta"].as_f64().unwrap() - zeta * got).abs() < 1e-15);
 }
 
+/// The y chain of one plant up to `weights` with the y spec and `latency` (and the
+/// damping search over the identified model): the weights artifact and the stage's stderr.
+fn y_weights_with_latency(dir: &Path, plant: &str, latency: f64) -> (serde_json::Value, String) {
+    for (signal, out) in [("legs", "id.csv"), ("legs-reversed", "val.csv")] {
+        let o = run_in(
+            dir,
+            &[
+                "simulate", "--plant", plant, "--axis", "y", "--spring", "1", "--signal", signal,
+                "-o", out,
+            ],
+        );
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+    }
+    let o = run_in(
+        dir,
+        &[
+            "identify",
+            "id.csv",
+            "--validate",
+            "val.csv",
+            "--axis",
+            "y",
+            "--input-column",
+            "u_y",
+            "--output-column",
+            "y_m",
+            "--decimate",
+            "1",
+            "--exclude-reversals",
+            "0.05",
+            "-o",
+            "m.json",
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let o = run_in(dir, &["bound", "m.json", "-o", "b.json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let mut spec = read_json(&examples("weights-y.json"));
+    spec["latency_uncertainty_samples"] = json!(latency);
+    write(dir, "spec.json", &spec);
+    let o = run_in(
+        dir,
+        &[
+            "weights",
+            "b.json",
+            "--spec",
+            "spec.json",
+            "--reference-delay",
+            "1",
+            "--damping-model",
+            "m.json",
+            "-o",
+            "w.json",
+        ],
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    (read_json(&dir.join("w.json")), stderr(&o))
+}
+
+/// With `latency_uncertainty_samples` the search records per step the latency its cover
+/// tolerates and the predicted tracking improvement over the first loop alone, and a step
+/// passes only with both the damping and an improvement ≥ 1. On the default XY-table's y
+/// axis one frame more is kept (the cover grows by the first loop's change, ≈ 6 at its
+/// 38 rad/s ring); on the lighter y axis of masses ×0.75 no design with it beats the first
+/// loop, so the candidates are tried again without it, the note says so, and the artifact
+/// records the latency of the chosen step (with this one experiment's bound no design
+/// passes there either: the damping alone chooses among the last round's, as it did before
+/// the tracking demand).
+#[test]
+fn weights_latency_demand_is_kept_while_a_design_with_it_beats_the_first_loop() {
+    let check_steps = |w: &serde_json::Value| {
+        let steps = w["damping_search"]["steps"].as_array().unwrap().clone();
+        for s in &steps {
+            let t = s["tracking_improvement"].as_f64().unwrap();
+            let damped = s["worst"].is_null()
+                || s["worst"]["predicted_zeta"].as_f64().unwrap()
+                    >= 1.1 * s["worst"]["required_zeta"].as_f64().unwrap();
+            assert_eq!(s["passed"], json!(damped && t >= 1.0), "{s}");
+        }
+        // The chosen step is the first that passed, else one of the last round.
+        let chosen = steps
+            .iter()
+            .find(|s| s["passed"] == json!(true))
+            .unwrap_or_else(|| steps.last().unwrap());
+        assert_eq!(w["latency_uncertainty_samples"], chosen["latency_uncertainty_samples"]);
+        steps
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let default_plant = examples("xytable.json");
+    let (w1, err) = y_weights_with_latency(dir.path(), default_plant.to_str().unwrap(), 1.0);
+    let steps = check_steps(&w1);
+    assert_eq!(w1["latency_uncertainty_samples"], json!(1.0), "{steps:?}");
+    assert_eq!(steps[0]["passed"], json!(true), "{steps:?}");
+    assert!(!err.contains("tolerates no camera latency"), "{err}");
+    let (w0, _) = y_weights_with_latency(dir.path(), default_plant.to_str().unwrap(), 0.0);
+    // The latency's error is in the cover: |Wu·Vd| is larger where the first loop with a
+    // frame more rings (30–45 rad/s) than without the demand.
+    let product = |w: &serde_json::Value, omega: f64| {
+        let mag = |k: &str| {
+            let tf = &w[k];
+            let eval = |c: &serde_json::Value| {
+                let c: Vec<f64> =
+                    c.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+                let s = nalgebra::Complex::new(0.0, omega);
+                c.iter().fold(nalgebra::Complex::new(0.0, 0.0), |acc, &a| acc * s + a)
+            };
+            (eval(&tf["num"]) / eval(&tf["den"])).norm()
+        };
+        mag("Wu") * mag("Vd")
+    };
+    assert!(
+        product(&w1, 38.0) > 3.0 * product(&w0, 38.0),
+        "{} vs {}",
+        product(&w1, 38.0),
+        product(&w0, 38.0)
+    );
+    let light = examples("plants/masses-0.75.json");
+    let (w, err) = y_weights_with_latency(dir.path(), light.to_str().unwrap(), 1.0);
+    let steps = check_steps(&w);
+    assert_eq!(w["latency_uncertainty_samples"], json!(0.0), "{steps:?}");
+    let with: Vec<_> =
+        steps.iter().filter(|s| s["latency_uncertainty_samples"] == json!(1.0)).collect();
+    assert_eq!(with.len(), 5, "every candidate R was tried with the latency: {steps:?}");
+    assert!(with.iter().all(|s| s["tracking_improvement"].as_f64().unwrap() < 1.0), "{steps:?}");
+    assert!(err.contains("tolerates no camera latency"), "{err}");
+}
+
 #[test]
 fn weights_damping_search_bad_input_names_the_field_or_flag() {
     let p = crate::catalogue::pipeline();

@@ -84,7 +84,7 @@ pub(crate) fn synthetic_bound() -> BoundData {
         disturbance_spectrum_max: phi,
         actuator_gain_max: gain,
         dt: 0.02,
-        nominal_gain: Vec::new(),
+        nominal_response: Vec::new(),
     }
 }
 
@@ -113,7 +113,7 @@ fn the_bilinear_axis_warps_the_grid_and_drops_nyquist() {
         disturbance_spectrum_max: vec![1e-4, 2e-4, 3e-4, 4e-4],
         actuator_gain_max: vec![10.0, 50.0, 200.0, 900.0],
         dt: 0.02,
-        nominal_gain: Vec::new(),
+        nominal_response: Vec::new(),
     };
     let w = b.on_bilinear_axis(0.02);
     assert_eq!(w.omega_rad_s.len(), 2);
@@ -156,7 +156,113 @@ fn synthetic_spec() -> WeightsSpec {
         robust_margin_relative: 1.0,
         reference_delay_samples: 0,
         delay_uncertainty_samples: 0.0,
+        latency_uncertainty_samples: 0.0,
     }
+}
+
+/// The first loop of a mass with a PD on its camera-delayed position, as the thesis' y
+/// axis: `G_L(z) = z^{−L} P_m C / (1 + z^{−L} P_m C)` at `z = e^{jωT}`, with `P_m` the ZOH
+/// discretisation of `1/(m s²)` and `C = P + D (1 − z⁻¹)/T`.
+fn pd_first_loop(omega: f64, latency: f64) -> Complex<f64> {
+    let (m, t, w0, beta) = (4.0, 0.01, 20.0, 0.7);
+    let (p, d) = (m * w0 * w0, 2.0 * beta * m * w0);
+    let z = Complex::from_polar(1.0, omega * t);
+    let one = Complex::new(1.0, 0.0);
+    let pm = (z + one) * (t * t / (2.0 * m)) / ((z - one) * (z - one));
+    let c = p + (one - one / z) * (d / t);
+    let h = Complex::from_polar(1.0, -omega * t * latency) * pm * c;
+    h / (one + h)
+}
+
+/// `latency_in_loop_error` is the change of the first loop itself: from the loop with one
+/// frame of latency, the loop with 1 + τ/T frames, computed from G alone, equals the loop
+/// computed from the mechanics and the PD (to rounding), and the supremum over (0, DT] is
+/// at least the error at τ = DT. On the bilinear axis ωc the discrete ω is taken back.
+#[test]
+fn the_latency_error_is_the_first_loops_change_computed_from_g_alone() {
+    let t = 0.01;
+    for omega in [0.5, 5.0, 20.0, 35.0, 80.0, 200.0] {
+        let g = pd_first_loop(omega, 1.0);
+        let omega_c = 2.0 / t * (omega * t / 2.0).tan();
+        for samples in [0.5f64, 1.0, 2.0] {
+            let exact = (pd_first_loop(omega, 1.0 + samples) - g).norm();
+            // At τ = DT alone: the supremum's last point.
+            let tau = samples * t;
+            let q = Complex::from_polar(1.0, -omega * tau);
+            let one = Complex::new(1.0, 0.0);
+            let from_g = (q * g / (one - (one - q) * g) - g).norm();
+            // A few hundred ε: G and G_τ are each formed from ~10 complex operations, and
+            // near the first loop's resonance (35 rad/s) |1 + H| is ~0.1.
+            assert!(
+                (from_g - exact).abs() <= 500.0 * crate::linalg::EPS * exact.max(1.0),
+                "{omega} rad/s, {samples} samples: {from_g} vs {exact}"
+            );
+            let sup = latency_in_loop_error(g, omega_c, tau, t).unwrap();
+            assert!(sup >= from_g * (1.0 - 1e-12), "{omega}: {sup} < {from_g}");
+        }
+    }
+    // Where the first loop tracks (G ≈ 1) it takes the latency up: the change is far below
+    // the output delay's |G|·2 sin(ωT/2).
+    let g = pd_first_loop(0.5, 1.0);
+    let omega_c = 2.0 / t * (0.5 * t / 2.0).tan();
+    let e = latency_in_loop_error(g, omega_c, t, t).unwrap();
+    assert!(e < 0.05 * g.norm() * 2.0 * (0.5 * t / 2.0).sin(), "{e}");
+}
+
+/// `latency_uncertainty_samples = D`: |Wu Vd| bounds m ΔG,max plus the first loop's change
+/// under D frames more latency at every grid point; a negative D, a bound without the
+/// nominal response, and a nominal whose first loop reaches its stability boundary within
+/// the latency are refused.
+#[test]
+fn a_latency_in_the_first_loop_raises_the_cover_by_the_loops_change() {
+    let mut spec = WeightsSpec { latency_uncertainty_samples: 1.0, ..synthetic_spec() };
+    let mut b = synthetic_bound();
+    b.dt = 0.01;
+    b.nominal_response = b
+        .omega_rad_s
+        .iter()
+        .map(|&wc| pd_first_loop(2.0 / b.dt * (wc * b.dt / 2.0).atan(), 1.0))
+        .collect();
+    let d = design_weights(&spec, &b).unwrap();
+    assert!(d.violations.is_empty(), "{:?}", d.violations);
+    assert_eq!(d.latency_uncertainty_samples, 1.0);
+    let w = &b.omega_rad_s;
+    let wu = d.weights.wu.magnitude(w);
+    let vd = d.weights.vd.magnitude(w);
+    let mut dominated = false;
+    for i in 0..w.len() {
+        let lat = latency_in_loop_error(b.nominal_response[i], w[i], b.dt, b.dt).unwrap();
+        let need = b.cover[i] + lat;
+        dominated |= lat > b.cover[i];
+        assert!(
+            wu[i] * vd[i] >= need * (1.01 - 1e-9),
+            "{} rad/s: {} < {need}",
+            w[i],
+            wu[i] * vd[i]
+        );
+    }
+    assert!(
+        dominated,
+        "the latency's error exceeds the cover somewhere, or the test tests nothing"
+    );
+    spec.latency_uncertainty_samples = f64::NAN;
+    assert!(matches!(
+        design_weights(&spec, &b),
+        Err(WeightError::BadScale { what: "latency_uncertainty_samples", .. })
+    ));
+    spec.latency_uncertainty_samples = 1.0;
+    let saved = std::mem::take(&mut b.nominal_response);
+    assert!(matches!(
+        design_weights(&spec, &b),
+        Err(WeightError::NoNominalResponse { what: "latency_uncertainty_samples" })
+    ));
+    // G = 1/(1 − q) at one grid point: 1 − (1 − q) G = 0 for τ = DT.
+    b.nominal_response = saved;
+    let i = 40;
+    let omega = 2.0 / b.dt * (w[i] * b.dt / 2.0).atan();
+    let q = Complex::from_polar(1.0, -omega * b.dt);
+    b.nominal_response[i] = Complex::new(1.0, 0.0) / (Complex::new(1.0, 0.0) - q);
+    assert!(matches!(design_weights(&spec, &b), Err(WeightError::LatencyUnbounded { .. })));
 }
 
 #[test]
@@ -188,12 +294,12 @@ fn an_unmodelled_delay_raises_the_cover_by_its_error_on_the_nominal_model() {
         WeightsSpec { robust_margin: 2.0, delay_uncertainty_samples: 1.0, ..synthetic_spec() };
     let mut b = synthetic_bound();
     // A nominal model with a resonance at 25 rad/s (|Ĝ| up to 10), far above the cover.
-    b.nominal_gain = b
+    b.nominal_response = b
         .omega_rad_s
         .iter()
         .map(|&w| {
             let s = Complex::new(0.0, w);
-            (625.0 / (s * s + s * 2.5 + 625.0)).norm()
+            625.0 / (s * s + s * 2.5 + 625.0)
         })
         .collect();
     let d = design_weights(&spec, &b).unwrap();
@@ -209,7 +315,9 @@ fn an_unmodelled_delay_raises_the_cover_by_its_error_on_the_nominal_model() {
         .map(|(a, b)| a * b)
         .collect();
     for i in 0..w.len() {
-        let delay = b.nominal_gain[i] * 2.0 * ((w[i] * b.dt).min(std::f64::consts::PI) / 2.0).sin();
+        let delay = b.nominal_response[i].norm()
+            * 2.0
+            * ((w[i] * b.dt).min(std::f64::consts::PI) / 2.0).sin();
         let need = 2.0 * b.cover[i] + delay;
         // The fit's margin 1.01 on the grid, less the rounding of exp/ln.
         assert!(product[i] >= need * (1.01 - 1e-9), "{} rad/s: {} < {need}", w[i], product[i]);
@@ -222,6 +330,6 @@ fn an_unmodelled_delay_raises_the_cover_by_its_error_on_the_nominal_model() {
         Err(WeightError::BadScale { what: "delay_uncertainty_samples", .. })
     ));
     spec.delay_uncertainty_samples = 1.0;
-    b.nominal_gain.clear();
-    assert!(matches!(design_weights(&spec, &b), Err(WeightError::NoNominalResponse)));
+    b.nominal_response.clear();
+    assert!(matches!(design_weights(&spec, &b), Err(WeightError::NoNominalResponse { .. })));
 }
