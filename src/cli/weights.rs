@@ -118,7 +118,22 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
         ) => Error::from(WeightError::Fit(f)).in_file(&args.bound),
         other => Error::from(other).in_file(&args.spec),
     };
+    // G_τ = e^{−jωτ}G/(1 − (1 − e^{−jωτ})G) is the first loop's own change (its PD acts on
+    // u − p_m); iterations ≥ 2 design around the two-loop system, whose prefilter and
+    // feedback differ, so the demand is iteration 1's and not applied to it.
+    let latency_dropped = args.previous.is_some() && spec.latency_uncertainty_samples > 0.0;
+    if latency_dropped {
+        spec.latency_uncertainty_samples = 0.0;
+    }
     let mut design = design_weights(&spec, &data).map_err(weights_error)?;
+    if latency_dropped {
+        design.warnings.push(WeightWarning::Note(
+            "latency_uncertainty_samples: with --previous the model is the two-loop system, \
+             not a first loop acting on its error, so the latency demand (iteration 1's) is \
+             not applied"
+                .to_string(),
+        ));
+    }
     let search = match &spec_wire.damping_search {
         Some(w) => Some(w.to_search().map_err(|e| Error::from(e.in_file(&args.spec)))?),
         None => None,
