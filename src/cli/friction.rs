@@ -5,7 +5,8 @@
 use crate::cli::Context;
 use crate::error::{Error, InputError, Result};
 use crate::ident::friction::{
-    estimate_friction, FrictionError, FrictionEstimate, FrictionOptions, FrictionRecord,
+    estimate_friction_fitting_window, FrictionError, FrictionEstimate, FrictionOptions,
+    FrictionRecord, SHORTER_WINDOWS_S,
 };
 use crate::io::friction::{CompensationWire, FrictionMethodWire, FrictionRecordWire, FrictionWire};
 use crate::io::outputs::Outputs;
@@ -39,8 +40,10 @@ pub struct FrictionArgs {
     /// Length of the Hann kernel that smooths the force balance (s). It must be long
     /// enough that the flexible modes (torsion, belts) fall beyond its main lobe 4π/window
     /// (0.8 s: 15.7 rad/s) and short enough to fit inside the legs of one direction.
-    #[arg(long, default_value_t = 0.8, value_name = "S")]
-    pub window: f64,
+    /// [default: 0.8, and where the legs of one direction are too short for it (a first
+    /// loop that rings), 0.6 then 0.4, with a warning; a window given is used alone]
+    #[arg(long, value_name = "S")]
+    pub window: Option<f64>,
     /// Velocity below which a sample counts as at rest or reversing (m/s): left out.
     #[arg(long, default_value_t = 0.03, value_name = "M/S")]
     pub v_min: f64,
@@ -85,7 +88,7 @@ pub fn run(args: FrictionArgs, ctx: &Context) -> Result<()> {
         })?),
     };
     for (name, v, lo, hi) in [
-        ("--window", args.window, 0.02, 10.0),
+        ("--window", args.window.unwrap_or(FrictionOptions::default().window_s), 0.02, 10.0),
         ("--v-min", args.v_min, 1e-9, 100.0),
         ("--compensate", args.compensate, 0.0, 1.5),
         ("--ramp", args.ramp, 0.0, 100.0),
@@ -112,11 +115,13 @@ pub fn run(args: FrictionArgs, ctx: &Context) -> Result<()> {
     }
     let opts = FrictionOptions {
         latency,
-        window_s: args.window,
+        window_s: args.window.unwrap_or(FrictionOptions::default().window_s),
         v_min: args.v_min,
         ..FrictionOptions::default()
     };
-    let e = estimate_friction(&records, &opts).map_err(|e| match e {
+    let shorter: &[f64] = if args.window.is_some() { &[] } else { &SHORTER_WINDOWS_S };
+    let estimated = estimate_friction_fitting_window(&records, &opts, shorter);
+    let (e, window) = estimated.map_err(|e| match e {
         // Errors about the records together name them all (the per-record ones name theirs).
         FrictionError::NotMoving { .. } | FrictionError::NotInformative { .. } => {
             let names: Vec<String> = args.runs.iter().map(|p| p.display().to_string()).collect();
@@ -130,6 +135,13 @@ pub fn run(args: FrictionArgs, ctx: &Context) -> Result<()> {
         other => Error::from(other),
     })?;
     let mut warnings = Vec::new();
+    if window < opts.window_s {
+        warnings.push(format!(
+            "the legs of one direction are too short for the {} s kernel (the first loop rings, or the legs are brief): estimated with a {window} s kernel, whose main lobe 4π/window = {:.1} rad/s lets the flexible modes below it into the balance",
+            opts.window_s,
+            4.0 * std::f64::consts::PI / window
+        ));
+    }
     let determined = ripple_determined(&e);
     if !determined {
         warnings.push(format!(
@@ -156,7 +168,7 @@ pub fn run(args: FrictionArgs, ctx: &Context) -> Result<()> {
     };
     let method = FrictionMethodWire {
         description: "least squares on the rigid-body balance F = M a + c v + W(x) sign(v) + f0, W(x) = W (1 + ripple sin(2 pi x / P + phase)), smoothed by a Hann kernel over moving samples of one direction, with quasi-static flexibility columns; P by a log scan and golden section; Newey-West standard deviations (ident::friction)".into(),
-        window_s: args.window,
+        window_s: window,
         v_min_m_per_s: args.v_min,
         period_min_m: opts.period_min_m,
         flexibility: opts.flexibility,

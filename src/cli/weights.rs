@@ -172,7 +172,13 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
             let step = &report.steps[report.chosen];
             spec.robust_margin_relative = step.robust_margin_relative;
             let mut latency_note = None;
-            if step.latency_uncertainty_samples < spec.latency_uncertainty_samples {
+            if let Some((latency, candidate, error)) = &report.latency_failure {
+                latency_note = Some(WeightWarning::Note(format!(
+                    "damping search: with latency_uncertainty_samples = {latency} the weights or \
+                     the design failed at robust_margin_relative {candidate} ({error}); the \
+                     candidates were tried without the latency demand"
+                )));
+            } else if step.latency_uncertainty_samples < spec.latency_uncertainty_samples {
                 let with_latency: Vec<String> = report
                     .steps
                     .iter()

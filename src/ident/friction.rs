@@ -91,6 +91,14 @@ pub struct FrictionRecord {
     pub name: String,
 }
 
+/// The kernels [`estimate_friction_fitting_window`] falls back to, in this order, when the
+/// records' legs of one direction are too short for the default 0.8 s one: a first loop
+/// that rings (a light slide with a late camera) slows its legs below `v_min` every few
+/// tenths of a second. The shortest keeps the main lobe `4π/window` at 31 rad/s, below the
+/// y belt mode (≈ 68 rad/s); a soft torsion mode of x (≈ 20–25 rad/s) then enters the
+/// balance, which the warning of the stage says.
+pub const SHORTER_WINDOWS_S: [f64; 2] = [0.6, 0.4];
+
 /// The choices of the estimation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrictionOptions {
@@ -649,6 +657,33 @@ fn newey_west(x: &[Vec<f64>], id: &[(usize, usize)], e: &[f64], lags: usize) -> 
     }
     let inv = xtx.try_inverse()?;
     Some(&inv * s * &inv)
+}
+
+/// [`estimate_friction`] with `opts.window_s`, and where the records do not determine the
+/// friction with it (too few rows inside legs of one direction, or rows of one direction
+/// only: [`FrictionError::NotMoving`], [`FrictionError::NotInformative`]), with each of
+/// the `shorter` windows below it in turn. Returns the estimate and the window used.
+///
+/// # Errors
+/// The error of the last window tried, or any other error of [`estimate_friction`].
+pub fn estimate_friction_fitting_window(
+    records: &[FrictionRecord],
+    opts: &FrictionOptions,
+    shorter: &[f64],
+) -> Result<(FrictionEstimate, f64), FrictionError> {
+    let windows = std::iter::once(opts.window_s)
+        .chain(shorter.iter().copied().filter(|&w| w < opts.window_s));
+    let mut last = None;
+    for w in windows {
+        match estimate_friction(records, &FrictionOptions { window_s: w, ..opts.clone() }) {
+            Ok(e) => return Ok((e, w)),
+            Err(e @ (FrictionError::NotMoving { .. } | FrictionError::NotInformative { .. })) => {
+                last = Some(e)
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.expect("at least opts.window_s was tried"))
 }
 
 #[cfg(test)]

@@ -215,6 +215,9 @@ pub struct SearchReport {
     /// Index of the chosen step: the first that passed, else the one with the largest
     /// worst ratio.
     pub chosen: usize,
+    /// A latency round left off because its weights or design failed (the latency, the
+    /// candidate and the error): the next round, without the latency, was run instead.
+    pub latency_failure: Option<(f64, f64, String)>,
 }
 
 /// Fits the weights and designs for each candidate of `search` (see the module
@@ -239,6 +242,7 @@ pub fn search_robust_margin(
     if spec.latency_uncertainty_samples > 0.0 {
         latencies.push(0.0);
     }
+    let mut latency_failure = None;
     'rounds: for &latency in &latencies {
         for &candidate in &search.robust_margin_relative {
             let s = WeightsSpec {
@@ -246,10 +250,23 @@ pub fn search_robust_margin(
                 latency_uncertainty_samples: latency,
                 ..spec.clone()
             };
-            let w = design_weights(&s, data)
-                .map_err(|source| DampingError::Weights { candidate, source })?;
-            let d: XyDesign = design_xy(nominal, &w.weights, omega, None, xy)
-                .map_err(|source| DampingError::Design { candidate, source })?;
+            // With the latency demand a fit or a design may fail where the cover grows
+            // large: that round is left for the one without it, not the stage.
+            let designed = design_weights(&s, data)
+                .map_err(|source| DampingError::Weights { candidate, source })
+                .and_then(|w| {
+                    design_xy(nominal, &w.weights, omega, None, xy)
+                        .map(|d| (w, d))
+                        .map_err(|source| DampingError::Design { candidate, source })
+                });
+            let (w, d): (WeightsDesign, XyDesign) = match designed {
+                Ok(wd) => wd,
+                Err(e) if latency > 0.0 => {
+                    latency_failure = Some((latency, candidate, e.to_string()));
+                    continue 'rounds;
+                }
+                Err(e) => return Err(e),
+            };
             let modes = predict_modes(models, &d.controller, search.required_damping)?;
             let worst = modes.into_iter().next();
             let tracking_improvement = d.predicted_tracking.improvement();
@@ -288,7 +305,7 @@ pub fn search_robust_margin(
             })
         })
     });
-    Ok(SearchReport { weights: designs.swap_remove(chosen), steps, chosen })
+    Ok(SearchReport { weights: designs.swap_remove(chosen), steps, chosen, latency_failure })
 }
 
 #[cfg(test)]

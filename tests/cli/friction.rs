@@ -75,6 +75,56 @@ fn estimates_the_level_ripple_and_period_the_plant_file_sets() {
     }
 }
 
+/// A y axis whose first loop rings (every mass ×0.85 and two camera frames: the linearised
+/// first loop keeps ζ ≈ 0.023 at 39 rad/s, inside the family's ranges) slows its legs
+/// below `v_min` every few tenths of a second, so no 0.8 s kernel fits inside a leg of one
+/// of the directions. Without `--window` the stage takes the 0.6 s kernel, says so, records
+/// it, and still finds the plant's level, ripple, period and latency; a window given is used
+/// alone, and with 0.8 s the records are refused naming them.
+#[test]
+fn a_ringing_first_loop_gets_a_shorter_kernel_unless_a_window_is_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(examples("xytable.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for axis in ["x", "y"] {
+        for (k, m) in v[axis].as_object_mut().unwrap().iter_mut() {
+            if k.starts_with("m_") {
+                *m = serde_json::json!(m.as_f64().unwrap() * 0.85);
+            }
+        }
+    }
+    v["sensor"]["latency_samples"] = serde_json::json!(2);
+    std::fs::write(dir.path().join("plant.json"), serde_json::to_string(&v).unwrap()).unwrap();
+    let campaign = examples("campaigns/friction-y.json");
+    let args = ["simulate", "--plant", "plant.json", "--campaign", campaign.to_str().unwrap()];
+    let out = run_in(dir.path(), &[&args[..], &["--out-dir", "data"]].concat());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let runs = ["data/y-k2135.5-legs.csv", "data/y-k2135.5-legs-reversed.csv"];
+    let out =
+        run_in(dir.path(), &[&["friction", "--axis", "y", "-o", "f.json"][..], &runs].concat());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(stderr(&out).contains("estimated with a 0.6 s kernel"), "{}", stderr(&out));
+    let f = read_json(&dir.path().join("f.json"));
+    assert_eq!(f["method"]["window_s"], serde_json::json!(0.6));
+    // The plant's y: 8 N, ripple 0.25, period 0.11 m, two frames. Measured: −1.3 %, +0.009,
+    // −1e-5 m (the shorter kernel lets more of the ringing in than the default plant's
+    // −0.3 %); the tolerances are about twice that.
+    let level = f["coulomb_n"].as_f64().unwrap();
+    assert!((level - 8.0).abs() < 0.03 * 8.0, "{level}");
+    assert!((f["ripple"].as_f64().unwrap() - 0.25).abs() < 0.03, "{}", f["ripple"]);
+    assert!(
+        (f["ripple_period_m"].as_f64().unwrap() - 0.11).abs() < 0.003,
+        "{}",
+        f["ripple_period_m"]
+    );
+    assert_eq!(f["latency_samples"], serde_json::json!(2));
+    let args = ["friction", "--axis", "y", "--window", "0.8", "-o", "g.json"];
+    let out = run_in(dir.path(), &[&args[..], &runs].concat());
+    assert_eq!(code(&out), 2, "{}", stderr(&out));
+    assert!(stderr(&out).contains(runs[0]) && stderr(&out).contains(runs[1]), "{}", stderr(&out));
+    assert!(!dir.path().join("g.json").exists());
+}
+
 #[test]
 fn same_records_give_byte_identical_artifacts() {
     let dir = tempfile::tempdir().unwrap();
