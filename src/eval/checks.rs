@@ -142,7 +142,7 @@ pub fn channel_robust_margin(
 /// points of its axis, the least two-loop damping against `min_damping` (or the first
 /// loop's own at a point where that is less: the second loop must not take damping away),
 /// the smallest delay margin against `min_delay` samples, and the robust margin with the
-/// axis' bound when one is given.
+/// axis' bound when one is given, against 1 (the small-gain condition).
 pub fn certify(
     controllers: &[CertifiedController],
     linear: &[LinearCheck],
@@ -207,6 +207,14 @@ pub fn certify(
                 Ok((m, w)) => {
                     cert.robust_margin = Some(m);
                     cert.robust_margin_rad_s = Some(w);
+                    // The small-gain condition |T_u| ΔG < 1 is what makes the bound's models,
+                    // and a machine inside the bound, stable with this controller.
+                    if m < 1.0 {
+                        cert.failures.push(format!(
+                            "robust margin {m:.3} at {w:.1} rad/s, below 1: |T_u|·ΔG exceeds 1 \
+                             there, so a plant inside the bound is not certain to be stable"
+                        ));
+                    }
                 }
                 Err(column) => cert.failures.push(format!(
                     "the controller reads {column}, for which the bound has no cover (bound the \
@@ -373,6 +381,35 @@ mod tests {
             robust_margin: None,
             robust_margin_rad_s: None,
             failures: failures.iter().map(|f| f.to_string()).collect(),
+        }
+    }
+
+    /// The robust margin `min_ω 1/(|T_u| ΔG)` is a requirement: below 1 the certificate
+    /// fails. `u = 0·r − a_m` on `G₀ = 1`: `T_u = −1/(1 + 1)`, so a cover 4 gives 0.5 and a
+    /// cover 1 gives 2.
+    #[test]
+    fn a_robust_margin_below_one_fails_the_certificate() {
+        let time = crate::lti::TimeBase::Discrete { dt: 0.01 };
+        let k =
+            StateSpace::gain(crate::linalg::Mat::from_row_slice(1, 2, &[0.0, -1.0]), time).unwrap();
+        let inputs = Axis::X.law_columns().to_vec();
+        let c = CertifiedController { axis: Axis::X, sys: &k, inputs: &inputs };
+        for (cover, margin, fails) in [(4.0, 0.5, true), (1.0, 2.0, false)] {
+            let bound = AxisBound {
+                axis: Axis::X,
+                omega: vec![1.0, 10.0],
+                g0: vec![Complex::new(1.0, 0.0); 2],
+                cover: vec![cover; 2],
+                channels: Vec::new(),
+            };
+            let cert = &certify(&[c], &[], &[bound], 0.02, 1.0)[0];
+            let m = cert.robust_margin.unwrap();
+            assert!((m - margin).abs() <= 4.0 * crate::linalg::EPS, "{m}");
+            assert_eq!(
+                cert.failures.iter().any(|f| f.contains("robust margin")),
+                fails,
+                "{cert:?}"
+            );
         }
     }
 
