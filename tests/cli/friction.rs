@@ -105,6 +105,7 @@ fn a_ringing_first_loop_gets_a_shorter_kernel_unless_a_window_is_given() {
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     assert!(stderr(&out).contains("estimated with a 0.6 s kernel"), "{}", stderr(&out));
     let f = read_json(&dir.path().join("f.json"));
+    crate::schemas::assert_valid("friction", &f);
     assert_eq!(f["method"]["window_s"], serde_json::json!(0.6));
     // The plant's y: 8 N, ripple 0.25, period 0.11 m, two frames. Measured: −1.3 %, +0.009,
     // −1e-5 m (the shorter kernel lets more of the ringing in than the default plant's

@@ -16,7 +16,7 @@ fn schema(kind: &str) -> Value {
 }
 
 /// Validates `instance` against the schema of `kind`, listing every violation.
-fn assert_valid(kind: &str, instance: &Value) {
+pub(crate) fn assert_valid(kind: &str, instance: &Value) {
     let validator = jsonschema::draft202012::new(&schema(kind))
         .unwrap_or_else(|e| panic!("{kind}.schema.json does not compile: {e}"));
     let errors: Vec<String> =
@@ -48,6 +48,10 @@ fn every_schema_file_is_a_draft_2020_12_schema_for_its_kind() {
         );
         if let Err(e) = jsonschema::draft202012::meta::validate(&s) {
             panic!("{name} is not a valid draft 2020-12 schema: {e}");
+        }
+        // Valid against the meta-schema is not enough: every `$ref` must resolve.
+        if let Err(e) = jsonschema::draft202012::new(&s) {
+            panic!("{name} does not compile: {e}");
         }
         kinds.push(kind.to_string());
     }

@@ -285,6 +285,7 @@ fn weights_latency_demand_is_kept_while_a_design_with_it_beats_the_first_loop() 
     let dir = tempfile::tempdir().unwrap();
     let default_plant = examples("xytable.json");
     let (w1, err) = y_weights_with_latency(dir.path(), default_plant.to_str().unwrap(), 1.0);
+    crate::schemas::assert_valid("weights", &w1);
     let steps = check_steps(&w1);
     assert_eq!(w1["latency_uncertainty_samples"], json!(1.0), "{steps:?}");
     assert_eq!(steps[0]["passed"], json!(true), "{steps:?}");
@@ -313,6 +314,7 @@ fn weights_latency_demand_is_kept_while_a_design_with_it_beats_the_first_loop() 
     );
     let light = examples("plants/masses-0.75.json");
     let (w, err) = y_weights_with_latency(dir.path(), light.to_str().unwrap(), 1.0);
+    crate::schemas::assert_valid("weights", &w);
     let steps = check_steps(&w);
     assert_eq!(w["latency_uncertainty_samples"], json!(0.0), "{steps:?}");
     let with: Vec<_> =
