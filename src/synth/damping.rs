@@ -32,7 +32,8 @@
 //! first loop's alone (`‖(e/r)·Vr‖₂` against `u = r`,
 //! [`crate::synth::xy::PredictedTracking`]): the least conservative design that keeps the
 //! modes' damping and is worth closing. With a `latency_uncertainty_samples` demand the
-//! candidates are tried with it first and, if none passes, again without it: the first loop
+//! candidates are tried with it first (until one tracks worse than the first loop: a larger
+//! R only makes the design more cautious) and, if none passes, again without it: the first loop
 //! with a frame more may ring so much (a light y slide) that every design covering it tracks
 //! worse than the first loop alone (masses ×0.75 of the family: 0.26–0.28× predicted, 0.1×
 //! on the simulator), and robustness to a latency the machine does not have is not worth
@@ -284,6 +285,11 @@ pub fn search_robust_margin(
             designs.push(w);
             if passed {
                 break 'rounds;
+            }
+            // A larger R only makes the design more cautious: where the tracking already
+            // falls short with the latency demand, the round without it is next.
+            if latency > 0.0 && tracking_improvement < 1.0 {
+                continue 'rounds;
             }
         }
     }

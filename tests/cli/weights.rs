@@ -319,8 +319,11 @@ fn weights_latency_demand_is_kept_while_a_design_with_it_beats_the_first_loop() 
     assert_eq!(w["latency_uncertainty_samples"], json!(0.0), "{steps:?}");
     let with: Vec<_> =
         steps.iter().filter(|s| s["latency_uncertainty_samples"] == json!(1.0)).collect();
-    assert_eq!(with.len(), 5, "every candidate R was tried with the latency: {steps:?}");
-    assert!(with.iter().all(|s| s["tracking_improvement"].as_f64().unwrap() < 1.0), "{steps:?}");
+    // The first candidate with the latency already tracks worse than the first loop: a
+    // larger R would only be more cautious, so the round without the latency follows.
+    assert_eq!(with.len(), 1, "{steps:?}");
+    assert!(with[0]["tracking_improvement"].as_f64().unwrap() < 1.0, "{steps:?}");
+    assert_eq!(steps.len(), 1 + 5, "then every candidate without it: {steps:?}");
     assert!(err.contains("tolerates no camera latency"), "{err}");
 }
 
