@@ -312,6 +312,40 @@ fn weights_latency_demand_is_kept_while_a_design_with_it_beats_the_first_loop() 
         product(&w1, 38.0),
         product(&w0, 38.0)
     );
+    // Iterations ≥ 2 (`--previous`): the model is the two-loop system, for which G_τ is not
+    // the first loop's change, so the demand is not applied, and a note says so. (The
+    // iteration-1 bound stands in for the two-loop one: only the demand's handling is
+    // checked here.)
+    let d = dir.path();
+    let mut spec = read_json(&examples("weights-y.json"));
+    spec["latency_uncertainty_samples"] = json!(1.0);
+    write(d, "spec.json", &spec);
+    for args in [
+        &["synthesize", "--bound", "b.json", "--weights", "w.json", "--tune-we", "-o", "d.json"][..],
+        &["reduce", "d.json", "--auto", "-o", "k.json"],
+        &[
+            "weights",
+            "b.json",
+            "--spec",
+            "spec.json",
+            "--reference-delay",
+            "1",
+            "--previous",
+            "k.json",
+            "--first-loop-bound",
+            "b.json",
+            "-o",
+            "w2.json",
+        ],
+    ] {
+        let o = run_in(d, args);
+        assert_eq!(code(&o), 0, "{args:?}: {}", stderr(&o));
+        if args[0] == "weights" {
+            assert!(stderr(&o).contains("the latency demand (iteration 1's) is not applied"));
+        }
+    }
+    let w2 = read_json(&d.join("w2.json"));
+    assert_eq!(w2["latency_uncertainty_samples"], json!(0.0));
     let light = examples("plants/masses-0.75.json");
     let (w, err) = y_weights_with_latency(dir.path(), light.to_str().unwrap(), 1.0);
     crate::schemas::assert_valid("weights", &w);
