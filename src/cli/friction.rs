@@ -87,8 +87,9 @@ pub fn run(args: FrictionArgs, ctx: &Context) -> Result<()> {
                 .field("--latency-samples")
         })?),
     };
+    let window_s = args.window.unwrap_or(FrictionOptions::default().window_s);
     for (name, v, lo, hi) in [
-        ("--window", args.window.unwrap_or(FrictionOptions::default().window_s), 0.02, 10.0),
+        ("--window", window_s, 0.02, 10.0),
         ("--v-min", args.v_min, 1e-9, 100.0),
         ("--compensate", args.compensate, 0.0, 1.5),
         ("--ramp", args.ramp, 0.0, 100.0),
@@ -113,12 +114,8 @@ pub fn run(args: FrictionArgs, ctx: &Context) -> Result<()> {
             .push(FrictionRecordWire { file: p.display().to_string(), samples: force.len() });
         records.push(FrictionRecord { dt, force, position, name: p.display().to_string() });
     }
-    let opts = FrictionOptions {
-        latency,
-        window_s: args.window.unwrap_or(FrictionOptions::default().window_s),
-        v_min: args.v_min,
-        ..FrictionOptions::default()
-    };
+    let opts =
+        FrictionOptions { latency, window_s, v_min: args.v_min, ..FrictionOptions::default() };
     let shorter: &[f64] = if args.window.is_some() { &[] } else { &SHORTER_WINDOWS_S };
     let estimated = estimate_friction_fitting_window(&records, &opts, shorter);
     let (e, window) = estimated.map_err(|e| match e {

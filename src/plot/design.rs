@@ -15,7 +15,7 @@
 //!   transfer lies below γ times its bound.
 
 use crate::plot::svg::{Figure, Panel};
-use crate::synth::weights::{AxisWeights, BoundData};
+use crate::synth::weights::{true_frequency, AxisWeights, BoundData};
 use crate::synth::xy::Transfer;
 
 const WEIGHT: &str = "#1f77b4";
@@ -23,12 +23,6 @@ const BOUND: &str = "#d62728";
 
 /// The x-axis label of both figures: the true frequency of the models.
 pub const TRUE_OMEGA_LABEL: &str = "ω (rad/s), true frequency of the models";
-
-/// The true frequency ω of the design's (bilinear-warped) frequency `omega_c`, for models of
-/// sample time `dt`: ω = (2/T) atan(ω_c T/2), the inverse of `BoundData::on_bilinear_axis`.
-pub fn true_frequency(omega_c: f64, dt: f64) -> f64 {
-    2.0 / dt * (omega_c * dt / 2.0).atan()
-}
 
 /// Fig. 5.5 for the weights `w` fitted to (or checked against) `bound`, the bound data on
 /// the design's warped axis (`BoundData::on_bilinear_axis` of models of sample time `dt`),

@@ -672,17 +672,13 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
         .collect();
     // The cover times the robust-stability margin, plus the error of an unmodelled delay
     // (`WeightsSpec::delay_uncertainty_samples`): what |Wu Vd| must bound.
-    let delay = spec.delay_uncertainty_samples;
-    if !(delay.is_finite() && delay >= 0.0) {
-        return Err(WeightError::BadScale { what: "delay_uncertainty_samples", value: delay });
-    }
-    let latency = spec.latency_uncertainty_samples;
-    if !(latency.is_finite() && latency >= 0.0) {
-        return Err(WeightError::BadScale { what: "latency_uncertainty_samples", value: latency });
-    }
+    let (delay, latency) = (spec.delay_uncertainty_samples, spec.latency_uncertainty_samples);
     for (what, d) in
         [("delay_uncertainty_samples", delay), ("latency_uncertainty_samples", latency)]
     {
+        if !(d.is_finite() && d >= 0.0) {
+            return Err(WeightError::BadScale { what, value: d });
+        }
         if d > 0.0 {
             positive("dt", bound.dt)?;
             if bound.nominal_response.len() != n {
@@ -821,9 +817,16 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     })
 }
 
+/// The true frequency ω of the design's (bilinear-warped) frequency `omega_c`, for models of
+/// sample time `dt`: ω = (2/T) atan(ω_c T/2), the inverse of [`BoundData::on_bilinear_axis`].
+pub fn true_frequency(omega_c: f64, dt: f64) -> f64 {
+    2.0 / dt * (omega_c * dt / 2.0).atan()
+}
+
 /// Points of the latency interval (0, τ_max] at which [`latency_in_loop_error`] takes its
-/// supremum: the error grows with τ up to the first loop's own resonance, so 16 points of a
-/// frame or two resolve it well beyond the fit's 1 dB tolerance.
+/// supremum. Measured on the default XY-table's y nominal model (one frame): the supremum
+/// over 16 points equals the one over 1024 at every grid point (the error grows with τ
+/// there, so it sits at τ = DT); the points guard a longer latency, where it need not.
 const LATENCY_POINTS: usize = 16;
 
 /// `sup_{0<τ≤τ_max} |G_τ − G|` at the continuous design frequency `omega_c` (the bilinear
@@ -835,7 +838,7 @@ const LATENCY_POINTS: usize = 16;
 /// robust-stability argument for a first loop that stays stable with the latency (the
 /// method's premise, which `evaluate` checks on the plant: `first_loop_linear_failures`).
 pub fn latency_in_loop_error(g: Complex<f64>, omega_c: f64, tau_max: f64, dt: f64) -> Option<f64> {
-    let omega = 2.0 / dt * (omega_c * dt / 2.0).atan();
+    let omega = true_frequency(omega_c, dt);
     let one = Complex::new(1.0, 0.0);
     (1..=LATENCY_POINTS).try_fold(0.0f64, |worst, k| {
         let tau = tau_max * k as f64 / LATENCY_POINTS as f64;

@@ -195,6 +195,13 @@ fn weights_damping_search_records_what_the_delivered_controller_does_to_a_resona
     assert!((worst["predicted_zeta"].as_f64().unwrap() - zeta * got).abs() < 1e-15);
 }
 
+/// `dir/spec.json`: the y spec (examples/weights-y.json) with `latency_uncertainty_samples`.
+fn write_y_spec(dir: &Path, latency: f64) {
+    let mut spec = read_json(&examples("weights-y.json"));
+    spec["latency_uncertainty_samples"] = json!(latency);
+    write(dir, "spec.json", &spec);
+}
+
 /// The y chain of one plant up to `weights` with the y spec and `latency` (and the
 /// damping search over the identified model): the weights artifact and the stage's stderr.
 fn y_weights_with_latency(dir: &Path, plant: &str, latency: f64) -> (serde_json::Value, String) {
@@ -232,9 +239,7 @@ fn y_weights_with_latency(dir: &Path, plant: &str, latency: f64) -> (serde_json:
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let o = run_in(dir, &["bound", "m.json", "-o", "b.json"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
-    let mut spec = read_json(&examples("weights-y.json"));
-    spec["latency_uncertainty_samples"] = json!(latency);
-    write(dir, "spec.json", &spec);
+    write_y_spec(dir, latency);
     let o = run_in(
         dir,
         &[
@@ -317,9 +322,7 @@ fn weights_latency_demand_is_kept_while_a_design_with_it_beats_the_first_loop() 
     // iteration-1 bound stands in for the two-loop one: only the demand's handling is
     // checked here.)
     let d = dir.path();
-    let mut spec = read_json(&examples("weights-y.json"));
-    spec["latency_uncertainty_samples"] = json!(1.0);
-    write(d, "spec.json", &spec);
+    write_y_spec(d, 1.0);
     for args in [
         &["synthesize", "--bound", "b.json", "--weights", "w.json", "--tune-we", "-o", "d.json"][..],
         &["reduce", "d.json", "--auto", "-o", "k.json"],

@@ -191,10 +191,10 @@ fn the_latency_error_is_the_first_loops_change_computed_from_g_alone() {
             let q = Complex::from_polar(1.0, -omega * tau);
             let one = Complex::new(1.0, 0.0);
             let from_g = (q * g / (one - (one - q) * g) - g).norm();
-            // A few hundred ε: G and G_τ are each formed from ~10 complex operations, and
-            // near the first loop's resonance (35 rad/s) |1 + H| is ~0.1.
+            // Measured at most 5 ε over these points (at 35 rad/s, near the first loop's
+            // resonance, where |1 + H| is small); 32 ε leaves a factor 6 for other libms.
             assert!(
-                (from_g - exact).abs() <= 500.0 * crate::linalg::EPS * exact.max(1.0),
+                (from_g - exact).abs() <= 32.0 * crate::linalg::EPS * exact.max(1.0),
                 "{omega} rad/s, {samples} samples: {from_g} vs {exact}"
             );
             let sup = latency_in_loop_error(g, omega_c, tau, t).unwrap();
@@ -202,7 +202,7 @@ fn the_latency_error_is_the_first_loops_change_computed_from_g_alone() {
         }
     }
     // Where the first loop tracks (G ≈ 1) it takes the latency up: the change is far below
-    // the output delay's |G|·2 sin(ωT/2).
+    // the output delay's |G|·2 sin(ωT/2) (measured 6.2e-4 of it, which is |1 − G| there).
     let g = pd_first_loop(0.5, 1.0);
     let omega_c = 2.0 / t * (0.5 * t / 2.0).tan();
     let e = latency_in_loop_error(g, omega_c, t, t).unwrap();
@@ -218,11 +218,8 @@ fn a_latency_in_the_first_loop_raises_the_cover_by_the_loops_change() {
     let mut spec = WeightsSpec { latency_uncertainty_samples: 1.0, ..synthetic_spec() };
     let mut b = synthetic_bound();
     b.dt = 0.01;
-    b.nominal_response = b
-        .omega_rad_s
-        .iter()
-        .map(|&wc| pd_first_loop(2.0 / b.dt * (wc * b.dt / 2.0).atan(), 1.0))
-        .collect();
+    b.nominal_response =
+        b.omega_rad_s.iter().map(|&wc| pd_first_loop(true_frequency(wc, b.dt), 1.0)).collect();
     let d = design_weights(&spec, &b).unwrap();
     assert!(d.violations.is_empty(), "{:?}", d.violations);
     assert_eq!(d.latency_uncertainty_samples, 1.0);
@@ -259,7 +256,7 @@ fn a_latency_in_the_first_loop_raises_the_cover_by_the_loops_change() {
     // G = 1/(1 − q) at one grid point: 1 − (1 − q) G = 0 for τ = DT.
     b.nominal_response = saved;
     let i = 40;
-    let omega = 2.0 / b.dt * (w[i] * b.dt / 2.0).atan();
+    let omega = true_frequency(w[i], b.dt);
     let q = Complex::from_polar(1.0, -omega * b.dt);
     b.nominal_response[i] = Complex::new(1.0, 0.0) / (Complex::new(1.0, 0.0) - q);
     assert!(matches!(design_weights(&spec, &b), Err(WeightError::LatencyUnbounded { .. })));
