@@ -209,10 +209,13 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
             if !wire.passed {
                 let worst = step.worst.as_ref().map_or("no resonance".to_string(), |worst| {
                     format!(
-                        "worst: {} at {:.1} rad/s, ζ {:.4} × retention {:.3} = {:.4} against {:.4}",
+                        "worst: {} at {:.1} rad/s, ζ {:.4} assumed (the model's {:.4}) {:+.4} \
+                         from retention {:.3} = {:.4} against {:.4}",
                         worst.model,
                         worst.frequency_rad_s,
+                        worst.assumed_zeta,
                         worst.model_zeta,
+                        worst.model_zeta * (worst.retention - 1.0),
                         worst.retention,
                         worst.predicted_zeta,
                         worst.required_zeta

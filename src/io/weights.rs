@@ -116,6 +116,10 @@ pub struct DampingSearchWire {
     /// The factor by which the predicted damping must exceed the requirement (default 1.1).
     #[serde(default = "search_margin_default")]
     pub margin: f64,
+    /// φ in [0, 1): the share of an identified resonance's damping the machine may not have
+    /// (default 0: the models' damping is the machine's).
+    #[serde(default)]
+    pub model_damping_excess: f64,
 }
 
 fn required_damping_default() -> f64 {
@@ -153,10 +157,16 @@ impl DampingSearchWire {
             ))
             .field(".damping_search.margin"));
         }
+        let phi = self.model_damping_excess;
+        if !(0.0..1.0).contains(&phi) {
+            return Err(InputError::new(format!("expected a share 0 ≤ φ < 1, found {phi}"))
+                .field(".damping_search.model_damping_excess"));
+        }
         Ok(crate::synth::damping::DampingSearch {
             robust_margin_relative: self.robust_margin_relative.clone(),
             required_damping: z,
             margin: self.margin,
+            model_damping_excess: phi,
         })
     }
 }
@@ -504,9 +514,13 @@ pub struct ModePredictionWire {
     pub model_zeta: f64,
     /// The damping kept, `1 + Re L(jω_p)`.
     pub retention: f64,
-    /// `model_zeta · retention`.
+    /// The machine's own damping assumed, `model_zeta · (1 − model_damping_excess)`
+    /// (absent in artifacts older than the excess: `model_zeta`).
+    #[serde(default)]
+    pub assumed_zeta: Option<f64>,
+    /// `assumed_zeta + model_zeta · (retention − 1)`.
     pub predicted_zeta: f64,
-    /// `min(required_damping, model_zeta)`.
+    /// `min(required_damping, assumed_zeta)`.
     pub required_zeta: f64,
 }
 
@@ -518,6 +532,7 @@ impl ModePredictionWire {
             frequency_rad_s: m.frequency_rad_s,
             model_zeta: m.model_zeta,
             retention: m.retention,
+            assumed_zeta: Some(m.assumed_zeta),
             predicted_zeta: m.predicted_zeta,
             required_zeta: m.required_zeta,
         }
@@ -556,6 +571,9 @@ pub struct SearchReportWire {
     pub required_damping: f64,
     /// The factor over the requirement.
     pub margin: f64,
+    /// φ: the share of the models' damping the machine was assumed not to have.
+    #[serde(default)]
+    pub model_damping_excess: f64,
     /// The identified models the damping was predicted on.
     pub models: Vec<String>,
     /// The candidates tried, in order.
@@ -576,6 +594,7 @@ impl SearchReportWire {
         SearchReportWire {
             required_damping: search.required_damping,
             margin: search.margin,
+            model_damping_excess: search.model_damping_excess,
             models,
             steps: r
                 .steps

@@ -22,16 +22,36 @@
 //! [`predict_modes`] applies this to every identified model: for each pole of the model with
 //! ζ ≤ [`MAX_MODE_ZETA`] below half the Nyquist frequency (above it the low-order models'
 //! poles are fit artefacts), the peak of |G| within ±15 % of ω_n, ρ there, and the predicted
-//! damping `ζ_model ρ` against the requirement `min(ζ_req, ζ_model)` — the rule of
-//! `evaluate`'s certificate, with the model standing in for the machine.
+//! damping against the requirement `min(ζ_req, ζ_machine)` — the rule of `evaluate`'s
+//! certificate, with the model standing in for the machine.
+//!
+//! The machine's damping
+//! ---------------------
+//! The shift of the damping, `Δζ = ζ_model (ρ − 1) = Re(Cfb(jω_p) R) / ω_n` to first order,
+//! does not depend on the mode's own damping: the residue R is the same for the machine and
+//! a model that is only damped more. The friction of the identification experiment does damp
+//! the models more than the friction-free machine the linearised check judges: on the plant
+//! family (examples/plants, the torsion mode at k = 4.6 kN/m, y = +0.25 m, the least damped
+//! point) the models' ζ exceeds the machine's by 15–24 % (0.0272 against 0.0215 on the
+//! default plant), at the stiffer springs by 0–5 %. The prediction is therefore
+//! ```text
+//!     ζ' = ζ_model (1 − φ) + ζ_model (ρ − 1)    against    min(ζ_req, ζ_model (1 − φ)),
+//! ```
+//! φ the spec's `model_damping_excess` (`examples/weights-x.json`: 0.25, the largest share
+//! measured, rounded up). With φ = 0 it is `ζ_model ρ` against `min(ζ_req, ζ_model)`. Where
+//! a model is damped more than ζ_req it matters most: a second loop that takes 30 % of a
+//! 0.031 model mode's damping is predicted 0.022 ≥ 0.02 with φ = 0, while the machine's 0.0247
+//! falls to 0.0160 (belts ×1.2 of the family: 0.0157 measured); with φ = 0.25 the prediction is
+//! 0.0145.
 //!
 //! [`search_robust_margin`] fits the weights for each candidate cap R of the relative robust
 //! margin (`WeightsSpec::robust_margin_relative`), designs as `synthesize --tune-we` does and
-//! keeps the first candidate whose predicted damping meets the requirement with the spec's
+//! keeps, among the candidates whose predicted damping meets the requirement with the spec's
 //! margin on every model and whose predicted tracking on the nominal model is better than the
 //! first loop's alone (`‖(e/r)·Vr‖₂` against `u = r`,
-//! [`crate::synth::xy::PredictedTracking`]): the least conservative design that keeps the
-//! modes' damping and is worth closing. With a `latency_uncertainty_samples` demand the
+//! [`crate::synth::xy::PredictedTracking`]), the one predicted to track best. Every candidate
+//! of a round is tried: neither the damping kept nor the tracking is monotonic in R (on belts
+//! ×1.2 of the family R = 1.25 passes with a predicted 5.1× and R = 1.5 with 11.6×). With a `latency_uncertainty_samples` demand the
 //! candidates are tried with it first (until one tracks worse than the first loop: a larger
 //! R only makes the design more cautious) and, if none passes, again without it: the first loop
 //! with a frame more may ring so much (a light y slide) that every design covering it tracks
@@ -74,9 +94,12 @@ pub struct ModePrediction {
     pub model_zeta: f64,
     /// The damping kept, `ρ = 1 + Re L(jω_p)`.
     pub retention: f64,
-    /// `ζ_model ρ`.
+    /// The machine's own damping of the mode assumed: `ζ_model (1 − φ)`, φ the
+    /// [`DampingSearch::model_damping_excess`].
+    pub assumed_zeta: f64,
+    /// `ζ_model (1 − φ) + ζ_model (ρ − 1)`: the assumed damping shifted by the second loop.
     pub predicted_zeta: f64,
-    /// `min(ζ_req, ζ_model)`.
+    /// `min(ζ_req, ζ_model (1 − φ))`.
     pub required_zeta: f64,
 }
 
@@ -133,6 +156,7 @@ pub fn predict_modes(
     models: &[(String, StateSpace)],
     k: &StateSpace,
     required_zeta: f64,
+    model_damping_excess: f64,
 ) -> Result<Vec<ModePrediction>, DampingError> {
     if k.time.dt().is_none() {
         return Err(DampingError::Continuous { what: "the controller".into() });
@@ -157,13 +181,15 @@ pub fn predict_modes(
             let i = (0..scan.len()).fold(0, |b, i| if gj[i].norm() > gj[b].norm() { i } else { b });
             let cfb = -freqresp(k, &scan[i..=i])[0][(0, 1)];
             let retention = 1.0 + (cfb * gj[i]).re;
+            let assumed = zeta * (1.0 - model_damping_excess);
             out.push(ModePrediction {
                 model: name.clone(),
                 frequency_rad_s: scan[i],
                 model_zeta: zeta,
                 retention,
-                predicted_zeta: zeta * retention,
-                required_zeta: required_zeta.min(zeta),
+                assumed_zeta: assumed,
+                predicted_zeta: assumed + zeta * (retention - 1.0),
+                required_zeta: required_zeta.min(assumed),
             });
         }
     }
@@ -181,6 +207,9 @@ pub struct DampingSearch {
     /// The predicted damping must exceed the requirement by this factor (≥ 1): the
     /// prediction's error on the family (first order, friction-damped models).
     pub margin: f64,
+    /// φ in [0, 1): the share of an identified resonance's damping the machine may not have
+    /// (module docs, "The machine's damping").
+    pub model_damping_excess: f64,
 }
 
 /// One candidate of the search.
@@ -268,7 +297,12 @@ pub fn search_robust_margin(
                 }
                 Err(e) => return Err(e),
             };
-            let modes = predict_modes(models, &d.controller, search.required_damping)?;
+            let modes = predict_modes(
+                models,
+                &d.controller,
+                search.required_damping,
+                search.model_damping_excess,
+            )?;
             let worst = modes.into_iter().next();
             let tracking_improvement = d.predicted_tracking.improvement();
             let passed = worst.as_ref().is_none_or(|m| m.ratio() >= search.margin)
@@ -283,14 +317,16 @@ pub fn search_robust_margin(
                 passed,
             });
             designs.push(w);
-            if passed {
-                break 'rounds;
-            }
             // A larger R only makes the design more cautious: where the tracking already
             // falls short with the latency demand, the round without it is next.
             if latency > 0.0 && tracking_improvement < 1.0 {
-                continue 'rounds;
+                break;
             }
+        }
+        // Every candidate of the round is tried: neither the damping kept nor the tracking
+        // is monotonic in R (the module docs), so the first that passes is not the best.
+        if steps.iter().any(|s| s.passed) {
+            break;
         }
     }
     // None passed: the damping alone decides among the last round's designs (the latency
@@ -300,7 +336,12 @@ pub fn search_robust_margin(
     let last = steps.last().map_or(0.0, |s| s.latency_uncertainty_samples);
     let round: Vec<usize> =
         (0..steps.len()).filter(|&i| steps[i].latency_uncertainty_samples == last).collect();
-    let chosen = steps.iter().position(|s| s.passed).unwrap_or_else(|| {
+    let best_passed =
+        (0..steps.len()).filter(|&i| steps[i].passed).fold(None, |b: Option<usize>, i| match b {
+            Some(b) if steps[b].tracking_improvement >= steps[i].tracking_improvement => Some(b),
+            _ => Some(i),
+        });
+    let chosen = best_passed.unwrap_or_else(|| {
         round.iter().copied().find(|&i| ratio(&steps[i]) >= search.margin).unwrap_or_else(|| {
             round.iter().copied().fold(round[0], |b, i| {
                 if ratio(&steps[i]) > ratio(&steps[b]) {
@@ -399,7 +440,7 @@ mod tests {
         for delay in [false, true] {
             for c in [0.002, 0.005, 0.01] {
                 let k = controller(c, delay);
-                let m = predict_modes(&[("g".into(), g.clone())], &k, 0.02).unwrap();
+                let m = predict_modes(&[("g".into(), g.clone())], &k, 0.02, 0.0).unwrap();
                 assert_eq!(m.len(), 1, "one resonance: {m:?}");
                 let exact = exact_zeta(&g, c, delay, omega);
                 // First order in the loop gain at the peak, |L| = 25 c: the error is of order
@@ -421,6 +462,35 @@ mod tests {
     }
 
     #[test]
+    fn with_an_overdamped_model_the_shift_is_added_to_the_machines_own_damping() {
+        // The machine: ζ = 0.024 at 24 rad/s; its identified model: ζ = 0.03 (φ = 0.2, the
+        // share the family's models add at the torsion mode), the same residue to O(ζ²).
+        // The second loop's shift of the damping does not depend on ζ (first order), so
+        // ζ_model (1 − φ) + ζ_model (ρ − 1) predicts the machine's closed-loop damping, while
+        // ζ_model ρ overstates it by the excess.
+        let (omega, machine_zeta, model_zeta) = (24.0, 0.024, 0.03);
+        let (machine, model) = (resonance(omega, machine_zeta), resonance(omega, model_zeta));
+        let phi = 1.0 - machine_zeta / model_zeta;
+        for c in [0.002, 0.005, 0.01] {
+            let k = controller(c, true);
+            let m = predict_modes(&[("model".into(), model.clone())], &k, 0.02, phi).unwrap();
+            let exact = exact_zeta(&machine, c, true, omega);
+            // |L| at the machine's peak, c / (2 ζ): the first order's error ζ |L|².
+            let l = c / (2.0 * machine_zeta);
+            assert!(
+                (m[0].predicted_zeta - exact).abs() <= machine_zeta * l * l,
+                "c {c}: predicted {} against exact {exact}",
+                m[0].predicted_zeta
+            );
+            assert!((m[0].assumed_zeta - machine_zeta).abs() < 1e-9 * machine_zeta);
+            assert!((m[0].required_zeta - 0.02).abs() < 1e-15);
+            // Without the excess the model's damping is kept as the machine's: too high.
+            let plain = predict_modes(&[("model".into(), model.clone())], &k, 0.02, 0.0).unwrap();
+            assert!(plain[0].predicted_zeta - exact > 0.9 * (model_zeta - machine_zeta));
+        }
+    }
+
+    #[test]
     fn modes_are_sorted_worst_first_and_well_damped_poles_are_left_out() {
         let lightly = resonance(24.0, 0.02);
         let damped = resonance(24.0, 0.5);
@@ -429,6 +499,7 @@ mod tests {
             &[("damped".into(), damped), ("lightly".into(), lightly.clone())],
             &k,
             0.02,
+            0.0,
         )
         .unwrap();
         assert_eq!(m.len(), 1, "ζ = 0.5 is above MAX_MODE_ZETA: {m:?}");
@@ -438,7 +509,7 @@ mod tests {
         // A continuous model is refused.
         let other = StateSpace { time: TimeBase::Continuous, ..lightly };
         assert!(matches!(
-            predict_modes(&[("other".into(), other)], &k, 0.02),
+            predict_modes(&[("other".into(), other)], &k, 0.02, 0.0),
             Err(DampingError::Continuous { .. })
         ));
     }
