@@ -578,7 +578,7 @@ pub struct SearchReportWire {
     pub models: Vec<String>,
     /// The candidates tried, in order.
     pub steps: Vec<SearchStepWire>,
-    /// The R used (the first candidate that passed, else the best).
+    /// The R used (the passing candidate predicted to track best, else as `synth::damping` says).
     pub chosen_robust_margin_relative: f64,
     /// Whether a candidate passed.
     pub passed: bool,

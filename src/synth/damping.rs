@@ -57,8 +57,13 @@
 //! with a frame more may ring so much (a light y slide) that every design covering it tracks
 //! worse than the first loop alone (masses ×0.75 of the family: 0.26–0.28× predicted, 0.1×
 //! on the simulator), and robustness to a latency the machine does not have is not worth
-//! that. When no step passes, the damping alone chooses among the last round's designs, as
-//! it did before the tracking demand: the first that keeps it, else the best.
+//! that. When no step passes, the last round's designs whose predicted damping meets the
+//! requirement without the margin and that track better than the first loop are next, the
+//! best tracking of them (on masses ×1.25 of the family no candidate meets the margin: the
+//! best damping, R = 1.1, predicted 7.1× and gave 7.9× on the sweep; R = 1.75, 1.005 of the
+//! requirement, predicted 8.4× and gives 9.7×, with ζ 0.0207 against the first loop's
+//! 0.0197); else the damping alone chooses among them, as it did before the tracking demand:
+//! the first that keeps it with the margin, else the best ([`choose_step`]).
 //!
 //! References
 //! ----------
@@ -242,8 +247,8 @@ pub struct SearchReport {
     pub weights: WeightsDesign,
     /// The candidates tried, in order.
     pub steps: Vec<SearchStep>,
-    /// Index of the chosen step: the first that passed, else the one with the largest
-    /// worst ratio.
+    /// Index of the chosen step ([`choose_step`]): the best tracking of those that passed,
+    /// else of those meeting the requirement without the margin, else by the damping.
     pub chosen: usize,
     /// A latency round left off because its weights or design failed (the latency, the
     /// candidate and the error): the next round, without the latency, was run instead.
@@ -251,7 +256,7 @@ pub struct SearchReport {
 }
 
 /// Fits the weights and designs for each candidate of `search` (see the module
-/// documentation) and keeps the first whose predicted damping holds on every model.
+/// documentation) and keeps the one [`choose_step`] picks.
 ///
 /// # Errors
 /// [`DampingError`] from the fit, the design or the prediction of a candidate.
@@ -329,20 +334,31 @@ pub fn search_robust_margin(
             break;
         }
     }
-    // None passed: the damping alone decides among the last round's designs (the latency
-    // dropped, if it was asked for), as without the tracking demand: the first that keeps
-    // it, else the best.
+    let chosen = choose_step(&steps, search.margin);
+    Ok(SearchReport { weights: designs.swap_remove(chosen), steps, chosen, latency_failure })
+}
+
+/// The step the search keeps (module docs): the passing step predicted to track best; none
+/// passed: of the last round's steps (the latency dropped, if it was asked for), the best
+/// tracking of those whose predicted damping meets the requirement without the margin and that
+/// track better than the first loop alone; none: the damping alone decides, as it did before
+/// the tracking demand: the first that keeps it with the margin, else the best. `steps` must
+/// not be empty.
+fn choose_step(steps: &[SearchStep], margin: f64) -> usize {
     let ratio = |s: &SearchStep| s.worst.as_ref().map_or(f64::INFINITY, ModePrediction::ratio);
     let last = steps.last().map_or(0.0, |s| s.latency_uncertainty_samples);
-    let round: Vec<usize> =
-        (0..steps.len()).filter(|&i| steps[i].latency_uncertainty_samples == last).collect();
-    let best_passed =
-        (0..steps.len()).filter(|&i| steps[i].passed).fold(None, |b: Option<usize>, i| match b {
+    let in_round = |s: &SearchStep| s.latency_uncertainty_samples == last;
+    let best_tracking = |keep: &dyn Fn(&SearchStep) -> bool| {
+        (0..steps.len()).filter(|&i| keep(&steps[i])).fold(None, |b: Option<usize>, i| match b {
             Some(b) if steps[b].tracking_improvement >= steps[i].tracking_improvement => Some(b),
             _ => Some(i),
-        });
-    let chosen = best_passed.unwrap_or_else(|| {
-        round.iter().copied().find(|&i| ratio(&steps[i]) >= search.margin).unwrap_or_else(|| {
+        })
+    };
+    let unmargined =
+        |s: &SearchStep| in_round(s) && ratio(s) >= 1.0 && s.tracking_improvement >= 1.0;
+    best_tracking(&|s| s.passed).or_else(|| best_tracking(&unmargined)).unwrap_or_else(|| {
+        let round: Vec<usize> = (0..steps.len()).filter(|&i| in_round(&steps[i])).collect();
+        round.iter().copied().find(|&i| ratio(&steps[i]) >= margin).unwrap_or_else(|| {
             round.iter().copied().fold(round[0], |b, i| {
                 if ratio(&steps[i]) > ratio(&steps[b]) {
                     i
@@ -351,8 +367,7 @@ pub fn search_robust_margin(
                 }
             })
         })
-    });
-    Ok(SearchReport { weights: designs.swap_remove(chosen), steps, chosen, latency_failure })
+    })
 }
 
 #[cfg(test)]
@@ -488,6 +503,49 @@ mod tests {
             let plain = predict_modes(&[("model".into(), model.clone())], &k, 0.02, 0.0).unwrap();
             assert!(plain[0].predicted_zeta - exact > 0.9 * (model_zeta - machine_zeta));
         }
+    }
+
+    /// A step of candidate `r` with the worst ratio `ratio` (required 0.02), the tracking
+    /// improvement `t`, in the round of latency `lat`, passed as the search decides.
+    fn step(r: f64, ratio: f64, t: f64, lat: f64) -> SearchStep {
+        SearchStep {
+            robust_margin_relative: r,
+            we_scale: 1.0,
+            gamma: 1.0,
+            latency_uncertainty_samples: lat,
+            worst: Some(ModePrediction {
+                model: "m".into(),
+                frequency_rad_s: 24.0,
+                model_zeta: 0.02,
+                retention: ratio,
+                assumed_zeta: 0.02,
+                predicted_zeta: 0.02 * ratio,
+                required_zeta: 0.02,
+            }),
+            tracking_improvement: t,
+            passed: ratio >= 1.1 && t >= 1.0,
+        }
+    }
+
+    #[test]
+    fn the_search_keeps_the_best_tracking_step_of_the_best_tier() {
+        // Passing steps: the best tracking of them, wherever it is in the list.
+        let s = [step(1.0, 0.9, 12.0, 0.0), step(1.25, 1.2, 5.0, 0.0), step(1.5, 1.15, 11.0, 0.0)];
+        assert_eq!(choose_step(&s, 1.1), 2);
+        // None passes: the best tracking of those meeting the requirement without the margin
+        // (1.0 ≤ ratio < 1.1) that beat the first loop; not the best damping (index 1).
+        let s =
+            [step(1.0, 0.97, 10.0, 0.0), step(1.1, 1.05, 7.0, 0.0), step(1.75, 1.005, 8.4, 0.0)];
+        assert_eq!(choose_step(&s, 1.1), 2);
+        // ... only in the last round: the latency round's 1.05 is not taken.
+        let s = [step(1.0, 1.05, 9.0, 1.0), step(1.0, 0.9, 9.0, 0.0), step(2.0, 0.95, 3.0, 0.0)];
+        assert_eq!(choose_step(&s, 1.1), 2);
+        // Damping with the margin but tracking worse than the first loop: the first of those.
+        let s = [step(1.0, 0.9, 2.0, 0.0), step(2.0, 1.2, 0.8, 0.0), step(3.0, 1.3, 0.7, 0.0)];
+        assert_eq!(choose_step(&s, 1.1), 1);
+        // Nothing meets the requirement: the best damping.
+        let s = [step(1.0, 0.6, 11.0, 0.0), step(2.0, 0.98, 4.0, 0.0), step(3.0, 0.9, 5.0, 0.0)];
+        assert_eq!(choose_step(&s, 1.1), 1);
     }
 
     #[test]

@@ -279,10 +279,16 @@ fn weights_latency_demand_is_kept_while_a_design_with_it_beats_the_first_loop() 
                     >= 1.1 * s["worst"]["required_zeta"].as_f64().unwrap();
             assert_eq!(s["passed"], json!(damped && t >= 1.0), "{s}");
         }
-        // The chosen step is the first that passed, else one of the last round.
+        // The chosen step is the passing one predicted to track best, else one of the last
+        // round.
+        let t = |s: &serde_json::Value| s["tracking_improvement"].as_f64().unwrap();
         let chosen = steps
             .iter()
-            .find(|s| s["passed"] == json!(true))
+            .filter(|s| s["passed"] == json!(true))
+            .fold(None, |b: Option<&serde_json::Value>, s| match b {
+                Some(b) if t(b) >= t(s) => Some(b),
+                _ => Some(s),
+            })
             .unwrap_or_else(|| steps.last().unwrap());
         assert_eq!(w["latency_uncertainty_samples"], chosen["latency_uncertainty_samples"]);
         steps
@@ -388,6 +394,11 @@ fn weights_damping_search_bad_input_names_the_field_or_flag() {
             json!({"robust_margin_relative": [1.0], "margin": 0.9}),
             &["--damping-model", "m.json"],
             vec!["spec.json", ".damping_search.margin", "0.9"],
+        ),
+        (
+            json!({"robust_margin_relative": [1.0], "model_damping_excess": 1.0}),
+            &["--damping-model", "m.json"],
+            vec!["spec.json", ".damping_search.model_damping_excess", "1"],
         ),
         (
             serde_json::Value::Null,
