@@ -206,6 +206,11 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
             let wire = crate::io::weights::SearchReportWire::from_report(&report, search, names);
             design = report.weights;
             design.warnings.extend(latency_note);
+            for (candidate, error) in &report.failed {
+                design.warnings.push(WeightWarning::Note(format!(
+                    "damping search: robust_margin_relative {candidate} left out: {error}"
+                )));
+            }
             if !wire.passed {
                 let worst = step.worst.as_ref().map_or("no resonance".to_string(), |worst| {
                     format!(

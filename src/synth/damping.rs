@@ -253,6 +253,9 @@ pub struct SearchReport {
     /// A latency round left off because its weights or design failed (the latency, the
     /// candidate and the error): the next round, without the latency, was run instead.
     pub latency_failure: Option<(f64, f64, String)>,
+    /// Candidates of the round without a latency demand whose weights fit or design failed
+    /// (the candidate and the error), left out of `steps`.
+    pub failed: Vec<(f64, String)>,
 }
 
 /// Fits the weights and designs for each candidate of `search` (see the module
@@ -278,6 +281,7 @@ pub fn search_robust_margin(
         latencies.push(0.0);
     }
     let mut latency_failure = None;
+    let mut failed: Vec<(f64, DampingError)> = Vec::new();
     'rounds: for &latency in &latencies {
         for &candidate in &search.robust_margin_relative {
             let s = WeightsSpec {
@@ -300,7 +304,11 @@ pub fn search_robust_margin(
                     latency_failure = Some((latency, candidate, e.to_string()));
                     continue 'rounds;
                 }
-                Err(e) => return Err(e),
+                // Without it, the candidate is left out (and said so): another may design.
+                Err(e) => {
+                    failed.push((candidate, e));
+                    continue;
+                }
             };
             let modes = predict_modes(
                 models,
@@ -334,8 +342,19 @@ pub fn search_robust_margin(
             break;
         }
     }
+    if steps.is_empty() {
+        // Every candidate failed: the first failure is the stage's.
+        return Err(failed.swap_remove(0).1);
+    }
     let chosen = choose_step(&steps, search.margin);
-    Ok(SearchReport { weights: designs.swap_remove(chosen), steps, chosen, latency_failure })
+    let failed = failed.into_iter().map(|(c, e)| (c, e.to_string())).collect();
+    Ok(SearchReport {
+        weights: designs.swap_remove(chosen),
+        steps,
+        chosen,
+        latency_failure,
+        failed,
+    })
 }
 
 /// The step the search keeps (module docs): the passing step predicted to track best; none
