@@ -34,6 +34,13 @@ DECIMATE_Y ?= 1
 # friction-free at k = 4.6 kN/m, y = +0.25 m).
 IDENT := legs
 REVERSAL_V ?= 0.05
+# Every x model's bound also holds the distance between the high-order models of its two
+# records, the estimation and the validation run (identify --realisation-spread): with it
+# the bound covers the friction-free x loop on ≥ 95 % of the grid below 60 rad/s in every
+# fixed-y experiment of the default plant (96.4 %; 93.6 % without, the torsion mode at
+# k = 4.6 kN/m, y = −0.125 m uncovered). The y models are covered without it (100 %), and
+# with it a y design of a heavier head hunts at rest: `SPREAD_X=` leaves it out for x too.
+SPREAD_X ?= --realisation-spread
 # The frequency grid of the models, the bound and the weights (identify
 # --points-per-decade).
 POINTS_PER_DECADE ?= 50
@@ -195,7 +202,7 @@ $$(IT$(1))/models-x/.done: $$(IT$(1))/data-x/.done
 	for f in $$(IT$(1))/data-x/*-$(IDENT).csv; do b=$$$$(basename $$$$f -$(IDENT).csv); \
 	  $(BIN) identify $$$$f --validate $$(IT$(1))/data-x/$$$$b-$(IDENT)-reversed.csv --axis x \
 	    --input-column $$(IN_X$(1)) --output-column x_m --order $(LOW_ORDER) --decimate $(DECIMATE_X) \
-	    --exclude-reversals $(REVERSAL_V) --points-per-decade $(POINTS_PER_DECADE) -o $$(@D)/$$$$b.json \
+	    --exclude-reversals $(REVERSAL_V) --points-per-decade $(POINTS_PER_DECADE) $(SPREAD_X) -o $$(@D)/$$$$b.json \
 	    || $$(call ON_FAIL,$(1),x,2); done
 	touch $$@
 

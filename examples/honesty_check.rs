@@ -83,7 +83,13 @@ fn honest_share(
     };
     let omega = get(&g["omega_rad_s"]);
     let (re, im) = (get(&g["g_low"]["re"]), get(&g["g_low"]["im"]));
-    let (dn, bias) = (get(&g["delta_n"]), get(&g["bias"]));
+    let (dn, mut bias) = (get(&g["delta_n"]), get(&g["bias"]));
+    // identify --realisation-spread: the spread is part of the bound's bias (bound adds it).
+    if g["realisation_spread"].is_array() {
+        for (b, s) in bias.iter_mut().zip(get(&g["realisation_spread"])) {
+            *b += s;
+        }
+    }
     let gt = freqresp(truth, &omega);
     let idx: Vec<usize> = (0..omega.len()).filter(|&i| omega[i] < 60.0).collect();
     let miss = |i: usize| (Complex::new(re[i], im[i]) - gt[i]).norm();

@@ -73,6 +73,13 @@ pub struct IdentifyArgs {
     /// `ident_<axis>_legs` signals); the artifact's `reversals` says what was left out.
     #[arg(long, value_name = "V")]
     pub exclude_reversals: Option<f64>,
+    /// Fit the high-order ARX model to the --validate record as well, a second realisation of
+    /// the experiment, and add the two estimates' distance |Ĝn − Ĝn,val| to the bound's bias
+    /// parts (`grid.realisation_spread`): what the 3σ bound of one record misses (the
+    /// friction's effect on the identified resonances among it). Needs --validate; one
+    /// output column.
+    #[arg(long)]
+    pub realisation_spread: bool,
     /// Input delay (samples) of the actuator model: the PD acts on the current sample.
     #[arg(long, default_value_t = 0)]
     pub actuator_nk: usize,
@@ -464,6 +471,13 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
                 .into());
         }
     }
+    if args.realisation_spread && args.validate.is_none() {
+        return Err(InputError::new(
+            "the spread is that of the estimation record's model against the validation record's: give the second realisation with --validate",
+        )
+        .field("--realisation-spread")
+        .into());
+    }
     let out = Outputs::new()
         .input("RUN", &args.run)
         .input("--validate", &args.validate)
@@ -487,6 +501,7 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         omega_min: args.omega_min,
         points_per_decade: args.points_per_decade,
         exclude_reversals: args.exclude_reversals,
+        realisation_spread: args.realisation_spread,
     };
     let outputs = output_columns(&args.output)?;
     let output = outputs[0].as_str();
@@ -556,6 +571,14 @@ pub fn run(args: IdentifyArgs, ctx: &Context) -> Result<()> {
         None => None,
     };
     if outputs.len() > 1 {
+        if args.realisation_spread {
+            return Err(InputError::new(format!(
+                "is implemented for one output column, found {}",
+                outputs.len()
+            ))
+            .field("--realisation-spread")
+            .into());
+        }
         let first = Multi { est, val, axis, actuator, warnings };
         return run_multi(&args, ctx, out, &opts, &outputs, first);
     }

@@ -112,6 +112,10 @@ pub struct IdentOptions {
     /// position), with the velocity threshold v_min (output units per second), and fit an
     /// intercept per segment between them ([`reversal`]); None: every row (the thesis).
     pub exclude_reversals: Option<f64>,
+    /// With a validation record: fit the high-order ARX model to it as well and add the two
+    /// estimates' distance `|Ĝn − Ĝn,val|` to the bias parts of the bound
+    /// ([`FrequencyData::realisation_spread`]).
+    pub realisation_spread: bool,
 }
 
 /// Raw samples by which the reversal mask is widened on each side: the camera's frame
@@ -130,6 +134,7 @@ impl Default for IdentOptions {
             omega_min: 0.1,
             points_per_decade: 50,
             exclude_reversals: None,
+            realisation_spread: false,
         }
     }
 }
@@ -156,6 +161,12 @@ pub struct FrequencyData {
     pub delta_n_asymptotic: Vec<f64>,
     /// The bias |Ĝn − Ĝl|.
     pub bias: Vec<f64>,
+    /// With [`IdentOptions::realisation_spread`]: `|Ĝn − Ĝn,val|`, the high-order model of
+    /// the estimation record against that of the validation record, a second realisation of
+    /// the experiment (the best-linear-approximation view of Pintelon and Schoukens: what two
+    /// realisations disagree on is noise and nonlinear distortion, friction's included, that
+    /// the 3σ bound of one record does not see). `bound` adds it to the bias.
+    pub realisation_spread: Option<Vec<f64>>,
 }
 
 /// The validation figures.

@@ -325,7 +325,16 @@ pub fn identify(
     } else {
         (oe::reduce_min_variance(&high.arx, &high.p.u, opts.order)?, None)
     };
-    finish(high, low, order_selection, val, opts)
+    // A second realisation's high-order model, for the spread (fitted as the estimation's,
+    // the estimation record validating it).
+    let spread = match val {
+        Some(v) if opts.realisation_spread => Some(fit_high_order(v, Some(est), opts)?.g_high),
+        _ => None,
+    };
+    let mut id = finish(high, low, order_selection, val, opts)?;
+    id.freq.realisation_spread =
+        spread.map(|gv| id.freq.g_high.iter().zip(&gv).map(|(a, b)| (a - b).norm()).collect());
+    Ok(id)
 }
 
 /// What the identify stage has of one experiment before the low-order model: the prepared
@@ -705,6 +714,7 @@ pub(crate) fn finish(
             delta_n,
             delta_n_asymptotic,
             bias,
+            realisation_spread: None,
         },
         validation: v,
         warnings,

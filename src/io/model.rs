@@ -296,7 +296,11 @@ pub struct GridWire {
     pub delta_n_asymptotic: Vec<f64>,
     /// |Ĝn − Ĝl|.
     pub bias: Vec<f64>,
-    /// Δl = Δn + bias (eq. 3.27).
+    /// `identify --realisation-spread`: |Ĝn − Ĝn,val|, the estimation record's high-order
+    /// model against the validation record's; `bound` adds it to the bias.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub realisation_spread: Option<Vec<f64>>,
+    /// Δl = Δn + bias (eq. 3.27), + the realisation spread where there is one.
     pub delta_low: Vec<f64>,
 }
 
@@ -619,7 +623,14 @@ impl ModelWire {
                 delta_n_method: DELTA_N_METHOD.into(),
                 delta_n_asymptotic: f.delta_n_asymptotic.clone(),
                 bias: f.bias.clone(),
-                delta_low: f.delta_n.iter().zip(&f.bias).map(|(a, b)| a + b).collect(),
+                realisation_spread: f.realisation_spread.clone(),
+                delta_low: (0..f.delta_n.len())
+                    .map(|k| {
+                        f.delta_n[k]
+                            + f.bias[k]
+                            + f.realisation_spread.as_ref().map_or(0.0, |s| s[k])
+                    })
+                    .collect(),
             },
             validation: ValidationWire {
                 estimation: v.estimation.into(),
@@ -677,6 +688,9 @@ impl ModelWire {
         check("g_low", gl.len())?;
         check("delta_n", g.delta_n.len())?;
         check("bias", g.bias.len())?;
+        if let Some(s) = &g.realisation_spread {
+            check("realisation_spread", s.len())?;
+        }
         check("phi_v", g.phi_v.len())?;
         // Bounds, spectra and gains are magnitudes: non-negative, and below 1e150 so that
         // the cover's sums and the weight fits (squares, products) stay finite.
@@ -694,6 +708,9 @@ impl ModelWire {
         magnitudes("g_low", &mut gl.iter().map(|c| c.norm()))?;
         magnitudes("delta_n", &mut g.delta_n.iter().copied())?;
         magnitudes("bias", &mut g.bias.iter().copied())?;
+        if let Some(s) = &g.realisation_spread {
+            magnitudes("realisation_spread", &mut s.iter().copied())?;
+        }
         magnitudes("phi_v", &mut g.phi_v.iter().copied())?;
         let actuator_gain: Option<Vec<f64>> = match &g.tf_u {
             Some(t) => {
@@ -732,7 +749,11 @@ impl ModelWire {
             omega_rad_s: g.omega_rad_s.clone(),
             g: gl,
             delta_n: g.delta_n.clone(),
-            bias: g.bias.clone(),
+            // The bias parts: |Ĝn − Ĝl| and the realisation spread where there is one.
+            bias: match &g.realisation_spread {
+                Some(s) => g.bias.iter().zip(s).map(|(b, s)| b + s).collect(),
+                None => g.bias.clone(),
+            },
             phi_v: g.phi_v.clone(),
             actuator_gain,
             low_order: sys,

@@ -713,3 +713,69 @@ fn several_outputs_of_one_record_give_one_model_with_common_poles() {
         assert_fails(&identify(columns), 2, needles, &out);
     }
 }
+
+/// `--realisation-spread`: the distance of the two records' high-order models is recorded,
+/// is in `delta_low`, and `bound` adds it to the cover with bias; of a record with itself it
+/// is zero; on a linear system it is of the order of the noise (below the one-record 3σ Δn at
+/// most grid points); without `--validate` the flag is refused (exit 2, naming it).
+#[test]
+fn the_realisation_spread_is_recorded_and_added_to_the_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = write_run(dir.path(), "run.csv", 3000, 10, 1.0);
+    let val = write_run(dir.path(), "val.csv", 3000, 50, 1.0);
+    let identify = |val: &Path, spread: bool, out: &str| {
+        let mut args = vec!["identify", s(&run), "--validate", s(val), "--na", "10", "--nb", "10"];
+        args.extend(["--order", "2", "-o", out]);
+        if spread {
+            args.push("--realisation-spread");
+        }
+        let o = run_in(dir.path(), &args);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        read_json(&dir.path().join(out))
+    };
+    let get = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let plain = identify(&val, false, "plain.json");
+    assert!(plain["grid"].get("realisation_spread").is_none());
+    let m = identify(&val, true, "spread.json");
+    crate::schemas::assert_valid("model", &m);
+    let g = &m["grid"];
+    let (dn, bias, spread, dl) =
+        (get(&g["delta_n"]), get(&g["bias"]), get(&g["realisation_spread"]), get(&g["delta_low"]));
+    assert_eq!(spread.len(), dn.len());
+    // The estimation's model and bound are those without the flag.
+    assert_eq!(plain["grid"]["delta_n"], g["delta_n"]);
+    assert_eq!(plain["grid"]["bias"], g["bias"]);
+    for k in 0..dn.len() {
+        assert!(spread[k] >= 0.0);
+        assert!((dl[k] - (dn[k] + bias[k] + spread[k])).abs() <= 4.0 * f64::EPSILON * dl[k]);
+    }
+    // Two realisations of a linear system: their models differ by the noise's error, of the
+    // size of one record's 3σ bound or less (measured: the median ratio is 0.45, the largest 2.5).
+    let mut ratio: Vec<f64> = (0..dn.len()).map(|k| spread[k] / dn[k]).collect();
+    ratio.sort_by(f64::total_cmp);
+    assert!(ratio[ratio.len() / 2] < 1.0, "median spread / Δn {}", ratio[ratio.len() / 2]);
+    // A record against itself: the same model twice.
+    let same = identify(&run, true, "same.json");
+    assert!(get(&same["grid"]["realisation_spread"]).iter().all(|&x| x == 0.0));
+    // bound: one model is its own nominal, so its cover with bias is Δn + bias (+ spread).
+    let cover = |model: &str, out: &str| {
+        let o = run_in(dir.path(), &["bound", model, "-o", out]);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        get(&read_json(&dir.path().join(out))["cover"])
+    };
+    let (c0, c1) = (cover("plain.json", "b0.json"), cover("spread.json", "b1.json"));
+    for k in 0..c0.len() {
+        let expected = c0[k] + spread[k];
+        assert!(
+            (c1[k] - expected).abs() <= 8.0 * f64::EPSILON * expected,
+            "{k}: {} {expected}",
+            c1[k]
+        );
+    }
+    // Without a second realisation the flag is refused.
+    let out = dir.path().join("none.json");
+    let o = run_in(dir.path(), &["identify", s(&run), "--realisation-spread", "-o", s(&out)]);
+    assert_fails(&o, 2, &["--realisation-spread", "--validate"], &out);
+}
