@@ -32,8 +32,10 @@
 //! a model that is only damped more. The friction of the identification experiment does damp
 //! the models more than the friction-free machine the linearised check judges: on the plant
 //! family (examples/plants, the torsion mode at k = 4.6 kN/m, y = +0.25 m, the least damped
-//! point) the models' ζ exceeds the machine's by 15–24 % (0.0272 against 0.0215 on the
-//! default plant), at the stiffer springs by 0–5 %. The prediction is therefore
+//! point) the models' ζ exceeds the machine's by 15–24 % on 11 of the 18 plants (0.0272
+//! against 0.0215 on the default plant; less on the others, and on three whose model there
+//! is a near-undamped fit the model is damped less), at the stiffer springs by 0–5 %, at the
+//! well-damped modes at y = −0.125 m by 20–25 %. The prediction is therefore
 //! ```text
 //!     ζ' = ζ_model (1 − φ) + ζ_model (ρ − 1)    against    min(ζ_req, ζ_model (1 − φ)),
 //! ```
@@ -44,26 +46,26 @@
 //! falls to 0.0160 (belts ×1.2 of the family: 0.0157 measured); with φ = 0.25 the prediction is
 //! 0.0145.
 //!
-//! [`search_robust_margin`] fits the weights for each candidate cap R of the relative robust
-//! margin (`WeightsSpec::robust_margin_relative`), designs as `synthesize --tune-we` does and
-//! keeps, among the candidates whose predicted damping meets the requirement with the spec's
-//! margin on every model and whose predicted tracking on the nominal model is better than the
-//! first loop's alone (`‖(e/r)·Vr‖₂` against `u = r`,
-//! [`crate::synth::xy::PredictedTracking`]), the one predicted to track best. Every candidate
-//! of a round is tried: neither the damping kept nor the tracking is monotonic in R (on belts
-//! ×1.2 of the family R = 1.25 passes with a predicted 5.1× and R = 1.5 with 11.6×). With a `latency_uncertainty_samples` demand the
-//! candidates are tried with it first (until one tracks worse than the first loop: a larger
-//! R only makes the design more cautious) and, if none passes, again without it: the first loop
-//! with a frame more may ring so much (a light y slide) that every design covering it tracks
-//! worse than the first loop alone (masses ×0.75 of the family: 0.26–0.28× predicted, 0.1×
-//! on the simulator), and robustness to a latency the machine does not have is not worth
-//! that. When no step passes, the last round's designs whose predicted damping meets the
-//! requirement without the margin and that track better than the first loop are next, the
-//! best tracking of them (on masses ×1.25 of the family no candidate meets the margin: the
-//! best damping, R = 1.1, predicted 7.1× and gave 7.9× on the sweep; R = 1.75, 1.005 of the
-//! requirement, predicted 8.4× and gives 9.7×, with ζ 0.0207 against the first loop's
-//! 0.0197); else the damping alone chooses among them, as it did before the tracking demand:
-//! the first that keeps it with the margin, else the best ([`choose_step`]).
+//! [`search_robust_margin`] fits the weights for each candidate cap R of the relative robust margin
+//! (`WeightsSpec::robust_margin_relative`), designs as `synthesize --tune-we` does and keeps, among
+//! the candidates whose predicted damping meets the requirement with the spec's margin on every
+//! model and whose predicted tracking on the nominal model is better than the first loop's alone
+//! (`‖(e/r)·Vr‖₂` against `u = r`, [`crate::synth::xy::PredictedTracking`]), the one predicted to
+//! track best. Every candidate of a round is tried: neither the damping kept nor the tracking is
+//! monotonic in R (on belts ×1.2 of the family R = 1.25 passes with a predicted 5.1× and R = 1.5
+//! with 11.6×). With a `latency_uncertainty_samples` demand the candidates are tried with it first
+//! (until one tracks worse than the first loop: a larger R only makes the design more cautious)
+//! and, if none passes, again without it: the first loop with a frame more may ring so much (a
+//! light y slide) that every design covering it tracks worse than the first loop alone (masses
+//! ×0.75 of the family: 0.26–0.28× predicted, 0.1× on the simulator), and robustness to a latency
+//! the machine does not have is not worth that. When no step passes, the last round's designs whose
+//! predicted damping meets the requirement without the margin and that track better than the first
+//! loop are next, the best tracking of them (on masses ×1.25 of the family, measured before the x
+//! bound's realisation spread, no candidate meets the margin: the best damping, R = 1.1, predicted
+//! 7.1× and gave 7.9× on the sweep; R = 1.75, 1.005 of the requirement, predicted 8.4× and gives
+//! 9.7×, with ζ 0.0207 against the first loop's 0.0197); else the damping alone chooses among them,
+//! as it did before the tracking demand: the first that keeps it with the margin, else the best
+//! ([`choose_step`]).
 //!
 //! References
 //! ----------
