@@ -402,12 +402,16 @@ mod tests {
 
     /// A first loop with one resonance: `G(s) = ω² / (s² + 2ζω s + ω²)` at `DT` (ZOH).
     fn resonance(omega: f64, zeta: f64) -> StateSpace {
+        c2d_zoh(&continuous_resonance(omega, zeta), DT).unwrap()
+    }
+
+    /// `ω² / (s² + 2ζω s + ω²)`, continuous.
+    fn continuous_resonance(omega: f64, zeta: f64) -> StateSpace {
         let a = Mat::from_row_slice(2, 2, &[0.0, 1.0, -omega * omega, -2.0 * zeta * omega]);
         let b = Mat::from_row_slice(2, 1, &[0.0, omega * omega]);
         let c = Mat::from_row_slice(1, 2, &[1.0, 0.0]);
         let d = Mat::zeros(1, 1);
-        let g = StateSpace::new(a, b, c, d, TimeBase::Continuous).unwrap();
-        c2d_zoh(&g, DT).unwrap()
+        StateSpace::new(a, b, c, d, TimeBase::Continuous).unwrap()
     }
 
     /// `[Cpf, −Cfb]` with `Cfb = c z^{−delay}` (delay 0 or 1 sample) and Cpf = 0.
@@ -567,6 +571,41 @@ mod tests {
         // Nothing meets the requirement: the best damping.
         let s = [step(1.0, 0.6, 11.0, 0.0), step(2.0, 0.98, 4.0, 0.0), step(3.0, 0.9, 5.0, 0.0)];
         assert_eq!(choose_step(&s, 1.1), 1);
+    }
+
+    #[test]
+    fn a_candidate_that_fails_is_left_out_and_the_others_are_designed() {
+        // The synthetic x bound of the weights tests (a 25 rad/s torsion peak) and a nominal
+        // first loop with that mode, at the bound's 0.02 s. The cap 0.5 is refused by the
+        // weights fit (the spec's validation would refuse it before; here it stands for a
+        // candidate whose fit or design fails): it is left out and said so, 1 is designed.
+        let bound = crate::synth::weights::tests::synthetic_bound();
+        let spec = crate::synth::weights::tests::synthetic_spec();
+        let nominal = c2d_zoh(&continuous_resonance(25.0, 0.05), 0.02).unwrap();
+        let data = bound.on_bilinear_axis(0.02);
+        let search = DampingSearch {
+            robust_margin_relative: vec![0.5, 1.0],
+            required_damping: 0.02,
+            margin: 1.1,
+            model_damping_excess: 0.0,
+        };
+        let xy = XyOptions { tune_we: true, ..Default::default() };
+        let models = [("m".to_string(), nominal.clone())];
+        let r =
+            search_robust_margin(&spec, &data, &nominal, &data.omega_rad_s, &models, &search, &xy)
+                .unwrap();
+        assert_eq!(r.steps.len(), 1, "{:?}", r.failed);
+        assert_eq!(r.steps[0].robust_margin_relative, 1.0);
+        assert_eq!(r.chosen, 0);
+        assert_eq!(r.failed.len(), 1);
+        assert_eq!(r.failed[0].0, 0.5);
+        assert!(r.failed[0].1.contains("robust_margin_relative"), "{}", r.failed[0].1);
+        // Every candidate failing: the first failure is the stage's.
+        let none = DampingSearch { robust_margin_relative: vec![0.5, 0.25], ..search };
+        let e =
+            search_robust_margin(&spec, &data, &nominal, &data.omega_rad_s, &models, &none, &xy)
+                .unwrap_err();
+        assert!(matches!(e, DampingError::Weights { candidate, .. } if candidate == 0.5), "{e}");
     }
 
     #[test]

@@ -894,4 +894,4 @@ pub(crate) fn min_ratio(omega: &[f64], w: &[f64], l: &[f64]) -> Margin {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -128,7 +128,7 @@ fn the_bilinear_axis_warps_the_grid_and_drops_nyquist() {
 }
 
 /// The spec of the synthetic bound's tests: Vd and Wu fitted, margin 1, no delays.
-fn synthetic_spec() -> WeightsSpec {
+pub(crate) fn synthetic_spec() -> WeightsSpec {
     WeightsSpec {
         vr: "2.1/(s+4.6)^2".into(),
         vn: "5e-5".into(),
