@@ -7,8 +7,9 @@ use crate::io::bound::BoundWire;
 use crate::io::model::{ComplexWire, ModelWire};
 use crate::plot::svg::{Figure, Panel};
 
-/// Fig. 5.3b of the thesis for one model: |Ĝn|, |Ĝl|, the bound Δn and Δl = Δn + bias, on a
-/// log–log Bode magnitude panel (SVG text, deterministic).
+/// Fig. 5.3b of the thesis for one model: |Ĝn|, |Ĝl|, the bound Δn and Δl = Δn + bias (+ the
+/// realisation spread, `identify --realisation-spread`), on a log–log Bode magnitude panel (SVG
+/// text, deterministic).
 pub fn model_figure(m: &ModelWire, title: &str) -> Result<String, InputError> {
     let g = &m.grid;
     let w = &g.omega_rad_s;
@@ -22,7 +23,17 @@ pub fn model_figure(m: &ModelWire, title: &str) -> Result<String, InputError> {
         .line_styled("|Ĝn| (ARX)", w, &mag(&g.g_high, ".grid.g_high")?, "#7f7f7f", None)
         .line_styled("|Ĝl| (low order)", w, &mag(&g.g_low, ".grid.g_low")?, "#1f77b4", None)
         .line_styled("Δn (3σ)", w, &g.delta_n, "#d62728", Some("6 3"))
-        .line_styled("Δn + |Ĝn − Ĝl|", w, &g.delta_low, "#ff7f0e", Some("2 2"));
+        .line_styled(
+            if g.realisation_spread.is_some() {
+                "Δn + |Ĝn − Ĝl| + realisation spread"
+            } else {
+                "Δn + |Ĝn − Ĝl|"
+            },
+            w,
+            &g.delta_low,
+            "#ff7f0e",
+            Some("2 2"),
+        );
     Ok(Figure::new(title).panel(panel).to_svg())
 }
 

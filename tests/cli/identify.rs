@@ -756,6 +756,17 @@ fn the_realisation_spread_is_recorded_and_added_to_the_bound() {
     let mut ratio: Vec<f64> = (0..dn.len()).map(|k| spread[k] / dn[k]).collect();
     ratio.sort_by(f64::total_cmp);
     assert!(ratio[ratio.len() / 2] < 1.0, "median spread / Δn {}", ratio[ratio.len() / 2]);
+    // Fig. 5.3b names what its upper bound holds.
+    let svg = dir.path().join("m.svg");
+    let o = run_in(
+        dir.path(),
+        &["identify", s(&run), "--validate", s(&val), "--realisation-spread", "-o", "m2.json"]
+            .into_iter()
+            .chain(["--svg", s(&svg)])
+            .collect::<Vec<_>>(),
+    );
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("realisation spread"));
     // A record against itself: the same model twice.
     let same = identify(&run, true, "same.json");
     assert!(get(&same["grid"]["realisation_spread"]).iter().all(|&x| x == 0.0));
