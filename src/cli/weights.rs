@@ -220,7 +220,7 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
                         worst.frequency_rad_s,
                         worst.assumed_zeta,
                         worst.model_zeta,
-                        worst.model_zeta * (worst.retention - 1.0),
+                        worst.predicted_zeta - worst.assumed_zeta,
                         worst.retention,
                         worst.predicted_zeta,
                         worst.required_zeta

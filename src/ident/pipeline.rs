@@ -325,10 +325,10 @@ pub fn identify(
     } else {
         (oe::reduce_min_variance(&high.arx, &high.p.u, opts.order)?, None)
     };
-    // A second realisation's high-order model, for the spread (fitted as the estimation's,
-    // the estimation record validating it).
+    // A second realisation's high-order model, for the spread (fitted as the estimation's;
+    // only its response is used, so it is not validated).
     let spread = match val {
-        Some(v) if opts.realisation_spread => Some(fit_high_order(v, Some(est), opts)?.g_high),
+        Some(v) if opts.realisation_spread => Some(fit_high_order(v, None, opts)?.g_high),
         _ => None,
     };
     let mut id = finish(high, low, order_selection, val, opts)?;

@@ -522,11 +522,18 @@ mod tests {
                 "c {c}: predicted {} against exact {exact}",
                 m[0].predicted_zeta
             );
-            assert!((m[0].assumed_zeta - machine_zeta).abs() < 1e-9 * machine_zeta);
-            assert!((m[0].required_zeta - 0.02).abs() < 1e-15);
-            // Without the excess the model's damping is kept as the machine's: too high.
+            // ζ comes back from ln z of the ZOH pole, |z − 1| ≈ ωT = 0.24: its relative
+            // rounding is amplified by about 1/(ζ ω T) ≈ 140 (measured 5.1e-14, 230 ε).
+            let rel = (m[0].assumed_zeta - machine_zeta).abs() / machine_zeta;
+            assert!(rel <= 1000.0 * f64::EPSILON, "{rel:e}");
+            // min(ζ_req, 0.024 (1 + O(ε))) is ζ_req itself.
+            assert_eq!(m[0].required_zeta, 0.02);
+            // Without the excess the model's damping is kept as the machine's: too high by the
+            // excess, less the first order's error ζ |L|² at most (measured: 0.0060–0.0061 of
+            // an excess of 0.006).
             let plain = predict_modes(&[("model".into(), model.clone())], &k, 0.02, 0.0).unwrap();
-            assert!(plain[0].predicted_zeta - exact > 0.9 * (model_zeta - machine_zeta));
+            let over = plain[0].predicted_zeta - exact;
+            assert!(over >= model_zeta - machine_zeta - machine_zeta * l * l, "{over}");
         }
     }
 

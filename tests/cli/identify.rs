@@ -747,6 +747,7 @@ fn the_realisation_spread_is_recorded_and_added_to_the_bound() {
     // The estimation's model and bound are those without the flag.
     assert_eq!(plain["grid"]["delta_n"], g["delta_n"]);
     assert_eq!(plain["grid"]["bias"], g["bias"]);
+    // delta_low is the three terms' sum, rounded: a few ε of it whatever the order.
     for k in 0..dn.len() {
         assert!(spread[k] >= 0.0);
         assert!((dl[k] - (dn[k] + bias[k] + spread[k])).abs() <= 4.0 * f64::EPSILON * dl[k]);
@@ -776,6 +777,7 @@ fn the_realisation_spread_is_recorded_and_added_to_the_bound() {
         assert_eq!(code(&o), 0, "{}", stderr(&o));
         get(&read_json(&dir.path().join(out))["cover"])
     };
+    // Four additions in a different order on the two sides: 8 ε of the cover.
     let (c0, c1) = (cover("plain.json", "b0.json"), cover("spread.json", "b1.json"));
     for k in 0..c0.len() {
         let expected = c0[k] + spread[k];

@@ -195,6 +195,10 @@ fn weights_damping_search_records_what_the_delivered_controller_does_to_a_resona
     assert!((worst["predicted_zeta"].as_f64().unwrap() - zeta * got).abs() < 1e-15);
 }
 
+/// `weights` on the y test chain's bound and spec (`write_y_spec`), one frame of reference
+/// delay.
+const Y_WEIGHTS: [&str; 6] = ["weights", "b.json", "--spec", "spec.json", "--reference-delay", "1"];
+
 /// `dir/spec.json`: the y spec (examples/weights-y.json) with `latency_uncertainty_samples`.
 fn write_y_spec(dir: &Path, latency: f64) {
     let mut spec = read_json(&examples("weights-y.json"));
@@ -240,21 +244,7 @@ fn y_weights_with_latency(dir: &Path, plant: &str, latency: f64) -> (serde_json:
     let o = run_in(dir, &["bound", "m.json", "-o", "b.json"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     write_y_spec(dir, latency);
-    let o = run_in(
-        dir,
-        &[
-            "weights",
-            "b.json",
-            "--spec",
-            "spec.json",
-            "--reference-delay",
-            "1",
-            "--damping-model",
-            "m.json",
-            "-o",
-            "w.json",
-        ],
-    );
+    let o = run_in(dir, &[&Y_WEIGHTS[..], &["--damping-model", "m.json", "-o", "w.json"]].concat());
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     (read_json(&dir.join("w.json")), stderr(&o))
 }
@@ -329,23 +319,15 @@ fn weights_latency_demand_is_kept_while_a_design_with_it_beats_the_first_loop() 
     // checked here.)
     let d = dir.path();
     write_y_spec(d, 1.0);
+    let previous = [
+        &Y_WEIGHTS[..],
+        &["--previous", "k.json", "--first-loop-bound", "b.json", "-o", "w2.json"],
+    ]
+    .concat();
     for args in [
         &["synthesize", "--bound", "b.json", "--weights", "w.json", "--tune-we", "-o", "d.json"][..],
         &["reduce", "d.json", "--auto", "-o", "k.json"],
-        &[
-            "weights",
-            "b.json",
-            "--spec",
-            "spec.json",
-            "--reference-delay",
-            "1",
-            "--previous",
-            "k.json",
-            "--first-loop-bound",
-            "b.json",
-            "-o",
-            "w2.json",
-        ],
+        &previous,
     ] {
         let o = run_in(d, args);
         assert_eq!(code(&o), 0, "{args:?}: {}", stderr(&o));
