@@ -262,14 +262,18 @@ $(eval $(call ITERATION,3,$(RUNS)/iteration2))
 # run carries the encoder columns), bounded per channel, weighted per channel
 # (weights-x-mm.json: the x spec and each encoder's noise weight), designed on Fig. 5.4 with a
 # channel per measurement and reduced; the y loop keeps iteration 1's camera-only controller.
-# The eval is side by side with iteration 1's in the report (make report-mm).
+# The eval is side by side with iteration 1's in the report (make report-mm). The low order
+# of the common-pole models is MM_LOW_ORDER, above the camera-only LOW_ORDER: one set of
+# poles serves three outputs, and at order 6 the camera channel's cover is about twice the
+# camera-only one (README, "Several measurements").
 MM_OUTPUTS_X ?= x_m,enc_r_x,enc_l_x
+MM_LOW_ORDER ?= 10
 IT1MM := $(RUNS)/iteration1-mm
 $(IT1MM)/models-x/.done: $(BIN) $(RUNS)/iteration1/data-x/.done
 	rm -rf $(@D) && mkdir -p $(@D)
 	for f in $(RUNS)/iteration1/data-x/*-$(IDENT).csv; do b=$$(basename $$f -$(IDENT).csv); \
 	  $(BIN) identify $$f --validate $(RUNS)/iteration1/data-x/$$b-$(IDENT)-reversed.csv --axis x \
-	    --input-column u_x --output-column $(MM_OUTPUTS_X) --order $(LOW_ORDER) --decimate $(DECIMATE_X) \
+	    --input-column u_x --output-column $(MM_OUTPUTS_X) --order $(MM_LOW_ORDER) --decimate $(DECIMATE_X) \
 	    --exclude-reversals $(REVERSAL_V) --points-per-decade $(POINTS_PER_DECADE) -o $(@D)/$$b.json || exit $$?; done
 	touch $@
 $(IT1MM)/bound_x.json: $(IT1MM)/models-x/.done
@@ -359,6 +363,21 @@ $(FAMILY_RUNS)/%/fixed/eval.json: $(FAMILY_DIR)/%.json $(RUNS)/iteration1/contro
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $(RUNS)/iteration1/controller_x.json --controller $(RUNS)/iteration1/controller_y.json \
 	  -o $@ > $(@D)/evaluate.log 2>&1; echo "$*: fixed controllers, evaluate exit $$?"
+# The multi-measurement pipeline on each plant of the family (`make -j2 robustness-mm`):
+# iteration1-mm into runs/family/<plant>/iteration1-mm/ on that plant's camera-only
+# iteration 1 (its records and y controller), then the table runs/family/pipeline-mm.md
+# beside runs/family/pipeline.md.
+FAMILY_MM := $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/.pipeline-mm)
+$(FAMILY_RUNS)/%/.pipeline-mm: $(FAMILY_RUNS)/%/.pipeline $(SPECS)/weights-x-mm.json
+	-@$(MAKE) --no-print-directory iteration1-mm PLANT=$(FAMILY_DIR)/$*.json RUNS=$(FAMILY_RUNS)/$* > $(@D)/pipeline-mm.log 2>&1; \
+	  echo "$*: iteration 1-mm exit $$? (log $(@D)/pipeline-mm.log)"
+	@touch $@
+.PHONY: robustness-mm
+robustness-mm: $(FAMILY_MM)
+	@echo "== the multi-measurement pipeline re-run on each plant (runs/family/pipeline-mm.md)"
+	@$(BIN) summary $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/iteration1-mm/eval.json) --up 2 --allow-missing -o $(FAMILY_RUNS)/pipeline-mm.md
+	@$(BIN) summary $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/iteration1/eval.json) --up 2 --allow-missing -o $(FAMILY_RUNS)/pipeline.md
+
 robustness: $(FAMILY_PIPE) $(FAMILY_FIXED)
 	@echo "== the pipeline re-run on each plant (runs/family/pipeline.md)"
 	@$(BIN) summary $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/iteration1/eval.json) --up 2 --allow-missing -o $(FAMILY_RUNS)/pipeline.md

@@ -188,7 +188,7 @@ fn uncontrollable_axis_modes(
     let size = frobenius(a).max(size);
     let scale = frobenius(a).hypot(frobenius(b)).max(pbh_size).max(f64::MIN_POSITIVE);
     let mut w = Vec::new();
-    for l in ev.iter().filter(|l| l.im >= 0.0 && on_axis(a, **l, size)) {
+    for l in ev.iter().filter(|l| l.im >= 0.0 && on_axis(a, **l, &ev, size)) {
         if b.ncols() > 0 && pbh_sigma(a, b, *l) / scale > PBH_TOL {
             continue;
         }
@@ -199,17 +199,26 @@ fn uncontrollable_axis_modes(
 }
 
 /// Whether the computed eigenvalue λ of `a` lies on the imaginary axis to within what the
-/// computation can tell: `|Re λ| ≤ size · max(AXIS_TOL, 100 n ε κ(λ))`, κ(λ) = 1/|yᴴx| the
-/// eigenvalue's condition number (x, y its unit right and left eigenvectors, here the
-/// singular vectors of the smallest singular value of `a − λI`). A computed eigenvalue is
-/// within ε‖a‖κ(λ) of the exact one (Wilkinson; Stewart & Sun 1990, IV.2): a simple,
-/// well-conditioned zero at −2e-7 of a plant of size 1 is off the axis, a zero on it
-/// is at the rounding level, and a double one (a Jordan block, computed as ±√ε‖a‖) has
-/// κ ≈ 1/√ε, so its error bound covers it. The bound is capped at √ε‖a‖, the error of a
-/// double eigenvalue, so that a double pole well off the axis (a weight's (s + 4.6)²)
-/// whose computed eigenvectors are parallel to rounding (κ ≈ 1e9) is not taken for one on
-/// it.
-fn on_axis(a: &Mat, l: Complex<f64>, size: f64) -> bool {
+/// computation can tell: `|Re λ| ≤ size · max(AXIS_TOL, err)`, with `err` the eigenvalue's
+/// error bound relative to `size`:
+/// - a simple one: `100 n ε κ(λ)`, κ(λ) = 1/|yᴴx| its condition number (x, y its unit right
+///   and left eigenvectors, here the singular vectors of the smallest singular value of
+///   `a − λI`). A computed eigenvalue is within ε‖a‖κ(λ) of the exact one (Wilkinson;
+///   Stewart & Sun 1990, IV.2): a simple, well-conditioned zero at −2e-7 of a plant of size
+///   1 is off the axis, a zero on it is at the rounding level.
+/// - a (nearly) defective one, where the first-order bound no longer holds (κ ≥ 1/√ε): at
+///   most `100 n √ε`, the error of a Jordan block of two (computed as λ₀ ± √(ε‖a‖c), c its
+///   coupling), and at most twice the distance `d` to the nearest other computed
+///   eigenvalue (relative to `size`, and not below `100 n ε`). A cluster's members are each
+///   within about its spread of the exact eigenvalues: a Jordan block's computed split *is*
+///   the perturbation's effect (so a double zero on the axis, split ±√ε‖a‖ across it, stays
+///   on it), and exact eigenvalues δ₀ apart move by ~ε‖a‖c/δ₀ < δ₀ once the split is
+///   resolved. So a computed pair at −0.0029 split by 1.5e-9 in a plant of size 107
+///   (κ ≈ 6e9: the zero pencil of a multi-measurement x design of order 8, measured) is off
+///   the axis, and a double pole well off the axis (a weight's (s + 4.6)²)
+///   whose computed eigenvectors are parallel to rounding (κ ≈ 1e9) is not taken for one on
+///   it either.
+fn on_axis(a: &Mat, l: Complex<f64>, ev: &[Complex<f64>], size: f64) -> bool {
     let n = a.nrows();
     let re = l.re.abs();
     if re <= AXIS_TOL * size {
@@ -219,11 +228,26 @@ fn on_axis(a: &Mat, l: Complex<f64>, size: f64) -> bool {
         return false;
     }
     let kappa = eigenvalue_condition(a, l);
-    // ε κ(λ) is the first-order error of a simple eigenvalue; a (nearly) defective one is
-    // off by at most about √ε (a Jordan block of two), however large κ comes out: a double
-    // pole of a weight at −4.6 rad/s (κ ≈ 1e9 from nearly parallel eigenvectors) is not on
-    // the axis.
-    re <= 1e2 * n as f64 * (EPS * kappa).min(EPS.sqrt()) * size
+    let simple = EPS * kappa;
+    let err = if simple < EPS.sqrt() {
+        1e2 * n as f64 * simple
+    } else {
+        // The nearest other computed eigenvalue (λ itself appears once in `ev`: skip the
+        // first exact match only, so that a computed exact double counts as a neighbour).
+        let mut skipped = false;
+        let d = ev
+            .iter()
+            .filter(|m| {
+                let same = !skipped && **m == l;
+                skipped |= same;
+                !same
+            })
+            .map(|m| (m - l).norm())
+            .fold(f64::INFINITY, f64::min);
+        let cluster = (2.0 * d / size).max(1e2 * n as f64 * EPS);
+        (1e2 * n as f64 * EPS.sqrt()).min(cluster)
+    };
+    re <= err * size
 }
 
 /// ‖M‖_F without overflow (the sum of squares scaled by the largest entry, as DNRM2).
@@ -445,6 +469,40 @@ mod tests {
             other => panic!("expected P21ZeroOnAxis, got {other}"),
         }
         assert!(e.to_string().contains("P21") && e.to_string().contains("imaginary axis"), "{e}");
+    }
+
+    /// The axis test on a nearly defective pair: a Jordan block of two at λ₀ with coupling
+    /// 100 inside a 30 × 30 matrix of Frobenius norm ≈ 140 (κ of its computed eigenvalues
+    /// ≈ 1e8–1e9).
+    /// Off the axis at λ₀ = −0.003 (the √ε cap alone, 100·30·√ε·‖a‖ ≈ 6.2e-3, would put it
+    /// on), on it at λ₀ = 0 (computed as ±√(ε‖a‖·100) ≈ ±1.5e-6, straddling the axis).
+    #[test]
+    fn a_nearly_defective_pair_is_on_the_axis_only_when_it_is_there() {
+        let block = |l0: f64| {
+            let mut a = Mat::zeros(30, 30);
+            for i in 2..30 {
+                a[(i, i)] = -1.0 - i as f64;
+            }
+            a[(0, 0)] = l0;
+            a[(1, 1)] = l0;
+            a[(0, 1)] = 100.0;
+            // Coupled to the rest, so that the block is not computed exactly.
+            for i in 2..30 {
+                a[(0, i)] = 1.0;
+                a[(i, 1)] = 1.0;
+            }
+            a
+        };
+        for (l0, want) in [(-0.003, false), (0.0, true)] {
+            let a = block(l0);
+            let size = super::frobenius(&a);
+            let ev = super::eigenvalues(&a).unwrap();
+            let pair: Vec<_> = ev.iter().filter(|l| (l.re - l0).abs() < 1e-3).collect();
+            assert_eq!(pair.len(), 2, "λ₀ = {l0}: {ev:?}");
+            for l in pair {
+                assert_eq!(super::on_axis(&a, *l, &ev, size), want, "λ₀ = {l0}: λ = {l}");
+            }
+        }
     }
 
     #[test]
