@@ -259,13 +259,25 @@ fn auto_order(
             crate::Error::numerical(e).context(args.input.display())
         }
     })?;
-    let AutoReduction { reduction: mut red, gamma: g, full_gamma: full, warnings, passed_over } =
-        found;
+    let AutoReduction {
+        reduction: mut red,
+        gamma: g,
+        full_gamma: full,
+        warnings,
+        passed_over,
+        underdamped,
+    } = found;
     red.warnings.extend(warnings.iter().map(|w| ReduceWarning::Note(w.to_string())));
     if !passed_over.is_empty() {
         red.warnings.push(ReduceWarning::Note(format!(
             "--auto passed over candidates that could not be computed: {}",
             passed_over.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ")
+        )));
+    }
+    if !underdamped.is_empty() {
+        red.warnings.push(ReduceWarning::Note(format!(
+            "--auto passed over candidates that ring at the controller's sample time: {}",
+            underdamped.iter().map(ToString::to_string).collect::<Vec<_>>().join("; ")
         )));
     }
     // The weighted Hankel values' note is expected with the weighting: in the brief form it

@@ -16,7 +16,13 @@
 //! model to 1); where the corrected candidate misses the criterion and the plain one meets
 //! it, the plain one is taken, with a warning. The first candidate that meets the
 //! criterion is returned. A candidate whose projection or residualisation is singular (a
-//! multiple σ at the split) is passed over, and the search goes on.
+//! multiple σ at the split) is passed over, and the search goes on; so is a discrete
+//! candidate that meets the criterion with a pole damped less than half the least damped
+//! pole of the full-order controller ([`least_damping`], ζ = −ln|z| / |ln z|): the inverse Tustin map sends a pole
+//! near z = −1 far into the left half plane, so the closed-loop γ does not see it, but at
+//! the controller's sample time it rings at the Nyquist frequency, and `evaluate`'s damping
+//! check fails on it (measured: a multi-measurement x controller reduced from 26 to 7
+//! states moved the full order's pole at z = −0.916, ζ 0.028, to −0.9885, ζ 0.0037).
 //!
 //! References: B. F. Enns, "Model reduction with balanced realizations: an error bound and
 //! a frequency weighted generalization", CDC 1984; the thesis' section 5.1.3 (controller
@@ -103,6 +109,60 @@ impl fmt::Display for PassedOver {
     }
 }
 
+/// A discrete candidate that met the γ criterion and was passed over for a pole damped less
+/// than half the least damped pole of the full-order controller.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Underdamped {
+    /// The order tried.
+    pub order: usize,
+    /// The Gramians.
+    pub weighting: Weighting,
+    /// The method.
+    pub method: Method,
+    /// Its least damped pole's ζ.
+    pub zeta: f64,
+    /// The full-order controller's least ζ.
+    pub full_zeta: f64,
+}
+
+impl fmt::Display for Underdamped {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "order {}, {} ({} weighting): a pole damped {:.4}, below half the full order's \
+             least {:.4}",
+            self.order,
+            self.method.label(),
+            self.weighting.label(),
+            self.zeta,
+            self.full_zeta
+        )
+    }
+}
+
+/// The least damping ζ = −ln|z| / |ln z| of a discrete system's poles (1 for a pole at
+/// z = 0 or on the positive real axis inside the unit circle, below 0 outside it); `None`
+/// for a continuous system or when the eigenvalues cannot be computed.
+pub fn least_damping(k: &StateSpace) -> Option<f64> {
+    if !k.time.is_discrete() {
+        return None;
+    }
+    let poles = crate::lti::poles::poles(k).ok()?;
+    Some(
+        poles
+            .iter()
+            .map(|z| {
+                if z.norm() == 0.0 {
+                    1.0
+                } else {
+                    let s = z.ln();
+                    -s.re / s.norm()
+                }
+            })
+            .fold(1.0, f64::min),
+    )
+}
+
 /// A warning of the search about the reduction it returns.
 #[derive(Debug, Clone, PartialEq)]
 pub enum AutoWarning {
@@ -143,6 +203,9 @@ pub struct AutoReduction {
     pub warnings: Vec<AutoWarning>,
     /// The candidates passed over on the way (empty when none was).
     pub passed_over: Vec<PassedOver>,
+    /// The discrete candidates that met the γ criterion and were passed over for a pole
+    /// less damped than half the full order's least damped one.
+    pub underdamped: Vec<Underdamped>,
 }
 
 /// Why a closed-loop norm could not be computed.
@@ -266,7 +329,9 @@ pub fn auto_order(
 ) -> Result<AutoReduction, AutoError> {
     let full = closed_loop_norm(plant, k)?.ok_or(AutoError::FullOrderUnstable)?;
     let limit = opts.gamma_ratio * full;
+    let full_zeta = least_damping(k);
     let mut passed_over = Vec::new();
+    let mut underdamped = Vec::new();
     for order in 1..=k.nstates() {
         for &(weighting, method) in &opts.candidates {
             let mut red = match reduce_candidate(plant, k, order, weighting, method) {
@@ -302,12 +367,19 @@ pub fn auto_order(
                 None => closed_loop_norm_against(plant, &red.sys, limit)?,
             };
             if let Some(gamma) = g.filter(|&g| g <= limit) {
+                if let (Some(full_zeta), Some(zeta)) = (full_zeta, least_damping(&red.sys)) {
+                    if zeta < 0.5 * full_zeta {
+                        underdamped.push(Underdamped { order, weighting, method, zeta, full_zeta });
+                        continue;
+                    }
+                }
                 return Ok(AutoReduction {
                     reduction: red,
                     gamma,
                     full_gamma: full,
                     warnings,
                     passed_over,
+                    underdamped,
                 });
             }
         }
@@ -332,6 +404,28 @@ mod tests {
         let (wire, k, _) = crate::io::design::read_design(path).unwrap();
         let plant = wire.generalized_plant.as_ref().unwrap().to_plant().unwrap();
         (plant, k, wire.closed_loop.norm)
+    }
+
+    /// ζ = −ln|z| / |ln z| of a discrete system's least damped pole: the reduced
+    /// controller's ringing pole at z = −0.9885 of the module docs (ζ = 0.011567 / √(0.011567²
+    /// + π²) = 0.003682, to 1e-6 of the rounded pole), a pole at 0 and a real positive one
+    /// count as 1, one outside the unit circle below 0; none for a continuous system.
+    #[test]
+    fn least_damping_is_that_of_the_least_damped_pole() {
+        let diag = |p: &[f64], time: TimeBase| {
+            let n = p.len();
+            let a = crate::linalg::Mat::from_fn(n, n, |i, j| if i == j { p[i] } else { 0.0 });
+            let b = crate::linalg::Mat::from_element(n, 1, 1.0);
+            let c = crate::linalg::Mat::from_element(1, n, 1.0);
+            StateSpace::new(a, b, c, crate::linalg::Mat::zeros(1, 1), time).unwrap()
+        };
+        let dt = TimeBase::Discrete { dt: 0.01 };
+        let z = least_damping(&diag(&[0.5, 0.0, -0.9885], dt)).unwrap();
+        let want = 0.9885f64.ln().abs() / 0.9885f64.ln().hypot(std::f64::consts::PI);
+        assert!((z - want).abs() <= 1e-12 && (z - 0.003682).abs() < 1e-6, "{z} vs {want}");
+        assert_eq!(least_damping(&diag(&[0.5, 0.0], dt)), Some(1.0));
+        assert!(least_damping(&diag(&[0.5, 1.01], dt)).unwrap() < 0.0);
+        assert_eq!(least_damping(&diag(&[-1.0], TimeBase::Continuous)), None);
     }
 
     /// The closed-loop norm is a property of the transfer function: the same controller in
