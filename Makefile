@@ -258,47 +258,71 @@ $(eval $(call ITERATION,2,$(RUNS)/iteration1))
 $(eval $(call ITERATION,3,$(RUNS)/iteration2))
 
 # Iteration 1 with several measurements (issue 18): the x loop reads the camera and the
-# shaft-end encoders (MM_OUTPUTS_X), identified together from iteration 1's records (every
-# run carries the encoder columns), bounded per channel, weighted per channel
+# shaft-end encoders (MM_OUTPUTS_X), identified together from the records of an iteration 1
+# (every run carries the encoder columns), bounded per channel, weighted per channel
 # (weights-x-mm.json: the x spec and each encoder's noise weight), designed on Fig. 5.4 with a
-# channel per measurement and reduced; the y loop keeps iteration 1's camera-only controller.
-# The eval is side by side with iteration 1's in the report (make report-mm). The low order
-# of the common-pole models is MM_LOW_ORDER, above the camera-only LOW_ORDER: one set of
-# poles serves three outputs, and at order 6 the camera channel's cover is about twice the
-# camera-only one (README, "Several measurements").
+# channel per measurement and reduced; the y loop keeps that iteration's camera-only
+# controller. The low order of the common-pole models is MM_LOW_ORDER, above the camera-only
+# LOW_ORDER: one set of poles serves three outputs, and at order 6 the camera channel's cover
+# is about twice the camera-only one (README, "Several measurements").
+# The machine's x first loop blends the motor encoder into its measurement at weight
+# MM_ENCODER_WEIGHT_X (the thesis' recommendation after [Gerwen 1990]: 0.4; `xytable plant
+# --encoder-weight-x` writes the plant file with it, $(IT1MM)/plant.json), so iteration 0 and
+# iteration 1 run again on that machine into $(IT1MM)/blend/ (their camera-only second loop
+# is a result of its own), and the multi-measurement design starts from its records. With
+# MM_ENCODER_WEIGHT_X=0 it starts from $(RUNS)/iteration1 on the thesis' first loop. The
+# eval is side by side with the others in the report (make report-mm).
 MM_OUTPUTS_X ?= x_m,enc_r_x,enc_l_x
 MM_LOW_ORDER ?= 10
+MM_ENCODER_WEIGHT_X ?= 0.4
 IT1MM := $(RUNS)/iteration1-mm
-$(IT1MM)/models-x/.done: $(BIN) $(RUNS)/iteration1/data-x/.done
+ifeq ($(MM_ENCODER_WEIGHT_X),0)
+MM_BASE := $(RUNS)
+MM_PLANT := $(PLANT)
+MM_EVALS := $(RUNS)/iteration1/eval.json
+else
+MM_BASE := $(IT1MM)/blend
+MM_PLANT := $(IT1MM)/plant.json
+MM_EVALS := $(RUNS)/iteration1/eval.json $(MM_BASE)/iteration1/eval.json
+$(MM_PLANT): $(PLANT) $(BIN)
+	mkdir -p $(@D) && $(BIN) plant $(PLANT) --encoder-weight-x $(MM_ENCODER_WEIGHT_X) -o $@
+$(MM_BASE)/iteration1/eval.json: $(MM_PLANT) $(BIN) $(SPECS)/weights-x.json $(SPECS)/weights-y.json
+	@$(MAKE) --no-print-directory iteration1 PLANT=$(MM_PLANT) RUNS=$(MM_BASE)
+endif
+MM_IT0 := $(MM_BASE)/iteration0
+MM_IT1 := $(MM_BASE)/iteration1
+MM_COMP_FILES := $(patsubst $(IT0)/%,$(MM_IT0)/%,$(COMP_FILES))
+MM_COMP := $(foreach f,$(MM_COMP_FILES),--compensation $(f))
+$(IT1MM)/models-x/.done: $(BIN) $(MM_IT1)/eval.json
 	rm -rf $(@D) && mkdir -p $(@D)
-	for f in $(RUNS)/iteration1/data-x/*-$(IDENT).csv; do b=$$(basename $$f -$(IDENT).csv); \
-	  $(BIN) identify $$f --validate $(RUNS)/iteration1/data-x/$$b-$(IDENT)-reversed.csv --axis x \
+	for f in $(MM_IT1)/data-x/*-$(IDENT).csv; do b=$$(basename $$f -$(IDENT).csv); \
+	  $(BIN) identify $$f --validate $(MM_IT1)/data-x/$$b-$(IDENT)-reversed.csv --axis x \
 	    --input-column u_x --output-column $(MM_OUTPUTS_X) --order $(MM_LOW_ORDER) --decimate $(DECIMATE_X) \
 	    --exclude-reversals $(REVERSAL_V) --points-per-decade $(POINTS_PER_DECADE) -o $(@D)/$$b.json || exit $$?; done
 	touch $@
 $(IT1MM)/bound_x.json: $(IT1MM)/models-x/.done
 	$(BIN) bound $(IT1MM)/models-x/*.json --nominal auto -o $@
-$(IT1MM)/weights_x.json: $(IT1MM)/bound_x.json $(SPECS)/weights-x-mm.json $(IT0)/friction_x.json
-	$(BIN) weights $< --spec $(SPECS)/weights-x-mm.json --reference-delay-from $(IT0)/friction_x.json \
+$(IT1MM)/weights_x.json: $(IT1MM)/bound_x.json $(SPECS)/weights-x-mm.json
+	$(BIN) weights $< --spec $(SPECS)/weights-x-mm.json --reference-delay-from $(MM_IT0)/friction_x.json \
 	  $$(for f in $(IT1MM)/models-x/*.json; do printf -- '--damping-model %s ' "$$f"; done) -o $@
 $(IT1MM)/design_x.json: $(IT1MM)/bound_x.json $(IT1MM)/weights_x.json
 	$(BIN) synthesize --bound $(IT1MM)/bound_x.json --weights $(IT1MM)/weights_x.json --tune-we -o $@
 $(IT1MM)/controller_x.json: $(IT1MM)/design_x.json
 	$(BIN) reduce $< --auto -o $@
-$(IT1MM)/controller_y.json: $(RUNS)/iteration1/controller_y.json
-	mkdir -p $(@D) && cp $< $@
-$(IT1MM)/eval.json: $(IT1MM)/controller_x.json $(IT1MM)/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json $(COMP_FILES) $(RUNS)/iteration1/bound_y.json
-	$(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json $(COMP) \
-	  --bound $(IT1MM)/bound_x.json --bound $(RUNS)/iteration1/bound_y.json \
+$(IT1MM)/controller_y.json: $(MM_IT1)/eval.json
+	mkdir -p $(@D) && cp $(MM_IT1)/controller_y.json $@
+$(IT1MM)/eval.json: $(IT1MM)/controller_x.json $(IT1MM)/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json
+	$(BIN) evaluate --plant $(MM_PLANT) --campaign $(CAMPAIGNS)/test-grid.json $(MM_COMP) \
+	  --bound $(IT1MM)/bound_x.json --bound $(MM_IT1)/bound_y.json \
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $(IT1MM)/controller_x.json --controller $(IT1MM)/controller_y.json \
-	  $$(for f in $(IT1MM)/models-x/*.json $(RUNS)/iteration1/models-y/*.json; do printf -- '--model %s ' "$$f"; done) \
+	  $$(for f in $(IT1MM)/models-x/*.json $(MM_IT1)/models-y/*.json; do printf -- '--model %s ' "$$f"; done) \
 	  --plots $(IT1MM)/plots -o $@ || { s=$$?; test -f $@ || exit $$s; }
 .PHONY: iteration1-mm report-mm
 iteration1-mm: $(IT1MM)/eval.json
 	@$(call CLOSE,$<)
-$(RUNS)/report-mm.html: $(RUNS)/iteration1/eval.json $(IT1MM)/eval.json $(BIN)
-	$(BIN) report $(RUNS)/iteration1/eval.json $(IT1MM)/eval.json -o $@ || { s=$$?; rm -f $@; exit $$s; }
+$(RUNS)/report-mm.html: $(MM_EVALS) $(IT1MM)/eval.json $(BIN)
+	$(BIN) report $(MM_EVALS) $(IT1MM)/eval.json -o $@ || { s=$$?; rm -f $@; exit $$s; }
 report-mm: $(RUNS)/report-mm.html
 	@echo "Camera-only and multi-measurement iteration 1 side by side: $(RUNS)/report-mm.html"
 
@@ -364,8 +388,9 @@ $(FAMILY_RUNS)/%/fixed/eval.json: $(FAMILY_DIR)/%.json $(RUNS)/iteration1/contro
 	  --controller $(RUNS)/iteration1/controller_x.json --controller $(RUNS)/iteration1/controller_y.json \
 	  -o $@ > $(@D)/evaluate.log 2>&1; echo "$*: fixed controllers, evaluate exit $$?"
 # The multi-measurement pipeline on each plant of the family (`make -j2 robustness-mm`):
-# iteration1-mm into runs/family/<plant>/iteration1-mm/ on that plant's camera-only
-# iteration 1 (its records and y controller), then the table runs/family/pipeline-mm.md
+# iteration1-mm into runs/family/<plant>/iteration1-mm/ (with its iteration 1 on the blended
+# first loop in iteration1-mm/blend/), then the tables runs/family/pipeline-mm.md and
+# runs/family/pipeline-blend.md (the blended first loop with the camera-only second loop)
 # beside runs/family/pipeline.md.
 FAMILY_MM := $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/.pipeline-mm)
 $(FAMILY_RUNS)/%/.pipeline-mm: $(FAMILY_RUNS)/%/.pipeline $(SPECS)/weights-x-mm.json
@@ -376,6 +401,8 @@ $(FAMILY_RUNS)/%/.pipeline-mm: $(FAMILY_RUNS)/%/.pipeline $(SPECS)/weights-x-mm.
 robustness-mm: $(FAMILY_MM)
 	@echo "== the multi-measurement pipeline re-run on each plant (runs/family/pipeline-mm.md)"
 	@$(BIN) summary $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/iteration1-mm/eval.json) --up 2 --allow-missing -o $(FAMILY_RUNS)/pipeline-mm.md
+	@echo "== the camera-only pipeline on each plant with the x first loop's blend (runs/family/pipeline-blend.md)"
+	@$(BIN) summary $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/iteration1-mm/blend/iteration1/eval.json) --up 4 --allow-missing -o $(FAMILY_RUNS)/pipeline-blend.md
 	@$(BIN) summary $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/iteration1/eval.json) --up 2 --allow-missing -o $(FAMILY_RUNS)/pipeline.md
 
 robustness: $(FAMILY_PIPE) $(FAMILY_FIXED)

@@ -12,6 +12,7 @@ pub mod export;
 pub mod friction;
 pub mod identify;
 pub mod messages;
+pub mod plant;
 pub mod reduce;
 pub mod report;
 pub mod robustness;
@@ -80,6 +81,9 @@ pub enum Command {
     /// the system of any artifact that holds one (statespace, generalized_plant, controller,
     /// design, model).
     Analyze(analyze::AnalyzeArgs),
+    /// Check a plant file and write it again, optionally with a first loop's motor encoder
+    /// blended into its measurement (`--encoder-weight-x 0.4`: the thesis' recommendation).
+    Plant(plant::PlantArgs),
     /// Discretise a continuous system: Tustin (optionally prewarped) or zero-order hold.
     C2d(c2d::C2dArgs),
     /// Map a discrete system to continuous time by the inverse Tustin transformation.
@@ -225,6 +229,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<(), Error> {
         Command::Analyze(args) => analyze::run(&args, ctx),
         Command::Synthesize(args) => synthesize::run(args, ctx),
         Command::Weights(args) => weights::run(args, ctx),
+        Command::Plant(args) => plant::run(args, ctx),
         Command::C2d(args) => c2d::run(args, ctx),
         Command::D2c(args) => c2d::run_d2c(args, ctx),
         Command::Simulate(args) => simulate::run(args, ctx),

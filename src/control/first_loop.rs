@@ -28,6 +28,10 @@ pub struct PdAxis {
     pub beta: f64,
     /// The friction compensation `W_c(p_m) sign(v_m)` (the thesis: a constant W_c).
     pub compensation: FrictionCompensation,
+    /// The weight α of the axis' motor encoder in the measured position,
+    /// `p_m = (1 − α) camera + α encoder` (0: the camera alone, the thesis' first loop; the
+    /// thesis' recommendation after [Gerwen 1990], 0.4).
+    pub encoder_weight: f64,
 }
 
 impl PdAxis {
@@ -50,6 +54,7 @@ impl PdAxis {
             compensation: with_compensation.then(|| self.compensation.clone()),
             f_max,
             dt,
+            encoder_weight: self.encoder_weight,
         }
     }
 }
@@ -81,6 +86,7 @@ impl FrictionCompensation {
 mod tests {
     use super::*;
     use crate::control::kernel::{self, LawParams, Memory, Sample};
+    use crate::control::Axis;
 
     fn pd() -> PdAxis {
         PdAxis {
@@ -88,6 +94,7 @@ mod tests {
             omega0_rad_s: 3.0,
             beta: 0.7,
             compensation: FrictionCompensation::constant(30.0),
+            encoder_weight: 0.0,
         }
     }
 
@@ -98,6 +105,7 @@ mod tests {
             let law = LawParams {
                 r_index: 0,
                 m_index: 1,
+                e_index: 1,
                 first: pd().law(246.0, 0.01, true),
                 second: None,
                 anti_windup: true,
@@ -124,6 +132,41 @@ mod tests {
         // A big step clips.
         let o = fl.update(1.0, 0.14e-3);
         assert!(o.clipped && o.force == 246.0, "{o:?}");
+    }
+
+    /// With the motor encoder blended in at α = 0.4 the law reads `[r_x, x_m, enc_r_x]` and
+    /// acts on `p_m = 0.6 x_m + 0.4 enc_r_x`: from rest at 0, u = 1 mm, x_m = 0,
+    /// enc_r_x = 0.5 mm gives p_m = 0.2 mm, v_m = 0.02 m/s and
+    /// F_PD = 360 (1e-3 − 2e-4) + 168 (0.1 − 0.02) = 13.728 N; the compensation follows the
+    /// camera (still at rest: none), and switches on when the camera moves. A second loop
+    /// that reads the encoder already is not given it twice.
+    #[test]
+    fn the_blended_law_reads_the_motor_encoder() {
+        use crate::control::{AxisLaw, ControlLaw, SecondLoop};
+        let blended = PdAxis { encoder_weight: 0.4, ..pd() };
+        let mut law = AxisLaw::new(Axis::X, blended.law(246.0, 0.01, true), None);
+        assert_eq!(law.inputs(), ["r_x", "x_m", "enc_r_x"]);
+        law.reset(&[0.0, 0.0, 0.0]);
+        let o = law.sample(&[1e-3, 0.0, 0.5e-3]);
+        // 360·8e-4 + 168·0.08, each term's rounding ≤ ε of 13.7.
+        assert!((o.f_pd - 13.728).abs() < 1e-13, "{o:?}");
+        assert_eq!(o.compensation, 0.0);
+        assert_eq!(law.sample(&[1e-3, 0.14e-3, 0.5e-3]).compensation, 30.0);
+        let camera_only = AxisLaw::new(Axis::X, pd().law(246.0, 0.01, true), None);
+        assert_eq!(camera_only.inputs(), ["r_x", "x_m"]);
+        let sys = crate::lti::StateSpace::new(
+            crate::linalg::Mat::from_element(1, 1, 0.5),
+            crate::linalg::Mat::zeros(1, 3),
+            crate::linalg::Mat::from_element(1, 1, 1.0),
+            crate::linalg::Mat::from_row_slice(1, 3, &[1.0, -1.0, 0.0]),
+            crate::lti::TimeBase::Discrete { dt: 0.01 },
+        )
+        .unwrap();
+        let columns = ["r_x".to_string(), "x_m".to_string(), "enc_r_x".to_string()];
+        let k = SecondLoop::with_inputs(&sys, 0.01, &columns, Axis::X).unwrap();
+        let law = AxisLaw::new(Axis::X, blended.law(246.0, 0.01, true), Some(k));
+        assert_eq!(law.inputs(), columns);
+        assert_eq!(law.params().e_index, 2);
     }
 
     #[test]

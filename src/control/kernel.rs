@@ -10,13 +10,17 @@
 //! by the caller (`f64::sin` in the simulator; a `core`-only sine in the exported module).
 //!
 //! Purpose, at each sample k (period T) with the inputs `in` (the reference `r`, the
-//! measured position `p_m` and, with a second loop, its further measurements):
+//! measured position and, with a second loop, its further measurements; with a blend, the
+//! motor encoder):
 //! ```text
+//!     p_m   = in[m]                 (the camera), or (1 − α) in[m] + α in[e] with the motor
+//!             encoder blended in at weight α (the thesis' recommendation after [Gerwen 1990])
 //!     u     = C x + D in            at a second-loop sample (every `ratio` samples from the reset), else the held u
 //!             (u = r without a second loop)
 //!     v_m   = (p_m[k] − p_m[k−1]) / T,   ṙ = (u[k] − u[k−1]) / T
 //!     F_PD  = P (u − p_m) + D_pd (ṙ − v_m)
-//!     F     = clip(C_f(p_m, v_m) + F_PD, ±F_max)
+//!     F     = clip(C_f(p_m, v_m) + F_PD, ±F_max)   (with a blend, C_f of the camera's
+//!             reading and velocity)
 //!     x⁺    = A x + B in − L (u − u_r)   at a second-loop sample; u_r the realisable
 //!             reference when F was clipped (Hanus conditioning), else u_r = u
 //! ```
@@ -95,6 +99,9 @@ pub struct FirstLoopParams {
     pub f_max: f64,
     /// Sample time T (s).
     pub dt: f64,
+    /// The motor encoder's weight α in the measured position, `(1 − α) camera + α encoder`
+    /// (0: the camera alone, the thesis' first loop).
+    pub encoder_weight: f64,
 }
 
 /// The start at rest of a second loop: the steady states `xs_j = (I − A)⁻¹ B_j` of the
@@ -143,8 +150,12 @@ pub struct SecondParams<'a> {
 pub struct LawParams<'a> {
     /// Index of the reference r in the inputs.
     pub r_index: usize,
-    /// Index of the measured position p_m (the first loop's measurement) in the inputs.
+    /// Index of the measured position (the camera, the first loop's measurement) in the
+    /// inputs.
     pub m_index: usize,
+    /// Index of the motor encoder in the inputs, read when the first loop blends it in
+    /// (`first.encoder_weight` ≠ 0; else unused).
+    pub e_index: usize,
     /// The first loop.
     pub first: FirstLoopParams,
     /// The second loop, `None` for the first loop alone.
@@ -161,6 +172,9 @@ pub struct Memory {
     pub prev_u: f64,
     /// The first loop's previous measurement p_m[k−1] (m).
     pub prev_pm: f64,
+    /// The camera's previous reading (m): with the motor encoder blended in, the friction
+    /// compensation follows the camera (the slides' motion), not the blend.
+    pub prev_camera: f64,
     /// The second loop's output held since its last sample (m).
     pub u_held: f64,
     /// Samples since the last second-loop sample (0 at a second-loop sample).
@@ -219,6 +233,17 @@ pub fn second_output(k: &SecondParams<'_>, x: &[f64], inputs: &[f64]) -> f64 {
     u
 }
 
+/// The first loop's measured position p_m: the camera `in[m]`, or with the motor encoder
+/// blended in at weight α, `(1 − α) in[m] + α in[e]`.
+pub fn measured_position(law: &LawParams<'_>, inputs: &[f64]) -> f64 {
+    let w = law.first.encoder_weight;
+    if w == 0.0 {
+        inputs[law.m_index]
+    } else {
+        (1.0 - w) * inputs[law.m_index] + w * inputs[law.e_index]
+    }
+}
+
 /// Starts the law at rest at `inputs` (the inputs of the rest position): the first loop as
 /// if it had held the reference r and measured p_m; the second loop at the steady state
 /// that sends u = r (see `control::second_loop`). `x` is the second loop's state (length n,
@@ -227,7 +252,8 @@ pub fn reset(law: &LawParams<'_>, mem: &mut Memory, x: &mut [f64], inputs: &[f64
     let r0 = inputs[law.r_index];
     let a0 = inputs[law.m_index];
     mem.prev_u = r0;
-    mem.prev_pm = a0;
+    mem.prev_pm = measured_position(law, inputs);
+    mem.prev_camera = a0;
     mem.phase = 0;
     mem.u_held = 0.0;
     let Some(k) = &law.second else { return };
@@ -296,7 +322,7 @@ pub fn step(
     sin: fn(f64) -> f64,
 ) -> Sample {
     let r = inputs[law.r_index];
-    let p_m = inputs[law.m_index];
+    let p_m = measured_position(law, inputs);
     let (u, second_sample) = match &law.second {
         Some(k) if mem.phase == 0 => (second_output(k, x, inputs), true),
         Some(_) => (mem.u_held, false),
@@ -307,10 +333,16 @@ pub fn step(
     let v_m = (p_m - mem.prev_pm) / fl.dt;
     let r_dot = (u - mem.prev_u) / fl.dt;
     let f_pd = fl.p * (u - p_m) + fl.d * (r_dot - v_m);
+    // The compensation acts on the slides' friction, so with a blend it follows the camera
+    // (the end-effector's motion): the motor end swinging on a stuck slide does not switch
+    // it (with the blend's velocity it fed a hunting limit cycle at the stiff springs).
+    let camera = inputs[law.m_index];
     let compensation = match &fl.compensation {
-        Some(w) => w.force_with(p_m, v_m, sin),
+        Some(w) if fl.encoder_weight == 0.0 => w.force_with(p_m, v_m, sin),
+        Some(w) => w.force_with(camera, (camera - mem.prev_camera) / fl.dt, sin),
         None => 0.0,
     };
+    mem.prev_camera = camera;
     let raw = compensation + f_pd;
     let force = raw.clamp(-fl.f_max, fl.f_max);
     let clipped = force != raw;

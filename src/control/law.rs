@@ -13,16 +13,19 @@
 use crate::control::kernel::{self, FirstLoopParams, LawParams, Memory, Sample};
 use crate::control::{Axis, ControlLaw, SecondLoop};
 
-/// The kernel's view of a law (without a second loop the inputs are `[r, p_m]`).
+/// The kernel's view of a law (without a second loop the inputs are `[r, p_m]`, and the
+/// motor encoder after them when the first loop blends it in; `e_index` its place).
 fn params<'a>(
     first: &FirstLoopParams,
     second: Option<&'a SecondLoop>,
     anti_windup: bool,
+    e_index: usize,
 ) -> LawParams<'a> {
     let (r_index, m_index) = second.map_or((0, 1), SecondLoop::indices);
     LawParams {
         r_index,
         m_index,
+        e_index,
         first: first.clone(),
         second: second.map(SecondLoop::params),
         anti_windup,
@@ -37,6 +40,7 @@ pub struct AxisLaw {
     second: Option<SecondLoop>,
     anti_windup: bool,
     inputs: Vec<String>,
+    e_index: usize,
     outputs: Vec<String>,
     mem: Memory,
     x: Vec<f64>,
@@ -45,11 +49,22 @@ pub struct AxisLaw {
 
 impl AxisLaw {
     /// The law of `axis` with the first loop `first` and an optional second loop, with
-    /// anti-windup conditioning; at rest at 0 until [`ControlLaw::reset`].
+    /// anti-windup conditioning; at rest at 0 until [`ControlLaw::reset`]. Its inputs are
+    /// the second loop's (or `[r, p_m]`), then the axis' motor encoder when the first loop
+    /// blends it in and the second loop does not read it already.
     pub fn new(axis: Axis, first: FirstLoopParams, second: Option<SecondLoop>) -> Self {
-        let inputs = match &second {
+        let mut inputs = match &second {
             Some(k) => k.columns(axis),
             None => axis.law_columns().to_vec(),
+        };
+        let encoder = axis.motor_encoder_column();
+        let e_index = match inputs.iter().position(|c| c == encoder) {
+            Some(i) => i,
+            None if first.encoder_weight != 0.0 => {
+                inputs.push(encoder.to_string());
+                inputs.len() - 1
+            }
+            None => 1,
         };
         let n = second.as_ref().map_or(0, SecondLoop::nstates);
         AxisLaw {
@@ -58,6 +73,7 @@ impl AxisLaw {
             second,
             anti_windup: true,
             inputs,
+            e_index,
             outputs: vec![format!("F_{}", axis.label())],
             mem: Memory::default(),
             x: vec![0.0; n],
@@ -89,13 +105,13 @@ impl AxisLaw {
 
     /// The law's numbers for the kernel.
     pub fn params(&self) -> LawParams<'_> {
-        params(&self.first, self.second.as_ref(), self.anti_windup)
+        params(&self.first, self.second.as_ref(), self.anti_windup, self.e_index)
     }
 
     /// One sample with everything it computes (the reference sent to the first loop, the
     /// PD part, the force, whether it clipped).
     pub fn sample(&mut self, inputs: &[f64]) -> Sample {
-        let law = params(&self.first, self.second.as_ref(), self.anti_windup);
+        let law = params(&self.first, self.second.as_ref(), self.anti_windup, self.e_index);
         kernel::step(&law, &mut self.mem, &mut self.x, &mut self.scratch, inputs, f64::sin)
     }
 

@@ -61,6 +61,15 @@ impl Axis {
         }
     }
 
+    /// The CSV column of the axis' motor encoder (`enc_r_x`, the x shaft's motor end θ_R;
+    /// `enc_y`, motor 2's pulley), the one a first loop may blend into its measurement.
+    pub fn motor_encoder_column(self) -> &'static str {
+        match self {
+            Axis::X => "enc_r_x",
+            Axis::Y => "enc_y",
+        }
+    }
+
     /// The CSV columns of `xytable simulate` a law of this axis reads at least: the
     /// reference `r_<axis>` and the measured position `<axis>_m`.
     pub fn law_columns(self) -> [String; 2] {

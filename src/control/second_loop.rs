@@ -396,7 +396,15 @@ mod tests {
         LawParams {
             r_index: 0,
             m_index: 1,
-            first: FirstLoopParams { p: 1.0, d: 0.0, compensation: None, f_max, dt: 0.01 },
+            e_index: 1,
+            first: FirstLoopParams {
+                p: 1.0,
+                d: 0.0,
+                compensation: None,
+                f_max,
+                dt: 0.01,
+                encoder_weight: 0.0,
+            },
             second: Some(k.params()),
             anti_windup: true,
         }
@@ -440,7 +448,7 @@ mod tests {
         assert!(k.is_conditioned());
         let law = around(&k, 0.1);
         let (r, a) = (1.0, 0.2);
-        let mut mem = Memory { prev_u: 0.0, prev_pm: a, u_held: 0.0, phase: 0 };
+        let mut mem = Memory { prev_u: 0.0, prev_pm: a, prev_camera: a, u_held: 0.0, phase: 0 };
         let mut x = [0.3];
         // u = 0.3 + 2 − 0.02 = 2.28; F = 2.28 − 0.2 clipped to 0.1: u_r = 0.3.
         let u = step(&law, &mut mem, &mut x, [r, a]);

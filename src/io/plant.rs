@@ -137,6 +137,13 @@ pub struct PdAxisWire {
     pub omega0_rad_s: f64,
     pub beta: f64,
     pub friction_compensation_n: f64,
+    /// The motor encoder's weight α in the measured position (absent: 0, the camera alone).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub encoder_weight: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// First loop on the wire.
@@ -434,6 +441,12 @@ impl PdAxisWire {
                 self.friction_compensation_n,
                 "force in N",
             )?),
+            encoder_weight: check(
+                &f("encoder_weight"),
+                self.encoder_weight,
+                (0.0..=1.0).contains(&self.encoder_weight),
+                "a weight in [0, 1]",
+            )?,
         })
     }
 }
@@ -591,6 +604,16 @@ impl PlantWire {
                 },
             },
         };
+        for (axis, pd) in [("x", &plant.first_loop.x), ("y", &plant.first_loop.y)] {
+            if pd.encoder_weight != 0.0 && !plant.encoders.enabled {
+                return Err(InputError::new(format!(
+                    "the first loop blends the motor encoder in at weight {}, but the plant's \
+                     encoders are off (.encoders.enabled): switch them on, or set the weight to 0",
+                    pd.encoder_weight
+                ))
+                .field(format!(".first_loop.{axis}.encoder_weight")));
+            }
+        }
         let longest = crate::sim::experiment::MAX_SAMPLES as f64 * sample_time_s;
         for (field, d) in [
             (".signals.ident_x.duration_s", plant.signals.ident_x.duration_s),
@@ -686,6 +709,29 @@ mod tests {
         let mut v: serde_json::Value = serde_json::from_str(EXAMPLE).unwrap();
         f(&mut v);
         v.to_string()
+    }
+
+    /// A first loop's motor encoder weight: absent is 0 (the thesis' loop), a weight in
+    /// [0, 1] is kept, one outside is refused naming the field, and a weight with the
+    /// encoders off is refused naming it and the switch.
+    #[test]
+    fn the_first_loops_encoder_weight_is_checked() {
+        assert_eq!(parse(EXAMPLE).unwrap().first_loop.x.encoder_weight, 0.0);
+        let p = parse(&edit(|v| v["first_loop"]["x"]["encoder_weight"] = 0.4.into())).unwrap();
+        assert_eq!((p.first_loop.x.encoder_weight, p.first_loop.y.encoder_weight), (0.4, 0.0));
+        let e = parse(&edit(|v| v["first_loop"]["y"]["encoder_weight"] = 1.5.into())).unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains(".first_loop.y.encoder_weight") && text.contains("1.5"), "{text}");
+        let e = parse(&edit(|v| {
+            v["first_loop"]["x"]["encoder_weight"] = 0.4.into();
+            v["encoders"] = serde_json::json!({"enabled": false});
+        }))
+        .unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains(".first_loop.x.encoder_weight") && text.contains(".encoders.enabled"),
+            "{text}"
+        );
     }
 
     #[test]

@@ -407,9 +407,10 @@ mod tests {
     }
 
     /// ζ = −ln|z| / |ln z| of a discrete system's least damped pole: the reduced
-    /// controller's ringing pole at z = −0.9885 of the module docs (ζ = 0.011567 / √(0.011567²
-    /// + π²) = 0.003682, to 1e-6 of the rounded pole), a pole at 0 and a real positive one
-    /// count as 1, one outside the unit circle below 0; none for a continuous system.
+    /// controller's ringing pole at z = −0.9885 of the module docs (ζ = 0.011567 over
+    /// √(0.011567² + π²), 0.003682 to 1e-6 of the rounded pole), a pole at 0 and a real
+    /// positive one count as 1, one outside the unit circle below 0; none for a continuous
+    /// system.
     #[test]
     fn least_damping_is_that_of_the_least_damped_pole() {
         let diag = |p: &[f64], time: TimeBase| {

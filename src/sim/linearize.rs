@@ -10,8 +10,11 @@
 //! with `ξ = [q; q̇ (2n); a_e[k−1] … a_e[k−L−1] (L+1); u[k−1]]` (n coordinates of the
 //! axis, L the camera latency in samples): the plant `M q̈ + C q̇ + K q = b F` discretised
 //! exactly with a zero-order hold on F, the camera `a_m[k] = a_e[k−L]`, and the PD of
-//! eq. 4.5 `F = P (u − a_m) + (D/T)(u − u[k−1] − a_m + a_m[k−1])`. The continuous plant
-//! (F → a_e) is available too ([`plant_x`], [`plant_y`]).
+//! eq. 4.5 `F = P (u − a_m) + (D/T)(u − u[k−1] − a_m + a_m[k−1])`. A first loop that blends
+//! the axis' motor encoder θ into its measurement at weight α (`first_loop.<axis>.
+//! encoder_weight`) acts on `p_m = (1 − α) a_m + α θ` instead, θ read at the sample, and the
+//! state gains θ[k−1] after u[k−1]. The continuous plant (F → a_e) is available too
+//! ([`plant_x`], [`plant_y`]).
 //!
 //! With the plant's encoders on, [`first_loop_x_measured`] and [`first_loop_y_measured`]
 //! add their outputs, named by the run's CSV columns: `enc_r_x = θ_R[k]`, `enc_l_x = θ_L[k]`
@@ -91,12 +94,25 @@ pub fn zoh(sys: &StateSpace, dt: f64) -> (Mat, Mat) {
 }
 
 /// The first loop closed around a continuous plant (F → a_e), outputs `[a_m, F_PD, a_e]`.
-pub fn close_first_loop(plant_c: &StateSpace, pd: &PdAxis, dt: f64, latency: usize) -> StateSpace {
+/// `encoder` is the plant state (a coordinate of q) of the axis' motor encoder, read when
+/// the first loop blends it into its measurement (`pd.encoder_weight` = α ≠ 0): the PD then
+/// acts on `p_m[k] = (1 − α) a_m[k] + α θ[k]` (the encoder at the sample, no delay), and the
+/// state gains θ[k−1] after u[k−1].
+pub fn close_first_loop(
+    plant_c: &StateSpace,
+    pd: &PdAxis,
+    dt: f64,
+    latency: usize,
+    encoder: usize,
+) -> StateSpace {
     let (ad, bd) = zoh(plant_c, dt);
     let np = plant_c.nstates();
     let nd = latency + 1;
-    let ns = np + nd + 1;
+    let alpha = pd.encoder_weight;
+    let blended = alpha != 0.0;
+    let ns = np + nd + 1 + usize::from(blended);
     let iu = np + nd; // u[k−1]
+    let ith = iu + 1; // θ[k−1], with a blend
     let ce = plant_c.c.row(0).into_owned();
     // a_m[k] and a_m[k−1] as rows over the state.
     let mut am = Mat::zeros(1, ns);
@@ -107,9 +123,19 @@ pub fn close_first_loop(plant_c: &StateSpace, pd: &PdAxis, dt: f64, latency: usi
     }
     let mut am_prev = Mat::zeros(1, ns);
     am_prev[(0, np + latency)] = 1.0;
+    // The PD's measurement p_m[k] and p_m[k−1]: the camera, or the blend.
+    let (pm, pm_prev) = if blended {
+        let mut th = Mat::zeros(1, ns);
+        th[(0, encoder)] = 1.0;
+        let mut th_prev = Mat::zeros(1, ns);
+        th_prev[(0, ith)] = 1.0;
+        (&am * (1.0 - alpha) + &th * alpha, &am_prev * (1.0 - alpha) + &th_prev * alpha)
+    } else {
+        (am.clone(), am_prev)
+    };
     let (p, d) = (pd.p(), pd.d() / dt);
-    // F = (P + D/T) u − (P + D/T) a_m + (D/T) a_m[k−1] − (D/T) u[k−1]
-    let mut f_row = &am * (-(p + d)) + &am_prev * d;
+    // F = (P + D/T) u − (P + D/T) p_m + (D/T) p_m[k−1] − (D/T) u[k−1]
+    let mut f_row = &pm * (-(p + d)) + &pm_prev * d;
     f_row[(0, iu)] -= d;
     let f_u = p + d;
     let mut a = Mat::zeros(ns, ns);
@@ -125,18 +151,23 @@ pub fn close_first_loop(plant_c: &StateSpace, pd: &PdAxis, dt: f64, latency: usi
     for j in 1..nd {
         a[(np + j, np + j - 1)] = 1.0;
     }
-    // u[k−1]⁺ = u.
+    // u[k−1]⁺ = u; θ[k−1]⁺ = θ.
     b[(iu, 0)] = 1.0;
+    if blended {
+        a[(ith, encoder)] = 1.0;
+    }
     let mut c = Mat::zeros(3, ns);
     c.view_mut((0, 0), (1, ns)).copy_from(&am);
     c.view_mut((1, 0), (1, ns)).copy_from(&f_row);
     c.view_mut((2, 0), (1, np)).copy_from(&ce);
     let mut dm = Mat::zeros(3, 1);
     dm[(1, 0)] = f_u;
-    if latency == 0 {
-        // a_m = a_e has no feed-through (the plant is strictly proper).
-    }
     StateSpace::new(a, b, c, dm, TimeBase::Discrete { dt }).expect("dimensions are consistent")
+}
+
+/// The coordinate of the axis' motor encoder (`enc_r_x`, `enc_y`) in a mechanism's q.
+fn motor_encoder(mech: &Mechanism, column: &str) -> usize {
+    mech.encoders.iter().find(|e| e.column == column).map_or(0, |e| e.coordinate)
 }
 
 /// The x first loop at torsion stiffness `k_n_per_m` and fixed `y_m`, outputs
@@ -146,23 +177,27 @@ pub fn first_loop_x_outputs(
     k_n_per_m: f64,
     y_m: f64,
 ) -> Result<StateSpace, LinearizeError> {
-    let pc = plant_x(plant, k_n_per_m, y_m)?;
+    let mech = x_mech(plant, k_n_per_m, y_m)?;
+    let pc = mech.to_statespace().ok_or(LinearizeError::MassNotPositiveDefinite)?;
     Ok(close_first_loop(
         &pc,
         &plant.first_loop.x,
         plant.sample_time_s,
         plant.sensor.latency_samples,
+        motor_encoder(&mech, "enc_r_x"),
     ))
 }
 
 /// The y first loop, outputs `[y_m, F_PD_y, y_e]`, input `u_y`.
 pub fn first_loop_y_outputs(plant: &Plant) -> Result<StateSpace, LinearizeError> {
-    let pc = plant_y(plant)?;
+    let mech = y_mechanism(plant);
+    let pc = mech.to_statespace().ok_or(LinearizeError::MassNotPositiveDefinite)?;
     Ok(close_first_loop(
         &pc,
         &plant.first_loop.y,
         plant.sample_time_s,
         plant.sensor.latency_samples,
+        motor_encoder(&mech, "enc_y"),
     ))
 }
 

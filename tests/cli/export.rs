@@ -162,12 +162,20 @@ exported!(first_y, FirstY);
 
 /// `xytable export` with the fixtures' inputs for `axis`, with or without the controller.
 fn export(dir: &Path, axis: &str, second: bool, extra: &[&str]) -> std::process::Output {
-    let (p, k, f) = (
-        plant(),
-        fixture(&format!("controller_{axis}.json")),
-        fixture(&format!("friction_{axis}.json")),
-    );
-    let mut args = vec!["export", "--plant", &p, "--compensation", &f, "--axis", axis];
+    export_on(dir, &plant(), axis, second, extra)
+}
+
+/// [`export`] on the plant file `p`.
+fn export_on(
+    dir: &Path,
+    p: &str,
+    axis: &str,
+    second: bool,
+    extra: &[&str],
+) -> std::process::Output {
+    let (k, f) =
+        (fixture(&format!("controller_{axis}.json")), fixture(&format!("friction_{axis}.json")));
+    let mut args = vec!["export", "--plant", p, "--compensation", &f, "--axis", axis];
     if second {
         args.extend(["--controller", &k]);
     }
@@ -229,10 +237,23 @@ fn c_replay(
     extra: &[&str],
     runs: &[PathBuf],
 ) -> Vec<f64> {
+    c_replay_on(dir, &plant(), cc, name, export_args, extra, runs)
+}
+
+/// [`c_replay`] with the law exported for the plant file `p`.
+fn c_replay_on(
+    dir: &Path,
+    p: &str,
+    cc: &str,
+    name: &str,
+    export_args: (&str, bool),
+    extra: &[&str],
+    runs: &[PathBuf],
+) -> Vec<f64> {
     let out_dir = dir.join(name);
     let mut args = vec!["--lang", "c", "--name", name, "-o", out_dir.to_str().unwrap()];
     args.extend_from_slice(extra);
-    let out = export(dir, export_args.0, export_args.1, &args);
+    let out = export_on(dir, p, export_args.0, export_args.1, &args);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let exe = out_dir.join("replay");
     let compiled = Command::new(cc)
@@ -278,6 +299,56 @@ fn the_c_code_compiles_cleanly_and_replays_simulated_runs_to_1e_9_newton() {
         let errors = c_replay(dir.path(), cc, name, (axis, second), &[], runs);
         assert!(errors.iter().all(|&e| e <= 1e-9), "{name}: {errors:?} N");
     }
+}
+
+/// A first loop that blends the motor encoder into its measurement (`xytable plant
+/// --encoder-weight-x 0.4`) exports as it runs: the C law reads `enc_r_x` after its other
+/// inputs, acts on 0.6 x_m + 0.4 enc_r_x, follows the camera with its compensation, and
+/// replays the simulated runs, first loop alone and with the camera-only second loop, to
+/// 1e-9 N (the other laws' bound).
+#[test]
+fn a_blended_first_loop_exports_and_replays_to_1e_9_newton() {
+    let Some(cc) = cc() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let o = run_in(d, &["plant", &plant(), "--encoder-weight-x", "0.4", "-o", "blend.json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let blend = d.join("blend.json").display().to_string();
+    let (kx, fx) = (fixture("controller_x.json"), fixture("friction_x.json"));
+    let mut runs = Vec::new();
+    for (name, second) in [("alone.csv", false), ("with.csv", true)] {
+        let mut args = vec![
+            "simulate",
+            "--plant",
+            &blend,
+            "--spring",
+            "7",
+            "--signal",
+            "sine",
+            "--duration",
+            "4",
+            "--compensation",
+            &fx,
+            "-o",
+            name,
+        ];
+        if second {
+            args.extend(["--controller", &kx]);
+        }
+        let o = run_in(d, &args);
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        runs.push(d.join(name));
+    }
+    for (name, second, run) in [("bx", false, &runs[0]), ("bkx", true, &runs[1])] {
+        let errors =
+            c_replay_on(d, &blend, cc, name, ("x", second), &[], std::slice::from_ref(run));
+        assert!(errors.iter().all(|&e| e <= 1e-9), "{name}: {errors:?} N");
+        let h = std::fs::read_to_string(d.join(name).join(format!("{name}.h"))).unwrap();
+        assert!(h.contains("enc_r_x"), "{h}");
+    }
+    // The blend changes the force: the same runs replayed by the thesis' first loop miss.
+    let errors = c_replay(d, cc, "fx0", ("x", false), &[], std::slice::from_ref(&runs[0]));
+    assert!(errors[0] > 1.0, "{errors:?} N");
 }
 
 #[test]
@@ -389,7 +460,14 @@ fn a_multi_measurement_law_exports_all_its_inputs() {
     .unwrap();
     let columns: Vec<String> = ["r_x", "x_m", "enc_r_x"].map(String::from).to_vec();
     let second = SecondLoop::with_inputs(&sys, 0.01, &columns, xytable::sim::Axis::X).unwrap();
-    let first = FirstLoopParams { p: 360.0, d: 168.0, compensation: None, f_max: 50.0, dt: 0.01 };
+    let first = FirstLoopParams {
+        p: 360.0,
+        d: 168.0,
+        compensation: None,
+        f_max: 50.0,
+        dt: 0.01,
+        encoder_weight: 0.0,
+    };
     let law = AxisLaw::new(xytable::sim::Axis::X, first, Some(second));
     assert_eq!(law.inputs(), &columns[..]);
     let generated = xytable::control::export::export(

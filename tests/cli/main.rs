@@ -13,6 +13,7 @@ mod friction;
 mod identify;
 mod multi_measurement;
 mod pipeline;
+mod plant;
 mod reduce;
 mod robustness;
 mod schemas;

@@ -63,7 +63,9 @@ pub(super) fn generate(spec: &Spec<'_>) -> Vec<(String, String)> {
     let law = &spec.law;
     let fl = &law.first;
     let name = struct_name(spec.name);
-    let n_in = law.second.as_ref().map_or(2, |k| k.m);
+    // Every input the law reads: the second loop's, then the motor encoder a blended first
+    // loop reads besides.
+    let n_in = spec.inputs.split(',').count();
     let nx = law.second.as_ref().map_or(0, |k| k.n);
     let mut s = String::new();
     for line in spec.about() {
@@ -100,18 +102,20 @@ pub(super) fn generate(spec: &Spec<'_>) -> Vec<(String, String)> {
             format!("kernel::RestParams {{ xs: &XS, g: &G, solve_position: {} }}", r.solve_position)
         });
         format!(
-            "kernel::SecondParams {{ n: N_STATES, m: N_IN, ratio: {}, a: &A, b: &B, c: &C, d: &D, l: &L, conditioned: {}, rest: {rest} }}",
-            k.ratio, k.conditioned
+            "kernel::SecondParams {{ n: N_STATES, m: {}, ratio: {}, a: &A, b: &B, c: &C, d: &D, l: &L, conditioned: {}, rest: {rest} }}",
+            k.m, k.ratio, k.conditioned
         )
     });
     let _ = writeln!(
         s,
-        "static LAW: kernel::LawParams<'static> = kernel::LawParams {{\n    r_index: {},\n    m_index: {},\n    first: kernel::FirstLoopParams {{ p: {}, d: {}, compensation: {comp}, f_max: {}, dt: DT }},\n    second: {second},\n    anti_windup: {},\n}};\n",
+        "static LAW: kernel::LawParams<'static> = kernel::LawParams {{\n    r_index: {},\n    m_index: {},\n    e_index: {},\n    first: kernel::FirstLoopParams {{ p: {}, d: {}, compensation: {comp}, f_max: {}, dt: DT, encoder_weight: {} }},\n    second: {second},\n    anti_windup: {},\n}};\n",
         law.r_index,
         law.m_index,
+        law.e_index,
         lit64(fl.p),
         lit64(fl.d),
         lit64(fl.f_max),
+        lit64(fl.encoder_weight),
         law.anti_windup
     );
     let _ = writeln!(
@@ -127,7 +131,7 @@ impl {name} {{
     /// A law at rest at 0 (call `reset` with the first sample's inputs before stepping).
     pub const fn new() -> Self {{
         {name} {{
-            mem: kernel::Memory {{ prev_u: 0.0, prev_pm: 0.0, u_held: 0.0, phase: 0 }},
+            mem: kernel::Memory {{ prev_u: 0.0, prev_pm: 0.0, prev_camera: 0.0, u_held: 0.0, phase: 0 }},
             x: [0.0; N_STATES],
             scratch: [0.0; N_STATES],
         }}

@@ -446,3 +446,63 @@ fn a_second_loop_reads_the_encoders_of_the_same_sample() {
         other => panic!("expected the unmeasured encoder, got {other:?}"),
     }
 }
+
+/// The first loop with the motor encoder blended into its measurement (α = 0.4) is the
+/// system its linearisation describes, as exactly as the thesis' camera-only loop is its
+/// own: with friction, noise and both quantisers off, a small sine at the soft spring's
+/// torsion frequency (24 rad/s, k = 4.6 kN/m, y = +0.25 m) gives the simulated camera
+/// reading and PD force of the linearised first loop to within twice the camera-only loop's
+/// own misfit (the integrator's; measured 6e-4 and 2e-4 of the peaks with the blend), and
+/// the run against the camera-only linearisation misses by more than the peak (2.3).
+#[test]
+fn the_blended_first_loop_is_its_linearisation() {
+    let mut base = default_plant();
+    base.friction = false;
+    base.sensor.quantise = false;
+    base.sensor.noise = false;
+    base.encoders.quantise = false;
+    let n = 800;
+    let u: Vec<f64> = (0..n)
+        .map(|k| {
+            0.002 * signals::raised_cosine(k as f64 * 0.01, 0.5) * (24.0 * k as f64 * 0.01).sin()
+        })
+        .collect();
+    let run = |plant: &Plant| {
+        let exp = Experiment {
+            axis: Axis::X,
+            k_n_per_m: 4600.0,
+            spring: None,
+            y: YSetting::Fixed(0.25),
+            signal: Signal::Series { name: "sine".into(), r_x: Some(u.clone()), r_y: None },
+            seed: 1,
+            duration_s: None,
+        };
+        simulate(plant, &exp, &[], &SimOptions::default()).unwrap()
+    };
+    let response = |plant: &Plant| {
+        let s = linearize::first_loop_x_outputs(plant, 4600.0, 0.25).unwrap();
+        let mut x = nalgebra::DVector::zeros(s.nstates());
+        let mut out = Vec::with_capacity(n);
+        for &uk in &u {
+            let y = &s.c * &x + &s.d * uk;
+            out.push((y[0], y[1]));
+            x = &s.a * &x + &s.b * uk;
+        }
+        out
+    };
+    // Max |sim − lin| of the camera reading and the PD force, relative to their peaks.
+    let misfit = |r: &RunResult, lin: &[(f64, f64)]| {
+        let peak = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let dm = r.x.m.iter().zip(lin).map(|(a, l)| (a - l.0).abs()).fold(0.0, f64::max);
+        let df = r.x.f_pd.iter().zip(lin).map(|(a, l)| (a - l.1).abs()).fold(0.0, f64::max);
+        (dm / peak(&r.x.m), df / peak(&r.x.f_pd))
+    };
+    let mut blended = base.clone();
+    blended.first_loop.x.encoder_weight = 0.4;
+    let (rb, r0) = (run(&blended), run(&base));
+    let (m0, f0) = misfit(&r0, &response(&base));
+    let (mb, fb) = misfit(&rb, &response(&blended));
+    assert!(mb <= 2.0 * m0 && fb <= 2.0 * f0, "blend {mb}, {fb}; camera only {m0}, {f0}");
+    let (mx, fx) = misfit(&rb, &response(&base));
+    assert!(mx > 1.0 && fx > 1.0, "the blended run against the camera-only model: {mx}, {fx}");
+}
