@@ -324,7 +324,7 @@ iteration1-mm: $(IT1MM)/eval.json
 $(RUNS)/report-mm.html: $(MM_EVALS) $(IT1MM)/eval.json $(BIN)
 	$(BIN) report $(MM_EVALS) $(IT1MM)/eval.json -o $@ || { s=$$?; rm -f $@; exit $$s; }
 report-mm: $(RUNS)/report-mm.html
-	@echo "Camera-only and multi-measurement iteration 1 side by side: $(RUNS)/report-mm.html"
+	@echo "Iteration 1 on the thesis' machine, on the blended first loop and with several measurements, side by side: $(RUNS)/report-mm.html"
 
 # The per-axis models are intermediate stamps; keep them so reruns do nothing.
 .SECONDARY:
