@@ -19,8 +19,8 @@
 //!             (u = r without a second loop)
 //!     v_m   = (p_m[k] − p_m[k−1]) / T,   ṙ = (u[k] − u[k−1]) / T
 //!     F_PD  = P (u − p_m) + D_pd (ṙ − v_m)
-//!     F     = clip(C_f(p_m, v_m) + F_PD, ±F_max)   (with a blend, C_f of the camera's
-//!             reading and velocity)
+//!     F     = clip(C_f(a, v_a) + F_PD, ±F_max)   C_f of the camera's reading a = in[m]
+//!             and velocity v_a (= p_m and v_m without a blend)
 //!     x⁺    = A x + B in − L (u − u_r)   at a second-loop sample; u_r the realisable
 //!             reference when F was clipped (Hanus conditioning), else u_r = u
 //! ```
@@ -172,8 +172,8 @@ pub struct Memory {
     pub prev_u: f64,
     /// The first loop's previous measurement p_m[k−1] (m).
     pub prev_pm: f64,
-    /// The camera's previous reading (m): with the motor encoder blended in, the friction
-    /// compensation follows the camera (the slides' motion), not the blend.
+    /// The camera's previous reading (m): the friction compensation follows the camera (the
+    /// slides' motion), not a blend (without one it equals `prev_pm`).
     pub prev_camera: f64,
     /// The second loop's output held since its last sample (m).
     pub u_held: f64,
@@ -333,12 +333,12 @@ pub fn step(
     let v_m = (p_m - mem.prev_pm) / fl.dt;
     let r_dot = (u - mem.prev_u) / fl.dt;
     let f_pd = fl.p * (u - p_m) + fl.d * (r_dot - v_m);
-    // The compensation acts on the slides' friction, so with a blend it follows the camera
-    // (the end-effector's motion): the motor end swinging on a stuck slide does not switch
-    // it (with the blend's velocity it fed a hunting limit cycle at the stiff springs).
+    // The compensation acts on the slides' friction, so it follows the camera (the
+    // end-effector's motion), also with a blend: the motor end swinging on a stuck slide
+    // does not switch it (with the blend's velocity it fed a hunting limit cycle at the
+    // stiff springs). Without a blend the camera is p_m, to the bit.
     let camera = inputs[law.m_index];
     let compensation = match &fl.compensation {
-        Some(w) if fl.encoder_weight == 0.0 => w.force_with(p_m, v_m, sin),
         Some(w) => w.force_with(camera, (camera - mem.prev_camera) / fl.dt, sin),
         None => 0.0,
     };

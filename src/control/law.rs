@@ -64,6 +64,7 @@ impl AxisLaw {
                 inputs.push(encoder.to_string());
                 inputs.len() - 1
             }
+            // Not read without a blend (`kernel::measured_position`); any input index.
             None => 1,
         };
         let n = second.as_ref().map_or(0, SecondLoop::nstates);

@@ -38,6 +38,7 @@
 //! Errors: [`LinearizeError`] for y outside the travel, a stiffness that is not positive, or
 //! a mass matrix that is not positive definite.
 
+use crate::control::Axis;
 use crate::linalg::Mat;
 use crate::lti::{StateSpace, TimeBase};
 use crate::sim::dynamics::{x_mechanism, y_mechanism, EncoderAt, Mechanism};
@@ -165,9 +166,15 @@ pub fn close_first_loop(
     StateSpace::new(a, b, c, dm, TimeBase::Discrete { dt }).expect("dimensions are consistent")
 }
 
-/// The coordinate of the axis' motor encoder (`enc_r_x`, `enc_y`) in a mechanism's q.
-fn motor_encoder(mech: &Mechanism, column: &str) -> usize {
-    mech.encoders.iter().find(|e| e.column == column).map_or(0, |e| e.coordinate)
+/// The coordinate of the axis' motor encoder ([`Axis::motor_encoder_column`]) in a
+/// mechanism's q (every mechanism lists its axis' encoders).
+fn motor_encoder(mech: &Mechanism, axis: Axis) -> usize {
+    let column = axis.motor_encoder_column();
+    mech.encoders
+        .iter()
+        .find(|e| e.column == column)
+        .map(|e| e.coordinate)
+        .expect("every mechanism lists its axis' motor encoder")
 }
 
 /// The x first loop at torsion stiffness `k_n_per_m` and fixed `y_m`, outputs
@@ -184,7 +191,7 @@ pub fn first_loop_x_outputs(
         &plant.first_loop.x,
         plant.sample_time_s,
         plant.sensor.latency_samples,
-        motor_encoder(&mech, "enc_r_x"),
+        motor_encoder(&mech, Axis::X),
     ))
 }
 
@@ -197,7 +204,7 @@ pub fn first_loop_y_outputs(plant: &Plant) -> Result<StateSpace, LinearizeError>
         &plant.first_loop.y,
         plant.sample_time_s,
         plant.sensor.latency_samples,
-        motor_encoder(&mech, "enc_y"),
+        motor_encoder(&mech, Axis::Y),
     ))
 }
 

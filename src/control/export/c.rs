@@ -63,9 +63,7 @@ pub(super) fn generate(spec: &Spec<'_>, f32: bool) -> Vec<(String, String)> {
     let ty = num.ty();
     let law = &spec.law;
     let fl = &law.first;
-    // Every input the law reads: the second loop's, then the motor encoder a blended first
-    // loop reads besides.
-    let n_in = spec.inputs.split(',').count();
+    let n_in = spec.n_in;
     let nx = law.second.as_ref().map_or(0, |k| k.n);
 
     let mut about = String::new();
@@ -109,9 +107,7 @@ pub(super) fn generate(spec: &Spec<'_>, f32: bool) -> Vec<(String, String)> {
     }
     let _ = writeln!(h, "    {n}_real prev_u;  /* the first loop's previous reference (m) */");
     let _ = writeln!(h, "    {n}_real prev_pm; /* its previous measured position (m) */");
-    if fl.encoder_weight != 0.0 {
-        let _ = writeln!(h, "    {n}_real prev_cam; /* the camera's previous reading (m) */");
-    }
+    let _ = writeln!(h, "    {n}_real prev_cam; /* the camera's previous reading (m) */");
     let _ = writeln!(h, "}} {n}_state;\n");
     let _ = writeln!(
         h,
@@ -187,9 +183,7 @@ pub(super) fn generate(spec: &Spec<'_>, f32: bool) -> Vec<(String, String)> {
     let _ = writeln!(c, "void {n}_reset({n}_state *s, const {ty} in[{up}_N_IN])\n{{");
     let _ = writeln!(c, "    const {ty} r0 = in[{ri}];\n    const {ty} a0 = in[{mi}];");
     let _ = writeln!(c, "    s->prev_u = r0;\n    s->prev_pm = {};", measured("a0"));
-    if fl.encoder_weight != 0.0 {
-        let _ = writeln!(c, "    s->prev_cam = a0;");
-    }
+    let _ = writeln!(c, "    s->prev_cam = a0;");
     if let Some(k) = &law.second {
         let _ = writeln!(c, "    s->phase = 0;");
         if k.n > 0 {
@@ -248,10 +242,8 @@ pub(super) fn generate(spec: &Spec<'_>, f32: bool) -> Vec<(String, String)> {
     let _ = writeln!(c, "    v_m = (p_m - s->prev_pm) / T_S;");
     let _ = writeln!(c, "    r_dot = (u - s->prev_u) / T_S;");
     let _ = writeln!(c, "    f_pd = P_GAIN * (u - p_m) + D_GAIN * (r_dot - v_m);");
-    if fl.compensation.is_some() && fl.encoder_weight != 0.0 {
+    if fl.compensation.is_some() {
         let _ = writeln!(c, "    comp = compensation(in[{mi}], (in[{mi}] - s->prev_cam) / T_S);");
-    } else if fl.compensation.is_some() {
-        let _ = writeln!(c, "    comp = compensation(p_m, v_m);");
     } else {
         let _ = writeln!(c, "    comp = {};", num.lit(0.0));
     }
@@ -261,9 +253,7 @@ pub(super) fn generate(spec: &Spec<'_>, f32: bool) -> Vec<(String, String)> {
         "    if (force < -F_MAX) force = -F_MAX;\n    if (force > F_MAX) force = F_MAX;"
     );
     let _ = writeln!(c, "    s->prev_u = u;\n    s->prev_pm = p_m;");
-    if fl.encoder_weight != 0.0 {
-        let _ = writeln!(c, "    s->prev_cam = in[{mi}];");
-    }
+    let _ = writeln!(c, "    s->prev_cam = in[{mi}];");
     if let Some(k) = &law.second {
         let _ = writeln!(c, "    if (second_sample) {{");
         if k.n > 0 {

@@ -194,6 +194,7 @@ pub fn export(
     let spec = Spec {
         name: &options.name,
         inputs: law.inputs().join(","),
+        n_in: law.inputs().len(),
         outputs: law.outputs().join(","),
         law: law.params(),
         header: &options.header,
@@ -210,6 +211,9 @@ pub fn export(
 struct Spec<'a> {
     name: &'a str,
     inputs: String,
+    /// How many inputs the law reads (the second loop's, then the motor encoder a blended
+    /// first loop reads besides).
+    n_in: usize,
     outputs: String,
     law: LawParams<'a>,
     header: &'a [String],

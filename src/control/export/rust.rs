@@ -63,9 +63,7 @@ pub(super) fn generate(spec: &Spec<'_>) -> Vec<(String, String)> {
     let law = &spec.law;
     let fl = &law.first;
     let name = struct_name(spec.name);
-    // Every input the law reads: the second loop's, then the motor encoder a blended first
-    // loop reads besides.
-    let n_in = spec.inputs.split(',').count();
+    let n_in = spec.n_in;
     let nx = law.second.as_ref().map_or(0, |k| k.n);
     let mut s = String::new();
     for line in spec.about() {
