@@ -37,6 +37,17 @@
 //! `∫ ln ΔG,max d(ln ω)` — a scale-free average that does not let the (huge, equal for all)
 //! values near the Nyquist frequency decide. Ties go to the first file. Cost O(m² · grid).
 //!
+//! A model with a pole the design cannot use is passed over as the nominal (a warning
+//! names it), unless every model has one: a real pole at the Nyquist frequency (z near −1),
+//! which the design's inverse Tustin map sends beyond [`NYQUIST_POLE_LIMIT`] times the
+//! Nyquist frequency into the left half-plane. Such a pole is no mode of the machine (the
+//! output-error fit puts it where the data have no power); it adds nothing to the nominal
+//! response below the Nyquist frequency, but it makes the generalized plant's scale ‖A‖ that
+//! many times the rest, and its tests then take lightly damped zeros for zeros on the axis:
+//! a multi-measurement model with z = −0.99986 (s ≈ −2.9e6 rad/s) stopped every candidate of
+//! a damping search with "P21 has a transmission zero on the imaginary axis at ω = 0.996",
+//! measured, where any other of the 30 experiments designs.
+//!
 //! # References
 //! - Y. C. Zhu, "Estimation of transfer functions: asymptotic theory and a bound of model
 //!   uncertainty", Int. J. Control 49(6), 1989.
@@ -136,6 +147,28 @@ pub enum NominalChoice {
     Auto,
     /// The model at this index.
     Index(usize),
+}
+
+/// How far beyond the Nyquist frequency π/T a nominal's pole may land in s under the
+/// inverse Tustin map `s = (2/T)(z − 1)/(z + 1)` (see the module documentation): 100, i.e.
+/// |z + 1| ≳ 0.013 near z = −1; a pole at z = −0.9 (s ≈ −3800 rad/s at T = 0.01 s, 12 times
+/// the Nyquist frequency) is kept.
+pub const NYQUIST_POLE_LIMIT: f64 = 100.0;
+
+/// Whether a discrete model has a pole the design's inverse Tustin map
+/// sends beyond [`NYQUIST_POLE_LIMIT`] × π/T (see the module documentation); its largest
+/// such |s| in rad/s.
+fn nyquist_pole(sys: &StateSpace) -> Option<f64> {
+    let crate::lti::TimeBase::Discrete { dt } = sys.time else {
+        return None;
+    };
+    let poles = crate::lti::poles::poles(sys).ok()?;
+    let limit = NYQUIST_POLE_LIMIT * std::f64::consts::PI / dt;
+    poles
+        .iter()
+        .map(|z| 2.0 / dt * (z - 1.0).norm() / (z + 1.0).norm())
+        .filter(|s| !(s.is_finite() && *s <= limit))
+        .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.max(s))))
 }
 
 /// The criterion used by [`NominalChoice::Auto`], as recorded in artifacts.
@@ -431,16 +464,39 @@ pub fn compute_bound(models: &[BoundModel], nominal: NominalChoice) -> Result<Bo
             c.iter().map(|v| v.max(f64::MIN_POSITIVE).ln()).sum::<f64>() / npts.max(1) as f64
         })
         .collect();
+    let mut nominal_warnings = Vec::new();
     let j = match nominal {
         NominalChoice::Index(i) if i < models.len() => i,
         NominalChoice::Index(index) => {
             return Err(BoundError::NominalIndex { index, count: models.len() })
         }
         NominalChoice::Auto => {
-            let mut best = 0;
+            let unusable: Vec<Option<f64>> =
+                models.iter().map(|m| nyquist_pole(&m.low_order)).collect();
+            let usable = |i: usize| unusable[i].is_none() || unusable.iter().all(Option::is_some);
+            let mut best: Option<usize> = None;
             for (i, s) in scores.iter().enumerate() {
-                if *s < scores[best] {
-                    best = i;
+                if usable(i) && best.is_none_or(|b| *s < scores[b]) {
+                    best = Some(i);
+                }
+            }
+            let best = best.unwrap_or(0);
+            if unusable.iter().all(Option::is_some) {
+                nominal_warnings.push(format!(
+                    "every model has a pole at the Nyquist frequency (z near −1, beyond \
+                     {NYQUIST_POLE_LIMIT} times the Nyquist frequency under the inverse Tustin \
+                     map): the nominal {} has one too, and the design may break down on it",
+                    models[best].name
+                ));
+            }
+            for (i, s) in unusable.iter().enumerate() {
+                if let Some(s) = s.filter(|_| scores[i] < scores[best]) {
+                    nominal_warnings.push(format!(
+                        "{} has the least cover but a pole at the Nyquist frequency (z near −1, \
+                         {s:.3e} rad/s under the inverse Tustin map, beyond {NYQUIST_POLE_LIMIT} \
+                         times the Nyquist frequency): not taken as the nominal",
+                        models[i].name
+                    ));
                 }
             }
             best
@@ -477,7 +533,7 @@ pub fn compute_bound(models: &[BoundModel], nominal: NominalChoice) -> Result<Bo
         models.iter().enumerate().filter_map(|(i, m)| m.actuator_gain.as_deref().map(|a| (i, a))),
         npts,
     );
-    let mut warnings = Vec::new();
+    let mut warnings = nominal_warnings;
     let without: Vec<&str> =
         models.iter().filter(|m| m.actuator_gain.is_none()).map(|m| m.name.as_str()).collect();
     if act.is_empty() {
@@ -627,6 +683,54 @@ mod tests {
         let b2 = compute_bound(&ms, NominalChoice::Index(2)).unwrap();
         let c2 = &b2.channels.unwrap().covers[2];
         assert_eq!(c2.nominal_response, ms[2].outputs.as_ref().unwrap().further[1].g);
+    }
+
+    /// `model` with a first-order low-order model: a pole at `z` (dt 0.02 s).
+    fn with_pole(name: &str, g: f64, delta: f64, z: f64) -> BoundModel {
+        let low_order = StateSpace::new(
+            Mat::from_element(1, 1, z),
+            Mat::from_element(1, 1, 1.0),
+            Mat::from_element(1, 1, g * (1.0 - z)),
+            Mat::zeros(1, 1),
+            TimeBase::Discrete { dt: 0.02 },
+        )
+        .unwrap();
+        BoundModel { low_order, ..model(name, g, delta, 0.0) }
+    }
+
+    /// A model with a real pole at the Nyquist frequency is passed over as the nominal, with
+    /// a warning, where its cover is the least; kept where every model has one. The limit
+    /// is |s| = 100 π/T under the inverse Tustin map: z = −0.99 (|s| = 127 π/T) is beyond,
+    /// z = −0.9 (|s| = 12 π/T) is not.
+    #[test]
+    fn auto_passes_over_a_nominal_with_a_pole_at_the_nyquist_frequency() {
+        let good = [with_pole("a", 1.0, 0.1, 0.9), with_pole("c", 1.5, 0.1, -0.9)];
+        let bad = with_pole("b", 1.2, 0.05, -0.99);
+        // Without the pole, b (between the others, with the least Δn) has the least cover.
+        let plain = [good[0].clone(), with_pole("b", 1.2, 0.05, 0.9), good[1].clone()];
+        assert_eq!(compute_bound(&plain, NominalChoice::Auto).unwrap().nominal_index, 1);
+        let ms = [good[0].clone(), bad.clone(), good[1].clone()];
+        let b = compute_bound(&ms, NominalChoice::Auto).unwrap();
+        assert_ne!(b.nominal_index, 1);
+        assert!(b.nominal_scores[1] < b.nominal_scores[b.nominal_index]);
+        let w = b.warnings.iter().find(|w| w.contains("Nyquist")).expect("a warning");
+        assert!(w.starts_with("b has the least cover") && w.contains("not taken"), "{w}");
+        // The scores and the covers around the nominal are as without the rule.
+        let given = compute_bound(&ms, NominalChoice::Index(b.nominal_index)).unwrap();
+        assert_eq!(given.cover, b.cover);
+        assert!(!given.warnings.iter().any(|w| w.contains("Nyquist")));
+        // A nominal given by index is taken as given.
+        assert_eq!(compute_bound(&ms, NominalChoice::Index(1)).unwrap().nominal_index, 1);
+        // Every model with one: the least cover, said so.
+        let all = [with_pole("a", 1.0, 0.1, -0.999), bad, with_pole("c", 1.5, 0.1, -0.995)];
+        let b = compute_bound(&all, NominalChoice::Auto).unwrap();
+        assert_eq!(b.nominal_index, 1);
+        assert!(b.warnings.iter().any(|w| w.starts_with("every model has a pole")));
+        // The limit in z: |s| = (2/T)|z − 1|/|z + 1| against 100 π/T.
+        let s = |z: f64| nyquist_pole(&with_pole("p", 1.0, 0.1, z).low_order);
+        assert!(s(-0.9).is_none() && s(0.999).is_none());
+        let limit = NYQUIST_POLE_LIMIT * std::f64::consts::PI / 0.02;
+        assert!(s(-0.99).is_some_and(|v| v > limit && (v - 100.0 * 1.99 / 0.01).abs() < 1e-9 * v));
     }
 
     #[test]
