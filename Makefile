@@ -52,9 +52,30 @@ FRICTION ?= identified
 # The share of the identified Coulomb level the first loop compensates (xytable friction
 # --compensate).
 COMPENSATE ?= 0.9
+# The first loops' measurement: each axis' PD acts on (1 − α) camera + α motor encoder
+# (x_m and enc_r_x, y_m and enc_y), α = ENCODER_WEIGHT_X and ENCODER_WEIGHT_Y: the thesis'
+# recommendation for x (chapter 6, after [Gerwen 1990]: 40 % motor, 60 % end-effector), the
+# same for y. The camera's frame latency inside the thesis' camera-only PD leaves x with a
+# barely damped torsion mode (least linearised damping 0.0215 on the default plant, unstable
+# on three plants of the family; 0.0727 at α = 0.4, examples/gerwen_blend.rs) and y ringing
+# where the head is lighter and the camera a frame later (the default y controllers, kept
+# fixed, unstable on such a plant; stable with the blend). Every stage runs on $(MACHINE), the
+# plant file with these weights (`xytable plant --encoder-weight-x/-y`; a plant with its
+# encoders off keeps the camera alone, with a warning). ENCODER_WEIGHT_X=0
+# ENCODER_WEIGHT_Y=0 runs the thesis' first loops; an empty value keeps the plant file's own.
+ENCODER_WEIGHT_X ?= 0.4
+ENCODER_WEIGHT_Y ?= 0.4
+BLEND := $(if $(strip $(ENCODER_WEIGHT_X)),--encoder-weight-x $(ENCODER_WEIGHT_X)) \
+  $(if $(strip $(ENCODER_WEIGHT_Y)),--encoder-weight-y $(ENCODER_WEIGHT_Y)) \
+  $(if $(strip $(ENCODER_WEIGHT_X)$(ENCODER_WEIGHT_Y)),--if-encoders-on)
+MACHINE := $(RUNS)/plant.json
 
 .PHONY: build test bench fmt clean-runs clean-stale iteration0 iteration1 iteration2 iteration3 all report report-check export-check
 .DELETE_ON_ERROR:
+
+# The machine every stage runs on: the plant file with the first loops' measurement above.
+$(MACHINE): $(PLANT) $(BIN)
+	mkdir -p $(@D) && $(BIN) plant $(PLANT) $(BLEND) -o $@
 
 build: $(BIN)
 
@@ -156,9 +177,9 @@ COMP := $(foreach f,$(COMP_FILES),--compensation $(f))
 
 CLEAN_FROM0 = MAKEFLAGS= $(SELF) -s clean-stale RUNS=$(RUNS) K=1 AXIS=x STAGE=1 && \
   MAKEFLAGS= $(SELF) -s clean-stale RUNS=$(RUNS) K=1 AXIS=y STAGE=1
-$(IT0)/data-%/.done: $(BIN) $(PLANT) $(CAMPAIGNS)/friction-%.json
+$(IT0)/data-%/.done: $(BIN) $(MACHINE) $(CAMPAIGNS)/friction-%.json
 	rm -rf $(@D) && mkdir -p $(dir $(@D))
-	$(BIN) simulate --plant $(PLANT) --campaign $(CAMPAIGNS)/friction-$*.json --out-dir $(@D) \
+	$(BIN) simulate --plant $(MACHINE) --campaign $(CAMPAIGNS)/friction-$*.json --out-dir $(@D) \
 	  || { s=$$?; rm -rf $(@D) $(IT0)/friction_$*.json; $(CLEAN_FROM0); exit $$s; }
 	touch $@
 $(IT0)/friction_%.json: $(IT0)/data-%/.done
@@ -191,9 +212,9 @@ SIM_CTRL$(1) := $(if $(2),--controller $(2)/controller_x.json --controller $(2)/
 IN_X$(1) := $(if $(2),r_x,u_x)
 IN_Y$(1) := $(if $(2),r_y,u_y)
 
-$$(IT$(1))/data-%/.done: $(BIN) $(PLANT) $(CAMPAIGNS)/ident-%.json $$(CTRL_IN$(1)) $(COMP_FILES)
+$$(IT$(1))/data-%/.done: $(BIN) $(MACHINE) $(CAMPAIGNS)/ident-%.json $$(CTRL_IN$(1)) $(COMP_FILES)
 	rm -rf $$(@D) && mkdir -p $$(dir $$(@D))
-	$(BIN) simulate --plant $(PLANT) --campaign $(CAMPAIGNS)/ident-$$*.json --out-dir $$(@D) $$(SIM_CTRL$(1)) $(COMP) \
+	$(BIN) simulate --plant $(MACHINE) --campaign $(CAMPAIGNS)/ident-$$*.json --out-dir $$(@D) $$(SIM_CTRL$(1)) $(COMP) \
 	  || $$(call ON_FAIL,$(1),$$*,1)
 	touch $$@
 
@@ -236,11 +257,13 @@ $$(IT$(1))/design_%.json: $$(IT$(1))/bound_%.json $$(IT$(1))/weights_%.json $$(i
 	  --tune-we $$(if $(2),--previous $(2)/controller_$$*.json) --svg $$(@:.json=.svg) -o $$@ \
 	  || $$(call ON_FAIL,$(1),$$*,6)
 
-$$(IT$(1))/controller_%.json: $$(IT$(1))/design_%.json
-	$(BIN) reduce $$< --auto -o $$@ || $$(call ON_FAIL,$(1),$$*,8)
+# The controller records the first loop it was designed around ($(MACHINE)'s): whatever plant
+# file simulate, evaluate, robustness or export are given, they run that first loop with it.
+$$(IT$(1))/controller_%.json: $$(IT$(1))/design_%.json $(MACHINE)
+	$(BIN) reduce $$< --auto --first-loop $(MACHINE) -o $$@ || $$(call ON_FAIL,$(1),$$*,8)
 
-$$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json $(COMP_FILES) $(RUNS)/iteration1/bound_x.json $(RUNS)/iteration1/bound_y.json
-	$(BIN) evaluate --plant $(PLANT) --campaign $(CAMPAIGNS)/test-grid.json $(COMP) \
+$$(IT$(1))/eval.json: $$(IT$(1))/controller_x.json $$(IT$(1))/controller_y.json $(MACHINE) $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json $(COMP_FILES) $(RUNS)/iteration1/bound_x.json $(RUNS)/iteration1/bound_y.json
+	$(BIN) evaluate --plant $(MACHINE) --campaign $(CAMPAIGNS)/test-grid.json $(COMP) \
 	  --bound $(RUNS)/iteration1/bound_x.json --bound $(RUNS)/iteration1/bound_y.json \
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $$(IT$(1))/controller_x.json --controller $$(IT$(1))/controller_y.json \
@@ -258,73 +281,50 @@ $(eval $(call ITERATION,2,$(RUNS)/iteration1))
 $(eval $(call ITERATION,3,$(RUNS)/iteration2))
 
 # Iteration 1 with several measurements (issue 18): the x loop reads the camera and the
-# shaft-end encoders (MM_OUTPUTS_X), identified together from the records of an iteration 1
-# (every run carries the encoder columns), bounded per channel, weighted per channel
-# (weights-x-mm.json: the x spec and each encoder's noise weight), designed on Fig. 5.4 with a
-# channel per measurement and reduced; the y loop keeps that iteration's camera-only
-# controller. The low order of the common-pole models is MM_LOW_ORDER, above the camera-only
-# LOW_ORDER: one set of poles serves three outputs, and at order 6 the camera channel's cover
-# is about twice the camera-only one (README, "Several measurements").
-# The machine's x first loop blends the motor encoder into its measurement at weight
-# MM_ENCODER_WEIGHT_X (the thesis' recommendation after [Gerwen 1990]: 0.4; `xytable plant
-# --encoder-weight-x` writes the plant file with it, $(IT1MM)/plant.json), so iteration 0 and
-# iteration 1 run again on that machine into $(IT1MM)/blend/ (their camera-only second loop
-# is a result of its own), and the multi-measurement design starts from its records. With
-# MM_ENCODER_WEIGHT_X=0 it starts from $(RUNS)/iteration1 on the thesis' first loop. The
-# eval is side by side with the others in the report (make report-mm).
+# shaft-end encoders (MM_OUTPUTS_X), identified together from the records of iteration 1
+# (every run carries the encoder columns; on the same machine, $(MACHINE), with its first
+# loop's blend), bounded per channel, weighted per channel (weights-x-mm.json: the x spec
+# and each encoder's noise weight), designed on Fig. 5.4 with a channel per measurement and
+# reduced; the y loop keeps iteration 1's camera-only controller. The low order of the
+# common-pole models is MM_LOW_ORDER, above the camera-only LOW_ORDER: one set of poles
+# serves three outputs, and at order 6 the camera channel's cover is about twice the
+# camera-only one (README, "Several measurements"). The eval is side by side with
+# iteration 1's in the report (make report-mm).
 MM_OUTPUTS_X ?= x_m,enc_r_x,enc_l_x
 MM_LOW_ORDER ?= 10
-MM_ENCODER_WEIGHT_X ?= 0.4
 IT1MM := $(RUNS)/iteration1-mm
-ifeq ($(MM_ENCODER_WEIGHT_X),0)
-MM_BASE := $(RUNS)
-MM_PLANT := $(PLANT)
-MM_EVALS := $(RUNS)/iteration1/eval.json
-else
-MM_BASE := $(IT1MM)/blend
-MM_PLANT := $(IT1MM)/plant.json
-MM_EVALS := $(RUNS)/iteration1/eval.json $(MM_BASE)/iteration1/eval.json
-$(MM_PLANT): $(PLANT) $(BIN)
-	mkdir -p $(@D) && $(BIN) plant $(PLANT) --encoder-weight-x $(MM_ENCODER_WEIGHT_X) -o $@
-$(MM_BASE)/iteration1/eval.json: $(MM_PLANT) $(BIN) $(SPECS)/weights-x.json $(SPECS)/weights-y.json
-	@$(MAKE) --no-print-directory iteration1 PLANT=$(MM_PLANT) RUNS=$(MM_BASE)
-endif
-MM_IT0 := $(MM_BASE)/iteration0
-MM_IT1 := $(MM_BASE)/iteration1
-MM_COMP_FILES := $(patsubst $(IT0)/%,$(MM_IT0)/%,$(COMP_FILES))
-MM_COMP := $(foreach f,$(MM_COMP_FILES),--compensation $(f))
-$(IT1MM)/models-x/.done: $(BIN) $(MM_IT1)/eval.json
+$(IT1MM)/models-x/.done: $(BIN) $(IT1)/eval.json
 	rm -rf $(@D) && mkdir -p $(@D)
-	for f in $(MM_IT1)/data-x/*-$(IDENT).csv; do b=$$(basename $$f -$(IDENT).csv); \
-	  $(BIN) identify $$f --validate $(MM_IT1)/data-x/$$b-$(IDENT)-reversed.csv --axis x \
+	for f in $(IT1)/data-x/*-$(IDENT).csv; do b=$$(basename $$f -$(IDENT).csv); \
+	  $(BIN) identify $$f --validate $(IT1)/data-x/$$b-$(IDENT)-reversed.csv --axis x \
 	    --input-column u_x --output-column $(MM_OUTPUTS_X) --order $(MM_LOW_ORDER) --decimate $(DECIMATE_X) \
 	    --exclude-reversals $(REVERSAL_V) --points-per-decade $(POINTS_PER_DECADE) -o $(@D)/$$b.json || exit $$?; done
 	touch $@
 $(IT1MM)/bound_x.json: $(IT1MM)/models-x/.done
 	$(BIN) bound $(IT1MM)/models-x/*.json --nominal auto -o $@
 $(IT1MM)/weights_x.json: $(IT1MM)/bound_x.json $(SPECS)/weights-x-mm.json
-	$(BIN) weights $< --spec $(SPECS)/weights-x-mm.json --reference-delay-from $(MM_IT0)/friction_x.json \
+	$(BIN) weights $< --spec $(SPECS)/weights-x-mm.json --reference-delay-from $(IT0)/friction_x.json \
 	  $$(for f in $(IT1MM)/models-x/*.json; do printf -- '--damping-model %s ' "$$f"; done) -o $@
 $(IT1MM)/design_x.json: $(IT1MM)/bound_x.json $(IT1MM)/weights_x.json
 	$(BIN) synthesize --bound $(IT1MM)/bound_x.json --weights $(IT1MM)/weights_x.json --tune-we -o $@
-$(IT1MM)/controller_x.json: $(IT1MM)/design_x.json
-	$(BIN) reduce $< --auto -o $@
-$(IT1MM)/controller_y.json: $(MM_IT1)/eval.json
-	mkdir -p $(@D) && cp $(MM_IT1)/controller_y.json $@
-$(IT1MM)/eval.json: $(IT1MM)/controller_x.json $(IT1MM)/controller_y.json $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json
-	$(BIN) evaluate --plant $(MM_PLANT) --campaign $(CAMPAIGNS)/test-grid.json $(MM_COMP) \
-	  --bound $(IT1MM)/bound_x.json --bound $(MM_IT1)/bound_y.json \
+$(IT1MM)/controller_x.json: $(IT1MM)/design_x.json $(MACHINE)
+	$(BIN) reduce $< --auto --first-loop $(MACHINE) -o $@
+$(IT1MM)/controller_y.json: $(IT1)/eval.json
+	mkdir -p $(@D) && cp $(IT1)/controller_y.json $@
+$(IT1MM)/eval.json: $(IT1MM)/controller_x.json $(IT1MM)/controller_y.json $(MACHINE) $(CAMPAIGNS)/test-grid.json $(CAMPAIGNS)/stability-grid.json
+	$(BIN) evaluate --plant $(MACHINE) --campaign $(CAMPAIGNS)/test-grid.json $(COMP) \
+	  --bound $(IT1MM)/bound_x.json --bound $(IT1)/bound_y.json \
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $(IT1MM)/controller_x.json --controller $(IT1MM)/controller_y.json \
-	  $$(for f in $(IT1MM)/models-x/*.json $(MM_IT1)/models-y/*.json; do printf -- '--model %s ' "$$f"; done) \
+	  $$(for f in $(IT1MM)/models-x/*.json $(IT1)/models-y/*.json; do printf -- '--model %s ' "$$f"; done) \
 	  --plots $(IT1MM)/plots -o $@ || { s=$$?; test -f $@ || exit $$s; }
 .PHONY: iteration1-mm report-mm
 iteration1-mm: $(IT1MM)/eval.json
 	@$(call CLOSE,$<)
-$(RUNS)/report-mm.html: $(MM_EVALS) $(IT1MM)/eval.json $(BIN)
-	$(BIN) report $(MM_EVALS) $(IT1MM)/eval.json -o $@ || { s=$$?; rm -f $@; exit $$s; }
+$(RUNS)/report-mm.html: $(IT1)/eval.json $(IT1MM)/eval.json $(BIN)
+	$(BIN) report $(IT1)/eval.json $(IT1MM)/eval.json -o $@ || { s=$$?; rm -f $@; exit $$s; }
 report-mm: $(RUNS)/report-mm.html
-	@echo "Iteration 1 on the thesis' machine, on the blended first loop and with several measurements, side by side: $(RUNS)/report-mm.html"
+	@echo "Iteration 1 with the camera alone and with several measurements, side by side: $(RUNS)/report-mm.html"
 
 # The per-axis models are intermediate stamps; keep them so reruns do nothing.
 .SECONDARY:
@@ -347,8 +347,8 @@ report-check: $(RUNS)/report.html
 # loops alone, replayed on the test campaign and a clipping step simulated with them
 # ($(RUNS)/export/); fails unless every f64 force is the simulator's to 1e-9 N, prints the
 # largest f32 error per axis.
-export-check: $(BIN) $(RUNS)/iteration1/controller_x.json $(RUNS)/iteration1/controller_y.json $(COMP_FILES)
-	sh scripts/export-check.sh $(BIN) $(PLANT) $(CAMPAIGNS)/test-grid.json $(RUNS)/export \
+export-check: $(BIN) $(MACHINE) $(RUNS)/iteration1/controller_x.json $(RUNS)/iteration1/controller_y.json $(COMP_FILES)
+	sh scripts/export-check.sh $(BIN) $(MACHINE) $(CAMPAIGNS)/test-grid.json $(RUNS)/export \
 	  $(RUNS)/iteration1/controller_x.json $(RUNS)/iteration1/controller_y.json $(COMP)
 
 # The friction compensation side by side: iteration 1 with the thesis' fixed 30 N / 6 N
@@ -381,17 +381,17 @@ $(FAMILY_RUNS)/%/.pipeline: $(FAMILY_DIR)/%.json $(BIN) $(SPECS)/weights-x.json 
 	-@$(MAKE) --no-print-directory iteration1 PLANT=$< RUNS=$(FAMILY_RUNS)/$* > $(@D)/pipeline.log 2>&1; \
 	  echo "$*: iteration 1 exit $$? (log $(@D)/pipeline.log)"
 	@touch $@
-$(FAMILY_RUNS)/%/fixed/eval.json: $(FAMILY_DIR)/%.json $(RUNS)/iteration1/controller_x.json $(RUNS)/iteration1/controller_y.json $(COMP_FILES)
+$(FAMILY_RUNS)/%/fixed/plant.json: $(FAMILY_DIR)/%.json $(BIN)
+	@mkdir -p $(@D) && $(BIN) plant $< $(BLEND) -o $@
+$(FAMILY_RUNS)/%/fixed/eval.json: $(FAMILY_RUNS)/%/fixed/plant.json $(RUNS)/iteration1/controller_x.json $(RUNS)/iteration1/controller_y.json $(COMP_FILES)
 	@mkdir -p $(@D)
 	-@$(BIN) evaluate --plant $< --campaign $(CAMPAIGNS)/test-grid.json $(COMP) \
 	  --stability-campaign $(CAMPAIGNS)/stability-grid.json \
 	  --controller $(RUNS)/iteration1/controller_x.json --controller $(RUNS)/iteration1/controller_y.json \
 	  -o $@ > $(@D)/evaluate.log 2>&1; echo "$*: fixed controllers, evaluate exit $$?"
 # The multi-measurement pipeline on each plant of the family (`make -j2 robustness-mm`):
-# iteration1-mm into runs/family/<plant>/iteration1-mm/ (with its iteration 1 on the blended
-# first loop in iteration1-mm/blend/), then the tables runs/family/pipeline-mm.md and
-# runs/family/pipeline-blend.md (the blended first loop with the camera-only second loop)
-# beside runs/family/pipeline.md.
+# iteration1-mm into runs/family/<plant>/iteration1-mm/ from the records of that plant's
+# iteration 1, then the table runs/family/pipeline-mm.md beside runs/family/pipeline.md.
 FAMILY_MM := $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/.pipeline-mm)
 $(FAMILY_RUNS)/%/.pipeline-mm: $(FAMILY_RUNS)/%/.pipeline $(SPECS)/weights-x-mm.json
 	-@$(MAKE) --no-print-directory iteration1-mm PLANT=$(FAMILY_DIR)/$*.json RUNS=$(FAMILY_RUNS)/$* > $(@D)/pipeline-mm.log 2>&1; \
@@ -401,8 +401,6 @@ $(FAMILY_RUNS)/%/.pipeline-mm: $(FAMILY_RUNS)/%/.pipeline $(SPECS)/weights-x-mm.
 robustness-mm: $(FAMILY_MM)
 	@echo "== the multi-measurement pipeline re-run on each plant (runs/family/pipeline-mm.md)"
 	@$(BIN) summary $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/iteration1-mm/eval.json) --up 2 --allow-missing -o $(FAMILY_RUNS)/pipeline-mm.md
-	@echo "== the camera-only pipeline on each plant with the x first loop's blend (runs/family/pipeline-blend.md)"
-	@$(BIN) summary $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/iteration1-mm/blend/iteration1/eval.json) --up 4 --allow-missing -o $(FAMILY_RUNS)/pipeline-blend.md
 	@$(BIN) summary $(FAMILY_NAMES:%=$(FAMILY_RUNS)/%/iteration1/eval.json) --up 2 --allow-missing -o $(FAMILY_RUNS)/pipeline.md
 
 robustness: $(FAMILY_PIPE) $(FAMILY_FIXED)
@@ -423,9 +421,9 @@ MC_PERTURBATIONS ?= examples/perturbations.json
 MC_DIR := $(RUNS)/montecarlo
 MC_SHARD_FILES := $(foreach i,$(shell seq 0 $$(($(MC_SHARDS) - 1))),$(MC_DIR)/shard-$(i).json)
 .PHONY: montecarlo
-$(MC_DIR)/shard-%.json: $(BIN) $(PLANT) $(MC_PERTURBATIONS) $(RUNS)/iteration1/controller_x.json $(RUNS)/iteration1/controller_y.json $(COMP_FILES)
+$(MC_DIR)/shard-%.json: $(BIN) $(MACHINE) $(MC_PERTURBATIONS) $(RUNS)/iteration1/controller_x.json $(RUNS)/iteration1/controller_y.json $(COMP_FILES)
 	mkdir -p $(@D)
-	$(BIN) robustness --plant $(PLANT) --perturbations $(MC_PERTURBATIONS) --samples $(MC_SAMPLES) \
+	$(BIN) robustness --plant $(MACHINE) --perturbations $(MC_PERTURBATIONS) --samples $(MC_SAMPLES) \
 	  --seed $(MC_SEED) --controller $(RUNS)/iteration1/controller_x.json \
 	  --controller $(RUNS)/iteration1/controller_y.json $(COMP) --shard $*/$(MC_SHARDS) -o $@
 montecarlo: $(MC_SHARD_FILES)

@@ -132,6 +132,11 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
     let (mut plant, bytes) = read_plant(&args.plant)?;
     provenance.add_input(&args.plant, &bytes);
     crate::io::friction::apply_compensation(&mut plant, &args.compensation, &mut provenance)?;
+    let designed = crate::io::controller::designed_first_loops(&args.controllers)?;
+    let first_loop_warnings = crate::io::controller::apply_first_loops(&mut plant, &designed)?;
+    for w in &first_loop_warnings {
+        ctx.warn(w);
+    }
     let campaign = read_campaign(&args.campaign, &plant)?;
     for f in &campaign.inputs {
         provenance.inputs.push(f.clone());
@@ -260,7 +265,7 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         .collect();
     let certificates = certify(&axes, &linear, &bounds, args.min_damping, args.min_delay_margin);
     let robust = robust_checks(&controllers, &models)?;
-    let mut warnings = Vec::new();
+    let mut warnings = first_loop_warnings;
     let mut items: Vec<(String, String)> = Vec::new();
     for c in cases.iter().chain(&stability_cases) {
         for w in c.two_loop.iter().flat_map(|l| &l.warnings).chain(&c.first_loop.warnings) {

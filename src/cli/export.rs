@@ -103,6 +103,12 @@ pub fn run(args: ExportArgs, ctx: &Context) -> Result<()> {
     let mut provenance = ctx.provenance();
     provenance.add_input(&args.plant, &plant_bytes);
     crate::io::friction::apply_compensation(&mut plant, &args.compensation, &mut provenance)?;
+    // The first loop exported is the one the controller was designed around.
+    let paths: Vec<std::path::PathBuf> = args.controller.iter().cloned().collect();
+    let designed = crate::io::controller::designed_first_loops(&paths)?;
+    for w in crate::io::controller::apply_first_loops(&mut plant, &designed)? {
+        ctx.warn(&w);
+    }
     let dt = plant.sample_time_s;
 
     let controller = match &args.controller {

@@ -24,6 +24,11 @@ pub struct PlantArgs {
     /// The y first loop's motor encoder weight (enc_y), as for x.
     #[arg(long = "encoder-weight-y", value_name = "ALPHA")]
     pub encoder_weight_y: Option<f64>,
+    /// Set the weights only where the plant's encoders are on: with them off the plant is
+    /// written with its own weights (the camera alone) and a warning, instead of refused.
+    /// How the pipeline applies its default blend to any plant (`make iteration1`).
+    #[arg(long = "if-encoders-on")]
+    pub if_encoders_on: bool,
     /// The plant file written: the input, checked, with the weights given set.
     #[arg(short = 'o', long = "output", value_name = "out.json")]
     pub output: PathBuf,
@@ -45,11 +50,25 @@ pub fn run(args: PlantArgs, ctx: &Context) -> Result<()> {
         }
     }
     let (mut wire, bytes): (PlantWire, _) = read_artifact(&args.plant, "plant", PLANT_VERSIONS)?;
-    if let Some(a) = args.encoder_weight_x {
-        wire.first_loop.x.encoder_weight = a;
-    }
-    if let Some(a) = args.encoder_weight_y {
-        wire.first_loop.y.encoder_weight = a;
+    let encoders_on = wire.encoders.as_ref().is_none_or(|e| e.enabled);
+    let asked = args.encoder_weight_x.is_some() || args.encoder_weight_y.is_some();
+    if args.if_encoders_on && !encoders_on && asked {
+        let w = format!(
+            "{}: the encoders are off (.encoders.enabled), so the first loops keep the \
+             plant's own measurement (encoder weights x {}, y {}) instead of the weights given",
+            args.plant.display(),
+            wire.first_loop.x.encoder_weight,
+            wire.first_loop.y.encoder_weight
+        );
+        ctx.warn(&w);
+        wire.warnings.push(w);
+    } else {
+        if let Some(a) = args.encoder_weight_x {
+            wire.first_loop.x.encoder_weight = a;
+        }
+        if let Some(a) = args.encoder_weight_y {
+            wire.first_loop.y.encoder_weight = a;
+        }
     }
     wire.to_plant().map_err(|e| crate::Error::from(e.in_file(&args.plant)))?;
     let mut prov = ctx.provenance();

@@ -8,6 +8,7 @@
 //! ones, and the orders before and after.
 
 use crate::cli::Context;
+use crate::control::Axis;
 use crate::error::Result;
 use crate::io::artifact::{read_bytes, write_json_atomic};
 use crate::io::controller::{read_controller, write_controller, Controller, ControllerWire};
@@ -62,6 +63,14 @@ pub struct ReduceArgs {
     /// bound, the closed loop decides; it reaches much lower orders with --auto).
     #[arg(long, value_enum, value_name = "WEIGHTING")]
     pub weighting: Option<WeightingArg>,
+    /// For a `design` or `controller` input: the plant file whose first loop the design was
+    /// made around (the machine the identification records came from). Its axis'
+    /// `first_loop.<axis>.encoder_weight` is recorded in the controller
+    /// (`first_loop_encoder_weight`), and simulate, evaluate, robustness and export run
+    /// that first loop with the controller, whatever plant file they are given. Without it
+    /// a controller input's record is kept and a design's controller records none.
+    #[arg(long = "first-loop", value_name = "PLANT.json")]
+    pub first_loop: Option<PathBuf>,
     /// Output file (written atomically).
     #[arg(short = 'o', long = "output", value_name = "OUT.json")]
     pub output: PathBuf,
@@ -126,6 +135,7 @@ fn order_flag(e: crate::Error) -> crate::Error {
 fn run_input(args: &ReduceArgs, ctx: &Context) -> Result<()> {
     crate::io::outputs::Outputs::new()
         .input("INPUT", &args.input)
+        .input("--first-loop", &args.first_loop)
         .output("-o", &args.output)
         .check()?;
     match input_kind(&args.input)?.as_deref() {
@@ -143,6 +153,16 @@ fn run_input(args: &ReduceArgs, ctx: &Context) -> Result<()> {
         ));
     }
     no_weighting_without_design(args)?;
+    if args.first_loop.is_some() {
+        return Err(crate::Error::from(
+            crate::InputError::new(
+                "--first-loop needs a `design` or `controller` input (a statespace records no \
+                 first loop)",
+            )
+            .field("--first-loop")
+            .in_file(&args.input),
+        ));
+    }
     let (sys, wire, bytes) = read_statespace(&args.input)?;
     let red = reduce(&sys, args, ctx)?;
     let mut out = StateSpaceWire::from_statespace(
@@ -173,16 +193,19 @@ fn no_weighting_without_design(args: &ReduceArgs) -> Result<()> {
 
 fn run_controller(args: &ReduceArgs, ctx: &Context) -> Result<()> {
     no_weighting_without_design(args)?;
-    let (k, _wire, bytes) = read_controller(&args.input)?;
+    let (k, wire, bytes) = read_controller(&args.input)?;
     let red = reduce(&k.sys, args, ctx)?;
+    let axis = k.axis;
     let reduced = Controller { sys: red.sys.clone(), ..k };
     let reduction = ReductionWire::from_reduction(&red);
-    let out = ControllerWire::from_controller(
+    let mut out = ControllerWire::from_controller(
         &reduced,
         Some(reduction),
         Some(provenance(args, ctx, &bytes)),
         texts(&red.warnings),
     );
+    out.first_loop_encoder_weight = wire.first_loop_encoder_weight;
+    record_first_loop(args, &mut out, axis)?;
     write_controller(&args.output, &out)
 }
 
@@ -229,6 +252,23 @@ fn provenance(args: &ReduceArgs, ctx: &Context, bytes: &[u8]) -> crate::io::Prov
     let mut provenance = ctx.provenance();
     provenance.add_input(&args.input, bytes);
     provenance
+}
+
+/// `--first-loop PLANT.json`: the motor encoder weight of the axis' first loop in that plant
+/// file, recorded in the controller (and the plant file added to its provenance).
+fn record_first_loop(args: &ReduceArgs, out: &mut ControllerWire, axis: Axis) -> Result<()> {
+    let Some(path) = &args.first_loop else {
+        return Ok(());
+    };
+    let (plant, bytes) = crate::io::plant::read_plant(path)?;
+    out.first_loop_encoder_weight = Some(match axis {
+        Axis::X => plant.first_loop.x.encoder_weight,
+        Axis::Y => plant.first_loop.y.encoder_weight,
+    });
+    if let Some(p) = out.provenance.as_mut() {
+        p.add_input(path, &bytes);
+    }
+    Ok(())
 }
 
 /// The closed-loop norm of a controller with the design's generalized plant (see
@@ -511,6 +551,7 @@ fn run_design(args: &ReduceArgs, ctx: &Context) -> Result<()> {
                     .previous_designed_in
                     .or_else(|| xy.iteration.checked_sub(1).filter(|&i| i >= 1));
             }
+            record_first_loop(args, &mut out, axis)?;
             write_controller(&args.output, &out)
         }
         None => {

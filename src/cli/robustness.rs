@@ -130,7 +130,13 @@ pub fn run(args: RobustnessArgs, ctx: &Context) -> Result<()> {
     let plant_bytes = read_bytes(&plant_path)?;
     let base = parse_artifact_value(&plant_bytes, "plant", PLANT_VERSIONS)
         .map_err(|e| Error::from(e.in_file(&plant_path)))?;
-    let (nominal, _) = crate::io::plant::read_plant(&plant_path)?;
+    let (mut nominal, _) = crate::io::plant::read_plant(&plant_path)?;
+    // Every sample runs the first loops the controllers were designed around.
+    let designed = crate::io::controller::designed_first_loops(&args.controllers)?;
+    let first_loop_warnings = crate::io::controller::apply_first_loops(&mut nominal, &designed)?;
+    for w in &first_loop_warnings {
+        ctx.warn(w);
+    }
     prov.add_input(&plant_path, &plant_bytes);
     let (params, spec_bytes) = read_perturbations(&spec_path, &base)?;
     prov.add_input(&spec_path, &spec_bytes);
@@ -181,6 +187,10 @@ pub fn run(args: RobustnessArgs, ctx: &Context) -> Result<()> {
                             Axis::X => p.first_loop.x.compensation = law.clone(),
                             Axis::Y => p.first_loop.y.compensation = law.clone(),
                         }
+                    }
+                    if let Err(e) = crate::io::controller::apply_first_loops(&mut p, &designed) {
+                        s.error = Some(e.to_string());
+                        return s;
                     }
                     p
                 }
@@ -246,7 +256,7 @@ pub fn run(args: RobustnessArgs, ctx: &Context) -> Result<()> {
         summary,
         samples,
         provenance: Some(prov),
-        warnings: Vec::new(),
+        warnings: first_loop_warnings,
     };
     write(&args, out, &wire)
 }
@@ -288,7 +298,13 @@ fn merge(args: &RobustnessArgs, _ctx: &Context, mut prov: Provenance, out: Outpu
     samples.sort_by_key(|s| s.index);
     let before = samples.len();
     samples.dedup_by_key(|s| s.index);
-    let mut warnings = Vec::new();
+    // The shards' own warnings (the first loops the controllers set), once each.
+    let mut warnings: Vec<String> = Vec::new();
+    for w in parts.iter().flat_map(|w| &w.warnings) {
+        if !warnings.contains(w) {
+            warnings.push(w.clone());
+        }
+    }
     if samples.len() != before {
         warnings.push(format!("{} samples were in more than one shard", before - samples.len()));
     }

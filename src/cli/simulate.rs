@@ -158,11 +158,16 @@ fn stiffness_n_per_m(
     Ok(Some(k))
 }
 
-/// The second loops to run and how they are recorded in the sidecars.
-type LoadedControllers = (Vec<(Axis, SecondLoop)>, Vec<ControllerUse>);
+/// The second loops to run, how they are recorded in the sidecars, and the warnings of the
+/// first loops they set.
+type LoadedControllers = (Vec<(Axis, SecondLoop)>, Vec<ControllerUse>, Vec<String>);
 
-/// Reads the controllers and checks them against the plant (one per axis, sample time).
-fn load_controllers(paths: &[PathBuf], plant: &Plant) -> Result<LoadedControllers> {
+/// Reads the controllers and checks them against the plant (one per axis, sample time); the
+/// plant's first loops become those the controllers were designed around
+/// (`io::controller::apply_first_loops`).
+fn load_controllers(paths: &[PathBuf], plant: &mut Plant) -> Result<LoadedControllers> {
+    let designed = crate::io::controller::designed_first_loops(paths)?;
+    let first_loop_warnings = crate::io::controller::apply_first_loops(plant, &designed)?;
     let mut loops: Vec<(Axis, SecondLoop)> = Vec::new();
     let mut uses = Vec::new();
     for path in paths {
@@ -189,7 +194,7 @@ fn load_controllers(paths: &[PathBuf], plant: &Plant) -> Result<LoadedController
         });
         loops.push((k.axis, sl));
     }
-    Ok((loops, uses))
+    Ok((loops, uses, first_loop_warnings))
 }
 
 /// Runs `xytable simulate`.
@@ -222,7 +227,7 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
         out = out.check()?;
         let mut controller_paths = campaign.controllers.clone();
         controller_paths.extend(args.controller.iter().cloned());
-        let (loops, uses) = load_controllers(&controller_paths, &plant)?;
+        let (loops, uses, first_loop_warnings) = load_controllers(&controller_paths, &mut plant)?;
         provenance.inputs.extend(campaign.inputs.iter().cloned());
         provenance.inputs.extend(uses.iter().map(|u| u.file.clone()));
         provenance.seed = campaign.experiments.first().map(|e| e.seed);
@@ -250,8 +255,9 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
             default_threads(exps.len()),
             |i| -> Result<Vec<String>> {
                 let e = &exps[i];
-                let run = simulate(&plant, e, &loops, &SimOptions::default())
+                let mut run = simulate(&plant, e, &loops, &SimOptions::default())
                     .map_err(|e| sim_error(e, &args.plant))?;
+                run.warnings.splice(0..0, first_loop_warnings.iter().cloned());
                 let csv = staging.join(format!("{}.csv", e.name()));
                 write_run(&csv, e, &run, &rc)?;
                 Ok(run.warnings.clone())
@@ -325,11 +331,11 @@ pub fn run(args: Args, ctx: &Context) -> Result<()> {
         duration_s: args.duration,
     };
     exp.validate(&plant).map_err(|e| usage(e.to_string(), &format!("--{}", e.field())))?;
-    let (loops, uses) = load_controllers(&args.controller, &plant)?;
+    let (loops, uses, first_loop_warnings) = load_controllers(&args.controller, &mut plant)?;
     provenance.inputs.extend(uses.iter().map(|u| u.file.clone()));
     let mut run = simulate(&plant, &exp, &loops, &SimOptions::default())
         .map_err(|e| sim_error(e, &args.plant))?;
-    run.warnings.splice(0..0, k_warnings);
+    run.warnings.splice(0..0, first_loop_warnings.into_iter().chain(k_warnings));
     let rc = RunContext {
         plant: plant_file,
         flags,

@@ -68,6 +68,13 @@ pub struct ControllerWire {
     /// predicted to track worse): the iteration it was kept from.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kept_from_iteration: Option<u32>,
+    /// The motor encoder's weight α in the measurement of the first loop it was designed
+    /// around (`first_loop.<axis>.encoder_weight` of that plant file; `reduce --first-loop`
+    /// records it). `simulate`, `evaluate`, `robustness` and `export` run the axis' first
+    /// loop with it, whatever the plant file given them says (with a warning where it
+    /// differs): the second loop is a design for that first loop. Absent: the plant's own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub first_loop_encoder_weight: Option<f64>,
     /// The reduction, when the controller was reduced.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reduction: Option<ReductionWire>,
@@ -77,6 +84,80 @@ pub struct ControllerWire {
     /// Warnings recorded by the stage that wrote it.
     #[serde(default)]
     pub warnings: Vec<String>,
+}
+
+/// The first loop a controller was designed around: its axis and the motor encoder's weight
+/// (`first_loop_encoder_weight`), with the file it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignedFirstLoop {
+    /// The controller file.
+    pub path: std::path::PathBuf,
+    /// Its axis.
+    pub axis: Axis,
+    /// The weight α of the motor encoder in that first loop's measurement.
+    pub encoder_weight: f64,
+}
+
+/// The first loops the controllers at `paths` were designed around (those that record one).
+///
+/// # Errors
+/// An unreadable or invalid controller file.
+pub fn designed_first_loops(paths: &[std::path::PathBuf]) -> Result<Vec<DesignedFirstLoop>> {
+    let mut out = Vec::new();
+    for p in paths {
+        let (k, wire, _) = read_controller(p)?;
+        if let Some(encoder_weight) = wire.first_loop_encoder_weight {
+            out.push(DesignedFirstLoop { path: p.clone(), axis: k.axis, encoder_weight });
+        }
+    }
+    Ok(out)
+}
+
+/// Runs each axis' first loop as its controller was designed (see
+/// [`ControllerWire::first_loop_encoder_weight`]): sets the plant's
+/// `first_loop.<axis>.encoder_weight`, and says so where that changes the plant's (the
+/// warnings returned, for the artifact).
+///
+/// # Errors
+/// A controller designed around a blended first loop on a plant whose encoders are off.
+pub fn apply_first_loops(
+    plant: &mut crate::sim::plant::Plant,
+    loops: &[DesignedFirstLoop],
+) -> Result<Vec<String>> {
+    let mut warnings = Vec::new();
+    for l in loops {
+        let enabled = plant.encoders.enabled;
+        let pd = match l.axis {
+            Axis::X => &mut plant.first_loop.x,
+            Axis::Y => &mut plant.first_loop.y,
+        };
+        if pd.encoder_weight == l.encoder_weight {
+            continue;
+        }
+        if l.encoder_weight != 0.0 && !enabled {
+            return Err(InputError::new(format!(
+                "designed around a {} first loop that blends the motor encoder in at weight {}, \
+                 but the plant's encoders are off (.encoders.enabled)",
+                l.axis.label(),
+                l.encoder_weight
+            ))
+            .field(".first_loop_encoder_weight")
+            .in_file(&l.path)
+            .hint("switch the plant's encoders on, or design for the camera alone")
+            .into());
+        }
+        warnings.push(format!(
+            "{}: the {} first loop runs with the motor encoder at weight {} in its measurement, \
+             the first loop the controller was designed around (.first_loop_encoder_weight), \
+             instead of the plant file's {}",
+            l.path.display(),
+            l.axis.label(),
+            l.encoder_weight,
+            pd.encoder_weight
+        ));
+        pd.encoder_weight = l.encoder_weight;
+    }
+    Ok(warnings)
 }
 
 /// The input names of a camera-only controller as xytable writes them.
@@ -122,6 +203,7 @@ impl ControllerWire {
             gamma: k.gamma,
             iteration: k.iteration,
             kept_from_iteration: None,
+            first_loop_encoder_weight: None,
             reduction,
             provenance,
             warnings,
@@ -168,6 +250,12 @@ impl ControllerWire {
             InputError::new(format!("expected \"x\" or \"y\", found \"{}\"", self.axis))
                 .field(".axis")
         })?;
+        if let Some(a) = self.first_loop_encoder_weight {
+            if !(a.is_finite() && (0.0..=1.0).contains(&a)) {
+                return Err(InputError::new(format!("expected a weight in [0, 1], found {a}"))
+                    .field(".first_loop_encoder_weight"));
+            }
+        }
         if !(self.gamma.is_finite() && self.gamma > 0.0) {
             return Err(InputError::new(format!("expected a positive γ, found {}", self.gamma))
                 .field(".gamma"));

@@ -222,3 +222,80 @@ fn a_first_loop_unstable_alone_is_named_as_outside_the_premise_and_summarised() 
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     assert!(String::from_utf8_lossy(&out.stdout).contains("| none | FAIL |"));
 }
+
+/// A controller records the first loop it was designed around (`reduce --first-loop`), and
+/// `simulate` and `evaluate` run that first loop with it whatever plant file they are
+/// given: on the thesis' camera-only plant file a controller designed around the blended
+/// first loop (motor encoder weight 0.4) runs exactly as on the blended plant file, with a
+/// warning naming the change; on a plant with its encoders off it is refused (exit 2, no
+/// output).
+#[test]
+fn a_controller_runs_the_first_loop_it_was_designed_around() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let c = write(d, "c.json", ONE_CASE);
+    let camera = plant_with_omega0x(d, 3.0);
+    let mut v = read_json(&d.join(&camera));
+    v["first_loop"]["x"]["encoder_weight"] = serde_json::json!(0.4);
+    let blended = write(d, "blended.json", &v.to_string());
+    v["first_loop"]["x"]["encoder_weight"] = serde_json::json!(0.0);
+    v["encoders"] = serde_json::json!({"enabled": false});
+    let off = write(d, "off.json", &v.to_string());
+
+    // reduce --first-loop records the plant's weight for the controller's axis.
+    let design =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/design_x_iteration1.json");
+    let design = design.display().to_string();
+    let args = ["reduce", &design, "--order", "6", "--first-loop", &blended, "-o", "k.json"];
+    let out = run_in(d, &args);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let k = read_json(&d.join("k.json"));
+    assert_eq!(k["first_loop_encoder_weight"], 0.4);
+    // Reducing the controller again keeps the record; a statespace input has none to keep.
+    let out = run_in(d, &["reduce", "k.json", "--order", "5", "-o", "k5.json"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert_eq!(read_json(&d.join("k5.json"))["first_loop_encoder_weight"], 0.4);
+    let mut plain = k.clone();
+    plain.as_object_mut().unwrap().remove("first_loop_encoder_weight");
+    std::fs::write(d.join("plain.json"), plain.to_string()).unwrap();
+
+    // (A verdict either way, exit 0 or 1: the design is the thesis' machine's, here on a
+    // friction-free plant with another first loop; what matters is that both agree.)
+    let eval = |plant: &str, k: &str, o: &str| {
+        let args = ["evaluate", "--plant", plant, "--campaign", &c, "--controller", k, "-o", o];
+        let out = run_in(d, &args);
+        assert!(code(&out) <= 1, "{}", stderr(&out));
+        (read_json(&d.join(o)), stderr(&out), code(&out))
+    };
+    let (on_camera, err, c1) = eval(&camera, "k.json", "e1.json");
+    let (on_blend, _, c2) = eval(&blended, "plain.json", "e2.json");
+    assert_eq!(c1, c2);
+    for run in ["first_loop", "two_loop"] {
+        let rms = |e: &serde_json::Value| e["cases"][0][run]["x"]["rms_m"].as_f64().unwrap();
+        assert_eq!(rms(&on_camera), rms(&on_blend), "{run}");
+    }
+    assert_eq!(on_camera["linear"], on_blend["linear"]);
+    assert!(err.contains(".first_loop_encoder_weight") && err.contains("0.4"), "{err}");
+    let said = |e: &serde_json::Value| {
+        e["warnings"].as_array().unwrap().iter().any(|w| {
+            w.as_str().unwrap().contains("k.json: the x first loop runs with the motor encoder")
+        })
+    };
+    assert!(said(&on_camera) && !said(&on_blend));
+
+    // simulate: the same run, sample for sample.
+    let sim = |plant: &str, k: &str, o: &str| {
+        let args =
+            ["simulate", "--plant", plant, "--spring", "7", "--signal", "sine", "--y", "0.25"];
+        let out = run_in(d, &[&args[..], &["--controller", k, "-o", o]].concat());
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        std::fs::read(d.join(o)).unwrap()
+    };
+    assert!(sim(&camera, "k.json", "r1.csv") == sim(&blended, "plain.json", "r2.csv"));
+
+    // No encoders: refused, naming the controller's field and the plant's switch.
+    let args = ["evaluate", "--plant", &off, "--campaign", &c, "--controller", "k.json"];
+    let out = run_in(d, &[&args[..], &["-o", "e3.json"]].concat());
+    let needles = ["k.json", ".first_loop_encoder_weight", ".encoders.enabled"];
+    assert_fails(&out, 2, &needles, &d.join("e3.json"));
+}
