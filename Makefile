@@ -182,8 +182,13 @@ $(IT0)/data-%/.done: $(BIN) $(MACHINE) $(CAMPAIGNS)/friction-%.json
 	$(BIN) simulate --plant $(MACHINE) --campaign $(CAMPAIGNS)/friction-$*.json --out-dir $(@D) \
 	  || { s=$$?; rm -rf $(@D) $(IT0)/friction_$*.json; $(CLEAN_FROM0); exit $$s; }
 	touch $@
+# One camera sees both axes: the y estimate takes the camera's latency from the x records
+# (y's blended first loop leaves it unsure: 2 samples fit its records best, and with the
+# camera's 1 its Coulomb level is the truth's).
+LATENCY_FROM_y := --latency-from $(IT0)/friction_x.json
+$(IT0)/friction_y.json: $(IT0)/friction_x.json
 $(IT0)/friction_%.json: $(IT0)/data-%/.done
-	$(BIN) friction $(IT0)/data-$*/*.csv --axis $* --compensate $(COMPENSATE) -o $@ \
+	$(BIN) friction $(IT0)/data-$*/*.csv --axis $* --compensate $(COMPENSATE) $(LATENCY_FROM_$*) -o $@ \
 	  || { s=$$?; $(CLEAN_FROM0); exit $$s; }
 iteration0: $(IT0)/friction_x.json $(IT0)/friction_y.json
 	@for a in x y; do printf 'iteration0: %s axis: Coulomb friction %.2f N identified; iterations ≥ 1 compensate $(COMPENSATE) of it\n' $$a "$$(sed -n 's/^ *"coulomb_n": \([-0-9.e+]*\).*/\1/p' $(IT0)/friction_$$a.json | head -1)"; done

@@ -37,6 +37,13 @@ pub struct FrictionArgs {
     /// `auto`: the latency of 0 … 4 with the smallest residual.
     #[arg(long, default_value = "auto", value_name = "N|auto")]
     pub latency_samples: String,
+    /// Take the latency from another axis' friction estimate (FRICTION.json's
+    /// `latency_samples`) instead: one camera sees both axes, and where this axis' first
+    /// loop leaves the latency unsure (a y loop blending in its motor encoder fits 2
+    /// samples best; with 1 its Coulomb level is the truth's to 0.03 %, measured), the
+    /// other's records fix it.
+    #[arg(long, value_name = "FRICTION.json", conflicts_with = "latency_samples")]
+    pub latency_from: Option<PathBuf>,
     /// Length of the Hann kernel that smooths the force balance (s). It must be long
     /// enough that the flexible modes (torsion, belts) fall beyond its main lobe 4π/window
     /// (0.8 s: 15.7 rad/s) and short enough to fit inside the legs of one direction.
@@ -76,7 +83,11 @@ fn ripple_determined(e: &FrictionEstimate) -> bool {
 
 /// Runs `xytable friction`.
 pub fn run(args: FrictionArgs, ctx: &Context) -> Result<()> {
-    let mut out = Outputs::new().input("RUN", &args.runs).output("-o", &args.output).check()?;
+    let mut out = Outputs::new()
+        .input("RUN", &args.runs)
+        .input("--latency-from", &args.latency_from)
+        .output("-o", &args.output)
+        .check()?;
     let axis = Axis::from_label(&args.axis).expect("clap checks the axis");
     let f_col = args.force_column.clone().unwrap_or_else(|| format!("F_{}", axis.label()));
     let p_col = args.position_column.clone().unwrap_or_else(|| format!("{}_m", axis.label()));
@@ -101,6 +112,14 @@ pub fn run(args: FrictionArgs, ctx: &Context) -> Result<()> {
         }
     }
     let mut prov = ctx.provenance();
+    let latency = match &args.latency_from {
+        Some(p) => {
+            let (w, bytes) = crate::io::friction::read_friction(p)?;
+            prov.add_input(p, &bytes);
+            Some(w.latency_samples)
+        }
+        None => latency,
+    };
     let mut records = Vec::new();
     let mut record_wires = Vec::new();
     for p in &args.runs {

@@ -126,6 +126,48 @@ fn a_ringing_first_loop_gets_a_shorter_kernel_unless_a_window_is_given() {
     assert!(!dir.path().join("g.json").exists());
 }
 
+/// A y first loop that blends its motor encoder in (weight 0.4) leaves the latency unsure:
+/// 2 samples fit its records best (measured), and the Coulomb level comes out 3 % low. With
+/// the camera's latency taken from another estimate (`--latency-from`, as the pipeline takes
+/// x's) the level is the plant's 8 N (measured 7.998 N on the pipeline's y records; the
+/// tolerance is the 0.3 % of the camera-only loop's estimate, README "Friction").
+#[test]
+fn the_latency_may_come_from_another_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let mut v = read_json(&examples("xytable.json"));
+    v["first_loop"]["y"]["encoder_weight"] = serde_json::json!(0.4);
+    std::fs::write(d.join("plant.json"), v.to_string()).unwrap();
+    let campaign = examples("campaigns/friction-y.json");
+    let args = ["simulate", "--plant", "plant.json", "--campaign", campaign.to_str().unwrap()];
+    let out = run_in(d, &[&args[..], &["--out-dir", "data"]].concat());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let runs = ["data/y-k2135.5-legs.csv", "data/y-k2135.5-legs-reversed.csv"];
+    let friction = |extra: &[&str], o: &str| {
+        let out = run_in(d, &[&["friction", "--axis", "y"][..], extra, &["-o", o], &runs].concat());
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        read_json(&d.join(o))
+    };
+    let auto = friction(&[], "auto.json");
+    assert_eq!(auto["latency_samples"], 2);
+    let one = friction(&["--latency-samples", "1"], "one.json");
+    let from = friction(&["--latency-from", "one.json"], "from.json");
+    for f in [&one, &from] {
+        assert_eq!(f["latency_samples"], 1);
+        assert_eq!(f["latency_estimated"], false);
+        let level = f["coulomb_n"].as_f64().unwrap();
+        assert!((level - 8.0).abs() < 0.003 * 8.0, "{level}");
+    }
+    assert_eq!(from["coulomb_n"], one["coulomb_n"]);
+    let inputs = from["provenance"]["inputs"].as_array().unwrap();
+    assert!(inputs.iter().any(|i| i["path"] == "one.json"), "{inputs:?}");
+    // Not both.
+    let args = ["friction", "--axis", "y", "--latency-samples", "1", "--latency-from", "one.json"];
+    let out = run_in(d, &[&args[..], &["-o", "both.json"], &runs].concat());
+    assert_eq!(code(&out), 2, "{}", stderr(&out));
+    assert!(!d.join("both.json").exists());
+}
+
 #[test]
 fn same_records_give_byte_identical_artifacts() {
     let dir = tempfile::tempdir().unwrap();
