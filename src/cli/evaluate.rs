@@ -92,6 +92,8 @@ pub(crate) struct LoadedController {
     pub(crate) second_loop: SecondLoop,
     /// The CSV columns it reads (`[r_x, x_m]`, or with encoders).
     pub(crate) inputs: Vec<String>,
+    /// The first loop it was designed around, when it records one.
+    pub(crate) designed: Option<crate::io::controller::DesignedFirstLoop>,
 }
 
 impl LoadedController {
@@ -132,11 +134,6 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
     let (mut plant, bytes) = read_plant(&args.plant)?;
     provenance.add_input(&args.plant, &bytes);
     crate::io::friction::apply_compensation(&mut plant, &args.compensation, &mut provenance)?;
-    let designed = crate::io::controller::designed_first_loops(&args.controllers)?;
-    let first_loop_warnings = crate::io::controller::apply_first_loops(&mut plant, &designed)?;
-    for w in &first_loop_warnings {
-        ctx.warn(w);
-    }
     let campaign = read_campaign(&args.campaign, &plant)?;
     for f in &campaign.inputs {
         provenance.inputs.push(f.clone());
@@ -150,6 +147,12 @@ pub fn run(args: EvaluateArgs, ctx: &Context) -> Result<()> {
         None => None,
     };
     let controllers = load_controllers(&args.controllers, &plant, &mut provenance)?;
+    // Every run and linearised point has the first loops the controllers were designed around.
+    let designed: Vec<_> = controllers.iter().filter_map(|c| c.designed.clone()).collect();
+    let first_loop_warnings = crate::io::controller::apply_first_loops(&mut plant, &designed)?;
+    for w in &first_loop_warnings {
+        ctx.warn(w);
+    }
     let mut models = Vec::new();
     for p in &args.models {
         let (wire, sys, bytes) = read_first_loop_model(p, "the robust check")?;
@@ -381,6 +384,7 @@ pub(crate) fn load_controllers(
             gamma: k.gamma,
             iteration: k.iteration,
             kept_from_iteration: wire.kept_from_iteration,
+            designed: crate::io::controller::DesignedFirstLoop::of(p, k.axis, &wire),
             second_loop,
         });
     }

@@ -6,7 +6,7 @@ use crate::cli::Context;
 use crate::control::export::{export, ExportOptions, Lang, Precision};
 use crate::control::{AxisLaw, SecondLoop};
 use crate::error::{Error, InputError, Result};
-use crate::io::controller::read_controller;
+use crate::io::controller::{read_controller, DesignedFirstLoop};
 use crate::io::outputs::Outputs;
 use crate::io::plant::read_plant;
 use crate::sim::Axis;
@@ -103,18 +103,17 @@ pub fn run(args: ExportArgs, ctx: &Context) -> Result<()> {
     let mut provenance = ctx.provenance();
     provenance.add_input(&args.plant, &plant_bytes);
     crate::io::friction::apply_compensation(&mut plant, &args.compensation, &mut provenance)?;
-    // The first loop exported is the one the controller was designed around.
-    let paths: Vec<std::path::PathBuf> = args.controller.iter().cloned().collect();
-    let designed = crate::io::controller::designed_first_loops(&paths)?;
-    for w in crate::io::controller::apply_first_loops(&mut plant, &designed)? {
-        ctx.warn(&w);
-    }
     let dt = plant.sample_time_s;
 
     let controller = match &args.controller {
         Some(path) => {
-            let (k, _, bytes) = read_controller(path)?;
+            let (k, wire, bytes) = read_controller(path)?;
             provenance.add_input(path, &bytes);
+            // The first loop exported is the one the controller was designed around.
+            let designed: Vec<_> = DesignedFirstLoop::of(path, k.axis, &wire).into_iter().collect();
+            for w in crate::io::controller::apply_first_loops(&mut plant, &designed)? {
+                ctx.warn(&w);
+            }
             let second = SecondLoop::new(&k.sys, dt).map_err(|e| {
                 Error::from(InputError::new(e.to_string()).field(e.field()).in_file(path))
             })?;

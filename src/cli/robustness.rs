@@ -131,18 +131,18 @@ pub fn run(args: RobustnessArgs, ctx: &Context) -> Result<()> {
     let base = parse_artifact_value(&plant_bytes, "plant", PLANT_VERSIONS)
         .map_err(|e| Error::from(e.in_file(&plant_path)))?;
     let (mut nominal, _) = crate::io::plant::read_plant(&plant_path)?;
-    // Every sample runs the first loops the controllers were designed around.
-    let designed = crate::io::controller::designed_first_loops(&args.controllers)?;
-    let first_loop_warnings = crate::io::controller::apply_first_loops(&mut nominal, &designed)?;
-    for w in &first_loop_warnings {
-        ctx.warn(w);
-    }
     prov.add_input(&plant_path, &plant_bytes);
     let (params, spec_bytes) = read_perturbations(&spec_path, &base)?;
     prov.add_input(&spec_path, &spec_bytes);
     let campaign = read_campaign(&args.campaign, &nominal)?;
     prov.inputs.extend(campaign.inputs.iter().cloned());
     let controllers = load_controllers(&args.controllers, &nominal, &mut prov)?;
+    // Every sample runs the first loops the controllers were designed around.
+    let designed: Vec<_> = controllers.iter().filter_map(|c| c.designed.clone()).collect();
+    let first_loop_warnings = crate::io::controller::apply_first_loops(&mut nominal, &designed)?;
+    for w in &first_loop_warnings {
+        ctx.warn(w);
+    }
     let mut laws = Vec::new();
     for p in &args.compensation {
         let (w, bytes) = crate::io::friction::read_friction(p)?;

@@ -7,7 +7,7 @@ use crate::control::SecondLoop;
 use crate::error::{Error, InputError, Result};
 use crate::io::artifact::{sha256_hex, InputFile};
 use crate::io::campaign::{read_campaign, read_reference};
-use crate::io::controller::read_controller;
+use crate::io::controller::{read_controller, DesignedFirstLoop};
 use crate::io::outputs::Outputs;
 use crate::io::plant::read_plant;
 use crate::io::run::{sidecar_path, stage_run, write_run, ControllerUse, RunContext};
@@ -166,12 +166,12 @@ type LoadedControllers = (Vec<(Axis, SecondLoop)>, Vec<ControllerUse>, Vec<Strin
 /// plant's first loops become those the controllers were designed around
 /// (`io::controller::apply_first_loops`).
 fn load_controllers(paths: &[PathBuf], plant: &mut Plant) -> Result<LoadedControllers> {
-    let designed = crate::io::controller::designed_first_loops(paths)?;
-    let first_loop_warnings = crate::io::controller::apply_first_loops(plant, &designed)?;
+    let mut designed = Vec::new();
     let mut loops: Vec<(Axis, SecondLoop)> = Vec::new();
     let mut uses = Vec::new();
     for path in paths {
-        let (k, _, bytes) = read_controller(path)?;
+        let (k, wire, bytes) = read_controller(path)?;
+        designed.extend(DesignedFirstLoop::of(path, k.axis, &wire));
         crate::sim::experiment::check_readable(plant, k.axis, &k.inputs).map_err(|e| {
             Error::from(InputError::new(e.to_string()).field(".inputs").in_file(path))
         })?;
@@ -194,6 +194,7 @@ fn load_controllers(paths: &[PathBuf], plant: &mut Plant) -> Result<LoadedContro
         });
         loops.push((k.axis, sl));
     }
+    let first_loop_warnings = crate::io::controller::apply_first_loops(plant, &designed)?;
     Ok((loops, uses, first_loop_warnings))
 }
 

@@ -473,7 +473,8 @@ pub fn compute_bound(models: &[BoundModel], nominal: NominalChoice) -> Result<Bo
         NominalChoice::Auto => {
             let unusable: Vec<Option<f64>> =
                 models.iter().map(|m| nyquist_pole(&m.low_order)).collect();
-            let usable = |i: usize| unusable[i].is_none() || unusable.iter().all(Option::is_some);
+            let all_unusable = unusable.iter().all(Option::is_some);
+            let usable = |i: usize| unusable[i].is_none() || all_unusable;
             let mut best: Option<usize> = None;
             for (i, s) in scores.iter().enumerate() {
                 if usable(i) && best.is_none_or(|b| *s < scores[b]) {
@@ -481,7 +482,7 @@ pub fn compute_bound(models: &[BoundModel], nominal: NominalChoice) -> Result<Bo
                 }
             }
             let best = best.unwrap_or(0);
-            if unusable.iter().all(Option::is_some) {
+            if all_unusable {
                 nominal_warnings.push(format!(
                     "every model has a pole at the Nyquist frequency (z near −1, beyond \
                      {NYQUIST_POLE_LIMIT} times the Nyquist frequency under the inverse Tustin \

@@ -98,19 +98,15 @@ pub struct DesignedFirstLoop {
     pub encoder_weight: f64,
 }
 
-/// The first loops the controllers at `paths` were designed around (those that record one).
-///
-/// # Errors
-/// An unreadable or invalid controller file.
-pub fn designed_first_loops(paths: &[std::path::PathBuf]) -> Result<Vec<DesignedFirstLoop>> {
-    let mut out = Vec::new();
-    for p in paths {
-        let (k, wire, _) = read_controller(p)?;
-        if let Some(encoder_weight) = wire.first_loop_encoder_weight {
-            out.push(DesignedFirstLoop { path: p.clone(), axis: k.axis, encoder_weight });
-        }
+impl DesignedFirstLoop {
+    /// The first loop the controller read from `path` records, if it records one.
+    pub fn of(path: &Path, axis: Axis, wire: &ControllerWire) -> Option<Self> {
+        wire.first_loop_encoder_weight.map(|encoder_weight| DesignedFirstLoop {
+            path: path.to_path_buf(),
+            axis,
+            encoder_weight,
+        })
     }
-    Ok(out)
 }
 
 /// Runs each axis' first loop as its controller was designed (see
