@@ -288,9 +288,11 @@ $(eval $(call ITERATION,3,$(RUNS)/iteration2))
 # Iteration 1 with several measurements (issue 18): the x loop reads the camera and the
 # shaft-end encoders (MM_OUTPUTS_X), identified together from the records of iteration 1
 # (every run carries the encoder columns; on the same machine, $(MACHINE), with its first
-# loop's blend), bounded per channel, weighted per channel (weights-x-mm.json: the x spec
-# and each encoder's noise weight), designed on Fig. 5.4 with a channel per measurement and
-# reduced; the y loop keeps iteration 1's camera-only controller. The low order of the
+# loop's blend), bounded per channel, weighted per channel (weights-x-mm.json: the x spec,
+# each encoder's noise weight, and the damping search designing every candidate with the
+# channels, their shares of the column condition allocated, keeping the least growth that
+# passes), designed on Fig. 5.4 with a channel per measurement and reduced; the y loop keeps
+# iteration 1's camera-only controller. The low order of the
 # common-pole models is MM_LOW_ORDER, above the camera-only LOW_ORDER: one set of poles
 # serves three outputs, and at order 6 the camera channel's cover is about twice the
 # camera-only one (README, "Several measurements"). The eval is side by side with

@@ -1,7 +1,7 @@
 //! A multi-measurement x design from a bound of multi-output models (issue 18, the
-//! prototype of what `weights` and `synthesize` will do): the channel weights
+//! prototype of what `weights` and `synthesize` do): the channel weights with equal shares
 //! (`synth::channels::channel_weights`: |Wu Vd_k| ≥ √p m ΔG_k, the camera's at least the axis'
-//! Vd) and the design (`synth::channels::design_channels`: Fig. 5.4 with a channel per
+//! Vd; `weights` allocates the shares instead) and the design (`synth::channels::design_channels`: Fig. 5.4 with a channel per
 //! measurement, We tuned to γ ≤ 1, Tustin to 0.01 s, unit static gain); written as a
 //! `controller` whose inputs are the CSV columns, for `xytable evaluate`.
 //!
@@ -10,7 +10,7 @@
 
 use xytable::control::{Axis, Controller};
 use xytable::io::controller::{write_controller, ControllerWire};
-use xytable::synth::channels::{channel_weights, design_channels, ChannelDemand};
+use xytable::synth::channels::{channel_weights, design_channels, equal_shares, ChannelDemand};
 use xytable::synth::weights::WeightSource;
 use xytable::synth::xy::XyOptions;
 
@@ -39,13 +39,15 @@ fn main() {
             column: c.column.clone(),
             cover: keep.iter().map(|&i| c.cover[i]).collect(),
             floor: (k == 0).then(|| vd_axis.clone()),
+            margin: vec![spec.robust_margin; keep.len()],
             vn: if k == 0 { w.vn.text.clone() } else { vn_encoder.clone() },
         })
         .collect();
-    let cw = channel_weights(&omega_c, &demands, &w.wu, directive, spec.robust_margin).unwrap();
+    let shares = equal_shares(demands.len(), omega_c.len());
+    let cw = channel_weights(&omega_c, &demands, &w.wu, directive, &shares).unwrap();
     for c in &cw {
         eprintln!(
-            "{}: Vd {} (order {}), Vn {}, |Wu Vd|/(√p ΔG) ≥ {:.3}",
+            "{}: Vd {} (order {}), Vn {}, |Wu Vd| α/ΔG ≥ {:.3} (equal shares)",
             c.column, c.vd.text, c.fit.order, c.vn.text, c.margin_cover.min_ratio
         );
     }

@@ -138,18 +138,41 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
         Some(w) => Some(w.to_search().map_err(|e| Error::from(e.in_file(&args.spec)))?),
         None => None,
     };
+    let channel_search = channel_search_of(&bound, &spec, &spec_wire, &args)?;
+    let xy = crate::synth::xy::XyOptions { tune_we: true, ..Default::default() };
+    let mut allocation = None;
     let mut model_inputs = Vec::new();
     let mut search_wire = None;
     match (&search, args.damping_models.is_empty()) {
         (Some(search), false) => {
             let mut models = Vec::new();
             for p in &args.damping_models {
-                let (_, sys, bytes) =
+                let (wire, sys, bytes) =
                     crate::io::model::read_first_loop_model(p, "the damping search")?;
+                // With channels the prediction closes every channel the controller reads.
+                let sys =
+                    match (&channel_search, &wire.outputs) {
+                        (None, _) => sys,
+                        (Some(_), Some(o)) => o
+                            .low_order
+                            .to_statespace()
+                            .map_err(|e| Error::from(e.in_file(p).field(".outputs.low_order")))?,
+                        (Some(cs), None) => return Err(InputError::new(format!(
+                            "a model of one output, and the bound has the measurement channels {}",
+                            cs.channels
+                                .iter()
+                                .map(|c| c.column.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ))
+                        .field(".outputs")
+                        .in_file(p)
+                        .hint("give the models the bound was made of (identify --output-column …)")
+                        .into()),
+                    };
                 models.push((p.display().to_string(), sys));
                 model_inputs.push((p.clone(), bytes));
             }
-            let xy = crate::synth::xy::XyOptions { tune_we: true, ..Default::default() };
             let report = crate::synth::damping::search_robust_margin(
                 &spec,
                 &data,
@@ -158,6 +181,7 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
                 &models,
                 search,
                 &xy,
+                channel_search.as_ref(),
             )
             .map_err(|e| match e {
                 crate::synth::damping::DampingError::Weights { source, .. } => {
@@ -204,6 +228,7 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
             spec.latency_uncertainty_samples = step.latency_uncertainty_samples;
             let names = models.iter().map(|(n, _)| n.clone()).collect();
             let wire = crate::io::weights::SearchReportWire::from_report(&report, search, names);
+            allocation = report.channels;
             design = report.weights;
             design.warnings.extend(latency_note);
             for (candidate, error) in &report.failed {
@@ -308,23 +333,41 @@ pub fn run(args: WeightsArgs, ctx: &Context) -> Result<()> {
         Some(prov),
     );
     wire.damping_search = search_wire;
-    wire.channels = channel_weights_of(&bound, &spec, &spec_wire, &design, &args)?;
+    if let Some(cs) = &channel_search {
+        let a = match allocation {
+            Some(a) => a,
+            None => cs
+                .design(&design, spec.robust_margin, spec.robust_margin_relative, &xy)
+                .map_err(|e| match e {
+                    crate::synth::channels::AllocationError::Weights(w) => weights_error(w),
+                    crate::synth::channels::AllocationError::Design(d) => Error::numerical(d)
+                        .context("the channels' shares")
+                        .context(format!("{}, {}", args.bound.display(), args.spec.display())),
+                })?,
+        };
+        for r in a.rounds.iter().filter_map(|r| r.error.as_ref()) {
+            ctx.warn(&format!("the channels' shares: a round failed and the rounds stopped: {r}"));
+        }
+        wire.channels = Some(
+            a.channels.iter().map(crate::io::weights::ChannelWeightsWire::from_weights).collect(),
+        );
+        wire.channel_allocation = Some(crate::io::weights::AllocationWire::from_allocation(&a));
+    }
     out.json(&args.output, &wire)?;
     out.commit()
 }
 
-/// The weights of every measurement channel when the bound has several
-/// (`synth::channels::channel_weights`): the camera's noise weight `Vn`, each further
-/// channel's from the spec's `channels`, the model-error weights fitted with the spec's `Vd`
-/// directive and robust margin, the camera's at least the axis' `Vd`.
-fn channel_weights_of(
+/// The measurement channels of a bound that has several (`synth::damping::ChannelSearch`):
+/// each channel's cover and nominal gain on the design's axis, the camera's noise weight the
+/// axis' `Vn`, each further channel's from the spec's `channels`, every `Vd_k` fitted with
+/// the spec's `Vd` directive.
+fn channel_search_of(
     bound: &crate::io::weights::BoundInput,
     spec: &crate::synth::weights::WeightsSpec,
     spec_wire: &crate::io::weights::WeightsSpecWire,
-    design: &crate::synth::weights::WeightsDesign,
     args: &WeightsArgs,
-) -> Result<Option<Vec<crate::io::weights::ChannelWeightsWire>>> {
-    use crate::synth::channels::{channel_weights, ChannelDemand};
+) -> Result<Option<crate::synth::damping::ChannelSearch>> {
+    use crate::synth::damping::{ChannelSearch, SearchChannel};
     let Some(cb) = &bound.channels else {
         if spec_wire.channels.is_some() {
             return Err(InputError::new(format!(
@@ -354,13 +397,13 @@ fn channel_weights_of(
         data.on_bilinear_axis(dt).cover
     };
     let omega = bound.data.on_bilinear_axis(dt).omega_rad_s;
-    let mut demands = Vec::with_capacity(cb.covers.len());
+    let mut channels = Vec::with_capacity(cb.covers.len());
     for (k, c) in cb.covers.iter().enumerate() {
         let vn = if k == 0 {
-            design.weights.vn.text.clone()
+            None
         } else {
             match spec_wire.channels.as_ref().and_then(|m| m.get(&c.column)) {
-                Some(ch) => ch.vn.clone(),
+                Some(ch) => Some(ch.vn.clone()),
                 None => {
                     return Err(InputError::new(format!(
                         "no noise weight for the measurement channel {} of {}",
@@ -373,10 +416,11 @@ fn channel_weights_of(
                 }
             }
         };
-        demands.push(ChannelDemand {
+        let gain: Vec<f64> = c.nominal_response.iter().map(|g| g.norm()).collect();
+        channels.push(SearchChannel {
             column: c.column.clone(),
             cover: on_axis(&c.cover),
-            floor: (k == 0).then(|| design.weights.vd.magnitude(&omega)),
+            nominal_gain: on_axis(&gain),
             vn,
         });
     }
@@ -395,10 +439,12 @@ fn channel_weights_of(
         .in_file(&args.spec)
         .into());
     }
-    let weights =
-        channel_weights(&omega, &demands, &design.weights.wu, directive, spec.robust_margin)
-            .map_err(|e| Error::from(e).in_file(&args.spec))?;
-    Ok(Some(weights.iter().map(crate::io::weights::ChannelWeightsWire::from_weights).collect()))
+    Ok(Some(ChannelSearch {
+        nominal: cb.nominal.clone(),
+        omega,
+        channels,
+        vd_fit: directive.clone(),
+    }))
 }
 
 /// `" (x)"` for a known axis, empty otherwise.

@@ -43,10 +43,11 @@
 //!   condition is exact for independent complex channel errors, not conservative; for one
 //!   channel it is the camera-only margin. ∎
 //!
-//!   An H∞ design that bounds the row `[T_1 ΔG_1 … T_p ΔG_p]` by 1 in the Euclidean norm
-//!   certifies only the ball `Σ_k |Δ_k|²/ΔG_k² ≤ 1`; since `Σ_k |T_k| ΔG_k ≤ √p ·
-//!   ‖[T_k ΔG_k]‖₂`, a row norm below `1/√p` certifies the column condition. This margin is
-//!   what `evaluate` checks on the grid.
+//!   An H∞ design that bounds the row `[T_1 ΔG_1/α_1 … T_p ΔG_p/α_p]` by 1 in the Euclidean
+//!   norm (`Σ_k α_k² ≤ 1`, `synth::channels`) certifies it: `Σ_k |T_k| ΔG_k ≤
+//!   ‖[T_k ΔG_k/α_k]‖₂ (Σ_k α_k²)^½` (Cauchy–Schwarz), equal shares `α_k = 1/√p` giving
+//!   the factor √p. The margin itself, whatever the design's shares, is what `evaluate`
+//!   checks on the grid.
 //!
 //! Method
 //! ------

@@ -120,6 +120,11 @@ pub struct DampingSearchWire {
     /// (default 0: the models' damping is the machine's).
     #[serde(default)]
     pub model_damping_excess: f64,
+    /// Which passing candidate is kept: `"tracking"` (the default: the one predicted to
+    /// track best on the nominal model) or `"least_growth"` (the first in the list, the
+    /// smallest R: `synth::damping::Preference`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prefer: Option<String>,
 }
 
 fn required_damping_default() -> f64 {
@@ -162,11 +167,22 @@ impl DampingSearchWire {
             return Err(InputError::new(format!("expected a share 0 ≤ φ < 1, found {phi}"))
                 .field(".damping_search.model_damping_excess"));
         }
+        let prefer = match self.prefer.as_deref() {
+            None | Some("tracking") => crate::synth::damping::Preference::Tracking,
+            Some("least_growth") => crate::synth::damping::Preference::LeastGrowth,
+            Some(other) => {
+                return Err(InputError::new(format!(
+                    "expected \"tracking\" or \"least_growth\", found {other:?}"
+                ))
+                .field(".damping_search.prefer"))
+            }
+        };
         Ok(crate::synth::damping::DampingSearch {
             robust_margin_relative: self.robust_margin_relative.clone(),
             required_damping: z,
             margin: self.margin,
             model_damping_excess: phi,
+            prefer,
         })
     }
 }
@@ -488,6 +504,9 @@ pub struct WeightsWire {
     /// model-error and noise weights (`synth::channels`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub channels: Option<Vec<ChannelWeightsWire>>,
+    /// How the channels' shares were chosen (with `channels`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channel_allocation: Option<AllocationWire>,
     /// Margins against the bounds (absent when written without a bound).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub margins: Option<MarginsWire>,
@@ -578,7 +597,11 @@ pub struct SearchReportWire {
     pub models: Vec<String>,
     /// The candidates tried, in order.
     pub steps: Vec<SearchStepWire>,
-    /// The R used (the passing candidate predicted to track best, else as `synth::damping` says).
+    /// The spec's `prefer` when it is not the default `"tracking"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prefer: Option<String>,
+    /// The R used (the passing candidate predicted to track best, or the first passing with
+    /// `prefer: "least_growth"`, else as `synth::damping` says).
     pub chosen_robust_margin_relative: f64,
     /// Whether a candidate passed.
     pub passed: bool,
@@ -595,6 +618,10 @@ impl SearchReportWire {
             required_damping: search.required_damping,
             margin: search.margin,
             model_damping_excess: search.model_damping_excess,
+            prefer: match search.prefer {
+                crate::synth::damping::Preference::Tracking => None,
+                crate::synth::damping::Preference::LeastGrowth => Some("least_growth".into()),
+            },
             models,
             steps: r
                 .steps
@@ -630,14 +657,43 @@ pub struct ChannelSpecWire {
 pub struct ChannelWeightsWire {
     /// The CSV column it measures.
     pub column: String,
-    /// Its model-error weight, fitted to max(floor, √p m ΔG_k/|Wu|).
+    /// Its model-error weight, fitted to max(floor, m_k ΔG_k/(α_k |Wu|)) (`synth::channels`).
     #[serde(rename = "Vd")]
     pub vd: WeightWire,
     /// Its noise weight.
     #[serde(rename = "Vn")]
     pub vn: WeightWire,
-    /// min over the dense grid of |Wu Vd_k| / (√p ΔG_k).
+    /// min over the dense grid of |Wu Vd_k| α_k / ΔG_k (`synth::channels`: at least the
+    /// robust margin where the fit holds).
     pub wu_vd_over_cover: MarginWire,
+    /// The channel's share `s_k = α_k²` of the column condition on the bound's grid
+    /// (absent in artifacts written before the shares: `1/p`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub share: Vec<f64>,
+}
+
+/// How the channels' shares were chosen (`synth::channels::allocate_channels`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AllocationWire {
+    /// The tuned `We` scale of each round (equal shares first); null where the round failed.
+    pub we_scale: Vec<Option<f64>>,
+    /// A failed round's error.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub errors: Vec<String>,
+    /// The kept round.
+    pub chosen: usize,
+}
+
+impl AllocationWire {
+    /// The wire form.
+    pub fn from_allocation(a: &crate::synth::channels::Allocation) -> Self {
+        AllocationWire {
+            we_scale: a.rounds.iter().map(|r| r.we_scale).collect(),
+            errors: a.rounds.iter().filter_map(|r| r.error.clone()).collect(),
+            chosen: a.chosen,
+        }
+    }
 }
 
 impl ChannelWeightsWire {
@@ -648,6 +704,7 @@ impl ChannelWeightsWire {
             vd: weight_wire(&c.vd, Some(&c.fit)),
             vn: weight_wire(&c.vn, None),
             wu_vd_over_cover: margin_wire(&c.margin_cover),
+            share: c.share.clone(),
         }
     }
 }
@@ -680,6 +737,7 @@ impl WeightsWire {
                         min_ratio: c.wu_vd_over_cover.min_ratio,
                         at_rad_s: c.wu_vd_over_cover.at_rad_s,
                     },
+                    share: c.share.clone(),
                 })
             })
             .collect::<Result<Vec<_>, _>>()
@@ -741,6 +799,7 @@ impl WeightsWire {
             latency_uncertainty_samples: d.latency_uncertainty_samples,
             damping_search: None,
             channels: None,
+            channel_allocation: None,
             margins: Some(MarginsWire {
                 vd_over_sqrt_disturbance: margin_wire(&d.margin_vd),
                 wu_over_actuator: margin_wire(&d.margin_wu),

@@ -67,6 +67,34 @@
 //! as it did before the tracking demand: the first that keeps it with the margin, else the best
 //! ([`choose_step`]).
 //!
+//! Several measurements
+//! --------------------
+//! With a bound of several measurement channels ([`ChannelSearch`]) every candidate is
+//! designed as `synthesize` will design it: the channels' weights follow the candidate's `Wu`,
+//! `Vd` and R (each channel's margin grown with its own relative cover), their shares are
+//! allocated (`synth::channels::allocate_channels`), and the damping is predicted with the
+//! loop gain of every channel the controller reads, `L = Σ_c Cfb_c G_c` at the peak of the
+//! tracked output (the first-order shift of a common pole: its residue is the column of the
+//! channels' residues).
+//!
+//! The spec may then prefer the least growth ([`Preference::LeastGrowth`]): the first passing
+//! candidate whose predicted tracking is at least [`LEAST_GROWTH_TRACKING`] of the best
+//! passing one's. Within that resolution the nominal prediction does not rank the simulated
+//! tracking: on the default plant's three channels the simulated tracking falls steadily with
+//! R (x sine 21.6× at R = 1, 19.8× at 1.25, 17.4× at 2, 17.0× at 3; the sweep 18.7×, 17.4×,
+//! 15.8×, 13.4×) while the prediction is flat (9.16×, 9.40×, 9.21×, 8.23×) and ranks 1.25
+//! first. `Vr` weighs 6–20 rad/s, where the candidates differ little, far more than the test
+//! signals' 1–6 rad/s, where |e/r| on the model at k = 4.6 kN/m, y = +0.25 m is 0.0037 at
+//! R = 1 and 0.0128 at R = 3 (at 2.75 rad/s). The growth protects modes the camera's model
+//! cannot see; the encoders see them, and the damping prediction of every candidate still
+//! has to pass. Where a larger R beats the least growth on both the tuned `We` scale and the
+//! prediction, the least growth is the weaker design: on the plant family the first passing
+//! R alone gave springs 4 at 2200 N/m 8.2× / 6.4× (R = 1, `We` 2.80) where R = 1.25 (`We`
+//! 4.08, predicted 9.09× against 5.95×) gives 15.4× / 14.6×, and damping 0.07 10.2× / 6.0×
+//! against 15.1× / 14.1×. The prediction alone is not the tie-breaker either: on the late and
+//! noisy plant it put R = 1.25 (8.34×, `We` 1.36) over R = 1 (7.85×, `We` 2.82), which
+//! simulates 5.5× / 6.5× against 13.7× / 12.4×.
+//!
 //! References
 //! ----------
 //! Eigenvalue perturbation of a closed loop: K. Zhou, J. C. Doyle, K. Glover, *Robust and
@@ -78,11 +106,17 @@
 //! [`DampingError`]: a model or controller whose poles cannot be computed, a failed weights
 //! fit or design at a candidate.
 
-use crate::lti::freq::{freqresp, freqresp_siso};
+use crate::lti::discretize::d2c_tustin;
+use crate::lti::freq::freqresp;
 use crate::lti::poles::{poles, EigenError};
 use crate::lti::StateSpace;
+use crate::synth::channels::{
+    allocate_channels, predicted_tracking, Allocation, AllocationError, ChannelDemand,
+};
+use crate::synth::weights::FitDirective;
 use crate::synth::weights::{design_weights, BoundData, WeightError, WeightsDesign, WeightsSpec};
-use crate::synth::xy::{design_xy, XyDesign, XyError, XyOptions};
+use crate::synth::xy::{design_xy, XyError, XyOptions};
+use nalgebra::Complex;
 
 /// Poles damped more than this are not resonances the second loop can take damping from.
 pub const MAX_MODE_ZETA: f64 = 0.3;
@@ -128,6 +162,16 @@ pub enum DampingError {
         /// The eigenvalue failure.
         source: EigenError,
     },
+    /// A model with fewer outputs than the controller reads measurements (or not one input).
+    #[error("model {model}: {outputs} outputs, and the controller reads {channels} measurements (one input and an output per measurement, the tracked one first, expected)")]
+    Shape {
+        /// The model.
+        model: String,
+        /// Its outputs.
+        outputs: usize,
+        /// The controller's measurements.
+        channels: usize,
+    },
     /// A model or controller that is not discrete.
     #[error("{what} is continuous: the prediction takes discrete models and controllers")]
     Continuous {
@@ -168,11 +212,19 @@ pub fn predict_modes(
     if k.time.dt().is_none() {
         return Err(DampingError::Continuous { what: "the controller".into() });
     }
+    let channels = k.ninputs().saturating_sub(1);
     let mut out = Vec::new();
     for (name, g) in models {
         let Some(dt) = g.time.dt() else {
             return Err(DampingError::Continuous { what: format!("model {name}") });
         };
+        if g.noutputs() < channels || g.ninputs() != 1 {
+            return Err(DampingError::Shape {
+                model: name.clone(),
+                outputs: g.noutputs(),
+                channels,
+            });
+        }
         let ps = poles(g).map_err(|source| DampingError::Poles { model: name.clone(), source })?;
         let nyquist = std::f64::consts::PI / dt;
         for p in ps.into_iter().filter(|p| p.im > 0.0 && p.norm() > 0.0) {
@@ -184,10 +236,19 @@ pub fn predict_modes(
             let scan: Vec<f64> = (0..PEAK_SCAN_POINTS)
                 .map(|i| wn * (0.85 + 0.3 * i as f64 / (PEAK_SCAN_POINTS - 1) as f64))
                 .collect();
-            let gj = freqresp_siso(g, &scan);
-            let i = (0..scan.len()).fold(0, |b, i| if gj[i].norm() > gj[b].norm() { i } else { b });
-            let cfb = -freqresp(k, &scan[i..=i])[0][(0, 1)];
-            let retention = 1.0 + (cfb * gj[i]).re;
+            let gj = freqresp(g, &scan);
+            let i = (0..scan.len()).fold(0, |b, i| {
+                if gj[i][(0, 0)].norm() > gj[b][(0, 0)].norm() {
+                    i
+                } else {
+                    b
+                }
+            });
+            // L = Σ_c Cfb_c G_c over the channels the controller reads (one: the camera's).
+            let kj = &freqresp(k, &scan[i..=i])[0];
+            let loop_gain: Complex<f64> =
+                (0..channels).map(|c| -kj[(0, 1 + c)] * gj[i][(c, 0)]).sum();
+            let retention = 1.0 + loop_gain.re;
             let assumed = zeta * (1.0 - model_damping_excess);
             out.push(ModePrediction {
                 model: name.clone(),
@@ -217,6 +278,21 @@ pub struct DampingSearch {
     /// φ in [0, 1): the share of an identified resonance's damping the machine may not have
     /// (module docs, "The machine's damping").
     pub model_damping_excess: f64,
+    /// Which passing candidate is kept.
+    pub prefer: Preference,
+}
+
+/// Which of the candidates that pass the search keeps ([`choose_step`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Preference {
+    /// The one predicted to track best on the nominal model.
+    #[default]
+    Tracking,
+    /// The first in the list (the smallest growth R, the list ascending) that no other
+    /// passing candidate beats on both the tuned `We` scale and the predicted tracking: the
+    /// design least cautious beyond what the damping needs (module docs, "Several
+    /// measurements").
+    LeastGrowth,
 }
 
 /// One candidate of the search.
@@ -242,11 +318,95 @@ pub struct SearchStep {
     pub passed: bool,
 }
 
+/// The measurement channels of a design with several measurements, as the search designs
+/// each candidate with them (`synth::channels`): the weights of every channel follow the
+/// candidate's `Wu`, `Vd` and R.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChannelSearch {
+    /// The discrete nominal model, an output per channel (the tracked one first).
+    pub nominal: StateSpace,
+    /// The grid on the design's frequency axis (the bound's, moved by the bilinear map).
+    pub omega: Vec<f64>,
+    /// Each channel: its column, its cover ΔG_k and its nominal gain |Ĝ_k| on `omega`, its
+    /// noise weight `Vn_k` as text (the camera's: None, the axis' own).
+    pub channels: Vec<SearchChannel>,
+    /// The fit directive of every `Vd_k` (the spec's `Vd`).
+    pub vd_fit: FitDirective,
+}
+
+/// One channel of a [`ChannelSearch`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SearchChannel {
+    /// The CSV column.
+    pub column: String,
+    /// ΔG_k on the design's axis.
+    pub cover: Vec<f64>,
+    /// |Ĝ_k| on the design's axis.
+    pub nominal_gain: Vec<f64>,
+    /// `Vn_k` as text (None: the axis' `Vn`, the camera's).
+    pub vn: Option<String>,
+}
+
+impl ChannelSearch {
+    /// The channels' demands for the axis weights `w` of a candidate with the robust margin
+    /// `m` grown with each channel's relative cover up to `cap` (`synth::channels`), the
+    /// camera's `Vd_k` at least the axis' `Vd`.
+    pub fn demands(&self, w: &WeightsDesign, m: f64, cap: f64) -> Vec<ChannelDemand> {
+        self.channels
+            .iter()
+            .enumerate()
+            .map(|(k, c)| ChannelDemand {
+                column: c.column.clone(),
+                cover: c.cover.clone(),
+                floor: (k == 0).then(|| w.weights.vd.magnitude(&self.omega)),
+                margin: c
+                    .cover
+                    .iter()
+                    .zip(&c.nominal_gain)
+                    .map(
+                        |(d, g)| {
+                            if cap > 1.0 && *g > 0.0 {
+                                m * (d / g).clamp(1.0, cap)
+                            } else {
+                                m
+                            }
+                        },
+                    )
+                    .collect(),
+                vn: c.vn.clone().unwrap_or_else(|| w.weights.vn.text.clone()),
+            })
+            .collect()
+    }
+
+    /// The candidate's design with the channels ([`allocate_channels`]).
+    ///
+    /// # Errors
+    /// The allocation's.
+    pub fn design(
+        &self,
+        w: &WeightsDesign,
+        m: f64,
+        cap: f64,
+        xy: &XyOptions,
+    ) -> Result<Allocation, AllocationError> {
+        allocate_channels(
+            &self.nominal,
+            &w.weights,
+            &self.omega,
+            &self.demands(w, m, cap),
+            &self.vd_fit,
+            xy,
+        )
+    }
+}
+
 /// The search's result: the weights of the chosen candidate and every step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SearchReport {
     /// The weights of the chosen candidate.
     pub weights: WeightsDesign,
+    /// Its channels' weights and design, when the search designed with channels.
+    pub channels: Option<Allocation>,
     /// The candidates tried, in order.
     pub steps: Vec<SearchStep>,
     /// Index of the chosen step ([`choose_step`]): the best tracking of those that passed,
@@ -265,6 +425,7 @@ pub struct SearchReport {
 ///
 /// # Errors
 /// [`DampingError`] from the fit, the design or the prediction of a candidate.
+#[allow(clippy::too_many_arguments)]
 pub fn search_robust_margin(
     spec: &WeightsSpec,
     data: &BoundData,
@@ -273,9 +434,11 @@ pub fn search_robust_margin(
     models: &[(String, StateSpace)],
     search: &DampingSearch,
     xy: &XyOptions,
+    channels: Option<&ChannelSearch>,
 ) -> Result<SearchReport, DampingError> {
     let mut steps = Vec::new();
     let mut designs = Vec::new();
+    let mut allocations = Vec::new();
     // The latency demand first; where no candidate meets the damping and tracks better
     // than the first loop with it, the candidates again without it (the module docs).
     let mut latencies = vec![spec.latency_uncertainty_samples];
@@ -295,12 +458,8 @@ pub fn search_robust_margin(
             // large: that round is left for the one without it, not the stage.
             let designed = design_weights(&s, data)
                 .map_err(|source| DampingError::Weights { candidate, source })
-                .and_then(|w| {
-                    design_xy(nominal, &w.weights, omega, None, xy)
-                        .map(|d| (w, d))
-                        .map_err(|source| DampingError::Design { candidate, source })
-                });
-            let (w, d): (WeightsDesign, XyDesign) = match designed {
+                .and_then(|w| candidate_design(&w, &s, nominal, omega, xy, channels, candidate));
+            let (w, d): (WeightsDesign, Candidate) = match designed {
                 Ok(wd) => wd,
                 Err(e) if latency > 0.0 => {
                     latency_failure = Some((latency, candidate, e.to_string()));
@@ -319,19 +478,20 @@ pub fn search_robust_margin(
                 search.model_damping_excess,
             )?;
             let worst = modes.into_iter().next();
-            let tracking_improvement = d.predicted_tracking.improvement();
+            let tracking_improvement = d.tracking_improvement;
             let passed = worst.as_ref().is_none_or(|m| m.ratio() >= search.margin)
                 && tracking_improvement >= 1.0;
             steps.push(SearchStep {
                 robust_margin_relative: candidate,
-                we_scale: d.weights.we_scale,
-                gamma: d.hinf.gamma,
+                we_scale: d.we_scale,
+                gamma: d.gamma,
                 latency_uncertainty_samples: latency,
                 worst,
                 tracking_improvement,
                 passed,
             });
             designs.push(w);
+            allocations.push(d.allocation);
             // A larger R only makes the design more cautious: where the tracking already
             // falls short with the latency demand, the round without it is next.
             if latency > 0.0 && tracking_improvement < 1.0 {
@@ -348,15 +508,81 @@ pub fn search_robust_margin(
         // Every candidate failed: the first failure is the stage's.
         return Err(failed.swap_remove(0).1);
     }
-    let chosen = choose_step(&steps, search.margin);
+    let chosen = choose_step(&steps, search.margin, search.prefer);
     let failed = failed.into_iter().map(|(c, e)| (c, e.to_string())).collect();
     Ok(SearchReport {
         weights: designs.swap_remove(chosen),
+        channels: allocations.swap_remove(chosen),
         steps,
         chosen,
         latency_failure,
         failed,
     })
+}
+
+/// What the search needs of one candidate's design.
+struct Candidate {
+    /// The delivered (discrete) controller.
+    controller: StateSpace,
+    /// Its tuned `We` scale.
+    we_scale: f64,
+    /// Its γ.
+    gamma: f64,
+    /// Its predicted tracking improvement over the first loop alone.
+    tracking_improvement: f64,
+    /// The channels' weights and design, when designed with channels.
+    allocation: Option<Allocation>,
+}
+
+/// The design of one candidate: camera-only (`design_xy`), or with the channels
+/// ([`ChannelSearch::design`]).
+fn candidate_design(
+    w: &WeightsDesign,
+    s: &WeightsSpec,
+    nominal: &StateSpace,
+    omega: &[f64],
+    xy: &XyOptions,
+    channels: Option<&ChannelSearch>,
+    candidate: f64,
+) -> Result<(WeightsDesign, Candidate), DampingError> {
+    let design_error = |source| DampingError::Design { candidate, source };
+    let c = match channels {
+        None => {
+            let d = design_xy(nominal, &w.weights, omega, None, xy).map_err(design_error)?;
+            Candidate {
+                controller: d.controller,
+                we_scale: d.weights.we_scale,
+                gamma: d.hinf.gamma,
+                tracking_improvement: d.predicted_tracking.improvement(),
+                allocation: None,
+            }
+        }
+        Some(ch) => {
+            let a = ch.design(w, s.robust_margin, s.robust_margin_relative, xy).map_err(
+                |e| match e {
+                    AllocationError::Weights(source) => DampingError::Weights { candidate, source },
+                    AllocationError::Design(source) => design_error(source),
+                },
+            )?;
+            let g = d2c_tustin(&ch.nominal, None).map_err(|source| {
+                design_error(XyError::Bilinear {
+                    what: "inverse Tustin map of the nominal model",
+                    source,
+                })
+            })?;
+            let mut weights = w.weights.clone();
+            weights.we_scale = a.design.we_scale;
+            let tracking = predicted_tracking(&g, &a.design.hinf.controller, &weights, &ch.omega);
+            Candidate {
+                controller: a.design.controller.clone(),
+                we_scale: a.design.we_scale,
+                gamma: a.design.hinf.gamma,
+                tracking_improvement: tracking.improvement(),
+                allocation: Some(a),
+            }
+        }
+    };
+    Ok((w.clone(), c))
 }
 
 /// The step the search keeps (module docs): the passing step predicted to track best; none
@@ -365,7 +591,7 @@ pub fn search_robust_margin(
 /// track better than the first loop alone; none: the damping alone decides, as it did before
 /// the tracking demand: the first that keeps it with the margin, else the best. `steps` must
 /// not be empty.
-fn choose_step(steps: &[SearchStep], margin: f64) -> usize {
+fn choose_step(steps: &[SearchStep], margin: f64, prefer: Preference) -> usize {
     let ratio = |s: &SearchStep| s.worst.as_ref().map_or(f64::INFINITY, ModePrediction::ratio);
     let last = steps.last().map_or(0.0, |s| s.latency_uncertainty_samples);
     let in_round = |s: &SearchStep| s.latency_uncertainty_samples == last;
@@ -377,18 +603,32 @@ fn choose_step(steps: &[SearchStep], margin: f64) -> usize {
     };
     let unmargined =
         |s: &SearchStep| in_round(s) && ratio(s) >= 1.0 && s.tracking_improvement >= 1.0;
-    best_tracking(&|s| s.passed).or_else(|| best_tracking(&unmargined)).unwrap_or_else(|| {
-        let round: Vec<usize> = (0..steps.len()).filter(|&i| in_round(&steps[i])).collect();
-        round.iter().copied().find(|&i| ratio(&steps[i]) >= margin).unwrap_or_else(|| {
-            round.iter().copied().fold(round[0], |b, i| {
-                if ratio(&steps[i]) > ratio(&steps[b]) {
-                    i
-                } else {
-                    b
-                }
+    // The least growth among the passing steps that no other passing step beats on both the
+    // tuned We scale and the predicted tracking (module docs, "Several measurements").
+    let beaten = |s: &SearchStep| {
+        steps.iter().any(|o| {
+            o.passed && o.we_scale > s.we_scale && o.tracking_improvement > s.tracking_improvement
+        })
+    };
+    let first_passing = match prefer {
+        Preference::LeastGrowth => steps.iter().position(|s| s.passed && !beaten(s)),
+        Preference::Tracking => None,
+    };
+    first_passing
+        .or_else(|| best_tracking(&|s| s.passed))
+        .or_else(|| best_tracking(&unmargined))
+        .unwrap_or_else(|| {
+            let round: Vec<usize> = (0..steps.len()).filter(|&i| in_round(&steps[i])).collect();
+            round.iter().copied().find(|&i| ratio(&steps[i]) >= margin).unwrap_or_else(|| {
+                round.iter().copied().fold(round[0], |b, i| {
+                    if ratio(&steps[i]) > ratio(&steps[b]) {
+                        i
+                    } else {
+                        b
+                    }
+                })
             })
         })
-    })
 }
 
 #[cfg(test)]
@@ -563,21 +803,102 @@ mod tests {
     fn the_search_keeps_the_best_tracking_step_of_the_best_tier() {
         // Passing steps: the best tracking of them, wherever it is in the list.
         let s = [step(1.0, 0.9, 12.0, 0.0), step(1.25, 1.2, 5.0, 0.0), step(1.5, 1.15, 11.0, 0.0)];
-        assert_eq!(choose_step(&s, 1.1), 2);
+        assert_eq!(choose_step(&s, 1.1, Preference::Tracking), 2);
         // None passes: the best tracking of those meeting the requirement without the margin
         // (1.0 ≤ ratio < 1.1) that beat the first loop; not the best damping (index 1).
         let s =
             [step(1.0, 0.97, 10.0, 0.0), step(1.1, 1.05, 7.0, 0.0), step(1.75, 1.005, 8.4, 0.0)];
-        assert_eq!(choose_step(&s, 1.1), 2);
+        assert_eq!(choose_step(&s, 1.1, Preference::Tracking), 2);
         // ... only in the last round: the latency round's 1.05 is not taken.
         let s = [step(1.0, 1.05, 9.0, 1.0), step(1.0, 0.9, 9.0, 0.0), step(2.0, 0.95, 3.0, 0.0)];
-        assert_eq!(choose_step(&s, 1.1), 2);
+        assert_eq!(choose_step(&s, 1.1, Preference::Tracking), 2);
         // Damping with the margin but tracking worse than the first loop: the first of those.
         let s = [step(1.0, 0.9, 2.0, 0.0), step(2.0, 1.2, 0.8, 0.0), step(3.0, 1.3, 0.7, 0.0)];
-        assert_eq!(choose_step(&s, 1.1), 1);
+        assert_eq!(choose_step(&s, 1.1, Preference::Tracking), 1);
         // Nothing meets the requirement: the best damping.
         let s = [step(1.0, 0.6, 11.0, 0.0), step(2.0, 0.98, 4.0, 0.0), step(3.0, 0.9, 5.0, 0.0)];
-        assert_eq!(choose_step(&s, 1.1), 1);
+        assert_eq!(choose_step(&s, 1.1, Preference::Tracking), 1);
+        // The least growth: the first passing step that no passing step beats on both the We
+        // scale and the tracking (the steps of three plants of the family, rounded); where
+        // none passes, the tiers as with the tracking preference.
+        let we = |mut s: SearchStep, we: f64| {
+            s.we_scale = we;
+            s
+        };
+        let default = [
+            we(step(1.0, 1.2, 9.16, 0.0), 6.45),
+            we(step(1.25, 1.2, 9.4, 0.0), 5.75),
+            we(step(2.0, 1.3, 9.21, 0.0), 5.83),
+            we(step(3.0, 1.3, 8.23, 0.0), 6.40),
+        ];
+        assert_eq!(choose_step(&default, 1.1, Preference::LeastGrowth), 0);
+        assert_eq!(choose_step(&default, 1.1, Preference::Tracking), 1);
+        let springs = [
+            we(step(1.0, 1.2, 5.95, 0.0), 2.80),
+            we(step(1.25, 1.2, 9.09, 0.0), 4.08),
+            we(step(1.5, 1.2, 8.68, 0.0), 4.59),
+            we(step(3.0, 1.2, 7.18, 0.0), 5.10),
+        ];
+        assert_eq!(choose_step(&springs, 1.1, Preference::LeastGrowth), 1);
+        let late = [
+            we(step(1.0, 1.2, 7.85, 0.0), 2.82),
+            we(step(1.25, 1.2, 8.34, 0.0), 1.36),
+            we(step(1.5, 1.2, 9.14, 0.0), 2.49),
+            we(step(3.0, 1.2, 6.69, 0.0), 2.90),
+        ];
+        assert_eq!(choose_step(&late, 1.1, Preference::LeastGrowth), 0);
+        assert_eq!(choose_step(&late, 1.1, Preference::Tracking), 2);
+        // A step that does not pass neither is kept nor beats the others.
+        let s = [
+            we(step(1.0, 0.9, 12.0, 0.0), 9.0),
+            we(step(1.25, 1.2, 5.0, 0.0), 2.0),
+            we(step(1.5, 1.15, 11.0, 0.0), 3.0),
+        ];
+        assert_eq!(choose_step(&s, 1.1, Preference::LeastGrowth), 2);
+        let s =
+            [step(1.0, 0.97, 10.0, 0.0), step(1.1, 1.05, 7.0, 0.0), step(1.75, 1.005, 8.4, 0.0)];
+        assert_eq!(choose_step(&s, 1.1, Preference::LeastGrowth), 2);
+    }
+
+    #[test]
+    fn with_several_measurements_the_loop_gain_sums_over_the_channels() {
+        // One resonance seen by two outputs, y₂ = 2 y₁; a controller whose state reads
+        // (y₁ + 2 y₂)/3 = 5/3 y₁ shifts the damping 5/3 times as much as the one reading y₁.
+        let (omega, zeta) = (24.0, 0.02);
+        let g1 = resonance(omega, zeta);
+        let mut c = crate::linalg::Mat::zeros(2, g1.nstates());
+        c.row_mut(0).copy_from(&g1.c.row(0));
+        c.row_mut(1).copy_from(&(g1.c.row(0) * 2.0));
+        let g2 = StateSpace::new(g1.a.clone(), g1.b.clone(), c, Mat::zeros(2, 1), g1.time).unwrap();
+        let time = TimeBase::Discrete { dt: DT };
+        for cval in [0.002, 0.01] {
+            let single = controller(cval, true);
+            let b = Mat::from_row_slice(1, 3, &[0.0, 1.0 / 3.0, 2.0 / 3.0]);
+            let both =
+                StateSpace::new(Mat::zeros(1, 1), b, single.c.clone(), Mat::zeros(1, 3), time)
+                    .unwrap();
+            let m1 = predict_modes(&[("g".into(), g1.clone())], &single, 0.02, 0.0).unwrap();
+            let m2 = predict_modes(&[("g".into(), g2.clone())], &both, 0.02, 0.0).unwrap();
+            let shift = |m: &[ModePrediction]| m[0].retention - 1.0;
+            assert!(
+                (shift(&m2) - 5.0 / 3.0 * shift(&m1)).abs() <= 1e-12 * shift(&m1).abs().max(1.0),
+                "{} vs {}",
+                shift(&m2),
+                shift(&m1)
+            );
+        }
+        // A controller reading more measurements than the model has outputs is refused.
+        let b = Mat::from_row_slice(1, 3, &[0.0, 1.0, 1.0]);
+        let k = StateSpace::new(
+            Mat::zeros(1, 1),
+            b,
+            Mat::from_row_slice(1, 1, &[-0.01]),
+            Mat::zeros(1, 3),
+            time,
+        )
+        .unwrap();
+        let e = predict_modes(&[("g".into(), g1)], &k, 0.02, 0.0).unwrap_err();
+        assert!(matches!(e, DampingError::Shape { outputs: 1, channels: 2, .. }), "{e}");
     }
 
     #[test]
@@ -595,12 +916,21 @@ mod tests {
             required_damping: 0.02,
             margin: 1.1,
             model_damping_excess: 0.0,
+            prefer: Preference::Tracking,
         };
         let xy = XyOptions { tune_we: true, ..Default::default() };
         let models = [("m".to_string(), nominal.clone())];
-        let r =
-            search_robust_margin(&spec, &data, &nominal, &data.omega_rad_s, &models, &search, &xy)
-                .unwrap();
+        let r = search_robust_margin(
+            &spec,
+            &data,
+            &nominal,
+            &data.omega_rad_s,
+            &models,
+            &search,
+            &xy,
+            None,
+        )
+        .unwrap();
         assert_eq!(r.steps.len(), 1, "{:?}", r.failed);
         assert_eq!(r.steps[0].robust_margin_relative, 1.0);
         assert_eq!(r.chosen, 0);
@@ -609,9 +939,17 @@ mod tests {
         assert!(r.failed[0].1.contains("robust_margin_relative"), "{}", r.failed[0].1);
         // Every candidate failing: the first failure is the stage's.
         let none = DampingSearch { robust_margin_relative: vec![0.5, 0.25], ..search };
-        let e =
-            search_robust_margin(&spec, &data, &nominal, &data.omega_rad_s, &models, &none, &xy)
-                .unwrap_err();
+        let e = search_robust_margin(
+            &spec,
+            &data,
+            &nominal,
+            &data.omega_rad_s,
+            &models,
+            &none,
+            &xy,
+            None,
+        )
+        .unwrap_err();
         assert!(matches!(e, DampingError::Weights { candidate, .. } if candidate == 0.5), "{e}");
     }
 

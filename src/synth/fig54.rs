@@ -102,9 +102,10 @@ pub struct Channel {
 /// channel it is [`fig54_with_reference_model`]'s plant, operation for operation.
 ///
 /// The transfer from `w_d,k` to `z_u` is `Wu T_k Vd_k`, `T_k = K_k/(1 − Σ_j K_j G_j)`: a
-/// closed loop with ‖T_zw‖∞ < γ has `Σ_k |Wu T_k Vd_k|² < γ²`, so `Σ_k |T_k| |Wu Vd_k| < √p γ`
-/// (Cauchy–Schwarz): the column condition of `eval::margins` holds for covers
-/// `ΔG_k ≤ |Wu Vd_k| / (√p γ)`.
+/// closed loop with ‖T_zw‖∞ < γ has `Σ_k |Wu T_k Vd_k|² < γ²`, so `Σ_k |T_k| |Wu Vd_k| α_k < γ`
+/// for any `α_k ≥ 0` with `Σ_k α_k² ≤ 1` (Cauchy–Schwarz): the column condition of
+/// `eval::margins` holds for covers `ΔG_k ≤ α_k |Wu Vd_k| / γ` (`α_k = 1/√p`: the equal
+/// shares; `synth::channels` chooses them).
 pub fn fig54_channels(
     g: &StateSpace,
     vr: &Tf,
