@@ -522,6 +522,18 @@ mod tests {
         (nominal, w, channels)
     }
 
+    /// The `Vd` fit directive of the tests: up to order 4, within 1 dB.
+    fn vd_directive() -> FitDirective {
+        FitDirective {
+            max_order: 4,
+            tolerance_db: 1.0,
+            margin: 1.01,
+            f_rms_n: None,
+            floor_below_rad_s: None,
+            floor_gain: None,
+        }
+    }
+
     /// Output 0 of a system.
     fn row0(sys: &StateSpace) -> StateSpace {
         StateSpace::new(
@@ -580,14 +592,7 @@ mod tests {
         let encoder: Vec<f64> = omega.iter().map(|w| 1e-3 * (1.0 + w / 50.0)).collect();
         let wu = Weight::parse(WeightName::Wu, "5*(s+2)/(s+40)").unwrap();
         let m = 1.5;
-        let directive = FitDirective {
-            max_order: 4,
-            tolerance_db: 1.0,
-            margin: 1.01,
-            f_rms_n: None,
-            floor_below_rad_s: None,
-            floor_gain: None,
-        };
+        let directive = vd_directive();
         let demands = [
             ChannelDemand {
                 column: "x_m".into(),
@@ -702,14 +707,7 @@ mod tests {
                 vn: if *col == "x_m" { "5e-5".into() } else { "3e-6".into() },
             })
             .collect();
-        let directive = FitDirective {
-            max_order: 4,
-            tolerance_db: 1.0,
-            margin: 1.01,
-            f_rms_n: None,
-            floor_below_rad_s: None,
-            floor_gain: None,
-        };
+        let directive = vd_directive();
         let opts = XyOptions::default();
         let a = allocate_channels(&nominal, &w, &omega, &demands, &directive, &opts).unwrap();
         assert!((2..=1 + ALLOCATION_ROUNDS).contains(&a.rounds.len()), "{:?}", a.rounds);
