@@ -448,18 +448,32 @@ pub fn search_robust_margin(
     let mut latency_failure = None;
     let mut failed: Vec<(f64, DampingError)> = Vec::new();
     'rounds: for &latency in &latencies {
-        for &candidate in &search.robust_margin_relative {
+        // The candidates of a round are independent: they are designed side by side, and
+        // taken in order below as if one after the other (a latency round stops early; the
+        // designs it would not have reached are dropped).
+        let outcomes = in_parallel(&search.robust_margin_relative, |&candidate| {
             let s = WeightsSpec {
                 robust_margin_relative: candidate,
                 latency_uncertainty_samples: latency,
                 ..spec.clone()
             };
+            design_weights(&s, data)
+                .map_err(|source| DampingError::Weights { candidate, source })
+                .and_then(|w| candidate_design(&w, &s, nominal, omega, xy, channels, candidate))
+                .map(|(w, d)| {
+                    let modes = predict_modes(
+                        models,
+                        &d.controller,
+                        search.required_damping,
+                        search.model_damping_excess,
+                    );
+                    (w, d, modes)
+                })
+        });
+        for (&candidate, designed) in search.robust_margin_relative.iter().zip(outcomes) {
             // With the latency demand a fit or a design may fail where the cover grows
             // large: that round is left for the one without it, not the stage.
-            let designed = design_weights(&s, data)
-                .map_err(|source| DampingError::Weights { candidate, source })
-                .and_then(|w| candidate_design(&w, &s, nominal, omega, xy, channels, candidate));
-            let (w, d): (WeightsDesign, Candidate) = match designed {
+            let (w, d, modes) = match designed {
                 Ok(wd) => wd,
                 Err(e) if latency > 0.0 => {
                     latency_failure = Some((latency, candidate, e.to_string()));
@@ -471,13 +485,7 @@ pub fn search_robust_margin(
                     continue;
                 }
             };
-            let modes = predict_modes(
-                models,
-                &d.controller,
-                search.required_damping,
-                search.model_damping_excess,
-            )?;
-            let worst = modes.into_iter().next();
+            let worst = modes?.into_iter().next();
             let tracking_improvement = d.tracking_improvement;
             let passed = worst.as_ref().is_none_or(|m| m.ratio() >= search.margin)
                 && tracking_improvement >= 1.0;
@@ -518,6 +526,33 @@ pub fn search_robust_margin(
         latency_failure,
         failed,
     })
+}
+
+/// `f` of every item, in the items' order, on up to as many threads as the machine has
+/// cores (each item on one thread: the results do not depend on the number of threads).
+fn in_parallel<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(items.len());
+    if threads <= 1 {
+        return items.iter().map(f).collect();
+    }
+    let mut out: Vec<Option<R>> = (0..items.len()).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let f = &f;
+        let workers: Vec<_> = (0..threads)
+            .map(|t| {
+                scope.spawn(move || {
+                    (t..items.len()).step_by(threads).map(|i| (i, f(&items[i]))).collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for w in workers {
+            let done = w.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            for (i, r) in done {
+                out[i] = Some(r);
+            }
+        }
+    });
+    out.into_iter().map(|r| r.expect("every item has run")).collect()
 }
 
 /// What the search needs of one candidate's design.
@@ -858,6 +893,14 @@ mod tests {
         let s =
             [step(1.0, 0.97, 10.0, 0.0), step(1.1, 1.05, 7.0, 0.0), step(1.75, 1.005, 8.4, 0.0)];
         assert_eq!(choose_step(&s, 1.1, Preference::LeastGrowth), 2);
+    }
+
+    #[test]
+    fn the_parallel_map_keeps_the_items_order() {
+        let items: Vec<u64> = (0..37).collect();
+        let f = |&i: &u64| (0..=i).map(|k| k * k).sum::<u64>();
+        assert_eq!(in_parallel(&items, f), items.iter().map(f).collect::<Vec<_>>());
+        assert!(in_parallel(&[] as &[u64], f).is_empty());
     }
 
     #[test]
