@@ -715,12 +715,13 @@ mod tests {
         assert!(a.design.we_scale >= equal, "{} < {equal}", a.design.we_scale);
         assert_eq!(Some(a.design.we_scale), a.rounds[a.chosen].we_scale);
         // The kept design certifies the column condition with the margin m/γ at least:
-        // Σ_k |T_k| ΔG_k ≤ γ/m at every grid point (module documentation).
+        // Σ_k |T_k| ΔG_k ≤ γ/m at every grid point (module documentation), γ the closed
+        // loop's bound of the delivered controller (the fit's own margin 1.01 is slack).
         let c = contributions(&a.design.hinf.controller, &g, &omega, &[&covers[0], &covers[1]]);
-        let gamma = a.design.hinf.gamma;
+        let gamma = a.design.hinf.gamma_delivered;
         for i in 0..omega.len() {
             let sum = c[0][i] + c[1][i];
-            assert!(sum * m <= gamma * 1.02, "at {}: {} > {gamma}", omega[i], sum * m);
+            assert!(sum * m <= gamma, "at {}: {} > {gamma}", omega[i], sum * m);
         }
     }
 }

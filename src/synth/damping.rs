@@ -113,8 +113,8 @@ use crate::lti::StateSpace;
 use crate::synth::channels::{
     allocate_channels, predicted_tracking, Allocation, AllocationError, ChannelDemand,
 };
-use crate::synth::weights::FitDirective;
 use crate::synth::weights::{design_weights, BoundData, WeightError, WeightsDesign, WeightsSpec};
+use crate::synth::weights::{margin_growth, FitDirective};
 use crate::synth::xy::{design_xy, XyError, XyOptions};
 use nalgebra::Complex;
 
@@ -363,15 +363,7 @@ impl ChannelSearch {
                     .cover
                     .iter()
                     .zip(&c.nominal_gain)
-                    .map(
-                        |(d, g)| {
-                            if cap > 1.0 && *g > 0.0 {
-                                m * (d / g).clamp(1.0, cap)
-                            } else {
-                                m
-                            }
-                        },
-                    )
+                    .map(|(&d, &g)| m * margin_growth(d, g, cap))
                     .collect(),
                 vn: c.vn.clone().unwrap_or_else(|| w.weights.vn.text.clone()),
             })
@@ -459,7 +451,7 @@ pub fn search_robust_margin(
             };
             design_weights(&s, data)
                 .map_err(|source| DampingError::Weights { candidate, source })
-                .and_then(|w| candidate_design(&w, &s, nominal, omega, xy, channels, candidate))
+                .and_then(|w| candidate_design(w, &s, nominal, omega, xy, channels, candidate))
                 .map(|(w, d)| {
                     let modes = predict_modes(
                         models,
@@ -572,7 +564,7 @@ struct Candidate {
 /// The design of one candidate: camera-only (`design_xy`), or with the channels
 /// ([`ChannelSearch::design`]).
 fn candidate_design(
-    w: &WeightsDesign,
+    w: WeightsDesign,
     s: &WeightsSpec,
     nominal: &StateSpace,
     omega: &[f64],
@@ -593,12 +585,15 @@ fn candidate_design(
             }
         }
         Some(ch) => {
-            let a = ch.design(w, s.robust_margin, s.robust_margin_relative, xy).map_err(
-                |e| match e {
-                    AllocationError::Weights(source) => DampingError::Weights { candidate, source },
-                    AllocationError::Design(source) => design_error(source),
-                },
-            )?;
+            let a =
+                ch.design(&w, s.robust_margin, s.robust_margin_relative, xy).map_err(
+                    |e| match e {
+                        AllocationError::Weights(source) => {
+                            DampingError::Weights { candidate, source }
+                        }
+                        AllocationError::Design(source) => design_error(source),
+                    },
+                )?;
             let g = d2c_tustin(&ch.nominal, None).map_err(|source| {
                 design_error(XyError::Bilinear {
                     what: "inverse Tustin map of the nominal model",
@@ -617,7 +612,7 @@ fn candidate_design(
             }
         }
     };
-    Ok((w.clone(), c))
+    Ok((w, c))
 }
 
 /// The step the search keeps (module docs): the passing step predicted to track best; none

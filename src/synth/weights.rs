@@ -621,6 +621,16 @@ pub fn actuator_gain_through_previous(
         .collect()
 }
 
+/// The growth of the robust margin at one frequency (`WeightsSpec::robust_margin_relative`):
+/// `min(cap, max(1, ΔG/|Ĝ|))`, 1 where the nominal gain is not positive.
+pub fn margin_growth(cover: f64, nominal_gain: f64, cap: f64) -> f64 {
+    if nominal_gain > 0.0 {
+        (cover / nominal_gain).clamp(1.0, cap)
+    } else {
+        1.0
+    }
+}
+
 /// The weights stage (see the module documentation): parses the given weights, fits `Wu`
 /// then `Vd` where asked, and checks the three bounds on the 4× denser grid.
 pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDesign, WeightError> {
@@ -662,13 +672,7 @@ pub fn design_weights(spec: &WeightsSpec, bound: &BoundData) -> Result<WeightsDe
     let nominal_gain = bound.nominal_gain();
     let relative = cap > 1.0 && nominal_gain.len() == n;
     let growth: Vec<f64> = (0..n)
-        .map(|i| {
-            if relative && nominal_gain[i] > 0.0 {
-                (bound.cover[i] / nominal_gain[i]).clamp(1.0, cap)
-            } else {
-                1.0
-            }
-        })
+        .map(|i| if relative { margin_growth(bound.cover[i], nominal_gain[i], cap) } else { 1.0 })
         .collect();
     // The cover times the robust-stability margin, plus the error of an unmodelled delay
     // (`WeightsSpec::delay_uncertainty_samples`): what |Wu Vd| must bound.
